@@ -1,0 +1,52 @@
+// Forward kinematics and rest-frame changes over whole clips.
+//
+// Model space ("ms") is the armature's own space; with the armature object at the origin it is
+// Blender's world space (Z up, metres).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "mimic/motion.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+
+namespace mimic {
+
+// Model-space joint transforms of every frame, indexed [frame * num_joints + joint].
+struct PoseTrack {
+  int num_frames = 0;
+  int num_joints = 0;
+  std::vector<Eigen::Vector3d> positions_ms;     // joint heads, metres
+  std::vector<Eigen::Quaterniond> rotations_ms;  // joint frames (rest frame times pose)
+
+  const Eigen::Vector3d& position(int frame, int joint) const {
+    return positions_ms[static_cast<size_t>(frame) * num_joints + joint];
+  }
+  const Eigen::Quaterniond& rotation(int frame, int joint) const {
+    return rotations_ms[static_cast<size_t>(frame) * num_joints + joint];
+  }
+};
+
+// One frame: local pose values (arrays of skeleton.num_joints()) -> model-space heads/frames.
+// No validation: the hot loop of everything else. Rotations are normalised on the way.
+void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
+                            const Eigen::Vector3d* translations, Eigen::Vector3d* positions_ms,
+                            Eigen::Quaterniond* rotations_ms);
+
+// All frames. Validates both inputs; `out` is resized (reused storage when already sized).
+Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTrack* out);
+
+// The rest pose in model space: heads and rest frames of every joint.
+void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,
+              std::vector<Eigen::Quaterniond>* rotations_ms);
+
+// Re-expresses skeleton and motion over new model-space rest frames (one per joint) without
+// changing any joint's model-space head position or motion: pose rotations become
+// A'^-1 A q A^-1 A' (A, A' old and new rest frames), translations A'^-1 A t.
+// Used to give BVH joints (world-aligned rest frames) Blender's bone-aligned rest frames.
+Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
+                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
+                    Skeleton* out_skeleton, Motion* out_motion);
+
+}  // namespace mimic

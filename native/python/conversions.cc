@@ -1,0 +1,84 @@
+#include "conversions.h"
+
+namespace mimic::py {
+namespace {
+pyb::object* g_input_error = nullptr;
+}
+
+void RegisterErrors(pyb::module_& m) {
+  static pyb::exception<std::runtime_error> exc(m, "InputError", PyExc_ValueError);
+  g_input_error = &exc;
+  m.attr("InputError").attr("__doc__") =
+      "Input refused by the native core (bad file, bad values, unknown name). Subclass of ValueError; "
+      "str() is a one-line message naming the culprit.";
+}
+
+void Raise(const Status& status) {
+  PyErr_SetString(g_input_error->ptr(), status.message.c_str());
+  throw pyb::error_already_set();
+}
+
+size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what) {
+  if (a.ndim() != ndim || a.shape(ndim - 1) != last) {
+    throw pyb::value_error(std::string("expected ") + what + " array, got ndim " + std::to_string(a.ndim()));
+  }
+  size_t rows = 1;
+  for (int i = 0; i < ndim - 1; ++i) rows *= static_cast<size_t>(a.shape(i));
+  return rows;
+}
+
+void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const char* what) {
+  bool ok = a.ndim() == static_cast<pyb::ssize_t>(shape.size());
+  int i = 0;
+  for (pyb::ssize_t s : shape) {
+    if (!ok) break;
+    if (s >= 0 && a.shape(i) != s) ok = false;
+    ++i;
+  }
+  if (!ok) {
+    std::string got = "(";
+    for (pyb::ssize_t k = 0; k < a.ndim(); ++k) got += (k ? ", " : "") + std::to_string(a.shape(k));
+    throw pyb::value_error(std::string("expected ") + what + ", got shape " + got + ")");
+  }
+}
+
+Array NewArray(std::vector<pyb::ssize_t> shape) { return Array(shape); }
+
+std::vector<Eigen::Vector3d> ToVec3(const Array& a) {
+  const size_t n = static_cast<size_t>(a.size() / 3);
+  std::vector<Eigen::Vector3d> out(n);
+  const double* p = a.data();
+  for (size_t i = 0; i < n; ++i) out[i] = Eigen::Vector3d(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  return out;
+}
+
+std::vector<Eigen::Quaterniond> ToQuat(const Array& a) {
+  const size_t n = static_cast<size_t>(a.size() / 4);
+  std::vector<Eigen::Quaterniond> out(n);
+  const double* p = a.data();
+  for (size_t i = 0; i < n; ++i) {
+    Eigen::Quaterniond q(p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]);  // (w, x, y, z)
+    const double norm = q.norm();
+    out[i] = norm > 0.0 ? Eigen::Quaterniond(q.coeffs() / norm) : q;
+  }
+  return out;
+}
+
+void FromVec3(const std::vector<Eigen::Vector3d>& v, double* out) {
+  for (size_t i = 0; i < v.size(); ++i) {
+    out[3 * i] = v[i].x();
+    out[3 * i + 1] = v[i].y();
+    out[3 * i + 2] = v[i].z();
+  }
+}
+
+void FromQuat(const std::vector<Eigen::Quaterniond>& q, double* out) {
+  for (size_t i = 0; i < q.size(); ++i) {
+    out[4 * i] = q[i].w();
+    out[4 * i + 1] = q[i].x();
+    out[4 * i + 2] = q[i].y();
+    out[4 * i + 3] = q[i].z();
+  }
+}
+
+}  // namespace mimic::py

@@ -1,0 +1,178 @@
+// Skeleton, Motion, forward kinematics, rotations.
+#include <pybind11/stl.h>
+
+#include "conversions.h"
+#include "mimic/kinematics.h"
+#include "mimic/motion.h"
+#include "mimic/rotation.h"
+#include "mimic/skeleton.h"
+
+namespace mimic::py {
+namespace {
+
+Skeleton MakeSkeleton(const std::vector<std::string>& names, const std::vector<int>& parents,
+                      const Array& offsets, const Array& rest_rotations, const Array& end_sites,
+                      const std::vector<bool>& has_end_site) {
+  const pyb::ssize_t n = static_cast<pyb::ssize_t>(names.size());
+  CheckShape(offsets, {n, 3}, "rest_offsets of shape (J, 3)");
+  CheckShape(rest_rotations, {n, 4}, "rest_rotations of shape (J, 4) as (w, x, y, z)");
+  if (static_cast<pyb::ssize_t>(parents.size()) != n) throw pyb::value_error("expected parents of length J = len(names)");
+  Skeleton s;
+  s.names = names;
+  s.parents = parents;
+  s.rest_offsets_ls = ToVec3(offsets);
+  s.rest_rotations_ls = ToQuat(rest_rotations);
+  if (end_sites.size() > 0) {
+    CheckShape(end_sites, {n, 3}, "end_sites of shape (J, 3)");
+    s.end_sites_ls = ToVec3(end_sites);
+  } else {
+    s.end_sites_ls.assign(n, Eigen::Vector3d::Zero());
+  }
+  s.has_end_site.assign(n, 0);
+  if (!has_end_site.empty()) {
+    if (static_cast<pyb::ssize_t>(has_end_site.size()) != n) throw pyb::value_error("expected has_end_site of length J");
+    for (pyb::ssize_t j = 0; j < n; ++j) s.has_end_site[j] = has_end_site[j];
+  }
+  Check(s.Validate());
+  return s;
+}
+
+Motion MakeMotion(const Array& rotations, const Array& translations, double fps) {
+  CheckShape(rotations, {-1, -1, 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
+  CheckShape(translations, {rotations.shape(0), rotations.shape(1), 3}, "translations of shape (F, J, 3) matching rotations");
+  Motion m;
+  m.fps = fps;
+  m.num_frames = static_cast<int>(rotations.shape(0));
+  m.num_joints = static_cast<int>(rotations.shape(1));
+  m.rotations = ToQuat(rotations);
+  m.translations = ToVec3(translations);
+  return m;
+}
+
+EulerOrder ParseOrder(const std::string& order) {
+  EulerOrder o;
+  if (!EulerOrder::Parse(order, &o) || !o.IsTaitBryan()) {
+    throw pyb::value_error("euler order must be three distinct axes like 'ZXY', got '" + order + "'");
+  }
+  return o;
+}
+
+}  // namespace
+
+void BindSkeleton(pyb::module_& m) {
+  pyb::class_<Skeleton>(m, "Skeleton",
+                        "Joints in depth-first order (parents[j] < j, root 0). Offsets in metres in the parent's "
+                        "rest frame; rest rotations (w, x, y, z) relative to the parent's rest frame.")
+      .def(pyb::init(&MakeSkeleton), pyb::arg("names"), pyb::arg("parents"), pyb::arg("rest_offsets"),
+           pyb::arg("rest_rotations"), pyb::arg("end_sites") = Array(), pyb::arg("has_end_site") = std::vector<bool>(),
+           "Build and validate; raises InputError naming the bad joint.")
+      .def_property_readonly("num_joints", &Skeleton::num_joints)
+      .def_property_readonly("names", [](const Skeleton& s) { return s.names; })
+      .def_property_readonly("parents", [](const Skeleton& s) { return s.parents; })
+      .def_property_readonly("rest_offsets", [](const Skeleton& s) {
+        Array a = NewArray({s.num_joints(), 3});
+        FromVec3(s.rest_offsets_ls, a.mutable_data());
+        return a;
+      }, "(J, 3) metres, parent's rest frame")
+      .def_property_readonly("rest_rotations", [](const Skeleton& s) {
+        Array a = NewArray({s.num_joints(), 4});
+        FromQuat(s.rest_rotations_ls, a.mutable_data());
+        return a;
+      }, "(J, 4) (w, x, y, z), relative to the parent's rest frame")
+      .def_property_readonly("end_sites", [](const Skeleton& s) {
+        Array a = NewArray({s.num_joints(), 3});
+        FromVec3(s.end_sites_ls, a.mutable_data());
+        return a;
+      }, "(J, 3) metres, joint's rest frame; meaningful where has_end_site")
+      .def_property_readonly("has_end_site", [](const Skeleton& s) {
+        std::vector<bool> v(s.has_end_site.begin(), s.has_end_site.end());
+        return v;
+      })
+      .def("find", &Skeleton::Find, pyb::arg("name"), "Index of the joint called name, or -1.");
+
+  pyb::class_<Motion>(m, "Motion", "Per-frame pose values relative to each joint's rest frame.")
+      .def(pyb::init(&MakeMotion), pyb::arg("rotations"), pyb::arg("translations"), pyb::arg("fps"),
+           "rotations (F, J, 4) as (w, x, y, z); translations (F, J, 3) metres; fps > 0.")
+      .def_readonly("fps", &Motion::fps)
+      .def_readonly("num_frames", &Motion::num_frames)
+      .def_readonly("num_joints", &Motion::num_joints)
+      .def_property_readonly("rotations", [](const Motion& mo) {
+        Array a = NewArray({mo.num_frames, mo.num_joints, 4});
+        FromQuat(mo.rotations, a.mutable_data());
+        return a;
+      }, "(F, J, 4) (w, x, y, z)")
+      .def_property_readonly("translations", [](const Motion& mo) {
+        Array a = NewArray({mo.num_frames, mo.num_joints, 3});
+        FromVec3(mo.translations, a.mutable_data());
+        return a;
+      }, "(F, J, 3) metres, in the joint's rest frame")
+      .def("validate", [](const Motion& mo, const Skeleton& s) { Check(mo.Validate(s)); }, pyb::arg("skeleton"),
+           "Raise InputError if the motion does not fit the skeleton or holds bad values.");
+
+  m.def("forward_kinematics", [](const Skeleton& s, const Motion& mo) {
+        PoseTrack track;
+        Status st;
+        {
+          pyb::gil_scoped_release release;
+          st = ForwardKinematics(s, mo, &track);
+        }
+        Check(st);
+        Array pos = NewArray({track.num_frames, track.num_joints, 3});
+        Array rot = NewArray({track.num_frames, track.num_joints, 4});
+        FromVec3(track.positions_ms, pos.mutable_data());
+        FromQuat(track.rotations_ms, rot.mutable_data());
+        return pyb::make_tuple(pos, rot);
+      }, pyb::arg("skeleton"), pyb::arg("motion"),
+      "Model-space joint heads (F, J, 3) metres and joint frames (F, J, 4) (w, x, y, z).");
+
+  m.def("rest_pose", [](const Skeleton& s) {
+        std::vector<Eigen::Vector3d> p;
+        std::vector<Eigen::Quaterniond> q;
+        RestPose(s, &p, &q);
+        Array pos = NewArray({s.num_joints(), 3});
+        Array rot = NewArray({s.num_joints(), 4});
+        FromVec3(p, pos.mutable_data());
+        FromQuat(q, rot.mutable_data());
+        return pyb::make_tuple(pos, rot);
+      }, pyb::arg("skeleton"), "Rest-pose heads (J, 3) metres and rest frames (J, 4) (w, x, y, z), model space.");
+
+  m.def("reorient_rest", [](const Skeleton& s, const Motion& mo, const Array& new_rest) {
+        CheckShape(new_rest, {s.num_joints(), 4}, "new_rest_rotations of shape (J, 4) as (w, x, y, z), model space");
+        Skeleton out_s;
+        Motion out_m;
+        Check(ReorientRest(s, mo, ToQuat(new_rest), &out_s, &out_m));
+        return pyb::make_tuple(out_s, out_m);
+      }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("new_rest_rotations"),
+      "Same model-space motion over new model-space rest frames (e.g. Blender bone matrices). "
+      "Returns (skeleton, motion).");
+
+  m.def("euler_to_quat", [](const Array& angles, const std::string& order) {
+        const EulerOrder o = ParseOrder(order);
+        const size_t n = Rows(angles, 2, 3, "angles of shape (N, 3) radians");
+        Array out = NewArray({static_cast<pyb::ssize_t>(n), 4});
+        std::vector<Eigen::Quaterniond> q(n);
+        for (size_t i = 0; i < n; ++i) {
+          q[i] = EulerToQuat(Eigen::Vector3d(angles.at(i, 0), angles.at(i, 1), angles.at(i, 2)), o);
+        }
+        FromQuat(q, out.mutable_data());
+        return out;
+      }, pyb::arg("angles"), pyb::arg("order"),
+      "(N, 3) radians, angles[:, i] about order[i]; R = R_order[0] R_order[1] R_order[2]. Returns (N, 4) (w, x, y, z).");
+
+  m.def("quat_to_euler", [](const Array& quats, const std::string& order) {
+        const EulerOrder o = ParseOrder(order);
+        const size_t n = Rows(quats, 2, 4, "quaternions of shape (N, 4) as (w, x, y, z)");
+        const auto q = ToQuat(quats);
+        Array out = NewArray({static_cast<pyb::ssize_t>(n), 3});
+        double* p = out.mutable_data();
+        for (size_t i = 0; i < n; ++i) {
+          const Eigen::Vector3d e = QuatToEuler(q[i], o);
+          p[3 * i] = e[0];
+          p[3 * i + 1] = e[1];
+          p[3 * i + 2] = e[2];
+        }
+        return out;
+      }, pyb::arg("quaternions"), pyb::arg("order"), "Inverse of euler_to_quat; (N, 3) radians.");
+}
+
+}  // namespace mimic::py

@@ -1,0 +1,103 @@
+#include "mimic/kinematics.h"
+
+#include <string>
+
+namespace mimic {
+
+void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
+                            const Eigen::Vector3d* translations, Eigen::Vector3d* positions_ms,
+                            Eigen::Quaterniond* rotations_ms) {
+  const int n = skeleton.num_joints();
+  const int* parents = skeleton.parents.data();
+  const Eigen::Vector3d* offsets = skeleton.rest_offsets_ls.data();
+  const Eigen::Quaterniond* rests = skeleton.rest_rotations_ls.data();
+  for (int j = 0; j < n; ++j) {
+    const int p = parents[j];
+    const Eigen::Quaterniond rest_ms = p < 0 ? rests[j] : rotations_ms[p] * rests[j];
+    const Eigen::Vector3d head_ms = p < 0 ? offsets[j] : Eigen::Vector3d(positions_ms[p] + rotations_ms[p] * offsets[j]);
+    positions_ms[j] = head_ms + rest_ms * translations[j];
+    rotations_ms[j] = (rest_ms * rotations[j]).normalized();
+  }
+}
+
+Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTrack* out) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  if (Status s = motion.Validate(skeleton); !s.ok()) return s;
+  const int nj = skeleton.num_joints();
+  const size_t n = static_cast<size_t>(motion.num_frames) * nj;
+  out->num_frames = motion.num_frames;
+  out->num_joints = nj;
+  out->positions_ms.resize(n);
+  out->rotations_ms.resize(n);
+  for (int f = 0; f < motion.num_frames; ++f) {
+    const size_t base = static_cast<size_t>(f) * nj;
+    ForwardKinematicsFrame(skeleton, &motion.rotations[base], &motion.translations[base],
+                           &out->positions_ms[base], &out->rotations_ms[base]);
+  }
+  return Status::Ok();
+}
+
+void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,
+              std::vector<Eigen::Quaterniond>* rotations_ms) {
+  const int n = skeleton.num_joints();
+  std::vector<Eigen::Quaterniond> identity(n, Eigen::Quaterniond::Identity());
+  std::vector<Eigen::Vector3d> zero(n, Eigen::Vector3d::Zero());
+  positions_ms->resize(n);
+  rotations_ms->resize(n);
+  ForwardKinematicsFrame(skeleton, identity.data(), zero.data(), positions_ms->data(),
+                         rotations_ms->data());
+}
+
+Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
+                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
+                    Skeleton* out_skeleton, Motion* out_motion) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  if (Status s = motion.Validate(skeleton); !s.ok()) return s;
+  const int nj = skeleton.num_joints();
+  if (static_cast<int>(new_rest_rotations_ms.size()) != nj) {
+    return Status::Invalid("ReorientRest needs one rest rotation per joint (" +
+                           std::to_string(nj) + "), got " +
+                           std::to_string(new_rest_rotations_ms.size()));
+  }
+  std::vector<Eigen::Vector3d> heads;
+  std::vector<Eigen::Quaterniond> old_rest;
+  RestPose(skeleton, &heads, &old_rest);
+  std::vector<Eigen::Quaterniond> new_rest(nj);
+  for (int j = 0; j < nj; ++j) {
+    if (!new_rest_rotations_ms[j].coeffs().allFinite() ||
+        new_rest_rotations_ms[j].squaredNorm() < 1e-12) {
+      return Status::Invalid("new rest rotation of joint '" + skeleton.names[j] + "' is not a rotation");
+    }
+    new_rest[j] = new_rest_rotations_ms[j].normalized();
+  }
+
+  Skeleton s = skeleton;
+  for (int j = 0; j < nj; ++j) {
+    const int p = skeleton.parents[j];
+    if (p < 0) {
+      s.rest_rotations_ls[j] = new_rest[j];
+    } else {
+      s.rest_rotations_ls[j] = (new_rest[p].conjugate() * new_rest[j]).normalized();
+      s.rest_offsets_ls[j] = new_rest[p].conjugate() * (heads[j] - heads[p]);
+    }
+    s.end_sites_ls[j] = new_rest[j].conjugate() * (old_rest[j] * skeleton.end_sites_ls[j]);
+  }
+
+  // change_j maps the old rest frame onto the new one: A'^-1 A.
+  std::vector<Eigen::Quaterniond> change(nj);
+  for (int j = 0; j < nj; ++j) change[j] = new_rest[j].conjugate() * old_rest[j];
+
+  Motion m = motion;
+  for (int f = 0; f < motion.num_frames; ++f) {
+    const size_t base = static_cast<size_t>(f) * nj;
+    for (int j = 0; j < nj; ++j) {
+      m.rotations[base + j] = (change[j] * motion.rotations[base + j] * change[j].conjugate()).normalized();
+      m.translations[base + j] = change[j] * motion.translations[base + j];
+    }
+  }
+  *out_skeleton = std::move(s);
+  *out_motion = std::move(m);
+  return Status::Ok();
+}
+
+}  // namespace mimic
