@@ -9,7 +9,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 // Below this cos(middle angle) the first and last axes are treated as aligned (gimbal lock).
-constexpr double kGimbalCos = 1e-9;
+constexpr double kGimbalCos = 1e-12;
 
 Eigen::Vector3d Axis(int a) { return Eigen::Vector3d::Unit(a); }
 
@@ -55,10 +55,11 @@ Eigen::Vector3d QuatToEuler(const Eigen::Quaterniond& q, const EulerOrder& order
   // Cyclic orders (XYZ, YZX, ZXY) and their mirrors differ only in signs.
   const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
   const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
-  const double sin_b = std::clamp(s * r(i, k), -1.0, 1.0);
-  const double b = std::asin(sin_b);
+  // cos(b) from two entries rather than sqrt(1 - sin^2): keeps full precision near +/-90 deg.
+  const double cos_b = std::hypot(r(i, i), r(i, j));
+  const double b = std::atan2(s * r(i, k), cos_b);
   double a, c;
-  if (std::sqrt(std::max(0.0, 1.0 - sin_b * sin_b)) > kGimbalCos) {
+  if (cos_b > kGimbalCos) {
     a = std::atan2(-s * r(j, k), r(k, k));
     c = std::atan2(-s * r(i, j), r(i, i));
   } else {
