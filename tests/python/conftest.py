@@ -1,0 +1,8 @@
+"""Plain-python tests of the native bindings (no bpy): import the module from addon/."""
+
+import os
+import sys
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
+sys.path.insert(0, os.path.join(REPO, "addon"))

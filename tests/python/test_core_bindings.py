@@ -1,0 +1,125 @@
+"""Every bound function of the foundation: shapes, quaternion order, errors."""
+
+import os
+
+import numpy as np
+import pytest
+
+import _mimic_native as core
+from conftest import SHARED_DATA
+
+DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
+
+
+def chain():
+    return core.Skeleton(["root", "a", "b"], [-1, 0, 1],
+                         np.array([[0, 0, 1], [0, 0, 1], [0.5, 0, 0]], float),
+                         np.tile([1.0, 0, 0, 0], (3, 1)))
+
+
+def test_skeleton_round_trips_its_arrays():
+    s = chain()
+    assert s.num_joints == 3 and s.names == ["root", "a", "b"] and s.parents == [-1, 0, 1]
+    np.testing.assert_allclose(s.rest_offsets[2], [0.5, 0, 0])
+    np.testing.assert_allclose(s.rest_rotations[:, 0], 1.0)
+    assert s.find("b") == 2 and s.find("nope") == -1
+    assert s.has_end_site == [False, False, False]
+
+
+def test_skeleton_rejects_bad_input():
+    with pytest.raises(ValueError, match=r"rest_offsets of shape \(J, 3\)"):
+        core.Skeleton(["r"], [-1], np.zeros((1, 2)), np.array([[1.0, 0, 0, 0]]))
+    with pytest.raises(core.InputError, match="duplicate joint name 'r'"):
+        core.Skeleton(["r", "r"], [-1, 0], np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)))
+    assert issubclass(core.InputError, ValueError)
+
+
+def test_forward_kinematics_uses_wxyz_quaternions():
+    s = chain()
+    rot = np.tile([1.0, 0, 0, 0], (1, 3, 1))
+    half = np.sqrt(0.5)
+    rot[0, 1] = [half, 0, 0, half]  # (w, x, y, z): 90 degrees about +z
+    m = core.Motion(rot, np.zeros((1, 3, 3)), 30.0)
+    pos, frames = core.forward_kinematics(s, m)
+    assert pos.shape == (1, 3, 3) and frames.shape == (1, 3, 4)
+    np.testing.assert_allclose(pos[0, 2], [0, 0.5, 2], atol=1e-12)
+    np.testing.assert_allclose(frames[0, 2], [half, 0, 0, half], atol=1e-12)
+
+
+def test_motion_shapes_are_checked():
+    with pytest.raises(ValueError, match=r"rotations of shape \(F, J, 4\)"):
+        core.Motion(np.zeros((2, 3, 3)), np.zeros((2, 3, 3)), 30.0)
+    with pytest.raises(ValueError, match="translations of shape"):
+        core.Motion(np.zeros((2, 3, 4)), np.zeros((2, 2, 3)), 30.0)
+    m = core.Motion(np.tile([1.0, 0, 0, 0], (2, 2, 1)), np.zeros((2, 2, 3)), 30.0)
+    with pytest.raises(core.InputError, match="2 joints, skeleton has 3"):
+        core.forward_kinematics(chain(), m)
+
+
+def test_rest_pose_and_reorient_rest_keep_positions():
+    s = chain()
+    heads, frames = core.rest_pose(s)
+    np.testing.assert_allclose(heads, [[0, 0, 1], [0, 0, 2], [0.5, 0, 2]])
+    rng = np.random.default_rng(1)
+    q = rng.normal(size=(5, 3, 4))
+    q /= np.linalg.norm(q, axis=2, keepdims=True)
+    m = core.Motion(q, np.zeros((5, 3, 3)), 60.0)
+    new_rest = rng.normal(size=(3, 4))
+    new_rest /= np.linalg.norm(new_rest, axis=1, keepdims=True)
+    s2, m2 = core.reorient_rest(s, m, new_rest)
+    p1, _ = core.forward_kinematics(s, m)
+    p2, _ = core.forward_kinematics(s2, m2)
+    np.testing.assert_allclose(p1, p2, atol=1e-12)
+    with pytest.raises(ValueError, match=r"new_rest_rotations of shape \(J, 4\)"):
+        core.reorient_rest(s, m, new_rest[:2])
+
+
+def test_euler_conversions_round_trip():
+    rng = np.random.default_rng(2)
+    angles = rng.uniform(-1.5, 1.5, size=(50, 3))
+    for order in ("XYZ", "ZXY", "YZX", "XZY", "ZYX", "YXZ"):
+        q = core.euler_to_quat(angles, order)
+        np.testing.assert_allclose(core.quat_to_euler(q, order), angles, atol=1e-9)
+    # Rz(90) alone, (w, x, y, z)
+    np.testing.assert_allclose(core.euler_to_quat(np.array([[np.pi / 2, 0, 0]]), "ZXY")[0],
+                               [np.sqrt(0.5), 0, 0, np.sqrt(0.5)], atol=1e-12)
+    with pytest.raises(ValueError, match="three distinct axes"):
+        core.euler_to_quat(angles, "XXY")
+    with pytest.raises(ValueError, match=r"angles of shape \(N, 3\)"):
+        core.euler_to_quat(np.zeros((4, 2)), "XYZ")
+    with pytest.raises(ValueError, match=r"\(N, 4\)"):
+        core.quat_to_euler(np.zeros((4, 3)), "XYZ")
+
+
+def test_read_bvh_detects_units_and_axes():
+    clip = core.read_bvh(DRINK)
+    assert clip.units == "cm" and clip.metres_per_unit == pytest.approx(0.01)
+    assert clip.motion.num_frames == 504 and clip.motion.fps == 120.0
+    assert clip.header_frames == 504 and clip.warnings == []
+    assert clip.channels[0] == ["Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation"]
+    pos, _ = core.forward_kinematics(clip.skeleton, clip.motion)
+    head = clip.skeleton.find("head")
+    assert 1.3 < pos[0, head, 2] < 1.7  # Z up, metres
+
+
+def test_read_bvh_text_and_errors():
+    with pytest.raises(core.InputError, match="line 1: expected HIERARCHY"):
+        core.read_bvh_text("MOTION\n")
+    with pytest.raises(core.InputError, match="nope.bvh: cannot open"):
+        core.read_bvh("/nonexistent/nope.bvh")
+    assert core.detect_bvh_units(170.0) == ("cm", pytest.approx(0.01))
+
+
+def test_write_bvh_round_trip(tmp_path):
+    clip = core.read_bvh(DRINK)
+    out = tmp_path / "rt.bvh"
+    core.write_bvh(str(out), clip.skeleton, clip.motion, clip.channels, clip.metres_per_unit)
+    back = core.read_bvh(str(out), clip.metres_per_unit)
+    p1, _ = core.forward_kinematics(clip.skeleton, clip.motion)
+    p2, _ = core.forward_kinematics(back.skeleton, back.motion)
+    assert np.abs(p1 - p2).max() < 1e-4
+    assert back.channels == clip.channels
+    with pytest.raises(ValueError, match="unknown BVH channel 'Wrot'"):
+        core.write_bvh(str(out), clip.skeleton, clip.motion, [["Wrot"]])
+    with pytest.raises(core.InputError, match="cannot write"):
+        core.write_bvh("/nonexistent/dir/x.bvh", clip.skeleton, clip.motion)
