@@ -19,6 +19,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
 constexpr double kHumanSizeMetres = 1.6;
+constexpr int kMaxIndentDepth = 32;
 
 // A cursor over the file text that knows its line number (1-based).
 class Scanner {
@@ -26,6 +27,7 @@ class Scanner {
   explicit Scanner(std::string_view text) : text_(text) {}
 
   int line() const { return line_; }
+  size_t remaining() const { return text_.size() - pos_; }
   bool at_end() { SkipSpace(); return pos_ >= text_.size(); }
 
   // Next whitespace-separated token; braces are tokens of their own.
@@ -260,7 +262,9 @@ Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<
   sc.DataLine(&line_text);
   if (total_channels == 0) return Status::Parse("the hierarchy declares no CHANNELS");
   // Never trust the header for allocation: an absurd claim must not reserve gigabytes.
-  out->values.reserve(static_cast<size_t>(std::min(out->header_frames, 1 << 16)) * total_channels);
+  // Every value takes at least two bytes ("0 "), which bounds what the rest of the text can hold.
+  const size_t max_frames_in_text = sc.remaining() / (2 * static_cast<size_t>(total_channels)) + 1;
+  out->values.reserve(std::min(static_cast<size_t>(out->header_frames), max_frames_in_text) * total_channels);
   int last_data_line = 0;
   while (sc.DataLine(&line_text)) {
     const int line = sc.token_line();
@@ -495,7 +499,8 @@ Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
     const Item it = stack.back();
     stack.pop_back();
     const int j = it.joint;
-    const std::string indent(static_cast<size_t>(depth[j]) * 2, ' ');
+    // Indentation is capped so absurdly deep hierarchies stay linear in size.
+    const std::string indent(static_cast<size_t>(std::min(depth[j], kMaxIndentDepth)) * 2, ' ');
     if (it.close) {
       if (children[j].empty()) {
         s += indent + "  End Site\n" + indent + "  {\n";
