@@ -168,3 +168,206 @@ def remove_object(obj):
         bpy.data.armatures.remove(data)
     if action is not None and action.users == 0:
         bpy.data.actions.remove(action)
+
+
+# --- Reading rigs and motion back from Blender -------------------------------------------
+
+def depth_first_bones(obj):
+    """The armature's bones with every parent before its children: list of bpy Bone."""
+    ordered = []
+    stack = [b for b in reversed(obj.data.bones) if b.parent is None]
+    while stack:
+        bone = stack.pop()
+        ordered.append(bone)
+        stack.extend(reversed(bone.children))
+    return ordered
+
+
+def _world_similarity(obj):
+    """obj.matrix_world as (uniform scale, rotation quaternion, translation); refuses shear and
+    non-uniform scale, which a skeleton of rigid bones cannot represent."""
+    world = np.array(obj.matrix_world, dtype=np.float64)
+    linear = world[:3, :3]
+    scales = np.linalg.norm(linear, axis=0)
+    if np.ptp(scales) > 1e-5 * scales.max() or scales.min() < 1e-9:
+        raise MimicError(f"armature '{obj.name}' has non-uniform scale {tuple(np.round(scales, 4))}; "
+                         f"apply its scale (Ctrl+A) first")
+    rotation = linear / scales[0]
+    if np.linalg.det(rotation) < 0:
+        raise MimicError(f"armature '{obj.name}' is mirrored (negative scale); apply its transform first")
+    quat = rig_geometry.matrices_to_quaternions(rotation[None])[0]
+    return float(scales[0]), quat, world[:3, 3].copy()
+
+
+def skeleton_from_armature(obj):
+    """A native Skeleton of the armature's bones in world space (Blender's, metres).
+
+    The object's transform (uniform scale, rotation, translation) is folded into the root, so
+    FK of the result gives world positions. Joints are ordered parents first; use
+    `[b.name for b in depth_first_bones(obj)]` order, which is skeleton.names.
+    Returns (skeleton, scale) where scale converts armature-space lengths to metres.
+    """
+    bones = depth_first_bones(obj)
+    if not bones:
+        raise MimicError(f"armature '{obj.name}' has no bones")
+    bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
+    index = {b.name: i for i, b in enumerate(bones)}
+    scale, world_q, world_t = _world_similarity(obj)
+    heads = np.array([b.head_local for b in bones], dtype=np.float64)
+    mats = np.array([np.array(b.matrix_local, dtype=np.float64)[:3, :3] for b in bones])
+    rest_ms = rig_geometry.matrices_to_quaternions(mats)
+    lengths = np.array([b.length for b in bones])
+    for b, length in zip(bones, lengths):
+        if length < 1e-6:
+            raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
+    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
+    # World rest frames: the object's rotation times the armature-space frames.
+    rest_ws = np.array([rig_geometry.quat_multiply(world_q, q) for q in rest_ms])
+    heads_ws = rig_geometry.rotate(np.tile(world_q, (len(bones), 1)), heads * scale) + world_t
+    offsets = np.empty_like(heads)
+    local = np.empty((len(bones), 4))
+    for j, p in enumerate(parents):
+        if p < 0:
+            offsets[j] = heads_ws[j]
+            local[j] = rest_ws[j]
+        else:
+            inv_p = rig_geometry.quat_conjugate(rest_ws[p])
+            offsets[j] = rig_geometry.rotate(inv_p, heads_ws[j] - heads_ws[p])
+            local[j] = rig_geometry.quat_multiply(inv_p, rest_ws[j])
+    tails = np.array([b.tail_local for b in bones], dtype=np.float64)
+    end_ls = np.array([rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms[j]), (tails[j] - heads[j]) * scale)
+                       for j in range(len(bones))])
+    has_end = [len(b.children) == 0 for b in bones]
+    skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, has_end)
+    return skeleton, scale
+
+
+_EULER_ORDERS = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}
+
+
+def _curve_samples(fc, frames):
+    """Values of one F-curve at integer `frames` (ndarray); bulk reads for baked or linear keys."""
+    count = len(fc.keyframe_points)
+    if count == 0:
+        return None
+    co = np.empty(2 * count, dtype=np.float64)
+    fc.keyframe_points.foreach_get("co", co)
+    key_frames, key_values = co[0::2], co[1::2]
+    interp = np.empty(count, dtype=np.int32)
+    fc.keyframe_points.foreach_get("interpolation", interp)
+    plain = len(fc.modifiers) == 0 and fc.extrapolation == "CONSTANT"
+    if plain and count == len(frames) and np.array_equal(key_frames, frames):
+        return key_values.copy()  # baked: one key per frame, nothing to evaluate
+    if plain and (count == 1 or np.all(interp == _LINEAR)):
+        return np.interp(frames, key_frames, key_values)
+    # Bezier, constant or modified curves: let Blender evaluate (exact, slower).
+    return np.array([fc.evaluate(f) for f in frames], dtype=np.float64)
+
+
+def needs_depsgraph(obj):
+    """True when the pose is not a function of the action alone (constraints, drivers, NLA)."""
+    if any(len(pb.constraints) for pb in obj.pose.bones):
+        return True
+    ad = obj.animation_data
+    if ad is not None and (len(ad.drivers) or any(not t.mute for t in ad.nla_tracks)):
+        return True
+    return False
+
+
+def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0):
+    """Pose values of skeleton's joints (from skeleton_from_armature) read from `action`'s curves
+    at integer frames frame_start..frame_end, without stepping the scene. `scale` is the
+    armature object's uniform scale (pose translations are in armature units)."""
+    frames = np.arange(frame_start, frame_end + 1, dtype=np.float64)
+    count = len(frames)
+    joints = skeleton.num_joints
+    curves = {}
+    for fc in action.fcurves:
+        curves[(fc.data_path, fc.array_index)] = fc
+    quats = np.zeros((count, joints, 4))
+    quats[:, :, 0] = 1.0
+    locs = np.zeros((count, joints, 3))
+    for j, name in enumerate(skeleton.names):
+        pb = obj.pose.bones[name]
+        base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'
+
+        def channel(prop, size, default):
+            out = np.tile(np.asarray(default, dtype=np.float64), (count, 1))
+            found = False
+            for i in range(size):
+                fc = curves.get((f"{base}.{prop}", i))
+                if fc is not None and not fc.mute:
+                    values = _curve_samples(fc, frames)
+                    if values is not None:
+                        out[:, i] = values
+                        found = True
+            return out, found
+
+        mode = pb.rotation_mode
+        if mode == "QUATERNION":
+            q, _ = channel("rotation_quaternion", 4, tuple(pb.rotation_quaternion))
+        elif mode == "AXIS_ANGLE":
+            aa, _ = channel("rotation_axis_angle", 4, tuple(pb.rotation_axis_angle))
+            axis = aa[:, 1:]
+            norm = np.linalg.norm(axis, axis=1, keepdims=True)
+            axis = np.where(norm > 1e-12, axis / np.maximum(norm, 1e-12), [[0.0, 1.0, 0.0]])
+            q = np.concatenate([np.cos(aa[:, :1] / 2), axis * np.sin(aa[:, :1] / 2)], axis=1)
+        elif mode in _EULER_ORDERS:
+            e, _ = channel("rotation_euler", 3, tuple(pb.rotation_euler))
+            # Blender's 'XYZ' applies X first: R = Rz Ry Rx, i.e. our order 'ZYX' on reversed angles.
+            order = mode[::-1]
+            reordered = np.stack([e[:, "XYZ".index(a)] for a in order], axis=1)
+            q = call(core.euler_to_quat, reordered, order)
+        else:
+            raise MimicError(f"bone '{name}' has rotation mode {mode}, which Mimic cannot read")
+        norms = np.linalg.norm(q, axis=1, keepdims=True)
+        if np.any(norms < 1e-9):
+            raise MimicError(f"bone '{name}' of '{obj.name}' has a zero rotation quaternion in action '{action.name}'")
+        quats[:, j] = q / norms
+        locs[:, j], _ = channel("location", 3, tuple(pb.location))
+    return call(core.Motion, quats, locs * scale, fps)
+
+
+def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
+    """Pose values sampled from Blender's evaluated pose, frame by frame (constraints, drivers)."""
+    frames = range(frame_start, frame_end + 1)
+    bones = obj.pose.bones
+    order = [bones.find(n) for n in skeleton.names]
+    buf = np.empty(len(bones) * 16, dtype=np.float32)
+    mats = np.empty((len(frames), len(bones), 4, 4))
+    scene = context.scene
+    current = scene.frame_current
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(f)
+            bones.foreach_get("matrix", buf)
+            mats[i] = buf.reshape(-1, 4, 4).transpose(0, 2, 1)
+    finally:
+        scene.frame_set(current)
+    mats = mats[:, order]
+    scale, world_q, world_t = _world_similarity(obj)
+    rot = rig_geometry.matrices_to_quaternions(
+        (mats[:, :, :3, :3] / np.linalg.norm(mats[:, :, :3, 0], axis=-1)[..., None, None]).reshape(-1, 3, 3))
+    rot = rig_geometry.quat_multiply(np.tile(world_q, (len(rot), 1)), rot).reshape(len(frames), -1, 4)
+    pos = rig_geometry.rotate(np.tile(world_q, (len(frames), len(order), 1)), mats[:, :, :3, 3] * scale) + world_t
+    return call(core.local_pose_from_model, skeleton, pos, rot, fps)
+
+
+def read_source(context, obj):
+    """(skeleton, motion, frame_start) of an armature over the scene's frame range.
+
+    Reads the action's curves directly when the pose depends on the action alone; otherwise
+    samples Blender's evaluated pose frame by frame.
+    """
+    skeleton, scale = skeleton_from_armature(obj)
+    scene = context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    start, end = scene.frame_start, scene.frame_end
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is None and not needs_depsgraph(obj):
+        raise MimicError(f"armature '{obj.name}' has no action to read")
+    if needs_depsgraph(obj):
+        motion = motion_from_depsgraph(context, obj, skeleton, start, end, fps)
+    else:
+        motion = motion_from_action(obj, skeleton, action, start, end, fps, scale)
+    return skeleton, motion, start

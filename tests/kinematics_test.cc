@@ -115,5 +115,30 @@ TEST(ReorientRest, KeepsEveryJointPositionAndFrameDelta) {
   EXPECT_FALSE(ReorientRest(s, m, {}, &s2, &m2).ok());
 }
 
+TEST(LocalPoseFromModel, InvertsForwardKinematics) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  Skeleton s;
+  s.AddJoint("root", -1, {0, 0, 1}, Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized());
+  for (int j = 1; j < 6; ++j) {
+    s.AddJoint("j" + std::to_string(j), j - 1, {n(rng), n(rng), n(rng)},
+               Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized());
+  }
+  Motion m = Motion::Rest(10, s.num_joints(), 30);
+  for (auto& q : m.rotations) q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+  for (size_t i = 0; i < m.translations.size(); i += 2) m.translations[i] = {n(rng), n(rng), n(rng)};
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(s, m, &t).ok());
+  Motion back;
+  ASSERT_TRUE(LocalPoseFromModel(s, t, 30, &back).ok());
+  for (size_t i = 0; i < m.rotations.size(); ++i) {
+    EXPECT_LT(back.rotations[i].angularDistance(m.rotations[i]), 1e-9);
+    EXPECT_LT((back.translations[i] - m.translations[i]).norm(), 1e-9);
+  }
+  PoseTrack wrong = t;
+  wrong.num_joints = 3;
+  EXPECT_FALSE(LocalPoseFromModel(s, wrong, 30, &back).ok());
+}
+
 }  // namespace
 }  // namespace mimic

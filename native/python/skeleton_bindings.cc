@@ -146,6 +146,20 @@ void BindSkeleton(pyb::module_& m) {
       "Same model-space motion over new model-space rest frames (e.g. Blender bone matrices). "
       "Returns (skeleton, motion).");
 
+  m.def("local_pose_from_model", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps) {
+        CheckShape(positions, {-1, s.num_joints(), 3}, "positions of shape (F, J, 3) metres, model space");
+        CheckShape(rotations, {positions.shape(0), s.num_joints(), 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
+        PoseTrack track;
+        track.num_frames = static_cast<int>(positions.shape(0));
+        track.num_joints = s.num_joints();
+        track.positions_ms = ToVec3(positions);
+        track.rotations_ms = ToQuat(rotations);
+        Motion out;
+        Check(LocalPoseFromModel(s, track, fps, &out));
+        return out;
+      }, pyb::arg("skeleton"), pyb::arg("positions"), pyb::arg("rotations"), pyb::arg("fps"),
+      "Inverse of forward_kinematics: model-space heads (F, J, 3) and frames (F, J, 4) (w, x, y, z) -> Motion.");
+
   m.def("euler_to_quat", [](const Array& angles, const std::string& order) {
         const EulerOrder o = ParseOrder(order);
         const size_t n = Rows(angles, 2, 3, "angles of shape (N, 3) radians");

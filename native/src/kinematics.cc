@@ -100,4 +100,33 @@ Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
   return Status::Ok();
 }
 
+Status LocalPoseFromModel(const Skeleton& skeleton, const PoseTrack& track, double fps, Motion* out) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  const int nj = skeleton.num_joints();
+  const size_t n = static_cast<size_t>(track.num_frames) * nj;
+  if (track.num_joints != nj || track.positions_ms.size() != n || track.rotations_ms.size() != n) {
+    return Status::Invalid("pose track holds " + std::to_string(track.num_joints) + " joints, skeleton has " +
+                           std::to_string(nj));
+  }
+  if (track.num_frames < 1) return Status::Invalid("pose track has no frames");
+  Motion m = Motion::Rest(track.num_frames, nj, fps);
+  for (size_t i = 0; i < n; ++i) {
+    const int j = static_cast<int>(i % nj);
+    const int p = skeleton.parents[j];
+    const Eigen::Quaterniond& w = track.rotations_ms[i];
+    if (!w.coeffs().allFinite() || w.squaredNorm() < 1e-12 || !track.positions_ms[i].allFinite()) {
+      return Status::Invalid("pose track has a bad value at frame " + std::to_string(i / nj) + ", joint '" +
+                             skeleton.names[j] + "'");
+    }
+    const Eigen::Quaterniond parent_ms = p < 0 ? Eigen::Quaterniond::Identity() : track.rotations_ms[i - j + p].normalized();
+    const Eigen::Vector3d parent_head = p < 0 ? Eigen::Vector3d::Zero() : track.positions_ms[i - j + p];
+    const Eigen::Quaterniond& rest = skeleton.rest_rotations_ls[j];
+    m.rotations[i] = (rest.conjugate() * parent_ms.conjugate() * w.normalized()).normalized();
+    const Eigen::Vector3d offset_in_parent = parent_ms.conjugate() * (track.positions_ms[i] - parent_head);
+    m.translations[i] = rest.conjugate() * (offset_in_parent - skeleton.rest_offsets_ls[j]);
+  }
+  *out = std::move(m);
+  return Status::Ok();
+}
+
 }  // namespace mimic

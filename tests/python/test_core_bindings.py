@@ -123,3 +123,13 @@ def test_write_bvh_round_trip(tmp_path):
         core.write_bvh(str(out), clip.skeleton, clip.motion, [["Wrot"]])
     with pytest.raises(core.InputError, match="cannot write"):
         core.write_bvh("/nonexistent/dir/x.bvh", clip.skeleton, clip.motion)
+
+
+def test_local_pose_from_model_inverts_fk():
+    clip = core.read_bvh(DRINK)
+    pos, rot = core.forward_kinematics(clip.skeleton, clip.motion)
+    back = core.local_pose_from_model(clip.skeleton, pos, rot, clip.motion.fps)
+    pos2, _ = core.forward_kinematics(clip.skeleton, back)
+    assert np.abs(pos - pos2).max() < 1e-9
+    with pytest.raises(ValueError, match=r"positions of shape \(F, J, 3\)"):
+        core.local_pose_from_model(clip.skeleton, pos[:, :5], rot, 120.0)

@@ -49,4 +49,10 @@ Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
                     const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
                     Skeleton* out_skeleton, Motion* out_motion);
 
+// The inverse of ForwardKinematics: local pose values (relative to each joint's rest frame)
+// that reproduce the given model-space heads and joint frames (e.g. sampled from Blender's
+// evaluated pose, or produced by IK). Heads that a joint's rest offset cannot reach without
+// translation become pose translations. `track` must hold frames x skeleton.num_joints().
+Status LocalPoseFromModel(const Skeleton& skeleton, const PoseTrack& track, double fps, Motion* out);
+
 }  // namespace mimic
