@@ -1,0 +1,146 @@
+"""Tag sites (paper §3.3, SPEC §2) as plain data, from tags JSON or from the Blender scene.
+
+bpy-free: the bridge turns tagged objects into TagSpec; the CLI reads JSON into TagSpec.
+World space is Blender's (Z up, metres).
+"""
+
+import json
+import math
+from dataclasses import dataclass, field
+
+from .errors import MimicError
+
+TYPES = ("SELF", "FIXED", "MOBILE")
+STATUSES = ("FREE", "CONSTRAINED")
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+
+@dataclass
+class TagSpec:
+    """One tag site with its figure.
+
+    name: unique. type: SELF / FIXED / MOBILE. status: MOBILE only, at the first frame.
+    epsilon: proximity threshold in metres, or None for the scene default.
+    SELF: bone (source bone name) and offset (metres, world axes at the rig's rest pose,
+    relative to the bone's head; moves rigidly with the bone).
+    FIXED / MOBILE: location (world, first frame).
+    Figure: an oriented box, centre (world), axes (3x3, columns = box axes in world) and
+    size (full extents along those axes, metres); size None means no figure (no gaze hits).
+    """
+
+    name: str
+    type: str
+    status: str = "FREE"
+    epsilon: float | None = None
+    bone: str | None = None
+    offset: tuple = (0.0, 0.0, 0.0)
+    location: tuple | None = None
+    figure_center: tuple | None = None
+    figure_axes: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    figure_size: tuple | None = None
+    source: str = ""  # where it came from, for messages: "tags.json" or "object 'Mug'"
+
+    def where(self):
+        return (f"{self.source}: " if self.source else "") + f"tag '{self.name}'"
+
+
+def _vector(value, what, tag, scale=1.0):
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise MimicError(f"{tag}: {what} must be a list of three numbers")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise MimicError(f"{tag}: {what} must be a list of three finite numbers")
+        out.append(float(v) * scale)
+    return tuple(out)
+
+
+def validate(tags, bone_names=None):
+    """Checks every TagSpec; SELF bones must be in bone_names when given. Raises MimicError."""
+    seen = set()
+    for t in tags:
+        where = t.where()
+        if not t.name:
+            raise MimicError(f"a tag has no name ({t.source})")
+        if t.name in seen:
+            raise MimicError(f"{where}: duplicate tag name")
+        seen.add(t.name)
+        if t.type not in TYPES:
+            raise MimicError(f"{where}: unknown type {t.type!r} (expected SELF, FIXED or MOBILE)")
+        if t.status not in STATUSES:
+            raise MimicError(f"{where}: unknown status {t.status!r} (expected FREE or CONSTRAINED)")
+        if t.status == "CONSTRAINED" and t.type != "MOBILE":
+            raise MimicError(f"{where}: only MOBILE tags can start CONSTRAINED")
+        if t.epsilon is not None and (not math.isfinite(t.epsilon) or t.epsilon <= 0):
+            raise MimicError(f"{where}: epsilon must be a positive number of metres, got {t.epsilon}")
+        if t.type == "SELF":
+            if not t.bone:
+                raise MimicError(f"{where}: a SELF tag needs the source bone it sits on")
+            if bone_names is not None and t.bone not in bone_names:
+                raise MimicError(f"{where}: bone '{t.bone}' is not in the source armature")
+        elif t.location is None:
+            raise MimicError(f"{where}: a {t.type} tag needs a location")
+        if t.figure_size is not None and min(t.figure_size) <= 0:
+            raise MimicError(f"{where}: figure_size must be positive")
+    return tags
+
+
+def load_json(path, bone_names=None):
+    """Reads SPEC §6's tags JSON. Raises MimicError naming the file and the tag at fault."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except OSError as err:
+        raise MimicError(f"{path}: cannot read ({err.strerror})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise MimicError(f"{path}: not valid JSON ({err})") from None
+    return parse(doc, path, bone_names)
+
+
+def parse(doc, path="tags JSON", bone_names=None):
+    if not isinstance(doc, dict):
+        raise MimicError(f"{path}: expected an object with 'units' and 'tags'")
+    units = doc.get("units", "m")
+    if not isinstance(units, str) or units not in UNITS:
+        raise MimicError(f"{path}: unknown units {units!r} (expected one of {', '.join(UNITS)})")
+    scale = UNITS[units]
+    entries = doc.get("tags")
+    if not isinstance(entries, list):
+        raise MimicError(f"{path}: 'tags' must be a list")
+    known = {"name", "type", "status", "epsilon", "bone", "offset", "location", "figure_size", "figure_center"}
+    tags = []
+    for i, e in enumerate(entries):
+        if not isinstance(e, dict):
+            raise MimicError(f"{path}: tags[{i}] must be an object")
+        name = e.get("name")
+        if not isinstance(name, str) or not name:
+            raise MimicError(f"{path}: tags[{i}] has no name")
+        where = f"{path}: tag '{name}'"
+        unknown = sorted(set(e) - known)
+        if unknown:
+            raise MimicError(f"{where}: unknown field '{unknown[0]}'")
+        kind = e.get("type")
+        if not isinstance(kind, str):
+            raise MimicError(f"{where}: missing type (SELF, FIXED or MOBILE)")
+        epsilon = e.get("epsilon")
+        if epsilon is not None:
+            if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)):
+                raise MimicError(f"{where}: epsilon must be a number")
+            epsilon = float(epsilon) * scale
+        status = e.get("status", "FREE")
+        bone = e.get("bone")
+        if bone is not None and not isinstance(bone, str):
+            raise MimicError(f"{where}: bone must be a bone name")
+        t = TagSpec(name=name, type=kind, status=status if isinstance(status, str) else repr(status),
+                    epsilon=epsilon, bone=bone, source=path)
+        if "offset" in e:
+            t.offset = _vector(e["offset"], "offset", where, scale)
+        if "location" in e:
+            t.location = _vector(e["location"], "location", where, scale)
+        if "figure_size" in e:
+            t.figure_size = _vector(e["figure_size"], "figure_size", where, scale)
+            t.figure_center = t.location
+        if "figure_center" in e:
+            t.figure_center = _vector(e["figure_center"], "figure_center", where, scale)
+        tags.append(t)
+    return validate(tags, bone_names)
