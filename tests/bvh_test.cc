@@ -166,6 +166,7 @@ TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
       {"truncated data", good.substr(0, good.size() - 10), "frame 2 has"},
       {"no frames", good.substr(0, good.find("0 90 0 0 0 0")), "MOTION holds no frames"},
       {"bad frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: -1"), "Frame Time: needs a positive number"},
+      {"zero frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: 0"), "Frame Time: needs a positive number"},
       {"bad frames", Replace(good, "Frames: 2", "Frames: two"), "Frames: needs a whole number"},
       {"unclosed", Replace(good, "}\r\nMOTION", "MOTION"), "MOTION inside an open joint block"},
       {"too many channels", Replace(good, "CHANNELS 3 Yrotation Zrotation", "CHANNELS 9 Yrotation Zrotation"),
@@ -199,6 +200,15 @@ TEST(Bvh, AbsurdFrameCountAndDeepHierarchyAreSafe) {
   EXPECT_EQ(d.value.skeleton.num_joints(), depth + 1);
   std::string out;
   EXPECT_TRUE(WriteBvhText(d.value.skeleton, d.value.motion, d.value.channels, BvhWriteOptions{}, &out).ok());
+}
+
+TEST(Bvh, SlowFrameRatesAreNotRoundedToZero) {
+  // Found by the fuzzer: "Frame Time: 903" is 0.0011 fps, not 0.
+  Result<BvhClip> r = ReadBvhText(Replace(kSmall, "Frame Time: 0.0333333", "Frame Time: 903"));
+  ASSERT_TRUE(r.ok()) << r.status.message;
+  EXPECT_NEAR(r.value.motion.fps, 1.0 / 903.0, 1e-12);
+  PoseTrack t;
+  EXPECT_TRUE(ForwardKinematics(r.value.skeleton, r.value.motion, &t).ok());
 }
 
 TEST(Bvh, DetectsUnitsFromBodySize) {

@@ -3,7 +3,7 @@
 # Python module, and links the add-on into Blender's user add-ons. Safe to run again.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
-packages=(blender cmake g++ pybind11-dev libeigen3-dev googletest libgtest-dev libbenchmark-dev
+packages=(blender cmake g++ clang libclang-rt-14-dev pybind11-dev libeigen3-dev googletest libgtest-dev libbenchmark-dev
           python3-dev python3-numpy python3-pytest python3-matplotlib xvfb assimp-testmodels)
 missing=()
 for p in "${packages[@]}"; do

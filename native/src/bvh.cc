@@ -376,7 +376,7 @@ Result<BvhClip> ReadBvhText(const std::string& text, const BvhReadOptions& optio
   clip.header_frames = rm.header_frames;
 
   double fps = 1.0 / rm.frame_time;
-  if (std::abs(fps - std::round(fps)) < 0.01) fps = std::round(fps);  // "0.0083333" means 120
+  if (fps >= 1.0 && std::abs(fps - std::round(fps)) < 0.01) fps = std::round(fps);  // "0.0083333" means 120
   clip.motion = Motion::Rest(rm.frames, nj, fps);
   for (int f = 0; f < rm.frames; ++f) {
     const double* v = &rm.values[static_cast<size_t>(f) * total_channels];
