@@ -371,3 +371,83 @@ def read_source(context, obj):
     else:
         motion = motion_from_action(obj, skeleton, action, start, end, fps, scale)
     return skeleton, motion, start
+
+
+# --- Tag sites from the scene (SPEC §2) -----------------------------------------------------
+
+def _figure_box(obj):
+    """World oriented bounding box of an object with geometry: (centre, axes 3x3 columns, size)."""
+    world = np.array(obj.matrix_world, dtype=np.float64)
+    corners = np.array([tuple(c) for c in obj.bound_box], dtype=np.float64)
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    linear = world[:3, :3]
+    scales = np.linalg.norm(linear, axis=0)
+    axes = linear / np.where(scales > 1e-12, scales, 1.0)
+    centre = world[:3, :3] @ ((lo + hi) / 2) + world[:3, 3]
+    size = (hi - lo) * scales
+    return tuple(centre), tuple(map(tuple, axes.T)), tuple(np.maximum(size, 1e-4))
+
+
+def _has_geometry(obj):
+    return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
+
+
+def scene_tags(context, source):
+    """Every object with `mimic_tag` as a TagSpec, validated against the source armature.
+
+    Locations are read at the scene's first frame. Raises MimicError naming the object.
+    """
+    from .tags import STATUSES, TYPES, TagSpec, validate
+    scene = context.scene
+    current = scene.frame_current
+    scene.frame_set(scene.frame_start)
+    try:
+        tags = []
+        world_src = np.array(source.matrix_world, dtype=np.float64) if source else None
+        for obj in scene.objects:
+            if "mimic_tag" not in obj.keys():
+                continue
+            where = f"object '{obj.name}'"
+            kind = obj["mimic_tag"]
+            if not isinstance(kind, str) or kind.upper() not in TYPES:
+                raise MimicError(f"{where}: mimic_tag {kind!r} is not SELF, FIXED or MOBILE")
+            kind = kind.upper()
+            status = obj.get("mimic_status", "FREE")
+            if not isinstance(status, str) or status.upper() not in STATUSES:
+                raise MimicError(f"{where}: mimic_status {status!r} is not FREE or CONSTRAINED")
+            epsilon = obj.get("mimic_epsilon")
+            if epsilon is not None:
+                if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)):
+                    raise MimicError(f"{where}: mimic_epsilon must be a number of metres")
+                if epsilon <= 0:
+                    raise MimicError(f"{where}: mimic_epsilon must be positive, got {epsilon}")
+            figure_name = obj.get("mimic_figure")
+            if figure_name is not None:
+                figure = scene.objects.get(str(figure_name))
+                if figure is None:
+                    raise MimicError(f"{where}: mimic_figure '{figure_name}' is not an object in the scene")
+            else:
+                figure = obj if _has_geometry(obj) else obj.parent
+            spec = TagSpec(name=obj.name, type=kind, status=status.upper(),
+                           epsilon=float(epsilon) if epsilon is not None else None, source=where)
+            site_ws = np.array(obj.matrix_world.translation, dtype=np.float64)
+            if kind == "SELF":
+                if source is None or obj.parent != source or obj.parent_type != "BONE" or not obj.parent_bone:
+                    raise MimicError(f"{where}: a SELF site must be parented to a bone of the source armature"
+                                     + (f" '{source.name}'" if source else ""))
+                if obj.parent_bone not in source.pose.bones:
+                    raise MimicError(f"{where}: parent bone '{obj.parent_bone}' is not in '{source.name}'")
+                pose = world_src @ np.array(source.pose.bones[obj.parent_bone].matrix, dtype=np.float64)
+                offset_ls = np.linalg.inv(pose) @ np.append(site_ws, 1.0)
+                rest = world_src @ np.array(source.data.bones[obj.parent_bone].matrix_local, dtype=np.float64)
+                spec.bone = obj.parent_bone
+                spec.offset = tuple(rest[:3, :3] @ offset_ls[:3])  # world axes at rest, metres
+            else:
+                spec.location = tuple(site_ws)
+            if _has_geometry(figure):
+                spec.figure_center, spec.figure_axes, spec.figure_size = _figure_box(figure)
+            tags.append(spec)
+    finally:
+        scene.frame_set(current)
+    bone_names = {b.name for b in source.data.bones} if source else None
+    return validate(tags, bone_names)
