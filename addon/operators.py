@@ -46,11 +46,48 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
         return {"FINISHED"}
 
 
+class MIMIC_OT_tag_selected(bpy.types.Operator):
+    """Tag the selected objects for Mimic (writes the mimic_tag custom property)"""
+
+    bl_idname = "mimic.tag_selected"
+    bl_label = "Tag Selected"
+    bl_options = {"REGISTER", "UNDO"}
+
+    tag_type: bpy.props.EnumProperty(
+        name="Type",
+        items=[("SELF", "Self", "A site on the source's own body (parent it to a bone)"),
+               ("FIXED", "Fixed", "An object that does not move (table, floor)"),
+               ("MOBILE", "Mobile", "An object the character picks up and moves (mug)"),
+               ("NONE", "Untag", "Remove Mimic's tag properties")])
+
+    @classmethod
+    def poll(cls, context):
+        if not context.selected_objects:
+            cls.poll_message_set("Select the objects to tag")
+            return False
+        return True
+
+    def execute(self, context):
+        keys = ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon")
+        for obj in context.selected_objects:
+            if obj.type == "ARMATURE":
+                continue
+            if self.tag_type == "NONE":
+                for key in keys:
+                    if key in obj.keys():
+                        del obj[key]
+                continue
+            obj["mimic_tag"] = self.tag_type
+            if self.tag_type == "MOBILE" and "mimic_status" not in obj.keys():
+                obj["mimic_status"] = "FREE"
+        return {"FINISHED"}
+
+
 def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
-classes = (MIMIC_OT_import_bvh,)
+classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected)
 
 
 def add_menu_entries():

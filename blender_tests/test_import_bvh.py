@@ -82,3 +82,26 @@ def test_unit_override_scales_the_rig(clean_scene):
 
 def test_undo_support_declared():
     assert "UNDO" in bpy.types.MIMIC_OT_import_bvh.bl_options
+
+
+def test_tag_buttons_write_the_spec_properties(clean_scene):
+    from mimic import bridge
+    mug = bpy.data.objects.new("Mug", None)
+    table = bpy.data.objects.new("Table", None)
+    for o in (mug, table):
+        bpy.context.collection.objects.link(o)
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = mug
+    assert bpy.ops.mimic.tag_selected(tag_type="MOBILE") == {"FINISHED"}
+    assert mug["mimic_tag"] == "MOBILE" and mug["mimic_status"] == "FREE"
+    table.select_set(True)
+    mug.select_set(False)
+    assert bpy.ops.mimic.tag_selected(tag_type="FIXED") == {"FINISHED"}
+    specs = {t.name: t for t in bridge.scene_tags(bpy.context, None)}
+    assert specs["Table"].type == "FIXED" and specs["Mug"].type == "MOBILE"
+    table["mimic_tag"] = "FURNITURE"
+    from mimic.errors import MimicError
+    with pytest.raises(MimicError, match="object 'Table': mimic_tag 'FURNITURE' is not SELF, FIXED or MOBILE"):
+        bridge.scene_tags(bpy.context, None)
+    assert bpy.ops.mimic.tag_selected(tag_type="NONE") == {"FINISHED"}
+    assert "mimic_tag" not in table.keys()
