@@ -1,0 +1,114 @@
+// Spatial constraint recognition (paper §3.4, §4; SPEC §3.3-3.5).
+//
+// For each tracked sensor: its trajectory is smoothed (signal.h) and its stops found
+// (zero_crossings.h: speed minima with the span [first, last] of their zero-crossings). At each
+// stop, the distance from the sensor to every tag site is measured over the stop's frames; the
+// first frame below the tag's epsilon makes a constraint. A contact that lasts (the sensor stays
+// within epsilon across several stops) is ONE constraint whose hold interval covers them all.
+//
+// Only speed MINIMA make contacts by default: the paper's rule applied at speed maxima too
+// would turn every tag the hand sweeps past into a contact (decoys), while real contacts are
+// where a hand starts, stops or reverses.
+//
+// Mobile objects (§3.3): a contact with a FREE MOBILE tag grasps it (CONSTRAINED to that
+// sensor, grasp offset = site pose in the sensor frame); the same sensor's next FIXED contact
+// puts it down there (FREE). While carried, its site moves with the sensor and is not a contact
+// for its carrier.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "mimic/kinematics.h"
+#include "mimic/signal.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+#include "mimic/tags.h"
+#include "mimic/zero_crossings.h"
+
+namespace mimic {
+
+struct ConstraintSettings {
+  // Gaussian smoothing width of sensor trajectories, seconds (> 0). 0.055 s (6.6 samples at
+  // 120 Hz) keeps a resting hand with 3 mm jitter to one stop and still times arrivals within
+  // +-4 frames at 120 Hz (measured on the synthetic reach fixture: 0.03-0.06 s were tried).
+  double smoothing_sigma_s = 0.055;
+  ZeroCrossingSettings zero_crossings;  // m/s
+  // Epsilon of tags that leave theirs at 0, metres (> 0).
+  double default_epsilon = 0.05;
+  // A stop whose lowest speed is above this (m/s) is a turn, not a stop: no contact there.
+  // 0.15 m/s: a hand arriving on the chin bottoms out near 0.15 m/s, a hand swinging past the
+  // face while walking near 0.25 m/s (measured on the CMU clips in ../shared/data).
+  double max_contact_speed = 0.15;
+  // "Nearly still" for hold intervals, m/s: a hold spans the stop and extends either way while
+  // the sensor stays within epsilon and slower than this (a hand holding a bottle to the mouth
+  // drifts at 0.01-0.05 m/s).
+  double hold_max_speed = 0.06;
+  // Also test speed maxima (the paper's literal rule); off by default, see above.
+  bool contacts_at_speed_maxima = false;
+};
+
+Status ValidateConstraintSettings(const ConstraintSettings& settings);
+
+enum class ConstraintAction : int {
+  kContact = 0,  // plain contact (SELF, FIXED, or MOBILE already carried by another sensor)
+  kGrasp = 1,    // picked up a FREE MOBILE tag (see CarryInterval)
+  kRelease = 2,  // FIXED contact that put down the MOBILE tag `released_tag`
+};
+
+struct SpatialConstraint {
+  int id = 0;          // 0-based, in frame order
+  int frame = 0;       // first zero-crossing of the stop within epsilon: arrival
+  // Hold interval, frames inclusive: hold_start <= frame <= hold_end; the frames where the
+  // sensor stayed within epsilon and still (see hold_max_speed). Equal for a brief touch.
+  int hold_start = 0;
+  int hold_end = 0;
+  int event_frame = 0;  // the zero-crossing (speed extremum) the contact was found at
+  int sensor = -1;      // index into the sensors
+  int tag = -1;         // index into the tags
+  TagType type = TagType::kFixed;
+  ConstraintAction action = ConstraintAction::kContact;
+  int released_tag = -1;  // kRelease: the MOBILE tag put down; else -1
+  // Smoothed sensor point at `frame`, world, metres.
+  Eigen::Vector3d location_ws = Eigen::Vector3d::Zero();
+  // The constraint location to map (§4). SELF: the sensor point in the site bone's frame
+  // (relative to the bone's head, metres; scale it by the target's bone size ratio).
+  // FIXED / MOBILE: equal to location_ws (absolute).
+  Eigen::Vector3d location = Eigen::Vector3d::Zero();
+  int bone = -1;          // SELF: the joint `location` is relative to; else -1
+  double distance = 0.0;  // sensor-site distance at `frame`, metres (< epsilon)
+};
+
+// Per-sensor signals and stops, kept for plots and reports.
+struct SensorAnalysis {
+  FilteredTrajectory filtered;  // world, metres
+  std::vector<SpeedExtremum> extrema;
+};
+
+// Caller-owned scratch: reuse across clips so steady-state calls do not allocate.
+struct ConstraintContext {
+  GaussianKernels kernels;
+  SignalScratch signal;
+  std::vector<Eigen::Vector3d> points;
+  struct Stop { int sensor; int index; };
+  std::vector<Stop> stops;
+};
+
+struct ConstraintResult {
+  std::vector<SpatialConstraint> constraints;  // frame order
+  std::vector<CarryInterval> carries;          // grasp order
+  std::vector<SensorAnalysis> sensors;         // one per sensor
+  TagTrack tags;                               // every tag's site per frame, carries applied
+};
+
+// `track` holds every frame's joint transforms (ForwardKinematics) of a clip at `fps`.
+// Validates everything first (skeleton/track sizes, fps, sensors, tags, settings) and says why.
+Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps,
+                              const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+                              const ConstraintSettings& settings, ConstraintContext* context,
+                              ConstraintResult* out);
+
+// Shared input checks: skeleton valid, track sized for it with >= 2 frames and finite, fps > 0.
+Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fps);
+
+}  // namespace mimic

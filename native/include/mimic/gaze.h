@@ -1,0 +1,88 @@
+// Visual attention (paper §6, SPEC §3.6): the line of sight, its zero-crossings (angular speed
+// extrema of the gaze direction) and ray casts against the tag figures' oriented boxes.
+//
+// The gaze direction is a unit vector per frame; smoothing and differentiating it as a 3D
+// trajectory (signal.h) gives its angular velocity (rad/s) directly, so the same stop finder
+// (zero_crossings.h) finds fixations: angular speed minima.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "mimic/kinematics.h"
+#include "mimic/signal.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+#include "mimic/tags.h"
+#include "mimic/zero_crossings.h"
+
+namespace mimic {
+
+// Line of sight in the head joint's frame.
+struct LineOfSight {
+  int head = -1;          // joint whose frame carries the line of sight
+  std::vector<int> eyes;  // eye joints found (may be empty)
+  Eigen::Vector3d origin_ls = Eigen::Vector3d::Zero();           // metres, head frame (eye midpoint)
+  Eigen::Vector3d forward_ls = Eigen::Vector3d(0.0, -1.0, 0.0);  // unit, head frame
+};
+
+// Derives the line of sight from the rig's rest pose. Head: the joint named "head"
+// (case-insensitive), else the first whose name contains "head". Eyes: joints whose name
+// contains "eye" below the head. Forward (in the rest pose, perpendicular to up = root->head):
+// from the head towards the eye midpoint when eyes exist, else left x up, where left is the
+// widest left/right-named joint pair ("left"/"right", "l"/"r" prefixes). NotFound when there is
+// no head, Invalid when no forward can be found (pass one explicitly then).
+Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton);
+
+struct GazeSettings {
+  // Gaussian smoothing width of the gaze direction, seconds (> 0).
+  double smoothing_sigma_s = 0.05;
+  // Fixations: angular speed extrema in rad/s. A head turn is 1-5 rad/s; 0.3 rad/s of
+  // prominence ignores head bob.
+  ZeroCrossingSettings zero_crossings{0.3, 0.2, 0.05};
+  // A fixation whose lowest angular speed is above this (rad/s) is a sweep: no gaze there.
+  double max_fixation_speed = 0.5;
+  double max_distance = 20.0;  // metres; hits farther away are ignored
+};
+
+Status ValidateGazeSettings(const GazeSettings& settings);
+
+struct GazeConstraint {
+  int id = 0;
+  int frame = 0;        // first frame of the fixation whose ray hits the tag's figure
+  int event_frame = 0;  // the angular-speed minimum the fixation was found at
+  int tag = -1;         // index into the tags
+  Eigen::Vector3d point_ws = Eigen::Vector3d::Zero();  // hit point on the figure, world, metres
+  double distance = 0.0;                               // from the eye origin, metres
+};
+
+// Ray (origin, unit direction) against a box; returns the entry distance along the ray or -1
+// when it misses (or the box is empty, or the origin is inside it: a head inside its own
+// figure does not look at it).
+double RayBoxDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box);
+
+// Nearest figure hit at `frame`: returns the tag index (or -1) and its distance.
+int NearestFigureHit(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
+                     const Eigen::Vector3d& origin_ws, const Eigen::Vector3d& direction_ws, double max_distance,
+                     double* distance);
+
+struct GazeContext {
+  GaussianKernels kernels;
+  SignalScratch signal;
+  std::vector<Eigen::Vector3d> directions;
+};
+
+struct GazeResult {
+  std::vector<GazeConstraint> constraints;
+  FilteredTrajectory direction;        // smoothed gaze direction; velocity in rad/s
+  std::vector<SpeedExtremum> extrema;  // angular speed extrema, rad/s
+};
+
+// Validates everything first. `tag_track` must cover every frame (FindSpatialConstraints makes
+// one with carried objects moved); consecutive fixations on the same tag whose rays hit it at
+// every frame between them are one gaze constraint.
+Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps, const LineOfSight& sight,
+                           const std::vector<TagSite>& tags, const TagTrack& tag_track, const GazeSettings& settings,
+                           GazeContext* context, GazeResult* out);
+
+}  // namespace mimic

@@ -1,0 +1,433 @@
+// Abstraction (paper §3, §4, §6): signals, zero-crossings, tags, constraints, gaze.
+//
+// Sensors, tags and settings come in as plain dicts (keys documented on `abstract`); results go
+// out as dicts of numpy arrays / lists of dicts. Quaternions are (w, x, y, z), converted only
+// through conversions.h. Lengths in metres, world Z up, frames 0-based.
+#include <pybind11/stl.h>
+
+#include <set>
+#include <string>
+
+#include "conversions.h"
+#include "mimic/abstraction.h"
+#include "mimic/gaze.h"
+#include "mimic/signal.h"
+#include "mimic/tags.h"
+#include "mimic/zero_crossings.h"
+
+namespace mimic::py {
+namespace {
+
+Eigen::Vector3d Vec3(const pyb::handle& h, const char* what) {
+  Array a = pyb::cast<Array>(h);
+  CheckShape(a, {3}, what);
+  return Eigen::Vector3d(a.at(0), a.at(1), a.at(2));
+}
+
+Eigen::Quaterniond Quat(const pyb::handle& h, const char* what) {
+  Array a = pyb::cast<Array>(h);
+  CheckShape(a, {4}, what);
+  return ToQuat(a)[0];
+}
+
+Array FromVec(const Eigen::Vector3d& v) {
+  Array a = NewArray({3});
+  double* p = a.mutable_data();
+  p[0] = v.x();
+  p[1] = v.y();
+  p[2] = v.z();
+  return a;
+}
+
+Array FromQ(const Eigen::Quaterniond& q) {
+  Array a = NewArray({4});
+  FromQuat({q}, a.mutable_data());
+  return a;
+}
+
+void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what) {
+  for (auto item : d) {
+    const std::string k = pyb::cast<std::string>(item.first);
+    if (!allowed.count(k)) throw pyb::value_error(what + ": unknown key '" + k + "'");
+  }
+}
+
+int JointIndex(const Skeleton& s, const pyb::handle& h, const std::string& what) {
+  if (pyb::isinstance<pyb::str>(h)) {
+    const std::string name = pyb::cast<std::string>(h);
+    const int j = s.Find(name);
+    if (j < 0) throw pyb::value_error(what + ": no joint named '" + name + "'");
+    return j;
+  }
+  return pyb::cast<int>(h);  // range checked by the core
+}
+
+std::vector<Sensor> ToSensors(const Skeleton& s, const pyb::list& sensors) {
+  std::vector<Sensor> out;
+  for (size_t i = 0; i < sensors.size(); ++i) {
+    const std::string what = "sensor " + std::to_string(i);
+    pyb::dict d = pyb::cast<pyb::dict>(sensors[i]);
+    CheckKeys(d, {"joint", "offset", "name"}, what);
+    if (!d.contains("joint")) throw pyb::value_error(what + ": needs 'joint' (index or name)");
+    Sensor sn;
+    sn.joint = JointIndex(s, d["joint"], what);
+    if (d.contains("offset")) sn.offset_ls = Vec3(d["offset"], "sensor offset of shape (3,)");
+    if (d.contains("name")) sn.name = pyb::cast<std::string>(d["name"]);
+    else if (sn.joint >= 0 && sn.joint < s.num_joints()) sn.name = s.names[sn.joint];
+    out.push_back(sn);
+  }
+  return out;
+}
+
+std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
+  std::vector<TagSite> out;
+  for (size_t i = 0; i < tags.size(); ++i) {
+    pyb::dict d = pyb::cast<pyb::dict>(tags[i]);
+    const std::string what = "tag " + std::to_string(i);
+    CheckKeys(d, {"name", "type", "bone", "offset", "offset_rest", "location", "rotation", "figure_center",
+                  "figure_half_extents", "figure_size", "figure_rotation", "epsilon", "status", "carrier"},
+              what);
+    TagSite t;
+    if (d.contains("name")) t.name = pyb::cast<std::string>(d["name"]);
+    const std::string who = t.name.empty() ? what : "tag '" + t.name + "'";
+    const std::string type = d.contains("type") ? pyb::cast<std::string>(d["type"]) : "";
+    if (type == "SELF") t.type = TagType::kSelf;
+    else if (type == "FIXED") t.type = TagType::kFixed;
+    else if (type == "MOBILE") t.type = TagType::kMobile;
+    else throw pyb::value_error(who + ": type must be 'SELF', 'FIXED' or 'MOBILE', got '" + type + "'");
+    if (d.contains("bone")) t.bone = JointIndex(s, d["bone"], who);
+    if (d.contains("offset")) t.offset_ls = Vec3(d["offset"], "tag offset (bone frame) of shape (3,)");
+    if (d.contains("offset_rest")) {
+      if (t.bone < 0 || t.bone >= s.num_joints()) throw pyb::value_error(who + ": offset_rest needs a valid 'bone'");
+      t.offset_ls = SelfOffsetFromRestAxes(s, t.bone, Vec3(d["offset_rest"], "tag offset_rest of shape (3,)"));
+    }
+    if (d.contains("location")) t.location_ws = Vec3(d["location"], "tag location of shape (3,)");
+    if (d.contains("rotation")) t.rotation_ws = Quat(d["rotation"], "tag rotation of shape (4,) as (w, x, y, z)");
+    if (d.contains("figure_center")) t.figure_ss.center = Vec3(d["figure_center"], "figure_center of shape (3,)");
+    if (d.contains("figure_half_extents")) {
+      t.figure_ss.half_extents = Vec3(d["figure_half_extents"], "figure_half_extents of shape (3,)");
+    }
+    if (d.contains("figure_size")) t.figure_ss.half_extents = 0.5 * Vec3(d["figure_size"], "figure_size of shape (3,)");
+    if (d.contains("figure_rotation")) {
+      t.figure_ss.rotation = Quat(d["figure_rotation"], "figure_rotation of shape (4,) as (w, x, y, z)");
+    }
+    if (d.contains("epsilon")) t.epsilon = pyb::cast<double>(d["epsilon"]);
+    if (d.contains("status")) {
+      const std::string st = pyb::cast<std::string>(d["status"]);
+      if (st == "FREE") t.initial_status = MobileStatus::kFree;
+      else if (st == "CONSTRAINED") t.initial_status = MobileStatus::kConstrained;
+      else throw pyb::value_error(who + ": status must be 'FREE' or 'CONSTRAINED', got '" + st + "'");
+    }
+    if (d.contains("carrier")) t.initial_carrier = pyb::cast<int>(d["carrier"]);
+    out.push_back(t);
+  }
+  return out;
+}
+
+AbstractionSettings ToSettings(const pyb::object& obj) {
+  AbstractionSettings a;
+  if (obj.is_none()) return a;
+  pyb::dict d = pyb::cast<pyb::dict>(obj);
+  CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "default_epsilon",
+                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "find_gaze", "gaze_smoothing_sigma_s",
+                "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
+                "gaze_max_distance", "head", "eye_origin", "gaze_forward"},
+            "settings");
+  auto get = [&](const char* k, double* v) {
+    if (d.contains(k)) *v = pyb::cast<double>(d[k]);
+  };
+  ConstraintSettings& c = a.constraints;
+  get("smoothing_sigma_s", &c.smoothing_sigma_s);
+  get("min_prominence", &c.zero_crossings.min_prominence);
+  get("still_band", &c.zero_crossings.still_band);
+  get("rest_speed", &c.zero_crossings.rest_speed);
+  get("default_epsilon", &c.default_epsilon);
+  get("max_contact_speed", &c.max_contact_speed);
+  get("hold_max_speed", &c.hold_max_speed);
+  if (d.contains("contacts_at_speed_maxima")) c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
+  if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
+  GazeSettings& g = a.gaze;
+  get("gaze_smoothing_sigma_s", &g.smoothing_sigma_s);
+  get("gaze_min_prominence", &g.zero_crossings.min_prominence);
+  get("gaze_still_band", &g.zero_crossings.still_band);
+  get("gaze_rest_speed", &g.zero_crossings.rest_speed);
+  get("gaze_max_fixation_speed", &g.max_fixation_speed);
+  get("gaze_max_distance", &g.max_distance);
+  if (d.contains("head")) {
+    a.line_of_sight.head = pyb::cast<int>(d["head"]);
+    if (d.contains("eye_origin")) a.line_of_sight.origin_ls = Vec3(d["eye_origin"], "eye_origin of shape (3,)");
+    if (d.contains("gaze_forward")) a.line_of_sight.forward_ls = Vec3(d["gaze_forward"], "gaze_forward of shape (3,)");
+  } else if (d.contains("eye_origin") || d.contains("gaze_forward")) {
+    throw pyb::value_error("settings: eye_origin / gaze_forward need 'head' (joint index) too");
+  }
+  return a;
+}
+
+pyb::dict ExtremaDict(const std::vector<SpeedExtremum>& ex) {
+  const pyb::ssize_t n = static_cast<pyb::ssize_t>(ex.size());
+  pyb::array_t<int> frame(n), kind(n), first(n), last(n);
+  Array speed = NewArray({n});
+  for (pyb::ssize_t i = 0; i < n; ++i) {
+    frame.mutable_at(i) = ex[i].frame;
+    kind.mutable_at(i) = static_cast<int>(ex[i].kind);
+    first.mutable_at(i) = ex[i].first_frame;
+    last.mutable_at(i) = ex[i].last_frame;
+    speed.mutable_at(i) = ex[i].speed;
+  }
+  pyb::dict d;
+  d["frame"] = frame;
+  d["kind"] = kind;
+  d["speed"] = speed;
+  d["first_frame"] = first;
+  d["last_frame"] = last;
+  return d;
+}
+
+pyb::dict FilteredDict(const FilteredTrajectory& f) {
+  const pyb::ssize_t n = static_cast<pyb::ssize_t>(f.position.size());
+  Array p = NewArray({n, 3}), v = NewArray({n, 3}), a = NewArray({n, 3}), s = NewArray({n}), ta = NewArray({n});
+  FromVec3(f.position, p.mutable_data());
+  FromVec3(f.velocity, v.mutable_data());
+  FromVec3(f.acceleration, a.mutable_data());
+  std::copy(f.speed.begin(), f.speed.end(), s.mutable_data());
+  std::copy(f.tangential_acceleration.begin(), f.tangential_acceleration.end(), ta.mutable_data());
+  pyb::dict d;
+  d["position"] = p;
+  d["velocity"] = v;
+  d["acceleration"] = a;
+  d["speed"] = s;
+  d["tangential_acceleration"] = ta;
+  return d;
+}
+
+pyb::dict SightDict(const Skeleton& s, const LineOfSight& l) {
+  pyb::dict d;
+  d["head"] = l.head;
+  d["head_name"] = l.head >= 0 && l.head < s.num_joints() ? pyb::cast(s.names[l.head]) : pyb::none();
+  d["eyes"] = l.eyes;
+  d["origin"] = FromVec(l.origin_ls);
+  d["forward"] = FromVec(l.forward_ls);
+  return d;
+}
+
+const char* ActionName(ConstraintAction a) {
+  switch (a) {
+    case ConstraintAction::kContact: return "CONTACT";
+    case ConstraintAction::kGrasp: return "GRASP";
+    case ConstraintAction::kRelease: return "RELEASE";
+  }
+  return "?";
+}
+
+pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+                     const AbstractionResult& r) {
+  pyb::list constraints;
+  for (const SpatialConstraint& c : r.constraints) {
+    pyb::dict d;
+    d["id"] = c.id;
+    d["kind"] = "SPATIAL";
+    d["frame"] = c.frame;
+    d["hold"] = pyb::make_tuple(c.hold_start, c.hold_end);
+    d["event_frame"] = c.event_frame;
+    d["sensor"] = sensors[c.sensor].name;
+    d["sensor_index"] = c.sensor;
+    d["tag"] = tags[c.tag].name;
+    d["tag_index"] = c.tag;
+    d["type"] = TagTypeName(c.type);
+    d["action"] = ActionName(c.action);
+    d["released_tag"] = c.released_tag >= 0 ? pyb::cast(tags[c.released_tag].name) : pyb::none();
+    d["location_ws"] = FromVec(c.location_ws);
+    d["location"] = FromVec(c.location);
+    d["bone"] = c.bone >= 0 ? pyb::cast(skel.names[c.bone]) : pyb::none();
+    d["distance"] = c.distance;
+    constraints.append(d);
+  }
+  pyb::list gaze;
+  for (const GazeConstraint& g : r.gaze) {
+    pyb::dict d;
+    d["id"] = g.id;
+    d["kind"] = "GAZE";
+    d["frame"] = g.frame;
+    d["event_frame"] = g.event_frame;
+    d["tag"] = tags[g.tag].name;
+    d["tag_index"] = g.tag;
+    d["point"] = FromVec(g.point_ws);
+    d["distance"] = g.distance;
+    gaze.append(d);
+  }
+  pyb::list carries;
+  for (const CarryInterval& c : r.carries) {
+    pyb::dict d;
+    d["tag"] = tags[c.tag].name;
+    d["sensor"] = sensors[c.sensor].name;
+    d["start"] = c.start;
+    d["end"] = c.end;
+    d["grasp_offset"] = FromVec(c.grasp_offset_ls);
+    d["grasp_rotation"] = FromQ(c.grasp_rotation_ls);
+    carries.append(d);
+  }
+  const pyb::ssize_t nf = r.tags.num_frames, nt = r.tags.num_tags, ns = static_cast<pyb::ssize_t>(r.sensors.size());
+  Array sites = NewArray({nf, nt, 3}), rots = NewArray({nf, nt, 4});
+  FromVec3(r.tags.sites_ws, sites.mutable_data());
+  FromQuat(r.tags.rotations_ws, rots.mutable_data());
+  pyb::array_t<int> carrier({nf, nt});
+  std::copy(r.tags.carrier.begin(), r.tags.carrier.end(), carrier.mutable_data());
+  Array sensor_pos = NewArray({ns, nf, 3}), sensor_speed = NewArray({ns, nf});
+  pyb::list sensor_extrema;
+  for (pyb::ssize_t s = 0; s < ns; ++s) {
+    FromVec3(r.sensors[s].filtered.position, sensor_pos.mutable_data() + s * nf * 3);
+    std::copy(r.sensors[s].filtered.speed.begin(), r.sensors[s].filtered.speed.end(),
+              sensor_speed.mutable_data() + s * nf);
+    sensor_extrema.append(ExtremaDict(r.sensors[s].extrema));
+  }
+  Array gaze_speed = NewArray({static_cast<pyb::ssize_t>(r.gaze_analysis.direction.speed.size())});
+  std::copy(r.gaze_analysis.direction.speed.begin(), r.gaze_analysis.direction.speed.end(), gaze_speed.mutable_data());
+
+  pyb::dict out;
+  out["constraints"] = constraints;
+  out["gaze"] = gaze;
+  out["carries"] = carries;
+  out["tag_sites"] = sites;
+  out["tag_rotations"] = rots;
+  out["tag_carrier"] = carrier;
+  out["sensor_positions"] = sensor_pos;
+  out["sensor_speed"] = sensor_speed;
+  out["sensor_extrema"] = sensor_extrema;
+  out["gaze_speed"] = gaze_speed;
+  out["gaze_extrema"] = ExtremaDict(r.gaze_analysis.extrema);
+  out["line_of_sight"] = SightDict(skel, r.line_of_sight);
+  out["warnings"] = r.warnings;
+  return out;
+}
+
+const char* kAbstractDoc = R"doc(Abstract one clip: spatial and gaze constraints (paper §3, §4, §6).
+
+sensors: list of dicts {"joint": index or name, "offset": (3,) metres in the joint frame (default 0),
+  "name": str (default the joint's name)}.
+tags: list of dicts {"name": str, "type": "SELF" | "FIXED" | "MOBILE",
+  SELF: "bone": index or name, and "offset": (3,) metres in the bone frame or "offset_rest": (3,) metres in
+  world axes at the rest pose; FIXED/MOBILE: "location": (3,) world at frame 0, "rotation": (4,) (w, x, y, z);
+  figure in site space: "figure_size": (3,) full sizes or "figure_half_extents": (3,), "figure_center": (3,),
+  "figure_rotation": (4,) (w, x, y, z); "epsilon": metres (0/absent = default_epsilon);
+  MOBILE: "status": "FREE" | "CONSTRAINED", "carrier": sensor index (-1 nearest)}.
+settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still_band, rest_speed (m/s),
+  default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, find_gaze, gaze_smoothing_sigma_s,
+  gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_max_distance (m),
+  head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
+Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (start, end), event_frame, sensor,
+  sensor_index, tag, tag_index, type, action 'CONTACT'|'GRASP'|'RELEASE', released_tag, location_ws (3,),
+  location (3,) [SELF: bone frame of `bone`; else world], bone, distance), gaze (list of dicts: id, kind 'GAZE',
+  frame, event_frame, tag, tag_index, point (3,), distance), carries (list of dicts: tag, sensor, start, end,
+  grasp_offset (3,), grasp_rotation (4,) w,x,y,z), tag_sites (F, T, 3), tag_rotations (F, T, 4) w,x,y,z,
+  tag_carrier (F, T) int (-1 = not carried), sensor_positions (S, F, 3) smoothed, sensor_speed (S, F) m/s,
+  sensor_extrema (list of S dicts of arrays frame, kind (0 min, 1 max), speed, first_frame, last_frame),
+  gaze_speed (F,) rad/s, gaze_extrema (dict as above), line_of_sight (dict head, head_name, eyes, origin (3,),
+  forward (3,) in the head frame), warnings (list of str). Raises InputError (a ValueError) naming the culprit.)doc";
+
+}  // namespace
+
+void BindAbstraction(pyb::module_& m) {
+  m.def("filter_trajectory", [](const Array& points, double fps, double sigma_s) {
+        const size_t n = Rows(points, 2, 3, "points of shape (F, 3)");
+        GaussianKernels k;
+        Check(MakeGaussianKernels(sigma_s, fps, &k));
+        const std::vector<Eigen::Vector3d> p = ToVec3(points);
+        SignalScratch scratch;
+        FilteredTrajectory f;
+        Check(FilterTrajectory(p.data(), static_cast<int>(n), k, &scratch, &f));
+        return FilteredDict(f);
+      }, pyb::arg("points"), pyb::arg("fps"), pyb::arg("sigma_s"),
+      "Gaussian smoothing and derivatives of a (F, 3) trajectory at fps, width sigma_s seconds. Returns a dict: "
+      "position, velocity (units/s), acceleration (units/s^2) each (F, 3); speed and tangential_acceleration (F,).");
+
+  m.def("speed_extrema", [](const Array& speed, const Array& tangential_acceleration, double min_prominence,
+                            double still_band, double rest_speed) {
+        CheckShape(speed, {-1}, "speed of shape (F,)");
+        CheckShape(tangential_acceleration, {speed.shape(0)}, "tangential_acceleration of shape (F,) like speed");
+        ZeroCrossingSettings z{min_prominence, still_band, rest_speed};
+        std::vector<SpeedExtremum> ex;
+        Check(FindSpeedExtrema(speed.data(), tangential_acceleration.data(), static_cast<int>(speed.shape(0)), z, &ex));
+        return ExtremaDict(ex);
+      }, pyb::arg("speed"), pyb::arg("tangential_acceleration"), pyb::arg("min_prominence") = 0.05,
+      pyb::arg("still_band") = 0.03, pyb::arg("rest_speed") = 0.01,
+      "Zero-crossings with hysteresis: dict of arrays frame, kind (0 minimum, 1 maximum), speed, first_frame, "
+      "last_frame (the stop's span for minima), one entry per kept extremum in frame order.");
+
+  m.def("find_line_of_sight", [](const Skeleton& s) {
+        Result<LineOfSight> r = FindLineOfSight(s);
+        Check(r.status);
+        return SightDict(s, r.value);
+      }, pyb::arg("skeleton"),
+      "Line of sight derived from the rest pose: dict head (index), head_name, eyes (indices), origin (3,) and "
+      "forward (3,) unit, both in the head joint's frame.");
+
+  m.def("ray_box_distance", [](const Array& origin, const Array& direction, const Array& center,
+                               const Array& rotation, const Array& half_extents) {
+        CheckShape(origin, {3}, "origin of shape (3,)");
+        CheckShape(direction, {3}, "direction of shape (3,)");
+        CheckShape(center, {3}, "center of shape (3,)");
+        CheckShape(rotation, {4}, "rotation of shape (4,) as (w, x, y, z)");
+        CheckShape(half_extents, {3}, "half_extents of shape (3,)");
+        OrientedBox b;
+        b.center = ToVec3(center)[0];
+        b.rotation = ToQuat(rotation)[0];
+        b.half_extents = ToVec3(half_extents)[0];
+        Eigen::Vector3d d = ToVec3(direction)[0];
+        if (!(d.norm() > 0.0)) throw pyb::value_error("direction must be non-zero");
+        return RayBoxDistance(ToVec3(origin)[0], d.normalized(), b);
+      }, pyb::arg("origin"), pyb::arg("direction"), pyb::arg("center"), pyb::arg("rotation"), pyb::arg("half_extents"),
+      "Distance along the ray (direction normalised) to an oriented box's surface, or -1 if it misses or starts "
+      "inside. rotation is (w, x, y, z).");
+
+  m.def("self_offset_from_rest_axes", [](const Skeleton& s, int bone, const Array& offset) {
+        CheckShape(offset, {3}, "offset of shape (3,)");
+        if (bone < 0 || bone >= s.num_joints()) throw pyb::value_error("bone index out of range");
+        return FromVec(SelfOffsetFromRestAxes(s, bone, ToVec3(offset)[0]));
+      }, pyb::arg("skeleton"), pyb::arg("bone"), pyb::arg("offset"),
+      "SELF offset in world axes at the rest pose -> offset in the bone's frame (3,), metres.");
+
+  m.def("abstract", [](const Skeleton& s, const Motion& mo, const pyb::list& sensors, const pyb::list& tags,
+                       const pyb::object& settings) {
+        const std::vector<Sensor> sn = ToSensors(s, sensors);
+        const std::vector<TagSite> tg = ToTags(s, tags);
+        const AbstractionSettings st = ToSettings(settings);
+        AbstractionContext ctx;
+        AbstractionResult r;
+        Status status;
+        {
+          pyb::gil_scoped_release release;
+          status = Abstract(s, mo, sn, tg, st, &ctx, &r);
+        }
+        Check(status);
+        return ResultDict(s, sn, tg, r);
+      }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("sensors"), pyb::arg("tags"),
+      pyb::arg("settings") = pyb::none(), kAbstractDoc);
+
+  m.def("abstract_track", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps,
+                             const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings) {
+        CheckShape(positions, {-1, s.num_joints(), 3}, "positions of shape (F, J, 3) metres");
+        CheckShape(rotations, {positions.shape(0), s.num_joints(), 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
+        PoseTrack track;
+        track.num_frames = static_cast<int>(positions.shape(0));
+        track.num_joints = s.num_joints();
+        track.positions_ms = ToVec3(positions);
+        track.rotations_ms = ToQuat(rotations);
+        const std::vector<Sensor> sn = ToSensors(s, sensors);
+        const std::vector<TagSite> tg = ToTags(s, tags);
+        const AbstractionSettings st = ToSettings(settings);
+        AbstractionContext ctx;
+        AbstractionResult r;
+        Status status;
+        {
+          pyb::gil_scoped_release release;
+          status = Abstract(s, track, fps, sn, tg, st, &ctx, &r);
+        }
+        Check(status);
+        return ResultDict(s, sn, tg, r);
+      }, pyb::arg("skeleton"), pyb::arg("positions"), pyb::arg("rotations"), pyb::arg("fps"), pyb::arg("sensors"),
+      pyb::arg("tags"), pyb::arg("settings") = pyb::none(),
+      "abstract() over precomputed world joint transforms (forward_kinematics output): positions (F, J, 3) metres, "
+      "rotations (F, J, 4) (w, x, y, z). Same arguments and result otherwise.");
+}
+
+}  // namespace mimic::py

@@ -1,0 +1,211 @@
+#include "mimic/gaze.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <string>
+
+namespace mimic {
+namespace {
+
+constexpr double kMinAxisLength = 1e-6;  // metres: shorter rest vectors give no direction
+constexpr double kParallelTol = 1e-12;   // ray direction component treated as parallel to a slab
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool IsBelow(const Skeleton& skeleton, int joint, int ancestor) {
+  for (int j = skeleton.parents[joint]; j >= 0; j = skeleton.parents[j]) {
+    if (j == ancestor) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  const int n = skeleton.num_joints();
+  std::vector<std::string> lower(n);
+  for (int j = 0; j < n; ++j) lower[j] = Lower(skeleton.names[j]);
+  LineOfSight los;
+  for (int j = 0; j < n && los.head < 0; ++j) {
+    if (lower[j] == "head") los.head = j;
+  }
+  for (int j = 0; j < n && los.head < 0; ++j) {
+    if (lower[j].find("head") != std::string::npos) los.head = j;
+  }
+  if (los.head < 0) return Status::NotFound("line of sight: no joint named 'head'; give the head joint explicitly");
+  for (int j = 0; j < n; ++j) {
+    if (lower[j].find("eye") != std::string::npos && IsBelow(skeleton, j, los.head)) los.eyes.push_back(j);
+  }
+
+  std::vector<Eigen::Vector3d> heads;
+  std::vector<Eigen::Quaterniond> frames;
+  RestPose(skeleton, &heads, &frames);
+  const Eigen::Vector3d head = heads[los.head];
+  Eigen::Vector3d up = head - heads[0];
+  up = up.norm() > kMinAxisLength ? up.normalized() : Eigen::Vector3d::UnitZ();
+  const Eigen::Quaterniond to_head = frames[los.head].conjugate();
+
+  Eigen::Vector3d forward = Eigen::Vector3d::Zero();
+  if (!los.eyes.empty()) {
+    Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+    for (int e : los.eyes) mid += heads[e];
+    mid /= static_cast<double>(los.eyes.size());
+    los.origin_ls = to_head * (mid - head);
+    forward = mid - head;
+  }
+  forward -= forward.dot(up) * up;
+  if (forward.norm() <= kMinAxisLength) {
+    // No usable eyes: the body's left/right axis from the widest named pair.
+    double widest = 0.0;
+    Eigen::Vector3d left = Eigen::Vector3d::Zero();
+    for (int i = 0; i < n; ++i) {
+      std::string other;
+      const size_t at = lower[i].find("left");
+      if (at != std::string::npos) {
+        other = lower[i].substr(0, at) + "right" + lower[i].substr(at + 4);
+      } else if (lower[i].size() > 1 && lower[i][0] == 'l') {
+        other = "r" + lower[i].substr(1);
+      } else {
+        continue;
+      }
+      for (int j = 0; j < n; ++j) {
+        if (lower[j] != other) continue;
+        const Eigen::Vector3d d = heads[i] - heads[j];
+        if (d.norm() > widest) { widest = d.norm(); left = d; }
+      }
+    }
+    forward = left.cross(up);
+    forward -= forward.dot(up) * up;
+    los.origin_ls.setZero();
+  }
+  if (forward.norm() <= kMinAxisLength) {
+    return Status::Invalid("line of sight: no eye joints and no left/right joint pair to find the head's forward axis; "
+                           "give forward explicitly");
+  }
+  los.forward_ls = (to_head * forward.normalized()).normalized();
+  return los;
+}
+
+Status ValidateGazeSettings(const GazeSettings& s) {
+  if (!(std::isfinite(s.smoothing_sigma_s) && s.smoothing_sigma_s > 0.0)) {
+    return Status::Invalid("gaze: smoothing_sigma_s must be > 0 seconds, got " + std::to_string(s.smoothing_sigma_s));
+  }
+  if (!(std::isfinite(s.max_fixation_speed) && s.max_fixation_speed > 0.0)) {
+    return Status::Invalid("gaze: max_fixation_speed must be > 0 rad/s, got " + std::to_string(s.max_fixation_speed));
+  }
+  if (!(s.max_distance > 0.0)) {
+    return Status::Invalid("gaze: max_distance must be > 0 metres, got " + std::to_string(s.max_distance));
+  }
+  return ValidateZeroCrossingSettings(s.zero_crossings, "gaze zero-crossings");
+}
+
+double RayBoxDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box) {
+  if (box.empty()) return -1.0;
+  const Eigen::Quaterniond to_box = box.rotation.conjugate();
+  const Eigen::Vector3d o = to_box * (origin - box.center);
+  const Eigen::Vector3d d = to_box * direction;
+  double t_in = -INFINITY, t_out = INFINITY;
+  for (int i = 0; i < 3; ++i) {
+    const double h = box.half_extents[i];
+    if (std::abs(d[i]) < kParallelTol) {
+      if (std::abs(o[i]) > h) return -1.0;
+      continue;
+    }
+    double t1 = (-h - o[i]) / d[i], t2 = (h - o[i]) / d[i];
+    if (t1 > t2) std::swap(t1, t2);
+    t_in = std::max(t_in, t1);
+    t_out = std::min(t_out, t2);
+  }
+  if (t_out < t_in || t_out < 0.0 || t_in < 0.0) return -1.0;
+  return t_in;
+}
+
+int NearestFigureHit(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
+                     const Eigen::Vector3d& origin_ws, const Eigen::Vector3d& direction_ws, double max_distance,
+                     double* distance) {
+  int best = -1;
+  double best_t = max_distance;
+  for (int t = 0; t < static_cast<int>(tags.size()); ++t) {
+    if (tags[t].figure_ss.empty()) continue;
+    const double d = RayBoxDistance(origin_ws, direction_ws, WorldFigure(tags[t], tag_track, frame, t));
+    if (d >= 0.0 && d <= best_t) {
+      best = t;
+      best_t = d;
+    }
+  }
+  if (distance != nullptr) *distance = best_t;
+  return best;
+}
+
+Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps, const LineOfSight& sight,
+                           const std::vector<TagSite>& tags, const TagTrack& tag_track, const GazeSettings& settings,
+                           GazeContext* ctx, GazeResult* out) {
+  out->constraints.clear();
+  out->extrema.clear();
+  if (Status s = ValidateGazeSettings(settings); !s.ok()) return s;
+  if (sight.head < 0 || sight.head >= skeleton.num_joints()) {
+    return Status::Invalid("gaze: head joint index " + std::to_string(sight.head) + " is not a joint");
+  }
+  if (!sight.origin_ls.allFinite() || !sight.forward_ls.allFinite() || sight.forward_ls.norm() <= kMinAxisLength) {
+    return Status::Invalid("gaze: line of sight origin/forward must be finite with a non-zero forward");
+  }
+  if (tag_track.num_frames != track.num_frames || tag_track.num_tags != static_cast<int>(tags.size()) ||
+      tag_track.sites_ws.size() != static_cast<size_t>(track.num_frames) * tags.size()) {
+    return Status::Invalid("gaze: tag track covers " + std::to_string(tag_track.num_frames) + " frames x " +
+                           std::to_string(tag_track.num_tags) + " tags, expected " +
+                           std::to_string(track.num_frames) + " x " + std::to_string(tags.size()));
+  }
+  const int nf = track.num_frames;
+  if (ctx->kernels.sigma_s != settings.smoothing_sigma_s || ctx->kernels.fps != fps) {
+    if (Status s = MakeGaussianKernels(settings.smoothing_sigma_s, fps, &ctx->kernels); !s.ok()) return s;
+  }
+  const Eigen::Vector3d forward = sight.forward_ls.normalized();
+  ctx->directions.resize(nf);
+  for (int f = 0; f < nf; ++f) ctx->directions[f] = track.rotation(f, sight.head) * forward;
+  if (Status s = FilterTrajectory(ctx->directions.data(), nf, ctx->kernels, &ctx->signal, &out->direction); !s.ok()) {
+    return s;
+  }
+  if (Status s = FindSpeedExtrema(out->direction.speed.data(), out->direction.tangential_acceleration.data(), nf,
+                                  settings.zero_crossings, &out->extrema);
+      !s.ok()) {
+    return s;
+  }
+  auto origin = [&](int f) {
+    return Eigen::Vector3d(track.position(f, sight.head) + track.rotation(f, sight.head) * sight.origin_ls);
+  };
+  for (const SpeedExtremum& e : out->extrema) {
+    if (e.kind != ExtremumKind::kMinimum || e.speed > settings.max_fixation_speed) continue;
+    int hit_tag = -1, hit_frame = -1;
+    double hit_t = 0.0;
+    for (int f = e.first_frame; f <= e.last_frame && hit_tag < 0; ++f) {
+      hit_tag = NearestFigureHit(tags, tag_track, f, origin(f), ctx->directions[f], settings.max_distance, &hit_t);
+      hit_frame = f;
+    }
+    if (hit_tag < 0) continue;
+    if (!out->constraints.empty() && out->constraints.back().tag == hit_tag) {
+      // Still looking at the same figure since the previous fixation: the same gaze.
+      bool stayed = true;
+      for (int f = out->constraints.back().frame + 1; f < hit_frame && stayed; ++f) {
+        stayed = NearestFigureHit(tags, tag_track, f, origin(f), ctx->directions[f], settings.max_distance,
+                                  nullptr) == hit_tag;
+      }
+      if (stayed) continue;
+    }
+    GazeConstraint g;
+    g.id = static_cast<int>(out->constraints.size());
+    g.frame = hit_frame;
+    g.event_frame = e.frame;
+    g.tag = hit_tag;
+    g.distance = hit_t;
+    g.point_ws = origin(hit_frame) + hit_t * ctx->directions[hit_frame];
+    out->constraints.push_back(g);
+  }
+  return Status::Ok();
+}
+
+}  // namespace mimic
