@@ -22,6 +22,7 @@ constexpr double kMatchToleranceS = 4.0 / 120.0;  // ±4 frames at 120 Hz
 constexpr double kMinPrecision = 0.95;
 constexpr double kMinRecall = 0.95;
 constexpr double kMaxLocationErrorM = 0.005;
+constexpr uint32_t kSeeds = 10;  // clips per variant: 80 contacts, so one miss is 1.25 %
 
 Status Detect(const testing::SyntheticClip& clip, const ConstraintSettings& settings, ConstraintResult* out) {
   PoseTrack track;
@@ -41,7 +42,7 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
   const Variant v = GetParam();
   testing::DetectionScore total;
   double max_frame_err_s = 0.0, max_loc = 0.0, max_hold_s = 0.0;
-  for (uint32_t seed = 1; seed <= 5; ++seed) {
+  for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
     ReachOptions o;
     o.fps = v.fps;
     o.noise_m = v.noise_m;
@@ -60,9 +61,9 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
   }
   const double precision = double(total.true_positives) / (total.true_positives + total.false_positives);
   const double recall = double(total.true_positives) / (total.true_positives + total.false_negatives);
-  std::printf("%3.0f Hz, %.0f mm noise, 5 clips: precision %.3f recall %.3f, max frame error %.1f ms "
+  std::printf("%3.0f Hz, %.0f mm noise, %u clips x 8 contacts + 4 decoys: precision %.3f recall %.3f, max frame error %.1f ms "
               "(%.1f frames at 120 Hz), max location error %.2f mm, max hold-end error %.0f ms\n",
-              v.fps, v.noise_m * 1000, precision, recall, 1000 * max_frame_err_s, max_frame_err_s * 120.0,
+              v.fps, v.noise_m * 1000, kSeeds, precision, recall, 1000 * max_frame_err_s, max_frame_err_s * 120.0,
               1000 * max_loc, 1000 * max_hold_s);
   EXPECT_GE(precision, kMinPrecision);
   EXPECT_GE(recall, kMinRecall);
@@ -72,6 +73,328 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
 INSTANTIATE_TEST_SUITE_P(NoiseAndRates, SyntheticDetection,
                          ::testing::Values(Variant{120, 0.001}, Variant{120, 0.002}, Variant{120, 0.003},
                                            Variant{60, 0.002}, Variant{30, 0.002}, Variant{120, 0.0}));
+
+TEST(Constraints, DecoysPassedAtSpeedAreNotContacts) {
+  ReachOptions o;
+  o.noise_m = 0.002;
+  const testing::SyntheticClip clip = MakeReachHoldReturn(o);
+  ConstraintResult r;
+  ASSERT_TRUE(Detect(clip, ConstraintSettings(), &r).ok());
+  int decoy_hits = 0;
+  for (const SpatialConstraint& c : r.constraints) decoy_hits += c.tag >= o.num_reaches;
+  EXPECT_EQ(decoy_hits, 0);
+  // The paper's literal rule (test at speed maxima too) does hit them: why it is off by default.
+  ConstraintSettings literal;
+  literal.contacts_at_speed_maxima = true;
+  ASSERT_TRUE(Detect(clip, literal, &r).ok());
+  int literal_hits = 0;
+  for (const SpatialConstraint& c : r.constraints) literal_hits += c.tag >= o.num_reaches;
+  std::printf("decoys hit: %d with minima only (default), %d when maxima are tested too\n", decoy_hits, literal_hits);
+  EXPECT_GT(literal_hits, 0);
+}
+
+TEST(Constraints, LastingContactIsOneConstraintWithHold) {
+  ReachOptions o;
+  o.noise_m = 0.003;
+  const testing::SyntheticClip clip = MakeReachHoldReturn(o);
+  ConstraintResult r;
+  ASSERT_TRUE(Detect(clip, ConstraintSettings(), &r).ok());
+  for (const testing::SyntheticContact& truth : clip.contacts) {
+    int n = 0;
+    for (const SpatialConstraint& c : r.constraints) {
+      if (c.tag != truth.tag) continue;
+      ++n;
+      EXPECT_LE(c.hold_start, c.frame);
+      EXPECT_GE(c.hold_end, c.frame);
+      // The hold covers the true hold (minus the tolerance at each end) and not much more.
+      const int tol = 4;
+      EXPECT_LE(c.hold_start, truth.arrive + tol);
+      EXPECT_GE(c.hold_end, truth.depart - tol) << "tag " << truth.tag;
+      EXPECT_LE(c.hold_end - c.hold_start, truth.depart - truth.arrive + static_cast<int>(0.3 * o.fps));
+    }
+    EXPECT_EQ(n, 1) << "tag " << truth.tag;
+  }
+}
+
+TEST(Constraints, GraspCarryReleaseOfMobileTag) {
+  const testing::CarryClip carry = testing::MakeCarryClip(120.0, 0.002, 3);
+  const testing::SyntheticClip& clip = carry.clip;
+  PoseTrack track;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &track).ok());
+  ConstraintContext ctx;
+  ConstraintResult r;
+  ASSERT_TRUE(FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx,
+                                     &r)
+                  .ok());
+  for (const SpatialConstraint& c : r.constraints) {
+    std::printf("carry clip: constraint %d tag %s action %d frame %d hold [%d, %d] distance %.3f\n", c.id,
+                clip.tags[c.tag].name.c_str(), static_cast<int>(c.action), c.frame, c.hold_start, c.hold_end,
+                c.distance);
+  }
+  ASSERT_EQ(r.constraints.size(), 3u);
+  const SpatialConstraint& grasp = r.constraints[0];
+  const SpatialConstraint& drink = r.constraints[1];
+  const SpatialConstraint& put = r.constraints[2];
+  EXPECT_EQ(grasp.tag, 0);
+  EXPECT_EQ(grasp.action, ConstraintAction::kGrasp);
+  EXPECT_EQ(grasp.type, TagType::kMobile);
+  EXPECT_EQ(drink.tag, 1);
+  EXPECT_EQ(drink.type, TagType::kSelf);
+  EXPECT_EQ(put.tag, 2);
+  EXPECT_EQ(put.action, ConstraintAction::kRelease);
+  EXPECT_EQ(put.released_tag, 0);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.constraints[i].frame, clip.contacts[i].arrive, 4) << i;
+    EXPECT_LT((r.constraints[i].location_ws - clip.contacts[i].location_ws).norm(), kMaxLocationErrorM) << i;
+  }
+  // FIXED / MOBILE locations are absolute; SELF is in the head's frame (head turned 30 deg).
+  EXPECT_EQ(grasp.location, grasp.location_ws);
+  EXPECT_EQ(drink.bone, clip.head);
+  const double self_err = (drink.location - carry.mouth_location_ls).norm();
+  std::printf("SELF location error in the head frame: %.2f mm; grasp offset error %.2f mm\n", 1000 * self_err,
+              1000 * (r.carries.empty() ? -1.0 : (r.carries[0].grasp_offset_ls - carry.bottle_grasp_offset_ws).norm()));
+  EXPECT_LT(self_err, kMaxLocationErrorM);
+
+  ASSERT_EQ(r.carries.size(), 1u);
+  const CarryInterval& c = r.carries[0];
+  EXPECT_EQ(c.tag, 0);
+  EXPECT_EQ(c.sensor, 0);
+  EXPECT_EQ(c.start, grasp.frame);
+  EXPECT_EQ(c.end, put.frame);
+  // The hand joint does not rotate in this rig, so the grasp offset is the world offset.
+  EXPECT_LT((c.grasp_offset_ls - carry.bottle_grasp_offset_ws).norm(), kMaxLocationErrorM);
+  // Carried sites move with the sensor; afterwards the bottle stays where it was put down.
+  const int mid = (drink.hold_start + drink.hold_end) / 2;
+  EXPECT_EQ(r.tags.carrier[static_cast<size_t>(mid) * 3 + 0], 0);
+  EXPECT_LT((r.tags.site(mid, 0) - (SensorPoint(track, clip.sensors[0], mid) + c.grasp_offset_ls)).norm(), 1e-9);
+  const Eigen::Vector3d put_down = r.tags.site(put.frame, 0);
+  EXPECT_EQ(r.tags.carrier[static_cast<size_t>(track.num_frames - 1) * 3 + 0], -1);
+  EXPECT_LT((r.tags.site(track.num_frames - 1, 0) - put_down).norm(), 1e-12);
+  EXPECT_LT((put_down - (clip.contacts[2].location_ws + carry.bottle_grasp_offset_ws)).norm(), 0.01);
+  EXPECT_LT((r.tags.site(0, 0) - clip.tags[0].location_ws).norm(), 1e-12);
+}
+
+TEST(Constraints, MobileStartingConstrainedIsCarriedFromFrameZero) {
+  testing::CarryClip carry = testing::MakeCarryClip(120.0, 0.0, 1);
+  testing::SyntheticClip& clip = carry.clip;
+  // Put the bottle in the hand at frame 0 instead.
+  PoseTrack track;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &track).ok());
+  clip.tags[0].location_ws = SensorPoint(track, clip.sensors[0], 0) + Eigen::Vector3d(0, 0, 0.05);
+  clip.tags[0].initial_status = MobileStatus::kConstrained;
+  ConstraintContext ctx;
+  ConstraintResult r;
+  ASSERT_TRUE(FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx,
+                                     &r)
+                  .ok());
+  ASSERT_FALSE(r.carries.empty());
+  EXPECT_EQ(r.carries[0].start, 0);
+  EXPECT_EQ(r.carries[0].sensor, 0);  // nearest sensor
+  EXPECT_EQ(r.tags.carrier[0], 0);
+  // The first table contact puts it down.
+  bool released = false;
+  for (const SpatialConstraint& c : r.constraints) released |= c.action == ConstraintAction::kRelease;
+  EXPECT_TRUE(released);
+}
+
+// --- validity: break each required input in turn -------------------------------------------
+
+class ConstraintValidity : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    carry_ = testing::MakeCarryClip(120.0, 0.0, 1);
+    ASSERT_TRUE(ForwardKinematics(carry_.clip.skeleton, carry_.clip.motion, &track_).ok());
+  }
+  std::string Message(const PoseTrack& track, double fps, const std::vector<Sensor>& sensors,
+                      const std::vector<TagSite>& tags, const ConstraintSettings& settings = {}) {
+    ConstraintContext ctx;
+    ConstraintResult r;
+    const Status s = FindSpatialConstraints(carry_.clip.skeleton, track, fps, sensors, tags, settings, &ctx, &r);
+    EXPECT_FALSE(s.ok());
+    return s.message;
+  }
+  testing::CarryClip carry_;
+  PoseTrack track_;
+};
+
+#define EXPECT_MENTIONS(msg, what) EXPECT_NE((msg).find(what), std::string::npos) << (msg)
+
+TEST_F(ConstraintValidity, EachBrokenInputIsNamed) {
+  const auto& sensors = carry_.clip.sensors;
+  const auto& tags = carry_.clip.tags;
+  EXPECT_MENTIONS(Message(track_, 0.0, sensors, tags), "fps");
+  PoseTrack short_track = track_;
+  short_track.num_frames = 1;
+  EXPECT_MENTIONS(Message(short_track, 120.0, sensors, tags), "at least 2 frames");
+  PoseTrack wrong_joints = track_;
+  wrong_joints.num_joints = 3;
+  EXPECT_MENTIONS(Message(wrong_joints, 120.0, sensors, tags), "joints");
+  PoseTrack truncated = track_;
+  truncated.positions_ms.pop_back();
+  EXPECT_MENTIONS(Message(truncated, 120.0, sensors, tags), "expected frames*joints");
+  PoseTrack nan = track_;
+  nan.positions_ms[10 * nan.num_joints + 2].x() = std::nan("");
+  EXPECT_MENTIONS(Message(nan, 120.0, sensors, tags), "frame 10 joint 'head'");
+
+  std::vector<Sensor> bad_sensor = sensors;
+  bad_sensor[1].joint = 99;
+  EXPECT_MENTIONS(Message(track_, 120.0, bad_sensor, tags), "sensor 1 'lHand'");
+  bad_sensor = sensors;
+  bad_sensor[0].offset_ls.z() = INFINITY;
+  EXPECT_MENTIONS(Message(track_, 120.0, bad_sensor, tags), "offset is not finite");
+
+  std::vector<TagSite> t = tags;
+  t[1].bone = -1;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "tag 'mouth': SELF site needs a bone");
+  t = tags;
+  t[2].epsilon = -0.1;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "tag 'table_spot': epsilon");
+  t = tags;
+  t[2].name = "bottle";
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "name used by two tags");
+  t = tags;
+  t[0].name = "";
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "tag 0: name is empty");
+  t = tags;
+  t[2].initial_status = MobileStatus::kConstrained;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "only MOBILE tags can start CONSTRAINED");
+  t = tags;
+  t[0].initial_status = MobileStatus::kConstrained;
+  t[0].initial_carrier = 5;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "initial carrier 5");
+  t = tags;
+  t[0].rotation_ws = Eigen::Quaterniond(2, 0, 0, 0);
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "unit quaternion");
+  t = tags;
+  t[0].figure_ss.half_extents.x() = -1;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "half extents");
+  t = tags;
+  t[0].location_ws.y() = NAN;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, t), "location is not finite");
+
+  ConstraintSettings st;
+  st.smoothing_sigma_s = 0;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, tags, st), "smoothing_sigma_s");
+  st = {};
+  st.default_epsilon = 0;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, tags, st), "default_epsilon");
+  st = {};
+  st.max_contact_speed = -1;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, tags, st), "max_contact_speed");
+  st = {};
+  st.hold_max_speed = NAN;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, tags, st), "hold_max_speed");
+  st = {};
+  st.zero_crossings.min_prominence = 0;
+  EXPECT_MENTIONS(Message(track_, 120.0, sensors, tags, st), "min_prominence");
+}
+
+// --- real clips ----------------------------------------------------------------------------
+//
+// No dataset records where the bottle or the chin were, so tags are placed from the rig:
+// the mouth is a SELF site on the `head` bone, 0.10 m in front of the head joint and 0.01 m
+// above it (world axes at the rest pose; the DAZ rig's eyes sit 0.08 m in front and 0.08 m
+// above the head joint, the mouth ~7 cm below the eyes). Its epsilon is 0.15 m: the tracked
+// point is the wrist joint (lHand / rHand), which sits 11-13 cm from the lips when the hand
+// holds a soda bottle to them. The same tag (same offset and epsilon) is used on every clip;
+// the settings are the defaults throughout.
+
+struct RealClip {
+  BvhClip clip;
+  PoseTrack track;
+};
+
+bool LoadReal(const char* name, RealClip* out) {
+  Result<BvhClip> r = ReadBvhFile(std::string(MIMIC_SHARED_DATA) + "/bvh/" + name);
+  if (!r.ok()) {
+    ADD_FAILURE() << r.status.message;
+    return false;
+  }
+  out->clip = std::move(r.value);
+  return ForwardKinematics(out->clip.skeleton, out->clip.motion, &out->track).ok();
+}
+
+TagSite MouthTag(const Skeleton& s) {
+  TagSite mouth;
+  mouth.name = "mouth";
+  mouth.type = TagType::kSelf;
+  mouth.bone = s.Find("head") >= 0 ? s.Find("head") : s.Find("Head");
+  mouth.offset_ls = SelfOffsetFromRestAxes(s, mouth.bone, Eigen::Vector3d(0.0, -0.10, 0.01));
+  mouth.epsilon = 0.15;
+  return mouth;
+}
+
+std::vector<Sensor> HandsAndHead(const Skeleton& s, const char* left, const char* right, const char* head) {
+  std::vector<Sensor> v(3);
+  v[0].name = left;
+  v[0].joint = s.Find(left);
+  v[1].name = right;
+  v[1].joint = s.Find(right);
+  v[2].name = head;
+  v[2].joint = s.Find(head);
+  return v;
+}
+
+std::vector<SpatialConstraint> RealConstraints(const RealClip& rc, const std::vector<Sensor>& sensors,
+                                               const std::vector<TagSite>& tags) {
+  ConstraintContext ctx;
+  ConstraintResult r;
+  const Status s = FindSpatialConstraints(rc.clip.skeleton, rc.track, rc.clip.motion.fps, sensors, tags,
+                                          ConstraintSettings(), &ctx, &r);
+  EXPECT_TRUE(s.ok()) << s.message;
+  for (const SpatialConstraint& c : r.constraints) {
+    std::printf("  %s -> %s at frame %d (%.2f s), hold [%d, %d] (%.2f s), distance %.3f m, location in head "
+                "frame (%.3f, %.3f, %.3f)\n",
+                sensors[c.sensor].name.c_str(), tags[c.tag].name.c_str(), c.frame, c.frame / rc.clip.motion.fps,
+                c.hold_start, c.hold_end, (c.hold_end - c.hold_start) / rc.clip.motion.fps, c.distance,
+                c.location.x(), c.location.y(), c.location.z());
+  }
+  return r.constraints;
+}
+
+TEST(RealClips, DrinkSodaFindsTheOneDrinkWithItsHold) {
+  RealClip rc;
+  ASSERT_TRUE(LoadReal("cmu_14_37_drink_soda.bvh", &rc));
+  const Skeleton& s = rc.clip.skeleton;
+  const auto sensors = HandsAndHead(s, "lHand", "rHand", "head");
+  const auto c = RealConstraints(rc, sensors, {MouthTag(s)});
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(sensors[c[0].sensor].name, "lHand");
+  // The left hand holds the bottle at the lips from about 1.7 s to 2.4 s (frames 200-290,
+  // where its speed stays below 0.07 m/s at a 0.13 m distance), inside the clip's 4.2 s.
+  EXPECT_GE(c[0].hold_start, 180);
+  EXPECT_LE(c[0].hold_start, 230);
+  EXPECT_GE(c[0].hold_end, 260);
+  EXPECT_LE(c[0].hold_end, 310);
+  EXPECT_GE(c[0].hold_end - c[0].hold_start, static_cast<int>(0.5 * rc.clip.motion.fps));
+}
+
+TEST(RealClips, HandOnChinIsFound) {
+  RealClip rc;
+  ASSERT_TRUE(LoadReal("cmu_14_30_stepstool_hand_on_chin.bvh", &rc));
+  const Skeleton& s = rc.clip.skeleton;
+  const auto sensors = HandsAndHead(s, "lHand", "rHand", "head");
+  const auto c = RealConstraints(rc, sensors, {MouthTag(s)});
+  // The right hand comes up to the chin at ~18.4 s and rests there about a second (its wrist
+  // is 5-9 cm from the mouth site over frames 2200-2360).
+  ASSERT_GE(c.size(), 1u);
+  bool found = false;
+  for (const SpatialConstraint& k : c) {
+    found |= sensors[k.sensor].name == "rHand" && k.frame >= 2180 && k.frame <= 2240 && k.hold_end >= 2300;
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(RealClips, WalkingHasNoMouthContact) {
+  RealClip rc;
+  ASSERT_TRUE(LoadReal("cmu_131_01_start_walk_stop.bvh", &rc));
+  const Skeleton& s = rc.clip.skeleton;
+  const auto sensors = HandsAndHead(s, "LeftWrist", "RightWrist", "Head");
+  // The right wrist sweeps within 9 cm of the mouth site around frame 380 (the subject bends
+  // down), at 0.25 m/s without stopping: not a contact.
+  const auto c = RealConstraints(rc, sensors, {MouthTag(s)});
+  EXPECT_TRUE(c.empty());
+}
 
 }  // namespace
 }  // namespace mimic

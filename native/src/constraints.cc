@@ -7,6 +7,11 @@
 namespace mimic {
 namespace {
 
+// A stop spanning fewer than this many smoothing sigmas has no hold: it is a touch (or a
+// turnaround), whose moment is the speed minimum itself; the span's ends there are the
+// smoothed approach and departure, both a few frames off the instant of contact.
+constexpr double kTouchSpanSigmas = 4.0;
+
 // Tags are visited FIXED first so that putting an object down happens before anything at the
 // same stop could pick one up again.
 int VisitRank(TagType t) { return t == TagType::kFixed ? 0 : (t == TagType::kSelf ? 1 : 2); }
@@ -155,6 +160,7 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     out->carries.push_back(carry);
   }
 
+  const double touch_span = kTouchSpanSigmas * settings.smoothing_sigma_s * fps;
   std::vector<int> last_constraint(static_cast<size_t>(ns) * nt, -1);
   Eigen::Vector3d site;
   Eigen::Quaterniond site_rot;
@@ -165,7 +171,9 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     int released_here = -1;
     for (int t : order) {
       const TagSite& tag = tags[t];
-      if (state[t].carrier == s) continue;
+      // Its own carried object is always at the grasp offset; one just put down at this stop is
+      // the same event as the release.
+      if (state[t].carrier == s || t == released_here) continue;
       // A site on the sensor's own bone keeps a constant distance to it: never a contact.
       if (tag.type == TagType::kSelf && tag.bone == sensors[s].joint) continue;
       const double eps = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
@@ -175,7 +183,11 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       };
       int hit = -1;
       double hit_distance = 0.0;
-      for (int f = e.first_frame; f <= e.last_frame; ++f) {
+      if (e.last_frame - e.first_frame < touch_span && distance(e.frame) < eps) {
+        hit = e.frame;
+        hit_distance = distance(e.frame);
+      }
+      for (int f = e.first_frame; f <= e.last_frame && hit < 0; ++f) {
         const double d = distance(f);
         if (d < eps) { hit = f; hit_distance = d; break; }
       }
@@ -217,10 +229,20 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       c.tag = t;
       c.type = tag.type;
       c.distance = hit_distance;
-      c.location_ws = p[hit];
+      // Averaged over the hold from arrival on: the smoothed point at arrival still leans a few
+      // millimetres back along the approach, and the hold's samples average the noise away.
+      Eigen::Vector3d sum_ws = Eigen::Vector3d::Zero(), sum_ls = Eigen::Vector3d::Zero();
+      for (int f = hit; f <= hold_end; ++f) {
+        sum_ws += p[f];
+        if (tag.type == TagType::kSelf) {
+          sum_ls += track.rotation(f, tag.bone).conjugate() * (p[f] - track.position(f, tag.bone));
+        }
+      }
+      const double count = hold_end - hit + 1;
+      c.location_ws = sum_ws / count;
       if (tag.type == TagType::kSelf) {
         c.bone = tag.bone;
-        c.location = track.rotation(hit, tag.bone).conjugate() * (p[hit] - track.position(hit, tag.bone));
+        c.location = sum_ls / count;
       } else {
         c.location = c.location_ws;
       }

@@ -1,17 +1,37 @@
 #include "mimic/signal.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 namespace mimic {
 namespace {
 
-// Point reflection about the end samples, repeated for kernels wider than the clip, so the
-// extension stays a continuation of the end velocity however short the clip is.
-Eigen::Vector3d Extended(const Eigen::Vector3d* x, int n, int i) {
-  if (i < 0) return 2.0 * x[0] - Extended(x, n, -i);
-  if (i > n - 1) return 2.0 * x[n - 1] - Extended(x, n, 2 * (n - 1) - i);
+// Point reflection about the clip's end points, repeated for kernels wider than the clip, so
+// the extension stays a continuation of the end velocity however short the clip is.
+Eigen::Vector3d Extended(const Eigen::Vector3d* x, int n, int i, const Eigen::Vector3d& head,
+                         const Eigen::Vector3d& tail) {
+  if (i < 0) return 2.0 * head - Extended(x, n, -i, head, tail);
+  if (i > n - 1) return 2.0 * tail - Extended(x, n, 2 * (n - 1) - i, head, tail);
   return x[i];
+}
+
+// The reflection centre: the end value of a least-squares line through the last `m` samples
+// (step +1 from x[0] or -1 from x[n-1]). Reflecting about the raw end sample would mirror its
+// noise into a fake velocity at the clip's ends; a line still keeps constant motion exact.
+Eigen::Vector3d EndAnchor(const Eigen::Vector3d* x, int n, int m, bool at_tail) {
+  m = std::max(2, std::min(m, n));
+  Eigen::Vector3d sum_x = Eigen::Vector3d::Zero(), sum_kx = Eigen::Vector3d::Zero();
+  double sum_k = 0.0, sum_kk = 0.0;
+  for (int k = 0; k < m; ++k) {
+    const Eigen::Vector3d& v = at_tail ? x[n - 1 - k] : x[k];
+    sum_x += v;
+    sum_kx += k * v;
+    sum_k += k;
+    sum_kk += double(k) * k;
+  }
+  const double det = m * sum_kk - sum_k * sum_k;
+  return (sum_kk * sum_x - sum_k * sum_kx) / det;  // intercept at k = 0
 }
 
 }  // namespace
@@ -80,7 +100,9 @@ Status FilterTrajectory(const Eigen::Vector3d* points, int num_frames, const Gau
   const size_t padded = static_cast<size_t>(n) + 2 * r;
   if (scratch->padded.size() < padded) scratch->padded.resize(padded);
   Eigen::Vector3d* x = scratch->padded.data();
-  for (int i = -r; i < n + r; ++i) x[i + r] = (i >= 0 && i < n) ? points[i] : Extended(points, n, i);
+  const Eigen::Vector3d head = EndAnchor(points, n, r + 1, false);
+  const Eigen::Vector3d tail = EndAnchor(points, n, r + 1, true);
+  for (int i = -r; i < n + r; ++i) x[i + r] = (i >= 0 && i < n) ? points[i] : Extended(points, n, i, head, tail);
 
   out->position.resize(n);
   out->velocity.resize(n);

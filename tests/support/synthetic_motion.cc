@@ -158,6 +158,59 @@ SyntheticClip MakeReachHoldReturn(const ReachOptions& o) {
   return c;
 }
 
+CarryClip MakeCarryClip(double fps, double noise_m, uint32_t seed) {
+  const Rig rig = MakeRig();
+  CarryClip out;
+  out.head_rotation_ws = Eigen::Quaterniond(Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitZ()));
+  const Eigen::Vector3d head_ws(0, 0, kHipHeight + 0.55);
+  const Eigen::Vector3d mouth_ls(0.0, -0.10, 0.0);  // head frame
+  const Eigen::Vector3d mouth_ws = head_ws + out.head_rotation_ws * mouth_ls;
+  const Eigen::Vector3d bottle_hand(0.05, -0.45, 1.0), table_hand(-0.35, -0.40, 0.95);
+  const Eigen::Vector3d at_mouth = mouth_ws + Eigen::Vector3d(0.0, -0.04, -0.07);  // hand below the lips
+  out.bottle_grasp_offset_ws = Eigen::Vector3d(0.0, 0.0, 0.06);  // bottle site above the hand
+  out.mouth_location_ls = out.head_rotation_ws.conjugate() * (at_mouth - head_ws);
+
+  std::vector<Segment> path;
+  std::vector<SyntheticContact> truth;
+  double t = 0.5;
+  path.push_back({0, t, kRightHome, kRightHome});
+  const std::vector<std::pair<Eigen::Vector3d, double>> stops = {{bottle_hand, 0.5}, {at_mouth, 1.0}, {table_hand, 0.5}};
+  Eigen::Vector3d from = kRightHome;
+  for (size_t i = 0; i < stops.size(); ++i) {
+    const double move = 0.8;
+    path.push_back({t, t + move, from, stops[i].first});
+    t += move;
+    SyntheticContact c;
+    c.tag = static_cast<int>(i);
+    c.arrive = static_cast<int>(std::lround(t * fps));
+    c.depart = static_cast<int>(std::lround((t + stops[i].second) * fps));
+    c.location_ws = stops[i].first;
+    truth.push_back(c);
+    path.push_back({t, t + stops[i].second, stops[i].first, stops[i].first});
+    t += stops[i].second;
+    from = stops[i].first;
+  }
+  path.push_back({t, t + 0.8, from, kRightHome});
+  t += 0.8 + 0.7;
+  const int frames = static_cast<int>(std::ceil(t * fps)) + 1;
+  out.clip = Assemble(rig, frames, fps, path, noise_m, seed);
+  const int nj = out.clip.skeleton.num_joints();
+  for (int f = 0; f < frames; ++f) out.clip.motion.rotations[static_cast<size_t>(f) * nj + rig.head] = out.head_rotation_ws;
+  TagSite bottle = FixedTag("bottle", bottle_hand + out.bottle_grasp_offset_ws, 0.08);
+  bottle.type = TagType::kMobile;
+  bottle.figure_ss.half_extents = Eigen::Vector3d(0.035, 0.035, 0.11);
+  TagSite mouth;
+  mouth.name = "mouth";
+  mouth.type = TagType::kSelf;
+  mouth.bone = rig.head;
+  mouth.offset_ls = mouth_ls;
+  mouth.epsilon = 0.12;
+  TagSite table = FixedTag("table_spot", table_hand + Eigen::Vector3d(0, 0, -0.04), 0.08);
+  out.clip.tags = {bottle, mouth, table};
+  out.clip.contacts = truth;
+  return out;
+}
+
 SyntheticClip MakeRestingClip(double fps, double seconds, double noise_m, uint32_t seed) {
   const Rig rig = MakeRig();
   const int frames = static_cast<int>(std::ceil(seconds * fps));

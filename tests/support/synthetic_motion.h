@@ -54,6 +54,17 @@ struct SyntheticClip {
 // random (seeded) durations: reach 0.6-1.1 s, hold 0.4-1.0 s, rest 0.3-0.7 s.
 SyntheticClip MakeReachHoldReturn(const ReachOptions& options);
 
+// Pick up a bottle (MOBILE, FREE), bring it to the mouth (SELF site on the head, which is
+// turned 30 degrees to the left the whole clip), put it down on a table spot (FIXED), go home.
+// Tags: 0 bottle, 1 mouth, 2 table. Ground truth contacts in that order.
+struct CarryClip {
+  SyntheticClip clip;
+  Eigen::Vector3d bottle_grasp_offset_ws = Eigen::Vector3d::Zero();  // site - hand at the grasp
+  Eigen::Vector3d mouth_location_ls = Eigen::Vector3d::Zero();       // hand in the head frame at the mouth
+  Eigen::Quaterniond head_rotation_ws = Eigen::Quaterniond::Identity();
+};
+CarryClip MakeCarryClip(double fps, double noise_m, uint32_t seed);
+
 // The same rig with no reaches: hands and head at rest for `seconds`, with sensor noise.
 SyntheticClip MakeRestingClip(double fps, double seconds, double noise_m, uint32_t seed);
 

@@ -69,7 +69,8 @@ struct SpatialConstraint {
   TagType type = TagType::kFixed;
   ConstraintAction action = ConstraintAction::kContact;
   int released_tag = -1;  // kRelease: the MOBILE tag put down; else -1
-  // Smoothed sensor point at `frame`, world, metres.
+  // Smoothed sensor point, world, metres: averaged over [frame, hold_end] (the held position;
+  // the point at `frame` itself for a brief touch).
   Eigen::Vector3d location_ws = Eigen::Vector3d::Zero();
   // The constraint location to map (§4). SELF: the sensor point in the site bone's frame
   // (relative to the bone's head, metres; scale it by the target's bone size ratio).

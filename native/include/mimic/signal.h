@@ -5,8 +5,10 @@
 // sensors, unit vectors for lines of sight). Filters are sampled Gaussians of width sigma given
 // in SECONDS, so the same setting means the same thing at 30, 60 or 120 Hz.
 //
-// Clip ends: the trajectory is extended past each end by point reflection about the end sample
-// (x[-k] = 2 x[0] - x[k]). That extension continues a constant velocity exactly, so a clip that
+// Clip ends: the trajectory is extended past each end by point reflection (x[-k] = 2 a - x[k])
+// about the end value `a` of a least-squares line through the last kernel-radius samples (not
+// the raw end sample, whose noise would be mirrored into a fake end velocity). That extension
+// continues a constant velocity exactly, so a clip that
 // starts or ends in steady motion (or at rest) is smoothed and differentiated without the
 // "everything slows down at the edges" bias of zero or clamp padding, and without truncated
 // kernels whose derivative weights no longer sum correctly.
