@@ -1,0 +1,187 @@
+"""Bindings of the abstraction stage (plain python3 + numpy, no bpy)."""
+import os
+import sys
+
+import numpy as np
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "addon"))
+import _mimic_native as mn  # noqa: E402
+
+DATA = os.path.join(REPO, "..", "shared", "data", "bvh")
+DRINK = os.path.join(DATA, "cmu_14_37_drink_soda.bvh")
+
+
+def min_jerk(t):
+    t = np.clip(t, 0.0, 1.0)
+    return t ** 3 * (10 - 15 * t + 6 * t * t)
+
+
+def reach(fps=120.0):
+    """One reach of 0.4 m along -Y: rest 0.5 s, move 0.8 s, rest 0.7 s."""
+    t = np.arange(int(2.0 * fps)) / fps
+    pts = np.zeros((len(t), 3))
+    pts[:, 1] = -0.4 * min_jerk((t - 0.5) / 0.8)
+    pts[:, 2] = 1.0
+    return pts
+
+
+def test_filter_trajectory_shapes_and_values():
+    pts = reach()
+    out = mn.filter_trajectory(pts, 120.0, 0.05)
+    for key in ("position", "velocity", "acceleration"):
+        assert out[key].shape == (240, 3)
+    assert out["speed"].shape == (240,)
+    assert out["tangential_acceleration"].shape == (240,)
+    assert abs(out["speed"].max() - 1.875 * 0.4 / 0.8) < 0.05
+    # constant velocity is exact, also at the ends
+    lin = np.outer(np.arange(30) / 120.0, [0.5, 0.0, -0.2])
+    v = mn.filter_trajectory(lin, 120.0, 0.05)["velocity"]
+    np.testing.assert_allclose(v, np.tile([0.5, 0.0, -0.2], (30, 1)), atol=1e-9)
+
+
+def test_filter_trajectory_rejects_bad_input():
+    with pytest.raises(ValueError, match=r"\(F, 3\)"):
+        mn.filter_trajectory(np.zeros((10, 2)), 120.0, 0.05)
+    with pytest.raises(ValueError, match="fps"):
+        mn.filter_trajectory(np.zeros((10, 3)), 0.0, 0.05)
+    bad = np.zeros((10, 3))
+    bad[4, 1] = np.nan
+    with pytest.raises(mn.InputError, match="frame 4"):
+        mn.filter_trajectory(bad, 120.0, 0.05)
+
+
+def test_speed_extrema():
+    out = mn.filter_trajectory(reach(), 120.0, 0.055)
+    ex = mn.speed_extrema(out["speed"], out["tangential_acceleration"])
+    assert list(ex["kind"]) == [0, 1, 0]
+    assert abs(int(ex["frame"][1]) - 108) <= 1
+    assert abs(int(ex["first_frame"][2]) - 156) <= 4
+    assert set(ex) == {"frame", "kind", "speed", "first_frame", "last_frame"}
+    with pytest.raises(ValueError, match="like speed"):
+        mn.speed_extrema(out["speed"], out["tangential_acceleration"][:-1])
+    with pytest.raises(ValueError, match=r"\(F,\)"):
+        mn.speed_extrema(np.zeros((5, 2)), np.zeros(5))
+    with pytest.raises(ValueError, match="min_prominence"):
+        mn.speed_extrema(out["speed"], out["tangential_acceleration"], min_prominence=0.0)
+
+
+def test_ray_box_distance():
+    d = mn.ray_box_distance([0, 0, 1], [0, -2, 0], [0, -2, 1], [1, 0, 0, 0], [0.5, 0.25, 0.5])
+    assert abs(d - 1.75) < 1e-12
+    assert mn.ray_box_distance([0, 0, 1], [0, 1, 0], [0, -2, 1], [1, 0, 0, 0], [0.5, 0.25, 0.5]) == -1.0
+    with pytest.raises(ValueError, match=r"rotation of shape \(4,\)"):
+        mn.ray_box_distance([0, 0, 1], [0, -1, 0], [0, -2, 1], [1, 0, 0], [0.5, 0.25, 0.5])
+    with pytest.raises(ValueError, match="non-zero"):
+        mn.ray_box_distance([0, 0, 1], [0, 0, 0], [0, -2, 1], [1, 0, 0, 0], [0.5, 0.25, 0.5])
+
+
+@pytest.fixture(scope="module")
+def drink():
+    return mn.read_bvh(DRINK)
+
+
+def test_find_line_of_sight_and_offsets(drink):
+    s = drink.skeleton
+    los = mn.find_line_of_sight(s)
+    assert los["head_name"] == "head"
+    assert [s.names[e] for e in los["eyes"]] == ["leftEye", "rightEye"]
+    assert los["origin"].shape == (3,) and los["forward"].shape == (3,)
+    assert los["forward"][1] < -0.99
+    off = mn.self_offset_from_rest_axes(s, s.find("head"), np.array([0.0, -0.1, 0.01]))
+    assert off.shape == (3,)
+    with pytest.raises(ValueError, match="bone index"):
+        mn.self_offset_from_rest_axes(s, 99, np.zeros(3))
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        mn.self_offset_from_rest_axes(s, 4, np.zeros(2))
+
+
+def mouth_tag():
+    # Mouth SELF site on the head bone: 0.10 m in front of the head joint, 0.01 m up (rest axes).
+    return {"name": "mouth", "type": "SELF", "bone": "head", "offset_rest": [0.0, -0.10, 0.01], "epsilon": 0.15}
+
+
+def test_abstract_drink(drink):
+    s, mo = drink.skeleton, drink.motion
+    sensors = [{"joint": "lHand"}, {"joint": "rHand"}, {"joint": "head"}]
+    tags = [mouth_tag(),
+            {"name": "shelf", "type": "FIXED", "location": [0.0, -2.0, 1.5], "figure_size": [1.0, 0.2, 1.0]}]
+    r = mn.abstract(s, mo, sensors, tags)
+    F = mo.num_frames
+    assert len(r["constraints"]) == 1
+    c = r["constraints"][0]
+    assert c["sensor"] == "lHand" and c["tag"] == "mouth" and c["type"] == "SELF" and c["kind"] == "SPATIAL"
+    assert c["bone"] == "head" and c["action"] == "CONTACT" and c["released_tag"] is None
+    start, end = c["hold"]
+    assert start <= c["frame"] <= end and 180 <= start <= 230 and 260 <= end <= 310
+    assert c["location"].shape == (3,) and c["location_ws"].shape == (3,)
+    assert c["distance"] < 0.15
+    assert r["tag_sites"].shape == (F, 2, 3)
+    assert r["tag_rotations"].shape == (F, 2, 4)
+    assert r["tag_carrier"].shape == (F, 2)
+    assert r["sensor_positions"].shape == (3, F, 3)
+    assert r["sensor_speed"].shape == (3, F)
+    assert len(r["sensor_extrema"]) == 3
+    assert r["gaze_speed"].shape == (F,)
+    assert r["line_of_sight"]["head_name"] == "head"
+    for g in r["gaze"]:
+        assert g["tag"] == "shelf" and g["point"].shape == (3,) and g["kind"] == "GAZE"
+    # the same through precomputed joint transforms
+    pos, rot = mn.forward_kinematics(s, mo)
+    r2 = mn.abstract_track(s, pos, rot, mo.fps, sensors, tags)
+    assert [k["frame"] for k in r2["constraints"]] == [c["frame"]]
+    assert r2["constraints"][0]["hold"] == c["hold"]
+
+
+def test_abstract_mobile_grasp_and_settings(drink):
+    s, mo = drink.skeleton, drink.motion
+    pos, rot = mn.forward_kinematics(s, mo)
+    lh = s.find("lHand")
+    # A bottle where the left hand rests at the end of the clip, already in hand at frame 0 ...
+    tags = [{"name": "bottle", "type": "MOBILE", "location": pos[0, lh] + [0, 0, 0.05], "status": "CONSTRAINED",
+             "carrier": 0, "figure_size": [0.07, 0.07, 0.22]},
+            {"name": "table", "type": "FIXED", "location": pos[-1, lh] + [0, 0, -0.03], "epsilon": 0.08}]
+    r = mn.abstract(s, mo, [{"joint": "lHand", "name": "left"}], tags, {"find_gaze": False})
+    assert r["carries"] and r["carries"][0]["sensor"] == "left" and r["carries"][0]["start"] == 0
+    assert r["carries"][0]["grasp_rotation"].shape == (4,)
+    released = [c for c in r["constraints"] if c["action"] == "RELEASE"]
+    assert released and released[0]["released_tag"] == "bottle" and released[0]["tag"] == "table"
+    assert (r["tag_carrier"][0, 0] == 0) and (r["tag_carrier"][-1, 0] == -1)
+    assert r["gaze"] == [] and r["gaze_speed"].shape == (0,)
+
+
+def test_abstract_rejects_bad_input(drink):
+    s, mo = drink.skeleton, drink.motion
+    sensors = [{"joint": "lHand"}]
+    with pytest.raises(ValueError, match="no joint named 'wrist'"):
+        mn.abstract(s, mo, [{"joint": "wrist"}], [mouth_tag()])
+    with pytest.raises(ValueError, match="needs 'joint'"):
+        mn.abstract(s, mo, [{"offset": [0, 0, 0]}], [mouth_tag()])
+    with pytest.raises(ValueError, match=r"sensor offset of shape \(3,\)"):
+        mn.abstract(s, mo, [{"joint": 3, "offset": [0, 0]}], [mouth_tag()])
+    with pytest.raises(ValueError, match="type must be"):
+        mn.abstract(s, mo, sensors, [{"name": "x", "type": "STATIC"}])
+    with pytest.raises(ValueError, match="unknown key 'colour'"):
+        mn.abstract(s, mo, sensors, [dict(mouth_tag(), colour="red")])
+    with pytest.raises(ValueError, match="status must be"):
+        mn.abstract(s, mo, sensors, [{"name": "b", "type": "MOBILE", "status": "HELD"}])
+    with pytest.raises(mn.InputError, match="tag 'mouth': epsilon"):
+        mn.abstract(s, mo, sensors, [dict(mouth_tag(), epsilon=-1.0)])
+    with pytest.raises(mn.InputError, match="SELF site needs a bone"):
+        mn.abstract(s, mo, sensors, [{"name": "m", "type": "SELF"}])
+    with pytest.raises(mn.InputError, match="sensor 0"):
+        mn.abstract(s, mo, [{"joint": 99}], [mouth_tag()])
+    with pytest.raises(ValueError, match="settings: unknown key"):
+        mn.abstract(s, mo, sensors, [mouth_tag()], {"sigma": 1})
+    with pytest.raises(mn.InputError, match="smoothing_sigma_s"):
+        mn.abstract(s, mo, sensors, [mouth_tag()], {"smoothing_sigma_s": 0.0})
+    with pytest.raises(ValueError, match="need 'head'"):
+        mn.abstract(s, mo, sensors, [mouth_tag()], {"gaze_forward": [0, -1, 0]})
+    pos, rot = mn.forward_kinematics(s, mo)
+    with pytest.raises(ValueError, match=r"positions of shape \(F, J, 3\)"):
+        mn.abstract_track(s, pos[:, :5], rot, mo.fps, sensors, [mouth_tag()])
+    with pytest.raises(ValueError, match=r"rotations of shape \(F, J, 4\)"):
+        mn.abstract_track(s, pos, rot[:-1], mo.fps, sensors, [mouth_tag()])
+    with pytest.raises(mn.InputError, match="fps"):
+        mn.abstract_track(s, pos, rot, 0.0, sensors, [mouth_tag()])
