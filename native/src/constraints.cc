@@ -266,6 +266,14 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
         carry.start = hit;
         carry.end = nf - 1;
         GraspOffset(track, sensors[s], hit, site, site_rot, &carry);
+        // The object is still at rest while the hand holds it before lifting: averaging the
+        // offset over that hold removes the single grasp frame's sensor noise.
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (int f = hit; f <= hold_end; ++f) {
+          SitePose(track, sensors, tag, state[t], out->carries, f, &site, &site_rot);
+          sum += track.rotation(f, sensors[s].joint).conjugate() * (site - SensorPoint(track, sensors[s], f));
+        }
+        carry.grasp_offset_ls = sum / static_cast<double>(hold_end - hit + 1);
         state[t].carrier = s;
         state[t].carry = static_cast<int>(out->carries.size());
         carrying[s] = t;

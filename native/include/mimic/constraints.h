@@ -2,9 +2,12 @@
 //
 // For each tracked sensor: its trajectory is smoothed (signal.h) and its stops found
 // (zero_crossings.h: speed minima with the span [first, last] of their zero-crossings). At each
-// stop, the distance from the sensor to every tag site is measured over the stop's frames; the
-// first frame below the tag's epsilon makes a constraint. A contact that lasts (the sensor stays
-// within epsilon across several stops) is ONE constraint whose hold interval covers them all.
+// stop, the distance from the (smoothed) sensor point to every tag site is measured over the
+// stop's frames; the first frame below the tag's epsilon makes a constraint. A stop too short
+// to hold anything (under 4 smoothing sigmas) is a touch, timed at its speed minimum. The hold
+// extends either way while the sensor stays within epsilon and nearly still, and a contact that
+// lasts (the sensor stays within epsilon across several stops) is ONE constraint whose hold
+// interval covers them all. A SELF site on the sensor's own joint is never a contact for it.
 //
 // Only speed MINIMA make contacts by default: the paper's rule applied at speed maxima too
 // would turn every tag the hand sweeps past into a contact (decoys), while real contacts are

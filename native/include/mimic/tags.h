@@ -91,7 +91,8 @@ struct CarryInterval {
   int sensor = -1;  // index into sensors
   int start = 0;    // frame of the grasp (0 for tags CONSTRAINED from the start)
   int end = 0;      // frame of the release; the clip's last frame if never released
-  // Site pose in the sensor's frame (sensor point as origin, joint axes), metres.
+  // Site pose in the sensor's frame (sensor point as origin, joint axes), metres. Found at the
+  // grasp (the position offset averaged over the hold before the lift).
   Eigen::Vector3d grasp_offset_ls = Eigen::Vector3d::Zero();
   Eigen::Quaterniond grasp_rotation_ls = Eigen::Quaterniond::Identity();
 };
