@@ -128,7 +128,8 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   AbstractionSettings a;
   if (obj.is_none()) return a;
   pyb::dict d = pyb::cast<pyb::dict>(obj);
-  CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "default_epsilon",
+  CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "offset_fraction",
+                "gaze_offset_fraction", "default_epsilon",
                 "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "find_gaze", "gaze_smoothing_sigma_s",
                 "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
                 "gaze_max_distance", "head", "eye_origin", "gaze_forward"},
@@ -141,6 +142,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("min_prominence", &c.zero_crossings.min_prominence);
   get("still_band", &c.zero_crossings.still_band);
   get("rest_speed", &c.zero_crossings.rest_speed);
+  get("offset_fraction", &c.zero_crossings.offset_fraction);
   get("default_epsilon", &c.default_epsilon);
   get("max_contact_speed", &c.max_contact_speed);
   get("hold_max_speed", &c.hold_max_speed);
@@ -151,6 +153,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("gaze_min_prominence", &g.zero_crossings.min_prominence);
   get("gaze_still_band", &g.zero_crossings.still_band);
   get("gaze_rest_speed", &g.zero_crossings.rest_speed);
+  get("gaze_offset_fraction", &g.zero_crossings.offset_fraction);
   get("gaze_max_fixation_speed", &g.max_fixation_speed);
   get("gaze_max_distance", &g.max_distance);
   if (d.contains("head")) {
@@ -311,8 +314,10 @@ tags: list of dicts {"name": str, "type": "SELF" | "FIXED" | "MOBILE",
   "figure_rotation": (4,) (w, x, y, z); "epsilon": metres (0/absent = default_epsilon);
   MOBILE: "status": "FREE" | "CONSTRAINED", "carrier": sensor index (-1 nearest)}.
 settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still_band, rest_speed (m/s),
+  offset_fraction (of the neighbouring peak speed),
   default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, find_gaze, gaze_smoothing_sigma_s,
-  gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_max_distance (m),
+  gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_offset_fraction,
+  gaze_max_distance (m),
   head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
 Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (start, end), event_frame, sensor,
   sensor_index, tag, tag_index, type, action 'CONTACT'|'GRASP'|'RELEASE', released_tag, location_ws (3,),
@@ -341,15 +346,15 @@ void BindAbstraction(pyb::module_& m) {
       "position, velocity (units/s), acceleration (units/s^2) each (F, 3); speed and tangential_acceleration (F,).");
 
   m.def("speed_extrema", [](const Array& speed, const Array& tangential_acceleration, double min_prominence,
-                            double still_band, double rest_speed) {
+                            double still_band, double rest_speed, double offset_fraction) {
         CheckShape(speed, {-1}, "speed of shape (F,)");
         CheckShape(tangential_acceleration, {speed.shape(0)}, "tangential_acceleration of shape (F,) like speed");
-        ZeroCrossingSettings z{min_prominence, still_band, rest_speed};
+        ZeroCrossingSettings z{min_prominence, still_band, rest_speed, offset_fraction};
         std::vector<SpeedExtremum> ex;
         Check(FindSpeedExtrema(speed.data(), tangential_acceleration.data(), static_cast<int>(speed.shape(0)), z, &ex));
         return ExtremaDict(ex);
       }, pyb::arg("speed"), pyb::arg("tangential_acceleration"), pyb::arg("min_prominence") = 0.05,
-      pyb::arg("still_band") = 0.03, pyb::arg("rest_speed") = 0.01,
+      pyb::arg("still_band") = 0.03, pyb::arg("rest_speed") = 0.01, pyb::arg("offset_fraction") = 0.03,
       "Zero-crossings with hysteresis: dict of arrays frame, kind (0 minimum, 1 maximum), speed, first_frame, "
       "last_frame (the stop's span for minima), one entry per kept extremum in frame order.");
 

@@ -65,6 +65,8 @@ def test_speed_extrema():
         mn.speed_extrema(np.zeros((5, 2)), np.zeros(5))
     with pytest.raises(ValueError, match="min_prominence"):
         mn.speed_extrema(out["speed"], out["tangential_acceleration"], min_prominence=0.0)
+    with pytest.raises(ValueError, match="offset_fraction"):
+        mn.speed_extrema(out["speed"], out["tangential_acceleration"], offset_fraction=1.5)
 
 
 def test_ray_box_distance():
@@ -174,6 +176,8 @@ def test_abstract_rejects_bad_input(drink):
         mn.abstract(s, mo, [{"joint": 99}], [mouth_tag()])
     with pytest.raises(ValueError, match="settings: unknown key"):
         mn.abstract(s, mo, sensors, [mouth_tag()], {"sigma": 1})
+    with pytest.raises(mn.InputError, match="gaze zero-crossings: offset_fraction"):
+        mn.abstract(s, mo, sensors, [mouth_tag()], {"gaze_offset_fraction": -0.1})
     with pytest.raises(mn.InputError, match="smoothing_sigma_s"):
         mn.abstract(s, mo, sensors, [mouth_tag()], {"smoothing_sigma_s": 0.0})
     with pytest.raises(ValueError, match="need 'head'"):

@@ -47,7 +47,8 @@ struct ZeroCrossingSettings {
   double offset_fraction = 0.03;
 };
 
-// Validates settings: finite, min_prominence > 0, still_band >= 0, rest_speed >= 0.
+// Validates settings: finite, min_prominence > 0, still_band >= 0, rest_speed >= 0,
+// offset_fraction in [0, 1). `what` prefixes the message ("gaze zero-crossings: ...").
 Status ValidateZeroCrossingSettings(const ZeroCrossingSettings& settings, const char* what);
 
 // `speed` and `tangential_acceleration` of `num_frames` frames (FilterTrajectory's outputs).
