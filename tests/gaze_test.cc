@@ -77,6 +77,20 @@ TEST(Gaze, LineOfSightFromLeftRightWhenNoEyes) {
   EXPECT_TRUE(los.value.eyes.empty());
 }
 
+TEST(Gaze, LineOfSightFromSuffixConventions) {
+  for (const auto& names : std::vector<std::pair<std::string, std::string>>{
+           {"upper_arm.L", "upper_arm.R"}, {"upperarm_l", "upperarm_r"}, {"lShldr", "rShldr"}}) {
+    Skeleton s;
+    s.AddJoint("pelvis", -1, Eigen::Vector3d(0, 0, 1));
+    s.AddJoint("head", 0, Eigen::Vector3d(0, 0, 0.6));
+    s.AddJoint(names.first, 0, Eigen::Vector3d(0.2, 0, 0.4));
+    s.AddJoint(names.second, 0, Eigen::Vector3d(-0.2, 0, 0.4));
+    Result<LineOfSight> los = FindLineOfSight(s);
+    ASSERT_TRUE(los.ok()) << names.first << ": " << los.status.message;
+    EXPECT_NEAR((los.value.forward_ls - Eigen::Vector3d(0, -1, 0)).norm(), 0.0, kDirTol) << names.first;
+  }
+}
+
 TEST(Gaze, LineOfSightRefusals) {
   Skeleton s;
   s.AddJoint("root", -1, Eigen::Vector3d::Zero());

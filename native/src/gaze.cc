@@ -23,6 +23,21 @@ bool IsBelow(const Skeleton& skeleton, int joint, int ancestor) {
   return false;
 }
 
+// Names the right-side twin of a left-side joint could have, in the common conventions:
+// "LeftArm"/"RightArm" (CMU, Mixamo), "lShldr"/"rShldr" (DAZ), "upper_arm.L"/".R" (Rigify),
+// "upperarm_l"/"_r" (Unreal), "l_arm"/"r_arm". `name` is lower case.
+std::vector<std::string> RightCounterparts(const std::string& name) {
+  std::vector<std::string> out;
+  const size_t at = name.find("left");
+  if (at != std::string::npos) out.push_back(name.substr(0, at) + "right" + name.substr(at + 4));
+  if (name.size() > 1 && name[0] == 'l') out.push_back("r" + name.substr(1));
+  const size_t k = name.size();
+  if (k > 2 && (name[k - 2] == '.' || name[k - 2] == '_') && name[k - 1] == 'l') {
+    out.push_back(name.substr(0, k - 1) + "r");
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
@@ -64,19 +79,12 @@ Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
     double widest = 0.0;
     Eigen::Vector3d left = Eigen::Vector3d::Zero();
     for (int i = 0; i < n; ++i) {
-      std::string other;
-      const size_t at = lower[i].find("left");
-      if (at != std::string::npos) {
-        other = lower[i].substr(0, at) + "right" + lower[i].substr(at + 4);
-      } else if (lower[i].size() > 1 && lower[i][0] == 'l') {
-        other = "r" + lower[i].substr(1);
-      } else {
-        continue;
-      }
-      for (int j = 0; j < n; ++j) {
-        if (lower[j] != other) continue;
-        const Eigen::Vector3d d = heads[i] - heads[j];
-        if (d.norm() > widest) { widest = d.norm(); left = d; }
+      for (const std::string& other : RightCounterparts(lower[i])) {
+        for (int j = 0; j < n; ++j) {
+          if (lower[j] != other) continue;
+          const Eigen::Vector3d d = heads[i] - heads[j];
+          if (d.norm() > widest) { widest = d.norm(); left = d; }
+        }
       }
     }
     forward = left.cross(up);

@@ -30,7 +30,8 @@ struct LineOfSight {
 // (case-insensitive), else the first whose name contains "head". Eyes: joints whose name
 // contains "eye" below the head. Forward (in the rest pose, perpendicular to up = root->head):
 // from the head towards the eye midpoint when eyes exist, else left x up, where left is the
-// widest left/right-named joint pair ("left"/"right", "l"/"r" prefixes). NotFound when there is
+// widest left/right-named joint pair ("Left"/"Right", "l"/"r" prefixes, ".L"/".R" and
+// "_l"/"_r" suffixes). NotFound when there is
 // no head, Invalid when no forward can be found (pass one explicitly then).
 Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton);
 
