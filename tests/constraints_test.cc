@@ -42,6 +42,7 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
   const Variant v = GetParam();
   testing::DetectionScore total;
   double max_frame_err_s = 0.0, max_loc = 0.0, max_hold_s = 0.0;
+  int loose_tp = 0, loose_fp = 0;  // matched within 1 s: detection regardless of timing
   for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
     ReachOptions o;
     o.fps = v.fps;
@@ -51,6 +52,9 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
     ConstraintResult r;
     ASSERT_TRUE(Detect(clip, ConstraintSettings(), &r).ok());
     const testing::DetectionScore s = Score(clip, r.constraints, kMatchToleranceS);
+    const testing::DetectionScore loose = Score(clip, r.constraints, 1.0);
+    loose_tp += loose.true_positives;
+    loose_fp += loose.false_positives;
     std::printf("  %3.0f Hz noise %.0f mm seed %u: %s\n", v.fps, v.noise_m * 1000, seed, testing::Describe(s).c_str());
     total.true_positives += s.true_positives;
     total.false_positives += s.false_positives;
@@ -65,6 +69,8 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
               "(%.1f frames at 120 Hz), max location error %.2f mm, max hold-end error %.0f ms\n",
               v.fps, v.noise_m * 1000, kSeeds, precision, recall, 1000 * max_frame_err_s, max_frame_err_s * 120.0,
               1000 * max_loc, 1000 * max_hold_s);
+  std::printf("      within 1 s instead: %d of %d contacts found, %d false (decoys included)\n", loose_tp,
+              total.true_positives + total.false_negatives, loose_fp);
   EXPECT_GE(precision, kMinPrecision);
   EXPECT_GE(recall, kMinRecall);
   EXPECT_LE(max_loc, kMaxLocationErrorM);
