@@ -1,0 +1,265 @@
+"""Abstract & Retarget of one clip, bpy-free: shared by the operators and cli.py.
+
+    clip (source skeleton + motion) + tags -> abstract() -> editable constraints
+    -> retarget() onto a target skeleton -> target motion, carried objects, errors -> report()
+
+World space is Blender's (Z up, metres); frames are 0-based indices into the clip.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import rig_geometry
+from .errors import MimicError
+from .native import call, core
+
+DEFAULT_SENSOR_ROLES = ("left_hand", "right_hand", "head")
+HAND_ROLES = ("left_hand", "right_hand")
+
+
+@dataclass
+class Settings:
+    """What a run may change. Lengths in metres, times in seconds."""
+
+    sensors: list | None = None       # source bone names; None = both hands and the head
+    epsilon: float = 0.15             # default proximity threshold (tags may set their own)
+    smoothing_s: float = 0.055        # Gaussian width of the trajectory filters
+    mode: str = "warp"                # "warp" (detail-preserving) or "profile" (paper's slerp by s-hat)
+    find_gaze: bool = True
+    spine_assist: bool = True
+    source_map: dict = field(default_factory=dict)  # role -> bone name overrides
+    target_map: dict = field(default_factory=dict)
+
+
+@dataclass
+class Clip:
+    """A source motion: skeleton and motion in world space, plus how it came in."""
+
+    skeleton: object
+    motion: object
+    name: str = "clip"
+    units: str = "m"
+    metres_per_unit: float = 1.0
+    channels: list = field(default_factory=list)
+
+
+@dataclass
+class Abstraction:
+    constraints: list          # dicts from the core, each with "enabled"
+    gaze: list                 # dicts from the core, each with "enabled"
+    carries: list
+    sensors: list              # source bone names tracked
+    tags: list                 # TagSpec, in the order the core saw them
+    source_map: dict           # role -> source bone
+    raw: dict                  # the core's whole answer (signals for plots)
+    seconds: float = 0.0
+
+
+@dataclass
+class Retargeting:
+    motion: object             # target Motion
+    mapped: object             # naive copy (rest-aware rotation transfer, scaled root)
+    target_map: dict
+    constraints: list          # enabled constraints, each with error_before/after, goal location
+    gaze: list
+    carried: list              # {"tag", "positions" (F,3), "rotations" (F,4), "grasp", "release"}
+    warnings: list
+    seconds: float = 0.0
+
+
+def bone_map(skeleton, overrides, who):
+    """{role: bone} detected from names (overrides win). Raises MimicError naming missing roles."""
+    det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
+    if det["missing_required"]:
+        raise MimicError(f"{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
+                         f"(set them in the bone map)")
+    return det["map"]
+
+
+def _tag_dict(t, default_epsilon):
+    d = {"name": t.name, "type": t.type, "epsilon": t.epsilon if t.epsilon else default_epsilon}
+    if t.type == "SELF":
+        d["bone"] = t.bone
+        d["offset_rest"] = list(t.offset)
+    else:
+        d["location"] = list(t.location)
+    if t.type == "MOBILE":
+        d["status"] = t.status
+    if t.figure_size is not None:
+        axes = np.array(t.figure_axes, dtype=np.float64).T  # columns = box axes
+        centre = np.asarray(t.figure_center if t.figure_center is not None else
+                            (t.location if t.location is not None else (0.0, 0.0, 0.0)), dtype=np.float64)
+        d["figure_size"] = list(t.figure_size)
+        d["figure_rotation"] = rig_geometry.matrices_to_quaternions(axes[None])[0].tolist()
+        if t.type == "SELF":
+            d.pop("figure_size")  # boxes of body parts move with the bone; not used for gaze
+            d.pop("figure_rotation")
+        else:
+            d["figure_center"] = (centre - np.asarray(t.location)).tolist()  # site space = world axes here
+    return d
+
+
+def abstract(clip, tags, settings):
+    """Find spatial and gaze constraints of the clip (paper §3, §4, §6)."""
+    start = time.perf_counter()
+    source_map = bone_map(clip.skeleton, settings.source_map, "source")
+    names = clip.skeleton.names
+    if settings.sensors is None:
+        sensors = [source_map[r] for r in DEFAULT_SENSOR_ROLES if r in source_map]
+    else:
+        sensors = list(settings.sensors)
+        for s in sensors:
+            if s not in names:
+                raise MimicError(f"sensor bone '{s}' is not in the source armature")
+    if not sensors:
+        raise MimicError("no tracking sensors: the source has no hands or head in its bone map")
+    native_tags = [_tag_dict(t, settings.epsilon) for t in tags]
+    options = {"smoothing_sigma_s": settings.smoothing_s, "default_epsilon": settings.epsilon,
+               "find_gaze": settings.find_gaze}
+    raw = call(core.abstract, clip.skeleton, clip.motion, [{"joint": s} for s in sensors], native_tags, options)
+    for c in raw["constraints"] + raw["gaze"]:
+        c["enabled"] = True
+    return Abstraction(constraints=raw["constraints"], gaze=raw["gaze"], carries=raw["carries"], sensors=sensors,
+                       tags=list(tags), source_map=source_map, raw=raw, seconds=time.perf_counter() - start)
+
+
+def make_target(clip, age=None, stature=None):
+    """A child- or adult-sized target derived from the source skeleton (anthropometric ratios)."""
+    if age is not None and not 2 <= age <= 18:
+        raise MimicError(f"--target-age must be between 2 and 18 years, got {age:g}")
+    if stature is not None and not 0.5 <= stature <= 2.5:
+        raise MimicError(f"--target-stature must be between 0.5 and 2.5 m, got {stature:g}")
+    skeleton, info = call(core.derive_scaled_skeleton, clip.skeleton,
+                          -1.0 if age is None else float(age), -1.0 if stature is None else float(stature))
+    return skeleton, info
+
+
+def _role_of(source_map, bone):
+    for role, name in source_map.items():
+        if name == bone:
+            return role
+    return None
+
+
+def _rest_q(skeleton):
+    return call(core.rest_pose, skeleton)[1]
+
+
+def retarget(clip, abstraction, target, settings):
+    """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4)."""
+    start = time.perf_counter()
+    target_map = bone_map(target, settings.target_map, "target")
+    source_map = abstraction.source_map
+    tag_index = {t.name: t for t in abstraction.tags}
+    goals, used = [], []
+    warnings = list(abstraction.raw.get("warnings", []))
+    for c in abstraction.constraints:
+        if not c.get("enabled", True):
+            continue
+        role = _role_of(source_map, c["sensor"])
+        if role is None or role not in target_map:
+            warnings.append(f"constraint {c['id']}: sensor '{c['sensor']}' has no target bone; skipped")
+            continue
+        goal = {"effector": target_map[role], "frame": int(c["frame"]), "hold": tuple(int(h) for h in c["hold"])}
+        if c["type"] == "SELF":
+            tag_role = _role_of(source_map, c["bone"])
+            if tag_role is None or tag_role not in target_map:
+                warnings.append(f"constraint {c['id']}: bone '{c['bone']}' of tag '{c['tag']}' has no target bone; "
+                                f"skipped")
+                continue
+            goal["relative_to"] = target_map[tag_role]
+            goal["offset"] = call(core.map_offset, clip.skeleton, target, target_map[tag_role],
+                                  np.asarray(c["location"], dtype=np.float64), source_map, target_map)
+        else:
+            goal["location"] = np.asarray(c["location_ws"], dtype=np.float64)
+        goals.append(goal)
+        used.append(c)
+    gaze = [{"frame": int(g["frame"]), "point": np.asarray(g["point"], dtype=np.float64)}
+            for g in abstraction.gaze if g.get("enabled", True)]
+    used_gaze = [g for g in abstraction.gaze if g.get("enabled", True)]
+
+    # Carried objects: the grasp offset moves from the source hand's frame to the target's.
+    src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
+    carried, carried_meta = [], []
+    last = clip.motion.num_frames - 1
+    for k in abstraction.carries:
+        sensor = abstraction.sensors[k["sensor"]] if isinstance(k["sensor"], int) else k["sensor"]
+        role = _role_of(source_map, sensor)
+        if role is None or role not in target_map:
+            continue
+        tj, sj = target.find(target_map[role]), clip.skeleton.find(sensor)
+        offset = call(core.map_offset, clip.skeleton, target, target_map[role],
+                      np.asarray(k["grasp_offset"], dtype=np.float64), source_map, target_map)
+        change = rig_geometry.quat_multiply(rig_geometry.quat_conjugate(tgt_rest[tj]), src_rest[sj])
+        rotation = rig_geometry.quat_multiply(change, np.asarray(k["grasp_rotation"], dtype=np.float64))
+        release = None if int(k["end"]) >= last else int(k["end"])
+        carried.append({"effector": target_map[role], "grasp_frame": int(k["start"]), "release_frame": release,
+                        "offset_position": offset, "offset_rotation": rotation})
+        tag_name = k["tag"] if isinstance(k["tag"], str) else abstraction.tags[k["tag"]].name
+        carried_meta.append({"tag": tag_name, "grasp": int(k["start"]), "release": int(k["end"])})
+
+    out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
+               settings.mode, settings.spine_assist)
+    warnings += out["warnings"]
+    target_pos, target_rot = call(core.forward_kinematics, target, out["motion"])
+    results = []
+    for c, goal, rep in zip(used, goals, out["goals"]):
+        if "relative_to" in goal:
+            j = target.find(goal["relative_to"])
+            f = goal["frame"]
+            location = target_pos[f, j] + rig_geometry.rotate(target_rot[f, j], goal["offset"])
+        else:
+            location = goal["location"]
+        entry = dict(c, goal_location=np.asarray(location), effector=goal["effector"],
+                     relative_to=goal.get("relative_to"), offset=goal.get("offset"), **rep)
+        if not rep["reached"]:
+            warnings.append(f"constraint {c['id']} ({c['sensor']} -> {c['tag']}): out of the target's reach, "
+                            f"{rep['remaining'] * 1000:.1f} mm short")
+        results.append(entry)
+    gaze_results = [dict(g, **rep) for g, rep in zip(used_gaze, out["gaze"])]
+    for meta, track in zip(carried_meta, out["carried"]):
+        meta.update(positions=track["positions"], rotations=track["rotations"])
+    del tag_index
+    return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
+                       gaze=gaze_results, carried=carried_meta, warnings=warnings,
+                       seconds=time.perf_counter() - start)
+
+
+def report(clip, abstraction, retargeting, timing=None):
+    """SPEC §6's report as plain data."""
+    roles = sorted(set(abstraction.source_map) | set(retargeting.target_map if retargeting else {}))
+    bone_map_pairs = {r: [abstraction.source_map.get(r), (retargeting.target_map if retargeting else {}).get(r)]
+                      for r in roles}
+    by_id = {c["id"]: c for c in (retargeting.constraints if retargeting else [])}
+    constraints = []
+    for c in abstraction.constraints:
+        r = by_id.get(c["id"])
+        constraints.append({
+            "id": int(c["id"]), "frame": int(c["frame"]), "hold": [int(c["hold"][0]), int(c["hold"][1])],
+            "sensor": c["sensor"], "tag": c["tag"], "type": c["type"], "action": c.get("action"),
+            "enabled": bool(c.get("enabled", True)),
+            "location": list(map(float, r["goal_location"] if r else c["location_ws"])),
+            "source_location": list(map(float, c["location_ws"])),
+            "distance": float(c["distance"]),
+            "error_before": float(r["error_before"]) if r else None,
+            "error_after": float(r["error_after"]) if r else None,
+            "reached": bool(r["reached"]) if r else None,
+        })
+    gaze_by_id = {g["id"]: g for g in (retargeting.gaze if retargeting else [])}
+    gaze = []
+    for g in abstraction.gaze:
+        r = gaze_by_id.get(g["id"])
+        gaze.append({"id": int(g["id"]), "frame": int(g["frame"]), "tag": g["tag"],
+                     "point": list(map(float, g["point"])), "enabled": bool(g.get("enabled", True)),
+                     "error_before_deg": float(r["error_before_deg"]) if r else None,
+                     "error_after_deg": float(r["error_after_deg"]) if r else None})
+    timing_s = {"abstract": abstraction.seconds}
+    if retargeting:
+        timing_s["map"] = retargeting.seconds
+    timing_s.update(timing or {})
+    warnings = list(retargeting.warnings if retargeting else abstraction.raw.get("warnings", []))
+    return {"input": {"frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
+                      "bone_map": bone_map_pairs, "sensors": abstraction.sensors},
+            "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s}
