@@ -1,0 +1,82 @@
+// Rest-pose-aware rotation transfer between two rigs (SPEC §4.2).
+//
+// A source joint's motion is taken as its world-space delta from its own rest frame,
+//   D_s(f) = source_world(f) * source_rest_ws^-1,
+// and applied to the paired target joint's rest frame:
+//   target_world(f) = D_s(f) * C_j * target_rest_ws,
+// where C_j (computed once from the two rest poses) turns the target bone's rest direction
+// onto the source bone's, so a T-pose source drives an A-pose target with the same world bone
+// directions, and bone rolls / axis conventions drop out (they live in the rest frames).
+// Local pose values follow from the target's own parent chain. Target joints without a
+// source partner keep their rest pose relative to their parent.
+//
+// Root translation: the root's world position is scaled by `root_scale` (default: target leg
+// length / source leg length): horizontally relative to the first frame (the character starts
+// where the source started, so absolute constraints stay nearby), vertically relative to the
+// rest pose (feet stay on the floor). Non-root translation channels are dropped (mocap rigs
+// animate only the root; a warning says so when they are not zero).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "mimic/bone_map.h"
+#include "mimic/motion.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+
+namespace mimic {
+
+struct TransferOptions {
+  // Target / source root-motion scale; <= 0 means the leg-length ratio (thigh + shin + foot
+  // heights, averaged over both sides; hip height above the lowest rest joint when the map
+  // has no legs).
+  double root_scale = 0.0;
+  // Turn each target rest bone onto the source rest bone (C_j above). Off: C_j = identity,
+  // i.e. pure world-space deltas (same as the naive copy when rest frames coincide).
+  bool align_rest_directions = true;
+};
+
+// Everything the per-frame transfer needs, computed once from the two rigs.
+struct TransferSetup {
+  int source_joints = 0;
+  int target_joints = 0;
+  std::vector<int> source_of_target;             // per target joint, -1 unpaired
+  std::vector<Eigen::Quaterniond> source_rest_ms;
+  std::vector<Eigen::Quaterniond> target_rest_ms;
+  std::vector<Eigen::Vector3d> source_rest_heads_ms;  // metres
+  std::vector<Eigen::Vector3d> target_rest_heads_ms;  // metres
+  // source_rest_ms[s]^-1 * C_j * target_rest_ms[j] per paired target joint j.
+  std::vector<Eigen::Quaterniond> rest_change;
+  std::vector<Eigen::Quaterniond> align_ms;       // C_j (identity where unpaired/no direction)
+  double root_scale = 1.0;
+  std::vector<std::string> warnings;
+};
+
+// Validates both rigs and maps; pairs joints (PairJoints) and computes C_j and the scale.
+Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
+                       const BoneMap& target_map, const TransferOptions& options, TransferSetup* out);
+
+// Leg length of a rig in metres (see TransferOptions::root_scale).
+double LegLength(const Skeleton& skeleton, const BoneMap& map);
+
+// Caller-owned scratch so whole-clip transfers do not allocate per frame.
+struct TransferScratch {
+  std::vector<Eigen::Quaterniond> source_world;
+  std::vector<Eigen::Quaterniond> target_world;
+  std::vector<Eigen::Vector3d> source_heads;
+};
+
+// Maps the whole source motion onto the target (same frames and fps). `out` is resized.
+// Quaternions are kept in the hemisphere of the previous frame (no sign flips in curves).
+Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                      const Skeleton& target, Motion* out, TransferScratch* scratch);
+
+// The naive mapping the report compares against: local rotations copied joint for joint,
+// root translation scaled as above. One frame into caller arrays of target.num_joints().
+void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                    const Skeleton& target, int frame, Eigen::Quaterniond* rotations,
+                    Eigen::Vector3d* translations);
+
+}  // namespace mimic

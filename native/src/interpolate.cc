@@ -1,0 +1,107 @@
+#include "mimic/interpolate.h"
+
+#include <cmath>
+#include <string>
+
+#include "mimic/rotation.h"
+
+namespace mimic {
+
+using Eigen::Quaterniond;
+
+double AngleBetween(const Quaterniond& a, const Quaterniond& b) {
+  const Quaterniond d = a.conjugate() * b;
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
+}
+
+Status ComputeProgress(const Motion& source, const std::vector<int>& source_joints, int k0, int k1,
+                       double* out) {
+  if (k0 < 0 || k1 >= source.num_frames || k0 >= k1) {
+    return Status::Invalid("progress period [" + std::to_string(k0) + ", " + std::to_string(k1) +
+                           "] is not inside the source clip of " + std::to_string(source.num_frames) + " frames");
+  }
+  for (int j : source_joints) {
+    if (j < 0 || j >= source.num_joints) return Status::Invalid("progress joint " + std::to_string(j) + " is not in the source");
+  }
+  out[0] = 0.0;
+  for (int f = k0; f < k1; ++f) {
+    double step2 = 0.0;
+    for (int j : source_joints) {
+      const double a = AngleBetween(source.rotation(f, j), source.rotation(f + 1, j));
+      step2 += a * a;
+    }
+    out[f - k0 + 1] = out[f - k0] + std::sqrt(step2);
+  }
+  const int n = k1 - k0;
+  const double total = out[n];
+  for (int i = 0; i <= n; ++i) out[i] = total > 1e-9 ? out[i] / total : static_cast<double>(i) / n;
+  out[n] = 1.0;
+  return Status::Ok();
+}
+
+Status InterpolateChain(const ChainKeys& keys, const Motion& source, InterpolationMode mode, Motion* motion,
+                        InterpolateScratch* scratch) {
+  const int nk = static_cast<int>(keys.frames.size());
+  const int nj = static_cast<int>(keys.joints.size());
+  if (nk == 0 || nj == 0) return Status::Ok();
+  if (motion->num_frames != source.num_frames) return Status::Invalid("target and source motions differ in frame count");
+  if (static_cast<int>(keys.rotations.size()) != nk * nj) return Status::Invalid("chain keys need frames x joints rotations");
+  for (int i = 0; i < nk; ++i) {
+    if (keys.frames[i] < 0 || keys.frames[i] >= motion->num_frames || (i > 0 && keys.frames[i] <= keys.frames[i - 1])) {
+      return Status::Invalid("chain key frames must be increasing and inside the clip");
+    }
+  }
+  for (int j : keys.joints) {
+    if (j < 0 || j >= motion->num_joints) return Status::Invalid("chain joint " + std::to_string(j) + " is not in the target");
+  }
+  const int nt = motion->num_joints;
+  auto at = [&](int f, int j) -> Quaterniond& { return motion->rotations[static_cast<size_t>(f) * nt + j]; };
+  auto key = [&](int k, int i) -> const Quaterniond& { return keys.rotations[static_cast<size_t>(k) * nj + i]; };
+
+  // Corrections mapped^-1 * solved at every key, taken before any frame is rewritten.
+  scratch->corrections.resize(static_cast<size_t>(nk) * nj);
+  for (int k = 0; k < nk; ++k) {
+    for (int i = 0; i < nj; ++i) {
+      scratch->corrections[static_cast<size_t>(k) * nj + i] =
+          (at(keys.frames[k], keys.joints[i]).conjugate() * key(k, i)).normalized();
+    }
+  }
+  auto corr = [&](int k, int i) -> const Quaterniond& { return scratch->corrections[static_cast<size_t>(k) * nj + i]; };
+  const int first = keys.frames[0], last = keys.frames[nk - 1];
+  for (int i = 0; i < nj; ++i) {
+    const int j = keys.joints[i];
+    for (int f = 0; f < first; ++f) at(f, j) = (at(f, j) * corr(0, i)).normalized();
+    for (int f = last + 1; f < motion->num_frames; ++f) at(f, j) = (at(f, j) * corr(nk - 1, i)).normalized();
+  }
+  for (int k = 0; k + 1 < nk; ++k) {
+    const int k0 = keys.frames[k], k1 = keys.frames[k + 1];
+    if (k1 - k0 >= 2) {
+      scratch->progress.resize(k1 - k0 + 1);
+      if (Status st = ComputeProgress(source, keys.source_joints, k0, k1, scratch->progress.data()); !st.ok()) return st;
+      const double* s_hat = scratch->progress.data();
+      for (int i = 0; i < nj; ++i) {
+        const int j = keys.joints[i];
+        if (mode == InterpolationMode::kProfile) {
+          const Quaterniond& p0 = key(k, i);
+          const Quaterniond p1 = SameHemisphere(key(k + 1, i), p0);
+          for (int f = k0 + 1; f < k1; ++f) at(f, j) = p0.slerp(s_hat[f - k0], p1).normalized();
+        } else {
+          const Quaterniond& d0 = corr(k, i);
+          const Quaterniond d1 = SameHemisphere(corr(k + 1, i), d0);
+          for (int f = k0 + 1; f < k1; ++f) at(f, j) = (at(f, j) * d0.slerp(s_hat[f - k0], d1)).normalized();
+        }
+      }
+    }
+  }
+  for (int k = 0; k < nk; ++k) {
+    for (int i = 0; i < nj; ++i) at(keys.frames[k], keys.joints[i]) = key(k, i);
+  }
+  // Keep each curve in one hemisphere (the products above may land on -q).
+  for (int i = 0; i < nj; ++i) {
+    const int j = keys.joints[i];
+    for (int f = 1; f < motion->num_frames; ++f) at(f, j) = SameHemisphere(at(f, j), at(f - 1, j));
+  }
+  return Status::Ok();
+}
+
+}  // namespace mimic

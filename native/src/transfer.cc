@@ -1,0 +1,261 @@
+#include "mimic/transfer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mimic/kinematics.h"
+#include "mimic/rotation.h"
+
+namespace mimic {
+namespace {
+
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+// The role a bone points at, so the primary rest direction is the anatomical one
+// (chest -> neck, not chest -> collar).
+Role AimRole(Role r) {
+  switch (r) {
+    case Role::kSpine: return Role::kChest;
+    case Role::kChest: return Role::kUpperChest;
+    case Role::kUpperChest: return Role::kNeck;
+    case Role::kNeck: return Role::kHead;
+    case Role::kLeftClavicle: return Role::kLeftUpperArm;
+    case Role::kLeftUpperArm: return Role::kLeftForearm;
+    case Role::kLeftForearm: return Role::kLeftHand;
+    case Role::kLeftHand: return FingerRole(true, 2, 0);
+    case Role::kRightClavicle: return Role::kRightUpperArm;
+    case Role::kRightUpperArm: return Role::kRightForearm;
+    case Role::kRightForearm: return Role::kRightHand;
+    case Role::kRightHand: return FingerRole(false, 2, 0);
+    case Role::kLeftThigh: return Role::kLeftShin;
+    case Role::kLeftShin: return Role::kLeftFoot;
+    case Role::kLeftFoot: return Role::kLeftToes;
+    case Role::kRightThigh: return Role::kRightShin;
+    case Role::kRightShin: return Role::kRightFoot;
+    case Role::kRightFoot: return Role::kRightToes;
+    default: return Role::kCount;
+  }
+}
+
+bool IsDescendant(const Skeleton& s, int ancestor, int j) {
+  for (int p = s.parents[j]; p >= 0; p = s.parents[p]) {
+    if (p == ancestor) return true;
+  }
+  return false;
+}
+
+// Orthonormal frame with first axis along a and second in the plane of a and b.
+Eigen::Matrix3d Frame(const Vector3d& a, const Vector3d& b) {
+  Eigen::Matrix3d m;
+  const Vector3d x = a.normalized();
+  const Vector3d y = (b - b.dot(x) * x).normalized();
+  m.col(0) = x;
+  m.col(1) = y;
+  m.col(2) = x.cross(y);
+  return m;
+}
+
+double Sin(const Vector3d& a, const Vector3d& b) { return a.normalized().cross(b.normalized()).norm(); }
+
+struct DirPair {
+  Vector3d target, source;
+};
+
+// Root world position of a frame (metres).
+Vector3d RootPosition(const Skeleton& s, const Motion& m, int frame) {
+  return s.rest_offsets_ls[0] + s.rest_rotations_ls[0] * m.translation(frame, 0);
+}
+
+Vector3d ScaledRootTranslation(const TransferSetup& setup, const Skeleton& source,
+                               const Motion& source_motion, const Skeleton& target, int frame) {
+  const Vector3d p0 = RootPosition(source, source_motion, 0);
+  const Vector3d p = RootPosition(source, source_motion, frame);
+  const double k = setup.root_scale;
+  Vector3d pt;
+  pt.x() = p0.x() + k * (p.x() - p0.x());
+  pt.y() = p0.y() + k * (p.y() - p0.y());
+  pt.z() = setup.target_rest_heads_ms[0].z() + k * (p.z() - setup.source_rest_heads_ms[0].z());
+  return target.rest_rotations_ls[0].conjugate() * (pt - target.rest_offsets_ls[0]);
+}
+
+}  // namespace
+
+double LegLength(const Skeleton& skeleton, const BoneMap& map) {
+  std::vector<Vector3d> heads;
+  std::vector<Quaterniond> rots;
+  RestPose(skeleton, &heads, &rots);
+  double total = 0.0;
+  int sides = 0;
+  for (int side = 0; side < 2; ++side) {
+    const int thigh = map[side == 0 ? Role::kLeftThigh : Role::kRightThigh];
+    const int shin = map[side == 0 ? Role::kLeftShin : Role::kRightShin];
+    const int foot = map[side == 0 ? Role::kLeftFoot : Role::kRightFoot];
+    if (thigh < 0 || shin < 0 || foot < 0) continue;
+    total += (heads[shin] - heads[thigh]).norm() + (heads[foot] - heads[shin]).norm();
+    ++sides;
+  }
+  if (sides > 0) return total / sides;
+  double lowest = heads[0].z();
+  for (const Vector3d& h : heads) lowest = std::min(lowest, h.z());
+  return heads[0].z() - lowest;
+}
+
+Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
+                       const BoneMap& target_map, const TransferOptions& options, TransferSetup* out) {
+  Result<std::vector<int>> paired = PairJoints(source, source_map, target, target_map);
+  if (!paired.ok()) return paired.status;
+  if (!std::isfinite(options.root_scale)) return Status::Invalid("root_scale must be finite");
+  TransferSetup& t = *out;
+  t = TransferSetup();
+  t.source_joints = source.num_joints();
+  t.target_joints = target.num_joints();
+  t.source_of_target = std::move(paired.value);
+  RestPose(source, &t.source_rest_heads_ms, &t.source_rest_ms);
+  RestPose(target, &t.target_rest_heads_ms, &t.target_rest_ms);
+  if (t.source_of_target[0] < 0) t.warnings.push_back("target root '" + target.names[0] + "' has no source partner");
+
+  if (options.root_scale > 0.0) {
+    t.root_scale = options.root_scale;
+  } else {
+    const double ls = LegLength(source, source_map), lt = LegLength(target, target_map);
+    t.root_scale = (ls > 1e-6 && lt > 1e-6) ? lt / ls : 1.0;
+    if (!(ls > 1e-6 && lt > 1e-6)) t.warnings.push_back("no leg length on one rig; root motion not scaled");
+  }
+
+  std::vector<Role> role_of_target(target.num_joints(), Role::kCount);
+  for (int r = 0; r < kRoleCount; ++r) {
+    if (target_map.joints[r] >= 0) role_of_target[target_map.joints[r]] = static_cast<Role>(r);
+  }
+  const auto children = target.Children();
+  const int nt = target.num_joints();
+  t.align_ms.assign(nt, Quaterniond::Identity());
+  t.rest_change.assign(nt, Quaterniond::Identity());
+  std::vector<DirPair> dirs;
+  std::vector<int> stack;
+  for (int j = 0; j < nt; ++j) {
+    const int s = t.source_of_target[j];
+    if (s < 0) continue;
+    if (options.align_rest_directions && j != 0) {
+      // Nearest paired descendants of j whose partners hang below s.
+      dirs.clear();
+      int primary = -1;
+      const Role aim = role_of_target[j] == Role::kCount ? Role::kCount : AimRole(role_of_target[j]);
+      const int aim_joint = aim == Role::kCount ? -1 : target_map[aim];
+      stack.assign(children[j].rbegin(), children[j].rend());
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        const int sc = t.source_of_target[c];
+        if (sc < 0) {
+          stack.insert(stack.end(), children[c].rbegin(), children[c].rend());
+          continue;
+        }
+        if (!IsDescendant(source, s, sc)) continue;
+        const Vector3d dt = t.target_rest_heads_ms[c] - t.target_rest_heads_ms[j];
+        const Vector3d ds = t.source_rest_heads_ms[sc] - t.source_rest_heads_ms[s];
+        if (dt.norm() < 1e-6 || ds.norm() < 1e-6) continue;
+        if (c == aim_joint) primary = static_cast<int>(dirs.size());
+        dirs.push_back({dt, ds});
+      }
+      if (dirs.empty() && target.has_end_site[j] && source.has_end_site[s]) {
+        const Vector3d dt = t.target_rest_ms[j] * target.end_sites_ls[j];
+        const Vector3d ds = t.source_rest_ms[s] * source.end_sites_ls[s];
+        if (dt.norm() > 1e-6 && ds.norm() > 1e-6) dirs.push_back({dt, ds});
+      }
+      if (!dirs.empty()) {
+        if (primary < 0) primary = 0;
+        const DirPair a = dirs[primary];
+        // A second direction pins the roll about the first: the child bone furthest from it,
+        // else the bone leading into j.
+        int second = -1;
+        double best = 0.25;
+        for (int k = 0; k < static_cast<int>(dirs.size()); ++k) {
+          const double sn = std::min(Sin(dirs[k].target, a.target), Sin(dirs[k].source, a.source));
+          if (k != primary && sn > best) {
+            best = sn;
+            second = k;
+          }
+        }
+        DirPair b{Vector3d::Zero(), Vector3d::Zero()};
+        if (second >= 0) {
+          b = dirs[second];
+        } else {
+          const int p = target.parents[j];
+          const int sp = source.parents[s];
+          if (p >= 0 && sp >= 0) {
+            b = {t.target_rest_heads_ms[j] - t.target_rest_heads_ms[p],
+                 t.source_rest_heads_ms[s] - t.source_rest_heads_ms[sp]};
+          }
+        }
+        const bool two = b.target.norm() > 1e-6 && b.source.norm() > 1e-6 &&
+                         Sin(b.target, a.target) > 0.25 && Sin(b.source, a.source) > 0.25;
+        if (two) {
+          const Eigen::Matrix3d c = Frame(a.source, b.source) * Frame(a.target, b.target).transpose();
+          t.align_ms[j] = Quaterniond(c).normalized();
+        } else {
+          t.align_ms[j] = Quaterniond::FromTwoVectors(a.target, a.source).normalized();
+        }
+      }
+    }
+    t.rest_change[j] = (t.source_rest_ms[s].conjugate() * t.align_ms[j] * t.target_rest_ms[j]).normalized();
+  }
+  return Status::Ok();
+}
+
+Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                      const Skeleton& target, Motion* out, TransferScratch* scratch) {
+  if (Status st = source_motion.Validate(source); !st.ok()) return Status::Invalid("source motion: " + st.message);
+  if (Status st = target.Validate(); !st.ok()) return Status::Invalid("target: " + st.message);
+  if (setup.source_joints != source.num_joints() || setup.target_joints != target.num_joints()) {
+    return Status::Invalid("transfer setup was prepared for other skeletons");
+  }
+  const int ns = source.num_joints(), nt = target.num_joints(), nf = source_motion.num_frames;
+  out->fps = source_motion.fps;
+  out->num_frames = nf;
+  out->num_joints = nt;
+  out->rotations.resize(static_cast<size_t>(nf) * nt);
+  out->translations.assign(static_cast<size_t>(nf) * nt, Vector3d::Zero());
+  scratch->source_world.resize(ns);
+  scratch->target_world.resize(nt);
+  Quaterniond* ws = scratch->source_world.data();
+  Quaterniond* wt = scratch->target_world.data();
+  const int* sp = source.parents.data();
+  const int* tp = target.parents.data();
+  const int* pair = setup.source_of_target.data();
+  for (int f = 0; f < nf; ++f) {
+    const Quaterniond* qs = &source_motion.rotations[static_cast<size_t>(f) * ns];
+    for (int s = 0; s < ns; ++s) {
+      ws[s] = (sp[s] < 0 ? source.rest_rotations_ls[s] : ws[sp[s]] * source.rest_rotations_ls[s]) * qs[s];
+    }
+    Quaterniond* qt = &out->rotations[static_cast<size_t>(f) * nt];
+    const Quaterniond* prev = f > 0 ? qt - nt : nullptr;
+    for (int j = 0; j < nt; ++j) {
+      const Quaterniond parent = tp[j] < 0 ? target.rest_rotations_ls[j] : wt[tp[j]] * target.rest_rotations_ls[j];
+      if (pair[j] < 0) {
+        qt[j] = Quaterniond::Identity();
+        wt[j] = parent;
+        continue;
+      }
+      const Quaterniond w = ws[pair[j]] * setup.rest_change[j];
+      Quaterniond q = (parent.conjugate() * w).normalized();
+      qt[j] = prev ? SameHemisphere(q, prev[j]) : SameHemisphere(q, Quaterniond::Identity());
+      wt[j] = w;
+    }
+    out->translations[static_cast<size_t>(f) * nt] = ScaledRootTranslation(setup, source, source_motion, target, f);
+  }
+  return Status::Ok();
+}
+
+void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                    const Skeleton& target, int frame, Quaterniond* rotations, Vector3d* translations) {
+  const int nt = target.num_joints();
+  for (int j = 0; j < nt; ++j) {
+    const int s = setup.source_of_target[j];
+    rotations[j] = s < 0 ? Quaterniond::Identity() : source_motion.rotation(frame, s);
+    translations[j] = Vector3d::Zero();
+  }
+  translations[0] = ScaledRootTranslation(setup, source, source_motion, target, frame);
+}
+
+}  // namespace mimic
