@@ -1,0 +1,158 @@
+// Retarget: the one call the add-on makes per clip (paper §5-6, SPEC §4).
+//
+// Stages, each on the previous one's output:
+//  1. transfer (transfer.h): rest-pose-aware rotation mapping, root scaled by leg length;
+//  2. spine pass: at constraint frames where an arm cannot reach its goal even straight, the
+//     spine chain bends (DLS, limited, biased to the mapped pose) to bring the shoulder in
+//     reach; the spine chain is then interpolated between those frames (s_hat);
+//  3. gaze: at gaze frames neck, head (and eyes, if mapped) turn to look at the point, spread
+//     over the joints (neck 25%, head the rest of the head's turn, eyes the residual);
+//     the neck-head chain is interpolated by s_hat;
+//  4. limbs: at every constraint frame (every frame of a hold interval) each goal's limb is
+//     solved (analytic two-bone, swivel from the mapped pose; clavicle DLS when still out of
+//     reach), then each limb chain is interpolated between its keys by s_hat;
+//  5. report: every goal is re-measured through forward kinematics of the result (and of the
+//     naive copy for error_before), carried objects are placed per frame.
+// Chains without goals keep the mapped angles (paper Fig. 3).
+//
+// Spaces: "ms" = the target armature's model space = Blender world (Z up, metres) when the
+// armature sits at the origin. Frames are 0-based indices into the source clip.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "mimic/bone_map.h"
+#include "mimic/ik.h"
+#include "mimic/interpolate.h"
+#include "mimic/kinematics.h"
+#include "mimic/motion.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+#include "mimic/transfer.h"
+
+namespace mimic {
+
+enum class GoalLocationKind : int {
+  kAbsolute = 0,  // FIXED / MOBILE tags: a model-space point
+  kRelative = 1,  // SELF tags: a point on a target joint, evaluated on the target's own pose
+};
+
+// An end-effector constraint for the target (filled by the caller from detected constraints).
+struct EffectorGoal {
+  int effector = -1;  // target joint carrying the sensor (e.g. the hand)
+  Eigen::Vector3d effector_offset_ls = Eigen::Vector3d::Zero();  // sensor point, effector frame, metres
+  int frame = -1;      // the constraint frame
+  int hold_start = -1;  // hold interval [hold_start, hold_end], inclusive; both -1 = [frame, frame]
+  int hold_end = -1;
+  GoalLocationKind kind = GoalLocationKind::kAbsolute;
+  Eigen::Vector3d location_ms = Eigen::Vector3d::Zero();   // kAbsolute, metres
+  int relative_joint = -1;                                 // kRelative: target joint k
+  Eigen::Vector3d relative_offset_ls = Eigen::Vector3d::Zero();  // kRelative: k's frame, metres
+  bool keep_orientation = false;  // also hold the effector's model-space frame (a grasp)
+  Eigen::Quaterniond orientation_ms = Eigen::Quaterniond::Identity();
+
+  int first() const { return hold_start < 0 ? frame : hold_start; }
+  int last() const { return hold_end < 0 ? frame : hold_end; }
+};
+
+// A visual-attention constraint: at `frame` the target looks at `point_ms` (metres).
+struct GazeGoal {
+  int frame = -1;
+  Eigen::Vector3d point_ms = Eigen::Vector3d::Zero();
+};
+
+// A MOBILE object carried by the target: it waits where the target grasps it, follows the
+// effector with the grasp offset from grasp_frame to release_frame, then stays put.
+struct CarriedObject {
+  int effector = -1;  // target joint
+  int grasp_frame = -1;
+  int release_frame = -1;  // -1: carried to the end of the clip
+  // The object's frame in the effector's frame (metres; unit quaternion).
+  Eigen::Vector3d offset_position_ls = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond offset_rotation_ls = Eigen::Quaterniond::Identity();
+};
+
+struct RetargetSettings {
+  InterpolationMode mode = InterpolationMode::kWarp;
+  TransferOptions transfer;
+  bool spine_assist = true;           // let the spine bend when an arm cannot reach
+  double spine_limit_rad = 0.35;      // per spine joint, from the mapped pose
+  double clavicle_limit_rad = 0.35;   // from the mapped pose
+  double reach_tolerance_m = 1e-4;    // a goal within this is "reached"
+  double neck_share = 0.25;           // fraction of the gaze turn taken by the neck
+};
+
+struct RetargetRequest {
+  const Skeleton* source = nullptr;
+  const Motion* source_motion = nullptr;
+  const Skeleton* target = nullptr;
+  BoneMap source_map;
+  BoneMap target_map;
+  std::vector<EffectorGoal> goals;
+  std::vector<GazeGoal> gaze;
+  std::vector<CarriedObject> carried;
+};
+
+struct GoalReport {
+  double error_before_m = 0.0;  // naive rotation copy + scaled root; max over the hold interval
+  double error_after_m = 0.0;   // the result, through FK; max over the hold interval
+  double remaining_m = 0.0;     // what the solver could not close (unreachable), max over interval
+  bool reached = false;         // error_after_m <= reach_tolerance_m
+  bool spine_used = false;
+};
+
+struct GazeReport {
+  double error_before_deg = 0.0;  // naive copy's line of sight vs the point
+  double error_after_deg = 0.0;
+};
+
+struct CarriedTrack {
+  std::vector<Eigen::Vector3d> positions_ms;     // per frame, metres
+  std::vector<Eigen::Quaterniond> rotations_ms;  // per frame
+};
+
+struct RetargetResult {
+  Motion motion;  // the target's motion, same frames and fps as the source
+  Motion mapped;  // stage 1 only (rest-aware transfer), for comparison and plots
+  std::vector<GoalReport> goals;
+  std::vector<GazeReport> gaze;
+  std::vector<CarriedTrack> carried;
+  std::vector<std::string> warnings;
+  ChainDecomposition chains;  // of the target
+};
+
+// The target rig's line of sight: eyes if mapped, else the head; forward found from the rest
+// pose (left-right axis from the upper arms or thighs, crossed with world up).
+struct GazeRig {
+  int neck = -1, head = -1;
+  int eyes[2] = {-1, -1};
+  Eigen::Vector3d forward_ms = Eigen::Vector3d(0.0, -1.0, 0.0);  // at rest
+  std::vector<Eigen::Vector3d> forward_ls;  // per joint: forward_ms in the joint's rest frame
+};
+Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map);
+// Angle (degrees) between the line of sight in `pose` and the direction to `point_ms`
+// (largest over the eyes when there are eyes).
+double GazeErrorDeg(const GazeRig& rig, const FramePose& pose, const Eigen::Vector3d& point_ms);
+
+// Scratch reused across calls (batching without allocation per clip once warm).
+struct RetargetContext {
+  TransferSetup setup;
+  TransferScratch transfer;
+  FramePose pose;
+  DlsScratch dls;
+  InterpolateScratch interpolate;
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<Eigen::Quaterniond> rotations;
+};
+
+// Validates every input first (names the culprit: "goal 3: frame 900 is outside the clip").
+Status Retarget(const RetargetRequest& request, const RetargetSettings& settings, RetargetResult* result,
+                RetargetContext* context = nullptr);
+
+// Model-space location of a goal at `frame`, given that frame's target pose (heads/frames).
+Eigen::Vector3d GoalLocation(const EffectorGoal& goal, const Eigen::Vector3d* positions_ms,
+                             const Eigen::Quaterniond* rotations_ms);
+
+}  // namespace mimic

@@ -1,0 +1,47 @@
+// Shared fixtures of the mapping tests: real clips, rigs derived from them, goals placed from
+// the source motion (no dataset records where the bottle was; see shared/data/README.md).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mimic/bone_map.h"
+#include "mimic/bvh.h"
+#include "mimic/kinematics.h"
+#include "mimic/retarget.h"
+#include "mimic/skeleton.h"
+
+namespace mimic::testing {
+
+constexpr double kMetreTol = 1e-3;  // 1 mm
+constexpr double kDegTol = 1.0;
+
+// MIMIC_SHARED_DATA is defined for test executables only, hence inline here.
+#ifdef MIMIC_SHARED_DATA
+inline std::string SharedData(const std::string& relative) { return std::string(MIMIC_SHARED_DATA) + "/" + relative; }
+#endif
+bool FileExists(const std::string& path);
+
+// A skeleton from names and parents only (offsets of 0.1 m along x), for name detection.
+Skeleton NamesOnly(const std::vector<std::pair<std::string, std::string>>& name_parent);
+
+// The same skeleton with an A-pose rest (upper arms turned 45 degrees down about the forward
+// axis) and every bone's rest frame rolled about its bone by a different angle: the same
+// proportions, another rest pose and other bone axes.
+Skeleton APoseRolled(const Skeleton& skeleton, const BoneMap& map);
+
+// Bone world directions: for each joint with a parent, unit (head - parent head), per frame.
+double MaxBoneDirectionErrorDeg(const Skeleton& a, const PoseTrack& ta, const Skeleton& b, const PoseTrack& tb,
+                                const std::vector<int>& b_of_a);
+
+// Frames where `joint` moves slowest within [lo, hi] (a local minimum of speed).
+int SlowestFrame(const PoseTrack& track, int joint, int lo, int hi);
+
+// Angular acceleration (rad/s^2) of every joint's local rotation, max over [lo, hi] frames.
+double MaxAngularAcceleration(const Motion& m, int lo, int hi, const std::vector<int>& joints);
+
+bool AllFinite(const Motion& m);
+// True when consecutive quaternions of every joint stay in one hemisphere (dot >= 0).
+bool NoHemisphereFlips(const Motion& m);
+
+}  // namespace mimic::testing
