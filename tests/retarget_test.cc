@@ -1,0 +1,337 @@
+#include "mimic/retarget.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "mimic/anthropometry.h"
+#include "mimic/bvh.h"
+#include "mimic/kinematics.h"
+#include "support/mapping_fixtures.h"
+
+namespace mimic {
+namespace {
+
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+// Adult (CMU 14_37, drink soda) -> nine-year-old, with constraints placed from the source
+// motion as the abstraction would find them: the left hand's slowest frames at the grasp and
+// the put-down (absolute, where the bottle was), the bottle at the mouth held [200, 290]
+// (relative to the head, offset rescaled by head size), gaze on the bottle, the bottle carried.
+class RetargetTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+    if (!testing::FileExists(path)) GTEST_SKIP() << path;
+    Result<BvhClip> c = ReadBvhFile(path);
+    ASSERT_TRUE(c.ok());
+    clip = c.value;
+    map = DetectBoneMap(clip.skeleton).value.map;
+    ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &src).ok());
+    Result<BodyScaleResult> ch = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+    ASSERT_TRUE(ch.ok());
+    child = ch.value.skeleton;
+    hand = map[Role::kLeftHand];
+    head = map[Role::kHead];
+    grasp = testing::SlowestFrame(src, hand, 10, 60);
+    put_down = testing::SlowestFrame(src, hand, 425, 480);
+  }
+
+  RetargetRequest Request(const Skeleton& target, const BoneMap& tmap) {
+    std::vector<Vector3d> ha, hc;
+    std::vector<Quaterniond> qa, qc;
+    RestPose(clip.skeleton, &ha, &qa);
+    RestPose(target, &hc, &qc);
+    const double head_ratio = (hc[tmap[Role::kLeftEye]] - hc[tmap[Role::kHead]]).norm() /
+                              (ha[map[Role::kLeftEye]] - ha[map[Role::kHead]]).norm();
+    RetargetRequest r;
+    r.source = &clip.skeleton;
+    r.source_motion = &clip.motion;
+    r.target = &target;
+    r.source_map = map;
+    r.target_map = tmap;
+    const int th = tmap[Role::kLeftHand];
+    EffectorGoal g;
+    g.effector = th;
+    g.frame = grasp;
+    g.location_ms = src.position(grasp, hand);
+    r.goals.push_back(g);
+    EffectorGoal mouth;
+    mouth.effector = th;
+    mouth.frame = 245;
+    mouth.hold_start = 200;
+    mouth.hold_end = 290;
+    mouth.kind = GoalLocationKind::kRelative;
+    mouth.relative_joint = tmap[Role::kHead];
+    // The offset in the source head's frame, re-expressed in the target head's rest axes
+    // (rest frames may differ between rigs) and rescaled by head size.
+    const Vector3d off_src = src.rotation(245, head).conjugate() * (src.position(245, hand) - src.position(245, head));
+    const Vector3d off_world_rest = qa[head] * off_src;
+    mouth.relative_offset_ls = qc[tmap[Role::kHead]].conjugate() * off_world_rest * head_ratio;
+    r.goals.push_back(mouth);
+    EffectorGoal down = g;
+    down.frame = put_down;
+    down.location_ms = src.position(put_down, hand);
+    r.goals.push_back(down);
+    r.gaze.push_back({grasp, src.position(grasp, hand)});
+    r.gaze.push_back({put_down, src.position(put_down, hand)});
+    CarriedObject bottle;
+    bottle.effector = th;
+    bottle.grasp_frame = grasp;
+    bottle.release_frame = put_down;
+    bottle.offset_position_ls = Vector3d(0.0, -0.03, 0.05);
+    r.carried.push_back(bottle);
+    return r;
+  }
+
+  // Goal location and effector point of the result, by FK (not trusting the report).
+  double ErrorAt(const Skeleton& target, const PoseTrack& t, const EffectorGoal& g, int f) {
+    const Vector3d p = t.position(f, g.effector) + t.rotation(f, g.effector) * g.effector_offset_ls;
+    const Vector3d want = g.kind == GoalLocationKind::kAbsolute
+                              ? g.location_ms
+                              : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+    (void)target;
+    return (p - want).norm();
+  }
+
+  void CheckAll(const char* label, const Skeleton& target, const BoneMap& tmap, InterpolationMode mode) {
+    RetargetRequest req = Request(target, tmap);
+    RetargetSettings settings;
+    settings.mode = mode;
+    RetargetResult res;
+    Status st = Retarget(req, settings, &res);
+    ASSERT_TRUE(st.ok()) << st.message;
+    PoseTrack t, mapped;
+    ASSERT_TRUE(ForwardKinematics(target, res.motion, &t).ok());
+    ASSERT_TRUE(ForwardKinematics(target, res.mapped, &mapped).ok());
+    const int th = tmap[Role::kLeftHand], sh = tmap[Role::kLeftUpperArm];
+    const double reach = 0.98 * (child_reach(target, tmap));
+    for (size_t i = 0; i < req.goals.size(); ++i) {
+      const EffectorGoal& g = req.goals[i];
+      double worst = 0.0;
+      bool reachable = true;
+      for (int f = g.first(); f <= g.last(); ++f) {
+        worst = std::max(worst, ErrorAt(target, t, g, f));
+        const Vector3d want = g.kind == GoalLocationKind::kAbsolute ? g.location_ms
+                                  : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+        reachable &= (want - mapped.position(f, sh)).norm() < reach;
+      }
+      std::printf("%s %s goal %zu (%s, frames %d..%d): error before %.1f mm, after (FK) %.2e mm, report %.2e mm%s\n", label,
+                  mode == InterpolationMode::kProfile ? "profile" : "warp", i,
+                  g.kind == GoalLocationKind::kAbsolute ? "absolute" : "relative hold", g.first(), g.last(),
+                  res.goals[i].error_before_m * 1e3, worst * 1e3, res.goals[i].error_after_m * 1e3,
+                  reachable ? "" : " (not reachable from the mapped shoulder)");
+      if (reachable) EXPECT_LE(worst, testing::kMetreTol) << "goal " << i;
+      EXPECT_NEAR(worst, res.goals[i].error_after_m, 1e-9);
+    }
+    // Gaze, measured from the eyes' FK frames; forward is -Y at rest on this rig.
+    for (size_t i = 0; i < req.gaze.size(); ++i) {
+      double worst = 0.0;
+      for (Role eye : {Role::kLeftEye, Role::kRightEye}) {
+        const int e = tmap[eye];
+        std::vector<Vector3d> hr;
+        std::vector<Quaterniond> qr;
+        RestPose(target, &hr, &qr);
+        const Vector3d fwd_ls = qr[e].conjugate() * Vector3d(0, -1, 0);
+        const int f = req.gaze[i].frame;
+        const Vector3d dir = t.rotation(f, e) * fwd_ls;
+        const Vector3d to = req.gaze[i].point_ms - t.position(f, e);
+        worst = std::max(worst, std::atan2(dir.cross(to).norm(), dir.dot(to)) * 180.0 / M_PI);
+      }
+      std::printf("%s gaze %zu at frame %d: before %.2f deg, after %.2e deg\n", label, i, req.gaze[i].frame,
+                  res.gaze[i].error_before_deg, worst);
+      EXPECT_LE(worst, testing::kDegTol);
+    }
+    // Smoothness around constraint frames vs the source's envelope.
+    std::vector<int> all(target.num_joints()), src_all(clip.skeleton.num_joints());
+    for (int j = 0; j < target.num_joints(); ++j) all[j] = j;
+    for (int j = 0; j < clip.skeleton.num_joints(); ++j) src_all[j] = j;
+    const double src_max = testing::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_all);
+    double res_max = 0.0;
+    for (const EffectorGoal& g : req.goals) {
+      res_max = std::max(res_max, testing::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, all));
+    }
+    std::printf("%s angular acceleration around constraint frames: max %.0f rad/s^2 (source's max %.0f)\n", label, res_max, src_max);
+    EXPECT_LE(res_max, src_max);
+    EXPECT_TRUE(testing::AllFinite(res.motion));
+    EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+    // The bottle follows the hand between grasp and release and waits / stays otherwise.
+    const CarriedTrack& b = res.carried[0];
+    ASSERT_EQ(static_cast<int>(b.positions_ms.size()), res.motion.num_frames);
+    for (int f = grasp; f <= put_down; f += 7) {
+      const Vector3d want = t.position(f, th) + t.rotation(f, th) * req.carried[0].offset_position_ls;
+      EXPECT_LT((b.positions_ms[f] - want).norm(), 1e-9);
+    }
+    EXPECT_EQ(b.positions_ms[0], b.positions_ms[grasp]);
+    EXPECT_EQ(b.positions_ms[res.motion.num_frames - 1], b.positions_ms[put_down]);
+    for (const std::string& w : res.warnings) std::printf("  warning: %s\n", w.c_str());
+    if (mode == InterpolationMode::kProfile) CheckProfile(res, target, tmap, req);
+  }
+
+  // Each interpolated arm joint's normalised progress equals s_hat of the source's arm chain.
+  void CheckProfile(const RetargetResult& res, const Skeleton& target, const BoneMap& tmap, const RetargetRequest& req) {
+    const std::vector<int>& arm = res.chains.joints[static_cast<int>(ChainKind::kLeftArm)];
+    std::vector<int> src_arm;
+    for (int j : arm) src_arm.push_back(map[Role::kLeftClavicle] + (j - tmap[Role::kLeftClavicle]));  // same joint order
+    const int periods[2][2] = {{req.goals[0].frame, req.goals[1].first()}, {req.goals[1].last(), req.goals[2].frame}};
+    double worst = 0.0;
+    for (const auto& pr : periods) {
+      const int k0 = pr[0], k1 = pr[1];
+      std::vector<double> s(k1 - k0 + 1, 0.0);
+      for (int f = k0; f < k1; ++f) {
+        double sum = 0.0;
+        for (int j : src_arm) {
+          const double a = clip.motion.rotation(f, j).angularDistance(clip.motion.rotation(f + 1, j));
+          sum += a * a;
+        }
+        s[f - k0 + 1] = s[f - k0] + std::sqrt(sum);
+      }
+      for (double& v : s) v /= s.back();
+      for (int j : arm) {
+        const double total = res.motion.rotation(k0, j).angularDistance(res.motion.rotation(k1, j));
+        if (total < 1e-3) continue;
+        for (int f = k0; f <= k1; ++f) {
+          const double p = res.motion.rotation(k0, j).angularDistance(res.motion.rotation(f, j)) / total;
+          worst = std::max(worst, std::abs(p - s[f - k0]));
+        }
+      }
+    }
+    std::printf("profile mode: max |joint progress - s_hat| over the arm chain = %.2e\n", worst);
+    EXPECT_LT(worst, 1e-3);
+    (void)target;
+  }
+
+  static double child_reach(const Skeleton& s, const BoneMap& m) {
+    std::vector<Vector3d> h;
+    std::vector<Quaterniond> q;
+    RestPose(s, &h, &q);
+    return (h[m[Role::kLeftForearm]] - h[m[Role::kLeftUpperArm]]).norm() + (h[m[Role::kLeftHand]] - h[m[Role::kLeftForearm]]).norm();
+  }
+
+  BvhClip clip;
+  BoneMap map;
+  PoseTrack src;
+  Skeleton child;
+  int hand = -1, head = -1, grasp = -1, put_down = -1;
+};
+
+TEST_F(RetargetTest, AdultToNineYearOldWarp) { CheckAll("child", child, map, InterpolationMode::kWarp); }
+TEST_F(RetargetTest, AdultToNineYearOldProfile) { CheckAll("child", child, map, InterpolationMode::kProfile); }
+
+TEST_F(RetargetTest, AdultToChildWithAPoseRolledRig) {
+  const Skeleton rig = testing::APoseRolled(child, map);
+  const BoneMap rmap = DetectBoneMap(rig).value.map;
+  CheckAll("child A-pose rolled", rig, rmap, InterpolationMode::kWarp);
+}
+
+TEST_F(RetargetTest, UnreachableIsClosestFiniteAndReported) {
+  RetargetRequest req = Request(child, map);
+  req.goals.resize(1);
+  req.gaze.clear();
+  req.carried.clear();
+  req.goals[0].location_ms = src.position(grasp, hand) + Vector3d(0.0, -1.5, 0.3);
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  PoseTrack t, m;
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  ASSERT_TRUE(ForwardKinematics(child, res.mapped, &m).ok());
+  const double err = ErrorAt(child, t, req.goals[0], grasp);
+  const double straight = (req.goals[0].location_ms - m.position(grasp, map[Role::kLeftUpperArm])).norm() - child_reach(child, map);
+  std::printf("unreachable: remaining %.1f mm (arm alone from the mapped shoulder: %.1f mm; naive %.1f mm), reached=%d\n",
+              err * 1e3, straight * 1e3, res.goals[0].error_before_m * 1e3, res.goals[0].reached);
+  EXPECT_FALSE(res.goals[0].reached);
+  EXPECT_LE(err, straight + 1e-6);
+  EXPECT_NEAR(err, res.goals[0].error_after_m, 1e-9);
+  EXPECT_GT(res.goals[0].remaining_m, 0.0);
+  EXPECT_TRUE(testing::AllFinite(res.motion));
+  EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+  bool warned = false;
+  for (const std::string& w : res.warnings) warned |= w.find("out of reach") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST_F(RetargetTest, SpineJoinsWhenTheArmCannotReach) {
+  RetargetRequest req = Request(child, map);
+  req.goals.resize(1);
+  req.gaze.clear();
+  req.carried.clear();
+  PoseTrack m;
+  RetargetResult plain;
+  ASSERT_TRUE(Retarget(req, {}, &plain).ok());
+  ASSERT_TRUE(ForwardKinematics(child, plain.mapped, &m).ok());
+  const Vector3d shoulder = m.position(grasp, map[Role::kLeftUpperArm]);
+  const Vector3d dir = (req.goals[0].location_ms - shoulder).normalized();
+  req.goals[0].location_ms = shoulder + dir * (child_reach(child, map) + 0.06);  // 6 cm beyond the arm
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  std::printf("6 cm beyond arm's reach: error %.4f mm with spine (spine used: %d)\n", res.goals[0].error_after_m * 1e3,
+              res.goals[0].spine_used);
+  EXPECT_TRUE(res.goals[0].spine_used);
+  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
+  RetargetSettings no_spine;
+  no_spine.spine_assist = false;
+  RetargetResult stiff;
+  ASSERT_TRUE(Retarget(req, no_spine, &stiff).ok());
+  std::printf("  without spine: %.1f mm short\n", stiff.goals[0].error_after_m * 1e3);
+  EXPECT_GT(stiff.goals[0].error_after_m, 0.01);
+}
+
+TEST_F(RetargetTest, KeepsHandOrientationAtAGrasp) {
+  RetargetRequest req = Request(child, map);
+  req.goals.resize(1);
+  req.gaze.clear();
+  req.carried.clear();
+  req.goals[0].keep_orientation = true;
+  req.goals[0].orientation_ms = src.rotation(grasp, hand);
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  const double deg = t.rotation(grasp, map[Role::kLeftHand]).angularDistance(src.rotation(grasp, hand)) * 180.0 / M_PI;
+  std::printf("grasp with orientation: position error %.4f mm, orientation error %.2e deg\n", res.goals[0].error_after_m * 1e3, deg);
+  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
+  EXPECT_LT(deg, 1e-3);
+}
+
+TEST_F(RetargetTest, RefusesBrokenInputs) {
+  RetargetResult res;
+  auto expect_refused = [&](const RetargetRequest& r, const RetargetSettings& s, const char* what) {
+    const Status st = Retarget(r, s, &res);
+    EXPECT_FALSE(st.ok()) << what;
+    EXPECT_FALSE(st.message.empty()) << what;
+  };
+  const RetargetRequest good = Request(child, map);
+  ASSERT_TRUE(Retarget(good, {}, &res).ok());
+  { RetargetRequest r = good; r.source = nullptr; expect_refused(r, {}, "no source"); }
+  { RetargetRequest r = good; r.target = nullptr; expect_refused(r, {}, "no target"); }
+  { RetargetRequest r = good; r.source_motion = nullptr; expect_refused(r, {}, "no motion"); }
+  Motion nan_motion = clip.motion;
+  nan_motion.rotations[5] = Quaterniond(std::nan(""), 0, 0, 0);
+  { RetargetRequest r = good; r.source_motion = &nan_motion; expect_refused(r, {}, "NaN motion"); }
+  Skeleton bad_skel = child;
+  bad_skel.parents[3] = 7;
+  { RetargetRequest r = good; r.target = &bad_skel; expect_refused(r, {}, "bad target skeleton"); }
+  { RetargetRequest r = good; r.source_map[Role::kHead] = 1000; expect_refused(r, {}, "bad source map"); }
+  { RetargetRequest r = good; r.target_map[Role::kHead] = r.target_map[Role::kNeck]; expect_refused(r, {}, "bad target map"); }
+  { RetargetRequest r = good; r.goals[0].effector = -1; expect_refused(r, {}, "effector"); }
+  { RetargetRequest r = good; r.goals[0].frame = 100000; expect_refused(r, {}, "frame"); }
+  { RetargetRequest r = good; r.goals[1].hold_start = 250; expect_refused(r, {}, "hold without frame"); }
+  { RetargetRequest r = good; r.goals[1].hold_end = -1; expect_refused(r, {}, "half hold"); }
+  { RetargetRequest r = good; r.goals[0].location_ms.x() = std::nan(""); expect_refused(r, {}, "NaN location"); }
+  { RetargetRequest r = good; r.goals[1].relative_joint = 999; expect_refused(r, {}, "relative joint"); }
+  { RetargetRequest r = good; r.goals[1].relative_joint = r.goals[1].effector; expect_refused(r, {}, "relative to itself"); }
+  { RetargetRequest r = good; r.goals[0].keep_orientation = true; r.goals[0].orientation_ms = Quaterniond(0, 0, 0, 0); expect_refused(r, {}, "orientation"); }
+  { RetargetRequest r = good; r.gaze[0].frame = -3; expect_refused(r, {}, "gaze frame"); }
+  { RetargetRequest r = good; r.gaze[0].point_ms.z() = INFINITY; expect_refused(r, {}, "gaze point"); }
+  { RetargetRequest r = good; r.carried[0].effector = 500; expect_refused(r, {}, "carried effector"); }
+  { RetargetRequest r = good; r.carried[0].release_frame = r.carried[0].grasp_frame - 1; expect_refused(r, {}, "release before grasp"); }
+  { RetargetSettings s; s.reach_tolerance_m = 0.0; expect_refused(good, s, "tolerance"); }
+  { RetargetSettings s; s.neck_share = 2.0; expect_refused(good, s, "neck share"); }
+  const Status st = [&] { RetargetRequest r = good; r.goals[0].frame = 100000; return Retarget(r, {}, &res); }();
+  EXPECT_NE(st.message.find("goal 0"), std::string::npos) << st.message;
+}
+
+}  // namespace
+}  // namespace mimic
