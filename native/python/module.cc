@@ -4,6 +4,7 @@
 namespace mimic::py {
 void BindSkeleton(pyb::module_& m);
 void BindBvh(pyb::module_& m);
+void BindMapping(pyb::module_& m);
 }  // namespace mimic::py
 
 PYBIND11_MODULE(_mimic_native, m) {
@@ -12,4 +13,5 @@ PYBIND11_MODULE(_mimic_native, m) {
   mimic::py::RegisterErrors(m);
   mimic::py::BindSkeleton(m);
   mimic::py::BindBvh(m);
+  mimic::py::BindMapping(m);
 }

@@ -1,0 +1,163 @@
+"""Python tests of the mapping bindings (plain python3 + numpy, no bpy)."""
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "addon"))
+import _mimic_native as mn  # noqa: E402
+
+CLIP = os.path.join(REPO, "..", "shared", "data", "bvh", "cmu_14_37_drink_soda.bvh")
+
+
+@pytest.fixture(scope="module")
+def clip():
+    if not os.path.exists(CLIP):
+        pytest.skip("no CMU clip")
+    return mn.read_bvh(CLIP)
+
+
+@pytest.fixture(scope="module")
+def child(clip):
+    skel, info = mn.derive_scaled_skeleton(clip.skeleton, age=9)
+    return skel, info
+
+
+def test_bone_roles_and_detect(clip):
+    roles = mn.bone_roles()
+    assert "hips" in roles and "left_forearm" in roles and "right_little_3" in roles
+    d = mn.detect_bone_map(clip.skeleton)
+    assert d["map"]["left_hand"] == "lHand"
+    assert d["map"]["left_upper_arm"] == "lShldr"
+    assert d["missing_required"] == []
+    assert "upper_chest" in d["unmapped"]
+    o = mn.detect_bone_map(clip.skeleton, {"neck": ""})
+    assert "neck" not in o["map"]
+    with pytest.raises(ValueError, match="elbow"):
+        mn.detect_bone_map(clip.skeleton, {"elbow": "lHand"})
+    with pytest.raises(ValueError, match="nope"):
+        mn.detect_bone_map(clip.skeleton, {"neck": "nope"})
+
+
+def test_decompose_chains(clip):
+    chains = mn.decompose_chains(clip.skeleton)
+    assert "lShldr" in chains["left_arm"]
+    assert "head" in chains["neck_head"]
+    assert sum(len(v) for v in chains.values()) == clip.skeleton.num_joints
+    with pytest.raises(ValueError):
+        mn.decompose_chains(clip.skeleton, {"hips": "nope"})
+
+
+def test_stature_and_scaling(clip, child):
+    skel, info = child
+    assert abs(info["stature"] - 1.33) < 1e-3
+    assert abs(mn.stature_for_age(9) - 1.33) < 1e-9
+    assert abs(mn.estimate_stature(skel) - 1.33) < 1e-3
+    assert skel.names == clip.skeleton.names
+    s2, info2 = mn.derive_scaled_skeleton(clip.skeleton, stature=1.5)
+    assert abs(info2["stature"] - 1.5) < 1e-3
+    with pytest.raises(ValueError):
+        mn.derive_scaled_skeleton(clip.skeleton)
+
+
+def test_transfer_motion(clip, child):
+    skel, _ = child
+    m = mn.transfer_motion(clip.skeleton, clip.motion, skel)
+    assert m.rotations.shape == (clip.motion.num_frames, skel.num_joints, 4)
+    assert np.all(np.isfinite(m.rotations))
+    same = mn.transfer_motion(clip.skeleton, clip.motion, clip.skeleton)
+    p0, _ = mn.forward_kinematics(clip.skeleton, clip.motion)
+    p1, _ = mn.forward_kinematics(clip.skeleton, same)
+    assert np.max(np.abs(p0 - p1)) < 1e-9
+    with pytest.raises(ValueError):
+        mn.transfer_motion(clip.skeleton, clip.motion, skel, {"hips": "nope"})
+
+
+def test_solve_two_bone(clip):
+    s = clip.skeleton
+    rot = clip.motion.rotations[30]
+    tr = clip.motion.translations[30]
+    up, lo, ef = s.find("lShldr"), s.find("lForeArm"), s.find("lHand")
+    pos, _ = mn.forward_kinematics(s, mn.Motion(rot[None], tr[None], 120.0))
+    target = pos[0, ef] + np.array([0.05, -0.05, 0.05])
+    new_rot, remaining = mn.solve_two_bone(s, rot, tr, up, lo, ef, target)
+    assert new_rot.shape == (s.num_joints, 4)
+    p2, _ = mn.forward_kinematics(s, mn.Motion(new_rot[None], tr[None], 120.0))
+    assert np.linalg.norm(p2[0, ef] - target) < 1e-6
+    assert remaining < 1e-6
+    _, far = mn.solve_two_bone(s, rot, tr, up, lo, ef, pos[0, up] + np.array([0, -3.0, 0]))
+    assert far > 2.0
+    with pytest.raises(ValueError, match=r"\(J, 4\)"):
+        mn.solve_two_bone(s, rot[:3], tr, up, lo, ef, target)
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        mn.solve_two_bone(s, rot, tr, up, lo, ef, target[:2])
+    with pytest.raises(ValueError):
+        mn.solve_two_bone(s, rot, tr, lo, up, ef, target)
+
+
+def test_progress(clip):
+    s_hat = mn.progress(clip.motion, [22, 23, 24], 20, 120)
+    assert s_hat.shape == (101,)
+    assert s_hat[0] == 0.0 and s_hat[-1] == 1.0
+    assert np.all(np.diff(s_hat) >= 0)
+    with pytest.raises(ValueError):
+        mn.progress(clip.motion, [22], 50, 10)
+    with pytest.raises(ValueError):
+        mn.progress(clip.motion, [999], 0, 10)
+
+
+def test_retarget(clip, child):
+    skel, _ = child
+    src = clip.skeleton
+    pos, rot = mn.forward_kinematics(src, clip.motion)
+    hand, head = src.find("lHand"), src.find("head")
+    grasp = 26
+    # Mouth offset in the head frame (identity rest frames on BVH rigs), scaled by head size.
+    def matrix(q):
+        w, x, y, z = q
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    offset = matrix(rot[245, head]).T @ (pos[245, hand] - pos[245, head]) * 0.9
+    goals = [
+        {"effector": "lHand", "frame": grasp, "location": pos[grasp, hand]},
+        {"effector": "lHand", "frame": 245, "hold": (200, 290), "relative_to": "head", "offset": offset},
+        {"effector": "lHand", "frame": 475, "location": pos[475, hand], "orientation": rot[475, hand]},
+    ]
+    gaze = [{"frame": grasp, "point": pos[grasp, hand]}]
+    carried = [{"effector": "lHand", "grasp_frame": grasp, "release_frame": 475, "offset_position": [0, -0.03, 0.05]}]
+    for mode in ("warp", "profile"):
+        r = mn.retarget(src, clip.motion, skel, goals=goals, gaze=gaze, carried=carried, mode=mode)
+        m = r["motion"]
+        assert m.rotations.shape == (clip.motion.num_frames, skel.num_joints, 4)
+        assert r["mapped"].rotations.shape == m.rotations.shape
+        assert np.all(np.isfinite(m.rotations))
+        tp, _ = mn.forward_kinematics(skel, m)
+        assert np.linalg.norm(tp[grasp, hand] - pos[grasp, hand]) < 1e-3
+        for g in r["goals"]:
+            print(mode, "goal error before %.1f mm after %.4f mm" % (g["error_before"] * 1e3, g["error_after"] * 1e3))
+            assert g["error_after"] < 1e-3 and g["reached"]
+            assert g["error_before"] > g["error_after"]
+        assert r["gaze"][0]["error_after_deg"] < 1.0
+        c = r["carried"][0]
+        assert c["positions"].shape == (clip.motion.num_frames, 3)
+        assert c["rotations"].shape == (clip.motion.num_frames, 4)
+        assert np.allclose(c["positions"][0], c["positions"][grasp])
+        assert isinstance(r["warnings"], list)
+    with pytest.raises(ValueError, match="mode"):
+        mn.retarget(src, clip.motion, skel, mode="fast")
+    with pytest.raises(ValueError, match="goal 0"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 99999, "location": [0, 0, 1]}])
+    with pytest.raises(ValueError, match="nobody"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "nobody", "frame": 1, "location": [0, 0, 1]}])
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1, "location": [0, 1]}])
+    with pytest.raises(ValueError, match="location"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1}])
+    with pytest.raises(ValueError, match="gaze"):
+        mn.retarget(src, clip.motion, skel, gaze=[{"frame": 1}])
+    with pytest.raises(ValueError, match="carried"):
+        mn.retarget(src, clip.motion, skel, carried=[{"effector": "lHand", "grasp_frame": 10, "release_frame": 5}])
