@@ -131,7 +131,7 @@ TEST(DlsIk, LongChainWithLimitsAndBias) {
   ASSERT_TRUE(SolveDls(s, chain, t, {}, &p, &rep, &scratch).ok());
   const double err = (Fk(s, p, 6, Vector3d::Zero()) - t.position_ms).norm();
   std::printf("DLS reachable: FK error %.3g m after %d iterations\n", err, rep.iterations);
-  EXPECT_LT(err, 1e-3);
+  EXPECT_LT(err, 1e-4);
   for (const DlsJoint& dj : chain) {
     const double dev = start.rotations[dj.joint].angularDistance(p.rotations[dj.joint]);
     EXPECT_LE(dev, dj.max_deviation_rad + 1e-9) << s.names[dj.joint];

@@ -1,5 +1,7 @@
 #include "mimic/retarget.h"
 
+#include "mimic/rotation.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -331,6 +333,40 @@ TEST_F(RetargetTest, RefusesBrokenInputs) {
   { RetargetSettings s; s.neck_share = 2.0; expect_refused(good, s, "neck share"); }
   const Status st = [&] { RetargetRequest r = good; r.goals[0].frame = 100000; return Retarget(r, {}, &res); }();
   EXPECT_NE(st.message.find("goal 0"), std::string::npos) << st.message;
+}
+
+// Which mode should be the default: both meet the constraints exactly; compare how far each
+// strays from the mapped (source-detailed) motion and how hard it accelerates.
+TEST_F(RetargetTest, ModeQualityComparison) {
+  const RetargetRequest req = Request(child, map);
+  std::vector<int> arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
+  for (InterpolationMode mode : {InterpolationMode::kWarp, InterpolationMode::kProfile}) {
+    RetargetSettings s;
+    s.mode = mode;
+    RetargetResult res;
+    ASSERT_TRUE(Retarget(req, s, &res).ok());
+    // Detail: the frame-to-frame wiggle of the mapped motion that survives, measured as the
+    // RMS difference between result and mapped second differences (rad/frame^2).
+    double dev = 0.0, detail = 0.0;
+    int n = 0;
+    for (int f = 1; f + 1 < res.motion.num_frames; ++f) {
+      for (int j : arm) {
+        dev += res.motion.rotation(f, j).angularDistance(res.mapped.rotation(f, j));
+        auto second = [&](const Motion& m) {
+          const Eigen::AngleAxisd a(SameHemisphere(m.rotation(f - 1, j).conjugate() * m.rotation(f, j), Quaterniond::Identity()));
+          const Eigen::AngleAxisd b(SameHemisphere(m.rotation(f, j).conjugate() * m.rotation(f + 1, j), Quaterniond::Identity()));
+          return Vector3d(m.rotation(f, j) * (b.axis() * b.angle() - a.axis() * a.angle()));
+        };
+        detail += (second(res.motion) - second(res.mapped)).squaredNorm();
+        ++n;
+      }
+    }
+    std::vector<int> all(child.num_joints());
+    for (int j = 0; j < child.num_joints(); ++j) all[j] = j;
+    std::printf("%s: mean arm deviation from mapped %.2f deg, RMS lost detail %.2e rad/frame^2, max accel %.0f rad/s^2\n",
+                mode == InterpolationMode::kWarp ? "warp" : "profile", dev / n * 180.0 / M_PI, std::sqrt(detail / n),
+                testing::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
+  }
 }
 
 }  // namespace

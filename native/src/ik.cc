@@ -179,6 +179,9 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
     }
     s.normal.noalias() = s.jacobian.transpose() * s.jacobian;
     s.rhs.noalias() = s.jacobian.transpose() * err;
+    // The pull toward the starting pose fades as the target is approached, so it shapes the
+    // solution without leaving a residual error at it.
+    const double bias2 = mu2 * std::min(1.0, err.norm() / 0.01);
     for (int i = 0; i < m; ++i) {
       const int j = chain[i].joint;
       const int p = skeleton.parents[j];
@@ -187,8 +190,8 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
       const Vector3d back = frame * Log(s.start[i] * pose->rotations[j].conjugate());
       const double k = chain[i].stiffness;
       for (int a = 0; a < 3; ++a) {
-        s.normal(3 * i + a, 3 * i + a) += (lambda2 + mu2) * k * k;
-        s.rhs(3 * i + a) += mu2 * k * k * back[a];
+        s.normal(3 * i + a, 3 * i + a) += (lambda2 + bias2) * k * k;
+        s.rhs(3 * i + a) += bias2 * k * k * back[a];
       }
     }
     s.step = s.normal.ldlt().solve(s.rhs);
