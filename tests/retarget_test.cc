@@ -369,5 +369,79 @@ TEST_F(RetargetTest, ModeQualityComparison) {
   }
 }
 
+// CMU 14_30: sits on a step stool, hand on chin, stands up. The seat is placed under the
+// source's hips while seated (hips = root goal, held), the left foot stays on its spot on the
+// floor while seated (leg two-bone), the right hand rests on the chin (relative to the head).
+TEST(RetargetStool, SeatFootAndChinOnAChild) {
+  const std::string path = testing::SharedData("bvh/cmu_14_30_stepstool_hand_on_chin.bvh");
+  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  ASSERT_TRUE(c.ok());
+  const BvhClip& clip = c.value;
+  const BoneMap map = DetectBoneMap(clip.skeleton).value.map;
+  const Skeleton child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0}).value.skeleton;
+  PoseTrack src;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &src).ok());
+  RetargetRequest req;
+  req.source = &clip.skeleton;
+  req.source_motion = &clip.motion;
+  req.target = &child;
+  req.source_map = map;
+  req.target_map = map;
+  EffectorGoal seat;
+  seat.effector = 0;
+  seat.frame = 500;
+  seat.hold_start = 350;
+  seat.hold_end = 650;
+  seat.location_ms = src.position(500, 0);
+  req.goals.push_back(seat);
+  EffectorGoal foot = seat;
+  foot.effector = map[Role::kLeftFoot];
+  foot.location_ms = src.position(500, foot.effector);
+  req.goals.push_back(foot);
+  const int head = map[Role::kHead], hand = map[Role::kRightHand];
+  std::vector<Eigen::Vector3d> ha, hc;
+  std::vector<Quaterniond> qa, qc;
+  RestPose(clip.skeleton, &ha, &qa);
+  RestPose(child, &hc, &qc);
+  const double head_ratio = (hc[map[Role::kLeftEye]] - hc[head]).norm() / (ha[map[Role::kLeftEye]] - ha[head]).norm();
+  EffectorGoal chin;
+  chin.effector = hand;
+  chin.frame = 2250;
+  chin.hold_start = 2200;
+  chin.hold_end = 2300;
+  chin.kind = GoalLocationKind::kRelative;
+  chin.relative_joint = head;
+  chin.relative_offset_ls = head_ratio * (src.rotation(2250, head).conjugate() * (src.position(2250, hand) - src.position(2250, head)));
+  req.goals.push_back(chin);
+  for (InterpolationMode mode : {InterpolationMode::kWarp, InterpolationMode::kProfile}) {
+    RetargetSettings settings;
+    settings.mode = mode;
+    RetargetResult res;
+    const Status st = Retarget(req, settings, &res);
+    ASSERT_TRUE(st.ok()) << st.message;
+    PoseTrack t;
+    ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+    const char* names[3] = {"seat (hips)", "left foot", "chin (right hand)"};
+    for (size_t i = 0; i < req.goals.size(); ++i) {
+      const EffectorGoal& g = req.goals[i];
+      double worst = 0.0;
+      for (int f = g.first(); f <= g.last(); ++f) {
+        const Vector3d want = g.kind == GoalLocationKind::kAbsolute
+                                  ? g.location_ms
+                                  : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+        worst = std::max(worst, (t.position(f, g.effector) - want).norm());
+      }
+      std::printf("stool %s %s hold [%d, %d]: error before %.1f mm, after (FK, worst frame) %.2e mm\n",
+                  mode == InterpolationMode::kWarp ? "warp" : "profile", names[i], g.first(), g.last(),
+                  res.goals[i].error_before_m * 1e3, worst * 1e3);
+      EXPECT_LE(worst, testing::kMetreTol) << names[i];
+    }
+    EXPECT_TRUE(testing::AllFinite(res.motion));
+    EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+    for (const std::string& w : res.warnings) std::printf("  warning: %s\n", w.c_str());
+  }
+}
+
 }  // namespace
 }  // namespace mimic

@@ -33,6 +33,10 @@ struct Limb {
   bool arm = false;
 };
 
+// How a goal is met: on a limb (two-bone), by moving the root (hips on a seat), or by DLS over
+// the effector's own chain (a head or chest goal).
+enum class Solver { kNone, kLimb, kRoot, kChain };
+
 Limb LimbOf(const Skeleton& s, const BoneMap& map, int effector) {
   const Role ends[4] = {Role::kLeftHand, Role::kRightHand, Role::kLeftFoot, Role::kRightFoot};
   for (int k = 0; k < 4; ++k) {
@@ -231,18 +235,48 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   const size_t ng = request.goals.size();
   out.goals.assign(ng, GoalReport());
 
-  // Frames with goals, in order, and which goals are active there.
-  std::map<int, std::vector<int>> goals_at;
+  for (int f = 0; f < nf && out.warnings.size() < 64; ++f) {
+    bool moved = false;
+    for (int j = 1; j < src.num_joints(); ++j) moved |= src_motion.translation(f, j).squaredNorm() > 1e-12;
+    if (moved) {
+      out.warnings.push_back("source animates translations of joints other than the root; they are not transferred");
+      break;
+    }
+  }
+
+  // Frames with goals, in order, and which goals are active there (root goals apart: they are
+  // met first, by moving the root).
+  std::map<int, std::vector<int>> goals_at, root_goals_at;
   std::vector<Limb> limbs(ng);
+  std::vector<Solver> solver(ng, Solver::kNone);
+  std::vector<std::vector<DlsJoint>> chain_dls(ng);
   for (size_t i = 0; i < ng; ++i) {
     const EffectorGoal& g = request.goals[i];
     limbs[i] = LimbOf(tgt, tmap, g.effector);
-    if (limbs[i].upper < 0) {
+    if (limbs[i].upper >= 0) {
+      solver[i] = Solver::kLimb;
+    } else if (g.effector == 0) {
+      solver[i] = Solver::kRoot;
+    } else {
+      // Up to four ancestors within the effector's own chain, so other chains' keys stand.
+      const int chain = out.chains.chain_of_joint[g.effector];
+      for (int p = tgt.parents[g.effector]; p > 0 && chain_dls[i].size() < 4 && out.chains.chain_of_joint[p] == chain; p = tgt.parents[p]) {
+        chain_dls[i].push_back({p, settings.spine_limit_rad * 2.0, 1.0});
+      }
+      if (!chain_dls[i].empty()) solver[i] = Solver::kChain;
+      limbs[i].chain = static_cast<ChainKind>(chain);
+    }
+    if (solver[i] == Solver::kNone) {
       out.warnings.push_back(GoalName(static_cast<int>(i)) + ": effector '" + tgt.names[g.effector] +
-                             "' is not on a mapped arm or leg; left as mapped");
+                             "' has no joint above it to move; left as mapped");
       continue;
     }
-    for (int f = g.first(); f <= g.last(); ++f) goals_at[f].push_back(static_cast<int>(i));
+    if (g.keep_orientation && solver[i] != Solver::kLimb) {
+      out.warnings.push_back(GoalName(static_cast<int>(i)) + ": orientation is kept only for hands and feet");
+    }
+    for (int f = g.first(); f <= g.last(); ++f) {
+      (solver[i] == Solver::kRoot ? root_goals_at : goals_at)[f].push_back(static_cast<int>(i));
+    }
   }
   // Absolute goals first: a relative goal may hang on a limb another goal moves (hands meeting).
   for (auto& [f, active] : goals_at) {
@@ -278,6 +312,48 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     return (heads[l.lower] - heads[l.upper]).norm() + (heads[l.end] - heads[l.lower]).norm();
   };
 
+  // 1b. Root goals: the root moves (translation only) so the effector point lands on the
+  // location; the offsets are blended between key frames by the source root's travelled
+  // distance (the translational analogue of s_hat) and eased out beyond the first / last key.
+  if (!root_goals_at.empty()) {
+    std::vector<int> frames;
+    std::vector<Vector3d> deltas;
+    for (const auto& [f, active] : root_goals_at) {
+      if (active.size() > 1) out.warnings.push_back("several root goals at frame " + std::to_string(f) + "; the last wins");
+      LoadFrame(out.motion, f, &pose, tgt);
+      const EffectorGoal& g = request.goals[active.back()];
+      const Vector3d point = pose.positions_ms[0] + pose.rotations_ms[0] * g.effector_offset_ls;
+      frames.push_back(f);
+      deltas.push_back(GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data()) - point);
+    }
+    std::vector<double> travel(nf, 0.0);
+    for (int f = 1; f < nf; ++f) travel[f] = travel[f - 1] + (src_motion.translation(f, 0) - src_motion.translation(f - 1, 0)).norm();
+    const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
+    size_t k = 0;
+    for (int f = 0; f < nf; ++f) {
+      while (k + 1 < frames.size() && frames[k + 1] <= f) ++k;
+      Vector3d d;
+      // Beyond the keys the offset eases out over one second: a held offset would leave a
+      // standing character floating or sunk.
+      const double ease = src_motion.fps;
+      auto smooth = [](double x) { x = std::clamp(x, 0.0, 1.0); return x * x * (3.0 - 2.0 * x); };
+      if (f <= frames.front()) {
+        d = deltas.front() * smooth(1.0 - (frames.front() - f) / ease);
+      } else if (k + 1 >= frames.size()) {
+        d = deltas.back() * smooth(1.0 - (f - frames.back()) / ease);
+      } else {
+        const double span = travel[frames[k + 1]] - travel[frames[k]];
+        const double s_hat = span > 1e-9 ? (travel[f] - travel[frames[k]]) / span
+                                         : static_cast<double>(f - frames[k]) / (frames[k + 1] - frames[k]);
+        d = (1.0 - s_hat) * deltas[k] + s_hat * deltas[k + 1];
+      }
+      out.motion.translations[static_cast<size_t>(f) * nt] += to_local * d;
+    }
+  }
+
+  // Frames each chain was keyed at by an earlier stage: later stages keep them as anchors.
+  std::array<std::vector<int>, kChainCount> anchors;
+
   // 2. Spine pass.
   const std::vector<int>& spine_joints = out.chains.joints[static_cast<int>(ChainKind::kSpine)];
   if (settings.spine_assist && !spine_joints.empty() && !goals_at.empty()) {
@@ -308,6 +384,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
     if (!keys.frames.empty()) {
       if (Status st = InterpolateChain(keys, src_motion, settings.mode, &out.motion, &ctx.interpolate); !st.ok()) return st;
+      anchors[static_cast<int>(ChainKind::kSpine)] = keys.frames;
     }
   }
 
@@ -329,6 +406,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       AddKey(&keys, f, pose);
     }
     if (Status st = InterpolateChain(keys, src_motion, settings.mode, &out.motion, &ctx.interpolate); !st.ok()) return st;
+    anchors[static_cast<int>(ChainKind::kNeckHead)] = keys.frames;
   }
 
   // 4. Limbs.
@@ -342,6 +420,18 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       std::array<bool, kChainCount> touched{};
       for (int gi : active) {
         const Limb& l = limbs[gi];
+        if (solver[gi] == Solver::kChain) {
+          const EffectorGoal& g = request.goals[gi];
+          IkTarget t;
+          t.effector = g.effector;
+          t.offset_ls = g.effector_offset_ls;
+          t.position_ms = GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data());
+          IkReport rep;
+          if (Status s = SolveDls(tgt, chain_dls[gi], t, DlsOptions(), &pose, &rep, &ctx.dls); !s.ok()) return s;
+          touched[static_cast<int>(l.chain)] = true;
+          out.goals[gi].remaining_m = std::max(out.goals[gi].remaining_m, rep.remaining_m);
+          continue;
+        }
         if (touched[static_cast<int>(l.chain)]) {
           out.warnings.push_back(GoalName(gi) + ": another goal drives the same limb at frame " + std::to_string(f) + "; the later one wins");
         }
@@ -367,6 +457,27 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
     for (int c = 0; c < kChainCount; ++c) {
       if (keys[c].frames.empty()) continue;
+      if (!anchors[c].empty()) {
+        // Earlier keys of this chain (gaze, spine) stay as they are: merge them in as keys.
+        ChainKeys merged = chain_keys(static_cast<ChainKind>(c));
+        size_t a = 0, b = 0;
+        while (a < anchors[c].size() || b < keys[c].frames.size()) {
+          const bool take_key = a >= anchors[c].size() || (b < keys[c].frames.size() && keys[c].frames[b] <= anchors[c][a]);
+          if (take_key) {
+            if (a < anchors[c].size() && anchors[c][a] == keys[c].frames[b]) ++a;
+            merged.frames.push_back(keys[c].frames[b]);
+            const size_t row = b * keys[c].joints.size();
+            merged.rotations.insert(merged.rotations.end(), keys[c].rotations.begin() + row,
+                                    keys[c].rotations.begin() + row + keys[c].joints.size());
+            ++b;
+          } else {
+            LoadFrame(out.motion, anchors[c][a], &pose, tgt);
+            AddKey(&merged, anchors[c][a], pose);
+            ++a;
+          }
+        }
+        keys[c] = std::move(merged);
+      }
       if (Status st = InterpolateChain(keys[c], src_motion, settings.mode, &out.motion, &ctx.interpolate); !st.ok()) return st;
     }
   }
@@ -392,7 +503,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       rep.error_before_m = std::max(rep.error_before_m, (q - GoalLocation(g, naive.positions_ms.data(), naive.rotations_ms.data())).norm());
     }
     rep.reached = rep.error_after_m <= settings.reach_tolerance_m;
-    if (!rep.reached && limbs[i].upper >= 0) {
+    if (!rep.reached && solver[i] != Solver::kNone) {
       out.warnings.push_back(GoalName(static_cast<int>(i)) + " ('" + tgt.names[g.effector] + "' at frame " + std::to_string(g.frame) +
                              "): out of reach, " + std::to_string(rep.error_after_m) + " m short");
     }

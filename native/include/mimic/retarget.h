@@ -2,6 +2,9 @@
 //
 // Stages, each on the previous one's output:
 //  1. transfer (transfer.h): rest-pose-aware rotation mapping, root scaled by leg length;
+//  1b. root goals (effector = the root, e.g. hips on a seat): the root translates so the point
+//     lands on the location; offsets blend between keys by the source root's travel and ease
+//     out over one second beyond the first and last key;
 //  2. spine pass: at constraint frames where an arm cannot reach its goal even straight, the
 //     spine chain bends (DLS, limited, biased to the mapped pose) to bring the shoulder in
 //     reach; the spine chain is then interpolated between those frames (s_hat);
@@ -10,7 +13,8 @@
 //     the neck-head chain is interpolated by s_hat;
 //  4. limbs: at every constraint frame (every frame of a hold interval) each goal's limb is
 //     solved (analytic two-bone, swivel from the mapped pose; clavicle DLS when still out of
-//     reach), then each limb chain is interpolated between its keys by s_hat;
+//     reach; other effectors, e.g. the head: DLS over up to four joints of their own chain),
+//     then each chain is interpolated between its keys by s_hat (earlier stages' keys kept);
 //  5. report: every goal is re-measured through forward kinematics of the result (and of the
 //     naive copy for error_before), carried objects are placed per frame.
 // Chains without goals keep the mapped angles (paper Fig. 3).
