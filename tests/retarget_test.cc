@@ -443,5 +443,154 @@ TEST(RetargetStool, SeatFootAndChinOnAChild) {
   }
 }
 
+// A head goal (no limb: DLS over the neck chain) next to a gaze key: the gaze frame stays
+// exact (earlier keys are kept as anchors); a rig without eyes gazes with the head.
+TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
+  RetargetRequest req = Request(child, map);
+  req.goals.clear();
+  req.carried.clear();
+  RetargetResult plain;
+  ASSERT_TRUE(Retarget(req, {}, &plain).ok());
+  PoseTrack m;
+  ASSERT_TRUE(ForwardKinematics(child, plain.motion, &m).ok());
+  EffectorGoal g;
+  g.effector = head;
+  g.frame = 150;
+  // Reachable by the neck alone: the head's point turned 6 degrees about the neck joint.
+  const int neck = map[Role::kNeck];
+  g.location_ms = m.position(150, neck) + Eigen::AngleAxisd(0.1, Vector3d::UnitX()) * (m.position(150, head) - m.position(150, neck));
+  req.goals.push_back(g);
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  std::printf("head goal (DLS on the neck chain): error %.2e mm; gaze after: %.2e deg, %.2e deg\n",
+              res.goals[0].error_after_m * 1e3, res.gaze[0].error_after_deg, res.gaze[1].error_after_deg);
+  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
+  for (const GazeReport& z : res.gaze) EXPECT_LE(z.error_after_deg, testing::kDegTol);
+
+  RetargetRequest no_eyes = Request(child, map);
+  no_eyes.goals.clear();
+  no_eyes.target_map[Role::kLeftEye] = -1;
+  no_eyes.target_map[Role::kRightEye] = -1;
+  RetargetResult r2;
+  ASSERT_TRUE(Retarget(no_eyes, {}, &r2).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, r2.motion, &t).ok());
+  for (size_t i = 0; i < no_eyes.gaze.size(); ++i) {
+    const int f = no_eyes.gaze[i].frame;
+    const Vector3d dir = t.rotation(f, head) * Vector3d(0, -1, 0);  // identity rest frames on this rig
+    const Vector3d to = no_eyes.gaze[i].point_ms - t.position(f, head);
+    const double deg = std::atan2(dir.cross(to).norm(), dir.dot(to)) * 180.0 / M_PI;
+    std::printf("head-only gaze %zu: before %.2f deg, after %.2e deg (FK)\n", i, r2.gaze[i].error_before_deg, deg);
+    EXPECT_LE(deg, testing::kDegTol);
+  }
+}
+
+// CMU 14_04: both hands meet to screw the cap on: the left hand relative to the right hand
+// (a SELF constraint on another limb).
+TEST(RetargetHands, LeftHandOnRightHandChild) {
+  const std::string path = testing::SharedData("bvh/cmu_14_04_drink_soda_screw_cap.bvh");
+  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  ASSERT_TRUE(c.ok());
+  const BvhClip& clip = c.value;
+  const BoneMap map = DetectBoneMap(clip.skeleton).value.map;
+  const Skeleton child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0}).value.skeleton;
+  PoseTrack src;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &src).ok());
+  const int lh = map[Role::kLeftHand], rh = map[Role::kRightHand];
+  int meet = 0;
+  double closest = 1e9;
+  // Late in the clip (frame 0 is CMU's calibration T-pose, hands 1.2 m apart).
+  for (int f = 400; f + 30 < clip.motion.num_frames; ++f) {
+    const double d = (src.position(f, lh) - src.position(f, rh)).norm();
+    if (d < closest) { closest = d; meet = f; }
+  }
+  RetargetRequest req;
+  req.source = &clip.skeleton;
+  req.source_motion = &clip.motion;
+  req.target = &child;
+  req.source_map = map;
+  req.target_map = map;
+  EffectorGoal g;
+  g.effector = lh;
+  g.frame = meet;
+  g.hold_start = std::max(0, meet - 20);
+  g.hold_end = std::min(clip.motion.num_frames - 1, meet + 20);
+  g.kind = GoalLocationKind::kRelative;
+  g.relative_joint = rh;
+  g.relative_offset_ls = 0.8 * (src.rotation(meet, rh).conjugate() * (src.position(meet, lh) - src.position(meet, rh)));
+  req.goals.push_back(g);
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  double worst = 0.0;
+  for (int f = g.first(); f <= g.last(); ++f) {
+    const Vector3d want = t.position(f, rh) + t.rotation(f, rh) * g.relative_offset_ls;
+    worst = std::max(worst, (t.position(f, lh) - want).norm());
+  }
+  std::printf("hands meet at frame %d (source gap %.1f mm): hold [%d, %d] error before %.1f mm, after (FK) %.2e mm\n", meet,
+              closest * 1e3, g.first(), g.last(), res.goals[0].error_before_m * 1e3, worst * 1e3);
+  EXPECT_LE(worst, testing::kMetreTol);
+}
+
+// CMU 131_01 (3dsMax-friendly names, 31 joints) onto the DAZ-named child rig (43 joints):
+// different conventions and rest poses; limb bones keep their world directions.
+TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
+  const std::string walk_path = testing::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
+  const std::string daz_path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+  if (!testing::FileExists(walk_path) || !testing::FileExists(daz_path)) GTEST_SKIP();
+  Result<BvhClip> walk = ReadBvhFile(walk_path), daz = ReadBvhFile(daz_path);
+  ASSERT_TRUE(walk.ok() && daz.ok());
+  const BoneMap wmap = DetectBoneMap(walk.value.skeleton).value.map;
+  const BoneMap dmap = DetectBoneMap(daz.value.skeleton).value.map;
+  const Skeleton child = DeriveScaledSkeleton(daz.value.skeleton, dmap, {9.0, -1.0}).value.skeleton;
+  PoseTrack src;
+  ASSERT_TRUE(ForwardKinematics(walk.value.skeleton, walk.value.motion, &src).ok());
+  // Feet planted at the source's slowest foot frames (as the abstraction would tag floor contact).
+  RetargetRequest req;
+  req.source = &walk.value.skeleton;
+  req.source_motion = &walk.value.motion;
+  req.target = &child;
+  req.source_map = wmap;
+  req.target_map = dmap;
+  RetargetResult plain;
+  ASSERT_TRUE(Retarget(req, {}, &plain).ok());
+  PoseTrack mapped;
+  ASSERT_TRUE(ForwardKinematics(child, plain.mapped, &mapped).ok());
+  const std::pair<Role, Role> segments[] = {{Role::kLeftUpperArm, Role::kLeftForearm}, {Role::kLeftForearm, Role::kLeftHand},
+                                            {Role::kRightUpperArm, Role::kRightForearm}, {Role::kRightForearm, Role::kRightHand},
+                                            {Role::kLeftThigh, Role::kLeftShin}, {Role::kLeftShin, Role::kLeftFoot},
+                                            {Role::kRightThigh, Role::kRightShin}, {Role::kRightShin, Role::kRightFoot},
+                                            {Role::kNeck, Role::kHead}};
+  double worst = 0.0;
+  for (int f = 0; f < src.num_frames; ++f) {
+    for (const auto& [a, b] : segments) {
+      const Vector3d ds = src.position(f, wmap[b]) - src.position(f, wmap[a]);
+      const Vector3d dt = mapped.position(f, dmap[b]) - mapped.position(f, dmap[a]);
+      worst = std::max(worst, std::atan2(ds.cross(dt).norm(), ds.dot(dt)) * 180.0 / M_PI);
+    }
+  }
+  std::printf("3dsMax walk -> DAZ child: max limb/neck bone direction error %.2e deg over %d frames\n", worst, src.num_frames);
+  EXPECT_LT(worst, testing::kDegTol);
+  for (Role foot : {Role::kLeftFoot, Role::kRightFoot}) {
+    for (int lo = 100; lo + 120 < src.num_frames; lo += 300) {
+      EffectorGoal g;
+      g.effector = dmap[foot];
+      g.frame = testing::SlowestFrame(src, wmap[foot], lo, lo + 120);
+      g.location_ms = mapped.position(g.frame, g.effector) + Vector3d(0.0, 0.0, -0.01);  // 1 cm lower: on the floor
+      req.goals.push_back(g);
+    }
+  }
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  double after = 0.0;
+  for (const GoalReport& g : res.goals) after = std::max(after, g.error_after_m);
+  std::printf("  %zu foot plants: worst error after %.2e mm\n", req.goals.size(), after * 1e3);
+  EXPECT_LE(after, testing::kMetreTol);
+  EXPECT_TRUE(testing::AllFinite(res.motion));
+  EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+}
+
 }  // namespace
 }  // namespace mimic

@@ -131,7 +131,10 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
   const int nt = target.num_joints();
   t.align_ms.assign(nt, Quaterniond::Identity());
   t.rest_change.assign(nt, Quaterniond::Identity());
+  t.aim_source.assign(nt, -1);
+  t.aim_target_ls.assign(nt, Vector3d::Zero());
   std::vector<DirPair> dirs;
+  std::vector<int> dir_source;
   std::vector<int> stack;
   for (int j = 0; j < nt; ++j) {
     const int s = t.source_of_target[j];
@@ -139,6 +142,7 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
     if (options.align_rest_directions && j != 0) {
       // Nearest paired descendants of j whose partners hang below s.
       dirs.clear();
+      dir_source.clear();
       int primary = -1;
       const Role aim = role_of_target[j] == Role::kCount ? Role::kCount : AimRole(role_of_target[j]);
       const int aim_joint = aim == Role::kCount ? -1 : target_map[aim];
@@ -157,15 +161,25 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
         if (dt.norm() < 1e-6 || ds.norm() < 1e-6) continue;
         if (c == aim_joint) primary = static_cast<int>(dirs.size());
         dirs.push_back({dt, ds});
+        dir_source.push_back(sc);
       }
       if (dirs.empty() && target.has_end_site[j] && source.has_end_site[s]) {
         const Vector3d dt = t.target_rest_ms[j] * target.end_sites_ls[j];
         const Vector3d ds = t.source_rest_ms[s] * source.end_sites_ls[s];
-        if (dt.norm() > 1e-6 && ds.norm() > 1e-6) dirs.push_back({dt, ds});
+        if (dt.norm() > 1e-6 && ds.norm() > 1e-6) {
+          dirs.push_back({dt, ds});
+          dir_source.push_back(-1);
+        }
       }
       if (!dirs.empty()) {
         if (primary < 0) primary = 0;
         const DirPair a = dirs[primary];
+        const int sc = dir_source[primary];
+        if (sc >= 0 && source.parents[sc] != s) {
+          t.aim_source[j] = sc;
+          t.aim_target_ls[j] = t.target_rest_ms[j].conjugate() * a.target.normalized();
+          t.needs_source_positions = true;
+        }
         // A second direction pins the roll about the first: the child bone furthest from it,
         // else the bone leading into j.
         int second = -1;
@@ -218,6 +232,8 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
   out->translations.assign(static_cast<size_t>(nf) * nt, Vector3d::Zero());
   scratch->source_world.resize(ns);
   scratch->target_world.resize(nt);
+  scratch->source_heads.resize(setup.needs_source_positions ? ns : 0);
+  Vector3d* heads = scratch->source_heads.data();
   Quaterniond* ws = scratch->source_world.data();
   Quaterniond* wt = scratch->target_world.data();
   const int* sp = source.parents.data();
@@ -225,8 +241,12 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
   const int* pair = setup.source_of_target.data();
   for (int f = 0; f < nf; ++f) {
     const Quaterniond* qs = &source_motion.rotations[static_cast<size_t>(f) * ns];
-    for (int s = 0; s < ns; ++s) {
-      ws[s] = (sp[s] < 0 ? source.rest_rotations_ls[s] : ws[sp[s]] * source.rest_rotations_ls[s]) * qs[s];
+    if (setup.needs_source_positions) {
+      ForwardKinematicsFrame(source, qs, &source_motion.translations[static_cast<size_t>(f) * ns], heads, ws);
+    } else {
+      for (int s = 0; s < ns; ++s) {
+        ws[s] = (sp[s] < 0 ? source.rest_rotations_ls[s] : ws[sp[s]] * source.rest_rotations_ls[s]) * qs[s];
+      }
     }
     Quaterniond* qt = &out->rotations[static_cast<size_t>(f) * nt];
     const Quaterniond* prev = f > 0 ? qt - nt : nullptr;
@@ -237,7 +257,11 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
         wt[j] = parent;
         continue;
       }
-      const Quaterniond w = ws[pair[j]] * setup.rest_change[j];
+      Quaterniond w = ws[pair[j]] * setup.rest_change[j];
+      if (setup.aim_source[j] >= 0) {
+        const Vector3d want = heads[setup.aim_source[j]] - heads[pair[j]];
+        if (want.squaredNorm() > 1e-12) w = (Quaterniond::FromTwoVectors(w * setup.aim_target_ls[j], want) * w).normalized();
+      }
       Quaterniond q = (parent.conjugate() * w).normalized();
       qt[j] = prev ? SameHemisphere(q, prev[j]) : SameHemisphere(q, Quaterniond::Identity());
       wt[j] = w;

@@ -50,6 +50,13 @@ struct TransferSetup {
   // source_rest_ms[s]^-1 * C_j * target_rest_ms[j] per paired target joint j.
   std::vector<Eigen::Quaterniond> rest_change;
   std::vector<Eigen::Quaterniond> align_ms;       // C_j (identity where unpaired/no direction)
+  // Where the source bone passes through unpaired joints (CMU 3dsMax lowerneck -> Neck ->
+  // Head onto one DAZ neck), its direction is not fixed in the source joint's frame: per
+  // frame the target bone is swung onto the source's actual world direction. aim_source[j] is
+  // that source descendant (-1: not needed), aim_target_ls[j] the target bone in j's frame.
+  std::vector<int> aim_source;
+  std::vector<Eigen::Vector3d> aim_target_ls;
+  bool needs_source_positions = false;
   double root_scale = 1.0;
   std::vector<std::string> warnings;
 };
@@ -65,7 +72,7 @@ double LegLength(const Skeleton& skeleton, const BoneMap& map);
 struct TransferScratch {
   std::vector<Eigen::Quaterniond> source_world;
   std::vector<Eigen::Quaterniond> target_world;
-  std::vector<Eigen::Vector3d> source_heads;
+  std::vector<Eigen::Vector3d> source_heads;  // metres, only when needs_source_positions
 };
 
 // Maps the whole source motion onto the target (same frames and fps). `out` is resized.
