@@ -532,6 +532,30 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
   std::printf("hands meet at frame %d (source gap %.1f mm): hold [%d, %d] error before %.1f mm, after (FK) %.2e mm\n", meet,
               closest * 1e3, g.first(), g.last(), res.goals[0].error_before_m * 1e3, worst * 1e3);
   EXPECT_LE(worst, testing::kMetreTol);
+
+  // The right hand itself constrained just outside the hold (so it is interpolated during
+  // it): the left hand must follow the right hand's final motion.
+  PoseTrack mapped;
+  ASSERT_TRUE(ForwardKinematics(child, res.mapped, &mapped).ok());
+  for (int f : {g.first() - 10, g.last() + 10}) {
+    EffectorGoal r;
+    r.effector = rh;
+    r.frame = f;
+    r.location_ms = mapped.position(f, rh) + Vector3d(0.03, -0.03, 0.02);
+    req.goals.push_back(r);
+  }
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  worst = 0.0;
+  for (int f = g.first(); f <= g.last(); ++f) {
+    const Vector3d want = t.position(f, rh) + t.rotation(f, rh) * g.relative_offset_ls;
+    worst = std::max(worst, (t.position(f, lh) - want).norm());
+  }
+  std::printf("  with the right hand moved by its own goals: left hold error %.2e mm, right goals %.2e / %.2e mm\n", worst * 1e3,
+              res.goals[1].error_after_m * 1e3, res.goals[2].error_after_m * 1e3);
+  EXPECT_LE(worst, testing::kMetreTol);
+  EXPECT_LE(res.goals[1].error_after_m, testing::kMetreTol);
+  EXPECT_LE(res.goals[2].error_after_m, testing::kMetreTol);
 }
 
 // CMU 131_01 (3dsMax-friendly names, 31 joints) onto the DAZ-named child rig (43 joints):

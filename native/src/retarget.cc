@@ -409,16 +409,21 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     anchors[static_cast<int>(ChainKind::kNeckHead)] = keys.frames;
   }
 
-  // 4. Limbs.
-  {
+  // 4. Limbs: absolute goals first, then relative ones, each pass solved and interpolated, so a
+  // relative goal sees the final pose of what it hangs on (a hand on the other, moving, hand).
+  for (const GoalLocationKind pass : {GoalLocationKind::kAbsolute, GoalLocationKind::kRelative}) {
     std::array<ChainKeys, kChainCount> keys;
     for (int c = 0; c < kChainCount; ++c) keys[c] = chain_keys(static_cast<ChainKind>(c));
     TwoBoneOptions tb;
     tb.tolerance_m = settings.reach_tolerance_m * 0.1;
-    for (const auto& [f, active] : goals_at) {
+    for (const auto& [f, all_active] : goals_at) {
+      bool any = false;
+      for (int gi : all_active) any |= request.goals[gi].kind == pass;
+      if (!any) continue;
       LoadFrame(out.motion, f, &pose, tgt);
       std::array<bool, kChainCount> touched{};
-      for (int gi : active) {
+      for (int gi : all_active) {
+        if (request.goals[gi].kind != pass) continue;
         const Limb& l = limbs[gi];
         if (solver[gi] == Solver::kChain) {
           const EffectorGoal& g = request.goals[gi];
@@ -479,6 +484,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         keys[c] = std::move(merged);
       }
       if (Status st = InterpolateChain(keys[c], src_motion, settings.mode, &out.motion, &ctx.interpolate); !st.ok()) return st;
+      anchors[c] = keys[c].frames;
     }
   }
 
