@@ -82,6 +82,16 @@ TEST(TwoBoneIk, OffsetOrientationAndUnreachable) {
   EXPECT_LT((Fk(s, p, 5, t.offset_ls) - t.position_ms).norm(), 1e-6);
   EXPECT_LT(p.rotations_ms[5].angularDistance(t.orientation_ms), 1e-9);
 
+  // A point offset without orientation: the hand follows the forearm, fixed-point passes.
+  FramePose po = Bent(s);
+  IkTarget ot;
+  ot.effector = 5;
+  ot.offset_ls = Vector3d(0.06, -0.03, 0.02);
+  ot.position_ms = po.positions_ms[3] + Vector3d(0.2, -0.3, -0.15);
+  ASSERT_TRUE(SolveTwoBone(s, {3, 4, 5}, ot, {}, &po, &rep).ok());
+  std::printf("two-bone with a point offset: FK error %.3g m after %d passes\n", (Fk(s, po, 5, ot.offset_ls) - ot.position_ms).norm(), rep.iterations);
+  EXPECT_LT((Fk(s, po, 5, ot.offset_ls) - ot.position_ms).norm(), 1e-6);
+
   FramePose far = Bent(s);
   IkTarget ft;
   ft.effector = 5;

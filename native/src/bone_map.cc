@@ -194,14 +194,16 @@ const char* RoleName(Role role) {
       "right_clavicle", "right_upper_arm", "right_forearm", "right_hand",
       "left_thigh", "left_shin", "left_foot", "left_toes",
       "right_thigh", "right_shin", "right_foot", "right_toes"};
-  static std::vector<std::string> fingers;
-  if (fingers.empty()) {
+  // Built once, thread-safely (function-local static initialisation).
+  static const std::vector<std::string> fingers = [] {
+    std::vector<std::string> v;
     for (const char* side : {"left_", "right_"}) {
       for (const char* finger : kFingerNames) {
-        for (int k = 1; k <= 3; ++k) fingers.push_back(std::string(side) + finger + "_" + std::to_string(k));
+        for (int k = 1; k <= 3; ++k) v.push_back(std::string(side) + finger + "_" + std::to_string(k));
       }
     }
-  }
+    return v;
+  }();
   const int r = static_cast<int>(role);
   if (r < 0 || r >= kRoleCount) return "";
   if (r < static_cast<int>(Role::kLeftThumb1)) return kNames[r];

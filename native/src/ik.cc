@@ -94,14 +94,16 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
   }
   if (static_cast<int>(pose->rotations.size()) != n) return Status::Invalid("pose does not match the skeleton");
   const Quaterniond orientation = target.orientation_ms.normalized();
-  const bool offset = target.offset_ls.squaredNorm() > 0.0;
   int it = 0;
   for (; it < options.max_iterations; ++it) {
     const Vector3d a = pose->positions_ms[chain.upper];
     const Vector3d b = pose->positions_ms[chain.lower];
-    const Vector3d c = pose->positions_ms[chain.effector_joint];
-    const Quaterniond end_frame = target.has_orientation ? orientation : pose->rotations_ms[chain.effector_joint];
-    const Vector3d wrist = target.position_ms - end_frame * target.offset_ls;
+    // Without an orientation the sensor point rides rigidly on the forearm (the hand keeps its
+    // local rotation), so the "lower bone" ends at the point itself and one pass is exact.
+    // With one, the wrist must go where the held hand puts the point.
+    const Vector3d c = target.has_orientation ? pose->positions_ms[chain.effector_joint] : EffectorPoint(*pose, target);
+    const Vector3d wrist = target.has_orientation ? Vector3d(target.position_ms - orientation * target.offset_ls)
+                                                  : target.position_ms;
     const double l1 = (b - a).norm(), l2 = (c - b).norm();
     if (l1 < 1e-9 || l2 < 1e-9) return Status::Invalid("two-bone chain has a zero-length bone");
     Vector3d to = wrist - a;
@@ -122,14 +124,14 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
     const Vector3d elbow = a + l1 * (cos_a * u + sin_a * v);
     RotateJointMs(skeleton, chain.upper, Arc(b - a, elbow - a, v.cross(u)), pose);
     const Vector3d b2 = pose->positions_ms[chain.lower];
-    const Vector3d c2 = pose->positions_ms[chain.effector_joint];
+    const Vector3d c2 = target.has_orientation ? pose->positions_ms[chain.effector_joint] : EffectorPoint(*pose, target);
     RotateJointMs(skeleton, chain.lower, Arc(c2 - b2, (a + dc * u) - b2, v.cross(u)), pose);
     if (target.has_orientation) {
       RotateJointMs(skeleton, chain.effector_joint,
                     orientation * pose->rotations_ms[chain.effector_joint].conjugate(), pose);
     }
     const double err = (EffectorPoint(*pose, target) - target.position_ms).norm();
-    if (err <= options.tolerance_m * 0.01 || (!offset && !target.has_orientation)) {
+    if (err <= options.tolerance_m * 0.01 || !target.has_orientation) {
       ++it;
       break;
     }

@@ -36,7 +36,7 @@ struct BodyScaleResult {
   Skeleton skeleton;
   double stature_m = 0.0;      // EstimateStature of the result
   double age_years = 0.0;      // the age the proportions were taken for
-  double uniform_ratio = 0.0;  // the stature ratio before relative factors
+  double uniform_ratio = 0.0;  // uniform factor applied on top of the relative ones (~ stature ratio)
 };
 
 // The map must be valid for `adult` (hips, head and limbs found); a rig without roles cannot be

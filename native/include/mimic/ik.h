@@ -61,7 +61,7 @@ struct TwoBoneOptions {
   double tolerance_m = 1e-5;
   // Bend direction used only when the starting limb is (nearly) straight, model space.
   Eigen::Vector3d fallback_pole_ms = Eigen::Vector3d(0.0, 0.0, -1.0);
-  int max_iterations = 12;  // fixed-point passes for a point offset on the effector
+  int max_iterations = 12;  // passes (one is exact; more only guard rounding with an orientation)
 };
 
 // `pose` must be up to date (Update). Refuses chains whose joints are not nested.
