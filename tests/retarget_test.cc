@@ -157,6 +157,15 @@ class RetargetTest : public ::testing::Test {
     }
     std::printf("%s angular acceleration around constraint frames: max %.0f rad/s^2 (source's max %.0f)\n", label, res_max, src_max);
     EXPECT_LE(res_max, src_max);
+    // The same for the constrained arm alone, against the source's arm (informative).
+    const std::vector<int> arm = {tmap[Role::kLeftClavicle], tmap[Role::kLeftUpperArm], tmap[Role::kLeftForearm], tmap[Role::kLeftHand]};
+    const std::vector<int> src_arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
+    double arm_max = 0.0;
+    for (const EffectorGoal& g : req.goals) {
+      arm_max = std::max(arm_max, testing::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, arm));
+    }
+    std::printf("%s   left arm only: max %.0f rad/s^2 around constraints (source's left arm max %.0f over the clip)\n", label, arm_max,
+                testing::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_arm));
     EXPECT_TRUE(testing::AllFinite(res.motion));
     EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
     // The bottle follows the hand between grasp and release and waits / stays otherwise.

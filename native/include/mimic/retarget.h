@@ -79,6 +79,10 @@ struct CarriedObject {
 };
 
 struct RetargetSettings {
+  // Default warp: measured on CMU 14_37 adult -> 9-year-old (retarget_test ModeQuality), both
+  // modes meet every constraint exactly; warp stays closer to the mapped motion (mean arm
+  // deviation 8 deg vs 20 deg for profile) and keeps its frame-to-frame detail (RMS lost
+  // detail 2.4x smaller), while both stay inside the source's acceleration envelope.
   InterpolationMode mode = InterpolationMode::kWarp;
   TransferOptions transfer;
   bool spine_assist = true;           // let the spine bend when an arm cannot reach
