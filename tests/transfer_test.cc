@@ -79,6 +79,46 @@ TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
   EXPECT_TRUE(testing::AllFinite(out));
 }
 
+// A point on a source bone (a SELF site: mouth on the head, a sensor on the hand) lands on the
+// same world point on a same-proportioned rig with other rest frames, and scales with the bone.
+TEST_F(TransferTest, MapOffsetFollowsTheBone) {
+  const Skeleton target = testing::APoseRolled(clip.skeleton, map);
+  const BoneMap tmap = DetectBoneMap(target).value.map;
+  TransferSetup setup;
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, tmap, {}, &setup).ok());
+  Motion out;
+  TransferScratch scratch;
+  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(target, out, &t).ok());
+  const Eigen::Vector3d off(0.02, -0.1, 0.05);
+  double worst = 0.0;
+  for (Role r : {Role::kHead, Role::kLeftHand, Role::kRightForearm}) {
+    Result<Eigen::Vector3d> mapped = MapOffsetToTarget(setup, tmap[r], off);
+    ASSERT_TRUE(mapped.ok());
+    for (int f = 0; f < out.num_frames; f += 25) {
+      const Eigen::Vector3d ps = source_track.position(f, map[r]) + source_track.rotation(f, map[r]) * off;
+      const Eigen::Vector3d pt = t.position(f, tmap[r]) + t.rotation(f, tmap[r]) * mapped.value;
+      worst = std::max(worst, (ps - pt).norm());
+    }
+  }
+  std::printf("offsets carried to the A-pose rolled rig: max world difference %.2e m\n", worst);
+  EXPECT_LT(worst, 1e-9);
+  Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, child.value.skeleton, map, {}, &setup).ok());
+  const int fore = map[Role::kLeftForearm];
+  Result<Eigen::Vector3d> scaled = MapOffsetToTarget(setup, fore, off);
+  ASSERT_TRUE(scaled.ok());
+  std::vector<Eigen::Vector3d> ha, hc;
+  std::vector<Eigen::Quaterniond> qa, qc;
+  RestPose(clip.skeleton, &ha, &qa);
+  RestPose(child.value.skeleton, &hc, &qc);
+  const double ratio = (hc[map[Role::kLeftHand]] - hc[fore]).norm() / (ha[map[Role::kLeftHand]] - ha[fore]).norm();
+  EXPECT_NEAR(scaled.value.norm(), ratio * off.norm(), 1e-12);
+  EXPECT_FALSE(MapOffsetToTarget(setup, -1, off).ok());
+  EXPECT_FALSE(MapOffsetToTarget(setup, fore, Eigen::Vector3d(std::nan(""), 0, 0)).ok());
+}
+
 TEST_F(TransferTest, ChildRootScaledByLegLength) {
   Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
   ASSERT_TRUE(child.ok());

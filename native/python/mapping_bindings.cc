@@ -155,6 +155,22 @@ void BindMapping(pyb::module_& m) {
       "Rest-pose-aware rotation transfer (world-space deltas from each rig's rest). root_scale <= 0: leg-length ratio. "
       "Returns the target Motion (same frames, fps).");
 
+  m.def("map_offset", [](const Skeleton& src, const Skeleton& tgt, const pyb::handle& target_joint, const Array& offset,
+                         const pyb::object& src_map, const pyb::object& tgt_map) {
+        const BoneMap sm = MapOrDetect(src, src_map, "source"), tm = MapOrDetect(tgt, tgt_map, "target");
+        TransferSetup setup;
+        Check(PrepareTransfer(src, sm, tgt, tm, {}, &setup));
+        Result<Eigen::Vector3d> r = MapOffsetToTarget(setup, Joint(tgt, target_joint, "map_offset"), Vec3(offset, "offset of shape (3,)"));
+        Check(r.status);
+        Array out = NewArray({3});
+        for (int k = 0; k < 3; ++k) out.mutable_data()[k] = r.value[k];
+        return out;
+      }, pyb::arg("source"), pyb::arg("target"), pyb::arg("target_joint"), pyb::arg("source_offset"),
+      pyb::arg("source_map") = pyb::none(), pyb::arg("target_map") = pyb::none(),
+      "A point on the source partner of target_joint (offset (3,) m in that source joint's frame) carried to the target "
+      "joint: same place relative to the mapped bone, scaled by the bone's size ratio (SELF sites). Returns (3,) m in the "
+      "target joint's frame.");
+
   m.def("stature_for_age", &StatureForAge, pyb::arg("age_years"), "Median stature in metres for an age (2..18 years).");
   m.def("estimate_stature", [](const Skeleton& s, const pyb::object& map) { return EstimateStature(s, MapOrDetect(s, map, "the")); },
         pyb::arg("skeleton"), pyb::arg("bone_map") = pyb::none(), "Rest-pose stature estimate in metres.");

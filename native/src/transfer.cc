@@ -131,6 +131,7 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
   const int nt = target.num_joints();
   t.align_ms.assign(nt, Quaterniond::Identity());
   t.rest_change.assign(nt, Quaterniond::Identity());
+  t.segment_scale.assign(nt, t.root_scale);
   t.aim_source.assign(nt, -1);
   t.aim_target_ls.assign(nt, Vector3d::Zero());
   std::vector<DirPair> dirs;
@@ -174,6 +175,7 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
       if (!dirs.empty()) {
         if (primary < 0) primary = 0;
         const DirPair a = dirs[primary];
+        t.segment_scale[j] = a.target.norm() / a.source.norm();
         const int sc = dir_source[primary];
         if (sc >= 0 && source.parents[sc] != s) {
           t.aim_source[j] = sc;
@@ -215,6 +217,19 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
     t.rest_change[j] = (t.source_rest_ms[s].conjugate() * t.align_ms[j] * t.target_rest_ms[j]).normalized();
   }
   return Status::Ok();
+}
+
+Result<Vector3d> MapOffsetToTarget(const TransferSetup& setup, int target_joint, const Vector3d& source_offset_ls) {
+  if (target_joint < 0 || target_joint >= setup.target_joints) {
+    return Status::Invalid("joint " + std::to_string(target_joint) + " is not a target joint");
+  }
+  const int s = setup.source_of_target[target_joint];
+  if (s < 0) return Status::NotFound("target joint " + std::to_string(target_joint) + " has no source partner");
+  if (!source_offset_ls.allFinite()) return Status::Invalid("offset is not finite");
+  // World at rest on the source, turned as the transfer turns the bone, into the target frame.
+  const Quaterniond target_frame = setup.align_ms[target_joint] * setup.target_rest_ms[target_joint];
+  return Vector3d(setup.segment_scale[target_joint] *
+                  (target_frame.conjugate() * (setup.source_rest_ms[s] * source_offset_ls)));
 }
 
 Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,

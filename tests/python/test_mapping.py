@@ -76,6 +76,19 @@ def test_transfer_motion(clip, child):
         mn.transfer_motion(clip.skeleton, clip.motion, skel, {"hips": "nope"})
 
 
+def test_map_offset(clip, child):
+    skel, _ = child
+    same = mn.map_offset(clip.skeleton, clip.skeleton, "head", [0.0, -0.1, 0.05])
+    assert same.shape == (3,)
+    assert np.allclose(same, [0.0, -0.1, 0.05])
+    scaled = mn.map_offset(clip.skeleton, skel, "lForeArm", np.array([0.0, -0.1, 0.05]))
+    assert 0.5 < np.linalg.norm(scaled) / np.linalg.norm([0.0, -0.1, 0.05]) < 1.0
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        mn.map_offset(clip.skeleton, skel, "head", [1.0, 2.0])
+    with pytest.raises(ValueError, match="nobody"):
+        mn.map_offset(clip.skeleton, skel, "nobody", [1.0, 2.0, 3.0])
+
+
 def test_solve_two_bone(clip):
     s = clip.skeleton
     rot = clip.motion.rotations[30]

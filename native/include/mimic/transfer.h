@@ -57,6 +57,9 @@ struct TransferSetup {
   std::vector<int> aim_source;
   std::vector<Eigen::Vector3d> aim_target_ls;
   bool needs_source_positions = false;
+  // Size ratio target / source of each paired target joint's bone (its rest aim direction's
+  // length); root_scale where the joint has no bone to measure.
+  std::vector<double> segment_scale;
   double root_scale = 1.0;
   std::vector<std::string> warnings;
 };
@@ -64,6 +67,13 @@ struct TransferSetup {
 // Validates both rigs and maps; pairs joints (PairJoints) and computes C_j and the scale.
 Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
                        const BoneMap& target_map, const TransferOptions& options, TransferSetup* out);
+
+// A point fixed to source joint `pair(target_joint)` (offset in that joint's frame, metres),
+// carried over to the target joint: same direction relative to the mapped bone, length scaled
+// by the bone's size ratio (paper §4, SELF sites). Returns the offset in the target joint's
+// frame, metres. Refuses unpaired or out-of-range joints and non-finite offsets.
+Result<Eigen::Vector3d> MapOffsetToTarget(const TransferSetup& setup, int target_joint,
+                                          const Eigen::Vector3d& source_offset_ls);
 
 // Leg length of a rig in metres (see TransferOptions::root_scale).
 double LegLength(const Skeleton& skeleton, const BoneMap& map);
