@@ -17,8 +17,8 @@ struct Adult {
 };
 
 bool LoadAdult(Adult* a) {
-  const std::string path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!testing::FileExists(path)) return false;
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+  if (!mapping_fixtures::FileExists(path)) return false;
   Result<BvhClip> clip = ReadBvhFile(path);
   if (!clip.ok()) return false;
   a->skeleton = clip.value.skeleton;

@@ -10,7 +10,7 @@
 namespace mimic {
 namespace {
 
-using testing::NamesOnly;
+using mapping_fixtures::NamesOnly;
 
 std::string RoleJoint(const Skeleton& s, const BoneMap& m, Role r) { return m[r] < 0 ? "" : s.names[m[r]]; }
 
@@ -36,8 +36,8 @@ TEST(BoneMap, RoleNamesRoundTrip) {
 }
 
 TEST(BoneMap, CmuDazFriendly) {
-  const std::string path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+  if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
   Result<BvhClip> clip = ReadBvhFile(path);
   ASSERT_TRUE(clip.ok());
   const Skeleton& s = clip.value.skeleton;
@@ -57,8 +57,8 @@ TEST(BoneMap, CmuDazFriendly) {
 }
 
 TEST(BoneMap, Cmu3dsMaxFriendly) {
-  const std::string path = testing::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
+  if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
   Result<BvhClip> clip = ReadBvhFile(path);
   ASSERT_TRUE(clip.ok());
   const Skeleton& s = clip.value.skeleton;
@@ -75,7 +75,7 @@ TEST(BoneMap, Cmu3dsMaxFriendly) {
 TEST(BoneMap, CmuMotionBuilderFriendly) {
   const std::string path = "/usr/share/assimp/models/BVH/01_01.bvh";
   Skeleton s;
-  if (testing::FileExists(path)) {
+  if (mapping_fixtures::FileExists(path)) {
     Result<BvhClip> clip = ReadBvhFile(path);
     ASSERT_TRUE(clip.ok());
     s = clip.value.skeleton;

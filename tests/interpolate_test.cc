@@ -91,7 +91,7 @@ TEST(Interpolate, ProfileProgressEqualsSHat) {
   std::printf("profile mode: max |progress - s_hat| = %.2e\n", worst);
   EXPECT_LT(worst, 1e-3);
   for (int k = 0; k < 3; ++k) EXPECT_LT(target.rotation(keys.frames[k], 0).angularDistance(keys.rotations[k * 2]), 1e-12);
-  EXPECT_TRUE(testing::NoHemisphereFlips(target));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(target));
 }
 
 TEST(Interpolate, WarpHitsKeysAndKeepsDetail) {

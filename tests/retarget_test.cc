@@ -25,8 +25,8 @@ using Eigen::Vector3d;
 class RetargetTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-    if (!testing::FileExists(path)) GTEST_SKIP() << path;
+    const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+    if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
     Result<BvhClip> c = ReadBvhFile(path);
     ASSERT_TRUE(c.ok());
     clip = c.value;
@@ -37,8 +37,8 @@ class RetargetTest : public ::testing::Test {
     child = ch.value.skeleton;
     hand = map[Role::kLeftHand];
     head = map[Role::kHead];
-    grasp = testing::SlowestFrame(src, hand, 10, 60);
-    put_down = testing::SlowestFrame(src, hand, 425, 480);
+    grasp = mapping_fixtures::SlowestFrame(src, hand, 10, 60);
+    put_down = mapping_fixtures::SlowestFrame(src, hand, 425, 480);
   }
 
   RetargetRequest Request(const Skeleton& target, const BoneMap& tmap) {
@@ -125,7 +125,7 @@ class RetargetTest : public ::testing::Test {
                   g.kind == GoalLocationKind::kAbsolute ? "absolute" : "relative hold", g.first(), g.last(),
                   res.goals[i].error_before_m * 1e3, worst * 1e3, res.goals[i].error_after_m * 1e3,
                   reachable ? "" : " (not reachable from the mapped shoulder)");
-      if (reachable) EXPECT_LE(worst, testing::kMetreTol) << "goal " << i;
+      if (reachable) EXPECT_LE(worst, mapping_fixtures::kMetreTol) << "goal " << i;
       EXPECT_NEAR(worst, res.goals[i].error_after_m, 1e-9);
     }
     // Gaze, measured from the eyes' FK frames; forward is -Y at rest on this rig.
@@ -144,16 +144,16 @@ class RetargetTest : public ::testing::Test {
       }
       std::printf("%s gaze %zu at frame %d: before %.2f deg, after %.2e deg\n", label, i, req.gaze[i].frame,
                   res.gaze[i].error_before_deg, worst);
-      EXPECT_LE(worst, testing::kDegTol);
+      EXPECT_LE(worst, mapping_fixtures::kDegTol);
     }
     // Smoothness around constraint frames vs the source's envelope.
     std::vector<int> all(target.num_joints()), src_all(clip.skeleton.num_joints());
     for (int j = 0; j < target.num_joints(); ++j) all[j] = j;
     for (int j = 0; j < clip.skeleton.num_joints(); ++j) src_all[j] = j;
-    const double src_max = testing::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_all);
+    const double src_max = mapping_fixtures::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_all);
     double res_max = 0.0;
     for (const EffectorGoal& g : req.goals) {
-      res_max = std::max(res_max, testing::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, all));
+      res_max = std::max(res_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, all));
     }
     std::printf("%s angular acceleration around constraint frames: max %.0f rad/s^2 (source's max %.0f)\n", label, res_max, src_max);
     EXPECT_LE(res_max, src_max);
@@ -162,12 +162,12 @@ class RetargetTest : public ::testing::Test {
     const std::vector<int> src_arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
     double arm_max = 0.0;
     for (const EffectorGoal& g : req.goals) {
-      arm_max = std::max(arm_max, testing::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, arm));
+      arm_max = std::max(arm_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, arm));
     }
     std::printf("%s   left arm only: max %.0f rad/s^2 around constraints (source's left arm max %.0f over the clip)\n", label, arm_max,
-                testing::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_arm));
-    EXPECT_TRUE(testing::AllFinite(res.motion));
-    EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+                mapping_fixtures::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_arm));
+    EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
+    EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
     // The bottle follows the hand between grasp and release and waits / stays otherwise.
     const CarriedTrack& b = res.carried[0];
     ASSERT_EQ(static_cast<int>(b.positions_ms.size()), res.motion.num_frames);
@@ -232,7 +232,7 @@ TEST_F(RetargetTest, AdultToNineYearOldWarp) { CheckAll("child", child, map, Int
 TEST_F(RetargetTest, AdultToNineYearOldProfile) { CheckAll("child", child, map, InterpolationMode::kProfile); }
 
 TEST_F(RetargetTest, AdultToChildWithAPoseRolledRig) {
-  const Skeleton rig = testing::APoseRolled(child, map);
+  const Skeleton rig = mapping_fixtures::APoseRolled(child, map);
   const BoneMap rmap = DetectBoneMap(rig).value.map;
   CheckAll("child A-pose rolled", rig, rmap, InterpolationMode::kWarp);
 }
@@ -256,8 +256,8 @@ TEST_F(RetargetTest, UnreachableIsClosestFiniteAndReported) {
   EXPECT_LE(err, straight + 1e-6);
   EXPECT_NEAR(err, res.goals[0].error_after_m, 1e-9);
   EXPECT_GT(res.goals[0].remaining_m, 0.0);
-  EXPECT_TRUE(testing::AllFinite(res.motion));
-  EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+  EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
   bool warned = false;
   for (const std::string& w : res.warnings) warned |= w.find("out of reach") != std::string::npos;
   EXPECT_TRUE(warned);
@@ -280,7 +280,7 @@ TEST_F(RetargetTest, SpineJoinsWhenTheArmCannotReach) {
   std::printf("6 cm beyond arm's reach: error %.4f mm with spine (spine used: %d)\n", res.goals[0].error_after_m * 1e3,
               res.goals[0].spine_used);
   EXPECT_TRUE(res.goals[0].spine_used);
-  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
+  EXPECT_LE(res.goals[0].error_after_m, mapping_fixtures::kMetreTol);
   RetargetSettings no_spine;
   no_spine.spine_assist = false;
   RetargetResult stiff;
@@ -302,7 +302,7 @@ TEST_F(RetargetTest, KeepsHandOrientationAtAGrasp) {
   ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
   const double deg = t.rotation(grasp, map[Role::kLeftHand]).angularDistance(src.rotation(grasp, hand)) * 180.0 / M_PI;
   std::printf("grasp with orientation: position error %.4f mm, orientation error %.2e deg\n", res.goals[0].error_after_m * 1e3, deg);
-  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
+  EXPECT_LE(res.goals[0].error_after_m, mapping_fixtures::kMetreTol);
   EXPECT_LT(deg, 1e-3);
 }
 
@@ -374,7 +374,7 @@ TEST_F(RetargetTest, ModeQualityComparison) {
     for (int j = 0; j < child.num_joints(); ++j) all[j] = j;
     std::printf("%s: mean arm deviation from mapped %.2f deg, RMS lost detail %.2e rad/frame^2, max accel %.0f rad/s^2\n",
                 mode == InterpolationMode::kWarp ? "warp" : "profile", dev / n * 180.0 / M_PI, std::sqrt(detail / n),
-                testing::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
+                mapping_fixtures::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
   }
 }
 
@@ -382,8 +382,8 @@ TEST_F(RetargetTest, ModeQualityComparison) {
 // source's hips while seated (hips = root goal, held), the left foot stays on its spot on the
 // floor while seated (leg two-bone), the right hand rests on the chin (relative to the head).
 TEST(RetargetStool, SeatFootAndChinOnAChild) {
-  const std::string path = testing::SharedData("bvh/cmu_14_30_stepstool_hand_on_chin.bvh");
-  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_30_stepstool_hand_on_chin.bvh");
+  if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;
@@ -444,10 +444,10 @@ TEST(RetargetStool, SeatFootAndChinOnAChild) {
       std::printf("stool %s %s hold [%d, %d]: error before %.1f mm, after (FK, worst frame) %.2e mm\n",
                   mode == InterpolationMode::kWarp ? "warp" : "profile", names[i], g.first(), g.last(),
                   res.goals[i].error_before_m * 1e3, worst * 1e3);
-      EXPECT_LE(worst, testing::kMetreTol) << names[i];
+      EXPECT_LE(worst, mapping_fixtures::kMetreTol) << names[i];
     }
-    EXPECT_TRUE(testing::AllFinite(res.motion));
-    EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+    EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
+    EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
     for (const std::string& w : res.warnings) std::printf("  warning: %s\n", w.c_str());
   }
 }
@@ -473,8 +473,8 @@ TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
   ASSERT_TRUE(Retarget(req, {}, &res).ok());
   std::printf("head goal (DLS on the neck chain): error %.2e mm; gaze after: %.2e deg, %.2e deg\n",
               res.goals[0].error_after_m * 1e3, res.gaze[0].error_after_deg, res.gaze[1].error_after_deg);
-  EXPECT_LE(res.goals[0].error_after_m, testing::kMetreTol);
-  for (const GazeReport& z : res.gaze) EXPECT_LE(z.error_after_deg, testing::kDegTol);
+  EXPECT_LE(res.goals[0].error_after_m, mapping_fixtures::kMetreTol);
+  for (const GazeReport& z : res.gaze) EXPECT_LE(z.error_after_deg, mapping_fixtures::kDegTol);
 
   RetargetRequest no_eyes = Request(child, map);
   no_eyes.goals.clear();
@@ -490,15 +490,15 @@ TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
     const Vector3d to = no_eyes.gaze[i].point_ms - t.position(f, head);
     const double deg = std::atan2(dir.cross(to).norm(), dir.dot(to)) * 180.0 / M_PI;
     std::printf("head-only gaze %zu: before %.2f deg, after %.2e deg (FK)\n", i, r2.gaze[i].error_before_deg, deg);
-    EXPECT_LE(deg, testing::kDegTol);
+    EXPECT_LE(deg, mapping_fixtures::kDegTol);
   }
 }
 
 // CMU 14_04: both hands meet to screw the cap on: the left hand relative to the right hand
 // (a SELF constraint on another limb).
 TEST(RetargetHands, LeftHandOnRightHandChild) {
-  const std::string path = testing::SharedData("bvh/cmu_14_04_drink_soda_screw_cap.bvh");
-  if (!testing::FileExists(path)) GTEST_SKIP() << path;
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_04_drink_soda_screw_cap.bvh");
+  if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;
@@ -540,7 +540,7 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
   }
   std::printf("hands meet at frame %d (source gap %.1f mm): hold [%d, %d] error before %.1f mm, after (FK) %.2e mm\n", meet,
               closest * 1e3, g.first(), g.last(), res.goals[0].error_before_m * 1e3, worst * 1e3);
-  EXPECT_LE(worst, testing::kMetreTol);
+  EXPECT_LE(worst, mapping_fixtures::kMetreTol);
 
   // The right hand itself constrained just outside the hold (so it is interpolated during
   // it): the left hand must follow the right hand's final motion.
@@ -562,17 +562,17 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
   }
   std::printf("  with the right hand moved by its own goals: left hold error %.2e mm, right goals %.2e / %.2e mm\n", worst * 1e3,
               res.goals[1].error_after_m * 1e3, res.goals[2].error_after_m * 1e3);
-  EXPECT_LE(worst, testing::kMetreTol);
-  EXPECT_LE(res.goals[1].error_after_m, testing::kMetreTol);
-  EXPECT_LE(res.goals[2].error_after_m, testing::kMetreTol);
+  EXPECT_LE(worst, mapping_fixtures::kMetreTol);
+  EXPECT_LE(res.goals[1].error_after_m, mapping_fixtures::kMetreTol);
+  EXPECT_LE(res.goals[2].error_after_m, mapping_fixtures::kMetreTol);
 }
 
 // CMU 131_01 (3dsMax-friendly names, 31 joints) onto the DAZ-named child rig (43 joints):
 // different conventions and rest poses; limb bones keep their world directions.
 TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
-  const std::string walk_path = testing::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-  const std::string daz_path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!testing::FileExists(walk_path) || !testing::FileExists(daz_path)) GTEST_SKIP();
+  const std::string walk_path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
+  const std::string daz_path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+  if (!mapping_fixtures::FileExists(walk_path) || !mapping_fixtures::FileExists(daz_path)) GTEST_SKIP();
   Result<BvhClip> walk = ReadBvhFile(walk_path), daz = ReadBvhFile(daz_path);
   ASSERT_TRUE(walk.ok() && daz.ok());
   const BoneMap wmap = DetectBoneMap(walk.value.skeleton).value.map;
@@ -605,12 +605,12 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
     }
   }
   std::printf("3dsMax walk -> DAZ child: max limb/neck bone direction error %.2e deg over %d frames\n", worst, src.num_frames);
-  EXPECT_LT(worst, testing::kDegTol);
+  EXPECT_LT(worst, mapping_fixtures::kDegTol);
   for (Role foot : {Role::kLeftFoot, Role::kRightFoot}) {
     for (int lo = 100; lo + 120 < src.num_frames; lo += 300) {
       EffectorGoal g;
       g.effector = dmap[foot];
-      g.frame = testing::SlowestFrame(src, wmap[foot], lo, lo + 120);
+      g.frame = mapping_fixtures::SlowestFrame(src, wmap[foot], lo, lo + 120);
       g.location_ms = mapped.position(g.frame, g.effector) + Vector3d(0.0, 0.0, -0.01);  // 1 cm lower: on the floor
       req.goals.push_back(g);
     }
@@ -620,9 +620,9 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
   double after = 0.0;
   for (const GoalReport& g : res.goals) after = std::max(after, g.error_after_m);
   std::printf("  %zu foot plants: worst error after %.2e mm\n", req.goals.size(), after * 1e3);
-  EXPECT_LE(after, testing::kMetreTol);
-  EXPECT_TRUE(testing::AllFinite(res.motion));
-  EXPECT_TRUE(testing::NoHemisphereFlips(res.motion));
+  EXPECT_LE(after, mapping_fixtures::kMetreTol);
+  EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
 }
 
 }  // namespace

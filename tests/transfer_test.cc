@@ -15,8 +15,8 @@ namespace {
 class TransferTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = testing::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-    if (!testing::FileExists(path)) GTEST_SKIP() << path;
+    const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
+    if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
     Result<BvhClip> c = ReadBvhFile(path);
     ASSERT_TRUE(c.ok());
     clip = c.value;
@@ -47,11 +47,11 @@ TEST_F(TransferTest, SameRigIsExact) {
   for (size_t i = 0; i < t.positions_ms.size(); ++i) worst = std::max(worst, (t.positions_ms[i] - source_track.positions_ms[i]).norm());
   std::printf("same rig: max joint position difference %.3g m\n", worst);
   EXPECT_LT(worst, 1e-9);
-  EXPECT_TRUE(testing::NoHemisphereFlips(out));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(out));
 }
 
 TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
-  const Skeleton target = testing::APoseRolled(clip.skeleton, map);
+  const Skeleton target = mapping_fixtures::APoseRolled(clip.skeleton, map);
   ASSERT_TRUE(target.Validate().ok());
   const BoneMap tmap = DetectBoneMap(target).value.map;
   TransferSetup setup;
@@ -61,7 +61,7 @@ TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
   ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(target, out, &t).ok());
-  const double err = testing::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, t, Identity(target.num_joints()));
+  const double err = mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, t, Identity(target.num_joints()));
   // The naive copy of local rotations, for contrast.
   Motion naive = out;
   for (int f = 0; f < naive.num_frames; ++f) {
@@ -70,19 +70,19 @@ TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
   }
   PoseTrack tn;
   ASSERT_TRUE(ForwardKinematics(target, naive, &tn).ok());
-  const double naive_err = testing::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, tn, Identity(target.num_joints()));
+  const double naive_err = mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, tn, Identity(target.num_joints()));
   std::printf("A-pose + rolled bones: max bone direction error %.2e deg (naive local copy: %.1f deg) over %d frames x %d bones\n",
               err, naive_err, t.num_frames, target.num_joints() - 1);
-  EXPECT_LT(err, testing::kDegTol);
+  EXPECT_LT(err, mapping_fixtures::kDegTol);
   EXPECT_GT(naive_err, 10.0);
-  EXPECT_TRUE(testing::NoHemisphereFlips(out));
-  EXPECT_TRUE(testing::AllFinite(out));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(out));
+  EXPECT_TRUE(mapping_fixtures::AllFinite(out));
 }
 
 // A point on a source bone (a SELF site: mouth on the head, a sensor on the hand) lands on the
 // same world point on a same-proportioned rig with other rest frames, and scales with the bone.
 TEST_F(TransferTest, MapOffsetFollowsTheBone) {
-  const Skeleton target = testing::APoseRolled(clip.skeleton, map);
+  const Skeleton target = mapping_fixtures::APoseRolled(clip.skeleton, map);
   const BoneMap tmap = DetectBoneMap(target).value.map;
   TransferSetup setup;
   ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, tmap, {}, &setup).ok());

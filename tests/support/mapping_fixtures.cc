@@ -6,7 +6,7 @@
 #include "mimic/interpolate.h"
 #include "mimic/rotation.h"
 
-namespace mimic::testing {
+namespace mimic::mapping_fixtures {
 
 bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
 
@@ -119,4 +119,4 @@ bool NoHemisphereFlips(const Motion& m) {
   return true;
 }
 
-}  // namespace mimic::testing
+}  // namespace mimic::mapping_fixtures

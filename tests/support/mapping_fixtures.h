@@ -11,7 +11,7 @@
 #include "mimic/retarget.h"
 #include "mimic/skeleton.h"
 
-namespace mimic::testing {
+namespace mimic::mapping_fixtures {
 
 constexpr double kMetreTol = 1e-3;  // 1 mm
 constexpr double kDegTol = 1.0;
@@ -44,4 +44,4 @@ bool AllFinite(const Motion& m);
 // True when consecutive quaternions of every joint stay in one hemisphere (dot >= 0).
 bool NoHemisphereFlips(const Motion& m);
 
-}  // namespace mimic::testing
+}  // namespace mimic::mapping_fixtures
