@@ -625,5 +625,74 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
   EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
 }
 
+// CMU 01_03 (MotionBuilder names, CMU units): both hands on a bar for ~3 s. For the child the
+// adult's bar is partly out of reach: every frame of the holds must be met exactly where the
+// final shoulder is within reach, and otherwise missed by exactly the arm's shortfall (closest
+// reach), with the spine helping, all finite.
+TEST(RetargetBars, HandsOnABarPartlyOutOfReach) {
+  const std::string path = "/usr/share/assimp/models/BVH/01_03.bvh";
+  if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  ASSERT_TRUE(c.ok());
+  const BvhClip& clip = c.value;
+  const BoneMap map = DetectBoneMap(clip.skeleton).value.map;
+  Result<BodyScaleResult> ch = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+  ASSERT_TRUE(ch.ok()) << ch.status.message;
+  const Skeleton& child = ch.value.skeleton;
+  PoseTrack src;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &src).ok());
+  RetargetRequest req;
+  req.source = &clip.skeleton;
+  req.source_motion = &clip.motion;
+  req.target = &child;
+  req.source_map = map;
+  req.target_map = map;
+  for (Role hand : {Role::kLeftHand, Role::kRightHand}) {
+    EffectorGoal g;
+    g.effector = map[hand];
+    g.frame = 1800;
+    g.hold_start = 1760;
+    g.hold_end = 2160;
+    g.location_ms = src.position(1800, map[hand]);  // the bar
+    req.goals.push_back(g);
+  }
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  std::vector<Eigen::Vector3d> h;
+  std::vector<Quaterniond> q;
+  RestPose(child, &h, &q);
+  int reachable = 0, unreachable = 0;
+  double worst_reached = 0.0, worst_closest = 0.0, worst_short = 0.0;
+  for (size_t i = 0; i < req.goals.size(); ++i) {
+    const EffectorGoal& g = req.goals[i];
+    const bool left = i == 0;
+    const int up = map[left ? Role::kLeftUpperArm : Role::kRightUpperArm], lo = map[left ? Role::kLeftForearm : Role::kRightForearm];
+    const double reach = (h[lo] - h[up]).norm() + (h[g.effector] - h[lo]).norm();
+    for (int f = g.first(); f <= g.last(); ++f) {
+      const double err = (t.position(f, g.effector) - g.location_ms).norm();
+      const double shortfall = (g.location_ms - t.position(f, up)).norm() - reach;
+      if (shortfall < -1e-3) {
+        ++reachable;
+        worst_reached = std::max(worst_reached, err);
+      } else {
+        ++unreachable;
+        worst_closest = std::max(worst_closest, std::abs(err - std::max(0.0, shortfall)));
+        worst_short = std::max(worst_short, err);
+      }
+    }
+  }
+  int spine = 0;
+  for (const GoalReport& g : res.goals) spine += g.spine_used;
+  std::printf("bar holds: %d reachable frames (worst %.2e mm), %d out of reach (up to %.1f mm short; |error - arm "
+              "shortfall| <= %.2e mm); spine used for %d of 2 goals\n", reachable, worst_reached * 1e3, unreachable,
+              worst_short * 1e3, worst_closest * 1e3, spine);
+  EXPECT_LE(worst_reached, mapping_fixtures::kMetreTol);
+  EXPECT_LE(worst_closest, 1e-6);
+  EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
+  EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
+}
+
 }  // namespace
 }  // namespace mimic
