@@ -4,6 +4,7 @@
 namespace mimic::py {
 void BindSkeleton(pyb::module_& m);
 void BindBvh(pyb::module_& m);
+void BindAbstraction(pyb::module_& m);
 void BindMapping(pyb::module_& m);
 }  // namespace mimic::py
 
@@ -13,5 +14,6 @@ PYBIND11_MODULE(_mimic_native, m) {
   mimic::py::RegisterErrors(m);
   mimic::py::BindSkeleton(m);
   mimic::py::BindBvh(m);
+  mimic::py::BindAbstraction(m);
   mimic::py::BindMapping(m);
 }

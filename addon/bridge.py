@@ -1,0 +1,453 @@
+"""The one module that moves bulk data between bpy and numpy (foreach_get / foreach_set).
+
+Armature objects built here sit at the world origin with identity transform, so armature
+space is Blender's world: Z up, metres. Clip frame i is scene frame FRAME_OFFSET + i.
+"""
+
+import os
+
+import bpy
+import numpy as np
+
+from . import rig_geometry
+from .errors import MimicError
+from .native import call, core
+
+FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
+_LINEAR = 1  # bpy enum value of Keyframe.interpolation 'LINEAR'
+
+
+def create_armature(context, name, skeleton):
+    """Build an armature object whose bones' heads are the skeleton's rest heads.
+
+    Returns the object, linked to the active collection. Bone rolls are 0: rest frames come
+    from Blender and the motion is re-expressed over them (see bake_motion).
+    """
+    heads, rest_q = call(core.rest_pose, skeleton)
+    end_sites_ms = rig_geometry.rotate(rest_q, skeleton.end_sites)
+    tails = rig_geometry.bone_tails(heads, skeleton.parents, end_sites_ms, skeleton.has_end_site)
+    names = skeleton.names
+    for n in names:
+        if len(n.encode("utf-8")) > 63:
+            raise MimicError(f"joint name '{n[:40]}...' is longer than Blender's 63-byte bone name limit")
+
+    data = bpy.data.armatures.new(name)
+    obj = bpy.data.objects.new(name, data)
+    context.collection.objects.link(obj)
+    previous_mode = context.object.mode if context.object else "OBJECT"
+    if previous_mode != "OBJECT":
+        bpy.ops.object.mode_set(mode="OBJECT")
+    context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    try:
+        edit_bones = []
+        for j, bone_name in enumerate(names):
+            eb = data.edit_bones.new(bone_name)
+            eb.head = heads[j]
+            eb.tail = tails[j]
+            eb.roll = 0.0
+            parent = skeleton.parents[j]
+            if parent >= 0:
+                eb.parent = edit_bones[parent]
+            edit_bones.append(eb)
+    finally:
+        bpy.ops.object.mode_set(mode="OBJECT")
+    if [b.name for b in data.bones] != list(names):
+        raise MimicError(f"Blender renamed bones of '{name}' (duplicate or invalid joint names)")
+    obj.select_set(True)
+    context.view_layer.objects.active = obj
+    return obj
+
+
+def bone_rest_rotations(obj):
+    """Model-space rest frames of the armature's bones as (J, 4) quaternions (w, x, y, z)."""
+    bones = obj.data.bones
+    flat = np.empty(len(bones) * 16, dtype=np.float32)
+    bones.foreach_get("matrix_local", flat)
+    # foreach_get yields column-major 4x4 matrices.
+    mats = flat.reshape(-1, 4, 4).transpose(0, 2, 1).astype(np.float64)
+    return rig_geometry.matrices_to_quaternions(mats[:, :3, :3])
+
+
+def bake_motion(obj, skeleton, motion, action_name):
+    """Write motion as a new action on obj (armature built by create_armature from skeleton).
+
+    The motion's joint frames are re-expressed over the Blender bones' rest frames, so posed
+    bone heads equal the native forward kinematics. Every curve is written with foreach_set.
+    Returns the action.
+    """
+    rest = bone_rest_rotations(obj)
+    _, blender_motion = call(core.reorient_rest, skeleton, motion, rest)
+    quats = rig_geometry.continuous_quaternions(blender_motion.rotations)
+    locs = blender_motion.translations
+    frames = np.arange(motion.num_frames, dtype=np.float64) + FRAME_OFFSET
+
+    action = bpy.data.actions.new(action_name)
+    action.id_root = "OBJECT"
+    animated_loc = np.any(np.abs(locs) > 0.0, axis=(0, 2))
+    co = np.empty(2 * motion.num_frames, dtype=np.float64)
+    co[0::2] = frames
+    interpolation = np.full(motion.num_frames, _LINEAR, dtype=np.int32)
+    for j, bone_name in enumerate(skeleton.names):
+        obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
+        base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
+        channels = [("rotation_quaternion", quats[:, j, :])]
+        if animated_loc[j]:
+            channels.append(("location", locs[:, j, :]))
+        for prop, values in channels:
+            for index in range(values.shape[1]):
+                fc = action.fcurves.new(f"{base}.{prop}", index=index, action_group=bone_name)
+                fc.keyframe_points.add(motion.num_frames)
+                co[1::2] = values[:, index]
+                fc.keyframe_points.foreach_set("co", co)
+                fc.keyframe_points.foreach_set("interpolation", interpolation)
+                fc.update()
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    obj.animation_data.action = action
+    return action
+
+
+def set_scene_timing(scene, fps, num_frames):
+    """Scene fps and frame range for a clip (fps kept exact through fps_base)."""
+    whole = max(1, int(round(fps)))
+    scene.render.fps = whole
+    scene.render.fps_base = whole / fps
+    scene.frame_start = FRAME_OFFSET
+    scene.frame_end = FRAME_OFFSET + num_frames - 1
+
+
+def evaluated_heads(context, obj, frames):
+    """Posed bone heads in world space, (len(frames), J, 3), evaluated by Blender frame by frame.
+
+    For tests and fallbacks only: it steps the scene.
+    """
+    bones = obj.pose.bones
+    out = np.empty((len(frames), len(bones), 3), dtype=np.float64)
+    buf = np.empty(len(bones) * 3, dtype=np.float32)
+    world = np.array(obj.matrix_world, dtype=np.float64)
+    scene = context.scene
+    for i, f in enumerate(frames):
+        scene.frame_set(int(f) + FRAME_OFFSET)
+        bones.foreach_get("head", buf)
+        local = buf.reshape(-1, 3).astype(np.float64)
+        out[i] = local @ world[:3, :3].T + world[:3, 3]
+    return out
+
+
+def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
+    """Read a BVH with the native reader, build its armature and bake its action.
+
+    Returns (armature object, BvhClip). Raises MimicError naming the file and line on bad input;
+    on error nothing is added to the file.
+    """
+    clip = call(core.read_bvh, filepath, unit_scale)
+    base = name or os.path.splitext(os.path.basename(filepath))[0]
+    obj = None
+    try:
+        obj = create_armature(context, base, clip.skeleton)
+        bake_motion(obj, clip.skeleton, clip.motion, base)
+    except Exception:
+        if obj is not None:
+            remove_object(obj)
+        raise
+    obj["mimic_bvh_path"] = filepath
+    obj["mimic_bvh_units"] = clip.units
+    obj["mimic_metres_per_unit"] = clip.metres_per_unit
+    if set_timing:
+        set_scene_timing(context.scene, clip.motion.fps, clip.motion.num_frames)
+    return obj, clip
+
+
+def remove_object(obj):
+    """Remove an object made by this module with its armature data and action."""
+    data = obj.data
+    action = obj.animation_data.action if obj.animation_data else None
+    bpy.data.objects.remove(obj)
+    if data is not None and data.users == 0:
+        bpy.data.armatures.remove(data)
+    if action is not None and action.users == 0:
+        bpy.data.actions.remove(action)
+
+
+# --- Reading rigs and motion back from Blender -------------------------------------------
+
+def depth_first_bones(obj):
+    """The armature's bones with every parent before its children: list of bpy Bone."""
+    ordered = []
+    stack = [b for b in reversed(obj.data.bones) if b.parent is None]
+    while stack:
+        bone = stack.pop()
+        ordered.append(bone)
+        stack.extend(reversed(bone.children))
+    return ordered
+
+
+def _world_similarity(obj):
+    """obj.matrix_world as (uniform scale, rotation quaternion, translation); refuses shear and
+    non-uniform scale, which a skeleton of rigid bones cannot represent."""
+    world = np.array(obj.matrix_world, dtype=np.float64)
+    linear = world[:3, :3]
+    scales = np.linalg.norm(linear, axis=0)
+    if np.ptp(scales) > 1e-5 * scales.max() or scales.min() < 1e-9:
+        raise MimicError(f"armature '{obj.name}' has non-uniform scale {tuple(np.round(scales, 4))}; "
+                         f"apply its scale (Ctrl+A) first")
+    rotation = linear / scales[0]
+    if np.linalg.det(rotation) < 0:
+        raise MimicError(f"armature '{obj.name}' is mirrored (negative scale); apply its transform first")
+    quat = rig_geometry.matrices_to_quaternions(rotation[None])[0]
+    return float(scales[0]), quat, world[:3, 3].copy()
+
+
+def skeleton_from_armature(obj):
+    """A native Skeleton of the armature's bones in world space (Blender's, metres).
+
+    The object's transform (uniform scale, rotation, translation) is folded into the root, so
+    FK of the result gives world positions. Joints are ordered parents first; use
+    `[b.name for b in depth_first_bones(obj)]` order, which is skeleton.names.
+    Returns (skeleton, scale) where scale converts armature-space lengths to metres.
+    """
+    bones = depth_first_bones(obj)
+    if not bones:
+        raise MimicError(f"armature '{obj.name}' has no bones")
+    bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
+    index = {b.name: i for i, b in enumerate(bones)}
+    scale, world_q, world_t = _world_similarity(obj)
+    heads = np.array([b.head_local for b in bones], dtype=np.float64)
+    mats = np.array([np.array(b.matrix_local, dtype=np.float64)[:3, :3] for b in bones])
+    rest_ms = rig_geometry.matrices_to_quaternions(mats)
+    lengths = np.array([b.length for b in bones])
+    for b, length in zip(bones, lengths):
+        if length < 1e-6:
+            raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
+    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
+    # World rest frames: the object's rotation times the armature-space frames.
+    rest_ws = np.array([rig_geometry.quat_multiply(world_q, q) for q in rest_ms])
+    heads_ws = rig_geometry.rotate(np.tile(world_q, (len(bones), 1)), heads * scale) + world_t
+    offsets = np.empty_like(heads)
+    local = np.empty((len(bones), 4))
+    for j, p in enumerate(parents):
+        if p < 0:
+            offsets[j] = heads_ws[j]
+            local[j] = rest_ws[j]
+        else:
+            inv_p = rig_geometry.quat_conjugate(rest_ws[p])
+            offsets[j] = rig_geometry.rotate(inv_p, heads_ws[j] - heads_ws[p])
+            local[j] = rig_geometry.quat_multiply(inv_p, rest_ws[j])
+    tails = np.array([b.tail_local for b in bones], dtype=np.float64)
+    end_ls = np.array([rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms[j]), (tails[j] - heads[j]) * scale)
+                       for j in range(len(bones))])
+    has_end = [len(b.children) == 0 for b in bones]
+    skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, has_end)
+    return skeleton, scale
+
+
+_EULER_ORDERS = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}
+
+
+def _curve_samples(fc, frames):
+    """Values of one F-curve at integer `frames` (ndarray); bulk reads for baked or linear keys."""
+    count = len(fc.keyframe_points)
+    if count == 0:
+        return None
+    co = np.empty(2 * count, dtype=np.float64)
+    fc.keyframe_points.foreach_get("co", co)
+    key_frames, key_values = co[0::2], co[1::2]
+    interp = np.empty(count, dtype=np.int32)
+    fc.keyframe_points.foreach_get("interpolation", interp)
+    plain = len(fc.modifiers) == 0 and fc.extrapolation == "CONSTANT"
+    if plain and count == len(frames) and np.array_equal(key_frames, frames):
+        return key_values.copy()  # baked: one key per frame, nothing to evaluate
+    if plain and (count == 1 or np.all(interp == _LINEAR)):
+        return np.interp(frames, key_frames, key_values)
+    # Bezier, constant or modified curves: let Blender evaluate (exact, slower).
+    return np.array([fc.evaluate(f) for f in frames], dtype=np.float64)
+
+
+def needs_depsgraph(obj):
+    """True when the pose is not a function of the action alone (constraints, drivers, NLA)."""
+    if any(len(pb.constraints) for pb in obj.pose.bones):
+        return True
+    ad = obj.animation_data
+    if ad is not None and (len(ad.drivers) or any(not t.mute for t in ad.nla_tracks)):
+        return True
+    return False
+
+
+def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0):
+    """Pose values of skeleton's joints (from skeleton_from_armature) read from `action`'s curves
+    at integer frames frame_start..frame_end, without stepping the scene. `scale` is the
+    armature object's uniform scale (pose translations are in armature units)."""
+    frames = np.arange(frame_start, frame_end + 1, dtype=np.float64)
+    count = len(frames)
+    joints = skeleton.num_joints
+    curves = {}
+    for fc in action.fcurves:
+        curves[(fc.data_path, fc.array_index)] = fc
+    quats = np.zeros((count, joints, 4))
+    quats[:, :, 0] = 1.0
+    locs = np.zeros((count, joints, 3))
+    for j, name in enumerate(skeleton.names):
+        pb = obj.pose.bones[name]
+        base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'
+
+        def channel(prop, size, default):
+            out = np.tile(np.asarray(default, dtype=np.float64), (count, 1))
+            found = False
+            for i in range(size):
+                fc = curves.get((f"{base}.{prop}", i))
+                if fc is not None and not fc.mute:
+                    values = _curve_samples(fc, frames)
+                    if values is not None:
+                        out[:, i] = values
+                        found = True
+            return out, found
+
+        mode = pb.rotation_mode
+        if mode == "QUATERNION":
+            q, _ = channel("rotation_quaternion", 4, tuple(pb.rotation_quaternion))
+        elif mode == "AXIS_ANGLE":
+            aa, _ = channel("rotation_axis_angle", 4, tuple(pb.rotation_axis_angle))
+            axis = aa[:, 1:]
+            norm = np.linalg.norm(axis, axis=1, keepdims=True)
+            axis = np.where(norm > 1e-12, axis / np.maximum(norm, 1e-12), [[0.0, 1.0, 0.0]])
+            q = np.concatenate([np.cos(aa[:, :1] / 2), axis * np.sin(aa[:, :1] / 2)], axis=1)
+        elif mode in _EULER_ORDERS:
+            e, _ = channel("rotation_euler", 3, tuple(pb.rotation_euler))
+            # Blender's 'XYZ' applies X first: R = Rz Ry Rx, i.e. our order 'ZYX' on reversed angles.
+            order = mode[::-1]
+            reordered = np.stack([e[:, "XYZ".index(a)] for a in order], axis=1)
+            q = call(core.euler_to_quat, reordered, order)
+        else:
+            raise MimicError(f"bone '{name}' has rotation mode {mode}, which Mimic cannot read")
+        norms = np.linalg.norm(q, axis=1, keepdims=True)
+        if np.any(norms < 1e-9):
+            raise MimicError(f"bone '{name}' of '{obj.name}' has a zero rotation quaternion in action '{action.name}'")
+        quats[:, j] = q / norms
+        locs[:, j], _ = channel("location", 3, tuple(pb.location))
+    return call(core.Motion, quats, locs * scale, fps)
+
+
+def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
+    """Pose values sampled from Blender's evaluated pose, frame by frame (constraints, drivers)."""
+    frames = range(frame_start, frame_end + 1)
+    bones = obj.pose.bones
+    order = [bones.find(n) for n in skeleton.names]
+    buf = np.empty(len(bones) * 16, dtype=np.float32)
+    mats = np.empty((len(frames), len(bones), 4, 4))
+    scene = context.scene
+    current = scene.frame_current
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(f)
+            bones.foreach_get("matrix", buf)
+            mats[i] = buf.reshape(-1, 4, 4).transpose(0, 2, 1)
+    finally:
+        scene.frame_set(current)
+    mats = mats[:, order]
+    scale, world_q, world_t = _world_similarity(obj)
+    rot = rig_geometry.matrices_to_quaternions(
+        (mats[:, :, :3, :3] / np.linalg.norm(mats[:, :, :3, 0], axis=-1)[..., None, None]).reshape(-1, 3, 3))
+    rot = rig_geometry.quat_multiply(np.tile(world_q, (len(rot), 1)), rot).reshape(len(frames), -1, 4)
+    pos = rig_geometry.rotate(np.tile(world_q, (len(frames), len(order), 1)), mats[:, :, :3, 3] * scale) + world_t
+    return call(core.local_pose_from_model, skeleton, pos, rot, fps)
+
+
+def read_source(context, obj):
+    """(skeleton, motion, frame_start) of an armature over the scene's frame range.
+
+    Reads the action's curves directly when the pose depends on the action alone; otherwise
+    samples Blender's evaluated pose frame by frame.
+    """
+    skeleton, scale = skeleton_from_armature(obj)
+    scene = context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    start, end = scene.frame_start, scene.frame_end
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is None and not needs_depsgraph(obj):
+        raise MimicError(f"armature '{obj.name}' has no action to read")
+    if needs_depsgraph(obj):
+        motion = motion_from_depsgraph(context, obj, skeleton, start, end, fps)
+    else:
+        motion = motion_from_action(obj, skeleton, action, start, end, fps, scale)
+    return skeleton, motion, start
+
+
+# --- Tag sites from the scene (SPEC §2) -----------------------------------------------------
+
+def _figure_box(obj):
+    """World oriented bounding box of an object with geometry: (centre, axes 3x3 columns, size)."""
+    world = np.array(obj.matrix_world, dtype=np.float64)
+    corners = np.array([tuple(c) for c in obj.bound_box], dtype=np.float64)
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    linear = world[:3, :3]
+    scales = np.linalg.norm(linear, axis=0)
+    axes = linear / np.where(scales > 1e-12, scales, 1.0)
+    centre = world[:3, :3] @ ((lo + hi) / 2) + world[:3, 3]
+    size = (hi - lo) * scales
+    return tuple(centre), tuple(map(tuple, axes.T)), tuple(np.maximum(size, 1e-4))
+
+
+def _has_geometry(obj):
+    return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
+
+
+def scene_tags(context, source):
+    """Every object with `mimic_tag` as a TagSpec, validated against the source armature.
+
+    Locations are read at the scene's first frame. Raises MimicError naming the object.
+    """
+    from .tags import STATUSES, TYPES, TagSpec, validate
+    scene = context.scene
+    current = scene.frame_current
+    scene.frame_set(scene.frame_start)
+    try:
+        tags = []
+        world_src = np.array(source.matrix_world, dtype=np.float64) if source else None
+        for obj in scene.objects:
+            if "mimic_tag" not in obj.keys():
+                continue
+            where = f"object '{obj.name}'"
+            kind = obj["mimic_tag"]
+            if not isinstance(kind, str) or kind.upper() not in TYPES:
+                raise MimicError(f"{where}: mimic_tag {kind!r} is not SELF, FIXED or MOBILE")
+            kind = kind.upper()
+            status = obj.get("mimic_status", "FREE")
+            if not isinstance(status, str) or status.upper() not in STATUSES:
+                raise MimicError(f"{where}: mimic_status {status!r} is not FREE or CONSTRAINED")
+            epsilon = obj.get("mimic_epsilon")
+            if epsilon is not None:
+                if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)):
+                    raise MimicError(f"{where}: mimic_epsilon must be a number of metres")
+                if epsilon <= 0:
+                    raise MimicError(f"{where}: mimic_epsilon must be positive, got {epsilon}")
+            figure_name = obj.get("mimic_figure")
+            if figure_name is not None:
+                figure = scene.objects.get(str(figure_name))
+                if figure is None:
+                    raise MimicError(f"{where}: mimic_figure '{figure_name}' is not an object in the scene")
+            else:
+                figure = obj if _has_geometry(obj) else obj.parent
+            spec = TagSpec(name=obj.name, type=kind, status=status.upper(),
+                           epsilon=float(epsilon) if epsilon is not None else None, source=where)
+            site_ws = np.array(obj.matrix_world.translation, dtype=np.float64)
+            if kind == "SELF":
+                if source is None or obj.parent != source or obj.parent_type != "BONE" or not obj.parent_bone:
+                    raise MimicError(f"{where}: a SELF site must be parented to a bone of the source armature"
+                                     + (f" '{source.name}'" if source else ""))
+                if obj.parent_bone not in source.pose.bones:
+                    raise MimicError(f"{where}: parent bone '{obj.parent_bone}' is not in '{source.name}'")
+                pose = world_src @ np.array(source.pose.bones[obj.parent_bone].matrix, dtype=np.float64)
+                offset_ls = np.linalg.inv(pose) @ np.append(site_ws, 1.0)
+                rest = world_src @ np.array(source.data.bones[obj.parent_bone].matrix_local, dtype=np.float64)
+                spec.bone = obj.parent_bone
+                spec.offset = tuple(rest[:3, :3] @ offset_ls[:3])  # world axes at rest, metres
+            else:
+                spec.location = tuple(site_ws)
+            if _has_geometry(figure):
+                spec.figure_center, spec.figure_axes, spec.figure_size = _figure_box(figure)
+            tags.append(spec)
+    finally:
+        scene.frame_set(current)
+    bone_names = {b.name for b in source.data.bones} if source else None
+    return validate(tags, bone_names)
