@@ -5,6 +5,7 @@ namespace mimic::py {
 void BindSkeleton(pyb::module_& m);
 void BindBvh(pyb::module_& m);
 void BindAbstraction(pyb::module_& m);
+void BindMapping(pyb::module_& m);
 }  // namespace mimic::py
 
 PYBIND11_MODULE(_mimic_native, m) {
@@ -14,4 +15,5 @@ PYBIND11_MODULE(_mimic_native, m) {
   mimic::py::BindSkeleton(m);
   mimic::py::BindBvh(m);
   mimic::py::BindAbstraction(m);
+  mimic::py::BindMapping(m);
 }
