@@ -199,11 +199,11 @@ def _world_similarity(obj):
     return float(scales[0]), quat, world[:3, 3].copy()
 
 
-def skeleton_from_armature(obj):
+def skeleton_from_armature(obj, world=True):
     """A native Skeleton of the armature's bones in world space (Blender's, metres).
 
     The object's transform (uniform scale, rotation, translation) is folded into the root, so
-    FK of the result gives world positions. Joints are ordered parents first; use
+    FK of the result gives world positions (world=False: armature space, as the bones' keys are). Joints are ordered parents first; use
     `[b.name for b in depth_first_bones(obj)]` order, which is skeleton.names.
     Returns (skeleton, scale) where scale converts armature-space lengths to metres.
     """
@@ -212,7 +212,7 @@ def skeleton_from_armature(obj):
         raise MimicError(f"armature '{obj.name}' has no bones")
     bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
     index = {b.name: i for i, b in enumerate(bones)}
-    scale, world_q, world_t = _world_similarity(obj)
+    scale, world_q, world_t = _world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
     heads = np.array([b.head_local for b in bones], dtype=np.float64)
     mats = np.array([np.array(b.matrix_local, dtype=np.float64)[:3, :3] for b in bones])
     rest_ms = rig_geometry.matrices_to_quaternions(mats)
@@ -451,3 +451,109 @@ def scene_tags(context, source):
         scene.frame_set(current)
     bone_names = {b.name for b in source.data.bones} if source else None
     return validate(tags, bone_names)
+
+
+# --- Writing results ----------------------------------------------------------------------
+
+def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start):
+    """Bake a motion of skeleton_from_armature(obj) (world space) as action `action_name` on obj.
+
+    World poses are taken back into the armature's own space (any object transform), so the
+    evaluated bones land where the motion says. An existing action of that name is replaced
+    in place (same datablock), so re-runs never duplicate it. Returns the action.
+    """
+    skeleton_as, _ = skeleton_from_armature(obj, world=False)
+    pos_ws, rot_ws = call(core.forward_kinematics, skeleton_ws, motion)
+    scale, world_q, world_t = _world_similarity(obj)
+    inv_q = rig_geometry.quat_conjugate(world_q)
+    frames, joints = pos_ws.shape[:2]
+    pos_as = rig_geometry.rotate(np.tile(inv_q, (frames, joints, 1)), pos_ws - world_t) / scale
+    rot_as = rig_geometry.quat_multiply(np.tile(inv_q, (frames, joints, 1)), rot_ws)
+    local = call(core.local_pose_from_model, skeleton_as, pos_as, rot_as, motion.fps)
+    quats = rig_geometry.continuous_quaternions(local.rotations)
+    locs = local.translations
+    action = bpy.data.actions.get(action_name)
+    if action is None:
+        action = bpy.data.actions.new(action_name)
+    else:
+        action.fcurves.clear()
+    action.id_root = "OBJECT"
+    _write_curves(obj, action, skeleton_as.names, quats, locs, frame_start)
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    obj.animation_data.action = action
+    return action
+
+
+def _write_curves(obj, action, names, quats, locs, frame_start):
+    count = len(quats)
+    co = np.empty(2 * count, dtype=np.float64)
+    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
+    interpolation = np.full(count, _LINEAR, dtype=np.int32)
+    moving = np.any(np.abs(locs) > 1e-9, axis=(0, 2))
+    for j, bone_name in enumerate(names):
+        obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
+        base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
+        channels = [("rotation_quaternion", quats[:, j, :])]
+        if moving[j]:
+            channels.append(("location", locs[:, j, :]))
+        for prop, values in channels:
+            for index in range(values.shape[1]):
+                fc = action.fcurves.new(f"{base}.{prop}", index=index, action_group=bone_name)
+                fc.keyframe_points.add(count)
+                co[1::2] = values[:, index]
+                fc.keyframe_points.foreach_set("co", co)
+                fc.keyframe_points.foreach_set("interpolation", interpolation)
+                fc.update()
+
+
+def bake_object_track(obj, positions, rotations, action_name, frame_start):
+    """Animate an object's world transform (no parent) from (F, 3) positions, (F, 4) w,x,y,z."""
+    obj.parent = None
+    obj.rotation_mode = "QUATERNION"
+    action = bpy.data.actions.get(action_name) or bpy.data.actions.new(action_name)
+    action.fcurves.clear()
+    count = len(positions)
+    co = np.empty(2 * count, dtype=np.float64)
+    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
+    interpolation = np.full(count, _LINEAR, dtype=np.int32)
+    quats = rig_geometry.continuous_quaternions(np.asarray(rotations)[:, None, :])[:, 0, :]
+    for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
+        for index in range(values.shape[1]):
+            fc = action.fcurves.new(prop, index=index, action_group="Object Transforms")
+            fc.keyframe_points.add(count)
+            co[1::2] = values[:, index]
+            fc.keyframe_points.foreach_set("co", co)
+            fc.keyframe_points.foreach_set("interpolation", interpolation)
+            fc.update()
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    obj.animation_data.action = action
+    return action
+
+
+def world_matrices(obj, frames, context):
+    """obj.matrix_world at each scene frame, (len(frames), 4, 4)."""
+    scene = context.scene
+    current = scene.frame_current
+    out = np.empty((len(frames), 4, 4))
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            out[i] = np.array(obj.matrix_world, dtype=np.float64)
+    finally:
+        scene.frame_set(current)
+    return out
+
+
+def box_mesh_object(name, size, collection):
+    """A box mesh object of full extents `size` (metres) centred on its origin."""
+    hx, hy, hz = (0.5 * float(v) for v in size)
+    verts = [(x, y, z) for x in (-hx, hx) for y in (-hy, hy) for z in (-hz, hz)]
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.update()
+    obj = bpy.data.objects.new(name, mesh)
+    collection.objects.link(obj)
+    return obj

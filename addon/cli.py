@@ -81,12 +81,6 @@ def parse_args(argv):
     return args
 
 
-def _settings(args):
-    from mimic import pipeline
-    return pipeline.Settings(sensors=args.sensors.split(",") if args.sensors else None, epsilon=args.epsilon,
-                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze)
-
-
 def _check_outputs(args):
     from mimic.errors import MimicError
     for path in (args.out, args.export_bvh, args.report):
@@ -96,77 +90,8 @@ def _check_outputs(args):
         raise MimicError(f"--plots {args.plots}: exists and is not a directory")
 
 
-def _target_skeleton(args, clip):
-    from mimic import pipeline
-    from mimic.native import call, core
-    if args.target_bvh:
-        rig = call(core.read_bvh, args.target_bvh, args.bvh_scale)
-        return rig.skeleton, f"rig of {os.path.basename(args.target_bvh)}"
-    if args.target_stature is not None:
-        skeleton, info = pipeline.make_target(clip, stature=args.target_stature)
-    else:
-        skeleton, info = pipeline.make_target(clip, age=9.0 if args.target_age is None else args.target_age)
-    return skeleton, f"derived, stature {info['stature']:.2f} m"
-
-
-def write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing):
-    """Report, plots and BVH: everything that needs no bpy."""
-    from mimic import pipeline, plots, report
-    from mimic.native import call, core
-    if args.plots:
-        start = time.perf_counter()
-        os.makedirs(args.plots, exist_ok=True)
-        for path in plots_for(args.plots, clip, abstraction, retargeting, target_skeleton):
-            print(f"mimic: wrote {path}")
-        timing["plots"] = time.perf_counter() - start
-    if args.export_bvh and retargeting is not None:
-        call(core.write_bvh, args.export_bvh, target_skeleton, retargeting.motion, [], clip.metres_per_unit)
-        print(f"mimic: wrote {args.export_bvh}")
-    data = pipeline.report(clip, abstraction, retargeting, timing)
-    if args.report:
-        report.write_json(args.report, data)
-        print(f"mimic: wrote {args.report}")
-    return data
-
-
-def plots_for(directory, clip, abstraction, retargeting, target_skeleton):
-    """Fig. 2 per tracked sensor with constraints, Fig. 4 per constrained target sensor."""
-    import numpy as np
-    from mimic import plots
-    from mimic.native import call, core
-    raw = abstraction.raw
-    paths = []
-    sites = np.asarray(raw["tag_sites"])
-    fps = clip.motion.fps
-    for s, sensor in enumerate(abstraction.sensors):
-        own = [c for c in abstraction.constraints if c["sensor"] == sensor]
-        if not own and sensor not in [abstraction.source_map.get(r) for r in ("left_hand", "right_hand")]:
-            continue
-        pos = np.asarray(raw["sensor_positions"][s])
-        distances = {t.name: np.linalg.norm(sites[:, i] - pos, axis=1) for i, t in enumerate(abstraction.tags)}
-        extrema = raw["sensor_extrema"][s]
-        path = os.path.join(directory, f"proximity_{sensor}.png")
-        plots.proximity(path, fps, sensor, distances, np.asarray(extrema["frame"]),
-                        [dict(c, hold=list(c["hold"])) for c in own],
-                        {t.name: (t.epsilon or abstraction.raw.get("default_epsilon", 0.15)) for t in abstraction.tags})
-        paths.append(path)
-    if retargeting is not None:
-        after, _ = call(core.forward_kinematics, target_skeleton, retargeting.motion)
-        before, _ = call(core.forward_kinematics, target_skeleton, retargeting.mapped)
-        source, _ = call(core.forward_kinematics, clip.skeleton, clip.motion)
-        for effector in sorted({c["effector"] for c in retargeting.constraints}):
-            j = target_skeleton.find(effector)
-            own = [c for c in retargeting.constraints if c["effector"] == effector]
-            sj = clip.skeleton.find(own[0]["sensor"])
-            points = [(c["goal_location"], f"{c['tag']} @ {c['frame']}") for c in own]
-            path = os.path.join(directory, f"trajectory_{effector}.png")
-            plots.trajectory(path, effector, before[:, j], after[:, j], points, source=source[:, sj])
-            paths.append(path)
-    return paths
-
-
 def run_without_blender(args):
-    from mimic import pipeline, tags
+    from mimic import outputs, pipeline, tags
     from mimic.native import call, core
     timing = {}
     start = time.perf_counter()
@@ -177,32 +102,13 @@ def run_without_blender(args):
     clip = pipeline.Clip(source.skeleton, source.motion, os.path.splitext(os.path.basename(args.bvh))[0],
                          source.units, source.metres_per_unit, source.channels)
     tag_specs = tags.load_json(args.tags, set(clip.skeleton.names)) if args.tags else []
-    settings = _settings(args)
-    target, description = _target_skeleton(args, clip)
+    settings = outputs.settings_from_args(args)
+    target, description = outputs.target_skeleton(args, clip)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
     retargeting = pipeline.retarget(clip, abstraction, target, settings)
-    data = write_outputs(args, clip, abstraction, retargeting, target, timing)
-    print_summary(data, description)
+    data = outputs.write_outputs(args, clip, abstraction, retargeting, target, timing)
+    outputs.print_summary(data, description)
     return 0
-
-
-def print_summary(data, target_description):
-    print(f"mimic: {data['input']['frames']} frames @ {data['input']['fps']:g} fps ({data['input']['units']}); "
-          f"target {target_description}")
-    print(f"{'id':>3} {'frame':>6} {'hold':>11} {'sensor':>10} {'tag':>14} {'type':>6} "
-          f"{'before mm':>10} {'after mm':>9}")
-    for c in data["constraints"]:
-        before = "-" if c["error_before"] is None else f"{c['error_before'] * 1000:.1f}"
-        after = "-" if c["error_after"] is None else f"{c['error_after'] * 1000:.2f}"
-        hold = f"{c['hold'][0]}-{c['hold'][1]}"
-        print(f"{c['id']:>3} {c['frame']:>6} {hold:>11} {c['sensor']:>10} {c['tag']:>14} {c['type']:>6} "
-              f"{before:>10} {after:>9}")
-    for g in data["gaze"]:
-        before = "-" if g["error_before_deg"] is None else f"{g['error_before_deg']:.1f}"
-        after = "-" if g["error_after_deg"] is None else f"{g['error_after_deg']:.2f}"
-        print(f"gaze {g['id']:>2} frame {g['frame']:>6} at {g['tag']}: error before {before} deg, after {after} deg")
-    for w in data["warnings"]:
-        print(f"mimic: warning: {w}")
 
 
 def run(argv):
@@ -210,6 +116,9 @@ def run(argv):
     _check_outputs(args)
     if bpy is None:
         return run_without_blender(args)
+    package = sys.modules["mimic"]
+    if not hasattr(bpy.types.Scene, "mimic"):  # e.g. blender --factory-startup: register for this run
+        package.register()
     from mimic import scene
     return scene.run_cli(args)
 

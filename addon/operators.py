@@ -5,8 +5,103 @@ import time
 import bpy
 from bpy_extras.io_utils import ImportHelper
 
-from . import bridge
+from . import bridge, scene
 from .errors import MimicError
+
+
+def _why_not_ready(context, need_target):
+    """The reason an Abstract/Retarget button is disabled, or None."""
+    s = getattr(context.scene, "mimic", None)
+    if s is None:
+        return "Mimic is not registered"
+    if s.source is None:
+        return "Pick a source armature"
+    if s.source.animation_data is None or s.source.animation_data.action is None:
+        return f"Source '{s.source.name}' has no action"
+    if need_target:
+        if s.target is None:
+            return "Pick a target armature"
+        if s.target == s.source:
+            return "Source and target must differ"
+    return None
+
+
+class _MimicRun:
+    bl_options = {"REGISTER", "UNDO"}
+    need_target = True
+
+    @classmethod
+    def poll(cls, context):
+        why = _why_not_ready(context, cls.need_target)
+        if why:
+            cls.poll_message_set(why)
+        return why is None
+
+    def execute(self, context):
+        wm = context.window_manager
+        wm.progress_begin(0, 1)
+        start = time.perf_counter()
+        try:
+            message = self.run(context)
+        except MimicError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        finally:
+            wm.progress_end()
+        self.report({"INFO"}, f"{message} ({time.perf_counter() - start:.2f} s)")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
+    """Find the spatial and gaze constraints of the source's motion near the tagged objects"""
+
+    bl_idname = "mimic.abstract"
+    bl_label = "Abstract"
+    need_target = False
+
+    def run(self, context):
+        _, abstraction = scene.abstract(context)
+        return f"Found {len(abstraction.constraints)} constraints and {len(abstraction.gaze)} gaze targets"
+
+
+class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
+    """Retarget the source's motion onto the target, keeping the listed constraints"""
+
+    bl_idname = "mimic.retarget"
+    bl_label = "Retarget"
+
+    def run(self, context):
+        *_, data = scene.retarget(context, use_stored=True)
+        return _summary(data)
+
+
+class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
+    """Abstract, then Retarget, in one step"""
+
+    bl_idname = "mimic.abstract_retarget"
+    bl_label = "Abstract & Retarget"
+
+    def run(self, context):
+        *_, data = scene.retarget(context, use_stored=False)
+        return _summary(data)
+
+
+def _summary(data):
+    kept = [c for c in data["constraints"] if c["error_after"] is not None]
+    worst = max((c["error_after"] for c in kept), default=0.0)
+    return f"Retargeted with {len(kept)} constraints, worst error {worst * 1000:.2f} mm"
+
+
+class MIMIC_OT_jump_to_constraint(bpy.types.Operator):
+    """Go to this constraint's frame"""
+
+    bl_idname = "mimic.jump_to_constraint"
+    bl_label = "Jump to Constraint"
+    frame: bpy.props.IntProperty()
+
+    def execute(self, context):
+        context.scene.frame_set(self.frame + context.scene.frame_start)
+        return {"FINISHED"}
 
 
 class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
@@ -87,7 +182,8 @@ def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
-classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected)
+classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_abstract, MIMIC_OT_retarget,
+           MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint)
 
 
 def add_menu_entries():

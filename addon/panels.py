@@ -17,6 +17,23 @@ class MIMIC_PT_main(bpy.types.Panel):
         col.prop(settings, "source")
         col.prop(settings, "target")
         layout.operator("mimic.import_bvh", icon="IMPORT")
+        col = layout.column(align=True)
+        col.prop(settings, "sensors")
+        row = col.row(align=True)
+        row.prop(settings, "epsilon")
+        row.prop(settings, "smoothing")
+        row = col.row(align=True)
+        row.prop(settings, "mode", text="")
+        row.prop(settings, "find_gaze")
+        row = layout.row(align=True)
+        row.scale_y = 1.3
+        row.operator("mimic.abstract", icon="VIEWZOOM")
+        row.operator("mimic.retarget", icon="ARMATURE_DATA")
+        layout.operator("mimic.abstract_retarget", icon="PLAY")
+        from .operators import _why_not_ready
+        why = _why_not_ready(context, True)
+        if why:
+            layout.label(text=why, icon="INFO")
 
 
 class MIMIC_PT_tags(bpy.types.Panel):
@@ -45,4 +62,76 @@ class MIMIC_PT_tags(bpy.types.Panel):
             line.label(text=kind + status)
 
 
-classes = (MIMIC_PT_main, MIMIC_PT_tags)
+class MIMIC_UL_constraints(bpy.types.UIList):
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        op = row.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
+        op.frame = item.frame
+        row.label(text=f"{item.sensor} > {item.tag}")
+        row.label(text=item.type)
+        if item.error_after >= 0:
+            row.label(text=f"{item.error_after * 1000:.2f} mm")
+
+
+class MIMIC_UL_gaze(bpy.types.UIList):
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        op = row.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
+        op.frame = item.frame
+        row.label(text=f"look at {item.tag}")
+        if item.error_after_deg >= 0:
+            row.label(text=f"{item.error_after_deg:.2f} deg")
+
+
+class MIMIC_UL_bone_map(bpy.types.UIList):
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
+        row = layout.row(align=True)
+        row.label(text=item.role)
+        row.prop(item, "source_bone", text="")
+        row.prop(item, "target_bone", text="")
+
+
+class MIMIC_PT_constraints(bpy.types.Panel):
+    bl_label = "Constraints"
+    bl_idname = "MIMIC_PT_constraints"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Mimic"
+    bl_parent_id = "MIMIC_PT_main"
+
+    def draw(self, context):
+        s = context.scene.mimic
+        layout = self.layout
+        layout.template_list("MIMIC_UL_constraints", "", s, "constraints", s, "constraint_index", rows=4)
+        if 0 <= s.constraint_index < len(s.constraints):
+            item = s.constraints[s.constraint_index]
+            col = layout.column(align=True)
+            col.prop(item, "frame")
+            row = col.row(align=True)
+            row.prop(item, "hold_start")
+            row.prop(item, "hold_end")
+            if item.type != "SELF":
+                col.prop(item, "location")
+            col.label(text=f"{item.action.lower()} · distance {item.distance * 100:.1f} cm")
+        layout.label(text="Gaze")
+        layout.template_list("MIMIC_UL_gaze", "", s, "gaze", s, "gaze_index", rows=2)
+
+
+class MIMIC_PT_bone_map(bpy.types.Panel):
+    bl_label = "Bone Map"
+    bl_idname = "MIMIC_PT_bone_map"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Mimic"
+    bl_parent_id = "MIMIC_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = context.scene.mimic
+        self.layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
+
+
+classes = (MIMIC_UL_constraints, MIMIC_UL_gaze, MIMIC_UL_bone_map, MIMIC_PT_main, MIMIC_PT_tags,
+           MIMIC_PT_constraints, MIMIC_PT_bone_map)

@@ -1,10 +1,44 @@
-"""Mimic's settings, kept per scene under scene.mimic."""
+"""Mimic's settings and results, kept per scene under scene.mimic (saved in the .blend)."""
 
 import bpy
 
 
 def _is_armature(_self, obj):
     return obj.type == "ARMATURE"
+
+
+class MimicConstraintItem(bpy.types.PropertyGroup):
+    """One spatial constraint found by Abstract; edits here are used by Retarget."""
+
+    cid: bpy.props.IntProperty(name="ID")
+    enabled: bpy.props.BoolProperty(name="Enabled", default=True, description="Keep this constraint on the target")
+    frame: bpy.props.IntProperty(name="Frame", min=0, description="Clip frame (0-based) of the constraint")
+    hold_start: bpy.props.IntProperty(name="Hold Start", min=0)
+    hold_end: bpy.props.IntProperty(name="Hold End", min=0)
+    sensor: bpy.props.StringProperty(name="Sensor")
+    tag: bpy.props.StringProperty(name="Tag")
+    type: bpy.props.StringProperty(name="Type")
+    action: bpy.props.StringProperty(name="Action")
+    distance: bpy.props.FloatProperty(name="Distance", unit="LENGTH")
+    location: bpy.props.FloatVectorProperty(name="Location", size=3, unit="LENGTH",
+                                            description="World location (FIXED/MOBILE constraints)")
+    error_before: bpy.props.FloatProperty(name="Error Before", unit="LENGTH", default=-1.0)
+    error_after: bpy.props.FloatProperty(name="Error After", unit="LENGTH", default=-1.0)
+
+
+class MimicGazeItem(bpy.types.PropertyGroup):
+    gid: bpy.props.IntProperty(name="ID")
+    enabled: bpy.props.BoolProperty(name="Enabled", default=True)
+    frame: bpy.props.IntProperty(name="Frame", min=0)
+    tag: bpy.props.StringProperty(name="Tag")
+    point: bpy.props.FloatVectorProperty(name="Point", size=3, unit="LENGTH")
+    error_after_deg: bpy.props.FloatProperty(name="Error After (deg)", default=-1.0)
+
+
+class MimicBoneMapItem(bpy.types.PropertyGroup):
+    role: bpy.props.StringProperty(name="Role")
+    source_bone: bpy.props.StringProperty(name="Source Bone")
+    target_bone: bpy.props.StringProperty(name="Target Bone")
 
 
 class MimicSceneSettings(bpy.types.PropertyGroup):
@@ -17,9 +51,33 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     bvh_scale: bpy.props.FloatProperty(
         name="BVH Scale", default=0.0, min=0.0, soft_max=1.0, precision=5,
         description="Metres per BVH unit when importing; 0 detects the unit from body size")
+    sensors: bpy.props.StringProperty(
+        name="Sensors", default="",
+        description="Comma-separated source bones to track; empty = both hands and the head from the bone map")
+    epsilon: bpy.props.FloatProperty(
+        name="Epsilon", default=0.15, min=0.001, soft_max=0.5, unit="LENGTH",
+        description="Default proximity threshold (a tag's mimic_epsilon overrides it)")
+    smoothing: bpy.props.FloatProperty(
+        name="Smoothing", default=0.055, min=0.001, soft_max=0.3, unit="TIME_ABSOLUTE",
+        description="Gaussian width of the trajectory filters, seconds")
+    mode: bpy.props.EnumProperty(
+        name="Interpolation",
+        items=[("warp", "Warp", "IK corrections as smooth displacement curves on the mapped motion (keeps detail)"),
+               ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
+        default="warp")
+    find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
+    constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
+    constraint_index: bpy.props.IntProperty()
+    gaze: bpy.props.CollectionProperty(type=MimicGazeItem)
+    gaze_index: bpy.props.IntProperty()
+    bone_map: bpy.props.CollectionProperty(type=MimicBoneMapItem)
+    bone_map_index: bpy.props.IntProperty()
+    abstracted_source: bpy.props.StringProperty(
+        description="Name of the source armature the constraint list was found on")
+    last_report: bpy.props.StringProperty(description="The last run's report, JSON")
 
 
-classes = (MimicSceneSettings,)
+classes = (MimicConstraintItem, MimicGazeItem, MimicBoneMapItem, MimicSceneSettings)
 
 
 def attach():

@@ -1,0 +1,339 @@
+"""Abstract & Retarget on Blender scene objects: gathers inputs through the bridge, runs the
+bpy-free pipeline, stores the editable constraint list and bakes results. Shared by the
+operators and by cli.py inside Blender.
+
+Results are non-destructive (SPEC §5): a new action "<source action>.mimic" on the target
+(replaced on re-run), animated copies of carried objects in the collection "Mimic Result".
+Everything is computed before anything is written, so a refused run changes nothing.
+"""
+
+import json
+import os
+import time
+
+import bpy
+import numpy as np
+
+from . import bridge, pipeline, report, tags
+from .errors import MimicError
+
+RESULT_COLLECTION = "Mimic Result"
+MARKER_PREFIX = "mimic "
+
+
+def settings_from_scene(scene):
+    s = scene.mimic
+    overrides_src = {i.role: i.source_bone for i in s.bone_map if i.source_bone}
+    overrides_tgt = {i.role: i.target_bone for i in s.bone_map if i.target_bone}
+    sensors = [n.strip() for n in s.sensors.split(",") if n.strip()] or None
+    return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
+                             find_gaze=s.find_gaze, source_map=overrides_src, target_map=overrides_tgt)
+
+
+def _source_clip(context, source):
+    if source is None:
+        raise MimicError("no source armature: pick one in the Mimic panel")
+    skeleton, motion, start = bridge.read_source(context, source)
+    action = source.animation_data.action if source.animation_data else None
+    name = action.name if action else source.name
+    units = source.get("mimic_bvh_units", "m")
+    mpu = float(source.get("mimic_metres_per_unit", 1.0))
+    clip = pipeline.Clip(skeleton, motion, name, units, mpu)
+    clip.frame_start = start
+    return clip
+
+
+def abstract(context, settings=None):
+    """Find the constraints of the scene's source; store them in scene.mimic; return the Abstraction."""
+    scene = context.scene
+    source = scene.mimic.source
+    settings = settings or settings_from_scene(scene)
+    clip = _source_clip(context, source)
+    tag_specs = bridge.scene_tags(context, source)
+    abstraction = pipeline.abstract(clip, tag_specs, settings)
+    _store(scene, abstraction)
+    scene.mimic.abstracted_source = source.name
+    _set_markers(scene, abstraction, clip.frame_start)
+    return clip, abstraction
+
+
+def _store(scene, abstraction):
+    s = scene.mimic
+    s.constraints.clear()
+    for c in abstraction.constraints:
+        item = s.constraints.add()
+        item.cid, item.frame = int(c["id"]), int(c["frame"])
+        item.hold_start, item.hold_end = int(c["hold"][0]), int(c["hold"][1])
+        item.sensor, item.tag, item.type = c["sensor"], c["tag"], c["type"]
+        item.action = c.get("action", "")
+        item.distance = float(c["distance"])
+        item.location = tuple(map(float, c["location_ws"]))
+    s.gaze.clear()
+    for g in abstraction.gaze:
+        item = s.gaze.add()
+        item.gid, item.frame, item.tag = int(g["id"]), int(g["frame"]), g["tag"]
+        item.point = tuple(map(float, g["point"]))
+    roles = {i.role: i for i in s.bone_map}
+    for role, bone in abstraction.source_map.items():
+        item = roles.get(role) or s.bone_map.add()
+        item.role = role
+        if not item.source_bone:
+            item.source_bone = bone
+
+
+def _apply_edits(scene, abstraction):
+    """The user's edits of the stored list (enable, frame, hold, location) onto a fresh Abstraction."""
+    s = scene.mimic
+    stored = {i.cid: i for i in s.constraints}
+    if len(stored) != len(abstraction.constraints) or any(
+            c["id"] not in stored or stored[c["id"]].tag != c["tag"] for c in abstraction.constraints):
+        raise MimicError("the scene changed since Abstract (tags, source or settings): press Abstract again")
+    last = abstraction.raw["tag_sites"].shape[0] - 1 if hasattr(abstraction.raw["tag_sites"], "shape") else None
+    for c in abstraction.constraints:
+        item = stored[c["id"]]
+        c["enabled"] = item.enabled
+        frame = min(item.frame, last) if last is not None else item.frame
+        start, end = min(item.hold_start, frame), max(item.hold_end, frame)
+        c["frame"], c["hold"] = frame, (start, end)
+        if c["type"] != "SELF":
+            c["location_ws"] = np.array(item.location, dtype=np.float64)
+    gaze = {i.gid: i for i in s.gaze}
+    for g in abstraction.gaze:
+        if g["id"] in gaze:
+            g["enabled"] = gaze[g["id"]].enabled
+            g["frame"] = gaze[g["id"]].frame
+            g["point"] = np.array(gaze[g["id"]].point, dtype=np.float64)
+
+
+def _set_markers(scene, abstraction, frame_start):
+    for m in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
+        scene.timeline_markers.remove(m)
+    for c in abstraction.constraints:
+        scene.timeline_markers.new(f"{MARKER_PREFIX}{c['id']} {c['sensor']}>{c['tag']}",
+                                   frame=int(c["frame"]) + frame_start)
+    for g in abstraction.gaze:
+        scene.timeline_markers.new(f"{MARKER_PREFIX}gaze {g['id']} {g['tag']}", frame=int(g["frame"]) + frame_start)
+
+
+def retarget(context, settings=None, use_stored=True):
+    """Retarget the scene's source onto its target, keeping the (edited) constraints; bake.
+
+    Returns the report dict (also stored in scene.mimic.last_report).
+    """
+    scene = context.scene
+    s = scene.mimic
+    settings = settings or settings_from_scene(scene)
+    source, target = s.source, s.target
+    if target is None:
+        raise MimicError("no target armature: pick one in the Mimic panel")
+    if target == source:
+        raise MimicError(f"source and target are the same armature '{source.name}'")
+    timing = {}
+    start = time.perf_counter()
+    clip = _source_clip(context, source)
+    timing["read"] = time.perf_counter() - start
+    tag_specs = bridge.scene_tags(context, source)
+    abstraction = pipeline.abstract(clip, tag_specs, settings)
+    if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
+        _apply_edits(scene, abstraction)
+    target_skeleton, _ = bridge.skeleton_from_armature(target)
+    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings)
+    # Everything is computed: now write.
+    start = time.perf_counter()
+    action_name = f"{clip.name}.mimic"
+    bridge.bake_world_motion(target, target_skeleton, retargeting.motion, action_name, clip.frame_start)
+    _carried_copies(context, abstraction, retargeting, clip.frame_start)
+    timing["bake"] = time.perf_counter() - start
+    data = pipeline.report(clip, abstraction, retargeting, timing)
+    _store(scene, abstraction)
+    by_id = {c["id"]: c for c in data["constraints"]}
+    for item in s.constraints:
+        c = by_id.get(item.cid)
+        if c and c["error_after"] is not None:
+            item.error_before, item.error_after = c["error_before"], c["error_after"]
+        item.enabled = c["enabled"] if c else item.enabled
+    for item, g in zip(s.gaze, data["gaze"]):
+        item.enabled = g["enabled"]
+        if g["error_after_deg"] is not None:
+            item.error_after_deg = g["error_after_deg"]
+    s.abstracted_source = source.name
+    _set_markers(scene, abstraction, clip.frame_start)
+    s.last_report = json.dumps(report._clean(data))
+    return clip, abstraction, retargeting, target_skeleton, data
+
+
+def _carried_copies(context, abstraction, retargeting, frame_start):
+    """Animated copies of carried objects (their figure, else the site) in "Mimic Result"."""
+    if not retargeting.carried:
+        return
+    scene = context.scene
+    coll = bpy.data.collections.get(RESULT_COLLECTION)
+    if coll is None:
+        coll = bpy.data.collections.new(RESULT_COLLECTION)
+        scene.collection.children.link(coll)
+    elif coll.name not in scene.collection.children:
+        scene.collection.children.link(coll)
+    for item in retargeting.carried:
+        site = scene.objects.get(item["tag"])
+        if site is None:
+            continue
+        figure_name = site.get("mimic_figure")
+        original = scene.objects.get(figure_name) if figure_name else (
+            site if bridge._has_geometry(site) else (site.parent if bridge._has_geometry(site.parent) else site))
+        name = f"{original.name}.mimic"
+        old = bpy.data.objects.get(name)
+        if old is not None:
+            bpy.data.objects.remove(old)
+        copy = original.copy()
+        copy.name = name
+        copy.animation_data_clear()
+        for key in ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon"):
+            if key in copy.keys():
+                del copy[key]
+        coll.objects.link(copy)
+        # The copy keeps its pose relative to the site: world(f) = site(f) @ site(0)^-1 @ original(0).
+        first = scene.frame_start
+        site0 = bridge.world_matrices(site, [first], context)[0]
+        orig0 = bridge.world_matrices(original, [first], context)[0]
+        rel = np.linalg.inv(_unscaled(site0)) @ orig0
+        pos, rot = np.asarray(item["positions"]), np.asarray(item["rotations"])
+        mats = np.tile(np.eye(4), (len(pos), 1, 1))
+        mats[:, :3, :3] = _quat_matrices(rot)
+        mats[:, :3, 3] = pos
+        world = mats @ rel
+        scale = np.linalg.norm(rel[:3, :3], axis=0)
+        rot_only = world[:, :3, :3] / scale
+        from . import rig_geometry
+        quats = rig_geometry.matrices_to_quaternions(rot_only)
+        copy.scale = tuple(scale)
+        bridge.bake_object_track(copy, world[:, :3, 3], quats, f"{name}.action", frame_start)
+
+
+def _unscaled(m):
+    out = m.copy()
+    out[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
+    return out
+
+
+def _quat_matrices(q):
+    w, x, y, z = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+# --- Tags JSON as scene objects ---------------------------------------------------------
+
+def add_tag_objects(context, tag_specs, source):
+    """Create tagged Empties (and figure boxes) for TagSpecs read from JSON, so the scene and
+    the saved .blend hold them like hand-made tags. Returns the created objects."""
+    scene = context.scene
+    coll = scene.collection
+    created = []
+    context.view_layer.update()
+    for t in tag_specs:
+        if t.name in bpy.data.objects:
+            raise MimicError(f"tag '{t.name}' from JSON: an object of that name already exists")
+        empty = bpy.data.objects.new(t.name, None)
+        empty.empty_display_type = "SPHERE"
+        empty.empty_display_size = 0.03
+        coll.objects.link(empty)
+        created.append(empty)
+        empty["mimic_tag"] = t.type
+        if t.type == "MOBILE":
+            empty["mimic_status"] = t.status
+        if t.epsilon is not None:
+            empty["mimic_epsilon"] = t.epsilon
+        if t.type == "SELF":
+            if t.bone not in source.data.bones:
+                raise MimicError(f"tag '{t.name}': bone '{t.bone}' is not in the source armature '{source.name}'")
+            world = np.array(source.matrix_world, dtype=np.float64)
+            rest = world @ np.array(source.data.bones[t.bone].matrix_local, dtype=np.float64)
+            pose = world @ np.array(source.pose.bones[t.bone].matrix, dtype=np.float64)
+            offset_ls = np.linalg.solve(rest[:3, :3], np.asarray(t.offset))
+            site = pose @ np.append(offset_ls, 1.0)
+            empty.parent = source
+            empty.parent_type = "BONE"
+            empty.parent_bone = t.bone
+            context.view_layer.update()
+            empty.matrix_world = _matrix(np.eye(3), site[:3])
+        else:
+            empty.location = t.location
+            if t.figure_size is not None:
+                box = bridge.box_mesh_object(f"{t.name}.figure", t.figure_size, coll)
+                axes = np.array(t.figure_axes, dtype=np.float64).T
+                box.matrix_world = _matrix(axes, t.figure_center)
+                box.display_type = "WIRE"
+                created.append(box)
+                empty["mimic_figure"] = box.name
+                if t.type == "MOBILE":
+                    # The mug moves as one piece: its box follows the handle site.
+                    box.parent = empty
+                    box.matrix_parent_inverse = _matrix(np.eye(3), t.location).inverted()
+    context.view_layer.update()
+    return created
+
+
+def _matrix(rotation, translation):
+    from mathutils import Matrix
+    m = np.eye(4)
+    m[:3, :3] = rotation
+    m[:3, 3] = translation
+    return Matrix(m.tolist())
+
+
+# --- The batch CLI inside Blender ---------------------------------------------------------
+
+def run_cli(args):
+    """cli.py's work inside Blender; returns the exit code (MimicError propagates).
+
+    Inputs are all read and checked before the first output is written.
+    """
+    from . import outputs
+    context = bpy.context
+    scene = context.scene
+    timing = {}
+    if args.bvh:
+        start = time.perf_counter()
+        source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale)
+        timing["import"] = time.perf_counter() - start
+        for warning in clip_in.warnings:
+            print(f"mimic: warning: {warning}")
+    else:
+        source = scene.objects.get(args.source)
+        if source is None or source.type != "ARMATURE":
+            raise MimicError(f"--source '{args.source}' is not an armature in {bpy.data.filepath or 'the scene'}")
+    scene.mimic.source = source
+    if args.tags:
+        add_tag_objects(context, tags.load_json(args.tags, {b.name for b in source.data.bones}), source)
+    if args.target:
+        target = scene.objects.get(args.target)
+        if target is None or target.type != "ARMATURE":
+            raise MimicError(f"--target '{args.target}' is not an armature in {bpy.data.filepath or 'the scene'}")
+        description = f"armature '{target.name}'"
+    else:
+        skeleton, description = outputs.target_skeleton(args, _source_clip(context, source))
+        name = "Target" if args.target_bvh else "Child"
+        target = bridge.create_armature(context, name, skeleton)
+    scene.mimic.target = target
+    settings = outputs.settings_from_args(args)
+    clip, abstraction, retargeting, target_skeleton, data = retarget(context, settings, use_stored=False)
+    outputs.write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data)
+    if args.out:
+        _save_blend(args.out)
+        print(f"mimic: wrote {args.out}")
+    outputs.print_summary(data, description)
+    return 0
+
+
+def _save_blend(path):
+    path = os.path.abspath(path)
+    tmp = f"{path}.tmp-{os.getpid()}.blend"
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+        os.replace(tmp, path)
+    finally:
+        for leftover in (tmp, tmp + "1"):
+            if os.path.exists(leftover):
+                os.remove(leftover)

@@ -1,0 +1,141 @@
+"""Abstract & Retarget through the real operators on the CMU drink clip: adult -> nine-year-old.
+
+Tag placement (no dataset records where the bottle was): a SELF "mouth" Empty parented to the
+adult's head bone, 10 cm in front of the head joint and 1 cm up at the rest pose.
+"""
+
+import os
+
+import bpy
+import numpy as np
+import pytest
+
+from conftest import SHARED_DATA
+
+DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
+CONTACT_TOL_M = 1e-3  # SPEC §7: constraint error <= 1 mm where reachable
+
+
+def _keys(action):
+    out = {}
+    for fc in action.fcurves:
+        co = np.empty(2 * len(fc.keyframe_points))
+        fc.keyframe_points.foreach_get("co", co)
+        out[(fc.data_path, fc.array_index)] = co
+    return out
+
+
+@pytest.fixture
+def drink_scene(clean_scene):
+    from mimic import bridge, pipeline, scene, tags
+    assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
+    scene.add_tag_objects(bpy.context, [mouth], adult)
+    clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
+    child_skeleton, info = pipeline.make_target(clip, age=9)
+    child = bridge.create_armature(bpy.context, "Child", child_skeleton)
+    bpy.context.scene.mimic.target = child
+    bpy.context.scene.mimic.source = adult
+    return adult, child
+
+
+def _child_hand_and_goal(adult, child, frame, constraint_id):
+    """Blender-evaluated child's left hand at a clip frame, and where it must be: the detected
+    constraint location (the adult's hand relative to its head, paper §4) carried to the
+    child's head by core.map_offset, on the child's pose as Blender evaluates it."""
+    from mimic import bridge, pipeline, scene as mimic_scene
+    from mimic.native import core
+    src, _ = bridge.skeleton_from_armature(adult)
+    tgt, _ = bridge.skeleton_from_armature(child)
+    clip = mimic_scene._source_clip(bpy.context, adult)
+    abstraction = pipeline.abstract(clip, bridge.scene_tags(bpy.context, adult), pipeline.Settings())
+    c = next(c for c in abstraction.constraints if c["id"] == constraint_id)
+    assert c["bone"] == "head"
+    offset_tgt = core.map_offset(src, tgt, "head", np.asarray(c["location"]))
+    scene = bpy.context.scene
+    scene.frame_set(frame + scene.frame_start)
+    child_head = np.array(child.matrix_world) @ np.array(child.pose.bones["head"].matrix)
+    goal = (child_head @ np.append(offset_tgt, 1.0))[:3]
+    hand = np.array(child.matrix_world) @ np.append(np.array(child.pose.bones["lHand"].head), 1.0)
+    return hand[:3], goal
+
+
+def test_abstract_finds_the_drink_and_retarget_bakes_it(drink_scene):
+    adult, child = drink_scene
+    before = _keys(adult.animation_data.action)
+    assert bpy.ops.mimic.abstract() == {"FINISHED"}
+    s = bpy.context.scene.mimic
+    assert [(c.sensor, c.tag, c.type) for c in s.constraints] == [("lHand", "mouth", "SELF")]
+    c = s.constraints[0]
+    assert c.hold_start < c.frame <= c.hold_end
+    assert any(m.name.startswith("mimic 0 lHand>mouth") for m in bpy.context.scene.timeline_markers)
+    assert bpy.ops.mimic.retarget() == {"FINISHED"}
+    action = child.animation_data.action
+    assert action.name == f"{adult.animation_data.action.name}.mimic"
+    worst = 0.0
+    for frame in range(c.hold_start, c.hold_end + 1, 4):
+        hand, mouth = _child_hand_and_goal(adult, child, frame, c.cid)
+        worst = max(worst, np.linalg.norm(hand - mouth))
+    hand, mouth = _child_hand_and_goal(adult, child, c.frame, c.cid)
+    print(f"\nchild's hand to its mouth in Blender: {np.linalg.norm(hand - mouth) * 1000:.3f} mm at frame {c.frame}, "
+          f"worst over hold {c.hold_start}-{c.hold_end}: {worst * 1000:.3f} mm; "
+          f"naive copy {c.error_before * 1000:.1f} mm")
+    assert np.linalg.norm(hand - mouth) < CONTACT_TOL_M
+    assert worst < CONTACT_TOL_M
+    assert c.error_before > 0.01
+    # the source is untouched
+    after = _keys(adult.animation_data.action)
+    assert before.keys() == after.keys()
+    assert all(np.array_equal(before[k], after[k]) for k in before)
+
+
+def test_rerun_replaces_and_edits_are_used(drink_scene):
+    adult, child = drink_scene
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    counts = (len(bpy.data.actions), len(bpy.data.objects))
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    assert (len(bpy.data.actions), len(bpy.data.objects)) == counts
+    s = bpy.context.scene.mimic
+    frame = s.constraints[0].frame
+    s.constraints[0].enabled = False
+    assert bpy.ops.mimic.retarget() == {"FINISHED"}
+    hand, mouth = _child_hand_and_goal(adult, child, frame, s.constraints[0].cid)
+    assert np.linalg.norm(hand - mouth) > 0.01  # without the constraint: the naive miss
+    assert s.constraints[0].enabled is False
+
+
+def test_undo_restores_the_scene(drink_scene):
+    adult, child = drink_scene
+    bpy.ops.ed.undo_push(message="before Mimic")
+    names = sorted(a.name for a in bpy.data.actions)
+    assert "UNDO" in bpy.types.MIMIC_OT_abstract_retarget.bl_options
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    # Headless, bpy.ops does not push the step the UI pushes after an UNDO operator: push it here.
+    bpy.ops.ed.undo_push(message="Abstract & Retarget")
+    assert sorted(a.name for a in bpy.data.actions) != names
+    bpy.ops.ed.undo()
+    assert sorted(a.name for a in bpy.data.actions) == names
+
+
+def test_bad_input_reports_and_changes_nothing(drink_scene):
+    adult, child = drink_scene
+    bpy.data.objects["mouth"]["mimic_tag"] = "MOUTH"
+    actions = sorted(a.name for a in bpy.data.actions)
+    with pytest.raises(RuntimeError, match="object 'mouth': mimic_tag 'MOUTH' is not SELF, FIXED or MOBILE"):
+        bpy.ops.mimic.abstract_retarget()
+    assert sorted(a.name for a in bpy.data.actions) == actions
+    bpy.data.objects["mouth"]["mimic_tag"] = "SELF"
+    bpy.data.objects["mouth"]["mimic_epsilon"] = -1.0
+    with pytest.raises(RuntimeError, match="object 'mouth': mimic_epsilon must be positive"):
+        bpy.ops.mimic.abstract()
+    bpy.data.objects["mouth"]["mimic_epsilon"] = 0.15
+    bpy.data.objects["mouth"]["mimic_figure"] = "Nowhere"
+    with pytest.raises(RuntimeError, match="mimic_figure 'Nowhere' is not an object"):
+        bpy.ops.mimic.abstract()
+    del bpy.data.objects["mouth"]["mimic_figure"]
+    bpy.data.objects["mouth"].parent = None
+    with pytest.raises(RuntimeError, match="a SELF site must be parented to a bone of the source"):
+        bpy.ops.mimic.abstract()
+    bpy.context.scene.mimic.target = adult
+    assert not bpy.ops.mimic.retarget.poll()
