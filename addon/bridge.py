@@ -151,6 +151,9 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
         if obj is not None:
             remove_object(obj)
         raise
+    # Evaluate once, as the viewport would: Blender copies the new action into its depsgraph
+    # here (about 0.4 s for 10,000 frames x 43 bones), not in the first Abstract afterwards.
+    context.view_layer.update()
     obj["mimic_bvh_path"] = filepath
     obj["mimic_bvh_units"] = clip.units
     obj["mimic_metres_per_unit"] = clip.metres_per_unit
