@@ -291,6 +291,12 @@ def run_cli(args):
     Inputs are all read and checked before the first output is written.
     """
     from . import outputs
+    if not bpy.data.filepath:
+        # No scene given: start from an empty one rather than the default cube, camera and light.
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        if not hasattr(bpy.types.Scene, "mimic"):
+            import sys
+            sys.modules[__package__].register()
     context = bpy.context
     scene = context.scene
     timing = {}

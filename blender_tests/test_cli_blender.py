@@ -1,0 +1,60 @@
+"""cli.py inside Blender: the .blend it writes holds the baked child whose evaluated pose equals
+the exported BVH; bad input exits 2 and writes nothing."""
+
+import json
+import os
+import subprocess
+
+import bpy
+import numpy as np
+
+from conftest import REPO, SHARED_DATA
+
+CLI = os.path.join(REPO, "addon", "cli.py")
+DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
+MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head", "offset": [0, -0.10, 0.01],
+                                 "epsilon": 0.15}]}
+
+
+def blender(*args):
+    return subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_blend_and_bvh_outputs_agree(tmp_path, mimic):
+    from mimic import bridge
+    from mimic.native import core
+    tags = tmp_path / "tags.json"
+    tags.write_text(json.dumps(MOUTH))
+    r = blender("--bvh", DRINK, "--target-age", "9", "--tags", str(tags), "--out", str(tmp_path / "r.blend"),
+                "--export-bvh", str(tmp_path / "child.bvh"), "--report", str(tmp_path / "r.json"))
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert data["constraints"][0]["error_after"] < 1e-3
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "r.blend"))
+    if not hasattr(bpy.types.Scene, "mimic"):
+        mimic.register()
+    child = bpy.data.objects["Child"]
+    assert child.animation_data.action.name == "cmu_14_37_drink_soda.mimic"
+    assert bpy.data.objects["mouth"]["mimic_tag"] == "SELF"
+    exported = core.read_bvh(str(tmp_path / "child.bvh"))
+    expected, _ = core.forward_kinematics(exported.skeleton, exported.motion)
+    frames = list(range(0, 504, 7))
+    got = bridge.evaluated_heads(bpy.context, child, frames)
+    order = [exported.skeleton.find(b.name) for b in child.pose.bones]
+    error = np.linalg.norm(got - expected[frames][:, order], axis=2).max()
+    print(f"\n.blend child vs exported BVH: max {error * 1000:.4f} mm over {len(frames)} frames")
+    assert error < 1e-4
+
+
+def test_bad_input_in_blender_exits_2(tmp_path):
+    doc = json.loads(json.dumps(MOUTH))
+    doc["tags"][0]["bone"] = "skull"
+    tags = tmp_path / "tags.json"
+    tags.write_text(json.dumps(doc))
+    r = blender("--bvh", DRINK, "--target-age", "9", "--tags", str(tags), "--out", str(tmp_path / "r.blend"))
+    assert r.returncode == 2
+    assert "tag 'mouth': bone 'skull' is not in the source armature" in r.stderr
+    assert not (tmp_path / "r.blend").exists()
+    r = blender("--source", "Nobody", "--target-age", "9")
+    assert r.returncode == 2 and "--source 'Nobody' is not an armature" in r.stderr
