@@ -69,10 +69,11 @@ def trajectory(path, sensor, before, after, constraint_points, source=None, titl
             ax.plot(src[:, xi], src[:, yi], color="0.75", lw=1, label="source (adult)")
         ax.plot(before[:, xi], before[:, yi], color="tab:orange", lw=1.3, ls="--", label="before: joint-angle copy")
         ax.plot(after[:, xi], after[:, yi], color="tab:blue", lw=1.6, label="after: Mimic")
-        for point, label in constraint_points:
+        for n, (point, label) in enumerate(constraint_points):
             ax.plot(point[xi], point[yi], "o", mfc="none", mec="tab:red", ms=9, mew=1.6)
-            if k == 1:
-                ax.annotate(label, (point[xi], point[yi]), textcoords="offset points", xytext=(6, 6), fontsize=7)
+            if k == 1:  # stagger labels so nearby constraints stay readable
+                ax.annotate(label, (point[xi], point[yi]), textcoords="offset points", xytext=(8, 6 + 11 * (n % 3)),
+                            fontsize=7, arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.6})
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.set_title(name, fontsize=9)

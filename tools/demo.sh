@@ -1,17 +1,32 @@
 #!/usr/bin/env bash
-# The main job: builds what it needs, regenerates the example clip in assets/, imports it
-# into Blender headless and writes out/demo.blend (animated armature) and out/example_reach.bvh.
+# The main job: an adult drinks from a mug and touches a table (motion the project generates
+# into assets/); Mimic finds the constraints and retargets both actions onto a nine-year-old
+# child in headless Blender. Writes, per action, out/<action>/: result.blend (adult, child,
+# table, mug copy following the child's hand, markers), report.json, plots/, child.bvh and
+# contact_sheet.png, and prints each action's constraint table.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 "$repo/tools/setup.sh" >/dev/null
-mkdir -p "$repo/out"
 /usr/bin/python3 "$repo/tools/make_assets.py"
-log="$repo/out/blender.log"
-if ! blender -b --factory-startup --python-exit-code 1 -P "$repo/addon/cli.py" -- \
-    --bvh "$repo/assets/example_reach.bvh" --out "$repo/out/demo.blend" \
-    --export-bvh "$repo/out/example_reach.bvh" >"$log" 2>&1; then
-  cat "$log" >&2
-  exit 1
-fi
-grep -E "^mimic" "$log" || true
-echo "demo: wrote $repo/out/demo.blend and $repo/out/example_reach.bvh"
+for action in drink_from_mug touch_table; do
+  dir="$repo/out/$action"
+  rm -rf "$dir"
+  mkdir -p "$dir"
+  log="$dir/blender.log"
+  echo "== $action: adult -> nine-year-old child"
+  if ! blender -b --factory-startup --python-exit-code 1 -P "$repo/addon/cli.py" -- \
+      --bvh "$repo/assets/adult_$action.bvh" --target-age 9 --tags "$repo/assets/demo_tags.json" \
+      --out "$dir/result.blend" --export-bvh "$dir/child.bvh" --report "$dir/report.json" \
+      --plots "$dir/plots" >"$log" 2>&1; then
+    cat "$log" >&2
+    exit 1
+  fi
+  sed -n '/^mimic: [0-9]* frames/,$p' "$log"
+  if ! xvfb-run -a blender -b "$dir/result.blend" -P "$repo/tools/contact_sheet.py" -- \
+      --report "$dir/report.json" --out "$dir/contact_sheet.png" --source "adult_$action" --target Child \
+      >"$dir/render.log" 2>&1; then
+    cat "$dir/render.log" >&2
+    exit 1
+  fi
+done
+echo "demo: results in $repo/out/drink_from_mug and $repo/out/touch_table"
