@@ -18,6 +18,22 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
+// Gaze error by FK with the project's line of sight (gaze.h, not the mapping's code): the
+// head's ray from the eye midpoint, and each eye's ray along the same rest forward.
+double SightErrorDeg(const Skeleton& s, const PoseTrack& t, int f, const Vector3d& point, const std::vector<int>& eyes) {
+  Result<LineOfSight> los = FindLineOfSight(s);
+  EXPECT_TRUE(los.ok());
+  std::vector<Vector3d> hr;
+  std::vector<Quaterniond> qr;
+  RestPose(s, &hr, &qr);
+  const int h = los.value.head;
+  auto angle = [](const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI; };
+  double worst = angle(t.rotation(f, h) * los.value.forward_ls, point - (t.position(f, h) + t.rotation(f, h) * los.value.origin_ls));
+  const Vector3d forward_rest = qr[h] * los.value.forward_ls;
+  for (int e : eyes) worst = std::max(worst, angle(t.rotation(f, e) * (qr[e].conjugate() * forward_rest), point - t.position(f, e)));
+  return worst;
+}
+
 // Adult (CMU 14_37, drink soda) -> nine-year-old, with constraints placed from the source
 // motion as the abstraction would find them: the left hand's slowest frames at the grasp and
 // the put-down (absolute, where the bottle was), the bottle at the mouth held [200, 290]
@@ -128,23 +144,13 @@ class RetargetTest : public ::testing::Test {
       if (reachable) EXPECT_LE(worst, mapping_fixtures::kMetreTol) << "goal " << i;
       EXPECT_NEAR(worst, res.goals[i].error_after_m, 1e-9);
     }
-    // Gaze, measured from the eyes' FK frames; forward is -Y at rest on this rig.
+    // Gaze, measured by FK with the project's line of sight (head ray and both eyes).
     for (size_t i = 0; i < req.gaze.size(); ++i) {
-      double worst = 0.0;
-      for (Role eye : {Role::kLeftEye, Role::kRightEye}) {
-        const int e = tmap[eye];
-        std::vector<Vector3d> hr;
-        std::vector<Quaterniond> qr;
-        RestPose(target, &hr, &qr);
-        const Vector3d fwd_ls = qr[e].conjugate() * Vector3d(0, -1, 0);
-        const int f = req.gaze[i].frame;
-        const Vector3d dir = t.rotation(f, e) * fwd_ls;
-        const Vector3d to = req.gaze[i].point_ms - t.position(f, e);
-        worst = std::max(worst, std::atan2(dir.cross(to).norm(), dir.dot(to)) * 180.0 / M_PI);
-      }
+      const double worst = SightErrorDeg(target, t, req.gaze[i].frame, req.gaze[i].point_ms, {tmap[Role::kLeftEye], tmap[Role::kRightEye]});
       std::printf("%s gaze %zu at frame %d: before %.2f deg, after %.2e deg\n", label, i, req.gaze[i].frame,
                   res.gaze[i].error_before_deg, worst);
       EXPECT_LE(worst, mapping_fixtures::kDegTol);
+      EXPECT_NEAR(worst, res.gaze[i].error_after_deg, 1e-6);
     }
     // Smoothness around constraint frames vs the source's envelope.
     std::vector<int> all(target.num_joints()), src_all(clip.skeleton.num_joints());
@@ -485,10 +491,7 @@ TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(child, r2.motion, &t).ok());
   for (size_t i = 0; i < no_eyes.gaze.size(); ++i) {
-    const int f = no_eyes.gaze[i].frame;
-    const Vector3d dir = t.rotation(f, head) * Vector3d(0, -1, 0);  // identity rest frames on this rig
-    const Vector3d to = no_eyes.gaze[i].point_ms - t.position(f, head);
-    const double deg = std::atan2(dir.cross(to).norm(), dir.dot(to)) * 180.0 / M_PI;
+    const double deg = SightErrorDeg(child, t, no_eyes.gaze[i].frame, no_eyes.gaze[i].point_ms, {});
     std::printf("head-only gaze %zu: before %.2f deg, after %.2e deg (FK)\n", i, r2.gaze[i].error_before_deg, deg);
     EXPECT_LE(deg, mapping_fixtures::kDegTol);
   }

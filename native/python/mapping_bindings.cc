@@ -225,7 +225,7 @@ void BindMapping(pyb::module_& m) {
 
   m.def("retarget", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
                        const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
-                       const std::string& mode, bool spine_assist, double root_scale) {
+                       const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight) {
         RetargetRequest req;
         req.source = &src;
         req.source_motion = &motion;
@@ -249,6 +249,13 @@ void BindMapping(pyb::module_& m) {
           if (d.contains("offset_position")) c.offset_position_ls = Vec3(d["offset_position"], "offset_position of shape (3,)");
           if (d.contains("offset_rotation")) c.offset_rotation_ls = Quat(d["offset_rotation"], "offset_rotation of shape (4,) as (w, x, y, z)");
           req.carried.push_back(c);
+        }
+        if (!line_of_sight.is_none()) {
+          const pyb::dict d = line_of_sight.cast<pyb::dict>();
+          if (!d.contains("head")) throw pyb::value_error("line_of_sight: needs 'head' (and optional 'origin', 'forward')");
+          req.line_of_sight.head = Joint(tgt, d["head"], "line_of_sight");
+          if (d.contains("origin")) req.line_of_sight.origin_ls = Vec3(d["origin"], "line_of_sight origin of shape (3,)");
+          if (d.contains("forward")) req.line_of_sight.forward_ls = Vec3(d["forward"], "line_of_sight forward of shape (3,)");
         }
         RetargetSettings settings;
         if (mode == "warp") settings.mode = InterpolationMode::kWarp;
@@ -302,11 +309,14 @@ void BindMapping(pyb::module_& m) {
       }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::arg("source_map") = pyb::none(),
       pyb::arg("target_map") = pyb::none(), pyb::arg("goals") = pyb::list(), pyb::arg("gaze") = pyb::list(),
       pyb::arg("carried") = pyb::list(), pyb::arg("mode") = "warp", pyb::arg("spine_assist") = true, pyb::arg("root_scale") = 0.0,
+      pyb::arg("line_of_sight") = pyb::none(),
       "Map a clip onto the target keeping constraints. Maps: {role: joint} or None (detect). "
       "goals: [{'effector': name|index, 'frame': int, 'hold': (start, end) optional, 'location': (3,) model space m "
       "| 'relative_to': joint, 'offset': (3,) in that joint's frame, 'effector_offset': (3,) optional, "
       "'orientation': (4,) w,x,y,z optional}]; gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "
       "'release_frame' (None = end), 'offset_position': (3,), 'offset_rotation': (4,) w,x,y,z}]. mode 'warp' | 'profile'. "
+      "line_of_sight: None (derived as in abstraction) or {'head': joint, 'origin': (3,) m and 'forward': (3,) in the "
+      "head's frame}. "
       "Returns {'motion': Motion, 'mapped': Motion, 'goals': [{'error_before', 'error_after', 'remaining' (m), 'reached', "
       "'spine_used'}], 'gaze': [{'error_before_deg', 'error_after_deg'}], 'carried': [{'positions': (F, 3), "
       "'rotations': (F, 4) w,x,y,z}], 'warnings': [str]}.");

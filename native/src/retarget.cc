@@ -133,25 +133,29 @@ void TurnToward(const Skeleton& s, int joint, const Vector3d& origin, const Vect
 }
 
 Vector3d SightOrigin(const GazeRig& rig, const FramePose& pose) {
-  if (rig.eyes[0] >= 0 && rig.eyes[1] >= 0) return 0.5 * (pose.positions_ms[rig.eyes[0]] + pose.positions_ms[rig.eyes[1]]);
-  if (rig.eyes[0] >= 0) return pose.positions_ms[rig.eyes[0]];
-  if (rig.eyes[1] >= 0) return pose.positions_ms[rig.eyes[1]];
-  return pose.positions_ms[rig.head];
+  const int h = rig.line_of_sight.head;
+  return pose.positions_ms[h] + pose.rotations_ms[h] * rig.line_of_sight.origin_ls;
+}
+
+Vector3d SightDirection(const GazeRig& rig, const FramePose& pose) {
+  return pose.rotations_ms[rig.line_of_sight.head] * rig.line_of_sight.forward_ls;
 }
 
 void SolveGaze(const Skeleton& s, const GazeRig& rig, const Vector3d& point, double neck_share, FramePose* pose) {
-  const bool eyes = rig.eyes[0] >= 0 || rig.eyes[1] >= 0;
-  auto head_dir = [&]() { return Vector3d(pose->rotations_ms[rig.head] * rig.forward_ls[rig.head]); };
-  if (rig.neck >= 0 && neck_share > 0.0) TurnToward(s, rig.neck, SightOrigin(rig, *pose), head_dir(), point, neck_share, pose);
-  // The head takes what is left of its turn (with eyes: all but a residual the eyes close);
-  // a few passes because turning moves the sight origin.
-  const double head_share = eyes ? 0.85 : 1.0;
-  for (int pass = 0; pass < (eyes ? 1 : 6); ++pass) {
-    TurnToward(s, rig.head, SightOrigin(rig, *pose), head_dir(), point, head_share, pose);
+  if (rig.neck >= 0 && neck_share > 0.0) {
+    TurnToward(s, rig.neck, SightOrigin(rig, *pose), SightDirection(rig, *pose), point, neck_share, pose);
   }
-  for (int e : rig.eyes) {
+  // The head takes the rest; repeated because turning the head moves the eye midpoint (each
+  // pass shrinks the miss by about origin offset / distance to the point).
+  for (int pass = 0; pass < 40; ++pass) {
+    const Vector3d dir = SightDirection(rig, *pose), to = point - SightOrigin(rig, *pose);
+    if (std::atan2(dir.cross(to).norm(), dir.dot(to)) < 1e-10) break;
+    TurnToward(s, rig.line_of_sight.head, SightOrigin(rig, *pose), dir, point, 1.0, pose);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const int e = rig.eyes[k];
     if (e < 0) continue;
-    TurnToward(s, e, pose->positions_ms[e], pose->rotations_ms[e] * rig.forward_ls[e], point, 1.0, pose);
+    TurnToward(s, e, pose->positions_ms[e], pose->rotations_ms[e] * rig.eye_forward_ls[k], point, 1.0, pose);
   }
 }
 
@@ -162,41 +166,63 @@ Vector3d GoalLocation(const EffectorGoal& goal, const Vector3d* positions_ms, co
   return positions_ms[goal.relative_joint] + rotations_ms[goal.relative_joint] * goal.relative_offset_ls;
 }
 
-Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map) {
+Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map, const LineOfSight& given) {
   if (Status st = map.Validate(skeleton); !st.ok()) return st;
   GazeRig rig;
   rig.neck = map[Role::kNeck];
-  rig.head = map[Role::kHead];
   rig.eyes[0] = map[Role::kLeftEye];
   rig.eyes[1] = map[Role::kRightEye];
-  if (rig.head < 0) return Status::Invalid("gaze needs the 'head' role mapped on the target");
   std::vector<Vector3d> heads;
   std::vector<Quaterniond> rest;
   RestPose(skeleton, &heads, &rest);
-  Vector3d lateral = Vector3d::Zero();
-  for (auto pr : {std::make_pair(Role::kLeftUpperArm, Role::kRightUpperArm), std::make_pair(Role::kLeftThigh, Role::kRightThigh)}) {
-    if (lateral.norm() < 1e-6 && map[pr.first] >= 0 && map[pr.second] >= 0) lateral = heads[map[pr.first]] - heads[map[pr.second]];
+  if (given.head >= 0) {
+    if (given.head >= skeleton.num_joints() || !given.origin_ls.allFinite() || !given.forward_ls.allFinite() ||
+        given.forward_ls.norm() < 1e-9) {
+      return Status::Invalid("line of sight: head joint, origin or forward is not usable");
+    }
+    rig.line_of_sight = given;
+    rig.line_of_sight.forward_ls.normalize();
+  } else {
+    Result<LineOfSight> los = FindLineOfSight(skeleton);
+    const int head = map[Role::kHead];
+    if (los.ok() && (head < 0 || los.value.head == head)) {
+      rig.line_of_sight = los.value;
+    } else {
+      // Names and roles disagree (or no name says head): the mapped head, forward = left x up.
+      if (head < 0) return Status::Invalid("gaze needs the 'head' role mapped on the target (or a line of sight)");
+      Vector3d lateral = Vector3d::Zero();
+      for (auto pr : {std::make_pair(Role::kLeftUpperArm, Role::kRightUpperArm), std::make_pair(Role::kLeftThigh, Role::kRightThigh)}) {
+        if (lateral.norm() < 1e-6 && map[pr.first] >= 0 && map[pr.second] >= 0) lateral = heads[map[pr.first]] - heads[map[pr.second]];
+      }
+      lateral.z() = 0.0;
+      if (lateral.norm() < 1e-6) return Status::Invalid("gaze: cannot find the target's forward axis; give a line of sight");
+      rig.line_of_sight.head = head;
+      rig.line_of_sight.eyes.clear();
+      Vector3d origin = Vector3d::Zero();
+      int n = 0;
+      for (int e : rig.eyes) {
+        if (e >= 0) { origin += heads[e]; ++n; }
+      }
+      rig.line_of_sight.origin_ls = n > 0 ? Vector3d(rest[head].conjugate() * (origin / n - heads[head])) : Vector3d::Zero();
+      rig.line_of_sight.forward_ls = rest[head].conjugate() * lateral.normalized().cross(Vector3d::UnitZ());
+    }
   }
-  lateral.z() = 0.0;
-  if (lateral.norm() > 1e-6) rig.forward_ms = lateral.normalized().cross(Vector3d::UnitZ());
-  rig.forward_ls.resize(skeleton.num_joints());
-  for (int j = 0; j < skeleton.num_joints(); ++j) rig.forward_ls[j] = rest[j].conjugate() * rig.forward_ms;
+  const int h = rig.line_of_sight.head;
+  rig.forward_ms = rest[h] * rig.line_of_sight.forward_ls;
+  for (int k = 0; k < 2; ++k) {
+    if (rig.eyes[k] >= 0) rig.eye_forward_ls[k] = rest[rig.eyes[k]].conjugate() * rig.forward_ms;
+  }
   return rig;
 }
 
 double GazeErrorDeg(const GazeRig& rig, const FramePose& pose, const Vector3d& point_ms) {
-  auto angle = [](const Vector3d& a, const Vector3d& b) {
-    return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
-  };
-  double worst = 0.0;
-  bool any_eye = false;
-  for (int e : rig.eyes) {
-    if (e < 0) continue;
-    any_eye = true;
-    worst = std::max(worst, angle(pose.rotations_ms[e] * rig.forward_ls[e], point_ms - pose.positions_ms[e]));
+  auto angle = [](const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg; };
+  double worst = angle(SightDirection(rig, pose), point_ms - SightOrigin(rig, pose));
+  for (int k = 0; k < 2; ++k) {
+    const int e = rig.eyes[k];
+    if (e >= 0) worst = std::max(worst, angle(pose.rotations_ms[e] * rig.eye_forward_ls[k], point_ms - pose.positions_ms[e]));
   }
-  if (any_eye) return worst;
-  return angle(pose.rotations_ms[rig.head] * rig.forward_ls[rig.head], point_ms - pose.positions_ms[rig.head]);
+  return worst;
 }
 
 Status Retarget(const RetargetRequest& request, const RetargetSettings& settings, RetargetResult* result,
@@ -289,7 +315,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   std::vector<Quaterniond> rests;
   RestPose(tgt, &heads, &rests);
   Vector3d forward(0.0, -1.0, 0.0);
-  if (Result<GazeRig> gr = MakeGazeRig(tgt, tmap); gr.ok()) forward = gr.value.forward_ms;
+  if (Result<GazeRig> gr = MakeGazeRig(tgt, tmap, request.line_of_sight); gr.ok()) forward = gr.value.forward_ms;
 
   // The wrist (ankle) point a goal asks for, and the limb's end-effector target.
   auto make_target = [&](int gi, const FramePose& p) {
@@ -391,7 +417,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // 3. Gaze.
   GazeRig gaze_rig;
   if (!request.gaze.empty()) {
-    Result<GazeRig> gr = MakeGazeRig(tgt, tmap);
+    Result<GazeRig> gr = MakeGazeRig(tgt, tmap, request.line_of_sight);
     if (!gr.ok()) return gr.status;
     gaze_rig = gr.value;
     std::map<int, Vector3d> gaze_at;

@@ -160,6 +160,12 @@ def test_retarget(clip, child):
         assert c["rotations"].shape == (clip.motion.num_frames, 4)
         assert np.allclose(c["positions"][0], c["positions"][grasp])
         assert isinstance(r["warnings"], list)
+    los = mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"head": "head", "forward": [0.0, -1.0, 0.0]})
+    assert los["gaze"][0]["error_after_deg"] < 1.0
+    with pytest.raises(ValueError, match="line_of_sight"):
+        mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"forward": [0.0, -1.0, 0.0]})
+    with pytest.raises(ValueError):
+        mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"head": "head", "forward": [0.0, 0.0, 0.0]})
     with pytest.raises(ValueError, match="mode"):
         mn.retarget(src, clip.motion, skel, mode="fast")
     with pytest.raises(ValueError, match="goal 0"):

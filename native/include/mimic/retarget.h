@@ -8,8 +8,8 @@
 //  2. spine pass: at constraint frames where an arm cannot reach its goal even straight, the
 //     spine chain bends (DLS, limited, biased to the mapped pose) to bring the shoulder in
 //     reach; the spine chain is then interpolated between those frames (s_hat);
-//  3. gaze: at gaze frames neck, head (and eyes, if mapped) turn to look at the point, spread
-//     over the joints (neck 25%, head the rest of the head's turn, eyes the residual);
+//  3. gaze: at gaze frames the neck takes a share of the turn (neck_share), the head the rest
+//     so its line of sight passes through the point, and mapped eyes aim at it (vergence);
 //     the neck-head chain is interpolated by s_hat;
 //  4. limbs: at every constraint frame (every frame of a hold interval) each goal's limb is
 //     solved (analytic two-bone, swivel from the mapped pose; clavicle DLS when still out of
@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "mimic/bone_map.h"
+#include "mimic/gaze.h"
 #include "mimic/ik.h"
 #include "mimic/interpolate.h"
 #include "mimic/kinematics.h"
@@ -101,6 +102,8 @@ struct RetargetRequest {
   std::vector<EffectorGoal> goals;
   std::vector<GazeGoal> gaze;
   std::vector<CarriedObject> carried;
+  // The target's line of sight; head < 0 derives it (MakeGazeRig).
+  LineOfSight line_of_sight{-1, {}, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, -1.0, 0.0)};
 };
 
 struct GoalReport {
@@ -131,17 +134,21 @@ struct RetargetResult {
   ChainDecomposition chains;  // of the target
 };
 
-// The target rig's line of sight: eyes if mapped, else the head; forward found from the rest
-// pose (left-right axis from the upper arms or thighs, crossed with world up).
+// The target rig's line of sight, the same definition the abstraction uses (gaze.h): a ray in
+// the head's frame from the eye midpoint along the head's rest forward. Eyes, when mapped,
+// carry that forward direction in their own frames.
 struct GazeRig {
-  int neck = -1, head = -1;
+  int neck = -1;
   int eyes[2] = {-1, -1};
-  Eigen::Vector3d forward_ms = Eigen::Vector3d(0.0, -1.0, 0.0);  // at rest
-  std::vector<Eigen::Vector3d> forward_ls;  // per joint: forward_ms in the joint's rest frame
+  LineOfSight line_of_sight;                 // head, origin_ls (m), forward_ls (unit)
+  Eigen::Vector3d eye_forward_ls[2] = {Eigen::Vector3d(0.0, -1.0, 0.0), Eigen::Vector3d(0.0, -1.0, 0.0)};
+  Eigen::Vector3d forward_ms = Eigen::Vector3d(0.0, -1.0, 0.0);  // at rest, model space
 };
-Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map);
-// Angle (degrees) between the line of sight in `pose` and the direction to `point_ms`
-// (largest over the eyes when there are eyes).
+// `given` with head >= 0 is used as is (validated); otherwise FindLineOfSight on the target,
+// with the head role taken from the map when the names disagree.
+Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map, const LineOfSight& given = LineOfSight{});
+// Angle (degrees) between the line of sight in `pose` and the direction to `point_ms`: the
+// largest over the head's line and each mapped eye's.
 double GazeErrorDeg(const GazeRig& rig, const FramePose& pose, const Eigen::Vector3d& point_ms);
 
 // Scratch reused across calls (batching without allocation per clip once warm).
