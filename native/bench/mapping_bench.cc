@@ -96,6 +96,27 @@ void BM_Retarget10kFrames20Constraints(benchmark::State& state) {
 }
 BENCHMARK(BM_Retarget10kFrames20Constraints)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
+// The same clip without constraints: what the transfer, copies and checks cost alone.
+void BM_Retarget10kFramesNoConstraints(benchmark::State& state) {
+  Setup& s = Get();
+  if (!s.ok) {
+    state.SkipWithError("CMU clip not found");
+    return;
+  }
+  RetargetRequest r = s.request;
+  r.goals.clear();
+  r.gaze.clear();
+  RetargetContext ctx;
+  RetargetResult result;
+  for (auto _ : state) {
+    Retarget(r, {}, &result, &ctx);
+    benchmark::DoNotOptimize(result.motion.rotations.data());
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(s.long_motion.num_frames) * state.iterations(),
+                                                      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Retarget10kFramesNoConstraints)->Unit(benchmark::kMillisecond);
+
 void BM_TransferOnly10kFrames(benchmark::State& state) {
   Setup& s = Get();
   if (!s.ok) {

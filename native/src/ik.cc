@@ -170,7 +170,7 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
   double best_err = (EffectorPoint(*pose, target) - target.position_ms).norm();
   const double lambda2 = options.damping * options.damping;
   const double mu2 = options.bias_weight * options.bias_weight;
-  int it = 0;
+  int it = 0, stalled = 0;
   for (; it < options.max_iterations && best_err > options.tolerance_m; ++it) {
     const Vector3d e = EffectorPoint(*pose, target);
     const Vector3d err = target.position_ms - e;
@@ -217,12 +217,16 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
     }
     pose->Update(skeleton);
     const double e2 = (EffectorPoint(*pose, target) - target.position_ms).norm();
+    // Stalled (limits reached, target out of reach): a few iterations without a micron of
+    // progress end the solve.
+    stalled = e2 > best_err - 1e-6 ? stalled + 1 : 0;
     if (e2 < best_err - 1e-9) {
       best_err = e2;
       for (int i = 0; i < m; ++i) s.best[i] = pose->rotations[chain[i].joint];
     } else if (e2 > best_err * 1.5 + 1e-6) {
       break;  // diverging (limits fighting the target): keep the best pose seen
     }
+    if (stalled >= 3) break;
   }
   for (int i = 0; i < m; ++i) pose->rotations[chain[i].joint] = s.best[i];
   pose->Update(skeleton);
