@@ -435,21 +435,38 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     anchors[static_cast<int>(ChainKind::kNeckHead)] = keys.frames;
   }
 
-  // 4. Limbs: absolute goals first, then relative ones, each pass solved and interpolated, so a
-  // relative goal sees the final pose of what it hangs on (a hand on the other, moving, hand).
-  for (const GoalLocationKind pass : {GoalLocationKind::kAbsolute, GoalLocationKind::kRelative}) {
+  // 4. Limbs, in up to two passes, each solved and interpolated.
+  // A relative goal waits for the second pass only when what it hangs on is moved by another
+  // chain's goals here (a hand on the other, constrained, hand); otherwise it is solved with
+  // the absolute goals, so its chain is warped once, not twice.
+  std::vector<int> pass_of(ng, 0);
+  {
+    std::array<bool, kChainCount> driven{};
+    for (size_t i = 0; i < ng; ++i) {
+      if (solver[i] == Solver::kLimb || solver[i] == Solver::kChain) driven[static_cast<int>(limbs[i].chain)] = true;
+    }
+    for (size_t i = 0; i < ng; ++i) {
+      const EffectorGoal& g = request.goals[i];
+      if (g.kind != GoalLocationKind::kRelative) continue;
+      for (int p = g.relative_joint; p >= 0; p = tgt.parents[p]) {
+        const int c = out.chains.chain_of_joint[p];
+        if (driven[c] && c != static_cast<int>(limbs[i].chain)) pass_of[i] = 1;
+      }
+    }
+  }
+  for (const int pass : {0, 1}) {
     std::array<ChainKeys, kChainCount> keys;
     for (int c = 0; c < kChainCount; ++c) keys[c] = chain_keys(static_cast<ChainKind>(c));
     TwoBoneOptions tb;
     tb.tolerance_m = settings.reach_tolerance_m * 0.1;
     for (const auto& [f, all_active] : goals_at) {
       bool any = false;
-      for (int gi : all_active) any |= request.goals[gi].kind == pass;
+      for (int gi : all_active) any |= pass_of[gi] == pass;
       if (!any) continue;
       LoadFrame(out.motion, f, &pose, tgt);
       std::array<bool, kChainCount> touched{};
       for (int gi : all_active) {
-        if (request.goals[gi].kind != pass) continue;
+        if (pass_of[gi] != pass) continue;
         const Limb& l = limbs[gi];
         if (solver[gi] == Solver::kChain) {
           const EffectorGoal& g = request.goals[gi];

@@ -15,8 +15,8 @@
 //     solved (analytic two-bone, swivel from the mapped pose; clavicle DLS when still out of
 //     reach; other effectors, e.g. the head: DLS over up to four joints of their own chain),
 //     then each chain is interpolated between its keys by s_hat (earlier stages' keys kept).
-//     Absolute goals are solved and interpolated first, relative ones after, so a hand placed
-//     on the other (itself constrained, moving) hand sees that hand's final motion;
+//     Relative goals on joints another chain's goals move (a hand on the other, itself
+//     constrained, hand) are solved in a second pass, on that chain's final motion;
 //  5. report: every goal is re-measured through forward kinematics of the result (and of the
 //     naive copy for error_before), carried objects are placed per frame.
 // Chains without goals keep the mapped angles (paper Fig. 3).
