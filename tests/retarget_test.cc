@@ -312,6 +312,28 @@ TEST_F(RetargetTest, KeepsHandOrientationAtAGrasp) {
   EXPECT_LT(deg, 1e-3);
 }
 
+// A sensor below the hand (a fingertip joint, plus a point offset on it): the arm solves for
+// that point; the fingers keep their mapped angles.
+TEST_F(RetargetTest, FingerSensorWithOffset) {
+  RetargetRequest req = Request(child, map);
+  req.goals.resize(1);
+  req.gaze.clear();
+  req.carried.clear();
+  const int finger = map[FingerRole(true, 1, 1)];  // lIndex2
+  ASSERT_GE(finger, 0);
+  req.goals[0].effector = finger;
+  req.goals[0].effector_offset_ls = Vector3d(0.02, 0.0, 0.0);
+  req.goals[0].location_ms = src.position(grasp, finger) + src.rotation(grasp, finger) * Vector3d(0.02, 0.0, 0.0);
+  RetargetResult res;
+  ASSERT_TRUE(Retarget(req, {}, &res).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
+  const double err = (t.position(grasp, finger) + t.rotation(grasp, finger) * Vector3d(0.02, 0.0, 0.0) - req.goals[0].location_ms).norm();
+  std::printf("finger sensor with offset: error before %.1f mm, after (FK) %.2e mm\n", res.goals[0].error_before_m * 1e3, err * 1e3);
+  EXPECT_LE(err, mapping_fixtures::kMetreTol);
+  EXPECT_LT(res.motion.rotation(grasp, finger).angularDistance(res.mapped.rotation(grasp, finger)), 1e-12);
+}
+
 TEST_F(RetargetTest, RefusesBrokenInputs) {
   RetargetResult res;
   auto expect_refused = [&](const RetargetRequest& r, const RetargetSettings& s, const char* what) {
