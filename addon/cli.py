@@ -1,16 +1,20 @@
-"""Mimic's batch entry point, with or without Blender.
+"""Mimic's batch entry point (SPEC §6), with or without Blender.
 
-    blender -b [scene.blend] --python-exit-code 1 -P addon/cli.py -- --bvh clip.bvh --out result.blend
-    python3 addon/cli.py --bvh clip.bvh --export-bvh out.bvh
+    blender -b [scene.blend] --python-exit-code 1 -P addon/cli.py -- \\
+        [--source Adult | --bvh clip.bvh] [--target Child | --target-bvh rig.bvh | --target-age 9 |
+        --target-stature 1.33] [--tags tags.json] [--out result.blend] [--export-bvh result.bvh]
+        [--report report.json] [--plots DIR]
+    python3 addon/cli.py --bvh clip.bvh --target-age 9 --tags tags.json --export-bvh out.bvh --report r.json
 
 Exit codes: 0 success, 2 bad input (one line on stderr naming the culprit), 1 internal error.
-Outputs are written to a temporary file and renamed, so a failed run never leaves half a file.
+Every output is written to a temporary file and renamed; on bad input nothing is written.
 """
 
 import argparse
 import importlib.util
 import os
 import sys
+import time
 
 try:
     import bpy
@@ -32,67 +36,91 @@ def _load_package():
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own usage errors are bad input too: one line, exit 2
+    def error(self, message):  # usage errors are bad input too: one line, exit 2
         print(f"mimic: {message}", file=sys.stderr)
         raise SystemExit(2)
 
 
 def parse_args(argv):
-    p = _Parser(prog="mimic", description="Import, abstract and retarget motion capture (Mimic).")
-    p.add_argument("--bvh", help="BVH clip to import as the source")
-    p.add_argument("--bvh-scale", type=float, default=0.0,
-                   help="metres per BVH unit (default: detect cm/m/mm/inch/CMU units from body size)")
+    p = _Parser(prog="mimic", description="Abstract and retarget motion capture keeping its spatial constraints.")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
+    src.add_argument("--bvh", help="BVH clip to import as the source")
+    p.add_argument("--bvh-scale", type=float, default=0.0, help="metres per BVH unit (default: detect)")
+    tgt = p.add_mutually_exclusive_group()
+    tgt.add_argument("--target", help="target armature in the opened .blend (needs Blender)")
+    tgt.add_argument("--target-bvh", help="target rig from a BVH hierarchy")
+    tgt.add_argument("--target-age", type=float, help="derive the target from the source for this age (years)")
+    tgt.add_argument("--target-stature", type=float, help="derive the target from the source for this stature (m)")
+    p.add_argument("--tags", help="tag sites from JSON (SPEC §6)")
+    p.add_argument("--sensors", help="comma-separated source bones to track (default: both hands and the head)")
+    p.add_argument("--epsilon", type=float, default=0.15, help="default proximity threshold, metres")
+    p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
+    p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
+    p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
-    p.add_argument("--export-bvh", help="write the result as BVH (in the input clip's units)")
+    p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
+    p.add_argument("--report", help="write the report JSON here")
+    p.add_argument("--plots", help="write the report's PNG plots into this directory")
     args = p.parse_args(argv)
-    if args.bvh is None:
-        p.error("--bvh is required")
+    in_blender = bpy is not None
+    if not in_blender:
+        for flag, value in (("--source", args.source), ("--target", args.target), ("--out", args.out)):
+            if value:
+                p.error(f"{flag} needs Blender: blender -b scene.blend -P addon/cli.py -- ...")
+        if not args.bvh:
+            p.error("--bvh is required without Blender")
+    if not (args.bvh or args.source):
+        p.error("give --bvh clip.bvh or --source ARMATURE")
     if args.bvh_scale < 0:
         p.error(f"--bvh-scale must be positive, got {args.bvh_scale}")
-    if args.out and bpy is None:
-        p.error("--out writes a .blend and needs Blender: blender -b -P addon/cli.py -- ...")
+    if args.epsilon <= 0:
+        p.error(f"--epsilon must be positive, got {args.epsilon}")
+    if args.smoothing <= 0:
+        p.error(f"--smoothing must be positive, got {args.smoothing}")
     return args
 
 
-def _replace_atomically(write, path):
-    """write(tmp_path) then rename over path: an existing result survives any failure."""
-    path = os.path.abspath(path)
-    tmp = f"{path}.tmp-{os.getpid()}"
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+def _check_outputs(args):
+    from mimic.errors import MimicError
+    for path in (args.out, args.export_bvh, args.report):
+        if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+            raise MimicError(f"{path}: output directory does not exist")
+    if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
+        raise MimicError(f"--plots {args.plots}: exists and is not a directory")
+
+
+def run_without_blender(args):
+    from mimic import outputs, pipeline, tags
+    from mimic.native import call, core
+    timing = {}
+    start = time.perf_counter()
+    source = call(core.read_bvh, args.bvh, args.bvh_scale)
+    timing["read"] = time.perf_counter() - start
+    for warning in source.warnings:
+        print(f"mimic: warning: {warning}", file=sys.stderr)
+    clip = pipeline.Clip(source.skeleton, source.motion, os.path.splitext(os.path.basename(args.bvh))[0],
+                         source.units, source.metres_per_unit, source.channels)
+    tag_specs = tags.load_json(args.tags, set(clip.skeleton.names)) if args.tags else []
+    settings = outputs.settings_from_args(args)
+    target, description = outputs.target_skeleton(args, clip)
+    abstraction = pipeline.abstract(clip, tag_specs, settings)
+    retargeting = pipeline.retarget(clip, abstraction, target, settings)
+    data = outputs.write_outputs(args, clip, abstraction, retargeting, target, timing)
+    outputs.print_summary(data, description)
+    return 0
 
 
 def run(argv):
     args = parse_args(argv)
-    from mimic.errors import MimicError
-    from mimic.native import call, core
-
-    for path in (args.out, args.export_bvh):
-        if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
-            raise MimicError(f"{path}: output directory does not exist")
-
-    if bpy is not None:
-        from mimic import bridge
-        obj, clip = bridge.import_bvh(bpy.context, args.bvh, args.bvh_scale)
-        for warning in clip.warnings:
-            print(f"mimic: warning: {warning}", file=sys.stderr)
-        print(f"mimic: imported {args.bvh}: {clip.motion.num_frames} frames, {clip.skeleton.num_joints} joints, "
-              f"units {clip.units} -> armature '{obj.name}'")
-        if args.out:
-            _replace_atomically(lambda tmp: bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True), args.out)
-            print(f"mimic: wrote {args.out}")
-    else:
-        clip = call(core.read_bvh, args.bvh, args.bvh_scale)
-        for warning in clip.warnings:
-            print(f"mimic: warning: {warning}", file=sys.stderr)
-    if args.export_bvh:
-        call(core.write_bvh, args.export_bvh, clip.skeleton, clip.motion, clip.channels, clip.metres_per_unit)
-        print(f"mimic: wrote {args.export_bvh}")
-    return 0
+    _check_outputs(args)
+    if bpy is None:
+        return run_without_blender(args)
+    package = sys.modules["mimic"]
+    if not hasattr(bpy.types.Scene, "mimic"):  # e.g. blender --factory-startup: register for this run
+        package.register()
+    from mimic import scene
+    return scene.run_cli(args)
 
 
 def main(argv=None):
