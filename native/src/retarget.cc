@@ -241,7 +241,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // 1. Transfer.
   if (Status st = PrepareTransfer(src, request.source_map, tgt, tmap, settings.transfer, &ctx.setup); !st.ok()) return st;
   out.warnings = ctx.setup.warnings;
-  if (Status st = TransferMotion(ctx.setup, src, src_motion, tgt, &out.mapped, &ctx.transfer); !st.ok()) return st;
+  // Inputs were validated above; the setup was made for these rigs.
+  TransferMotionUnchecked(ctx.setup, src, src_motion, tgt, &out.mapped, &ctx.transfer);
   out.motion = out.mapped;
   Result<ChainDecomposition> chains = DecomposeChains(tgt, tmap);
   if (!chains.ok()) return chains.status;

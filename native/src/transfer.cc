@@ -239,6 +239,12 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
   if (setup.source_joints != source.num_joints() || setup.target_joints != target.num_joints()) {
     return Status::Invalid("transfer setup was prepared for other skeletons");
   }
+  TransferMotionUnchecked(setup, source, source_motion, target, out, scratch);
+  return Status::Ok();
+}
+
+void TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                             const Skeleton& target, Motion* out, TransferScratch* scratch) {
   const int ns = source.num_joints(), nt = target.num_joints(), nf = source_motion.num_frames;
   out->fps = source_motion.fps;
   out->num_frames = nf;
@@ -283,7 +289,6 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
     }
     out->translations[static_cast<size_t>(f) * nt] = ScaledRootTranslation(setup, source, source_motion, target, f);
   }
-  return Status::Ok();
 }
 
 void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,

@@ -90,6 +90,11 @@ struct TransferScratch {
 Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
                       const Skeleton& target, Motion* out, TransferScratch* scratch);
 
+// TransferMotion without re-validating (for callers that validated the same inputs already,
+// e.g. Retarget; saves a pass over the clip). Sizes must agree with the setup.
+void TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                             const Skeleton& target, Motion* out, TransferScratch* scratch);
+
 // The naive mapping the report compares against: local rotations copied joint for joint,
 // root translation scaled as above. One frame into caller arrays of target.num_joints().
 void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
