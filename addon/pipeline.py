@@ -152,7 +152,6 @@ def retarget(clip, abstraction, target, settings):
     start = time.perf_counter()
     target_map = bone_map(target, settings.target_map, "target")
     source_map = abstraction.source_map
-    tag_index = {t.name: t for t in abstraction.tags}
     goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))
     for c in abstraction.constraints:
@@ -214,14 +213,10 @@ def retarget(clip, abstraction, target, settings):
             location = goal["location"]
         entry = dict(c, goal_location=np.asarray(location), effector=goal["effector"],
                      relative_to=goal.get("relative_to"), offset=goal.get("offset"), **rep)
-        if not rep["reached"]:
-            warnings.append(f"constraint {c['id']} ({c['sensor']} -> {c['tag']}): out of the target's reach, "
-                            f"{rep['remaining'] * 1000:.1f} mm short")
         results.append(entry)
     gaze_results = [dict(g, **rep) for g, rep in zip(used_gaze, out["gaze"])]
     for meta, track in zip(carried_meta, out["carried"]):
         meta.update(positions=track["positions"], rotations=track["rotations"])
-    del tag_index
     return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
                        gaze=gaze_results, carried=carried_meta, warnings=warnings,
                        seconds=time.perf_counter() - start)
