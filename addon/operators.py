@@ -178,12 +178,37 @@ class MIMIC_OT_tag_selected(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class MIMIC_OT_add_mouth(bpy.types.Operator):
+    """Add a SELF tag "mouth" on the source's head bone, placed from the rig's eyes or head"""
+
+    bl_idname = "mimic.add_mouth"
+    bl_label = "Add Mouth Site"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        s = getattr(context.scene, "mimic", None)
+        if s is None or s.source is None:
+            cls.poll_message_set("Pick a source armature")
+            return False
+        return True
+
+    def execute(self, context):
+        try:
+            empty = scene.add_mouth_site(context, context.scene.mimic.source)
+        except MimicError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Added '{empty.name}' on bone '{empty.parent_bone}'")
+        return {"FINISHED"}
+
+
 def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
 classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_abstract, MIMIC_OT_retarget,
-           MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint)
+           MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth)
 
 
 def add_menu_entries():

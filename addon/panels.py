@@ -50,6 +50,7 @@ class MIMIC_PT_tags(bpy.types.Panel):
         for kind, icon in (("SELF", "USER"), ("FIXED", "MESH_PLANE"), ("MOBILE", "OBJECT_DATA")):
             row.operator("mimic.tag_selected", text=kind.title(), icon=icon).tag_type = kind
         row.operator("mimic.tag_selected", text="", icon="X").tag_type = "NONE"
+        layout.operator("mimic.add_mouth", icon="USER")
         tagged = [o for o in context.scene.objects if "mimic_tag" in o.keys()]
         if not tagged:
             layout.label(text="No tagged objects", icon="INFO")

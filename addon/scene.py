@@ -275,6 +275,41 @@ def add_tag_objects(context, tag_specs, source):
     return created
 
 
+def add_mouth_site(context, source, name="mouth", epsilon=0.15):
+    """A SELF "mouth" Empty on the source's head bone, placed from the rig's line of sight:
+    6 cm below and 2 cm in front of the eyes, or 10 cm in front of and 1 cm above the head
+    joint when the rig has no eyes. Replaces an earlier site of that name on the same rig."""
+    from .native import call, core
+    skeleton, scale = bridge.skeleton_from_armature(source, world=False)
+    sight = call(core.find_line_of_sight, skeleton)
+    if sight["head"] < 0:
+        raise MimicError(f"source '{source.name}' has no head bone to put a mouth on")
+    head = sight["head_name"]
+    rest = np.array(source.data.bones[head].matrix_local, dtype=np.float64)[:3, :3]
+    up_ls = rest.T @ np.array([0.0, 0.0, 1.0])
+    forward = np.asarray(sight["forward"])
+    if sight["eyes"]:
+        offset_ls = np.asarray(sight["origin"]) + 0.02 * forward - 0.06 * up_ls
+    else:
+        offset_ls = 0.10 * forward + 0.01 * up_ls
+    old = bpy.data.objects.get(name)
+    if old is not None and old.parent == source and old.get("mimic_tag") == "SELF":
+        bpy.data.objects.remove(old)
+    elif old is not None:
+        raise MimicError(f"an object named '{name}' exists already and is not this rig's mouth site")
+    empty = bpy.data.objects.new(name, None)
+    empty.empty_display_type = "SPHERE"
+    empty.empty_display_size = 0.02
+    context.scene.collection.objects.link(empty)
+    empty.parent, empty.parent_type, empty.parent_bone = source, "BONE", head
+    empty["mimic_tag"] = "SELF"
+    empty["mimic_epsilon"] = epsilon
+    context.view_layer.update()
+    pose = np.array(source.matrix_world, dtype=np.float64) @ np.array(source.pose.bones[head].matrix)
+    empty.matrix_world = _matrix(np.eye(3), (pose @ np.append(offset_ls, 1.0))[:3])
+    return empty
+
+
 def _matrix(rotation, translation):
     from mathutils import Matrix
     m = np.eye(4)

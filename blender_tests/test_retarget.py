@@ -139,3 +139,21 @@ def test_bad_input_reports_and_changes_nothing(drink_scene):
         bpy.ops.mimic.abstract()
     bpy.context.scene.mimic.target = adult
     assert not bpy.ops.mimic.retarget.poll()
+
+
+def test_mouth_helper_finds_the_drink(clean_scene):
+    assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    assert bpy.ops.mimic.add_mouth() == {"FINISHED"}
+    mouth = bpy.data.objects["mouth"]
+    assert mouth.parent == adult and mouth.parent_bone == "head" and mouth["mimic_tag"] == "SELF"
+    bpy.context.scene.frame_set(1)
+    head = np.array(adult.matrix_world) @ np.array(adult.pose.bones["head"].matrix)
+    local = np.linalg.inv(head) @ np.append(np.array(mouth.matrix_world.translation), 1.0)
+    assert 0.03 < np.linalg.norm(local[:3]) < 0.2  # on the face, not across the room
+    assert bpy.ops.mimic.add_mouth() == {"FINISHED"}  # again: replaced, not duplicated
+    assert len([o for o in bpy.data.objects if o.name.startswith("mouth")]) == 1
+    assert bpy.ops.mimic.abstract() == {"FINISHED"}
+    found = [(c.sensor, c.tag) for c in bpy.context.scene.mimic.constraints]
+    print(f"\nmouth helper site: {found}")
+    assert found == [("lHand", "mouth")]
