@@ -12,6 +12,7 @@ Writes
   demo_tags.json            the scene both clips share (SPEC §6 tags JSON, Blender world: Z up,
                             metres, the character faces -Y): table_top FIXED, mug_handle MOBILE
                             FREE, mouth SELF on "head".
+  demo_truth.json           the ground-truth frames of both clips (grasp, holds, put-down, glance).
   example_reach.bvh         the plain forward reach of the first demo (kept for tools/demo.sh).
 
 The adult is 1.75 m tall with DAZ-friendly joint names like the CMU clips (eyes included, so
@@ -107,10 +108,10 @@ HANDLE_EPSILON = 0.06
 
 # ----------------------------------------------------------------------------------------------
 # Timing (seconds). Each movement is one minimum-jerk segment.
-DRINK = dict(duration=7.2, glance=(0.30, 0.75), reach=(0.70, 1.70), grasp_hold=(1.70, 2.00),
+DRINK = dict(duration=7.2, glance=(0.20, 0.75), reach=(0.80, 1.70), grasp_hold=(1.70, 2.00),
              lift=(2.00, 3.00), drink=(3.00, 4.10), lower=(4.10, 5.10), release_hold=(5.10, 5.40),
              back=(5.40, 6.40))
-TOUCH = dict(duration=4.6, glance=(0.30, 0.75), reach=(0.70, 1.70), hold=(1.70, 2.90), back=(2.90, 3.90))
+TOUCH = dict(duration=4.6, glance=(0.20, 0.75), reach=(0.80, 1.70), hold=(1.70, 2.90), back=(2.90, 3.90))
 
 
 def min_jerk(t, t0, t1):
@@ -198,9 +199,10 @@ def slerp_rot(Ra, Rb, w):
     """Rotation a fraction w of the way from Ra to Rb (w broadcast over frames)."""
     D = np.swapaxes(Ra, -1, -2) @ Rb
     q = quat_from_matrix(D)
-    angle = 2 * np.arccos(np.clip(q[..., 0], -1, 1))
     axis = q[..., 1:]
     n = np.linalg.norm(axis, axis=-1, keepdims=True)
+    # atan2, not arccos(w): arccos near 1 turns rounding noise into visible, run-dependent digits
+    angle = 2 * np.arctan2(n[..., 0], q[..., 0])
     axis = np.where(n > 1e-12, axis / np.maximum(n, 1e-12), [1.0, 0, 0])
     return Ra @ rotvec(axis * (np.asarray(w) * angle)[..., None])
 
@@ -244,7 +246,7 @@ def two_bone(shoulder, target, a, b, pole):
     du = unit(elbow - shoulder)
     df = unit(shoulder + d[:, None] * u - elbow)
     hinge = unit(np.cross(w, u))  # rotating du about +hinge by the bend angle gives df
-    bend = np.arccos(np.clip(np.sum(du * df, -1), -1, 1))
+    bend = np.arctan2(np.linalg.norm(np.cross(du, df), axis=-1), np.sum(du * df, -1))
     return du, df, hinge, bend
 
 
@@ -390,9 +392,8 @@ def right_arm(local, root, target, pole, palm, fingers):
                np.array([-1.0, 0, 0]), np.array([0, 1.0, 0]), palm=palm, hand_world=hand_w)
 
 
-def rest_wrist(local, root):
-    """Where the right wrist hangs relative to its shoulder when relaxed (world offset)."""
-    return np.array([-0.03, -0.53, 0.04])
+# Where the right wrist hangs relative to its shoulder when relaxed (world offset, metres).
+REST_WRIST_FROM_SHOULDER = np.array([-0.03, -0.54, 0.03])
 
 
 def add_noise(local, root, rng, sigma_m=0.00105):
@@ -433,7 +434,7 @@ def make_drink(rng):
     down_mug = PUTDOWN_WRIST + MUG_FROM_WRIST
     gaze_target = np.where((t < T["lift"][0] + 0.3)[:, None], mug_pos, down_mug)
     gaze_w = blend(t, [(T["glance"][0], T["glance"][1], 1.0), (T["lift"][0] + 0.1, T["lift"][0] + 0.6, 0.0),
-                       (T["lower"][0], T["lower"][0] + 0.4, 1.0), (T["back"][0], T["back"][0] + 0.5, 0.0)])
+                       (T["lower"][0], T["lower"][0] + 0.6, 1.0), (T["back"][0], T["back"][0] + 0.6, 0.0)])
     local, root = body(t, lean, gaze_target, gaze_w)
     # Head tips back a little while drinking (on top of the look), before the hold begins.
     tip = blend(t, [(T["lift"][0] + 0.5, T["drink"][0], 1.0), (T["drink"][1], T["drink"][1] + 0.5, 0.0)])
@@ -443,7 +444,7 @@ def make_drink(rng):
 
     pos, rot = fk(local, root)
     shoulder = pos[:, J("rShldr")]
-    hang = shoulder + rest_wrist(local, root)
+    hang = shoulder + REST_WRIST_FROM_SHOULDER
     mouth = pos[:, J("head")] + np.einsum("fab,b->fa", rot[:, J("head")], MOUTH_WRIST_HEAD)
     path = Path(t)
     path.move(*T["reach"], hang, GRASP_WRIST, lift=0.08)
@@ -468,7 +469,7 @@ def make_drink(rng):
     truth = dict(frames=F, grasp=frame_of(T["reach"][1]), grasp_hold=(frame_of(T["grasp_hold"][0]),
                  frame_of(T["grasp_hold"][1])), mouth_hold=(frame_of(T["drink"][0]), frame_of(T["drink"][1])),
                  put_down=frame_of(T["lower"][1]), release_hold=(frame_of(T["release_hold"][0]),
-                 frame_of(T["release_hold"][1])), glance=frame_of(T["glance"][1]), look_down=frame_of(T["lower"][0] + 0.4))
+                 frame_of(T["release_hold"][1])), glance=frame_of(T["glance"][1]), look_down=frame_of(T["lower"][0] + 0.6))
     noisy, root_n = add_noise(local, root, rng)
     return to_motion(noisy, root_n), to_motion(local, root), truth
 
@@ -479,11 +480,11 @@ def make_touch(rng):
     F = len(t)
     lean = blend(t, [(T["reach"][0] - 0.05, T["reach"][1], 1.0), (T["back"][0], T["back"][1], 0.0)])
     gaze_target = np.broadcast_to(PALM_SITE, (F, 3))
-    gaze_w = blend(t, [(T["glance"][0], T["glance"][1], 1.0), (T["back"][0], T["back"][0] + 0.5, 0.0)])
+    gaze_w = blend(t, [(T["glance"][0], T["glance"][1], 1.0), (T["back"][0], T["back"][0] + 0.6, 0.0)])
     local, root = body(t, lean, gaze_target, gaze_w, seed_phase=0.7)
     left_arm_hang(local, root, t)
     pos, rot = fk(local, root)
-    hang = pos[:, J("rShldr")] + rest_wrist(local, root)
+    hang = pos[:, J("rShldr")] + REST_WRIST_FROM_SHOULDER
     path = Path(t)
     path.move(*T["reach"], hang, TOUCH_WRIST, lift=0.08)
     path.move(*T["back"], TOUCH_WRIST, hang, lift=0.06)
@@ -560,7 +561,7 @@ def build_example_reach(duration_s=3.2, seed=14):
     local, root = body(t, 0.5 * s, np.zeros((F, 3)), np.zeros(F))
     left_arm_hang(local, root, t)
     pos, _ = fk(local, root)
-    hang = pos[:, J("rShldr")] + rest_wrist(local, root)
+    hang = pos[:, J("rShldr")] + REST_WRIST_FROM_SHOULDER
     reach = pos[:, J("rShldr")] + np.array([0.0, -0.15, 0.5])
     target = hang + (reach - hang) * s[:, None]
     fingers = unit((1 - s)[:, None] * [0.0, -1.0, 0.1] + s[:, None] * [0.0, -0.2, 1.0])
@@ -584,10 +585,16 @@ def generate(out_dir, seed=SEED):
     write(paths["drink"], skel, drink)
     write(paths["touch"], skel, touch)
     write(paths["example"], skel, build_example_reach())
-    with open(paths["tags"] + ".tmp", "w", encoding="utf-8") as f:
-        json.dump(tags_doc(), f, indent=2)
-        f.write("\n")
+    doc = tags_doc()
+    with open(paths["tags"] + ".tmp", "w", encoding="utf-8") as f:  # one tag a line
+        f.write('{"units": "m", "tags": [\n  ' + ",\n  ".join(json.dumps(t) for t in doc["tags"]) + "\n]}\n")
     os.replace(paths["tags"] + ".tmp", paths["tags"])
+    paths["truth"] = os.path.join(out_dir, "demo_truth.json")
+    with open(paths["truth"] + ".tmp", "w", encoding="utf-8") as f:
+        json.dump({"fps": FPS, "note": "ground-truth frames (0-based) of the generated clips",
+                   "adult_drink_from_mug.bvh": drink_truth, "adult_touch_table.bvh": touch_truth}, f, indent=2)
+        f.write("\n")
+    os.replace(paths["truth"] + ".tmp", paths["truth"])
     return {"paths": paths, "drink": drink_truth, "touch": touch_truth, "skeleton": skel,
             "clean": {"drink": drink_clean, "touch": touch_clean}}
 
@@ -600,7 +607,7 @@ def main():
     out = generate(args.out_dir, args.seed)
     for key in ("drink", "touch"):
         print(f"wrote {out['paths'][key]}: {out[key]['frames']} frames @ {FPS:g} fps; truth {out[key]}")
-    print(f"wrote {out['paths']['tags']} and {out['paths']['example']}")
+    print(f"wrote {out['paths']['tags']}, {out['paths']['truth']} and {out['paths']['example']}")
 
 
 if __name__ == "__main__":
