@@ -99,9 +99,14 @@ PALM_SITE = np.array([-0.04, TABLE_TOP_Y, 0.34])
 TOUCH_WRIST = PALM_SITE + np.array([-0.01, 0.035, -0.075])
 # The mug goes back down nearer the body's middle, its grasp point 3 cm behind the palm spot.
 PUTDOWN_WRIST = np.array([PALM_SITE[0], GRASP_WRIST[1], PALM_SITE[2] - 0.03])
-# Drinking: the wrist in the head's frame (head joint = base of the skull; the lips are ~10 cm in
-# front of it): right of, below and in front of the lips, so the mug's rim is at the lips.
-MOUTH_WRIST_HEAD = np.array([-0.09, -0.055, 0.18])
+# Drinking (head frame; the head joint is the base of the skull, the lips ~10 cm in front of it):
+# the mug's centre 4.5 cm in front of and 3 cm below the lips, turned 30 deg about its axis (the
+# handle toward the front right), then rolled 40 deg to the right and tipped 40 deg toward the
+# face (chosen for a wrist that extends ~45 deg and deviates < 20 deg there); the hand keeps its
+# grip, so the wrist (MOUTH_WRIST_HEAD, below) sits in front of and to the right of the mouth.
+LIPS_HEAD = np.array([0.0, 0.015, 0.10])
+MUG_AT_MOUTH_HEAD = LIPS_HEAD + np.array([0.0, -0.03, 0.045])
+MUG_TURN_AT_MOUTH, MUG_ROLL_AT_MOUTH, MUG_TIP_AT_MOUTH = np.radians(30.0), np.radians(40.0), np.radians(40.0)
 MOUTH_EPSILON = 0.13
 TABLE_EPSILON = 0.12
 HANDLE_EPSILON = 0.06
@@ -250,11 +255,15 @@ def two_bone(shoulder, target, a, b, pole):
     return du, df, hinge, bend
 
 
-def solve_limb(local, root, upper, middle, end_joint, target, pole, a_rest, h_rest, palm=None,
-               hand_world=None, palm_rest=(0.0, -1.0, 0.0)):
-    """Analytic two-bone IK on one limb in place: `upper` (ball), `middle` (hinge about h_rest),
-    optional forearm twist so the palm (palm_rest at rest: T-pose palms down) faces `palm`, and the end joint's world
-    rotation `hand_world`."""
+def solve_limb(local, root, upper, middle, end_joint, target, pole, a_rest, h_rest, hand_world=None,
+               thumb_rest=(0.0, 0.0, 1.0), flex_only=False):
+    """Analytic two-bone IK on one limb in place: `upper` (ball), `middle` (hinge about h_rest) so
+    the end joint reaches `target`; with `hand_world` (the end joint's world rotation) the forearm
+    also twists so the wrist only flexes and deviates: the forearm's thumb-side axis (thumb_rest:
+    +Z in the T pose, palms down) turns to the hand's, which stays well defined however far the
+    wrist bends up or down. flex_only keeps the hand's finger direction but turns it about that
+    direction so the wrist bends (almost) only in flexion/extension, whose range is large, rather
+    than sideways: hand_world's thumb then only picks which way round."""
     pos, rot = fk(local, root)
     a = np.linalg.norm(OFFSETS[middle])
     b = np.linalg.norm(OFFSETS[end_joint])
@@ -262,13 +271,25 @@ def solve_limb(local, root, upper, middle, end_joint, target, pole, a_rest, h_re
     R_upper = frame_from(du, hinge, a_rest, h_rest)
     local[:, upper] = np.swapaxes(rot[:, PARENTS[upper]], -1, -2) @ R_upper
     R_mid = axis_angle(h_rest, bend)
-    if palm is not None:
-        # Twist about the forearm so the palm turns toward `palm`.
-        base = R_upper @ R_mid
-        palm_now = np.einsum("fab,b->fa", base, np.asarray(palm_rest))
-        p = palm - np.sum(palm * df, -1, keepdims=True) * df
-        p = unit(p)
-        twist = np.arctan2(np.sum(np.cross(palm_now, p) * df, -1), np.sum(palm_now * p, -1))
+    if hand_world is not None and flex_only:
+        fingers = np.einsum("fab,b->fa", np.broadcast_to(hand_world, R_mid.shape), a_rest)
+        hint = np.einsum("fab,b->fa", np.broadcast_to(hand_world, R_mid.shape), np.asarray(thumb_rest))
+        # Remove from the thumb hint (made square to the fingers) its part along the forearm's
+        # line: what is left is the flexion axis, so the wrist bends without deviating. The
+        # removal fades out toward a straight wrist, where that line says nothing.
+        thumb = unit(hint - np.sum(hint * fingers, -1, keepdims=True) * fingers)
+        line = df - np.sum(df * fingers, -1, keepdims=True) * fingers
+        bent = np.linalg.norm(line, axis=-1, keepdims=True)
+        line = line / np.maximum(bent, 1e-9)
+        alpha = 0.6 * np.minimum(1.0, bent / 0.5) ** 2
+        thumb = unit(thumb - alpha * np.sum(thumb * line, -1, keepdims=True) * line)
+        hand_world = frame_from(fingers, thumb, a_rest, np.asarray(thumb_rest))
+    if hand_world is not None:
+        thumb_rest = np.asarray(thumb_rest)
+        now = np.einsum("fab,b->fa", R_upper @ R_mid, thumb_rest)
+        want = np.einsum("fab,b->fa", np.broadcast_to(hand_world, R_mid.shape), thumb_rest)
+        want = unit(want - np.sum(want * df, -1, keepdims=True) * df)
+        twist = np.arctan2(np.sum(np.cross(now, want) * df, -1), np.sum(now * want, -1))
         R_mid = R_mid @ axis_angle(a_rest, twist)
     local[:, middle] = R_mid
     if hand_world is not None:
@@ -276,7 +297,9 @@ def solve_limb(local, root, upper, middle, end_joint, target, pole, a_rest, h_re
 
 
 def hand_frame(fingers, palm, a_rest=np.array([-1.0, 0, 0]), h_rest=np.array([0, 1.0, 0])):
-    """World rotation of a right hand whose fingers point along `fingers` and palm faces `palm`."""
+    """World rotation of a hand (right by default: fingers -X, palm -Y at rest) whose fingers
+    point along `fingers` and palm faces `palm`."""
+    fingers, palm = np.asarray(fingers, dtype=float), np.asarray(palm, dtype=float)
     f = unit(fingers)
     p = unit(palm - np.sum(palm * f, -1, keepdims=True) * f)
     return frame_from(f, -p, a_rest, h_rest)
@@ -356,14 +379,22 @@ def body(t, lean, gaze_target, gaze_weight, seed_phase=0.0):
     pos, rot = fk(local, root)
     chest_w = rot[:, J("chest")]
     ahead = np.einsum("fab,b->fa", chest_w, [0.0, -0.05, 1.0])  # relaxed: 3 deg down from the chest's forward
-    head_w = None
-    for i in range(30):  # the eyes move with the head: iterate the aim, damped (it oscillates
-        pos, rot = fk(local, root)  # when the target is nearly below the eyes)
-        eyes = 0.5 * (pos[:, J("leftEye")] + pos[:, J("rightEye")])
-        to_target = unit(gaze_target - eyes)
+    # The line of sight starts at the eyes' midpoint, EYE_UP above and ahead of the head joint in
+    # the head's frame, and runs along the head's +Z. With no roll, the sight line passes the
+    # target when the target is EYE_UP from the head joint's forward axis, on the up side: solve
+    # the pitch for that in closed form; only the head joint itself still moves with the neck's
+    # share of the turn, so a few plain iterations converge.
+    eye_up = OFFSETS[J("leftEye"), 1]
+    for _ in range(6):
+        pos, rot = fk(local, root)
+        p = gaze_target - pos[:, J("head")]
+        r = np.hypot(p[:, 0], p[:, 2])
+        rho = np.hypot(r, p[:, 1])
+        elevation = np.arctan2(p[:, 1], r) - np.arcsin(np.clip(eye_up / rho, -1, 1))
+        yaw = np.arctan2(p[:, 0], p[:, 2])
+        to_target = np.stack([np.cos(elevation) * np.sin(yaw), np.sin(elevation), np.cos(elevation) * np.cos(yaw)], -1)
         direction = unit((1 - gaze_weight)[:, None] * unit(ahead) + gaze_weight[:, None] * to_target)
-        aim = look_rotation(direction)
-        head_w = aim if head_w is None else slerp_rot(head_w, aim, 0.5)
+        head_w = look_rotation(direction)
         neck_w = slerp_rot(chest_w, head_w, 0.4)
         local[:, J("neck")] = np.swapaxes(chest_w, -1, -2) @ neck_w
         local[:, J("head")] = np.swapaxes(neck_w, -1, -2) @ head_w
@@ -376,20 +407,28 @@ def left_arm_hang(local, root, t):
     sh = pos[:, J("lShldr")]
     target = sh + np.array([0.04, -0.53, 0.03]) + 0.01 * np.sin(2 * np.pi * 0.23 * t + 0.5)[:, None] * [0, 0, 1]
     chest_w = rot[:, J("chest")]
-    fingers = np.broadcast_to([0.0, -1.0, 0.1], target.shape)
-    palm = np.broadcast_to([-1.0, 0.0, 0.0], target.shape)
-    # Left hand: rest axis +X, hinge -Y (flexion brings the forearm forward).
-    hand_w = frame_from(unit(fingers), -unit(palm - np.sum(palm * unit(fingers), -1, keepdims=True) * unit(fingers)),
-                        np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
+    # Left hand: rest axis +X (fingers), palm -Y; elbow hinge -Y (flexion brings the forearm forward).
+    hand_w = hand_frame([0.0, -1.0, 0.1], [-1.0, 0.0, 0.0], a_rest=np.array([1.0, 0, 0]))
     solve_limb(local, root, J("lShldr"), J("lForeArm"), J("lHand"), target,
                np.einsum("fab,b->fa", chest_w, [0.3, 0.0, -1.0]), np.array([1.0, 0, 0]), np.array([0, -1.0, 0]),
-               palm=palm, hand_world=hand_w)
+               hand_world=hand_w)
 
 
-def right_arm(local, root, target, pole, palm, fingers):
-    hand_w = hand_frame(fingers, palm)
+def right_arm(local, root, target, pole, hand_w):
     solve_limb(local, root, J("rShldr"), J("rForeArm"), J("rHand"), target, pole,
-               np.array([-1.0, 0, 0]), np.array([0, 1.0, 0]), palm=palm, hand_world=hand_w)
+               np.array([-1.0, 0, 0]), np.array([0, 1.0, 0]), hand_world=hand_w, flex_only=True)
+
+
+# Right-hand key orientations, world (BVH axes): fingers direction, palm normal.
+HAND_HANG = hand_frame([0.0, -1.0, 0.1], [1.0, 0.0, 0.0])       # relaxed at the side, palm in
+HAND_HANDLE = hand_frame([0.2, -0.55, 1.0], [1.0, 0.1, 0.0])     # fingers through the handle, palm left
+# The mug's rotation at the mouth in the head frame, the wrist there and the hand's rotation
+# (head frame; times the head's world rotation when used).
+MUG_AT_MOUTH_ROT = rot_x(-MUG_TIP_AT_MOUTH) @ rot_z(MUG_ROLL_AT_MOUTH) @ rot_y(MUG_TURN_AT_MOUTH)
+MOUTH_WRIST_HEAD = MUG_AT_MOUTH_HEAD + MUG_AT_MOUTH_ROT @ (GRASP_WRIST - MUG_CENTER)
+HAND_MOUTH_HEAD = MUG_AT_MOUTH_ROT @ HAND_HANDLE
+HAND_FLAT = hand_frame([0.1, -0.05, 1.0], [0.0, -1.0, 0.0])     # palm flat on the table
+HAND_FORWARD = hand_frame([0.0, -0.2, 1.0], [0.3, -1.0, 0.0])   # the plain forward reach
 
 
 # Where the right wrist hangs relative to its shoulder when relaxed (world offset, metres).
@@ -432,7 +471,7 @@ def make_drink(rng):
     # the put-down spot while lowering, then ahead.
     mug_pos = np.broadcast_to(MUG_CENTER, (F, 3)).copy()
     down_mug = PUTDOWN_WRIST + MUG_FROM_WRIST
-    gaze_target = np.where((t < T["lift"][0] + 0.3)[:, None], mug_pos, down_mug)
+    gaze_target = np.where((t < T["drink"][0])[:, None], mug_pos, down_mug)  # switched while looking ahead
     gaze_w = blend(t, [(T["glance"][0], T["glance"][1], 1.0), (T["lift"][0] + 0.1, T["lift"][0] + 0.6, 0.0),
                        (T["lower"][0], T["lower"][0] + 0.6, 1.0), (T["back"][0], T["back"][0] + 0.6, 0.0)])
     local, root = body(t, lean, gaze_target, gaze_w)
@@ -459,13 +498,11 @@ def make_drink(rng):
     # fingers forward and a little down) -> at the mouth (palm toward the face-left) -> back.
     w_grasp = blend(t, [(T["reach"][0], T["reach"][1], 1.0), (T["back"][0], T["back"][1], 0.0)])
     w_mouth = blend(t, [(T["lift"][0], T["lift"][1], 1.0), (T["lower"][0], T["lower"][1], 0.0)])
-    fingers = unit((1 - w_grasp)[:, None] * [0.0, -1.0, 0.1] + w_grasp[:, None] *
-                   ((1 - w_mouth)[:, None] * [0.15, -0.35, 1.0] + w_mouth[:, None] * [0.9, 0.1, 0.3]))
-    palm = unit((1 - w_grasp)[:, None] * [1.0, 0.0, 0.0] + w_grasp[:, None] *
-                ((1 - w_mouth)[:, None] * [1.0, 0.1, 0.0] + w_mouth[:, None] * [0.3, 0.0, -1.0]))
+    hand_mouth = rot[:, J("head")] @ HAND_MOUTH_HEAD
+    hand = slerp_rot(np.broadcast_to(HAND_HANG, (F, 3, 3)), slerp_rot(HAND_HANDLE, hand_mouth, w_mouth), w_grasp)
     pole = unit((1 - w_grasp)[:, None] * [-0.4, -0.2, -1.0] + w_grasp[:, None] *
                 ((1 - w_mouth)[:, None] * [-0.8, -0.5, -0.2] + w_mouth[:, None] * [-0.5, -1.0, 0.0]))
-    right_arm(local, root, target, pole, palm, fingers)
+    right_arm(local, root, target, pole, hand)
     truth = dict(frames=F, grasp=frame_of(T["reach"][1]), grasp_hold=(frame_of(T["grasp_hold"][0]),
                  frame_of(T["grasp_hold"][1])), mouth_hold=(frame_of(T["drink"][0]), frame_of(T["drink"][1])),
                  put_down=frame_of(T["lower"][1]), release_hold=(frame_of(T["release_hold"][0]),
@@ -490,10 +527,9 @@ def make_touch(rng):
     path.move(*T["back"], TOUCH_WRIST, hang, lift=0.06)
     target = path.evaluate(hang)
     w = blend(t, [(T["reach"][0], T["reach"][1], 1.0), (T["back"][0], T["back"][1], 0.0)])
-    fingers = unit((1 - w)[:, None] * [0.0, -1.0, 0.1] + w[:, None] * [0.1, -0.05, 1.0])
-    palm = unit((1 - w)[:, None] * [1.0, 0.0, 0.0] + w[:, None] * [0.0, -1.0, 0.0])
+    hand = slerp_rot(HAND_HANG, HAND_FLAT, w)
     pole = unit((1 - w)[:, None] * [-0.4, -0.2, -1.0] + w[:, None] * [-0.9, -0.3, -0.2])
-    right_arm(local, root, target, pole, palm, fingers)
+    right_arm(local, root, target, pole, hand)
     truth = dict(frames=F, touch=frame_of(T["reach"][1]), hold=(frame_of(T["hold"][0]), frame_of(T["hold"][1])),
                  glance=frame_of(T["glance"][1]))
     noisy, root_n = add_noise(local, root, rng)
@@ -564,9 +600,7 @@ def build_example_reach(duration_s=3.2, seed=14):
     hang = pos[:, J("rShldr")] + REST_WRIST_FROM_SHOULDER
     reach = pos[:, J("rShldr")] + np.array([0.0, -0.15, 0.5])
     target = hang + (reach - hang) * s[:, None]
-    fingers = unit((1 - s)[:, None] * [0.0, -1.0, 0.1] + s[:, None] * [0.0, -0.2, 1.0])
-    palm = unit((1 - s)[:, None] * [1.0, 0.0, 0.0] + s[:, None] * [0.3, -1.0, 0.0])
-    right_arm(local, root, target, np.array([-0.6, -0.8, -0.2]), palm, fingers)
+    right_arm(local, root, target, np.array([-0.6, -0.8, -0.2]), slerp_rot(HAND_HANG, HAND_FORWARD, s))
     noisy, root_n = add_noise(local, root, np.random.default_rng(seed))
     return to_motion(noisy, root_n)
 
