@@ -100,13 +100,13 @@ TOUCH_WRIST = PALM_SITE + np.array([-0.01, 0.035, -0.075])
 # The mug goes back down nearer the body's middle, its grasp point 3 cm behind the palm spot.
 PUTDOWN_WRIST = np.array([PALM_SITE[0], GRASP_WRIST[1], PALM_SITE[2] - 0.03])
 # Drinking (head frame; the head joint is the base of the skull, the lips ~10 cm in front of it):
-# the mug's centre 4.5 cm in front of and 3 cm below the lips, turned 30 deg about its axis (the
-# handle toward the front right), then rolled 40 deg to the right and tipped 40 deg toward the
-# face (chosen for a wrist that extends ~45 deg and deviates < 20 deg there); the hand keeps its
+# the mug's centre 4.5 cm in front of and 3 cm below the lips, turned 90 deg about its axis (the
+# handle to the front), then rolled 40 deg to the right and tipped 40 deg toward the face (chosen
+# so the wrist stays in its range: ~60 deg flexion, ~33 deg ulnar deviation); the hand keeps its
 # grip, so the wrist (MOUTH_WRIST_HEAD, below) sits in front of and to the right of the mouth.
 LIPS_HEAD = np.array([0.0, 0.015, 0.10])
 MUG_AT_MOUTH_HEAD = LIPS_HEAD + np.array([0.0, -0.03, 0.045])
-MUG_TURN_AT_MOUTH, MUG_ROLL_AT_MOUTH, MUG_TIP_AT_MOUTH = np.radians(30.0), np.radians(40.0), np.radians(40.0)
+MUG_TURN_AT_MOUTH, MUG_ROLL_AT_MOUTH, MUG_TIP_AT_MOUTH = np.radians(90.0), np.radians(40.0), np.radians(40.0)
 MOUTH_EPSILON = 0.13
 TABLE_EPSILON = 0.12
 HANDLE_EPSILON = 0.06
@@ -114,7 +114,7 @@ HANDLE_EPSILON = 0.06
 # ----------------------------------------------------------------------------------------------
 # Timing (seconds). Each movement is one minimum-jerk segment.
 DRINK = dict(duration=7.2, glance=(0.20, 0.75), reach=(0.80, 1.70), grasp_hold=(1.70, 2.00),
-             lift=(2.00, 3.00), drink=(3.00, 4.10), lower=(4.10, 5.10), release_hold=(5.10, 5.40),
+             lift=(2.00, 3.00), drink=(3.00, 4.10), lower=(4.10, 5.00), release_hold=(5.00, 5.40),
              back=(5.40, 6.40))
 TOUCH = dict(duration=4.6, glance=(0.20, 0.75), reach=(0.80, 1.70), hold=(1.70, 2.90), back=(2.90, 3.90))
 
@@ -426,7 +426,6 @@ HAND_HANDLE = hand_frame([0.2, -0.55, 1.0], [1.0, 0.1, 0.0])     # fingers throu
 # (head frame; times the head's world rotation when used).
 MUG_AT_MOUTH_ROT = rot_x(-MUG_TIP_AT_MOUTH) @ rot_z(MUG_ROLL_AT_MOUTH) @ rot_y(MUG_TURN_AT_MOUTH)
 MOUTH_WRIST_HEAD = MUG_AT_MOUTH_HEAD + MUG_AT_MOUTH_ROT @ (GRASP_WRIST - MUG_CENTER)
-HAND_MOUTH_HEAD = MUG_AT_MOUTH_ROT @ HAND_HANDLE
 HAND_FLAT = hand_frame([0.1, -0.05, 1.0], [0.0, -1.0, 0.0])     # palm flat on the table
 HAND_FORWARD = hand_frame([0.0, -0.2, 1.0], [0.3, -1.0, 0.0])   # the plain forward reach
 
@@ -494,15 +493,26 @@ def make_drink(rng):
     path.move(T["back"][0], T["back"][1], PUTDOWN_WRIST, hang, lift=0.06)
     target = path.evaluate(hang)
 
-    # Hand orientation: hanging (palm in, fingers down) -> holding the handle (palm left,
-    # fingers forward and a little down) -> at the mouth (palm toward the face-left) -> back.
+    # Hand orientation, first pass: hanging (palm in, fingers down) -> holding the handle (palm
+    # left, fingers forward and down) -> back, the wrist bending mostly in flexion.
     w_grasp = blend(t, [(T["reach"][0], T["reach"][1], 1.0), (T["back"][0], T["back"][1], 0.0)])
     w_mouth = blend(t, [(T["lift"][0], T["lift"][1], 1.0), (T["lower"][0], T["lower"][1], 0.0)])
-    hand_mouth = rot[:, J("head")] @ HAND_MOUTH_HEAD
-    hand = slerp_rot(np.broadcast_to(HAND_HANG, (F, 3, 3)), slerp_rot(HAND_HANDLE, hand_mouth, w_mouth), w_grasp)
     pole = unit((1 - w_grasp)[:, None] * [-0.4, -0.2, -1.0] + w_grasp[:, None] *
                 ((1 - w_mouth)[:, None] * [-0.8, -0.5, -0.2] + w_mouth[:, None] * [-0.5, -1.0, 0.0]))
-    right_arm(local, root, target, pole, hand)
+    right_arm(local, root, target, pole, slerp_rot(HAND_HANG, HAND_HANDLE, w_grasp))
+    # Second pass, while the hand holds the mug: the hand keeps the rotation it took the handle
+    # with, so the mug stays upright, except that it tips the mug to the lips (MUG_AT_MOUTH_ROT in
+    # the head's frame) while drinking; after the put-down it eases back to the free hand's.
+    pos, rot = fk(local, root)
+    free = rot[:, J("rHand")]
+    held = free[frame_of(T["reach"][1])]
+    tip = blend(t, [(T["lift"][0] + 0.3, T["lift"][1], 1.0), (T["lower"][0], T["lower"][1] - 0.3, 0.0)])
+    carry = slerp_rot(np.broadcast_to(held, (F, 3, 3)), rot[:, J("head")] @ MUG_AT_MOUTH_ROT @ held, tip)
+    after = min_jerk(t, T["release_hold"][1], T["back"][1])
+    hand = np.where((t <= T["reach"][1])[:, None, None], free,
+                    np.where((t <= T["release_hold"][1])[:, None, None], carry, slerp_rot(carry, free, after)))
+    solve_limb(local, root, J("rShldr"), J("rForeArm"), J("rHand"), target, pole,
+               np.array([-1.0, 0, 0]), np.array([0, 1.0, 0]), hand_world=hand)
     truth = dict(frames=F, grasp=frame_of(T["reach"][1]), grasp_hold=(frame_of(T["grasp_hold"][0]),
                  frame_of(T["grasp_hold"][1])), mouth_hold=(frame_of(T["drink"][0]), frame_of(T["drink"][1])),
                  put_down=frame_of(T["lower"][1]), release_hold=(frame_of(T["release_hold"][0]),
