@@ -23,15 +23,19 @@ reach, the mouth on the head) gives the wrist's targets; each movement between t
 a minimum-jerk profile with a lift over the table edge; the spine leans and the knees soften
 with the same profile (feet stay planted by a two-bone leg IK), the head turns to look at the
 mug (or the table spot) before the hand sets off and while it travels, and a two-bone arm IK
-(shoulder, elbow hinge, forearm twist, wrist) puts the wrist exactly on each target. Finally
+(shoulder, elbow hinge, forearm twist, wrist) puts the wrist exactly on each target; while the
+hand holds the mug it keeps its grip rotation (the mug stays upright) and tips the mug toward
+the face only at the mouth. Finally
 small Gaussian angle noise on every joint (and the root) makes the joint positions jitter by
 1-2 mm RMS at 120 Hz, like a marker-based capture.
 
 Sites: the sensor is the wrist joint (the rHand head, as for any BVH clip). The handle site is
 the grasp point, i.e. where the wrist is while the hand holds the handle; the mug's box is the
 mug itself (figure_center). The mouth site is where the wrist is while the mug's rim touches the
-lips, in front of and to the right of the mouth; the table site is where the palm lands.
-`truth()` returns the ground-truth frames the tests compare the abstraction with.
+lips, in front of and to the right of the mouth; the table site is where the palm lands. The
+mug is put down nearer the body's middle than it was taken from, so the put-down is within the
+table site's epsilon and the pick-up is not. `generate()` also returns the ground-truth frames
+(and the noise-free motions) that tests/python/test_assets.py compares with.
 """
 
 import argparse
@@ -379,9 +383,9 @@ def body(t, lean, gaze_target, gaze_weight, seed_phase=0.0):
     pos, rot = fk(local, root)
     chest_w = rot[:, J("chest")]
     ahead = np.einsum("fab,b->fa", chest_w, [0.0, -0.05, 1.0])  # relaxed: 3 deg down from the chest's forward
-    # The line of sight starts at the eyes' midpoint, EYE_UP above and ahead of the head joint in
+    # The line of sight starts at the eyes' midpoint, eye_up above and ahead of the head joint in
     # the head's frame, and runs along the head's +Z. With no roll, the sight line passes the
-    # target when the target is EYE_UP from the head joint's forward axis, on the up side: solve
+    # target when the target is eye_up from the head joint's forward axis, on the up side: solve
     # the pitch for that in closed form; only the head joint itself still moves with the neck's
     # share of the turn, so a few plain iterations converge.
     eye_up = OFFSETS[J("leftEye"), 1]
@@ -516,7 +520,8 @@ def make_drink(rng):
     truth = dict(frames=F, grasp=frame_of(T["reach"][1]), grasp_hold=(frame_of(T["grasp_hold"][0]),
                  frame_of(T["grasp_hold"][1])), mouth_hold=(frame_of(T["drink"][0]), frame_of(T["drink"][1])),
                  put_down=frame_of(T["lower"][1]), release_hold=(frame_of(T["release_hold"][0]),
-                 frame_of(T["release_hold"][1])), glance=frame_of(T["glance"][1]), look_down=frame_of(T["lower"][0] + 0.6))
+                 frame_of(T["release_hold"][1])), glance=frame_of(T["glance"][1]),
+                 look_down=frame_of(T["lower"][0] + 0.6))
     noisy, root_n = add_noise(local, root, rng)
     return to_motion(noisy, root_n), to_motion(local, root), truth
 
@@ -567,28 +572,6 @@ def tags_doc():
         {"name": "mouth", "type": "SELF", "bone": "head", "offset": r(to_blender(MOUTH_WRIST_HEAD)),
          "epsilon": MOUTH_EPSILON},
     ]}
-
-
-def tags_for_abstract(doc):
-    """Tags JSON -> the dicts core.abstract takes (figure_center there is relative to the site)."""
-    out = []
-    for e in doc["tags"]:
-        d = {"name": e["name"], "type": e["type"]}
-        if "epsilon" in e:
-            d["epsilon"] = e["epsilon"]
-        if e["type"] == "SELF":
-            d["bone"] = e["bone"]
-            d["offset_rest"] = e.get("offset", [0.0, 0.0, 0.0])
-        else:
-            d["location"] = e["location"]
-            if "status" in e:
-                d["status"] = e["status"]
-            if "figure_size" in e:
-                d["figure_size"] = e["figure_size"]
-                if "figure_center" in e:
-                    d["figure_center"] = (np.array(e["figure_center"]) - np.array(e["location"])).tolist()
-        out.append(d)
-    return out
 
 
 CHANNELS_ROOT = ["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"]

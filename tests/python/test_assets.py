@@ -185,7 +185,8 @@ def test_noise_is_1_to_2_mm(generated):
         true_rms = np.sqrt(((noisy - clean) ** 2).sum(-1).mean(0))
         print(f"\n{key}: high-pass residual, 3D RMS mm: " +
               ", ".join(f"{n} {1000 * v:.2f}" for n, v in levels.items() if n in ("hip", "head", "lHand", "rHand"))
-              + f"; all joints median {1000 * np.median(list(levels.values())):.2f}, max {1000 * max(levels.values()):.2f}"
+              + f"; all joints median {1000 * np.median(list(levels.values())):.2f},"
+              + f" max {1000 * max(levels.values()):.2f}"
               + f" ({max(levels, key=levels.get)})"
               + f"; exact (noisy - clean FK) {1000 * true_rms.min():.2f}-{1000 * true_rms.max():.2f}")
         for name in ("lHand", "rHand", "head"):
