@@ -147,6 +147,12 @@ def _rest_q(skeleton):
     return call(core.rest_pose, skeleton)[1]
 
 
+def _same_world_rotation(source_frame, source_rest, target_rest):
+    """Target joint frame with the same world rotation from rest as the source's: W A_s^-1 A_t."""
+    delta = rig_geometry.quat_multiply(source_frame, rig_geometry.quat_conjugate(source_rest))
+    return rig_geometry.quat_multiply(delta, target_rest)
+
+
 def retarget(clip, abstraction, target, settings):
     """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4)."""
     start = time.perf_counter()
@@ -154,6 +160,8 @@ def retarget(clip, abstraction, target, settings):
     source_map = abstraction.source_map
     goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))
+    src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
+    _, src_rot = call(core.forward_kinematics, clip.skeleton, clip.motion)
     for c in abstraction.constraints:
         if not c.get("enabled", True):
             continue
@@ -173,14 +181,20 @@ def retarget(clip, abstraction, target, settings):
                                   np.asarray(c["location"], dtype=np.float64), source_map, target_map)
         else:
             goal["location"] = np.asarray(c["location_ws"], dtype=np.float64)
+        if c.get("action") in ("GRASP", "RELEASE"):
+            # Take and put down the object with the source's hand orientation, so the object
+            # sits exactly as the source held it (the same world rotation from rest).
+            goal["orientation"] = _same_world_rotation(src_rot[int(c["frame"]), clip.skeleton.find(c["sensor"])],
+                                                       src_rest[clip.skeleton.find(c["sensor"])],
+                                                       tgt_rest[target.find(goal["effector"])])
         goals.append(goal)
         used.append(c)
     gaze = [{"frame": int(g["frame"]), "point": np.asarray(g["point"], dtype=np.float64)}
             for g in abstraction.gaze if g.get("enabled", True)]
     used_gaze = [g for g in abstraction.gaze if g.get("enabled", True)]
 
-    # Carried objects: the grasp offset moves from the source hand's frame to the target's.
-    src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
+    # Carried objects: the grasp offset moves from the source hand's frame to the target's, by
+    # rotation only: the target takes the object where it is, with the source's hand orientation.
     carried, carried_meta = [], []
     last = clip.motion.num_frames - 1
     for k in abstraction.carries:
@@ -189,9 +203,8 @@ def retarget(clip, abstraction, target, settings):
         if role is None or role not in target_map:
             continue
         tj, sj = target.find(target_map[role]), clip.skeleton.find(sensor)
-        offset = call(core.map_offset, clip.skeleton, target, target_map[role],
-                      np.asarray(k["grasp_offset"], dtype=np.float64), source_map, target_map)
         change = rig_geometry.quat_multiply(rig_geometry.quat_conjugate(tgt_rest[tj]), src_rest[sj])
+        offset = rig_geometry.rotate(change, np.asarray(k["grasp_offset"], dtype=np.float64))
         rotation = rig_geometry.quat_multiply(change, np.asarray(k["grasp_rotation"], dtype=np.float64))
         release = None if int(k["end"]) >= last else int(k["end"])
         carried.append({"effector": target_map[role], "grasp_frame": int(k["start"]), "release_frame": release,

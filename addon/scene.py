@@ -163,16 +163,20 @@ def retarget(context, settings=None, use_stored=True):
 
 
 def _carried_copies(context, abstraction, retargeting, frame_start):
-    """Animated copies of carried objects (their figure, else the site) in "Mimic Result"."""
+    """Animated copies of carried objects (their figure, else the site) in "Mimic Result":
+    "<object>.mimic" carried by the target, and "<object>.source" carried by the source (for
+    comparison; the tag objects themselves are never animated or changed)."""
     if not retargeting.carried:
         return
     scene = context.scene
     coll = bpy.data.collections.get(RESULT_COLLECTION)
     if coll is None:
         coll = bpy.data.collections.new(RESULT_COLLECTION)
+    if coll.name not in scene.collection.children:
         scene.collection.children.link(coll)
-    elif coll.name not in scene.collection.children:
-        scene.collection.children.link(coll)
+    tag_names = [t.name for t in abstraction.tags]
+    sites = np.asarray(abstraction.raw["tag_sites"])
+    site_rotations = np.asarray(abstraction.raw["tag_rotations"])
     for item in retargeting.carried:
         site = scene.objects.get(item["tag"])
         if site is None:
@@ -180,33 +184,39 @@ def _carried_copies(context, abstraction, retargeting, frame_start):
         figure_name = site.get("mimic_figure")
         original = scene.objects.get(figure_name) if figure_name else (
             site if bridge._has_geometry(site) else (site.parent if bridge._has_geometry(site.parent) else site))
-        name = f"{original.name}.mimic"
-        old = bpy.data.objects.get(name)
-        if old is not None:
-            bpy.data.objects.remove(old)
-        copy = original.copy()
-        copy.name = name
-        copy.animation_data_clear()
-        for key in ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon"):
-            if key in copy.keys():
-                del copy[key]
-        coll.objects.link(copy)
         # The copy keeps its pose relative to the site: world(f) = site(f) @ site(0)^-1 @ original(0).
         first = scene.frame_start
         site0 = bridge.world_matrices(site, [first], context)[0]
         orig0 = bridge.world_matrices(original, [first], context)[0]
         rel = np.linalg.inv(_unscaled(site0)) @ orig0
-        pos, rot = np.asarray(item["positions"]), np.asarray(item["rotations"])
-        mats = np.tile(np.eye(4), (len(pos), 1, 1))
-        mats[:, :3, :3] = _quat_matrices(rot)
-        mats[:, :3, 3] = pos
-        world = mats @ rel
-        scale = np.linalg.norm(rel[:3, :3], axis=0)
-        rot_only = world[:, :3, :3] / scale
-        from . import rig_geometry
-        quats = rig_geometry.matrices_to_quaternions(rot_only)
-        copy.scale = tuple(scale)
-        bridge.bake_object_track(copy, world[:, :3, 3], quats, f"{name}.action", frame_start)
+        t = tag_names.index(item["tag"])
+        tracks = (("mimic", item["positions"], item["rotations"]), ("source", sites[:, t], site_rotations[:, t]))
+        for suffix, positions, rotations in tracks:
+            _animated_copy(original, f"{original.name}.{suffix}", coll, rel, np.asarray(positions),
+                           np.asarray(rotations), frame_start)
+
+
+def _animated_copy(original, name, collection, rel, positions, rotations, frame_start):
+    from . import rig_geometry
+    old = bpy.data.objects.get(name)
+    if old is not None:
+        bpy.data.objects.remove(old)
+    copy = original.copy()
+    copy.name = name
+    copy.animation_data_clear()
+    for key in ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon"):
+        if key in copy.keys():
+            del copy[key]
+    collection.objects.link(copy)
+    mats = np.tile(np.eye(4), (len(positions), 1, 1))
+    mats[:, :3, :3] = _quat_matrices(rotations)
+    mats[:, :3, 3] = positions
+    world = mats @ rel
+    scale = np.linalg.norm(rel[:3, :3], axis=0)
+    quats = rig_geometry.matrices_to_quaternions(world[:, :3, :3] / scale)
+    copy.scale = tuple(scale)
+    bridge.bake_object_track(copy, world[:, :3, 3], quats, f"{name}.action", frame_start)
+    return copy
 
 
 def _unscaled(m):

@@ -108,10 +108,19 @@ TEST(Interpolate, WarpHitsKeysAndKeepsDetail) {
   keys.rotations = {mapped.rotation(30, 0) * c, mapped.rotation(90, 0) * c};
   InterpolateScratch scratch;
   ASSERT_TRUE(InterpolateChain(keys, source, InterpolationMode::kWarp, &target, &scratch).ok());
-  // Same correction at both keys: it is applied everywhere, detail intact.
+  // Same correction at both keys: between them it is applied exactly, detail intact.
   double worst = 0.0;
-  for (int f = 0; f < 121; ++f) worst = std::max(worst, target.rotation(f, 0).angularDistance(mapped.rotation(f, 0) * c));
+  for (int f = 30; f <= 90; ++f) worst = std::max(worst, target.rotation(f, 0).angularDistance(mapped.rotation(f, 0) * c));
   EXPECT_LT(worst, 1e-9);
+  // The clip's ends keep the mapped pose; the correction fades in and out without a jump.
+  EXPECT_LT(target.rotation(0, 0).angularDistance(mapped.rotation(0, 0)), 1e-12);
+  EXPECT_LT(target.rotation(120, 0).angularDistance(mapped.rotation(120, 0)), 1e-12);
+  double step = 0.0, mapped_step = 0.0;
+  for (int f = 1; f < 121; ++f) {
+    step = std::max(step, target.rotation(f, 0).angularDistance(target.rotation(f - 1, 0)));
+    mapped_step = std::max(mapped_step, mapped.rotation(f, 0).angularDistance(mapped.rotation(f - 1, 0)));
+  }
+  EXPECT_LT(step, mapped_step + 0.3 / 10);  // the 0.3 rad correction is spread over 30 frames
   EXPECT_EQ(target.rotation(50, 1).coeffs(), mapped.rotation(50, 1).coeffs());  // other joints untouched
 }
 

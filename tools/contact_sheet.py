@@ -87,9 +87,20 @@ def main():
     cam.rotation_euler = (np.pi / 2, 0.0, np.pi / 2)
     cam_data.ortho_scale = 2.3
 
+    # Carried objects: the source row shows "<obj>.source", the target row "<obj>.mimic"
+    # (both in "Mimic Result"); the tag objects they copy stay hidden.
+    copies = {"source": [], "mimic": []}
+    for obj in bpy.data.objects:
+        for suffix in copies:
+            if obj.name.endswith("." + suffix) and obj.name[:-len(suffix) - 1] in bpy.data.objects:
+                copies[suffix].append(obj)
+                bpy.data.objects[obj.name[:-len(suffix) - 1]].hide_render = True
     tmp = tempfile.mkdtemp()
     tiles = {}
     for row, arm in enumerate((source, target)):
+        for suffix, objs in copies.items():
+            for obj in objs:
+                obj.hide_render = suffix != ("source", "mimic")[row]
         for other in bodies.values():
             other.hide_render = other is not bodies[arm.name]
         for arm_obj in (source, target):

@@ -56,25 +56,35 @@ Status InterpolateChain(const ChainKeys& keys, const Motion& source, Interpolati
   }
   const int nt = motion->num_joints;
   auto at = [&](int f, int j) -> Quaterniond& { return motion->rotations[static_cast<size_t>(f) * nt + j]; };
-  auto key = [&](int k, int i) -> const Quaterniond& { return keys.rotations[static_cast<size_t>(k) * nj + i]; };
+
+  // The clip's first and last frames are keys too, with the mapped pose (no correction), so
+  // the chain leaves the mapped motion only on its way to a constraint and comes back after
+  // the last one, with the source's timing, instead of carrying a correction to the ends.
+  std::vector<int>& frames = scratch->frames;
+  std::vector<Quaterniond>& key_rotations = scratch->key_rotations;
+  frames.clear();
+  key_rotations.clear();
+  auto push_key = [&](int frame, const Quaterniond* rotations) {
+    frames.push_back(frame);
+    for (int i = 0; i < nj; ++i) key_rotations.push_back(rotations ? rotations[i] : at(frame, keys.joints[i]));
+  };
+  if (keys.frames.front() > 0) push_key(0, nullptr);
+  for (int k = 0; k < nk; ++k) push_key(keys.frames[k], &keys.rotations[static_cast<size_t>(k) * nj]);
+  if (keys.frames.back() < motion->num_frames - 1) push_key(motion->num_frames - 1, nullptr);
+  const int nkeys = static_cast<int>(frames.size());
+  auto key = [&](int k, int i) -> const Quaterniond& { return key_rotations[static_cast<size_t>(k) * nj + i]; };
 
   // Corrections mapped^-1 * solved at every key, taken before any frame is rewritten.
-  scratch->corrections.resize(static_cast<size_t>(nk) * nj);
-  for (int k = 0; k < nk; ++k) {
+  scratch->corrections.resize(static_cast<size_t>(nkeys) * nj);
+  for (int k = 0; k < nkeys; ++k) {
     for (int i = 0; i < nj; ++i) {
       scratch->corrections[static_cast<size_t>(k) * nj + i] =
-          (at(keys.frames[k], keys.joints[i]).conjugate() * key(k, i)).normalized();
+          (at(frames[k], keys.joints[i]).conjugate() * key(k, i)).normalized();
     }
   }
   auto corr = [&](int k, int i) -> const Quaterniond& { return scratch->corrections[static_cast<size_t>(k) * nj + i]; };
-  const int first = keys.frames[0], last = keys.frames[nk - 1];
-  for (int i = 0; i < nj; ++i) {
-    const int j = keys.joints[i];
-    for (int f = 0; f < first; ++f) at(f, j) = (at(f, j) * corr(0, i)).normalized();
-    for (int f = last + 1; f < motion->num_frames; ++f) at(f, j) = (at(f, j) * corr(nk - 1, i)).normalized();
-  }
-  for (int k = 0; k + 1 < nk; ++k) {
-    const int k0 = keys.frames[k], k1 = keys.frames[k + 1];
+  for (int k = 0; k + 1 < nkeys; ++k) {
+    const int k0 = frames[k], k1 = frames[k + 1];
     if (k1 - k0 >= 2) {
       scratch->progress.resize(k1 - k0 + 1);
       if (Status st = ComputeProgress(source, keys.source_joints, k0, k1, scratch->progress.data()); !st.ok()) return st;
@@ -93,8 +103,8 @@ Status InterpolateChain(const ChainKeys& keys, const Motion& source, Interpolati
       }
     }
   }
-  for (int k = 0; k < nk; ++k) {
-    for (int i = 0; i < nj; ++i) at(keys.frames[k], keys.joints[i]) = key(k, i);
+  for (int k = 0; k < nkeys; ++k) {
+    for (int i = 0; i < nj; ++i) at(frames[k], keys.joints[i]) = key(k, i);
   }
   // Keep each curve in one hemisphere (the products above may land on -q).
   for (int i = 0; i < nj; ++i) {

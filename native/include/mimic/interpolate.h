@@ -12,8 +12,10 @@
 // * kWarp: the mapped motion times a correction that is slerped between the keys' corrections
 //   (mapped^-1 * solved) with factor s_hat — keeps the mapped motion's detail (a smooth
 //   displacement curve in the sense of motion warping).
-// Both hit the key poses exactly. Before the first and after the last key the correction of
-// that key is held (mapped * correction), so there is no jump at the clip's ends.
+// Both hit the key poses exactly. The clip's first and last frames act as keys holding the
+// mapped pose (when no constraint is there), so before the first constraint the chain moves
+// from the mapped motion to the first key, and after the last it returns to the mapped
+// motion, each with the source's s_hat: no jump, and no correction carried to the ends.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -42,6 +44,8 @@ struct ChainKeys {
 
 struct InterpolateScratch {
   std::vector<double> progress;
+  std::vector<int> frames;                      // keys plus the clip's ends
+  std::vector<Eigen::Quaterniond> key_rotations;  // their poses, keys x joints
   std::vector<Eigen::Quaterniond> corrections;  // keys x joints
 };
 
