@@ -65,25 +65,27 @@ class MIMIC_PT_tags(bpy.types.Panel):
 
 class MIMIC_UL_constraints(bpy.types.UIList):
     def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
+        icons = {"SELF": "USER", "FIXED": "MESH_PLANE", "MOBILE": "OBJECT_DATA"}
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
-        op = row.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
+        split = row.split(factor=0.22, align=True)
+        op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
         op.frame = item.frame
-        row.label(text=f"{item.sensor} > {item.tag}")
-        row.label(text=item.type)
-        if item.error_after >= 0:
-            row.label(text=f"{item.error_after * 1000:.2f} mm")
+        split = split.split(factor=0.7, align=True)
+        split.label(text=item.tag, icon=icons.get(item.type, "DOT"))
+        split.label(text=f"{item.error_after * 1000:.1f} mm" if item.error_after >= 0 else "")
 
 
 class MIMIC_UL_gaze(bpy.types.UIList):
     def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
-        op = row.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
+        split = row.split(factor=0.22, align=True)
+        op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
         op.frame = item.frame
-        row.label(text=f"look at {item.tag}")
-        if item.error_after_deg >= 0:
-            row.label(text=f"{item.error_after_deg:.2f} deg")
+        split = split.split(factor=0.7, align=True)
+        split.label(text=item.tag, icon="HIDE_OFF")
+        split.label(text=f"{item.error_after_deg:.1f}°" if item.error_after_deg >= 0 else "")
 
 
 class MIMIC_UL_bone_map(bpy.types.UIList):
@@ -115,7 +117,7 @@ class MIMIC_PT_constraints(bpy.types.Panel):
             row.prop(item, "hold_end")
             if item.type != "SELF":
                 col.prop(item, "location")
-            col.label(text=f"{item.action.lower()} · distance {item.distance * 100:.1f} cm")
+            col.label(text=f"{item.sensor}: {item.action.lower()}, {item.distance * 100:.1f} cm away")
         layout.label(text="Gaze")
         layout.template_list("MIMIC_UL_gaze", "", s, "gaze", s, "gaze_index", rows=2)
 

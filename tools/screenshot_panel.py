@@ -31,10 +31,15 @@ def _setup():
             region = next(r for r in area.regions if r.type == "WINDOW")
             with bpy.context.temp_override(window=window, area=area, region=region):
                 bpy.ops.view3d.view_axis(type="FRONT")
+                bpy.ops.view3d.view_orbit(angle=0.6, type="ORBITRIGHT")
+                bpy.ops.view3d.view_orbit(angle=0.25, type="ORBITUP")
                 bpy.ops.view3d.view_all()
     scene = bpy.context.scene
     if scene.mimic.source and scene.mimic.target and len(scene.mimic.constraints) == 0:
         bpy.ops.mimic.abstract_retarget()
+    if len(scene.mimic.constraints) > 1:  # show a constraint being kept: the second one (e.g. the drink)
+        scene.mimic.constraint_index = 1
+        scene.frame_set(scene.mimic.constraints[1].frame + scene.frame_start)
     return None
 
 
@@ -62,5 +67,5 @@ def _click_mimic_tab():
 
 
 bpy.app.timers.register(_setup, first_interval=1.0)
-bpy.app.timers.register(_click_mimic_tab, first_interval=2.5)
-bpy.app.timers.register(_shoot, first_interval=4.0)
+bpy.app.timers.register(_click_mimic_tab, first_interval=3.0)
+bpy.app.timers.register(_shoot, first_interval=4.5)
