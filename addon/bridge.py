@@ -79,29 +79,9 @@ def bake_motion(obj, skeleton, motion, action_name):
     rest = bone_rest_rotations(obj)
     _, blender_motion = call(core.reorient_rest, skeleton, motion, rest)
     quats = rig_geometry.continuous_quaternions(blender_motion.rotations)
-    locs = blender_motion.translations
-    frames = np.arange(motion.num_frames, dtype=np.float64) + FRAME_OFFSET
-
     action = bpy.data.actions.new(action_name)
     action.id_root = "OBJECT"
-    animated_loc = np.any(np.abs(locs) > 0.0, axis=(0, 2))
-    co = np.empty(2 * motion.num_frames, dtype=np.float64)
-    co[0::2] = frames
-    interpolation = np.full(motion.num_frames, _LINEAR, dtype=np.int32)
-    for j, bone_name in enumerate(skeleton.names):
-        obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
-        base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
-        channels = [("rotation_quaternion", quats[:, j, :])]
-        if animated_loc[j]:
-            channels.append(("location", locs[:, j, :]))
-        for prop, values in channels:
-            for index in range(values.shape[1]):
-                fc = action.fcurves.new(f"{base}.{prop}", index=index, action_group=bone_name)
-                fc.keyframe_points.add(motion.num_frames)
-                co[1::2] = values[:, index]
-                fc.keyframe_points.foreach_set("co", co)
-                fc.keyframe_points.foreach_set("interpolation", interpolation)
-                fc.update()
+    _write_curves(obj, action, skeleton.names, quats, blender_motion.translations, FRAME_OFFSET)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
@@ -489,25 +469,29 @@ def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start):
 
 
 def _write_curves(obj, action, names, quats, locs, frame_start):
-    count = len(quats)
-    co = np.empty(2 * count, dtype=np.float64)
-    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
-    interpolation = np.full(count, _LINEAR, dtype=np.int32)
-    moving = np.any(np.abs(locs) > 1e-9, axis=(0, 2))
+    """Per-frame linear keys for every bone: rotation_quaternion always, location where it moves."""
+    moving = np.any(np.abs(locs) > 1e-9, axis=(0, 2))  # not the 1e-17 residue of round trips
     for j, bone_name in enumerate(names):
         obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
         base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
-        channels = [("rotation_quaternion", quats[:, j, :])]
+        _write_channel(action, f"{base}.rotation_quaternion", quats[:, j, :], bone_name, frame_start)
         if moving[j]:
-            channels.append(("location", locs[:, j, :]))
-        for prop, values in channels:
-            for index in range(values.shape[1]):
-                fc = action.fcurves.new(f"{base}.{prop}", index=index, action_group=bone_name)
-                fc.keyframe_points.add(count)
-                co[1::2] = values[:, index]
-                fc.keyframe_points.foreach_set("co", co)
-                fc.keyframe_points.foreach_set("interpolation", interpolation)
-                fc.update()
+            _write_channel(action, f"{base}.location", locs[:, j, :], bone_name, frame_start)
+
+
+def _write_channel(action, data_path, values, group, frame_start):
+    """One F-curve per column of values (F, C), a linear key per frame, written in bulk."""
+    count = len(values)
+    co = np.empty(2 * count, dtype=np.float64)
+    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
+    interpolation = np.full(count, _LINEAR, dtype=np.int32)
+    for index in range(values.shape[1]):
+        fc = action.fcurves.new(data_path, index=index, action_group=group)
+        fc.keyframe_points.add(count)
+        co[1::2] = values[:, index]
+        fc.keyframe_points.foreach_set("co", co)
+        fc.keyframe_points.foreach_set("interpolation", interpolation)
+        fc.update()
 
 
 def bake_object_track(obj, positions, rotations, action_name, frame_start):
@@ -516,19 +500,9 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     obj.rotation_mode = "QUATERNION"
     action = bpy.data.actions.get(action_name) or bpy.data.actions.new(action_name)
     action.fcurves.clear()
-    count = len(positions)
-    co = np.empty(2 * count, dtype=np.float64)
-    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
-    interpolation = np.full(count, _LINEAR, dtype=np.int32)
     quats = rig_geometry.continuous_quaternions(np.asarray(rotations)[:, None, :])[:, 0, :]
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
-        for index in range(values.shape[1]):
-            fc = action.fcurves.new(prop, index=index, action_group="Object Transforms")
-            fc.keyframe_points.add(count)
-            co[1::2] = values[:, index]
-            fc.keyframe_points.foreach_set("co", co)
-            fc.keyframe_points.foreach_set("interpolation", interpolation)
-            fc.update()
+        _write_channel(action, prop, values, "Object Transforms", frame_start)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action

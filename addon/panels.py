@@ -3,12 +3,17 @@
 import bpy
 
 
-class MIMIC_PT_main(bpy.types.Panel):
-    bl_label = "Mimic"
-    bl_idname = "MIMIC_PT_main"
+class _SidebarTab:
+    """Where every Mimic panel lives: the 3D viewport's sidebar, tab "Mimic"."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Mimic"
+
+
+class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
+    bl_label = "Mimic"
+    bl_idname = "MIMIC_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -36,12 +41,9 @@ class MIMIC_PT_main(bpy.types.Panel):
             layout.label(text=why, icon="INFO")
 
 
-class MIMIC_PT_tags(bpy.types.Panel):
+class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
     bl_label = "Tags"
     bl_idname = "MIMIC_PT_tags"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Mimic"
     bl_parent_id = "MIMIC_PT_main"
 
     def draw(self, context):
@@ -96,12 +98,9 @@ class MIMIC_UL_bone_map(bpy.types.UIList):
         row.prop(item, "target_bone", text="")
 
 
-class MIMIC_PT_constraints(bpy.types.Panel):
+class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
     bl_label = "Constraints"
     bl_idname = "MIMIC_PT_constraints"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Mimic"
     bl_parent_id = "MIMIC_PT_main"
 
     def draw(self, context):
@@ -122,12 +121,9 @@ class MIMIC_PT_constraints(bpy.types.Panel):
         layout.template_list("MIMIC_UL_gaze", "", s, "gaze", s, "gaze_index", rows=2)
 
 
-class MIMIC_PT_bone_map(bpy.types.Panel):
+class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
     bl_label = "Bone Map"
     bl_idname = "MIMIC_PT_bone_map"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Mimic"
     bl_parent_id = "MIMIC_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 

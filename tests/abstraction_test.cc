@@ -29,6 +29,28 @@ TEST(Abstraction, ConstraintsAndGazeTogether) {
   }
 }
 
+TEST(Abstraction, MotionOverloadEqualsFullTrack) {
+  // The Motion overload runs forward kinematics of the joints abstraction reads only; the
+  // answer must be the one from every joint's transforms.
+  testing::ReachOptions o;
+  const testing::SyntheticClip clip = testing::MakeReachHoldReturn(o);
+  PoseTrack track;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &track).ok());
+  AbstractionContext ctx_a, ctx_b;
+  AbstractionResult a, b;
+  ASSERT_TRUE(Abstract(clip.skeleton, clip.motion, clip.sensors, clip.tags, {}, &ctx_a, &a).ok());
+  ASSERT_TRUE(Abstract(clip.skeleton, track, clip.motion.fps, clip.sensors, clip.tags, {}, &ctx_b, &b).ok());
+  ASSERT_EQ(a.constraints.size(), b.constraints.size());
+  for (size_t i = 0; i < a.constraints.size(); ++i) {
+    EXPECT_EQ(a.constraints[i].frame, b.constraints[i].frame);
+    EXPECT_EQ(a.constraints[i].hold_start, b.constraints[i].hold_start);
+    EXPECT_EQ(a.constraints[i].location_ws, b.constraints[i].location_ws);
+  }
+  ASSERT_EQ(a.gaze.size(), b.gaze.size());
+  for (size_t i = 0; i < a.gaze.size(); ++i) EXPECT_EQ(a.gaze[i].frame, b.gaze[i].frame);
+  EXPECT_EQ(a.tags.sites_ws, b.tags.sites_ws);
+}
+
 TEST(Abstraction, GazeSkippedWithWarningWhenRigHasNoHead) {
   testing::SyntheticClip clip = testing::MakeRestingClip(120, 2, 0.001, 1);
   clip.skeleton.names[clip.head] = "skull";  // no joint called "head" any more

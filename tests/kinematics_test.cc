@@ -115,6 +115,27 @@ TEST(ReorientRest, KeepsEveryJointPositionAndFrameDelta) {
   EXPECT_FALSE(ReorientRest(s, m, {}, &s2, &m2).ok());
 }
 
+TEST(ForwardKinematicsSubset, MatchesFullFkOnTheChainsAsked) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 1);
+  Skeleton s;
+  s.AddJoint("root", -1, {0, 0, 1});
+  for (int j = 1; j < 12; ++j) s.AddJoint("j" + std::to_string(j), (j - 1) / 2, {n(rng), n(rng), n(rng)});
+  Motion m = Motion::Rest(15, s.num_joints(), 30);
+  for (auto& q : m.rotations) q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+  for (auto& t : m.translations) t = {0.1 * n(rng), 0.1 * n(rng), 0.1 * n(rng)};
+  PoseTrack full, part;
+  ASSERT_TRUE(ForwardKinematics(s, m, &full).ok());
+  ASSERT_TRUE(ForwardKinematicsSubset(s, m, {9, 6}, &part).ok());
+  for (int f = 0; f < 15; ++f) {
+    for (int j : {9, 4, 1, 0, 6, 2}) {  // 9 -> 4 -> 1 -> 0 and 6 -> 2 -> 0
+      EXPECT_LT((full.position(f, j) - part.position(f, j)).norm(), 1e-15);
+      EXPECT_LT(full.rotation(f, j).angularDistance(part.rotation(f, j)), 1e-12);
+    }
+  }
+  EXPECT_FALSE(ForwardKinematicsSubset(s, m, {12}, &part).ok());
+}
+
 TEST(LocalPoseFromModel, InvertsForwardKinematics) {
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0, 1);

@@ -18,18 +18,6 @@
 namespace mimic::py {
 namespace {
 
-Eigen::Vector3d Vec3(const pyb::handle& h, const char* what) {
-  Array a = pyb::cast<Array>(h);
-  CheckShape(a, {3}, what);
-  return Eigen::Vector3d(a.at(0), a.at(1), a.at(2));
-}
-
-Eigen::Quaterniond Quat(const pyb::handle& h, const char* what) {
-  Array a = pyb::cast<Array>(h);
-  CheckShape(a, {4}, what);
-  return ToQuat(a)[0];
-}
-
 Array FromVec(const Eigen::Vector3d& v) {
   Array a = NewArray({3});
   double* p = a.mutable_data();
@@ -410,13 +398,7 @@ void BindAbstraction(pyb::module_& m) {
 
   m.def("abstract_track", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps,
                              const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings) {
-        CheckShape(positions, {-1, s.num_joints(), 3}, "positions of shape (F, J, 3) metres");
-        CheckShape(rotations, {positions.shape(0), s.num_joints(), 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
-        PoseTrack track;
-        track.num_frames = static_cast<int>(positions.shape(0));
-        track.num_joints = s.num_joints();
-        track.positions_ms = ToVec3(positions);
-        track.rotations_ms = ToQuat(rotations);
+        const PoseTrack track = ToPoseTrack(s, positions, rotations);
         const std::vector<Sensor> sn = ToSensors(s, sensors);
         const std::vector<TagSite> tg = ToTags(s, tags);
         const AbstractionSettings st = ToSettings(settings);

@@ -64,6 +64,29 @@ std::vector<Eigen::Quaterniond> ToQuat(const Array& a) {
   return out;
 }
 
+Eigen::Vector3d Vec3(const pyb::handle& h, const char* what) {
+  Array a = pyb::cast<Array>(h);
+  CheckShape(a, {3}, what);
+  return Eigen::Vector3d(a.at(0), a.at(1), a.at(2));
+}
+
+Eigen::Quaterniond Quat(const pyb::handle& h, const char* what) {
+  Array a = pyb::cast<Array>(h);
+  CheckShape(a, {4}, what);
+  return ToQuat(a)[0];
+}
+
+PoseTrack ToPoseTrack(const Skeleton& skeleton, const Array& positions, const Array& rotations) {
+  CheckShape(positions, {-1, skeleton.num_joints(), 3}, "positions of shape (F, J, 3) metres, model space");
+  CheckShape(rotations, {positions.shape(0), skeleton.num_joints(), 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
+  PoseTrack track;
+  track.num_frames = static_cast<int>(positions.shape(0));
+  track.num_joints = skeleton.num_joints();
+  track.positions_ms = ToVec3(positions);
+  track.rotations_ms = ToQuat(rotations);
+  return track;
+}
+
 void FromVec3(const std::vector<Eigen::Vector3d>& v, double* out) {
   for (size_t i = 0; i < v.size(); ++i) {
     out[3 * i] = v[i].x();

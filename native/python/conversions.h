@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "mimic/kinematics.h"
 #include "mimic/status.h"
 
 namespace mimic::py {
@@ -31,7 +32,12 @@ void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const
 Array NewArray(std::vector<pyb::ssize_t> shape);
 
 std::vector<Eigen::Vector3d> ToVec3(const Array& a);
+// One vector (3,) or quaternion (4,) as (w, x, y, z), normalised; `what` names it in the ValueError.
+Eigen::Vector3d Vec3(const pyb::handle& h, const char* what);
+Eigen::Quaterniond Quat(const pyb::handle& h, const char* what);
 std::vector<Eigen::Quaterniond> ToQuat(const Array& a);  // (..., 4) w,x,y,z; normalised
+// Model-space heads (F, J, 3) and frames (F, J, 4) (w, x, y, z) of `skeleton` as a PoseTrack.
+PoseTrack ToPoseTrack(const Skeleton& skeleton, const Array& positions, const Array& rotations);
 void FromVec3(const std::vector<Eigen::Vector3d>& v, double* out);
 void FromQuat(const std::vector<Eigen::Quaterniond>& q, double* out);  // writes w,x,y,z
 

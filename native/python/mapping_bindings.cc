@@ -45,18 +45,6 @@ BoneMap MapOrDetect(const Skeleton& s, const pyb::object& map, const char* which
   return ToBoneMap(s, map.cast<RoleDict>(), which);
 }
 
-Eigen::Vector3d Vec3(const pyb::handle& h, const char* what) {
-  Array a = pyb::cast<Array>(h);
-  CheckShape(a, {3}, what);
-  return Eigen::Vector3d(a.at(0), a.at(1), a.at(2));
-}
-
-Eigen::Quaterniond Quat(const pyb::handle& h, const char* what) {
-  Array a = pyb::cast<Array>(h);
-  CheckShape(a, {4}, what);
-  return Eigen::Quaterniond(a.at(0), a.at(1), a.at(2), a.at(3));  // (w, x, y, z)
-}
-
 int Joint(const Skeleton& s, const pyb::handle& h, const std::string& who) {
   if (pyb::isinstance<pyb::int_>(h)) return h.cast<int>();
   const std::string name = h.cast<std::string>();

@@ -147,13 +147,7 @@ void BindSkeleton(pyb::module_& m) {
       "Returns (skeleton, motion).");
 
   m.def("local_pose_from_model", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps) {
-        CheckShape(positions, {-1, s.num_joints(), 3}, "positions of shape (F, J, 3) metres, model space");
-        CheckShape(rotations, {positions.shape(0), s.num_joints(), 4}, "rotations of shape (F, J, 4) as (w, x, y, z)");
-        PoseTrack track;
-        track.num_frames = static_cast<int>(positions.shape(0));
-        track.num_joints = s.num_joints();
-        track.positions_ms = ToVec3(positions);
-        track.rotations_ms = ToQuat(rotations);
+        const PoseTrack track = ToPoseTrack(s, positions, rotations);
         Motion out;
         Check(LocalPoseFromModel(s, track, fps, &out));
         return out;

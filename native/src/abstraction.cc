@@ -53,7 +53,27 @@ Status Abstract(const Skeleton& skeleton, const PoseTrack& track, double fps, co
 Status Abstract(const Skeleton& skeleton, const Motion& motion, const std::vector<Sensor>& sensors,
                 const std::vector<TagSite>& tags, const AbstractionSettings& settings, AbstractionContext* ctx,
                 AbstractionResult* out) {
-  if (Status s = ForwardKinematics(skeleton, motion, &ctx->track); !s.ok()) return s;
+  // Abstraction reads the sensors' joints, the SELF sites' bones and the line of sight's head
+  // and eyes: forward kinematics of those chains only (a few of a rig's joints).
+  std::vector<int> joints;
+  for (const Sensor& sensor : sensors) joints.push_back(sensor.joint);
+  for (const TagSite& tag : tags) {
+    if (tag.type == TagType::kSelf) joints.push_back(tag.bone);
+  }
+  if (settings.find_gaze) {
+    LineOfSight sight = settings.line_of_sight;
+    if (sight.head < 0) {
+      Result<LineOfSight> found = FindLineOfSight(skeleton);
+      if (found.ok()) sight = found.value;
+    }
+    if (sight.head >= 0) joints.push_back(sight.head);
+    joints.insert(joints.end(), sight.eyes.begin(), sight.eyes.end());
+  }
+  const int nj = skeleton.num_joints();
+  for (int& j : joints) {
+    if (j < 0 || j >= nj) j = 0;  // bad indices are refused below, by the validation of each stage
+  }
+  if (Status s = ForwardKinematicsSubset(skeleton, motion, joints, &ctx->track); !s.ok()) return s;
   return Abstract(skeleton, ctx->track, motion.fps, sensors, tags, settings, ctx, out);
 }
 

@@ -37,6 +37,46 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
   return Status::Ok();
 }
 
+Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
+                               PoseTrack* out) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  if (Status s = motion.Validate(skeleton); !s.ok()) return s;
+  const int nj = skeleton.num_joints();
+  std::vector<char> needed(nj, 0);
+  for (int j : joints) {
+    if (j < 0 || j >= nj) return Status::Invalid("joint index " + std::to_string(j) + " is not in the skeleton");
+    for (int k = j; k >= 0 && !needed[k]; k = skeleton.parents[k]) needed[k] = 1;
+  }
+  std::vector<int> order, rest;  // ascending, so parents come first
+  for (int j = 0; j < nj; ++j) (needed[j] ? order : rest).push_back(j);
+  const size_t n = static_cast<size_t>(motion.num_frames) * nj;
+  out->num_frames = motion.num_frames;
+  out->num_joints = nj;
+  out->positions_ms.resize(n);
+  out->rotations_ms.resize(n);
+  const int* parents = skeleton.parents.data();
+  for (int f = 0; f < motion.num_frames; ++f) {
+    const size_t base = static_cast<size_t>(f) * nj;
+    const Eigen::Quaterniond* rot = &motion.rotations[base];
+    const Eigen::Vector3d* trans = &motion.translations[base];
+    Eigen::Vector3d* pos_ms = &out->positions_ms[base];
+    Eigen::Quaterniond* rot_ms = &out->rotations_ms[base];
+    for (int j : order) {
+      const int p = parents[j];
+      const Eigen::Quaterniond rest_ms = p < 0 ? skeleton.rest_rotations_ls[j] : rot_ms[p] * skeleton.rest_rotations_ls[j];
+      const Eigen::Vector3d head_ms =
+          p < 0 ? skeleton.rest_offsets_ls[j] : Eigen::Vector3d(pos_ms[p] + rot_ms[p] * skeleton.rest_offsets_ls[j]);
+      pos_ms[j] = head_ms + rest_ms * trans[j];
+      rot_ms[j] = (rest_ms * rot[j]).normalized();
+    }
+    for (int j : rest) {  // defined values (origin, identity), never garbage
+      pos_ms[j].setZero();
+      rot_ms[j].setIdentity();
+    }
+  }
+  return Status::Ok();
+}
+
 void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,
               std::vector<Eigen::Quaterniond>* rotations_ms) {
   const int n = skeleton.num_joints();

@@ -37,6 +37,13 @@ void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* 
 // All frames. Validates both inputs; `out` is resized (reused storage when already sized).
 Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTrack* out);
 
+// Only the listed joints and their ancestors, for stages that read a few joints of long clips
+// (abstraction reads the sensors, SELF bones and the head). The other joints are set to the
+// origin with identity frames: not their pose. Validates like ForwardKinematics; bad indices
+// refused.
+Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
+                               PoseTrack* out);
+
 // The rest pose in model space: heads and rest frames of every joint.
 void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,
               std::vector<Eigen::Quaterniond>* rotations_ms);
