@@ -6,7 +6,7 @@
 # contact_sheet.png, and prints each action's constraint table.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
-"$repo/tools/setup.sh" >/dev/null
+"$repo/tools/setup.sh" _mimic_native >/dev/null
 /usr/bin/python3 "$repo/tools/make_assets.py"
 for action in drink_from_mug touch_table; do
   dir="$repo/out/$action"

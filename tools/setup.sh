@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what Mimic needs on Debian 12 (when missing), builds the native core and the
 # Python module, and links the add-on into Blender's user add-ons. Safe to run again.
+#   tools/setup.sh [cmake targets...]   (default: everything; the demo builds _mimic_native only)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 packages=(blender cmake g++ clang libclang-rt-14-dev pybind11-dev libeigen3-dev googletest libgtest-dev libbenchmark-dev
@@ -18,5 +19,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 build="${MIMIC_BUILD_DIR:-$repo/build}"
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" -j"$(nproc)"
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build "$build" -j"$(nproc)" "${targets[@]}"
 "$repo/tools/install_addon.sh"
