@@ -37,7 +37,7 @@ TEST(Anthropometry, StatureTable) {
 
 TEST(Anthropometry, NineYearOldFromAdult) {
   Adult a;
-  if (!LoadAdult(&a)) GTEST_SKIP() << "no DAZ clip";
+  if (!LoadAdult(&a)) FAIL() << "missing test clip (CMU DAZ-friendly, ../shared/data)";
   Result<BodyScaleResult> r = DeriveScaledSkeleton(a.skeleton, a.map, {9.0, -1.0});
   ASSERT_TRUE(r.ok()) << r.status.message;
   const Skeleton& c = r.value.skeleton;
@@ -71,7 +71,7 @@ TEST(Anthropometry, NineYearOldFromAdult) {
 
 TEST(Anthropometry, ByStatureAndRefusals) {
   Adult a;
-  if (!LoadAdult(&a)) GTEST_SKIP() << "no DAZ clip";
+  if (!LoadAdult(&a)) FAIL() << "missing test clip (CMU DAZ-friendly, ../shared/data)";
   Result<BodyScaleResult> r = DeriveScaledSkeleton(a.skeleton, a.map, {-1.0, 1.5});
   ASSERT_TRUE(r.ok());
   EXPECT_NEAR(r.value.stature_m, 1.5, 1e-3);

@@ -16,7 +16,7 @@ class TransferTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-    if (!mapping_fixtures::FileExists(path)) GTEST_SKIP() << path;
+    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
     Result<BvhClip> c = ReadBvhFile(path);
     ASSERT_TRUE(c.ok());
     clip = c.value;

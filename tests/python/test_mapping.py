@@ -16,7 +16,7 @@ CLIP = os.path.join(REPO, "..", "shared", "data", "bvh", "cmu_14_37_drink_soda.b
 @pytest.fixture(scope="module")
 def clip():
     if not os.path.exists(CLIP):
-        pytest.skip("no CMU clip")
+        pytest.fail("missing test clip (CMU, ../shared/data)")
     return mn.read_bvh(CLIP)
 
 
