@@ -104,6 +104,8 @@ def _tag_dict(t, default_epsilon):
 def abstract(clip, tags, settings):
     """Find spatial and gaze constraints of the clip (paper §3, §4, §6)."""
     start = time.perf_counter()
+    if clip.motion.num_frames < 2:
+        raise MimicError(f"{clip.name}: the clip has {clip.motion.num_frames} frame; Mimic needs at least 2")
     source_map = bone_map(clip.skeleton, settings.source_map, "source")
     names = clip.skeleton.names
     if settings.sensors is None:

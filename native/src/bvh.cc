@@ -409,7 +409,11 @@ Result<BvhClip> ReadBvhFile(const std::string& path, const BvhReadOptions& optio
   ss << in.rdbuf();
   if (in.bad()) return Status::Io(path + ": read error");
   Result<BvhClip> r = ReadBvhText(ss.str(), options);
-  if (!r.ok()) r.status.message = path + ":" + r.status.message;
+  if (!r.ok()) {
+    // "<path>:line N: problem" like a compiler; "<path>: problem" when there is no line.
+    const bool has_line = r.status.message.rfind("line ", 0) == 0;
+    r.status.message = path + (has_line ? ":" : ": ") + r.status.message;
+  }
   for (auto& w : r.value.warnings) w = path + ": " + w;
   return r;
 }

@@ -93,6 +93,26 @@ def test_bad_arguments_exit_2(args, message):
     assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+def test_degenerate_clips(tmp_path):
+    text = open(DRINK).read()
+    data = text[text.index("\n", text.index("Frame Time:")) + 1:].splitlines()
+    head = text[:text.index("Frames:")]
+    one = tmp_path / "one.bvh"
+    one.write_text(f"{head}Frames: 1\nFrame Time: 0.0083333\n{data[0]}\n")
+    r = run("--bvh", str(one), "--target-age", "9")
+    assert r.returncode == 2 and "one: the clip has 1 frame; Mimic needs at least 2" in r.stderr
+    still = tmp_path / "still.bvh"  # a sensor that never moves: no events, no constraints, no crash
+    still.write_text(f"{head}Frames: 300\nFrame Time: 0.0083333\n" + "\n".join([data[0]] * 300) + "\n")
+    report_path = tmp_path / "r.json"
+    r = run("--bvh", str(still), "--target-age", "9", "--report", str(report_path))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(report_path.read_text())["constraints"] == []
+    binary = tmp_path / "bin.bvh"
+    binary.write_bytes(b"\x00\x01garbage")
+    r = run("--bvh", str(binary))
+    assert r.returncode == 2 and "bin.bvh: not a text file (NUL byte)" in r.stderr
+
+
 def test_existing_outputs_survive_a_failed_run(tmp_path):
     report_path = tmp_path / "r.json"
     report_path.write_text("previous result")
