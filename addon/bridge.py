@@ -115,6 +115,23 @@ def evaluated_heads(context, obj, frames):
     return out
 
 
+def evaluated_bone_matrices(context, obj, frames):
+    """World matrices of the posed bones (heads at the translation) at clip frames, evaluated
+    by Blender: {bone name: (len(frames), 4, 4)}. Steps the scene; for a few frames."""
+    scene = context.scene
+    current = scene.frame_current
+    out = {b.name: np.empty((len(frames), 4, 4)) for b in obj.pose.bones}
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f) + scene.frame_start)
+            world = np.array(obj.matrix_world, dtype=np.float64)
+            for pb in obj.pose.bones:
+                out[pb.name][i] = world @ np.array(pb.matrix, dtype=np.float64)
+    finally:
+        scene.frame_set(current)
+    return out
+
+
 def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
     """Read a BVH with the native reader, build its armature and bake its action.
 

@@ -39,10 +39,10 @@ class _MimicRun:
 
     def execute(self, context):
         wm = context.window_manager
-        wm.progress_begin(0, 1)
+        wm.progress_begin(0, len(scene.STAGES))
         start = time.perf_counter()
         try:
-            message = self.run(context)
+            message = self.run(context, lambda stage: wm.progress_update(scene.STAGES.index(stage)))
         except MimicError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
@@ -59,8 +59,8 @@ class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
     bl_label = "Abstract"
     need_target = False
 
-    def run(self, context):
-        _, abstraction = scene.abstract(context)
+    def run(self, context, progress):
+        _, abstraction = scene.abstract(context, progress=progress)
         return f"Found {len(abstraction.constraints)} constraints and {len(abstraction.gaze)} gaze targets"
 
 
@@ -70,8 +70,8 @@ class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
     bl_idname = "mimic.retarget"
     bl_label = "Retarget"
 
-    def run(self, context):
-        *_, data = scene.retarget(context, use_stored=True)
+    def run(self, context, progress):
+        *_, data = scene.retarget(context, use_stored=True, progress=progress)
         return _summary(data)
 
 
@@ -81,8 +81,8 @@ class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
     bl_idname = "mimic.abstract_retarget"
     bl_label = "Abstract & Retarget"
 
-    def run(self, context):
-        *_, data = scene.retarget(context, use_stored=False)
+    def run(self, context, progress):
+        *_, data = scene.retarget(context, use_stored=False, progress=progress)
         return _summary(data)
 
 

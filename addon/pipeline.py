@@ -255,6 +255,8 @@ def report(clip, abstraction, retargeting, timing=None):
             "distance": float(c["distance"]),
             "error_before": float(r["error_before"]) if r else None,
             "error_after": float(r["error_after"]) if r else None,
+            # Inside Blender error_after is measured on the baked action; this is the core's FK.
+            "error_after_native": float(r.get("error_after_native", r["error_after"])) if r else None,
             "reached": bool(r["reached"]) if r else None,
         })
     gaze_by_id = {g["id"]: g for g in (retargeting.gaze if retargeting else [])}

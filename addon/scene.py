@@ -18,6 +18,7 @@ from . import bridge, pipeline, report, tags
 from .errors import MimicError
 
 RESULT_COLLECTION = "Mimic Result"
+STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
 MARKER_PREFIX = "mimic "
 
 
@@ -43,12 +44,18 @@ def _source_clip(context, source):
     return clip
 
 
-def abstract(context, settings=None):
+def _no_progress(_stage):
+    pass
+
+
+def abstract(context, settings=None, progress=_no_progress):
     """Find the constraints of the scene's source; store them in scene.mimic; return the Abstraction."""
     scene = context.scene
     source = scene.mimic.source
     settings = settings or settings_from_scene(scene)
+    progress("read")
     clip = _source_clip(context, source)
+    progress("abstract")
     tag_specs = bridge.scene_tags(context, source)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
     _store(scene, abstraction)
@@ -115,7 +122,7 @@ def _set_markers(scene, abstraction, frame_start):
         scene.timeline_markers.new(f"{MARKER_PREFIX}gaze {g['id']} {g['tag']}", frame=int(g["frame"]) + frame_start)
 
 
-def retarget(context, settings=None, use_stored=True):
+def retarget(context, settings=None, use_stored=True, progress=_no_progress):
     """Retarget the scene's source onto its target, keeping the (edited) constraints; bake.
 
     Returns the report dict (also stored in scene.mimic.last_report).
@@ -130,20 +137,25 @@ def retarget(context, settings=None, use_stored=True):
         raise MimicError(f"source and target are the same armature '{source.name}'")
     timing = {}
     start = time.perf_counter()
+    progress("read")
     clip = _source_clip(context, source)
     timing["read"] = time.perf_counter() - start
+    progress("abstract")
     tag_specs = bridge.scene_tags(context, source)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
     if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
         _apply_edits(scene, abstraction)
+    progress("map")
     target_skeleton, _ = bridge.skeleton_from_armature(target)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings)
     # Everything is computed: now write.
+    progress("bake")
     start = time.perf_counter()
     action_name = f"{clip.name}.mimic"
     bridge.bake_world_motion(target, target_skeleton, retargeting.motion, action_name, clip.frame_start)
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
+    _measure_baked(context, target, target_skeleton, retargeting)
     data = pipeline.report(clip, abstraction, retargeting, timing)
     _store(scene, abstraction)
     by_id = {c["id"]: c for c in data["constraints"]}
@@ -160,6 +172,27 @@ def retarget(context, settings=None, use_stored=True):
     _set_markers(scene, abstraction, clip.frame_start)
     s.last_report = json.dumps(report._clean(data))
     return clip, abstraction, retargeting, target_skeleton, data
+
+
+def _measure_baked(context, target, target_skeleton, retargeting):
+    """Re-measure every kept constraint on the baked action as Blender evaluates it (at the
+    constraint frame and both ends of its hold); error_after becomes that measurement."""
+    frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+    if not frames:
+        return
+    index = {f: i for i, f in enumerate(frames)}
+    poses = bridge.evaluated_bone_matrices(context, target, frames)
+    for c in retargeting.constraints:
+        worst = 0.0
+        for f in {c["frame"], *c["hold"]}:
+            hand = poses[c["effector"]][index[f]][:3, 3]
+            if c["relative_to"] is not None:
+                goal = (poses[c["relative_to"]][index[f]] @ np.append(np.asarray(c["offset"]), 1.0))[:3]
+            else:
+                goal = np.asarray(c["goal_location"])
+            worst = max(worst, float(np.linalg.norm(hand - goal)))
+        c["error_after_native"] = c["error_after"]
+        c["error_after"] = worst
 
 
 def _carried_copies(context, abstraction, retargeting, frame_start):
