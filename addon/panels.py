@@ -65,29 +65,29 @@ class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
             line.label(text=kind + status)
 
 
+def _list_row(layout, item, icon, error_text):
+    """[x] frame (click to jump) | tag | error: one row of the constraint and gaze lists."""
+    row = layout.row(align=True)
+    row.prop(item, "enabled", text="")
+    split = row.split(factor=0.22, align=True)
+    op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
+    op.frame = item.frame
+    split = split.split(factor=0.7, align=True)
+    split.label(text=item.tag, icon=icon)
+    split.label(text=error_text)
+
+
 class MIMIC_UL_constraints(bpy.types.UIList):
+    ICONS = {"SELF": "USER", "FIXED": "MESH_PLANE", "MOBILE": "OBJECT_DATA"}
+
     def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
-        icons = {"SELF": "USER", "FIXED": "MESH_PLANE", "MOBILE": "OBJECT_DATA"}
-        row = layout.row(align=True)
-        row.prop(item, "enabled", text="")
-        split = row.split(factor=0.22, align=True)
-        op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
-        op.frame = item.frame
-        split = split.split(factor=0.7, align=True)
-        split.label(text=item.tag, icon=icons.get(item.type, "DOT"))
-        split.label(text=f"{item.error_after * 1000:.1f} mm" if item.error_after >= 0 else "")
+        error = f"{item.error_after * 1000:.1f} mm" if item.error_after >= 0 else ""
+        _list_row(layout, item, self.ICONS.get(item.type, "DOT"), error)
 
 
 class MIMIC_UL_gaze(bpy.types.UIList):
     def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
-        row = layout.row(align=True)
-        row.prop(item, "enabled", text="")
-        split = row.split(factor=0.22, align=True)
-        op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
-        op.frame = item.frame
-        split = split.split(factor=0.7, align=True)
-        split.label(text=item.tag, icon="HIDE_OFF")
-        split.label(text=f"{item.error_after_deg:.1f}°" if item.error_after_deg >= 0 else "")
+        _list_row(layout, item, "HIDE_OFF", f"{item.error_after_deg:.1f}°" if item.error_after_deg >= 0 else "")
 
 
 class MIMIC_UL_bone_map(bpy.types.UIList):
