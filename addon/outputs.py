@@ -65,7 +65,7 @@ def plots_for(directory, clip, abstraction, retargeting, target_skeleton):
         path = os.path.join(directory, f"proximity_{sensor}.png")
         plots.proximity(path, fps, sensor, distances, np.asarray(extrema["frame"]),
                         [dict(c, hold=list(c["hold"])) for c in own],
-                        {t.name: (t.epsilon or abstraction.raw.get("default_epsilon", 0.15)) for t in abstraction.tags})
+                        abstraction.epsilons)
         paths.append(path)
     if retargeting is not None:
         after, _ = call(core.forward_kinematics, target_skeleton, retargeting.motion)

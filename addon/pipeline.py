@@ -54,6 +54,7 @@ class Abstraction:
     tags: list                 # TagSpec, in the order the core saw them
     source_map: dict           # role -> source bone
     raw: dict                  # the core's whole answer (signals for plots)
+    epsilons: dict = field(default_factory=dict)  # tag name -> proximity threshold used, metres
     seconds: float = 0.0
 
 
@@ -124,7 +125,8 @@ def abstract(clip, tags, settings):
     for c in raw["constraints"] + raw["gaze"]:
         c["enabled"] = True
     return Abstraction(constraints=raw["constraints"], gaze=raw["gaze"], carries=raw["carries"], sensors=sensors,
-                       tags=list(tags), source_map=source_map, raw=raw, seconds=time.perf_counter() - start)
+                       tags=list(tags), source_map=source_map, raw=raw,
+                       epsilons={d["name"]: d["epsilon"] for d in native_tags}, seconds=time.perf_counter() - start)
 
 
 def make_target(clip, age=None, stature=None):
@@ -163,7 +165,7 @@ def retarget(clip, abstraction, target, settings):
     goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))
     src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
-    _, src_rot = call(core.forward_kinematics, clip.skeleton, clip.motion)
+    src_rot = None  # the source's joint frames, computed only if a grasp or put-down needs them
     for c in abstraction.constraints:
         if not c.get("enabled", True):
             continue
@@ -184,6 +186,8 @@ def retarget(clip, abstraction, target, settings):
         else:
             goal["location"] = np.asarray(c["location_ws"], dtype=np.float64)
         if c.get("action") in ("GRASP", "RELEASE"):
+            if src_rot is None:
+                _, src_rot = call(core.forward_kinematics, clip.skeleton, clip.motion)
             # Take and put down the object with the source's hand orientation, so the object
             # sits exactly as the source held it (the same world rotation from rest).
             goal["orientation"] = _same_world_rotation(src_rot[int(c["frame"]), clip.skeleton.find(c["sensor"])],

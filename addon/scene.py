@@ -14,7 +14,7 @@ import time
 import bpy
 import numpy as np
 
-from . import bridge, pipeline, report, tags
+from . import bridge, pipeline, report, rig_geometry, tags
 from .errors import MimicError
 
 RESULT_COLLECTION = "Mimic Result"
@@ -95,11 +95,11 @@ def _apply_edits(scene, abstraction):
     if len(stored) != len(abstraction.constraints) or any(
             c["id"] not in stored or stored[c["id"]].tag != c["tag"] for c in abstraction.constraints):
         raise MimicError("the scene changed since Abstract (tags, source or settings): press Abstract again")
-    last = abstraction.raw["tag_sites"].shape[0] - 1 if hasattr(abstraction.raw["tag_sites"], "shape") else None
+    last = len(abstraction.raw["tag_sites"]) - 1
     for c in abstraction.constraints:
         item = stored[c["id"]]
         c["enabled"] = item.enabled
-        frame = min(item.frame, last) if last is not None else item.frame
+        frame = min(item.frame, last)
         start, end = min(item.hold_start, frame), max(item.hold_end, frame)
         c["frame"], c["hold"] = frame, (start, end)
         if c["type"] != "SELF":
@@ -230,7 +230,6 @@ def _carried_copies(context, abstraction, retargeting, frame_start):
 
 
 def _animated_copy(original, name, collection, rel, positions, rotations, frame_start):
-    from . import rig_geometry
     old = bpy.data.objects.get(name)
     if old is not None:
         bpy.data.objects.remove(old)
@@ -242,7 +241,7 @@ def _animated_copy(original, name, collection, rel, positions, rotations, frame_
             del copy[key]
     collection.objects.link(copy)
     mats = np.tile(np.eye(4), (len(positions), 1, 1))
-    mats[:, :3, :3] = _quat_matrices(rotations)
+    mats[:, :3, :3] = rig_geometry.quaternions_to_matrices(rotations)
     mats[:, :3, 3] = positions
     world = mats @ rel
     scale = np.linalg.norm(rel[:3, :3], axis=0)
@@ -256,14 +255,6 @@ def _unscaled(m):
     out = m.copy()
     out[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
     return out
-
-
-def _quat_matrices(q):
-    w, x, y, z = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
 
 
 # --- Tags JSON as scene objects ---------------------------------------------------------
