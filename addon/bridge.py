@@ -73,15 +73,14 @@ def bake_motion(obj, skeleton, motion, action_name):
     """Write motion as a new action on obj (armature built by create_armature from skeleton).
 
     The motion's joint frames are re-expressed over the Blender bones' rest frames, so posed
-    bone heads equal the native forward kinematics. Every curve is written with foreach_set.
+    bone heads equal the native forward kinematics. Every curve is written in bulk (_write_curves).
     Returns the action.
     """
     rest = bone_rest_rotations(obj)
     _, blender_motion = call(core.reorient_rest, skeleton, motion, rest)
-    quats = rig_geometry.continuous_quaternions(blender_motion.rotations)
     action = bpy.data.actions.new(action_name)
     action.id_root = "OBJECT"
-    _write_curves(obj, action, skeleton.names, quats, blender_motion.translations, FRAME_OFFSET)
+    _write_curves(obj, action, skeleton.names, call(core.curve_channels, blender_motion), FRAME_OFFSET)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
@@ -116,8 +115,9 @@ def evaluated_heads(context, obj, frames):
 
 
 def evaluated_bone_matrices(context, obj, frames):
-    """World matrices of the posed bones (heads at the translation) at clip frames, evaluated
-    by Blender: {bone name: (len(frames), 4, 4)}. Steps the scene; for a few frames."""
+    """World frames of the posed bones at clip frames, evaluated by Blender: {bone name:
+    (len(frames), 4, 4)}, rigid (the object's scale taken out of the axes, so offsets in metres
+    apply as they are) with the head at the translation. Steps the scene; for a few frames."""
     scene = context.scene
     current = scene.frame_current
     out = {b.name: np.empty((len(frames), 4, 4)) for b in obj.pose.bones}
@@ -126,7 +126,9 @@ def evaluated_bone_matrices(context, obj, frames):
             scene.frame_set(int(f) + scene.frame_start)
             world = np.array(obj.matrix_world, dtype=np.float64)
             for pb in obj.pose.bones:
-                out[pb.name][i] = world @ np.array(pb.matrix, dtype=np.float64)
+                m = world @ np.array(pb.matrix, dtype=np.float64)
+                m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
+                out[pb.name][i] = m
     finally:
         scene.frame_set(current)
     return out
@@ -250,14 +252,14 @@ def _curve_samples(fc, frames):
     count = len(fc.keyframe_points)
     if count == 0:
         return None
-    co = np.empty(2 * count, dtype=np.float64)
+    co = np.empty(2 * count, dtype=np.float32)  # the keys' own type: foreach_get copies without conversion
     fc.keyframe_points.foreach_get("co", co)
-    key_frames, key_values = co[0::2], co[1::2]
-    interp = np.empty(count, dtype=np.int32)
-    fc.keyframe_points.foreach_get("interpolation", interp)
+    key_frames, key_values = co[0::2].astype(np.float64), co[1::2].astype(np.float64)
     plain = len(fc.modifiers) == 0 and fc.extrapolation == "CONSTANT"
     if plain and count == len(frames) and np.array_equal(key_frames, frames):
-        return key_values.copy()  # baked: one key per frame, nothing to evaluate
+        return key_values  # baked: one key per frame, nothing to evaluate
+    interp = np.empty(count, dtype=np.int32)
+    fc.keyframe_points.foreach_get("interpolation", interp)
     if plain and (count == 1 or np.all(interp == _LINEAR)):
         return np.interp(frames, key_frames, key_values)
     # Bezier, constant or modified curves: let Blender evaluate (exact, slower).
@@ -458,56 +460,65 @@ def scene_tags(context, source):
 def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start):
     """Bake a motion of skeleton_from_armature(obj) (world space) as action `action_name` on obj.
 
-    World poses are taken back into the armature's own space (any object transform), so the
-    evaluated bones land where the motion says. An existing action of that name is replaced
-    in place (same datablock), so re-runs never duplicate it. Returns the action.
+    skeleton_ws differs from the armature-space skeleton only by the object's similarity
+    transform folded into the root (rest frame and offset) and the scale of every offset, so
+    the same local rotations pose both, and translations only change by 1 / scale: the pose
+    values are written as they are, with no forward kinematics. An existing action of that name
+    is replaced in place (same datablock), so re-runs never duplicate it. Returns the action.
     """
-    skeleton_as, _ = skeleton_from_armature(obj, world=False)
-    pos_ws, rot_ws = call(core.forward_kinematics, skeleton_ws, motion)
-    scale, world_q, world_t = _world_similarity(obj)
-    inv_q = rig_geometry.quat_conjugate(world_q)
-    frames, joints = pos_ws.shape[:2]
-    pos_as = rig_geometry.rotate(np.tile(inv_q, (frames, joints, 1)), pos_ws - world_t) / scale
-    rot_as = rig_geometry.quat_multiply(np.tile(inv_q, (frames, joints, 1)), rot_ws)
-    local = call(core.local_pose_from_model, skeleton_as, pos_as, rot_as, motion.fps)
-    quats = rig_geometry.continuous_quaternions(local.rotations)
-    locs = local.translations
+    names = [b.name for b in depth_first_bones(obj)]
+    if list(skeleton_ws.names) != names:
+        raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
+    scale, _, _ = _world_similarity(obj)
+    channels = call(core.curve_channels, motion, 1.0 / scale)
     action = bpy.data.actions.get(action_name)
     if action is None:
         action = bpy.data.actions.new(action_name)
     else:
         action.fcurves.clear()
     action.id_root = "OBJECT"
-    _write_curves(obj, action, skeleton_as.names, quats, locs, frame_start)
+    _write_curves(obj, action, names, channels, frame_start)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
     return action
 
 
-def _write_curves(obj, action, names, quats, locs, frame_start):
-    """Per-frame linear keys for every bone: rotation_quaternion always, location where it moves."""
-    moving = np.any(np.abs(locs) > 1e-9, axis=(0, 2))  # not the 1e-17 residue of round trips
+def _write_curves(obj, action, names, channels, frame_start):
+    """Keys for every bone from core.curve_channels: rotation_quaternion always, location for
+    the bones it names. A key per frame; a component that never changes gets one key."""
+    rotations, rot_constant = channels["rotations"], channels["rotation_constant"]
+    buffer = np.empty(2 * rotations.shape[2], dtype=np.float32)
     for j, bone_name in enumerate(names):
         obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
         base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
-        _write_channel(action, f"{base}.rotation_quaternion", quats[:, j, :], bone_name, frame_start)
-        if moving[j]:
-            _write_channel(action, f"{base}.location", locs[:, j, :], bone_name, frame_start)
+        _write_channel(action, f"{base}.rotation_quaternion", rotations[j], rot_constant[j], bone_name, frame_start,
+                       buffer)
+    for k, j in enumerate(channels["translated_joints"]):
+        base = f'pose.bones["{bpy.utils.escape_identifier(names[j])}"]'
+        _write_channel(action, f"{base}.location", channels["translations"][k], channels["translation_constant"][k],
+                       names[j], frame_start, buffer)
 
 
-def _write_channel(action, data_path, values, group, frame_start):
-    """One F-curve per column of values (F, C), a linear key per frame, written in bulk."""
-    count = len(values)
-    co = np.empty(2 * count, dtype=np.float64)
-    co[0::2] = np.arange(count, dtype=np.float64) + frame_start
-    interpolation = np.full(count, _LINEAR, dtype=np.int32)
-    for index in range(values.shape[1]):
+def _write_channel(action, data_path, rows, constant, group, frame_start, buffer=None):
+    """One F-curve per row of `rows` (C, F): a linear key per frame (one key where `constant`),
+    written with foreach_set from float32 buffers (the keys' own type: no per-item conversion)."""
+    count = rows.shape[1]
+    if buffer is None or len(buffer) != 2 * count:
+        buffer = np.empty(2 * count, dtype=np.float32)
+    buffer[0::2] = np.arange(count, dtype=np.float32) + frame_start
+    linear = np.full(count, _LINEAR, dtype=np.int32)
+    for index, values in enumerate(rows):
         fc = action.fcurves.new(data_path, index=index, action_group=group)
-        fc.keyframe_points.add(count)
-        co[1::2] = values[:, index]
-        fc.keyframe_points.foreach_set("co", co)
-        fc.keyframe_points.foreach_set("interpolation", interpolation)
+        if constant[index]:
+            fc.keyframe_points.add(1)
+            fc.keyframe_points.foreach_set("co", np.array([frame_start, values[0]], dtype=np.float32))
+            fc.keyframe_points.foreach_set("interpolation", linear[:1])
+        else:
+            buffer[1::2] = values
+            fc.keyframe_points.add(count)
+            fc.keyframe_points.foreach_set("co", buffer)
+            fc.keyframe_points.foreach_set("interpolation", linear)
         fc.update()
 
 
@@ -519,7 +530,8 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     action.fcurves.clear()
     quats = rig_geometry.continuous_quaternions(np.asarray(rotations)[:, None, :])[:, 0, :]
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
-        _write_channel(action, prop, values, "Object Transforms", frame_start)
+        rows = np.ascontiguousarray(values.T, dtype=np.float32)
+        _write_channel(action, prop, rows, np.zeros(len(rows), dtype=bool), "Object Transforms", frame_start)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action

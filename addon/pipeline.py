@@ -221,13 +221,17 @@ def retarget(clip, abstraction, target, settings):
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
                settings.mode, settings.spine_assist)
     warnings += out["warnings"]
-    target_pos, target_rot = call(core.forward_kinematics, target, out["motion"])
+    # Where relative (SELF) goals landed: FK of their frames only, not of the whole clip.
+    relative_frames = sorted({g["frame"] for g in goals if "relative_to" in g})
+    row = {f: i for i, f in enumerate(relative_frames)}
+    if relative_frames:
+        target_pos, target_rot = call(core.forward_kinematics, target, out["motion"], relative_frames)
     results = []
     for c, goal, rep in zip(used, goals, out["goals"]):
         if "relative_to" in goal:
             j = target.find(goal["relative_to"])
-            f = goal["frame"]
-            location = target_pos[f, j] + rig_geometry.rotate(target_rot[f, j], goal["offset"])
+            i = row[goal["frame"]]
+            location = target_pos[i, j] + rig_geometry.rotate(target_rot[i, j], goal["offset"])
         else:
             location = goal["location"]
         entry = dict(c, goal_location=np.asarray(location), effector=goal["effector"],

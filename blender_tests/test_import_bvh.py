@@ -55,9 +55,14 @@ def test_import_time_of_760_frame_clip(clean_scene):
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     elapsed = time.perf_counter() - start
     action = bpy.context.scene.mimic.source.animation_data.action
-    keys = sum(len(fc.keyframe_points) for fc in action.fcurves)
-    print(f"\nimport of 760 frames x 43 joints: {elapsed:.3f} s ({keys} keys)")
-    assert keys == 760 * (43 * 4 + 3)
+    counts = [len(fc.keyframe_points) for fc in action.fcurves]
+    print(f"\nimport of 760 frames x 43 joints: {elapsed:.3f} s ({sum(counts)} keys, "
+          f"{counts.count(1)} of {len(counts)} curves constant)")
+    # Every rotation component and the root's location; a key per frame, one key for a
+    # component that never changes (the pose itself is checked every frame above).
+    assert len(counts) == 43 * 4 + 3
+    assert set(counts) <= {760, 1}
+    assert counts.count(760) > 40
 
 
 def test_bad_file_reports_line_and_adds_nothing(clean_scene, tmp_path):

@@ -4,6 +4,7 @@ Tag placement (no dataset records where the bottle was): a SELF "mouth" Empty pa
 adult's head bone, 10 cm in front of the head joint and 1 cm up at the rest pose.
 """
 
+import json
 import os
 
 import bpy
@@ -56,6 +57,7 @@ def _child_hand_and_goal(adult, child, frame, constraint_id):
     scene = bpy.context.scene
     scene.frame_set(frame + scene.frame_start)
     child_head = np.array(child.matrix_world) @ np.array(child.pose.bones["head"].matrix)
+    child_head[:3, :3] /= np.linalg.norm(child_head[:3, :3], axis=0)  # offsets are metres: a rigid frame
     goal = (child_head @ np.append(offset_tgt, 1.0))[:3]
     hand = np.array(child.matrix_world) @ np.append(np.array(child.pose.bones["lHand"].head), 1.0)
     return hand[:3], goal
@@ -157,3 +159,25 @@ def test_mouth_helper_finds_the_drink(clean_scene):
     found = [(c.sensor, c.tag) for c in bpy.context.scene.mimic.constraints]
     print(f"\nmouth helper site: {found}")
     assert found == [("lHand", "mouth")]
+
+
+
+@pytest.mark.parametrize("transform", ["move", "turn", "scale", "all"])
+def test_moved_rotated_scaled_target_still_meets_the_constraint(drink_scene, transform):
+    """The bake writes pose values straight into the target's own space: the object's transform
+    must not move the contact."""
+    from mathutils import Matrix
+    adult, child = drink_scene
+    parts = {"move": Matrix.Translation((2.0, -0.5, 0.0)), "turn": Matrix.Rotation(np.radians(40.0), 4, "Z"),
+             "scale": Matrix.Scale(1.3, 4)}
+    parts["all"] = parts["move"] @ parts["turn"] @ parts["scale"]
+    child.matrix_world = parts[transform]
+    bpy.context.view_layer.update()
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    c = bpy.context.scene.mimic.constraints[0]
+    worst = max(np.linalg.norm(np.subtract(*_child_hand_and_goal(adult, child, f, c.cid)))
+                for f in range(c.hold_start, c.hold_end + 1, 8))
+    native = json.loads(bpy.context.scene.mimic.last_report)["constraints"][0]["error_after_native"]
+    print(f"\n{transform}: worst hand-to-mouth over the hold {worst * 1000:.4f} mm; report {c.error_after * 1000:.4f} mm "
+          f"(core's FK {native * 1000:.4f} mm)")
+    assert worst < CONTACT_TOL_M

@@ -1,7 +1,10 @@
 // Skeleton, Motion, forward kinematics, rotations.
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include "conversions.h"
+#include "mimic/curves.h"
 #include "mimic/kinematics.h"
 #include "mimic/motion.h"
 #include "mimic/rotation.h"
@@ -109,12 +112,12 @@ void BindSkeleton(pyb::module_& m) {
       .def("validate", [](const Motion& mo, const Skeleton& s) { Check(mo.Validate(s)); }, pyb::arg("skeleton"),
            "Raise InputError if the motion does not fit the skeleton or holds bad values.");
 
-  m.def("forward_kinematics", [](const Skeleton& s, const Motion& mo) {
+  m.def("forward_kinematics", [](const Skeleton& s, const Motion& mo, std::optional<std::vector<int>> frames) {
         PoseTrack track;
         Status st;
         {
           pyb::gil_scoped_release release;
-          st = ForwardKinematics(s, mo, &track);
+          st = frames ? ForwardKinematicsFrames(s, mo, *frames, &track) : ForwardKinematics(s, mo, &track);
         }
         Check(st);
         Array pos = NewArray({track.num_frames, track.num_joints, 3});
@@ -122,8 +125,32 @@ void BindSkeleton(pyb::module_& m) {
         FromVec3(track.positions_ms, pos.mutable_data());
         FromQuat(track.rotations_ms, rot.mutable_data());
         return pyb::make_tuple(pos, rot);
-      }, pyb::arg("skeleton"), pyb::arg("motion"),
-      "Model-space joint heads (F, J, 3) metres and joint frames (F, J, 4) (w, x, y, z).");
+      }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("frames") = pyb::none(),
+      "Model-space joint heads (F, J, 3) metres and joint frames (F, J, 4) (w, x, y, z); with `frames` "
+      "(0-based indices) only those frames, in that order.");
+
+  m.def("curve_channels", [](const Motion& mo, double translation_scale) {
+        CurveChannels c;
+        {
+          pyb::gil_scoped_release release;
+          MakeCurveChannels(mo, translation_scale, &c);
+        }
+        const pyb::ssize_t nf = c.num_frames, nj = c.num_joints, nt = static_cast<pyb::ssize_t>(c.translated_joints.size());
+        pyb::array_t<float> rot({nj, pyb::ssize_t{4}, nf}, c.rotations.data());
+        pyb::array_t<float> trans({nt, pyb::ssize_t{3}, nf}, c.translations.data());
+        pyb::array_t<bool> rot_const({nj, pyb::ssize_t{4}}, reinterpret_cast<const bool*>(c.rotation_constant.data()));
+        pyb::array_t<bool> trans_const({nt, pyb::ssize_t{3}}, reinterpret_cast<const bool*>(c.translation_constant.data()));
+        pyb::dict out;
+        out["rotations"] = rot;
+        out["rotation_constant"] = rot_const;
+        out["translated_joints"] = c.translated_joints;
+        out["translations"] = trans;
+        out["translation_constant"] = trans_const;
+        return out;
+      }, pyb::arg("motion"), pyb::arg("translation_scale") = 1.0,
+      "The motion as animation curves, float32, for bulk key writing: rotations (J, 4, F) sign-continuous "
+      "(w, x, y, z); rotation_constant (J, 4); translated_joints (joints whose translation is non-zero "
+      "somewhere); translations (len(translated_joints), 3, F) times translation_scale; translation_constant.");
 
   m.def("rest_pose", [](const Skeleton& s) {
         std::vector<Eigen::Vector3d> p;

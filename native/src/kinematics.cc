@@ -37,6 +37,29 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
   return Status::Ok();
 }
 
+Status ForwardKinematicsFrames(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& frames,
+                               PoseTrack* out) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  if (Status s = motion.Validate(skeleton); !s.ok()) return s;
+  for (int f : frames) {
+    if (f < 0 || f >= motion.num_frames) {
+      return Status::Invalid("frame " + std::to_string(f) + " is outside the clip (0-" +
+                             std::to_string(motion.num_frames - 1) + ")");
+    }
+  }
+  const int nj = skeleton.num_joints();
+  out->num_frames = static_cast<int>(frames.size());
+  out->num_joints = nj;
+  out->positions_ms.resize(frames.size() * nj);
+  out->rotations_ms.resize(frames.size() * nj);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const size_t src = static_cast<size_t>(frames[i]) * nj;
+    ForwardKinematicsFrame(skeleton, &motion.rotations[src], &motion.translations[src], &out->positions_ms[i * nj],
+                           &out->rotations_ms[i * nj]);
+  }
+  return Status::Ok();
+}
+
 Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                PoseTrack* out) {
   if (Status s = skeleton.Validate(); !s.ok()) return s;

@@ -133,3 +133,26 @@ def test_local_pose_from_model_inverts_fk():
     assert np.abs(pos - pos2).max() < 1e-9
     with pytest.raises(ValueError, match=r"positions of shape \(F, J, 3\)"):
         core.local_pose_from_model(clip.skeleton, pos[:, :5], rot, 120.0)
+
+
+def test_forward_kinematics_of_chosen_frames_equals_the_whole_clip_rows():
+    clip = core.read_bvh(DRINK)
+    pos, rot = core.forward_kinematics(clip.skeleton, clip.motion)
+    some_pos, some_rot = core.forward_kinematics(clip.skeleton, clip.motion, [300, 5, 300])
+    assert np.array_equal(some_pos, pos[[300, 5, 300]]) and np.array_equal(some_rot, rot[[300, 5, 300]])
+    with pytest.raises(core.InputError, match="frame 504 is outside the clip"):
+        core.forward_kinematics(clip.skeleton, clip.motion, [504])
+
+
+def test_curve_channels_hold_the_motion_in_float32():
+    clip = core.read_bvh(DRINK)
+    c = core.curve_channels(clip.motion, 2.0)
+    q = clip.motion.rotations.transpose(1, 2, 0)  # (J, 4, F)
+    sign = np.sign(np.einsum("jcf,jcf->jf", c["rotations"], q))[:, None, :]
+    assert c["rotations"].dtype == np.float32
+    assert np.abs(c["rotations"] - sign * q).max() < 1e-6
+    assert c["translated_joints"] == [0]
+    assert np.abs(c["translations"][0] - 2.0 * clip.motion.translations[:, 0].T).max() < 1e-4
+    continuous = sign * q
+    constant = np.all(np.abs(continuous - continuous[:, :, :1]) <= 1e-7, axis=2)
+    assert np.array_equal(c["rotation_constant"], constant)

@@ -44,6 +44,11 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
 Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                PoseTrack* out);
 
+// FK of the listed frames only (0-based, any order, repeats allowed): out holds
+// frames.size() frames, in that order. Refuses a frame outside the clip, naming it.
+Status ForwardKinematicsFrames(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& frames,
+                               PoseTrack* out);
+
 // The rest pose in model space: heads and rest frames of every joint.
 void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,
               std::vector<Eigen::Quaterniond>* rotations_ms);
