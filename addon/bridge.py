@@ -14,6 +14,10 @@ from .errors import MimicError
 from .native import call, core
 
 FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
+# Baked keys stay within this of every frame's value (quaternion components ~ 0.002 degrees per
+# joint; metres), as Blender's own bake does with "Clean Curves" (threshold 0.001): a key is
+# kept where linear interpolation needs it. 0 keys every frame.
+KEY_TOLERANCE = 1e-5
 _LINEAR = 1  # bpy enum value of Keyframe.interpolation 'LINEAR'
 
 
@@ -69,7 +73,7 @@ def bone_rest_rotations(obj):
     return rig_geometry.matrices_to_quaternions(mats[:, :3, :3])
 
 
-def bake_motion(obj, skeleton, motion, action_name):
+def bake_motion(obj, skeleton, motion, action_name, key_tolerance=KEY_TOLERANCE):
     """Write motion as a new action on obj (armature built by create_armature from skeleton).
 
     The motion's joint frames are re-expressed over the Blender bones' rest frames, so posed
@@ -80,7 +84,8 @@ def bake_motion(obj, skeleton, motion, action_name):
     _, blender_motion = call(core.reorient_rest, skeleton, motion, rest)
     action = bpy.data.actions.new(action_name)
     action.id_root = "OBJECT"
-    _write_curves(obj, action, skeleton.names, call(core.curve_channels, blender_motion), FRAME_OFFSET)
+    keys = call(core.curve_keys, blender_motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance)
+    _write_curves(obj, action, skeleton.names, keys)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
@@ -457,68 +462,56 @@ def scene_tags(context, source):
 
 # --- Writing results ----------------------------------------------------------------------
 
-def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start):
+def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start, key_tolerance=KEY_TOLERANCE):
     """Bake a motion of skeleton_from_armature(obj) (world space) as action `action_name` on obj.
 
     skeleton_ws differs from the armature-space skeleton only by the object's similarity
     transform folded into the root (rest frame and offset) and the scale of every offset, so
     the same local rotations pose both, and translations only change by 1 / scale: the pose
-    values are written as they are, with no forward kinematics. An existing action of that name
-    is replaced in place (same datablock), so re-runs never duplicate it. Returns the action.
+    values are written as they are, with no forward kinematics. Keys are kept where linear
+    interpolation needs them to stay within key_tolerance (core.curve_keys; 0 = every frame).
+    An existing action of that name is replaced in place (same datablock), so re-runs never
+    duplicate it. Returns the action.
     """
     names = [b.name for b in depth_first_bones(obj)]
     if list(skeleton_ws.names) != names:
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = _world_similarity(obj)
-    channels = call(core.curve_channels, motion, 1.0 / scale)
+    keys = call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance)
     action = bpy.data.actions.get(action_name)
     if action is None:
         action = bpy.data.actions.new(action_name)
     else:
         action.fcurves.clear()
     action.id_root = "OBJECT"
-    _write_curves(obj, action, names, channels, frame_start)
+    _write_curves(obj, action, names, keys)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
     return action
 
 
-def _write_curves(obj, action, names, channels, frame_start):
-    """Keys for every bone from core.curve_channels: rotation_quaternion always, location for
-    the bones it names. A key per frame; a component that never changes gets one key."""
-    rotations, rot_constant = channels["rotations"], channels["rotation_constant"]
-    buffer = np.empty(2 * rotations.shape[2], dtype=np.float32)
+def _write_curves(obj, action, names, keys):
+    """Keys for every bone from core.curve_keys: rotation_quaternion always, location for the
+    bones it names (pose bones are switched to quaternion rotation)."""
     for j, bone_name in enumerate(names):
         obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
         base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
-        _write_channel(action, f"{base}.rotation_quaternion", rotations[j], rot_constant[j], bone_name, frame_start,
-                       buffer)
-    for k, j in enumerate(channels["translated_joints"]):
+        _write_channel(action, f"{base}.rotation_quaternion", keys["rotation_co"][4 * j:4 * j + 4], bone_name)
+    for k, j in enumerate(keys["translated_joints"]):
         base = f'pose.bones["{bpy.utils.escape_identifier(names[j])}"]'
-        _write_channel(action, f"{base}.location", channels["translations"][k], channels["translation_constant"][k],
-                       names[j], frame_start, buffer)
+        _write_channel(action, f"{base}.location", keys["translation_co"][3 * k:3 * k + 3], names[j])
 
 
-def _write_channel(action, data_path, rows, constant, group, frame_start, buffer=None):
-    """One F-curve per row of `rows` (C, F): a linear key per frame (one key where `constant`),
-    written with foreach_set from float32 buffers (the keys' own type: no per-item conversion)."""
-    count = rows.shape[1]
-    if buffer is None or len(buffer) != 2 * count:
-        buffer = np.empty(2 * count, dtype=np.float32)
-    buffer[0::2] = np.arange(count, dtype=np.float32) + frame_start
-    linear = np.full(count, _LINEAR, dtype=np.int32)
-    for index, values in enumerate(rows):
+def _write_channel(action, data_path, curves, group):
+    """One linear F-curve per float32 array of (time, value) pairs, written with foreach_set
+    (float32 is the keys' own type: a straight copy, no per-item conversion)."""
+    linear = np.full(max(len(co) // 2 for co in curves), _LINEAR, dtype=np.int32)
+    for index, co in enumerate(curves):
         fc = action.fcurves.new(data_path, index=index, action_group=group)
-        if constant[index]:
-            fc.keyframe_points.add(1)
-            fc.keyframe_points.foreach_set("co", np.array([frame_start, values[0]], dtype=np.float32))
-            fc.keyframe_points.foreach_set("interpolation", linear[:1])
-        else:
-            buffer[1::2] = values
-            fc.keyframe_points.add(count)
-            fc.keyframe_points.foreach_set("co", buffer)
-            fc.keyframe_points.foreach_set("interpolation", linear)
+        fc.keyframe_points.add(len(co) // 2)
+        fc.keyframe_points.foreach_set("co", co)
+        fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
         fc.update()
 
 
@@ -529,9 +522,10 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     action = bpy.data.actions.get(action_name) or bpy.data.actions.new(action_name)
     action.fcurves.clear()
     quats = rig_geometry.continuous_quaternions(np.asarray(rotations)[:, None, :])[:, 0, :]
+    times = np.arange(len(quats), dtype=np.float32) + frame_start
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
-        rows = np.ascontiguousarray(values.T, dtype=np.float32)
-        _write_channel(action, prop, rows, np.zeros(len(rows), dtype=bool), "Object Transforms", frame_start)
+        curves = [np.column_stack([times, column]).astype(np.float32).ravel() for column in values.T]
+        _write_channel(action, prop, curves, "Object Transforms")
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action

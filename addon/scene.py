@@ -136,7 +136,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
     if target == source:
         raise MimicError(f"source and target are the same armature '{source.name}'")
     timing = {}
-    start = time.perf_counter()
+    begin = start = time.perf_counter()
     progress("read")
     clip = _source_clip(context, source)
     timing["read"] = time.perf_counter() - start
@@ -155,7 +155,10 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
     bridge.bake_world_motion(target, target_skeleton, retargeting.motion, action_name, clip.frame_start)
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
-    _measure_baked(context, target, target_skeleton, retargeting)
+    start = time.perf_counter()
+    _measure_baked(context, target, target_skeleton, retargeting)  # Blender evaluates the new action here
+    timing["measure"] = time.perf_counter() - start
+    timing["total"] = time.perf_counter() - begin
     data = pipeline.report(clip, abstraction, retargeting, timing)
     _store(scene, abstraction)
     by_id = {c["id"]: c for c in data["constraints"]}

@@ -58,11 +58,14 @@ def test_import_time_of_760_frame_clip(clean_scene):
     counts = [len(fc.keyframe_points) for fc in action.fcurves]
     print(f"\nimport of 760 frames x 43 joints: {elapsed:.3f} s ({sum(counts)} keys, "
           f"{counts.count(1)} of {len(counts)} curves constant)")
-    # Every rotation component and the root's location; a key per frame, one key for a
-    # component that never changes (the pose itself is checked every frame above).
+    # Every rotation component and the root's location. Keys where linear interpolation needs
+    # them (bridge.KEY_TOLERANCE), one for a component that never changes; moving curves span
+    # the clip. The pose itself is checked every frame, against the file, above.
     assert len(counts) == 43 * 4 + 3
-    assert set(counts) <= {760, 1}
-    assert counts.count(760) > 40
+    for fc in action.fcurves:
+        if len(fc.keyframe_points) > 1:
+            assert tuple(fc.range()) == (1.0, 760.0)
+    assert counts.count(1) > 0 and sum(counts) < 760 * len(counts) / 2
 
 
 def test_bad_file_reports_line_and_adds_nothing(clean_scene, tmp_path):

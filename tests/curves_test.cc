@@ -2,16 +2,67 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "mimic/kinematics.h"
 
 namespace mimic {
 namespace {
 
+// Linear interpolation of the kept samples, evaluated at every sample.
+std::vector<double> Rebuild(const std::vector<double>& v, const std::vector<int>& kept) {
+  std::vector<double> out(v.size());
+  for (size_t k = 0; k + 1 < kept.size(); ++k) {
+    for (int i = kept[k]; i <= kept[k + 1]; ++i) {
+      const double t = static_cast<double>(i - kept[k]) / (kept[k + 1] - kept[k]);
+      out[i] = (1.0 - t) * v[kept[k]] + t * v[kept[k + 1]];
+    }
+  }
+  if (kept.size() == 1) std::fill(out.begin(), out.end(), v[0]);
+  return out;
+}
+
+TEST(ReduceLinearKeys, StaysWithinToleranceOnNoisyMotion) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 2e-5);
+  std::vector<double> v(5000);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = 0.4 * std::sin(i * 0.01) + 0.05 * std::sin(i * 0.13) + noise(rng);
+  for (double tol : {1e-6, 1e-5, 1e-4, 1e-3}) {
+    std::vector<int> kept;
+    ReduceLinearKeys(v.data(), static_cast<int>(v.size()), tol, &kept);
+    ASSERT_EQ(kept.front(), 0);
+    ASSERT_EQ(kept.back(), static_cast<int>(v.size()) - 1);
+    const std::vector<double> r = Rebuild(v, kept);
+    double worst = 0.0;
+    for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::abs(r[i] - v[i]));
+    EXPECT_LE(worst, tol * (1 + 1e-9)) << "tolerance " << tol;
+    std::printf("tolerance %g: %zu of %zu keys kept, worst %.3g\n", tol, kept.size(), v.size(), worst);
+  }
+}
+
+TEST(ReduceLinearKeys, ConstantRampAndZeroTolerance) {
+  std::vector<int> kept;
+  const std::vector<double> flat(100, 0.25);
+  ReduceLinearKeys(flat.data(), 100, 0.0, &kept);
+  EXPECT_EQ(kept, std::vector<int>{0});
+  std::vector<double> ramp(100);
+  for (int i = 0; i < 100; ++i) ramp[i] = 0.5 + 0.001 * i;
+  ReduceLinearKeys(ramp.data(), 100, 1e-9, &kept);
+  EXPECT_EQ(kept, (std::vector<int>{0, 99}));
+  std::vector<double> zigzag(50);
+  for (int i = 0; i < 50; ++i) zigzag[i] = (i % 2) * 1e-3;
+  ReduceLinearKeys(zigzag.data(), 50, 0.0, &kept);
+  EXPECT_EQ(kept.size(), 50u);
+  ReduceLinearKeys(zigzag.data(), 1, 0.0, &kept);
+  EXPECT_EQ(kept, std::vector<int>{0});
+}
+
 Motion TwoJointMotion(int frames) {
   Motion m = Motion::Rest(frames, 2, 30.0);
   for (int f = 0; f < frames; ++f) {
     // Joint 0 turns about Z past 180 degrees (the raw quaternion would flip sign) and moves.
-    const double angle = 4.0 * f / frames;
+    const double angle = 4.0 * f / frames + 0.01 * std::sin(f);
     Eigen::Quaterniond q(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
     if (f % 3 == 0) q.coeffs() = -q.coeffs();  // the same rotation, other sign
     m.rotations[static_cast<size_t>(f) * 2] = q;
@@ -20,30 +71,37 @@ Motion TwoJointMotion(int frames) {
   return m;
 }
 
-TEST(CurveChannels, SignContinuousConstantFlagsAndTranslatedJoints) {
-  const int nf = 50;
+TEST(CurveKeys, SignContinuousOneKeyForStillCurvesAndTranslatedJoints) {
+  const int nf = 60;
   const Motion m = TwoJointMotion(nf);
-  CurveChannels c;
-  MakeCurveChannels(m, 2.0, &c);
-  ASSERT_EQ(c.rotations.size(), 2u * 4 * nf);
-  for (int f = 1; f < nf; ++f) {
-    double dot = 0.0;
-    for (int k = 0; k < 4; ++k) dot += c.rotations[k * nf + f] * c.rotations[k * nf + f - 1];
-    EXPECT_GT(dot, 0.0) << "frame " << f;
-  }
-  // Same rotation as the motion's, up to sign.
+  CurveKeySettings settings;
+  settings.rotation_tolerance = 0.0;
+  settings.translation_tolerance_m = 1e-9;  // the ramp below is linear up to rounding
+  settings.translation_scale = 2.0;
+  settings.frame_start = 1.0;
+  CurveKeys keys;
+  MakeCurveKeys(m, settings, &keys);
+  ASSERT_EQ(keys.rotation_co.size(), 8u);
+  // Joint 0: w and z move (a key per frame), x and y stay 0 (one key). Joint 1 never moves.
+  const size_t expected[] = {2 * nf, 2, 2, 2 * nf, 2, 2, 2, 2};
+  for (int c = 0; c < 8; ++c) EXPECT_EQ(keys.rotation_co[c].size(), expected[c]) << "curve " << c;
   for (int f = 0; f < nf; ++f) {
+    EXPECT_FLOAT_EQ(keys.rotation_co[0][2 * f], f + 1.0f);
     const Eigen::Quaterniond& q = m.rotation(f, 0);
-    const double dot = c.rotations[0 * nf + f] * q.w() + c.rotations[1 * nf + f] * q.x() +
-                       c.rotations[2 * nf + f] * q.y() + c.rotations[3 * nf + f] * q.z();
-    EXPECT_NEAR(std::abs(dot), 1.0, 1e-6);
+    const double dot = keys.rotation_co[0][2 * f + 1] * q.w() + keys.rotation_co[3][2 * f + 1] * q.z();
+    EXPECT_NEAR(std::abs(dot), 1.0, 1e-6);  // the same rotation, up to sign
+    if (f > 0) {
+      const double step = keys.rotation_co[0][2 * f + 1] * keys.rotation_co[0][2 * f - 1] +
+                          keys.rotation_co[3][2 * f + 1] * keys.rotation_co[3][2 * f - 1];
+      EXPECT_GT(step, 0.0) << "frame " << f;  // consecutive keys in one hemisphere
+    }
   }
-  // Joint 0: w and z move, x and y stay 0. Joint 1 never moves.
-  EXPECT_EQ(c.rotation_constant, (std::vector<uint8_t>{0, 1, 1, 0, 1, 1, 1, 1}));
-  ASSERT_EQ(c.translated_joints, std::vector<int>{0});
-  EXPECT_EQ(c.translation_constant, (std::vector<uint8_t>{0, 1, 1}));
-  EXPECT_FLOAT_EQ(c.translations[0 * nf + 10], 2.0f);  // 0.1 * 10 * scale 2
-  EXPECT_FLOAT_EQ(c.translations[2 * nf + 10], 2.0f);
+  ASSERT_EQ(keys.translated_joints, std::vector<int>{0});
+  EXPECT_EQ(keys.translation_co[0].size(), 4u);  // x is a ramp: its two ends
+  EXPECT_FLOAT_EQ(keys.translation_co[0][3], 2.0f * 0.1f * (nf - 1));
+  EXPECT_EQ(keys.translation_co[1].size(), 2u);
+  EXPECT_FLOAT_EQ(keys.translation_co[2][1], 2.0f);
+  EXPECT_EQ(keys.total_keys(), 2u * nf + 6 + 2 + 1 + 1);
 }
 
 TEST(ForwardKinematicsFrames, MatchesWholeClipRowsAndRefusesOutside) {

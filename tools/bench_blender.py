@@ -1,20 +1,33 @@
 """In-Blender benchmark of Abstract & Retarget, against the constraint-and-bake approach.
 
-    blender -b --factory-startup --python-exit-code 1 -P tools/bench_blender.py -- [--sizes 1000,10000,100000]
-        [--baseline-max 2000] [--out bench.md]
+    blender -b --factory-startup --python-exit-code 1 -P tools/bench_blender.py -- \
+        [--sizes 1000,10000,100000] [--baseline-max 1000] [--out tools/bench_results.md]
 
-Long clips are the real CMU drink clip (../shared/data/bvh/cmu_14_37_drink_soda.bvh, 43 joints)
-tiled to each size and written as BVH. For each size it times, in one Blender process:
-BVH import (Mimic's importer), then read (source motion from its action), abstract (3 sensors,
-10 tags), map (retarget onto a nine-year-old child) and bake (write the target's action).
-The baseline is what Blender retargeting add-ons do: a Copy Rotation constraint on every target
-bone (and Copy Location on the root) toward the source, then a visual-keying nla.bake; it runs
-only up to --baseline-max frames (it grows superlinearly) and its rate is compared with ours.
+Long clips: the three real CMU clips in ../shared/data/bvh that share one 43-joint hierarchy
+(14_04, 14_30, 14_37; 3,838 frames together) concatenated, then repeated, until each size; each
+piece's root is shifted on the floor so it starts where the previous one stopped (the poses
+still change at the joins, as between takes). Every size runs in its own Blender process, so
+its peak memory (RSS high-water mark) is its own.
+
+In each process, timed: the Import BVH (Mimic) operator, then the real Abstract & Retarget
+operator (3 sensors: both hands and the head; 10 tags) onto a nine-year-old derived from the
+source, split by the report's stages: read (the source action's curves), abstract, map,
+bake (write the child's action and the carried copies), measure (Blender evaluates the new
+action, copying it into its depsgraph, and the errors are measured on it). "again" is a second
+Abstract & Retarget in the same session (the action is replaced in place).
+
+The baseline is what Blender retargeting add-ons do (Rokoko, Expy Kit, KeeMap): a Copy Rotation
+constraint on every mapped target bone (and Copy Location on the hips) toward the source, then
+a visual-keying nla.bake. It runs only up to --baseline-max frames: it grows faster than
+linearly. Rows above that size compare with the baseline's rate at its largest size, which only
+flatters the baseline (its rate falls as clips grow).
 """
 
 import argparse
+import json
 import os
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -23,20 +36,40 @@ import bpy
 import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CLIP = os.path.join(os.path.dirname(REPO), "shared", "data", "bvh", "cmu_14_37_drink_soda.bvh")
+DATA = os.path.join(os.path.dirname(REPO), "shared", "data", "bvh")
+CLIPS = ["cmu_14_04_drink_soda_screw_cap.bvh", "cmu_14_30_stepstool_hand_on_chin.bvh", "cmu_14_37_drink_soda.bvh"]
+FRAME_TIME = 0.00833333
 
 
-def tiled_bvh(path, frames):
-    text = open(CLIP).read()
+def _split(path):
+    text = open(path).read()
     at = text.index("Frame Time:")
-    body = [line for line in text[text.index("\n", at) + 1:].splitlines() if line.strip()]
-    # Ping-pong the clip so joins are continuous (no pops that would create spurious events).
-    cycle = body + body[::-1]
-    head = text[:text.index("Frames:")]
+    header = text[:text.index("MOTION")]
+    rows = np.array([[float(v) for v in line.split()] for line in text[text.index("\n", at) + 1:].splitlines()
+                     if line.strip()])
+    return header, rows
+
+
+def concatenated_bvh(path, frames):
+    """The real clips end to end, repeated to `frames` frames; root X/Z continuous at the joins."""
+    pieces = [_split(os.path.join(DATA, name)) for name in CLIPS]
+    header = pieces[0][0]
+    if any(h != header for h, _ in pieces):
+        raise SystemExit("bench: the clips no longer share one hierarchy")
+    names = header.split("CHANNELS", 1)[1].split("\n", 1)[0].split()[1:]
+    x, z = names.index("Xposition"), names.index("Zposition")
+    out, total, at = [], 0, np.zeros(2)
+    while total < frames:
+        for _, rows in pieces:
+            rows = rows.copy()
+            rows[:, [x, z]] += at - rows[0, [x, z]]
+            at = rows[-1, [x, z]]
+            out.append(rows)
+            total += len(rows)
+    data = np.concatenate(out)[:frames]
     with open(path, "w") as f:
-        f.write(f"{head}Frames: {frames}\nFrame Time: 0.00833333\n")
-        f.write("\n".join(cycle[i % len(cycle)] for i in range(frames)))
-        f.write("\n")
+        f.write(f"{header}MOTION\nFrames: {frames}\nFrame Time: {FRAME_TIME}\n")
+        np.savetxt(f, data, fmt="%.6g")
 
 
 def load_mimic():
@@ -54,8 +87,8 @@ def load_mimic():
     return mimic
 
 
-def ten_tags(adult):
-    """A mouth on the head plus nine FIXED/MOBILE sites around the body (3 sensors x 10 tags)."""
+def ten_tags():
+    """A mouth on the head plus nine FIXED/MOBILE sites with boxes around the body (10 tags)."""
     from mimic import tags
     specs = [tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)]
     for i in range(9):
@@ -66,48 +99,16 @@ def ten_tags(adult):
     return specs
 
 
-def mimic_run(context, bvh_path):
-    from mimic import bridge, pipeline, scene
-    t = {}
-    start = time.perf_counter()
-    adult, _ = bridge.import_bvh(context, bvh_path)
-    t["import"] = time.perf_counter() - start
-    context.scene.mimic.source = adult
-    scene.add_tag_objects(context, ten_tags(adult), adult)
-    clip0 = pipeline.Clip(*bridge.read_source(context, adult)[:2])
-    child_skeleton, _ = pipeline.make_target(clip0, age=9)
-    child = bridge.create_armature(context, "Child", child_skeleton)
-    context.scene.mimic.target = child
-
-    start = time.perf_counter()
-    clip = scene._source_clip(context, adult)
-    t["read"] = time.perf_counter() - start
-    start = time.perf_counter()
-    tag_specs = bridge.scene_tags(context, adult)
-    abstraction = pipeline.abstract(clip, tag_specs, pipeline.Settings())
-    t["abstract"] = time.perf_counter() - start
-    start = time.perf_counter()
-    target_skeleton, _ = bridge.skeleton_from_armature(child)
-    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, pipeline.Settings())
-    t["map"] = time.perf_counter() - start
-    start = time.perf_counter()
-    bridge.bake_world_motion(child, target_skeleton, retargeting.motion, f"{clip.name}.mimic", clip.frame_start)
-    t["bake"] = time.perf_counter() - start
-    t["total"] = t["read"] + t["abstract"] + t["map"] + t["bake"]
-    return t, adult, child, len(abstraction.constraints)
-
-
 def baseline_run(context, adult, child, frames):
-    """Copy Rotation / Copy Location constraints + visual-keying nla.bake (as Rokoko, Expy Kit, KeeMap)."""
+    """Copy Rotation / Copy Location constraints + visual-keying nla.bake. Returns seconds."""
     from mimic import bridge
     from mimic.native import core
     src_map = core.detect_bone_map(bridge.skeleton_from_armature(adult)[0])["map"]
     tgt_map = core.detect_bone_map(bridge.skeleton_from_armature(child)[0])["map"]
-    view_layer = context.view_layer
     for o in context.selected_objects:
         o.select_set(False)
     child.select_set(True)
-    view_layer.objects.active = child
+    context.view_layer.objects.active = child
     bpy.ops.object.mode_set(mode="POSE")
     for role, bone in tgt_map.items():
         if role not in src_map:
@@ -127,41 +128,93 @@ def baseline_run(context, adult, child, frames):
     return elapsed
 
 
+def one_size(frames, baseline):
+    """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
+    load_mimic()
+    from mimic import bridge, pipeline, scene
+    context = bpy.context
+    path = os.path.join(tempfile.mkdtemp(), f"concatenated_{frames}.bvh")
+    concatenated_bvh(path, frames)
+    start = time.perf_counter()
+    assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
+    t_import = time.perf_counter() - start
+    adult = context.scene.mimic.source
+    scene.add_tag_objects(context, ten_tags(), adult)
+    child_skeleton, _ = pipeline.make_target(pipeline.Clip(*bridge.read_source(context, adult)[:2]), age=9)
+    child = bridge.create_armature(context, "Child", child_skeleton)
+    context.scene.mimic.source, context.scene.mimic.target = adult, child
+    start = time.perf_counter()
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    t_run = time.perf_counter() - start
+    report = json.loads(context.scene.mimic.last_report)
+    keys = sum(len(fc.keyframe_points) for fc in child.animation_data.action.fcurves)
+    start = time.perf_counter()  # again, as when an animator re-runs after editing a constraint
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    t_again = time.perf_counter() - start
+    row = {"frames": frames, "import": t_import, "run": t_run, "again": t_again, "timing": report["timing_s"], "keys": keys,
+           "constraints": len(report["constraints"]), "gaze": len(report["gaze"]),
+           "worst_mm": max((c["error_after"] for c in report["constraints"] if c["error_after"] is not None),
+                           default=0.0) * 1000}
+    row["baseline"] = baseline_run(context, adult, child, frames) if baseline else None
+    row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print("BENCH " + json.dumps(row), flush=True)
+
+
+def table(rows):
+    lines = ["| frames | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s | frames/s "
+             "| again s | constraint-and-bake s | its frames/s | ratio | keys | peak RSS MB |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    base_rate = None
+    for r in rows:
+        t = r["timing"]
+        rate = r["frames"] / r["run"]
+        if r["baseline"]:
+            base_rate = r["frames"] / r["baseline"]
+            base = f"{r['baseline']:.1f} | {base_rate:.1f} | {rate / base_rate:.0f}x"
+        elif base_rate:
+            base = f"not run | (≤ {base_rate:.1f}) | ≥ {rate / base_rate:.0f}x"
+        else:
+            base = "not run | - | -"
+        lines.append(f"| {r['frames']:,} | {r['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
+                     f"{t['bake']:.3f} | {t['measure']:.3f} | {r['run']:.3f} | {rate:,.0f} | {r['again']:.3f} | {base} | {r['keys']:,} | "
+                     f"{r['peak_mb']:,.0f} |")
+    return "\n".join(lines)
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser()
     p.add_argument("--sizes", default="1000,10000,100000")
-    p.add_argument("--baseline-max", type=int, default=2000)
+    p.add_argument("--baseline-max", type=int, default=1000)
     p.add_argument("--out")
+    p.add_argument("--one", type=int, help=argparse.SUPPRESS)  # internal: run one size here
+    p.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
-    load_mimic()
+    if args.one:
+        one_size(args.one, args.baseline)
+        return
     rows = []
-    tmp = tempfile.mkdtemp()
     for frames in [int(s) for s in args.sizes.split(",")]:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        load_mimic()
-        path = os.path.join(tmp, f"tiled_{frames}.bvh")
-        tiled_bvh(path, frames)
-        t, adult, child, found = mimic_run(bpy.context, path)
-        base = baseline_run(bpy.context, adult, child, frames) if frames <= args.baseline_max else None
-        peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        rows.append((frames, t, base, peak_mb, found))
-        print(f"bench: {frames} frames done: total {t['total']:.3f} s" + (f", baseline {base:.1f} s" if base else ""),
-              flush=True)
-    lines = ["| frames | import s | read s | abstract s | map s | bake s | Abstract & Retarget s | frames/s | "
-             "constraint-and-bake s | its frames/s | ratio | peak RSS MB |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for frames, t, base, peak, found in rows:
-        rate = frames / t["total"]
-        base_cells = (f"{base:.2f} | {frames / base:.1f} | {rate / (frames / base):.0f}x" if base else "not run | - | -")
-        lines.append(f"| {frames} | {t['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
-                     f"{t['bake']:.3f} | {t['total']:.3f} | {rate:,.0f} | {base_cells} | {peak:.0f} |")
-    table = "\n".join(lines)
-    print(table)
+        cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", __file__, "--",
+               "--one", str(frames)] + (["--baseline"] if frames <= args.baseline_max else [])
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        line = next((l for l in done.stdout.splitlines() if l.startswith("BENCH ")), None)
+        if done.returncode != 0 or line is None:
+            sys.stderr.write(done.stdout[-2000:] + done.stderr[-2000:])
+            raise SystemExit(f"bench: the {frames}-frame run failed")
+        rows.append(json.loads(line[6:]))
+        r = rows[-1]
+        print(f"bench: {frames} frames: Abstract & Retarget {r['run']:.3f} s, {r['constraints']} constraints, "
+              f"{r['gaze']} gaze, worst error {r['worst_mm']:.3f} mm, peak {r['peak_mb']:.0f} MB"
+              + (f", constraint-and-bake {r['baseline']:.1f} s" if r["baseline"] else ""), flush=True)
+    text = table(rows)
+    print(text)
     if args.out:
         with open(args.out, "w") as f:
-            f.write(f"Blender {bpy.app.version_string}, clip: CMU 14_37 (43 joints) tiled; 3 sensors, 10 tags, "
-                    f"target: nine-year-old derived from the source.\n\n{table}\n")
+            f.write(f"Blender {bpy.app.version_string}, {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
+                    f"(43 joints) concatenated to each size; 3 sensors, 10 tags; target: a nine-year-old derived from "
+                    f"the source. Made by `tools/bench_blender.py`; each size in its own Blender process.\n\n"
+                    f"{text}\n")
 
 
 main()

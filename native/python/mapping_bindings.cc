@@ -259,8 +259,8 @@ void BindMapping(pyb::module_& m) {
         }
         Check(st);
         pyb::dict out;
-        out["motion"] = res.motion;
-        out["mapped"] = res.mapped;
+        out["motion"] = pyb::cast(std::move(res.motion));  // moved, not copied: a Motion is tens of MB
+        out["mapped"] = pyb::cast(std::move(res.mapped));
         pyb::list gl;
         for (const GoalReport& g : res.goals) {
           pyb::dict d;

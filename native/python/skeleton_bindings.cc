@@ -129,28 +129,41 @@ void BindSkeleton(pyb::module_& m) {
       "Model-space joint heads (F, J, 3) metres and joint frames (F, J, 4) (w, x, y, z); with `frames` "
       "(0-based indices) only those frames, in that order.");
 
-  m.def("curve_channels", [](const Motion& mo, double translation_scale) {
-        CurveChannels c;
+  m.def("curve_keys", [](const Motion& mo, double frame_start, double translation_scale, double rotation_tolerance,
+                         double translation_tolerance) {
+        CurveKeySettings settings;
+        settings.frame_start = frame_start;
+        settings.translation_scale = translation_scale;
+        settings.rotation_tolerance = rotation_tolerance;
+        settings.translation_tolerance_m = translation_tolerance;
+        if (!(rotation_tolerance >= 0.0) || !(translation_tolerance >= 0.0)) {
+          throw pyb::value_error("key tolerances must be >= 0");
+        }
+        CurveKeys keys;
         {
           pyb::gil_scoped_release release;
-          MakeCurveChannels(mo, translation_scale, &c);
+          MakeCurveKeys(mo, settings, &keys);
         }
-        const pyb::ssize_t nf = c.num_frames, nj = c.num_joints, nt = static_cast<pyb::ssize_t>(c.translated_joints.size());
-        pyb::array_t<float> rot({nj, pyb::ssize_t{4}, nf}, c.rotations.data());
-        pyb::array_t<float> trans({nt, pyb::ssize_t{3}, nf}, c.translations.data());
-        pyb::array_t<bool> rot_const({nj, pyb::ssize_t{4}}, reinterpret_cast<const bool*>(c.rotation_constant.data()));
-        pyb::array_t<bool> trans_const({nt, pyb::ssize_t{3}}, reinterpret_cast<const bool*>(c.translation_constant.data()));
+        auto arrays = [](const std::vector<std::vector<float>>& curves) {
+          pyb::list out;
+          for (const std::vector<float>& co : curves) {
+            out.append(pyb::array_t<float>(static_cast<pyb::ssize_t>(co.size()), co.data()));
+          }
+          return out;
+        };
         pyb::dict out;
-        out["rotations"] = rot;
-        out["rotation_constant"] = rot_const;
-        out["translated_joints"] = c.translated_joints;
-        out["translations"] = trans;
-        out["translation_constant"] = trans_const;
+        out["rotation_co"] = arrays(keys.rotation_co);
+        out["translated_joints"] = keys.translated_joints;
+        out["translation_co"] = arrays(keys.translation_co);
+        out["keys"] = keys.total_keys();
         return out;
-      }, pyb::arg("motion"), pyb::arg("translation_scale") = 1.0,
-      "The motion as animation curves, float32, for bulk key writing: rotations (J, 4, F) sign-continuous "
-      "(w, x, y, z); rotation_constant (J, 4); translated_joints (joints whose translation is non-zero "
-      "somewhere); translations (len(translated_joints), 3, F) times translation_scale; translation_constant.");
+      }, pyb::arg("motion"), pyb::arg("frame_start") = 0.0, pyb::arg("translation_scale") = 1.0,
+      pyb::arg("rotation_tolerance") = CurveKeySettings().rotation_tolerance,
+      pyb::arg("translation_tolerance") = CurveKeySettings().translation_tolerance_m,
+      "The motion as linear animation keys, one float32 array of (time, value) pairs per curve: "
+      "rotation_co [j * 4 + c] (w, x, y, z, sign-continuous); translated_joints (joints whose translation is "
+      "non-zero somewhere) and their translation_co [k * 3 + c] (times translation_scale). Keys are kept only "
+      "where linear interpolation would leave the tolerance (quaternion units; metres); 0 = every frame.");
 
   m.def("rest_pose", [](const Skeleton& s) {
         std::vector<Eigen::Vector3d> p;
@@ -168,7 +181,7 @@ void BindSkeleton(pyb::module_& m) {
         Skeleton out_s;
         Motion out_m;
         Check(ReorientRest(s, mo, ToQuat(new_rest), &out_s, &out_m));
-        return pyb::make_tuple(out_s, out_m);
+        return pyb::make_tuple(pyb::cast(std::move(out_s)), pyb::cast(std::move(out_m)));
       }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("new_rest_rotations"),
       "Same model-space motion over new model-space rest frames (e.g. Blender bone matrices). "
       "Returns (skeleton, motion).");

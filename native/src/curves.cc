@@ -1,50 +1,76 @@
 #include "mimic/curves.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace mimic {
+
+size_t CurveKeys::total_keys() const {
+  size_t n = 0;
+  for (const auto& co : rotation_co) n += co.size() / 2;
+  for (const auto& co : translation_co) n += co.size() / 2;
+  return n;
+}
+
+void ReduceLinearKeys(const double* v, int n, double tolerance, std::vector<int>* kept) {
+  kept->clear();
+  if (n <= 0) return;
+  kept->push_back(0);
+  bool flat = true;
+  for (int i = 1; i < n && flat; ++i) flat = std::abs(v[i] - v[0]) <= tolerance;
+  if (flat) return;
+  int s = 0;
+  while (s < n - 1) {
+    // Extend the segment from key s while the straight line to sample e stays within
+    // tolerance of every sample between: its slope must lie in the interval all of them allow.
+    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+    int end = s + 1;
+    for (int e = s + 1; e < n; ++e) {
+      const double d = e - s;
+      const double slope = (v[e] - v[s]) / d;
+      if (slope < lo || slope > hi) break;
+      end = e;
+      lo = std::max(lo, (v[e] - tolerance - v[s]) / d);
+      hi = std::min(hi, (v[e] + tolerance - v[s]) / d);
+      if (lo > hi) break;
+    }
+    kept->push_back(end);
+    s = end;
+  }
+}
+
 namespace {
 
-// Flags component rows of `values` (rows of num_frames floats) whose doubles never move.
-template <typename Get>
-void FlagConstant(int rows, int frames, Get get, std::vector<uint8_t>* out) {
-  out->assign(static_cast<size_t>(rows), 1);
-  for (int r = 0; r < rows; ++r) {
-    const double first = get(r, 0);
-    for (int f = 1; f < frames; ++f) {
-      if (std::abs(get(r, f) - first) > CurveChannels::kConstantTolerance) {
-        (*out)[r] = 0;
-        break;
-      }
-    }
+void AppendCurve(const std::vector<double>& values, double tolerance, double frame_start, std::vector<int>* kept,
+                 std::vector<float>* co) {
+  ReduceLinearKeys(values.data(), static_cast<int>(values.size()), tolerance, kept);
+  co->resize(2 * kept->size());
+  for (size_t i = 0; i < kept->size(); ++i) {
+    (*co)[2 * i] = static_cast<float>((*kept)[i] + frame_start);
+    (*co)[2 * i + 1] = static_cast<float>(values[(*kept)[i]]);
   }
 }
 
 }  // namespace
 
-void MakeCurveChannels(const Motion& motion, double translation_scale, CurveChannels* out) {
+void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out) {
   const int nf = motion.num_frames, nj = motion.num_joints;
-  out->num_frames = nf;
-  out->num_joints = nj;
-  out->rotations.resize(static_cast<size_t>(nj) * 4 * nf);
-  // Sign-continuous quaternions, one joint at a time (w, x, y, z rows of nf frames).
-  std::vector<double> q(static_cast<size_t>(4) * nf);
-  std::vector<uint8_t> constant;
-  out->rotation_constant.assign(static_cast<size_t>(nj) * 4, 1);
+  std::vector<double> values(static_cast<size_t>(nf));
+  std::vector<std::vector<double>> q(4, std::vector<double>(static_cast<size_t>(nf)));
+  std::vector<int> kept;
+  out->rotation_co.assign(static_cast<size_t>(nj) * 4, {});
   for (int j = 0; j < nj; ++j) {
     Eigen::Vector4d previous(1.0, 0.0, 0.0, 0.0);
     for (int f = 0; f < nf; ++f) {
       const Eigen::Quaterniond& r = motion.rotation(f, j);
-      Eigen::Vector4d v(r.w(), r.x(), r.y(), r.z());
-      if (f > 0 && v.dot(previous) < 0.0) v = -v;
-      previous = v;
-      for (int c = 0; c < 4; ++c) q[static_cast<size_t>(c) * nf + f] = v[c];
+      Eigen::Vector4d w(r.w(), r.x(), r.y(), r.z());
+      if (f > 0 && w.dot(previous) < 0.0) w = -w;
+      previous = w;
+      for (int c = 0; c < 4; ++c) q[c][f] = w[c];
     }
-    FlagConstant(4, nf, [&](int c, int f) { return q[static_cast<size_t>(c) * nf + f]; }, &constant);
     for (int c = 0; c < 4; ++c) {
-      out->rotation_constant[static_cast<size_t>(j) * 4 + c] = constant[c];
-      float* row = &out->rotations[(static_cast<size_t>(j) * 4 + c) * nf];
-      for (int f = 0; f < nf; ++f) row[f] = static_cast<float>(q[static_cast<size_t>(c) * nf + f]);
+      AppendCurve(q[c], settings.rotation_tolerance, settings.frame_start, &kept, &out->rotation_co[j * 4 + c]);
     }
   }
   out->translated_joints.clear();
@@ -57,16 +83,13 @@ void MakeCurveChannels(const Motion& motion, double translation_scale, CurveChan
       }
     }
   }
-  const int nt = static_cast<int>(out->translated_joints.size());
-  out->translations.resize(static_cast<size_t>(nt) * 3 * nf);
-  out->translation_constant.assign(static_cast<size_t>(nt) * 3, 1);
-  for (int k = 0; k < nt; ++k) {
+  out->translation_co.assign(out->translated_joints.size() * 3, {});
+  const double tolerance = settings.translation_tolerance_m * std::abs(settings.translation_scale);
+  for (size_t k = 0; k < out->translated_joints.size(); ++k) {
     const int j = out->translated_joints[k];
-    FlagConstant(3, nf, [&](int c, int f) { return motion.translation(f, j)[c] * translation_scale; }, &constant);
     for (int c = 0; c < 3; ++c) {
-      out->translation_constant[static_cast<size_t>(k) * 3 + c] = constant[c];
-      float* row = &out->translations[(static_cast<size_t>(k) * 3 + c) * nf];
-      for (int f = 0; f < nf; ++f) row[f] = static_cast<float>(motion.translation(f, j)[c] * translation_scale);
+      for (int f = 0; f < nf; ++f) values[f] = motion.translation(f, j)[c] * settings.translation_scale;
+      AppendCurve(values, tolerance, settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
     }
   }
 }

@@ -144,15 +144,29 @@ def test_forward_kinematics_of_chosen_frames_equals_the_whole_clip_rows():
         core.forward_kinematics(clip.skeleton, clip.motion, [504])
 
 
-def test_curve_channels_hold_the_motion_in_float32():
+def test_curve_keys_stay_within_tolerance_of_every_frame():
     clip = core.read_bvh(DRINK)
-    c = core.curve_channels(clip.motion, 2.0)
-    q = clip.motion.rotations.transpose(1, 2, 0)  # (J, 4, F)
-    sign = np.sign(np.einsum("jcf,jcf->jf", c["rotations"], q))[:, None, :]
-    assert c["rotations"].dtype == np.float32
-    assert np.abs(c["rotations"] - sign * q).max() < 1e-6
-    assert c["translated_joints"] == [0]
-    assert np.abs(c["translations"][0] - 2.0 * clip.motion.translations[:, 0].T).max() < 1e-4
-    continuous = sign * q
-    constant = np.all(np.abs(continuous - continuous[:, :, :1]) <= 1e-7, axis=2)
-    assert np.array_equal(c["rotation_constant"], constant)
+    q = clip.motion.rotations  # (F, J, 4)
+    frames = np.arange(clip.motion.num_frames, dtype=np.float64)
+    counts = {}
+    for tol in (0.0, 1e-5, 1e-4):
+        keys = core.curve_keys(clip.motion, 1.0, 2.0, tol, tol)
+        assert keys["translated_joints"] == [0]
+        worst = 0.0
+        for j in range(clip.skeleton.num_joints):
+            rows = [keys["rotation_co"][4 * j + c].reshape(-1, 2) for c in range(4)]
+            assert all(r.dtype == np.float32 for r in rows)
+            curve = np.stack([np.interp(frames + 1.0, r[:, 0], r[:, 1]) for r in rows], axis=1)
+            sign = np.sign(np.sum(curve * q[:, j], axis=1))[:, None]
+            worst = max(worst, np.abs(curve - sign * q[:, j]).max())
+        loc = [keys["translation_co"][c].reshape(-1, 2) for c in range(3)]
+        loc_curve = np.stack([np.interp(frames + 1.0, r[:, 0], r[:, 1]) for r in loc], axis=1)
+        loc_worst = np.abs(loc_curve - 2.0 * clip.motion.translations[:, 0]).max()
+        counts[tol] = keys["keys"]
+        print(f"tolerance {tol:g}: {keys['keys']} keys, worst rotation component {worst:.2g}, "
+              f"worst location {loc_worst / 2.0 * 1000:.4f} mm")
+        assert worst <= tol + 1e-6  # float32 storage
+        assert loc_worst <= 2.0 * tol + 1e-5
+    assert counts[0.0] > counts[1e-5] > counts[1e-4]
+    with pytest.raises(ValueError, match="tolerances must be >= 0"):
+        core.curve_keys(clip.motion, 1.0, 1.0, -1.0, 0.0)

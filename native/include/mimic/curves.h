@@ -1,33 +1,43 @@
-// Curves: a Motion laid out as animation curves (one curve per component), ready for bulk
-// writing into a DCC's keyframe arrays (Blender: keyframe_points.foreach_set).
+// Curves: a Motion as animation keys (one curve per component), ready for bulk writing into a
+// DCC's keyframe arrays (Blender: keyframe_points.foreach_set("co", ...)).
 //
-// Values are float32, the precision Blender keys store. Quaternions are made sign-continuous
-// along time (linear interpolation between q and -q would pass through zero). A component
-// that never changes (within kConstantTolerance) is flagged constant: one key holds it exactly.
+// Quaternions are made sign-continuous along time (linear interpolation between q and -q
+// would pass through zero). Keys are linear. A curve keeps only the keys that linear
+// interpolation needs to stay within a tolerance of every frame's value (first and last kept;
+// a curve that never moves keeps one key); tolerance 0 keeps a key on every frame of a moving
+// curve. Values are float32, the precision Blender keys store.
 #pragma once
 
-#include <cstdint>
 #include <vector>
 
 #include "mimic/motion.h"
 
 namespace mimic {
 
-struct CurveChannels {
-  static constexpr double kConstantTolerance = 1e-7;  // below float32 resolution near 1
-  int num_frames = 0;
-  int num_joints = 0;
-  // Joint-major, then component, then frame: rotations[(j * 4 + c) * num_frames + f],
-  // c = w, x, y, z.
-  std::vector<float> rotations;
-  std::vector<uint8_t> rotation_constant;  // [j * 4 + c]
-  // Only joints whose translation is non-zero somewhere (usually just the root), in joint order.
-  std::vector<int> translated_joints;
-  std::vector<float> translations;  // [(k * 3 + c) * num_frames + f] for translated_joints[k]
-  std::vector<uint8_t> translation_constant;  // [k * 3 + c]
+struct CurveKeySettings {
+  // Largest difference between the keyed curve and any frame's value. Rotations in quaternion
+  // component units (1e-5 ~ 0.002 degrees per joint), translations in metres (before scale).
+  double rotation_tolerance = 1e-5;
+  double translation_tolerance_m = 1e-5;
+  double translation_scale = 1.0;  // multiplies translations (metres -> armature units)
+  double frame_start = 0.0;        // the key time of frame 0
 };
 
-// translation_scale multiplies every translation (e.g. metres -> armature units).
-void MakeCurveChannels(const Motion& motion, double translation_scale, CurveChannels* out);
+struct CurveKeys {
+  // (time, value) pairs, one vector per curve: rotation curves [j * 4 + c], c = w, x, y, z.
+  std::vector<std::vector<float>> rotation_co;
+  // Only joints whose translation is non-zero somewhere (usually just the root), in order.
+  std::vector<int> translated_joints;
+  std::vector<std::vector<float>> translation_co;  // [k * 3 + c] for translated_joints[k]
+  size_t total_keys() const;
+};
+
+void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out);
+
+// Indices of the samples to key so that linear interpolation between consecutive kept samples
+// is within `tolerance` of every sample (greedy, one pass: each key reaches as far as the
+// feasible slope interval allows). Always keeps the first sample and, for n > 1 with any
+// change above tolerance, the last; a curve within tolerance of its first value keeps one.
+void ReduceLinearKeys(const double* values, int n, double tolerance, std::vector<int>* kept);
 
 }  // namespace mimic
