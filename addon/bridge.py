@@ -81,10 +81,9 @@ def bake_motion(obj, skeleton, motion, action_name, key_tolerance=KEY_TOLERANCE)
     Returns the action.
     """
     rest = bone_rest_rotations(obj)
-    _, blender_motion = call(core.reorient_rest, skeleton, motion, rest)
+    keys = call(core.curve_keys, motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance, skeleton, rest)
     action = bpy.data.actions.new(action_name)
     action.id_root = "OBJECT"
-    keys = call(core.curve_keys, blender_motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance)
     _write_curves(obj, action, skeleton.names, keys)
     if obj.animation_data is None:
         obj.animation_data_create()
@@ -281,11 +280,13 @@ def needs_depsgraph(obj):
     return False
 
 
-def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0):
+def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0, frames=None):
     """Pose values of skeleton's joints (from skeleton_from_armature) read from `action`'s curves
-    at integer frames frame_start..frame_end, without stepping the scene. `scale` is the
-    armature object's uniform scale (pose translations are in armature units)."""
-    frames = np.arange(frame_start, frame_end + 1, dtype=np.float64)
+    at integer frames frame_start..frame_end (or at the scene frames `frames`), without stepping
+    the scene. `scale` is the armature object's uniform scale (pose translations are in
+    armature units)."""
+    frames = (np.arange(frame_start, frame_end + 1, dtype=np.float64) if frames is None
+              else np.asarray(frames, dtype=np.float64))
     count = len(frames)
     joints = skeleton.num_joints
     curves = {}

@@ -61,7 +61,7 @@ class Abstraction:
 @dataclass
 class Retargeting:
     motion: object             # target Motion
-    mapped: object             # naive copy (rest-aware rotation transfer, scaled root)
+    mapped: object             # naive copy (rest-aware rotation transfer, scaled root); None if not kept
     target_map: dict
     constraints: list          # enabled constraints, each with error_before/after, goal location
     gaze: list
@@ -157,8 +157,11 @@ def _same_world_rotation(source_frame, source_rest, target_rest):
     return rig_geometry.quat_multiply(delta, target_rest)
 
 
-def retarget(clip, abstraction, target, settings):
-    """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4)."""
+def retarget(clip, abstraction, target, settings, keep_mapped=True):
+    """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4).
+
+    keep_mapped=False leaves Retargeting.mapped None (the naive copy is only for plots and
+    comparisons; it is as large as the result)."""
     start = time.perf_counter()
     target_map = bone_map(target, settings.target_map, "target")
     source_map = abstraction.source_map
@@ -219,7 +222,7 @@ def retarget(clip, abstraction, target, settings):
         carried_meta.append({"tag": tag_name, "grasp": int(k["start"]), "release": int(k["end"])})
 
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
-               settings.mode, settings.spine_assist)
+               settings.mode, settings.spine_assist, keep_mapped=keep_mapped)
     warnings += out["warnings"]
     # Where relative (SELF) goals landed: FK of their frames only, not of the whole clip.
     relative_frames = sorted({g["frame"] for g in goals if "relative_to" in g})

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import bridge, pipeline, report, rig_geometry, tags
 from .errors import MimicError
+from .native import call, core
 
 RESULT_COLLECTION = "Mimic Result"
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
@@ -122,8 +123,9 @@ def _set_markers(scene, abstraction, frame_start):
         scene.timeline_markers.new(f"{MARKER_PREFIX}gaze {g['id']} {g['tag']}", frame=int(g["frame"]) + frame_start)
 
 
-def retarget(context, settings=None, use_stored=True, progress=_no_progress):
+def retarget(context, settings=None, use_stored=True, progress=_no_progress, keep_mapped=False):
     """Retarget the scene's source onto its target, keeping the (edited) constraints; bake.
+    keep_mapped: also return the naive copy (retargeting.mapped), e.g. for plots.
 
     Returns the report dict (also stored in scene.mimic.last_report).
     """
@@ -147,7 +149,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
         _apply_edits(scene, abstraction)
     progress("map")
     target_skeleton, _ = bridge.skeleton_from_armature(target)
-    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings)
+    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, keep_mapped=keep_mapped)
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
@@ -178,19 +180,36 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
 
 
 def _measure_baked(context, target, target_skeleton, retargeting):
-    """Re-measure every kept constraint on the baked action as Blender evaluates it (at the
-    constraint frame and both ends of its hold); error_after becomes that measurement."""
+    """Re-measure every kept constraint on the baked action (at the constraint frame and both
+    ends of its hold); error_after becomes that measurement. The pose is read from the action's
+    keys as Blender interpolates them (linear), then posed by the core's FK, which equals
+    Blender's own evaluation (blender_tests/test_import_bvh.py); a target whose pose also
+    depends on constraints or drivers is evaluated by Blender, frame by frame."""
     frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
     if not frames:
         return
     index = {f: i for i, f in enumerate(frames)}
-    poses = bridge.evaluated_bone_matrices(context, target, frames)
+    start = context.scene.frame_start
+    if bridge.needs_depsgraph(target):
+        mats = bridge.evaluated_bone_matrices(context, target, frames)
+        heads = {name: m[:, :3, 3] for name, m in mats.items()}
+        rotations = {name: rig_geometry.matrices_to_quaternions(m[:, :3, :3]) for name, m in mats.items()}
+    else:
+        scale, _, _ = bridge._world_similarity(target)
+        motion = bridge.motion_from_action(target, target_skeleton, target.animation_data.action, 0, 0, 1.0, scale,
+                                           frames=[f + start for f in frames])
+        pos, rot = call(core.forward_kinematics, target_skeleton, motion)
+        names = target_skeleton.names
+        heads = {n: pos[:, j] for j, n in enumerate(names)}
+        rotations = {n: rot[:, j] for j, n in enumerate(names)}
     for c in retargeting.constraints:
         worst = 0.0
         for f in {c["frame"], *c["hold"]}:
-            hand = poses[c["effector"]][index[f]][:3, 3]
+            i = index[f]
+            hand = heads[c["effector"]][i]
             if c["relative_to"] is not None:
-                goal = (poses[c["relative_to"]][index[f]] @ np.append(np.asarray(c["offset"]), 1.0))[:3]
+                rel = c["relative_to"]
+                goal = heads[rel][i] + rig_geometry.rotate(rotations[rel][i], c["offset"])
             else:
                 goal = np.asarray(c["goal_location"])
             worst = max(worst, float(np.linalg.norm(hand - goal)))
@@ -396,7 +415,8 @@ def run_cli(args):
         target = bridge.create_armature(context, name, skeleton)
     scene.mimic.target = target
     settings = outputs.settings_from_args(args)
-    clip, abstraction, retargeting, target_skeleton, data = retarget(context, settings, use_stored=False)
+    clip, abstraction, retargeting, target_skeleton, data = retarget(context, settings, use_stored=False,
+                                                                     keep_mapped=True)
     outputs.write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data)
     if args.out:
         _save_blend(args.out)

@@ -213,7 +213,8 @@ void BindMapping(pyb::module_& m) {
 
   m.def("retarget", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
                        const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
-                       const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight) {
+                       const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight,
+                       bool keep_mapped) {
         RetargetRequest req;
         req.source = &src;
         req.source_motion = &motion;
@@ -260,7 +261,12 @@ void BindMapping(pyb::module_& m) {
         Check(st);
         pyb::dict out;
         out["motion"] = pyb::cast(std::move(res.motion));  // moved, not copied: a Motion is tens of MB
-        out["mapped"] = pyb::cast(std::move(res.mapped));
+        if (keep_mapped) {
+          out["mapped"] = pyb::cast(std::move(res.mapped));
+        } else {
+          out["mapped"] = pyb::none();
+          res.mapped = Motion();  // freed now: the caller did not ask for it
+        }
         pyb::list gl;
         for (const GoalReport& g : res.goals) {
           pyb::dict d;
@@ -297,7 +303,7 @@ void BindMapping(pyb::module_& m) {
       }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::arg("source_map") = pyb::none(),
       pyb::arg("target_map") = pyb::none(), pyb::arg("goals") = pyb::list(), pyb::arg("gaze") = pyb::list(),
       pyb::arg("carried") = pyb::list(), pyb::arg("mode") = "warp", pyb::arg("spine_assist") = true, pyb::arg("root_scale") = 0.0,
-      pyb::arg("line_of_sight") = pyb::none(),
+      pyb::arg("line_of_sight") = pyb::none(), pyb::arg("keep_mapped") = true,
       "Map a clip onto the target keeping constraints. Maps: {role: joint} or None (detect). "
       "goals: [{'effector': name|index, 'frame': int, 'hold': (start, end) optional, 'location': (3,) model space m "
       "| 'relative_to': joint, 'offset': (3,) in that joint's frame, 'effector_offset': (3,) optional, "
@@ -305,7 +311,7 @@ void BindMapping(pyb::module_& m) {
       "'release_frame' (None = end), 'offset_position': (3,), 'offset_rotation': (4,) w,x,y,z}]. mode 'warp' | 'profile'. "
       "line_of_sight: None (derived as in abstraction) or {'head': joint, 'origin': (3,) m and 'forward': (3,) in the "
       "head's frame}. "
-      "Returns {'motion': Motion, 'mapped': Motion, 'goals': [{'error_before', 'error_after', 'remaining' (m), 'reached', "
+      "Returns {'motion': Motion, 'mapped': Motion (None unless keep_mapped), 'goals': [{'error_before', 'error_after', 'remaining' (m), 'reached', "
       "'spine_used'}], 'gaze': [{'error_before_deg', 'error_after_deg'}], 'carried': [{'positions': (F, 3), "
       "'rotations': (F, 4) w,x,y,z}], 'warnings': [str]}.");
 }

@@ -130,8 +130,15 @@ void BindSkeleton(pyb::module_& m) {
       "(0-based indices) only those frames, in that order.");
 
   m.def("curve_keys", [](const Motion& mo, double frame_start, double translation_scale, double rotation_tolerance,
-                         double translation_tolerance) {
+                         double translation_tolerance, const Skeleton* skeleton, const pyb::object& new_rest) {
         CurveKeySettings settings;
+        if (!new_rest.is_none()) {
+          if (skeleton == nullptr) throw pyb::value_error("new_rest_rotations needs the skeleton");
+          const Array rest = pyb::cast<Array>(new_rest);
+          CheckShape(rest, {skeleton->num_joints(), 4}, "new_rest_rotations of shape (J, 4) as (w, x, y, z), model space");
+          Check(mo.Validate(*skeleton));
+          Check(RestFrameChange(*skeleton, ToQuat(rest), &settings.frame_change));
+        }
         settings.frame_start = frame_start;
         settings.translation_scale = translation_scale;
         settings.rotation_tolerance = rotation_tolerance;
@@ -160,10 +167,13 @@ void BindSkeleton(pyb::module_& m) {
       }, pyb::arg("motion"), pyb::arg("frame_start") = 0.0, pyb::arg("translation_scale") = 1.0,
       pyb::arg("rotation_tolerance") = CurveKeySettings().rotation_tolerance,
       pyb::arg("translation_tolerance") = CurveKeySettings().translation_tolerance_m,
+      pyb::arg("skeleton") = nullptr, pyb::arg("new_rest_rotations") = pyb::none(),
       "The motion as linear animation keys, one float32 array of (time, value) pairs per curve: "
       "rotation_co [j * 4 + c] (w, x, y, z, sign-continuous); translated_joints (joints whose translation is "
       "non-zero somewhere) and their translation_co [k * 3 + c] (times translation_scale). Keys are kept only "
-      "where linear interpolation would leave the tolerance (quaternion units; metres); 0 = every frame.");
+      "where linear interpolation would leave the tolerance (quaternion units; metres); 0 = every frame. "
+      "With skeleton and new_rest_rotations (J, 4), keys are of the motion re-expressed over those model-space "
+      "rest frames, as reorient_rest would make it (without the copy).");
 
   m.def("rest_pose", [](const Skeleton& s) {
         std::vector<Eigen::Vector3d> p;

@@ -60,10 +60,14 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
   std::vector<std::vector<double>> q(4, std::vector<double>(static_cast<size_t>(nf)));
   std::vector<int> kept;
   out->rotation_co.assign(static_cast<size_t>(nj) * 4, {});
+  const bool change = !settings.frame_change.empty();
+  auto changed = [&](int j, const Eigen::Quaterniond& q) {
+    return change ? Eigen::Quaterniond((settings.frame_change[j] * q * settings.frame_change[j].conjugate()).normalized()) : q;
+  };
   for (int j = 0; j < nj; ++j) {
     Eigen::Vector4d previous(1.0, 0.0, 0.0, 0.0);
     for (int f = 0; f < nf; ++f) {
-      const Eigen::Quaterniond& r = motion.rotation(f, j);
+      const Eigen::Quaterniond r = changed(j, motion.rotation(f, j));
       Eigen::Vector4d w(r.w(), r.x(), r.y(), r.z());
       if (f > 0 && w.dot(previous) < 0.0) w = -w;
       previous = w;
@@ -88,7 +92,11 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
   for (size_t k = 0; k < out->translated_joints.size(); ++k) {
     const int j = out->translated_joints[k];
     for (int c = 0; c < 3; ++c) {
-      for (int f = 0; f < nf; ++f) values[f] = motion.translation(f, j)[c] * settings.translation_scale;
+      for (int f = 0; f < nf; ++f) {
+        const Eigen::Vector3d t = change ? Eigen::Vector3d(settings.frame_change[j] * motion.translation(f, j))
+                                         : motion.translation(f, j);
+        values[f] = t[c] * settings.translation_scale;
+      }
       AppendCurve(values, tolerance, settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
     }
   }

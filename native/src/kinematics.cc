@@ -111,28 +111,52 @@ void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_
                          rotations_ms->data());
 }
 
+namespace {
+
+Status NewRestFrames(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
+                     std::vector<Eigen::Quaterniond>* new_rest) {
+  const int nj = skeleton.num_joints();
+  if (static_cast<int>(new_rest_rotations_ms.size()) != nj) {
+    return Status::Invalid("ReorientRest needs one rest rotation per joint (" + std::to_string(nj) + "), got " +
+                           std::to_string(new_rest_rotations_ms.size()));
+  }
+  new_rest->resize(nj);
+  for (int j = 0; j < nj; ++j) {
+    if (!new_rest_rotations_ms[j].coeffs().allFinite() || new_rest_rotations_ms[j].squaredNorm() < 1e-12) {
+      return Status::Invalid("new rest rotation of joint '" + skeleton.names[j] + "' is not a rotation");
+    }
+    (*new_rest)[j] = new_rest_rotations_ms[j].normalized();
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
+                       std::vector<Eigen::Quaterniond>* change) {
+  if (Status s = skeleton.Validate(); !s.ok()) return s;
+  std::vector<Eigen::Quaterniond> new_rest;
+  if (Status s = NewRestFrames(skeleton, new_rest_rotations_ms, &new_rest); !s.ok()) return s;
+  std::vector<Eigen::Vector3d> heads;
+  std::vector<Eigen::Quaterniond> old_rest;
+  RestPose(skeleton, &heads, &old_rest);
+  change->resize(new_rest.size());
+  for (size_t j = 0; j < new_rest.size(); ++j) (*change)[j] = new_rest[j].conjugate() * old_rest[j];
+  return Status::Ok();
+}
+
 Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
                     const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
                     Skeleton* out_skeleton, Motion* out_motion) {
   if (Status s = skeleton.Validate(); !s.ok()) return s;
   if (Status s = motion.Validate(skeleton); !s.ok()) return s;
   const int nj = skeleton.num_joints();
-  if (static_cast<int>(new_rest_rotations_ms.size()) != nj) {
-    return Status::Invalid("ReorientRest needs one rest rotation per joint (" +
-                           std::to_string(nj) + "), got " +
-                           std::to_string(new_rest_rotations_ms.size()));
-  }
+  std::vector<Eigen::Quaterniond> new_rest, change;
+  if (Status s = NewRestFrames(skeleton, new_rest_rotations_ms, &new_rest); !s.ok()) return s;
+  if (Status s = RestFrameChange(skeleton, new_rest_rotations_ms, &change); !s.ok()) return s;
   std::vector<Eigen::Vector3d> heads;
   std::vector<Eigen::Quaterniond> old_rest;
   RestPose(skeleton, &heads, &old_rest);
-  std::vector<Eigen::Quaterniond> new_rest(nj);
-  for (int j = 0; j < nj; ++j) {
-    if (!new_rest_rotations_ms[j].coeffs().allFinite() ||
-        new_rest_rotations_ms[j].squaredNorm() < 1e-12) {
-      return Status::Invalid("new rest rotation of joint '" + skeleton.names[j] + "' is not a rotation");
-    }
-    new_rest[j] = new_rest_rotations_ms[j].normalized();
-  }
 
   Skeleton s = skeleton;
   for (int j = 0; j < nj; ++j) {
@@ -145,10 +169,6 @@ Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
     }
     s.end_sites_ls[j] = new_rest[j].conjugate() * (old_rest[j] * skeleton.end_sites_ls[j]);
   }
-
-  // change_j maps the old rest frame onto the new one: A'^-1 A.
-  std::vector<Eigen::Quaterniond> change(nj);
-  for (int j = 0; j < nj; ++j) change[j] = new_rest[j].conjugate() * old_rest[j];
 
   Motion m = motion;
   for (int f = 0; f < motion.num_frames; ++f) {

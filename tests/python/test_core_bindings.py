@@ -170,3 +170,18 @@ def test_curve_keys_stay_within_tolerance_of_every_frame():
     assert counts[0.0] > counts[1e-5] > counts[1e-4]
     with pytest.raises(ValueError, match="tolerances must be >= 0"):
         core.curve_keys(clip.motion, 1.0, 1.0, -1.0, 0.0)
+
+
+def test_curve_keys_over_new_rest_frames_equal_keys_of_the_reoriented_motion():
+    clip = core.read_bvh(DRINK)
+    rng = np.random.default_rng(3)
+    rest = rng.normal(size=(clip.skeleton.num_joints, 4))
+    rest /= np.linalg.norm(rest, axis=1, keepdims=True)
+    _, reoriented = core.reorient_rest(clip.skeleton, clip.motion, rest)
+    a = core.curve_keys(reoriented, 1.0, 1.0, 0.0, 0.0)
+    b = core.curve_keys(clip.motion, 1.0, 1.0, 0.0, 0.0, clip.skeleton, rest)
+    assert a["translated_joints"] == b["translated_joints"] and a["keys"] == b["keys"]
+    for x, y in zip(a["rotation_co"] + a["translation_co"], b["rotation_co"] + b["translation_co"]):
+        assert np.allclose(x, y, atol=1e-6)
+    with pytest.raises(ValueError, match="new_rest_rotations of shape"):
+        core.curve_keys(clip.motion, 1.0, 1.0, 0.0, 0.0, clip.skeleton, rest[:3])

@@ -21,6 +21,9 @@ struct CurveKeySettings {
   double translation_tolerance_m = 1e-5;
   double translation_scale = 1.0;  // multiplies translations (metres -> armature units)
   double frame_start = 0.0;        // the key time of frame 0
+  // Optional per-joint change of rest frame C (kinematics.h RestFrameChange): keys are of
+  // C q C^-1 and C t, as if the motion had been re-expressed by ReorientRest (no copy made).
+  std::vector<Eigen::Quaterniond> frame_change;
 };
 
 struct CurveKeys {

@@ -60,6 +60,10 @@ void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_
 Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
                     const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
                     Skeleton* out_skeleton, Motion* out_motion);
+// The per-joint change of rest frame A'^-1 A that ReorientRest applies (pose values become
+// change q change^-1 and change t), for callers that transform values on the fly.
+Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
+                       std::vector<Eigen::Quaterniond>* change);
 
 // The inverse of ForwardKinematics: local pose values (relative to each joint's rest frame)
 // that reproduce the given model-space heads and joint frames (e.g. sampled from Blender's
