@@ -5,6 +5,7 @@ space is Blender's world: Z up, metres. Clip frame i is scene frame FRAME_OFFSET
 """
 
 import os
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -16,7 +17,8 @@ from .native import call, core
 FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
 # Baked keys stay within this of every frame's value (quaternion components ~ 0.002 degrees per
 # joint; metres), as Blender's own bake does with "Clean Curves" (threshold 0.001): a key is
-# kept where linear interpolation needs it. 0 keys every frame.
+# kept where linear interpolation needs it. 0 keys every frame. Retargets use
+# pipeline.Settings.key_tolerance (same default).
 KEY_TOLERANCE = 1e-5
 _LINEAR = 1  # bpy enum value of Keyframe.interpolation 'LINEAR'
 
@@ -25,7 +27,7 @@ def create_armature(context, name, skeleton):
     """Build an armature object whose bones' heads are the skeleton's rest heads.
 
     Returns the object, linked to the active collection. Bone rolls are 0: rest frames come
-    from Blender and the motion is re-expressed over them (see bake_motion).
+    from Blender and the motion is re-expressed over them (see bvh_keys).
     """
     heads, rest_q = call(core.rest_pose, skeleton)
     end_sites_ms = rig_geometry.rotate(rest_q, skeleton.end_sites)
@@ -73,22 +75,28 @@ def bone_rest_rotations(obj):
     return rig_geometry.matrices_to_quaternions(mats[:, :3, :3])
 
 
-def bake_motion(obj, skeleton, motion, action_name, key_tolerance=KEY_TOLERANCE):
-    """Write motion as a new action on obj (armature built by create_armature from skeleton).
-
-    The motion's joint frames are re-expressed over the Blender bones' rest frames, so posed
-    bone heads equal the native forward kinematics. Every curve is written in bulk (_write_curves).
-    Returns the action.
-    """
-    rest = bone_rest_rotations(obj)
-    keys = call(core.curve_keys, motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance, skeleton, rest)
-    action = bpy.data.actions.new(action_name)
+def write_action(obj, action_name, names, keys):
+    """Write core.curve_keys output as action `action_name` on obj and assign it. An existing
+    action of that name is replaced in place (same datablock), so re-runs never duplicate it."""
+    action = bpy.data.actions.get(action_name)
+    if action is None:
+        action = bpy.data.actions.new(action_name)
+    else:
+        action.fcurves.clear()
     action.id_root = "OBJECT"
-    _write_curves(obj, action, skeleton.names, keys)
+    _write_curves(obj, action, names, keys)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
     return action
+
+
+def bvh_keys(obj, skeleton, motion, key_tolerance=KEY_TOLERANCE):
+    """Keys of a motion for the armature create_armature built from `skeleton`: its joint
+    frames re-expressed over the Blender bones' rest frames, so posed bone heads equal the
+    native forward kinematics (core.curve_keys)."""
+    rest = bone_rest_rotations(obj)
+    return call(core.curve_keys, motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance, skeleton, rest)
 
 
 def set_scene_timing(scene, fps, num_frames):
@@ -138,31 +146,48 @@ def evaluated_bone_matrices(context, obj, frames):
     return out
 
 
+@dataclass
+class BvhInfo:
+    """What an import read, without the motion (which lives on in the action)."""
+
+    num_frames: int
+    fps: float
+    num_joints: int
+    units: str
+    metres_per_unit: float
+    warnings: list
+
+
 def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
     """Read a BVH with the native reader, build its armature and bake its action.
 
-    Returns (armature object, BvhClip). Raises MimicError naming the file and line on bad input;
+    Returns (armature object, BvhInfo). Raises MimicError naming the file and line on bad input;
     on error nothing is added to the file.
     """
     clip = call(core.read_bvh, filepath, unit_scale)
+    info = BvhInfo(clip.motion.num_frames, clip.motion.fps, clip.skeleton.num_joints, clip.units,
+                   clip.metres_per_unit, list(clip.warnings))
     base = name or os.path.splitext(os.path.basename(filepath))[0]
     obj = None
     try:
         obj = create_armature(context, base, clip.skeleton)
-        bake_motion(obj, clip.skeleton, clip.motion, base)
+        keys = bvh_keys(obj, clip.skeleton, clip.motion)
+        names = clip.skeleton.names
+        del clip  # the motion is in the keys now: its memory is free for Blender's
+        write_action(obj, base, names, keys)
     except Exception:
         if obj is not None:
             remove_object(obj)
         raise
     # Evaluate once, as the viewport would: Blender copies the new action into its depsgraph
-    # here (about 0.4 s for 10,000 frames x 43 bones), not in the first Abstract afterwards.
+    # here (about 0.3 s for 10,000 frames x 43 bones), not in the first Abstract afterwards.
     context.view_layer.update()
     obj["mimic_bvh_path"] = filepath
-    obj["mimic_bvh_units"] = clip.units
-    obj["mimic_metres_per_unit"] = clip.metres_per_unit
+    obj["mimic_bvh_units"] = info.units
+    obj["mimic_metres_per_unit"] = info.metres_per_unit
     if set_timing:
-        set_scene_timing(context.scene, clip.motion.fps, clip.motion.num_frames)
-    return obj, clip
+        set_scene_timing(context.scene, info.fps, info.num_frames)
+    return obj, info
 
 
 def remove_object(obj):
@@ -292,9 +317,7 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
     curves = {}
     for fc in action.fcurves:
         curves[(fc.data_path, fc.array_index)] = fc
-    quats = np.zeros((count, joints, 4))
-    quats[:, :, 0] = 1.0
-    locs = np.zeros((count, joints, 3))
+    motion = call(core.Motion.rest, count, joints, fps)  # filled a joint at a time, in place
     for j, name in enumerate(skeleton.names):
         pb = obj.pose.bones[name]
         base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'
@@ -331,9 +354,9 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
         norms = np.linalg.norm(q, axis=1, keepdims=True)
         if np.any(norms < 1e-9):
             raise MimicError(f"bone '{name}' of '{obj.name}' has a zero rotation quaternion in action '{action.name}'")
-        quats[:, j] = q / norms
-        locs[:, j], _ = channel("location", 3, tuple(pb.location))
-    return call(core.Motion, quats, locs * scale, fps)
+        loc, moved = channel("location", 3, tuple(pb.location))
+        call(motion.set_joint, j, q / norms, loc * scale if moved or np.any(loc) else None)
+    return motion
 
 
 def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
@@ -463,33 +486,24 @@ def scene_tags(context, source):
 
 # --- Writing results ----------------------------------------------------------------------
 
-def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start, key_tolerance=KEY_TOLERANCE):
-    """Bake a motion of skeleton_from_armature(obj) (world space) as action `action_name` on obj.
-
-    skeleton_ws differs from the armature-space skeleton only by the object's similarity
-    transform folded into the root (rest frame and offset) and the scale of every offset, so
-    the same local rotations pose both, and translations only change by 1 / scale: the pose
-    values are written as they are, with no forward kinematics. Keys are kept where linear
-    interpolation needs them to stay within key_tolerance (core.curve_keys; 0 = every frame).
-    An existing action of that name is replaced in place (same datablock), so re-runs never
-    duplicate it. Returns the action.
-    """
+def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_TOLERANCE):
+    """Keys (core.curve_keys) of a motion of skeleton_from_armature(obj) (world space) in obj's
+    own space. skeleton_ws differs from the armature-space skeleton only by the object's
+    similarity transform folded into the root (rest frame and offset) and the scale of every
+    offset, so the same local rotations pose both and translations only change by 1 / scale:
+    the pose values are keyed as they are, with no forward kinematics."""
     names = [b.name for b in depth_first_bones(obj)]
     if list(skeleton_ws.names) != names:
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = _world_similarity(obj)
-    keys = call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance)
-    action = bpy.data.actions.get(action_name)
-    if action is None:
-        action = bpy.data.actions.new(action_name)
-    else:
-        action.fcurves.clear()
-    action.id_root = "OBJECT"
-    _write_curves(obj, action, names, keys)
-    if obj.animation_data is None:
-        obj.animation_data_create()
-    obj.animation_data.action = action
-    return action
+    return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance)
+
+
+def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start, key_tolerance=KEY_TOLERANCE):
+    """Bake a motion of skeleton_from_armature(obj) as action `action_name` on obj (replaced in
+    place if it exists). Returns the action."""
+    keys = world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance)
+    return write_action(obj, action_name, skeleton_ws.names, keys)
 
 
 def _write_curves(obj, action, names, keys):

@@ -58,6 +58,8 @@ def parse_args(argv):
     p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
     p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
     p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
+    p.add_argument("--key-tolerance", type=float, default=1e-5,
+                   help="baked keys stay within this of every frame (quaternion units; metres); 0 = every frame")
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
     p.add_argument("--report", help="write the report JSON here")
@@ -78,6 +80,8 @@ def parse_args(argv):
         p.error(f"--epsilon must be positive, got {args.epsilon}")
     if args.smoothing <= 0:
         p.error(f"--smoothing must be positive, got {args.smoothing}")
+    if not args.key_tolerance >= 0:
+        p.error(f"--key-tolerance must be 0 or more, got {args.key_tolerance}")
     return args
 
 

@@ -126,18 +126,18 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         start = time.perf_counter()
         try:
-            obj, clip = bridge.import_bvh(context, self.filepath, self.unit_scale,
+            obj, info = bridge.import_bvh(context, self.filepath, self.unit_scale,
                                           set_timing=self.set_scene_timing)
         except MimicError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
-        for warning in clip.warnings:
+        for warning in info.warnings:
             self.report({"WARNING"}, warning)
         if self.use_as_source and hasattr(context.scene, "mimic"):
             context.scene.mimic.source = obj
         elapsed = time.perf_counter() - start
-        self.report({"INFO"}, f"Imported {clip.motion.num_frames} frames of {clip.skeleton.num_joints} joints "
-                              f"({clip.units}) in {elapsed:.2f} s")
+        self.report({"INFO"}, f"Imported {info.num_frames} frames of {info.num_joints} joints "
+                              f"({info.units}) in {elapsed:.2f} s")
         return {"FINISHED"}
 
 

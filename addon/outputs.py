@@ -14,7 +14,8 @@ from .native import call, core
 
 def settings_from_args(args):
     return pipeline.Settings(sensors=args.sensors.split(",") if args.sensors else None, epsilon=args.epsilon,
-                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze)
+                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze,
+                             key_tolerance=args.key_tolerance)
 
 
 def target_skeleton(args, clip):

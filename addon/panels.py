@@ -30,6 +30,7 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(settings, "mode", text="")
         row.prop(settings, "find_gaze")
+        col.prop(settings, "key_tolerance")
         row = layout.row(align=True)
         row.scale_y = 1.3
         row.operator("mimic.abstract", icon="VIEWZOOM")

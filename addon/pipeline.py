@@ -31,6 +31,9 @@ class Settings:
     spine_assist: bool = True
     source_map: dict = field(default_factory=dict)  # role -> bone name overrides
     target_map: dict = field(default_factory=dict)
+    # Baked keys stay within this of every frame's value (quaternion components, ~0.002 degrees
+    # per joint at 1e-5; metres); 0 keys every frame. Blender's own "Clean Curves" uses 0.001.
+    key_tolerance: float = 1e-5
 
 
 @dataclass

@@ -66,6 +66,10 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
                ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
         default="warp")
     find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
+    key_tolerance: bpy.props.FloatProperty(
+        name="Key Tolerance", default=1e-5, min=0.0, soft_max=1e-3, precision=6,
+        description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "
+                    "is kept only where linear interpolation needs it. 0 keys every frame")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()
     gaze: bpy.props.CollectionProperty(type=MimicGazeItem)

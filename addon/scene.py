@@ -10,6 +10,7 @@ Everything is computed before anything is written, so a refused run changes noth
 import json
 import os
 import time
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -29,7 +30,8 @@ def settings_from_scene(scene):
     overrides_tgt = {i.role: i.target_bone for i in s.bone_map if i.target_bone}
     sensors = [n.strip() for n in s.sensors.split(",") if n.strip()] or None
     return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
-                             find_gaze=s.find_gaze, source_map=overrides_src, target_map=overrides_tgt)
+                             find_gaze=s.find_gaze, source_map=overrides_src, target_map=overrides_tgt,
+                             key_tolerance=s.key_tolerance)
 
 
 def _source_clip(context, source):
@@ -123,9 +125,16 @@ def _set_markers(scene, abstraction, frame_start):
         scene.timeline_markers.new(f"{MARKER_PREFIX}gaze {g['id']} {g['tag']}", frame=int(g["frame"]) + frame_start)
 
 
+@dataclass
+class _MotionShape:
+    num_frames: int
+    fps: float
+
+
 def retarget(context, settings=None, use_stored=True, progress=_no_progress, keep_mapped=False):
     """Retarget the scene's source onto its target, keeping the (edited) constraints; bake.
-    keep_mapped: also return the naive copy (retargeting.mapped), e.g. for plots.
+    keep_mapped: also return the naive copy (retargeting.mapped) and keep clip.motion and
+    retargeting.motion (for plots and exports); otherwise they are freed before the bake.
 
     Returns the report dict (also stored in scene.mimic.last_report).
     """
@@ -154,7 +163,15 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     progress("bake")
     start = time.perf_counter()
     action_name = f"{clip.name}.mimic"
-    bridge.bake_world_motion(target, target_skeleton, retargeting.motion, action_name, clip.frame_start)
+    keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
+                                    settings.key_tolerance)
+    if not keep_mapped:
+        # Nothing after the bake needs the motions (the report needs their size only): free
+        # them, so the memory they held goes to Blender's keys.
+        clip.motion = _MotionShape(clip.motion.num_frames, clip.motion.fps)
+        retargeting.motion = None
+    bridge.write_action(target, action_name, target_skeleton.names, keys)
+    del keys
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
     start = time.perf_counter()

@@ -251,6 +251,7 @@ void BindMapping(pyb::module_& m) {
         else if (mode == "profile") settings.mode = InterpolationMode::kProfile;
         else throw pyb::value_error("mode must be 'warp' or 'profile', got '" + mode + "'");
         settings.spine_assist = spine_assist;
+        settings.keep_mapped = keep_mapped;
         settings.transfer.root_scale = root_scale;
         RetargetResult res;
         Status st;
@@ -261,12 +262,7 @@ void BindMapping(pyb::module_& m) {
         Check(st);
         pyb::dict out;
         out["motion"] = pyb::cast(std::move(res.motion));  // moved, not copied: a Motion is tens of MB
-        if (keep_mapped) {
-          out["mapped"] = pyb::cast(std::move(res.mapped));
-        } else {
-          out["mapped"] = pyb::none();
-          res.mapped = Motion();  // freed now: the caller did not ask for it
-        }
+        out["mapped"] = keep_mapped ? pyb::cast(std::move(res.mapped)) : pyb::none();
         pyb::list gl;
         for (const GoalReport& g : res.goals) {
           pyb::dict d;

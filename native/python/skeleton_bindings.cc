@@ -1,6 +1,7 @@
 // Skeleton, Motion, forward kinematics, rotations.
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <optional>
 
 #include "conversions.h"
@@ -96,6 +97,26 @@ void BindSkeleton(pyb::module_& m) {
   pyb::class_<Motion>(m, "Motion", "Per-frame pose values relative to each joint's rest frame.")
       .def(pyb::init(&MakeMotion), pyb::arg("rotations"), pyb::arg("translations"), pyb::arg("fps"),
            "rotations (F, J, 4) as (w, x, y, z); translations (F, J, 3) metres; fps > 0.")
+      .def_static("rest", [](int frames, int joints, double fps) {
+            if (frames < 0 || joints < 0 || !(fps > 0.0) || !std::isfinite(fps)) {
+              throw pyb::value_error("Motion.rest needs frames >= 0, joints >= 0 and fps > 0");
+            }
+            return Motion::Rest(frames, joints, fps);
+          }, pyb::arg("frames"), pyb::arg("joints"), pyb::arg("fps"),
+          "The rest pose (identity rotations, zero translations) for frames x joints; fill it with set_joint.")
+      .def("set_joint", [](Motion& mo, int joint, const Array& rotations, const std::optional<Array>& translations) {
+            if (joint < 0 || joint >= mo.num_joints) throw pyb::value_error("joint " + std::to_string(joint) + " is out of range");
+            CheckShape(rotations, {mo.num_frames, 4}, "rotations of shape (F, 4) as (w, x, y, z)");
+            const std::vector<Eigen::Quaterniond> q = ToQuat(rotations);
+            for (int f = 0; f < mo.num_frames; ++f) mo.rotations[static_cast<size_t>(f) * mo.num_joints + joint] = q[f];
+            if (translations) {
+              CheckShape(*translations, {mo.num_frames, 3}, "translations of shape (F, 3) metres");
+              const std::vector<Eigen::Vector3d> t = ToVec3(*translations);
+              for (int f = 0; f < mo.num_frames; ++f) mo.translations[static_cast<size_t>(f) * mo.num_joints + joint] = t[f];
+            }
+          }, pyb::arg("joint"), pyb::arg("rotations"), pyb::arg("translations") = pyb::none(),
+          "Write one joint's rotations (F, 4) (normalised) and, if given, translations (F, 3) in place: builds "
+          "a long motion a joint at a time, without a whole-clip array on the Python side.")
       .def_readonly("fps", &Motion::fps)
       .def_readonly("num_frames", &Motion::num_frames)
       .def_readonly("num_joints", &Motion::num_joints)

@@ -403,12 +403,18 @@ Result<BvhClip> ReadBvhText(const std::string& text, const BvhReadOptions& optio
 }
 
 Result<BvhClip> ReadBvhFile(const std::string& path, const BvhReadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return Status::Io(path + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Status::Io(path + ": read error");
-  Result<BvhClip> r = ReadBvhText(ss.str(), options);
+  // One read into a string of the file's size (a stream copy grows and copies it repeatedly).
+  const std::streamoff size = in.tellg();
+  std::string text;
+  if (size > 0) {
+    text.resize(static_cast<size_t>(size));
+    in.seekg(0);
+    in.read(text.data(), size);
+  }
+  if (in.bad() || (size > 0 && in.gcount() != size)) return Status::Io(path + ": read error");
+  Result<BvhClip> r = ReadBvhText(text, options);
   if (!r.ok()) {
     // "<path>:line N: problem" like a compiler; "<path>: problem" when there is no line.
     const bool has_line = r.status.message.rfind("line ", 0) == 0;

@@ -242,8 +242,12 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   if (Status st = PrepareTransfer(src, request.source_map, tgt, tmap, settings.transfer, &ctx.setup); !st.ok()) return st;
   out.warnings = ctx.setup.warnings;
   // Inputs were validated above; the setup was made for these rigs.
-  TransferMotionUnchecked(ctx.setup, src, src_motion, tgt, &out.mapped, &ctx.transfer);
-  out.motion = out.mapped;
+  TransferMotionUnchecked(ctx.setup, src, src_motion, tgt, &out.motion, &ctx.transfer);
+  if (settings.keep_mapped) {
+    out.mapped = out.motion;
+  } else {
+    out.mapped = Motion();
+  }
   Result<ChainDecomposition> chains = DecomposeChains(tgt, tmap);
   if (!chains.ok()) return chains.status;
   out.chains = std::move(chains.value);

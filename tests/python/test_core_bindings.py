@@ -185,3 +185,17 @@ def test_curve_keys_over_new_rest_frames_equal_keys_of_the_reoriented_motion():
         assert np.allclose(x, y, atol=1e-6)
     with pytest.raises(ValueError, match="new_rest_rotations of shape"):
         core.curve_keys(clip.motion, 1.0, 1.0, 0.0, 0.0, clip.skeleton, rest[:3])
+
+
+def test_motion_built_a_joint_at_a_time_equals_the_whole_array_motion():
+    clip = core.read_bvh(DRINK)
+    q, t = clip.motion.rotations, clip.motion.translations
+    built = core.Motion.rest(clip.motion.num_frames, clip.skeleton.num_joints, clip.motion.fps)
+    for j in range(clip.skeleton.num_joints):
+        built.set_joint(j, q[:, j] * 2.0, t[:, j] if j == 0 else None)  # rotations are normalised
+    assert np.allclose(built.rotations, q) and np.array_equal(built.translations[:, 0], t[:, 0])
+    assert not built.translations[:, 1:].any()
+    with pytest.raises(ValueError, match="rotations of shape"):
+        built.set_joint(0, q[:10, 0])
+    with pytest.raises(ValueError, match="joint 99 is out of range"):
+        built.set_joint(99, q[:, 0])

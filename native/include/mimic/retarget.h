@@ -93,6 +93,7 @@ struct RetargetSettings {
   double clavicle_limit_rad = 0.35;   // from the mapped pose
   double reach_tolerance_m = 1e-4;    // a goal within this is "reached"
   double neck_share = 0.25;           // fraction of the gaze turn taken by the neck
+  bool keep_mapped = true;            // false: RetargetResult::mapped stays empty (saves a clip-sized copy)
 };
 
 struct RetargetRequest {
