@@ -126,13 +126,21 @@ TEST(ForwardKinematicsSubset, MatchesFullFkOnTheChainsAsked) {
   for (auto& t : m.translations) t = {0.1 * n(rng), 0.1 * n(rng), 0.1 * n(rng)};
   PoseTrack full, part;
   ASSERT_TRUE(ForwardKinematics(s, m, &full).ok());
-  ASSERT_TRUE(ForwardKinematicsSubset(s, m, {9, 6}, &part).ok());
+  ASSERT_TRUE(ForwardKinematicsSubset(s, m, {9, 6, 9}, &part).ok());
+  // Only the joints asked for are stored (their ancestors are computed, not kept).
+  EXPECT_EQ(part.columns(), 2);
+  EXPECT_EQ(part.positions_ms.size(), 15u * 2);
+  for (int j = 0; j < 12; ++j) EXPECT_EQ(part.has(j), j == 9 || j == 6) << j;
   for (int f = 0; f < 15; ++f) {
-    for (int j : {9, 4, 1, 0, 6, 2}) {  // 9 -> 4 -> 1 -> 0 and 6 -> 2 -> 0
+    for (int j : {9, 6}) {
       EXPECT_LT((full.position(f, j) - part.position(f, j)).norm(), 1e-15);
       EXPECT_LT(full.rotation(f, j).angularDistance(part.rotation(f, j)), 1e-12);
     }
   }
+  // A full FK into the same track makes it whole again.
+  ASSERT_TRUE(ForwardKinematics(s, m, &part).ok());
+  EXPECT_EQ(part.columns(), 12);
+  EXPECT_TRUE(part.has(4));
   EXPECT_FALSE(ForwardKinematicsSubset(s, m, {12}, &part).ok());
 }
 

@@ -7,7 +7,8 @@ Long clips: the three real CMU clips in ../shared/data/bvh that share one 43-joi
 (14_04, 14_30, 14_37; 3,838 frames together) concatenated, then repeated, until each size; each
 piece's root is shifted on the floor so it starts where the previous one stopped (the poses
 still change at the joins, as between takes). Every size runs in its own Blender process, so
-its peak memory (RSS high-water mark) is its own.
+its peak memory (RSS high-water mark, after the import and the first Abstract & Retarget,
+including Blender's own copy of the new action) is its own.
 
 In each process, timed: the Import BVH (Mimic) operator, then the real Abstract & Retarget
 operator (3 sensors: both hands and the head; 10 tags) onto a nine-year-old derived from the
@@ -140,7 +141,7 @@ def one_size(frames, baseline):
     t_import = time.perf_counter() - start
     adult = context.scene.mimic.source
     scene.add_tag_objects(context, ten_tags(), adult)
-    child_skeleton, _ = pipeline.make_target(pipeline.Clip(*bridge.read_source(context, adult)[:2]), age=9)
+    child_skeleton, _ = pipeline.make_target(pipeline.Clip(bridge.skeleton_from_armature(adult)[0], None), age=9)
     child = bridge.create_armature(context, "Child", child_skeleton)
     context.scene.mimic.source, context.scene.mimic.target = adult, child
     start = time.perf_counter()
@@ -148,6 +149,7 @@ def one_size(frames, baseline):
     t_run = time.perf_counter() - start
     report = json.loads(context.scene.mimic.last_report)
     keys = sum(len(fc.keyframe_points) for fc in child.animation_data.action.fcurves)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # import + first run
     start = time.perf_counter()  # again, as when an animator re-runs after editing a constraint
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
     t_again = time.perf_counter() - start
@@ -156,7 +158,7 @@ def one_size(frames, baseline):
            "worst_mm": max((c["error_after"] for c in report["constraints"] if c["error_after"] is not None),
                            default=0.0) * 1000}
     row["baseline"] = baseline_run(context, adult, child, frames) if baseline else None
-    row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    row["peak_mb"] = peak_mb
     print("BENCH " + json.dumps(row), flush=True)
 
 

@@ -66,7 +66,16 @@ Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fp
     return Status::Invalid("pose track has " + std::to_string(track.num_joints) + " joints, skeleton " +
                            std::to_string(skeleton.num_joints()));
   }
-  const size_t n = static_cast<size_t>(track.num_frames) * track.num_joints;
+  if (!track.column_of.empty()) {
+    bool consistent = static_cast<int>(track.column_of.size()) == track.num_joints;
+    for (size_t c = 0; consistent && c < track.stored_joints.size(); ++c) {
+      const int j = track.stored_joints[c];
+      consistent = j >= 0 && j < track.num_joints && track.column_of[j] == static_cast<int>(c);
+    }
+    if (!consistent) return Status::Invalid("pose track: its joint columns do not match the skeleton");
+  }
+  const size_t columns = static_cast<size_t>(track.columns());
+  const size_t n = static_cast<size_t>(track.num_frames) * columns;
   if (track.positions_ms.size() != n || track.rotations_ms.size() != n) {
     return Status::Invalid("pose track arrays hold " + std::to_string(track.positions_ms.size()) + " positions and " +
                            std::to_string(track.rotations_ms.size()) + " rotations, expected frames*joints = " +
@@ -74,8 +83,8 @@ Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fp
   }
   for (size_t i = 0; i < n; ++i) {
     if (!track.positions_ms[i].allFinite() || !track.rotations_ms[i].coeffs().allFinite()) {
-      return Status::Invalid("pose track: frame " + std::to_string(i / track.num_joints) + " joint '" +
-                             skeleton.names[i % track.num_joints] + "' is not finite");
+      return Status::Invalid("pose track: frame " + std::to_string(i / columns) + " joint '" +
+                             skeleton.names[track.joint_of_column(static_cast<int>(i % columns))] + "' is not finite");
     }
   }
   return Status::Ok();
@@ -88,6 +97,14 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
   if (Status s = ValidateSensors(skeleton, sensors); !s.ok()) return s;
   if (Status s = ValidateTags(skeleton, tags, static_cast<int>(sensors.size())); !s.ok()) return s;
   if (Status s = ValidateConstraintSettings(settings); !s.ok()) return s;
+  for (const Sensor& s : sensors) {
+    if (!track.has(s.joint)) return Status::Invalid("sensor '" + skeleton.names[s.joint] + "' is not in the pose track");
+  }
+  for (const TagSite& t : tags) {
+    if (t.type == TagType::kSelf && !track.has(t.bone)) {
+      return Status::Invalid("tag '" + t.name + "': bone '" + skeleton.names[t.bone] + "' is not in the pose track");
+    }
+  }
 
   const int nf = track.num_frames;
   const int ns = static_cast<int>(sensors.size());

@@ -159,6 +159,7 @@ Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, dou
   if (sight.head < 0 || sight.head >= skeleton.num_joints()) {
     return Status::Invalid("gaze: head joint index " + std::to_string(sight.head) + " is not a joint");
   }
+  if (!track.has(sight.head)) return Status::Invalid("gaze: head '" + skeleton.names[sight.head] + "' is not in the pose track");
   if (!sight.origin_ls.allFinite() || !sight.forward_ls.allFinite() || sight.forward_ls.norm() <= kMinAxisLength) {
     return Status::Invalid("gaze: line of sight origin/forward must be finite with a non-zero forward");
   }

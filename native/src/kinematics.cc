@@ -27,6 +27,8 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
   const size_t n = static_cast<size_t>(motion.num_frames) * nj;
   out->num_frames = motion.num_frames;
   out->num_joints = nj;
+  out->column_of.clear();
+  out->stored_joints.clear();
   out->positions_ms.resize(n);
   out->rotations_ms.resize(n);
   for (int f = 0; f < motion.num_frames; ++f) {
@@ -50,6 +52,8 @@ Status ForwardKinematicsFrames(const Skeleton& skeleton, const Motion& motion, c
   const int nj = skeleton.num_joints();
   out->num_frames = static_cast<int>(frames.size());
   out->num_joints = nj;
+  out->column_of.clear();
+  out->stored_joints.clear();
   out->positions_ms.resize(frames.size() * nj);
   out->rotations_ms.resize(frames.size() * nj);
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -66,24 +70,32 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
   if (Status s = motion.Validate(skeleton); !s.ok()) return s;
   const int nj = skeleton.num_joints();
   std::vector<char> needed(nj, 0);
+  out->column_of.assign(nj, -1);
+  out->stored_joints.clear();
   for (int j : joints) {
     if (j < 0 || j >= nj) return Status::Invalid("joint index " + std::to_string(j) + " is not in the skeleton");
     for (int k = j; k >= 0 && !needed[k]; k = skeleton.parents[k]) needed[k] = 1;
+    if (out->column_of[j] < 0) {
+      out->column_of[j] = static_cast<int>(out->stored_joints.size());
+      out->stored_joints.push_back(j);
+    }
   }
-  std::vector<int> order, rest;  // ascending, so parents come first
-  for (int j = 0; j < nj; ++j) (needed[j] ? order : rest).push_back(j);
-  const size_t n = static_cast<size_t>(motion.num_frames) * nj;
+  std::vector<int> order;  // ascending, so parents come first
+  for (int j = 0; j < nj; ++j) {
+    if (needed[j]) order.push_back(j);
+  }
+  const int columns = static_cast<int>(out->stored_joints.size());
   out->num_frames = motion.num_frames;
   out->num_joints = nj;
-  out->positions_ms.resize(n);
-  out->rotations_ms.resize(n);
+  out->positions_ms.resize(static_cast<size_t>(motion.num_frames) * columns);
+  out->rotations_ms.resize(static_cast<size_t>(motion.num_frames) * columns);
+  std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());  // one frame, the chains only
+  std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
   const int* parents = skeleton.parents.data();
   for (int f = 0; f < motion.num_frames; ++f) {
     const size_t base = static_cast<size_t>(f) * nj;
     const Eigen::Quaterniond* rot = &motion.rotations[base];
     const Eigen::Vector3d* trans = &motion.translations[base];
-    Eigen::Vector3d* pos_ms = &out->positions_ms[base];
-    Eigen::Quaterniond* rot_ms = &out->rotations_ms[base];
     for (int j : order) {
       const int p = parents[j];
       const Eigen::Quaterniond rest_ms = p < 0 ? skeleton.rest_rotations_ls[j] : rot_ms[p] * skeleton.rest_rotations_ls[j];
@@ -92,9 +104,10 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
       pos_ms[j] = head_ms + rest_ms * trans[j];
       rot_ms[j] = (rest_ms * rot[j]).normalized();
     }
-    for (int j : rest) {  // defined values (origin, identity), never garbage
-      pos_ms[j].setZero();
-      rot_ms[j].setIdentity();
+    const size_t row = static_cast<size_t>(f) * columns;
+    for (int c = 0; c < columns; ++c) {
+      out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
+      out->rotations_ms[row + c] = rot_ms[out->stored_joints[c]];
     }
   }
   return Status::Ok();

@@ -84,6 +84,7 @@ def test_bad_tags_exit_2_and_write_nothing(tmp_path, edit, message):
     (["--bvh", DRINK, "--report", "/nonexistent/dir/r.json"], "output directory does not exist"),
     (["--bvh", DRINK, "--out", "x.blend"], "--out needs Blender"),
     (["--bvh", DRINK, "--epsilon", "-1"], "--epsilon must be positive"),
+    (["--bvh", DRINK, "--key-tolerance", "-0.1"], "--key-tolerance must be 0 or more"),
     (["--bvh", DRINK, "--sensors", "lHand,tail"], "sensor bone 'tail' is not in the source armature"),
     (["--bvh", DRINK, "--target-age", "9", "--target-stature", "1.2"], "not allowed with argument"),
 ])

@@ -13,19 +13,27 @@
 
 namespace mimic {
 
-// Model-space joint transforms of every frame, indexed [frame * num_joints + joint].
+// Model-space joint transforms of every frame, indexed [frame * columns() + column of joint].
+// A full track stores every joint (column = joint, column_of empty); a subset track
+// (ForwardKinematicsSubset) stores only some, which keeps long clips small.
 struct PoseTrack {
   int num_frames = 0;
-  int num_joints = 0;
+  int num_joints = 0;                            // the skeleton's, stored or not
+  std::vector<int> column_of;                    // subset: joint -> column, -1 = not stored
+  std::vector<int> stored_joints;                // subset: column -> joint
   std::vector<Eigen::Vector3d> positions_ms;     // joint heads, metres
   std::vector<Eigen::Quaterniond> rotations_ms;  // joint frames (rest frame times pose)
 
-  const Eigen::Vector3d& position(int frame, int joint) const {
-    return positions_ms[static_cast<size_t>(frame) * num_joints + joint];
+  int columns() const { return column_of.empty() ? num_joints : static_cast<int>(stored_joints.size()); }
+  bool has(int joint) const {
+    return joint >= 0 && joint < num_joints && (column_of.empty() || column_of[joint] >= 0);
   }
-  const Eigen::Quaterniond& rotation(int frame, int joint) const {
-    return rotations_ms[static_cast<size_t>(frame) * num_joints + joint];
+  int joint_of_column(int column) const { return column_of.empty() ? column : stored_joints[column]; }
+  size_t index(int frame, int joint) const {
+    return static_cast<size_t>(frame) * columns() + (column_of.empty() ? joint : column_of[joint]);
   }
+  const Eigen::Vector3d& position(int frame, int joint) const { return positions_ms[index(frame, joint)]; }
+  const Eigen::Quaterniond& rotation(int frame, int joint) const { return rotations_ms[index(frame, joint)]; }
 };
 
 // One frame: local pose values (arrays of skeleton.num_joints()) -> model-space heads/frames.
@@ -38,9 +46,9 @@ void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* 
 Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTrack* out);
 
 // Only the listed joints and their ancestors, for stages that read a few joints of long clips
-// (abstraction reads the sensors, SELF bones and the head). The other joints are set to the
-// origin with identity frames: not their pose. Validates like ForwardKinematics; bad indices
-// refused.
+// (abstraction reads the sensors, SELF bones and the head): a subset track that stores the
+// listed joints only (has() is false for the others). Validates like ForwardKinematics; bad
+// indices refused.
 Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                PoseTrack* out);
 
