@@ -105,7 +105,8 @@ def run_without_blender(args):
     settings = outputs.settings_from_args(args)
     target, description = outputs.target_skeleton(args, clip)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
-    retargeting = pipeline.retarget(clip, abstraction, target, settings)
+    target_name = os.path.splitext(os.path.basename(args.target_bvh))[0] if args.target_bvh else None
+    retargeting = pipeline.retarget(clip, abstraction, target, settings, target_name=target_name)
     data = outputs.write_outputs(args, clip, abstraction, retargeting, target, timing)
     outputs.print_summary(data, description)
     return 0

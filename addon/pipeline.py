@@ -71,7 +71,8 @@ class Retargeting:
 
 
 def bone_map(skeleton, overrides, who):
-    """{role: bone} detected from names (overrides win). Raises MimicError naming missing roles."""
+    """{role: bone} detected from names (overrides win). Raises MimicError naming `who` (e.g.
+    "source 'walk'") and the missing roles."""
     det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
     if det["missing_required"]:
         raise MimicError(f"{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
@@ -107,7 +108,7 @@ def abstract(clip, tags, settings):
     start = time.perf_counter()
     if clip.motion.num_frames < 2:
         raise MimicError(f"{clip.name}: the clip has {clip.motion.num_frames} frame; Mimic needs at least 2")
-    source_map = bone_map(clip.skeleton, settings.source_map, "source")
+    source_map = bone_map(clip.skeleton, settings.source_map, f"source '{clip.name}'")
     names = clip.skeleton.names
     if settings.sensors is None:
         sensors = [source_map[r] for r in DEFAULT_SENSOR_ROLES if r in source_map]
@@ -135,6 +136,7 @@ def make_target(clip, age=None, stature=None):
         raise MimicError(f"--target-age must be between 2 and 18 years, got {age:g}")
     if stature is not None and not 0.5 <= stature <= 2.5:
         raise MimicError(f"--target-stature must be between 0.5 and 2.5 m, got {stature:g}")
+    bone_map(clip.skeleton, {}, f"source '{clip.name}'")  # names the missing roles, not just the first
     skeleton, info = call(core.derive_scaled_skeleton, clip.skeleton,
                           -1.0 if age is None else float(age), -1.0 if stature is None else float(stature))
     return skeleton, info
@@ -157,10 +159,10 @@ def _same_world_rotation(source_frame, source_rest, target_rest):
     return rig_geometry.quat_multiply(delta, target_rest)
 
 
-def retarget(clip, abstraction, target, settings):
+def retarget(clip, abstraction, target, settings, target_name=None):
     """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4)."""
     start = time.perf_counter()
-    target_map = bone_map(target, settings.target_map, "target")
+    target_map = bone_map(target, settings.target_map, f"target '{target_name}'" if target_name else "target")
     source_map = abstraction.source_map
     goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))

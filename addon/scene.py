@@ -147,7 +147,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
         _apply_edits(scene, abstraction)
     progress("map")
     target_skeleton, _ = bridge.skeleton_from_armature(target)
-    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings)
+    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name)
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
@@ -389,7 +389,7 @@ def run_cli(args):
         description = f"armature '{target.name}'"
     else:
         skeleton, description = outputs.target_skeleton(args, _source_clip(context, source))
-        name = "Target" if args.target_bvh else "Child"
+        name = os.path.splitext(os.path.basename(args.target_bvh))[0] if args.target_bvh else "Child"
         target = bridge.create_armature(context, name, skeleton)
     scene.mimic.target = target
     settings = outputs.settings_from_args(args)

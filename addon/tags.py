@@ -44,14 +44,26 @@ class TagSpec:
         return (f"{self.source}: " if self.source else "") + f"tag '{self.name}'"
 
 
+def _finite(v):
+    """float(v) for a JSON number that is finite as a float, else None (bools, NaN, 1e999, 10**400)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)  # json reads integers of any length; float() refuses those past 1e308
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
 def _vector(value, what, tag, scale=1.0):
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise MimicError(f"{tag}: {what} must be a list of three numbers")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        f = _finite(v)
+        if f is None or not math.isfinite(f * scale):
             raise MimicError(f"{tag}: {what} must be a list of three finite numbers")
-        out.append(float(v) * scale)
+        out.append(f * scale)
     return tuple(out)
 
 
@@ -92,8 +104,10 @@ def load_json(path, bone_names=None):
             doc = json.load(f)
     except OSError as err:
         raise MimicError(f"{path}: cannot read ({err.strerror})") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+    except ValueError as err:  # JSONDecodeError, UnicodeDecodeError, integers past 4300 digits
         raise MimicError(f"{path}: not valid JSON ({err})") from None
+    except RecursionError:
+        raise MimicError(f"{path}: not valid tags JSON (nested too deeply)") from None
     return parse(doc, path, bone_names)
 
 
@@ -115,6 +129,8 @@ def parse(doc, path="tags JSON", bone_names=None):
         name = e.get("name")
         if not isinstance(name, str) or not name:
             raise MimicError(f"{path}: tags[{i}] has no name")
+        if not name.isprintable():
+            raise MimicError(f"{path}: tags[{i}] name {name!r} holds control characters")
         where = f"{path}: tag '{name}'"
         unknown = sorted(set(e) - known)
         if unknown:
@@ -126,6 +142,8 @@ def parse(doc, path="tags JSON", bone_names=None):
         if epsilon is not None:
             if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)):
                 raise MimicError(f"{where}: epsilon must be a number")
+            if _finite(epsilon) is None:
+                raise MimicError(f"{where}: epsilon must be a positive finite number of metres")
             epsilon = float(epsilon) * scale
         status = e.get("status", "FREE")
         bone = e.get("bone")

@@ -172,6 +172,13 @@ TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
       {"too many channels", Replace(good, "CHANNELS 3 Yrotation Zrotation", "CHANNELS 9 Yrotation Zrotation"),
        "CHANNELS needs a count from 0 to 6"},
       {"second root", Replace(good, "MOTION", "ROOT Other\n{\nOFFSET 0 0 0\n}\nMOTION"), "a second ROOT"},
+      {"short channel list", Replace(good, "CHANNELS 3 Yrotation Zrotation Xrotation", "CHANNELS 3 Yrotation Zrotation"),
+       "CHANNELS 3 lists only 2 channel names"},
+      {"frames past the limit", Replace(good, "Frames: 2", "Frames: 99999999999"),
+       "Frames: 99999999999 is more than 2000000000 frames"},
+      // Bytes outside printable ASCII are quoted as \xNN, so the message stays readable text.
+      {"binary without NUL", "\xff\xfe\x80garbage\n", "line 1: expected HIERARCHY, found '\\xff\\xfe\\x80garbage'"},
+      {"latin-1 joint name", Replace(good, "JOINT Head", "JOINT H\xe9" "ad"), "joint name 'H\\xe9ad' is not UTF-8 text"},
   };
   for (const BadCase& c : cases) {
     Result<BvhClip> r = ReadBvhText(c.text);

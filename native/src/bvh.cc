@@ -87,6 +87,53 @@ bool ParseNumber(std::string_view tok, double* out) {
   return ec == std::errc() && ptr == end && std::isfinite(*out);
 }
 
+// A token for a message: at most 40 bytes, bytes outside printable ASCII as \xNN, so a binary
+// or non-UTF-8 file still gives a readable one-line message.
+std::string Quote(std::string_view tok) {
+  std::string out;
+  for (unsigned char c : tok.substr(0, 40)) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+// Python's and Blender's strict UTF-8: no overlong forms, no surrogates, nothing past U+10FFFF.
+bool IsUtf8(std::string_view s) {
+  for (size_t i = 0; i < s.size();) {
+    const unsigned char c = s[i];
+    size_t extra = 0;
+    unsigned char lo = 0x80, hi = 0xbf;  // allowed range of the second byte
+    if (c < 0x80) {
+      extra = 0;
+    } else if (c >= 0xc2 && c <= 0xdf) {
+      extra = 1;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      extra = 2;
+      if (c == 0xe0) lo = 0xa0;
+      if (c == 0xed) hi = 0x9f;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      extra = 3;
+      if (c == 0xf0) lo = 0x90;
+      if (c == 0xf4) hi = 0x8f;
+    } else {
+      return false;
+    }
+    if (s.size() - i <= extra) return false;
+    for (size_t k = 1; k <= extra; ++k) {
+      const unsigned char b = s[i + k];
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xbf)) return false;
+    }
+    i += extra + 1;
+  }
+  return true;
+}
+
 Status LineError(int line, const std::string& what) {
   return Status::Parse("line " + std::to_string(line) + ": " + what);
 }
@@ -125,7 +172,7 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
   std::string_view tok = sc.Token();
   if (tok != "HIERARCHY") {
     return LineError(sc.token_line(), tok.empty() ? "empty file, expected HIERARCHY"
-                                                  : "expected HIERARCHY, found '" + std::string(tok.substr(0, 40)) + "'");
+                                                  : "expected HIERARCHY, found '" + Quote(tok) + "'");
   }
   Skeleton& skel = out->skeleton;
   std::unordered_set<std::string> names;
@@ -149,6 +196,7 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       if (is_root && skel.num_joints() > 0) return LineError(line, "a second ROOT (only one skeleton per file is supported)");
       std::string name(sc.RestOfLine());
       if (name.empty()) return LineError(line, std::string(is_root ? "ROOT" : "JOINT") + " without a name");
+      if (!IsUtf8(name)) return LineError(line, "joint name '" + Quote(name) + "' is not UTF-8 text");
       if (!names.insert(name).second) {
         std::string unique;
         for (int k = 1;; ++k) {
@@ -181,7 +229,7 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       for (int i = 0; i < 3; ++i) {
         const std::string_view num = sc.Token();
         if (!ParseNumber(num, &v[i])) {
-          return LineError(sc.token_line(), "OFFSET needs three finite numbers, found '" + std::string(num.substr(0, 40)) + "'");
+          return LineError(sc.token_line(), "OFFSET needs three finite numbers, found '" + Quote(num) + "'");
         }
       }
       if (stack.back() == kEndSite) {
@@ -198,7 +246,7 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       const std::string_view count_tok = sc.Token();
       double count_d = 0;
       if (!ParseNumber(count_tok, &count_d) || count_d < 0 || count_d > 6 || count_d != std::floor(count_d)) {
-        return LineError(sc.token_line(), "CHANNELS needs a count from 0 to 6, found '" + std::string(count_tok.substr(0, 40)) + "'");
+        return LineError(sc.token_line(), "CHANNELS needs a count from 0 to 6, found '" + Quote(count_tok) + "'");
       }
       auto& chans = out->channels[stack.back()];
       chans.clear();
@@ -206,10 +254,14 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       for (int i = 0; i < static_cast<int>(count_d); ++i) {
         const std::string_view ch = sc.Token();
         BvhChannel c;
-        if (!ParseChannel(ch, &c)) {
-          return LineError(sc.token_line(), "unknown channel '" + std::string(ch.substr(0, 40)) + "' (expected Xposition ... Zrotation)");
+        if (ch == "JOINT" || ch == "End" || ch == "}" || ch == "{" || ch == "OFFSET" || ch == "CHANNELS" || ch.empty()) {
+          return LineError(line, "CHANNELS " + std::to_string(static_cast<int>(count_d)) + " lists only " +
+                                     std::to_string(i) + " channel names");
         }
-        if (seen[static_cast<int>(c)]) return LineError(sc.token_line(), "channel '" + std::string(ch) + "' listed twice");
+        if (!ParseChannel(ch, &c)) {
+          return LineError(sc.token_line(), "unknown channel '" + Quote(ch) + "' (expected Xposition ... Zrotation)");
+        }
+        if (seen[static_cast<int>(c)]) return LineError(sc.token_line(), "channel '" + Quote(ch) + "' listed twice");
         seen[static_cast<int>(c)] = true;
         chans.push_back(c);
       }
@@ -220,7 +272,7 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
     } else if (tok == "MOTION") {
       return LineError(line, stack.empty() ? "MOTION before any ROOT" : "MOTION inside an open joint block (missing '}')");
     } else {
-      return LineError(line, "unexpected '" + std::string(tok.substr(0, 40)) + "' in HIERARCHY");
+      return LineError(line, "unexpected '" + Quote(tok) + "' in HIERARCHY");
     }
   }
   // Further ROOTs would follow here; say so rather than silently dropping them.
@@ -238,16 +290,17 @@ Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<
   std::string_view tok = sc.Token();
   if (tok == "ROOT") return LineError(sc.token_line(), "a second ROOT (only one skeleton per file is supported)");
   if (tok != "MOTION") {
-    return LineError(sc.token_line(), tok.empty() ? "file ends before MOTION" : "expected MOTION, found '" + std::string(tok.substr(0, 40)) + "'");
+    return LineError(sc.token_line(), tok.empty() ? "file ends before MOTION" : "expected MOTION, found '" + Quote(tok) + "'");
   }
   tok = sc.Token();
   if (tok == "Frames") { if (sc.Token() != ":") return LineError(sc.token_line(), "expected 'Frames:'"); }
   else if (tok != "Frames:") return LineError(sc.token_line(), "expected 'Frames:' after MOTION");
   tok = sc.Token();
   double frames_d;
-  if (!ParseNumber(tok, &frames_d) || frames_d < 0 || frames_d != std::floor(frames_d) || frames_d > 2e9) {
-    return LineError(sc.token_line(), "Frames: needs a whole number, found '" + std::string(tok.substr(0, 40)) + "'");
+  if (!ParseNumber(tok, &frames_d) || frames_d < 0 || frames_d != std::floor(frames_d)) {
+    return LineError(sc.token_line(), "Frames: needs a whole number, found '" + Quote(tok) + "'");
   }
+  if (frames_d > 2e9) return LineError(sc.token_line(), "Frames: " + Quote(tok) + " is more than 2000000000 frames");
   out->header_frames = static_cast<int>(frames_d);
   if (sc.Token() != "Frame") return LineError(sc.token_line(), "expected 'Frame Time:'");
   tok = sc.Token();
@@ -255,7 +308,7 @@ Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<
   else if (tok != "Time:") return LineError(sc.token_line(), "expected 'Frame Time:'");
   tok = sc.Token();
   if (!ParseNumber(tok, &out->frame_time) || out->frame_time <= 0.0) {
-    return LineError(sc.token_line(), "Frame Time: needs a positive number, found '" + std::string(tok.substr(0, 40)) + "'");
+    return LineError(sc.token_line(), "Frame Time: needs a positive number, found '" + Quote(tok) + "'");
   }
   // Finish the "Frame Time" line, then read data lines.
   std::string_view line_text;
@@ -278,7 +331,7 @@ Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<
       while (tok_end < end && *tok_end != ' ' && *tok_end != '\t' && *tok_end != '\r') ++tok_end;
       double v;
       if (!ParseNumber(std::string_view(p, tok_end - p), &v)) {
-        return LineError(line, "bad value '" + std::string(p, std::min<size_t>(tok_end - p, 40)) + "' in frame " + std::to_string(out->frames + 1));
+        return LineError(line, "bad value '" + Quote(std::string_view(p, tok_end - p)) + "' in frame " + std::to_string(out->frames + 1));
       }
       if (count < total_channels) out->values.push_back(v);
       ++count;

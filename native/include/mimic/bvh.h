@@ -8,7 +8,8 @@
 // joint's OFFSET, as in Blender's and assimp's readers), End Sites, CRLF and tabs, joint names
 // with spaces, hierarchies of any depth (the parser does not recurse), a "Frames:" header that
 // disagrees with the data (the data wins; a warning says so). Refused, with the line number:
-// anything else, including non-finite numbers and data lines of the wrong length.
+// anything else, including non-finite numbers, data lines of the wrong length, joint names that
+// are not UTF-8, and "Frames:" past 2e9. Messages quote file bytes outside printable ASCII as \xNN.
 #pragma once
 
 #include <string>
