@@ -154,6 +154,7 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
     obj["mimic_bvh_path"] = filepath
     obj["mimic_bvh_units"] = clip.units
     obj["mimic_metres_per_unit"] = clip.metres_per_unit
+    obj["mimic_bvh_fps"] = clip.motion.fps  # the capture's rate, kept if the scene's is changed
     if set_timing:
         set_scene_timing(context.scene, clip.motion.fps, clip.motion.num_frames)
     return obj, clip

@@ -60,7 +60,9 @@ class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
     need_target = False
 
     def run(self, context, progress):
-        _, abstraction = scene.abstract(context, progress=progress)
+        clip, abstraction = scene.abstract(context, progress=progress)
+        for warning in clip.warnings:
+            self.report({"WARNING"}, warning)
         return f"Found {len(abstraction.constraints)} constraints and {len(abstraction.gaze)} gaze targets"
 
 
@@ -71,7 +73,9 @@ class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
     bl_label = "Retarget"
 
     def run(self, context, progress):
-        *_, data = scene.retarget(context, use_stored=True, progress=progress)
+        clip, *_, data = scene.retarget(context, use_stored=True, progress=progress)
+        for warning in clip.warnings:
+            self.report({"WARNING"}, warning)
         return _summary(data)
 
 
@@ -82,7 +86,9 @@ class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
     bl_label = "Abstract & Retarget"
 
     def run(self, context, progress):
-        *_, data = scene.retarget(context, use_stored=False, progress=progress)
+        clip, *_, data = scene.retarget(context, use_stored=False, progress=progress)
+        for warning in clip.warnings:
+            self.report({"WARNING"}, warning)
         return _summary(data)
 
 

@@ -73,7 +73,10 @@ class Retargeting:
 def bone_map(skeleton, overrides, who):
     """{role: bone} detected from names (overrides win). Raises MimicError naming `who` (e.g.
     "source 'walk'") and the missing roles."""
-    det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
+    try:
+        det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
+    except MimicError as err:  # an override naming a bone the armature lacks
+        raise MimicError(f"{who} armature: {err}") from None
     if det["missing_required"]:
         raise MimicError(f"{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
                          f"(set them in the bone map)")

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import bridge, pipeline, report, rig_geometry, tags
 from .errors import MimicError
+from .native import call, core
 
 RESULT_COLLECTION = "Mimic Result"
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
@@ -41,6 +42,14 @@ def _source_clip(context, source):
     mpu = float(source.get("mimic_metres_per_unit", 1.0))
     clip = pipeline.Clip(skeleton, motion, name, units, mpu)
     clip.frame_start = start
+    clip.warnings = []
+    captured = source.get("mimic_bvh_fps")
+    if captured and abs(captured - motion.fps) > 1e-6 * captured:
+        # The keys are the capture's frames one to one; seconds-based settings (smoothing, holds)
+        # mean the capture's seconds, so the clip keeps its rate and the user is told.
+        clip.motion = call(core.Motion, motion.rotations, motion.translations, float(captured))
+        clip.warnings.append(f"armature '{source.name}': the scene runs at {motion.fps:g} fps, the clip was captured "
+                             f"at {captured:g} fps; Mimic times it at {captured:g} fps (frames stay one to one)")
     return clip
 
 
@@ -157,6 +166,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress):
     timing["bake"] = time.perf_counter() - start
     _measure_baked(context, target, target_skeleton, retargeting)
     data = pipeline.report(clip, abstraction, retargeting, timing)
+    data["warnings"][:0] = clip.warnings
     _store(scene, abstraction)
     by_id = {c["id"]: c for c in data["constraints"]}
     for item in s.constraints:
@@ -187,7 +197,9 @@ def _measure_baked(context, target, target_skeleton, retargeting):
         for f in {c["frame"], *c["hold"]}:
             hand = poses[c["effector"]][index[f]][:3, 3]
             if c["relative_to"] is not None:
-                goal = (poses[c["relative_to"]][index[f]] @ np.append(np.asarray(c["offset"]), 1.0))[:3]
+                # The offset is in metres in the bone's rigid frame: drop the object's scale.
+                bone_ws = _unscaled(poses[c["relative_to"]][index[f]])
+                goal = (bone_ws @ np.append(np.asarray(c["offset"]), 1.0))[:3]
             else:
                 goal = np.asarray(c["goal_location"])
             worst = max(worst, float(np.linalg.norm(hand - goal)))
