@@ -21,6 +21,15 @@ PREVIOUS = b"previous result\n"
 _cli_messages = {}  # case id -> the CLI's one-line message (without "mimic: "), for the operator tests
 
 
+def record(kind, case_id, **outcome):
+    """With MIMIC_OUTCOMES_DIR set, append what was observed (for tests/bad_input/make_table.py)."""
+    directory = os.environ.get("MIMIC_OUTCOMES_DIR")
+    if directory:
+        os.makedirs(directory, exist_ok=True)
+        with open(os.path.join(directory, f"{kind}.jsonl"), "a", encoding="utf-8") as f:
+            f.write(json.dumps(dict(id=case_id, **outcome)) + "\n")
+
+
 def cli_args(case, out_dir):
     args = ["--bvh", os.path.join(CORPUS, case["bvh"])]
     if case.get("tags"):
@@ -46,8 +55,10 @@ def cli_message(case, tmp_path):
     out.mkdir()
     (out / "report.json").write_bytes(PREVIOUS)
     r = blender_cli(cli_args(case, str(out)))
-    assert r.returncode == case["exit"], r.stdout[-2000:] + r.stderr[-2000:]
     ours = [line for line in r.stderr.splitlines() if line.startswith("mimic: ")]
+    record("cli_blender", case["id"], exit=r.returncode, mimic_lines=len(ours), message=ours[0] if ours else "",
+           previous_intact=(out / "report.json").read_bytes() == PREVIOUS, files=sorted(os.listdir(out)))
+    assert r.returncode == case["exit"], r.stdout[-2000:] + r.stderr[-2000:]
     message = None
     if case["exit"] == 2:
         assert len(ours) == 1, r.stderr
@@ -123,10 +134,12 @@ def base_scene(clean_scene):
     return adult, child
 
 
-def _operator_error(op, **kwargs):
+def _operator_error(op, case_id=None, **kwargs):
     with pytest.raises(RuntimeError) as info:
         op(**kwargs)
     text = str(info.value).strip()
+    if case_id:
+        record("operator", case_id, result="CANCELLED", message=text)
     assert text.startswith("Error: "), text
     assert "\n" not in text, text
     return text[len("Error: "):]
@@ -150,10 +163,11 @@ def test_operators_report_the_cli_message_and_change_nothing(tmp_path, base_scen
     new_objects = []
     if case["operator"] == "import_bvh":
         if case["exit"] == 2:
-            assert _operator_error(bpy.ops.mimic.import_bvh, filepath=path) == expected
+            assert _operator_error(bpy.ops.mimic.import_bvh, case["id"], filepath=path) == expected
             assert (len(bpy.data.armatures), len(bpy.data.actions)) == counts
         else:
             assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
+            record("operator", case["id"], result="FINISHED", message=f"imported {s.source.name}")
             new_objects.append(s.source.name)
     else:
         assert bpy.ops.mimic.import_bvh(filepath=path, use_as_source=not as_target,
@@ -164,10 +178,13 @@ def test_operators_report_the_cli_message_and_change_nothing(tmp_path, base_scen
             s.target = imported
         before_run = snapshot()
         if case["exit"] == 2:
-            assert _operator_error(bpy.ops.mimic.abstract_retarget) == expected
+            assert _operator_error(bpy.ops.mimic.abstract_retarget, case["id"]) == expected
             assert_unchanged(before_run, snapshot())
             assert not any(a.name.endswith(".mimic") for a in bpy.data.actions)
         else:
             assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+            record("operator", case["id"], result="FINISHED",
+                   message=f"{len(json.loads(s.last_report)['constraints'])} constraints")
             new_objects += [o.name for o in bpy.data.objects if o.name.endswith((".mimic", ".source"))]
     assert_unchanged(before, snapshot(), allow_new_objects=new_objects, retargeted=s.target.name)
+    record("unchanged", case["id"], ok=True)

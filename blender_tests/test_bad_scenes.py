@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, SHARED_DATA
-from test_bad_input_blender import assert_unchanged, snapshot
+from test_bad_input_blender import assert_unchanged, record, snapshot
 
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
 CORPUS = os.path.join(REPO, "tests", "bad_input")
@@ -23,8 +23,15 @@ def _error(op):
     with pytest.raises(RuntimeError) as info:
         op()
     text = str(info.value).strip()
+    record("scene", os.environ.get("PYTEST_CURRENT_TEST", "").split("::")[-1].split(" ")[0], result="CANCELLED",
+           message=text)
     assert text.startswith("Error: ") and "\n" not in text, text
     return text[len("Error: "):]
+
+
+def _finished(message):
+    record("scene", os.environ.get("PYTEST_CURRENT_TEST", "").split("::")[-1].split(" ")[0], result="FINISHED",
+           message=message)
 
 
 def _drink_scene():
@@ -105,6 +112,7 @@ def test_sensor_that_never_moves_gives_a_clean_empty_result(clean_scene):
     assert report["constraints"] == [] and report["gaze"] == []
     assert child.animation_data.action.name == "still.mimic"
     assert len(bpy.context.scene.mimic.constraints) == 0
+    _finished("0 constraints, 0 gaze, action still.mimic baked, no warning")
 
 
 def _world_contact_error(report):
@@ -138,6 +146,8 @@ def test_rotated_moved_scaled_and_parented_armatures_work_in_world_space(drink):
     bpy.context.scene.frame_set(c["frame"] + bpy.context.scene.frame_start)
     hand = child.matrix_world @ child.pose.bones["lHand"].head
     assert np.linalg.norm(np.array(hand) - np.array(c["location"])) < CONTACT_TOL_M
+    _finished(f"same constraints {found}; baked contact error {error * 1000:.4f} mm "
+              f"(at the origin {reference_error * 1000:.4f} mm)")
 
 
 def test_non_uniform_scale_is_refused_naming_the_armature(drink):
@@ -161,5 +171,7 @@ def test_scene_fps_other_than_the_clips_keeps_the_clip_timing(drink):
     print(f"\nscene at 30 fps: constraints {found} (at 120 fps: {reference}); warnings {report['warnings'][:1]}")
     assert found == reference and error < CONTACT_TOL_M
     assert report["input"]["fps"] == 120
+    _finished(f"constraints {found} as at 120 fps, error {error * 1000:.4f} mm; fps in report "
+              f"{report['input']['fps']:g}; warning: {report['warnings'][0]}")
     assert report["warnings"][0] == ("armature 'cmu_14_37_drink_soda': the scene runs at 30 fps, the clip was "
                                      "captured at 120 fps; Mimic times it at 120 fps (frames stay one to one)")

@@ -31,6 +31,16 @@ def cli_args(case, out_dir):
     return args + ["--report", os.path.join(out_dir, "report.json"), "--export-bvh", os.path.join(out_dir, "child.bvh")]
 
 
+def record(kind, case_id, **outcome):
+    """With MIMIC_OUTCOMES_DIR set, append what was observed (tests/bad_input/make_table.py
+    turns these logs into the README's table)."""
+    directory = os.environ.get("MIMIC_OUTCOMES_DIR")
+    if directory:
+        os.makedirs(directory, exist_ok=True)
+        with open(os.path.join(directory, f"{kind}.jsonl"), "a", encoding="utf-8") as f:
+            f.write(json.dumps(dict(id=case_id, **outcome)) + "\n")
+
+
 def _limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE_LIMIT, ADDRESS_SPACE_LIMIT))
 
@@ -54,8 +64,11 @@ def test_case(tmp_path, case):
     out.mkdir()
     (out / "report.json").write_bytes(PREVIOUS)  # an earlier run's result
     r = run_cli(cli_args(case, str(out)))
-    assert r.returncode == case["exit"], r.stderr[-3000:]
     lines = r.stderr.splitlines()
+    ours = [line for line in lines if line.startswith("mimic: ")]
+    record("cli_python", case["id"], exit=r.returncode, stderr_lines=len(lines), message=ours[0] if ours else "",
+           previous_intact=(out / "report.json").read_bytes() == PREVIOUS, files=sorted(os.listdir(out)))
+    assert r.returncode == case["exit"], r.stderr[-3000:]
     if case["exit"] == 2:
         assert len(lines) == 1, r.stderr
         assert lines[0].startswith("mimic: ")
