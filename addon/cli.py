@@ -86,6 +86,8 @@ def _check_outputs(args):
     for path in (args.out, args.export_bvh, args.report):
         if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise MimicError(f"{path}: output directory does not exist")
+        if path and os.path.isdir(path):
+            raise MimicError(f"{path}: is a directory, expected a file name")
     if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
         raise MimicError(f"--plots {args.plots}: exists and is not a directory")
 
@@ -133,6 +135,9 @@ def main(argv=None):
         return run(argv)
     except MimicError as err:
         print(f"mimic: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:  # an output that cannot be written (permissions, disk full): the file is named
+        print(f"mimic: {err.filename or 'output'}: cannot write ({err.strerror or err})", file=sys.stderr)
         return 2
     except SystemExit as exit_request:
         return int(exit_request.code or 0)

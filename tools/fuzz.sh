@@ -18,6 +18,7 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 mkdir "$work/corpus"
 cp "$repo"/tests/fuzz/bvh_corpus/* "$work/corpus/"
+cp "$repo"/tests/bad_input/*.bvh "$work/corpus/"  # the bad-input corpus seeds it too
 status=0
 (cd "$work" && "$build/bvh_fuzz" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
   -print_final_stats=1 -artifact_prefix="$work/" corpus) >"$work/log" 2>&1 || status=$?

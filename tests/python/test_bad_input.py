@@ -100,3 +100,15 @@ def test_failed_export_keeps_the_previous_bvh(tmp_path):
     r = run_cli(cli_args(bad, str(tmp_path)))
     assert r.returncode == 2
     assert {name: (tmp_path / name).read_bytes() for name in before} == before
+
+
+def test_output_paths_that_cannot_be_written(tmp_path):
+    good = next(c for c in CASES if c["id"] == "good")
+    args = cli_args(good, str(tmp_path))
+    (tmp_path / "taken").mkdir()
+    r = run_cli(args[:args.index("--report") + 1] + [str(tmp_path / "taken")])
+    assert r.returncode == 2 and r.stderr.strip().endswith("taken: is a directory, expected a file name"), r.stderr
+    assert len(r.stderr.splitlines()) == 1
+    r = run_cli(args[:args.index("--report") + 1] + [str(tmp_path / "missing" / "r.json")])
+    assert r.returncode == 2 and "r.json: output directory does not exist" in r.stderr
+    assert sorted(os.listdir(tmp_path)) == ["taken"]
