@@ -122,13 +122,14 @@ def _world_contact_error(report):
 
 
 def test_rotated_moved_scaled_and_parented_armatures_work_in_world_space(drink):
-    """Reference run at the origin, then the source turned 90 degrees and moved, the target
-    scaled 1.25x and parented to a turned, moved Empty: the same constraints are found and the
-    baked contact error (measured on Blender's evaluated world pose) stays under 1 mm."""
+    """Reference run at the origin, then the source turned 90 degrees, moved and scaled 1.1x, the
+    target scaled 1.25x and parented to a turned, moved Empty: the same constraints are found and
+    the baked contact error (measured on Blender's evaluated world pose) stays under 1 mm."""
     adult, child = drink
     reference_error, reference = _world_contact_error(_run_and_report())
     adult.rotation_euler = (0.0, 0.0, math.radians(90))
     adult.location = (2.0, -1.0, 0.3)
+    adult.scale = (1.1, 1.1, 1.1)
     rig = bpy.data.objects.new("Rig", None)
     bpy.context.collection.objects.link(rig)
     rig.location = (-1.0, 3.0, 0.5)

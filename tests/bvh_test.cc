@@ -179,12 +179,20 @@ TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
       // Bytes outside printable ASCII are quoted as \xNN, so the message stays readable text.
       {"binary without NUL", "\xff\xfe\x80garbage\n", "line 1: expected HIERARCHY, found '\\xff\\xfe\\x80garbage'"},
       {"latin-1 joint name", Replace(good, "JOINT Head", "JOINT H\xe9" "ad"), "joint name 'H\\xe9ad' is not UTF-8 text"},
+      {"surrogate in joint name", Replace(good, "JOINT Head", "JOINT H\xed\xa0\x80"), "joint name 'H\\xed\\xa0\\x80' is not UTF-8"},
+      {"overlong joint name", Replace(good, "JOINT Head", "JOINT H\xc0\xaf"), "joint name 'H\\xc0\\xaf' is not UTF-8"},
   };
   for (const BadCase& c : cases) {
     Result<BvhClip> r = ReadBvhText(c.text);
     EXPECT_FALSE(r.ok()) << c.name;
     EXPECT_NE(r.status.message.find(c.expected), std::string::npos) << c.name << ": " << r.status.message;
   }
+}
+
+TEST(Bvh, Utf8JointNamesAreKept) {
+  Result<BvhClip> r = ReadBvhText(Replace(kSmall, "JOINT Head", "JOINT T\xc3\xaate \xe9\xa0\xad"));
+  ASSERT_TRUE(r.ok()) << r.status.message;
+  EXPECT_EQ(r.value.skeleton.names[3], "T\xc3\xaate \xe9\xa0\xad");
 }
 
 TEST(Bvh, AbsurdFrameCountAndDeepHierarchyAreSafe) {
