@@ -9,6 +9,7 @@ Everything is computed before anything is written, so a refused run changes noth
 
 import json
 import os
+import sys
 import time
 
 import bpy
@@ -376,7 +377,6 @@ def run_cli(args):
         # No scene given: start from an empty one rather than the default cube, camera and light.
         bpy.ops.wm.read_factory_settings(use_empty=True)
         if not hasattr(bpy.types.Scene, "mimic"):
-            import sys
             sys.modules[__package__].register()
     context = bpy.context
     scene = context.scene
@@ -386,7 +386,7 @@ def run_cli(args):
         source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale)
         timing["import"] = time.perf_counter() - start
         for warning in clip_in.warnings:
-            print(f"mimic: warning: {warning}")
+            print(f"mimic: warning: {warning}", file=sys.stderr)  # as without Blender
     else:
         source = scene.objects.get(args.source)
         if source is None or source.type != "ARMATURE":

@@ -33,7 +33,7 @@ def short(text):
 def cli_cell(entry):
     if not entry:
         return "not run"
-    extra = "" if entry.get("previous_intact", True) else "; EARLIER RESULT CHANGED"
+    extra = "" if entry["exit"] != 2 or entry.get("previous_intact", True) else "; EARLIER RESULT CHANGED"
     return f"exit {entry['exit']}: `{short(entry['message'])}`{extra}" if entry["message"] else f"exit {entry['exit']}"
 
 
