@@ -185,6 +185,7 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
     obj["mimic_bvh_path"] = filepath
     obj["mimic_bvh_units"] = info.units
     obj["mimic_metres_per_unit"] = info.metres_per_unit
+    obj["mimic_bvh_fps"] = info.fps  # the capture's rate, kept if the scene's is changed
     if set_timing:
         set_scene_timing(context.scene, info.fps, info.num_frames)
     return obj, info

@@ -9,6 +9,7 @@ Everything is computed before anything is written, so a refused run changes noth
 
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -44,6 +45,14 @@ def _source_clip(context, source):
     mpu = float(source.get("mimic_metres_per_unit", 1.0))
     clip = pipeline.Clip(skeleton, motion, name, units, mpu)
     clip.frame_start = start
+    clip.warnings = []
+    captured = source.get("mimic_bvh_fps")
+    if captured and abs(captured - motion.fps) > 1e-6 * captured:
+        # The keys are the capture's frames one to one; seconds-based settings (smoothing, holds)
+        # mean the capture's seconds, so the clip keeps its rate and the user is told.
+        clip.motion = call(core.Motion, motion.rotations, motion.translations, float(captured))
+        clip.warnings.append(f"armature '{source.name}': the scene runs at {motion.fps:g} fps, the clip was captured "
+                             f"at {captured:g} fps; Mimic times it at {captured:g} fps (frames stay one to one)")
     return clip
 
 
@@ -158,7 +167,8 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
         _apply_edits(scene, abstraction)
     progress("map")
     target_skeleton, _ = bridge.skeleton_from_armature(target)
-    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, keep_mapped=keep_mapped)
+    retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
+                                    keep_mapped=keep_mapped)
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
@@ -179,6 +189,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     timing["measure"] = time.perf_counter() - start
     timing["total"] = time.perf_counter() - begin
     data = pipeline.report(clip, abstraction, retargeting, timing)
+    data["warnings"][:0] = clip.warnings
     _store(scene, abstraction)
     by_id = {c["id"]: c for c in data["constraints"]}
     for item in s.constraints:
@@ -403,7 +414,6 @@ def run_cli(args):
         # No scene given: start from an empty one rather than the default cube, camera and light.
         bpy.ops.wm.read_factory_settings(use_empty=True)
         if not hasattr(bpy.types.Scene, "mimic"):
-            import sys
             sys.modules[__package__].register()
     context = bpy.context
     scene = context.scene
@@ -413,7 +423,7 @@ def run_cli(args):
         source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale)
         timing["import"] = time.perf_counter() - start
         for warning in clip_in.warnings:
-            print(f"mimic: warning: {warning}")
+            print(f"mimic: warning: {warning}", file=sys.stderr)  # as without Blender
     else:
         source = scene.objects.get(args.source)
         if source is None or source.type != "ARMATURE":
@@ -428,7 +438,7 @@ def run_cli(args):
         description = f"armature '{target.name}'"
     else:
         skeleton, description = outputs.target_skeleton(args, _source_clip(context, source))
-        name = "Target" if args.target_bvh else "Child"
+        name = os.path.splitext(os.path.basename(args.target_bvh))[0] if args.target_bvh else "Child"
         target = bridge.create_armature(context, name, skeleton)
     scene.mimic.target = target
     settings = outputs.settings_from_args(args)
