@@ -5,6 +5,7 @@
 #include "conversions.h"
 #include "mimic/anthropometry.h"
 #include "mimic/bone_map.h"
+#include "mimic/foot_contacts.h"
 #include "mimic/ik.h"
 #include "mimic/interpolate.h"
 #include "mimic/retarget.h"
@@ -77,7 +78,59 @@ EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
     g.keep_orientation = true;
     g.orientation_ms = Quat(d["orientation"], "orientation of shape (4,) as (w, x, y, z)");
   }
+  if (d.contains("obstacle") && !d["obstacle"].is_none()) g.obstacle = d["obstacle"].cast<int>();
   return g;
+}
+
+Obstacle ToObstacle(const pyb::dict& d, size_t index) {
+  const std::string who = "obstacle " + std::to_string(index);
+  if (!d.contains("center") || !d.contains("size")) throw pyb::value_error(who + ": needs 'center' and 'size'");
+  Obstacle o;
+  o.center_ms = Vec3(d["center"], "obstacle center of shape (3,)");
+  o.half_extents_m = 0.5 * Vec3(d["size"], "obstacle size of shape (3,)");
+  if (d.contains("rotation") && !d["rotation"].is_none()) o.rotation_ms = Quat(d["rotation"], "obstacle rotation of shape (4,) as (w, x, y, z)");
+  if (d.contains("first_frame") && !d["first_frame"].is_none()) o.first_frame = d["first_frame"].cast<int>();
+  if (d.contains("last_frame") && !d["last_frame"].is_none()) o.last_frame = d["last_frame"].cast<int>();
+  return o;
+}
+
+pyb::dict FromSkate(const FootSkate& s) {
+  pyb::dict d;
+  d["ratio"] = s.ratio;
+  d["contact_steps"] = s.contact_steps;
+  d["skating_steps"] = s.skating_steps;
+  d["fps"] = s.eval_fps;
+  return d;
+}
+
+pyb::dict FromFeet(const FootReport& f) {
+  pyb::dict d;
+  d["measured"] = f.measured;
+  d["planted"] = f.planted;
+  d["source_floor"] = f.source_floor_m;
+  d["target_floor"] = f.target_floor_m;
+  pyb::list contacts;
+  const char* names[4] = {"left_heel", "left_toe", "right_heel", "right_toe"};
+  pyb::dict by_point;
+  for (int k = 0; k < 4; ++k) {
+    pyb::list l;
+    for (const ContactInterval& c : f.contacts[k]) l.append(pyb::make_tuple(c.start, c.end));
+    by_point[names[k]] = l;
+  }
+  d["contacts"] = by_point;
+  d["plant_goals"] = f.plant_goals;
+  d["plant_error"] = f.plant_error_m;
+  d["skate_source"] = FromSkate(f.skate_source);
+  d["skate_naive"] = FromSkate(f.skate_naive);
+  d["skate_result"] = FromSkate(f.skate_result);
+  d["skate_source_clip_fps"] = FromSkate(f.skate_source_clip);
+  d["skate_naive_clip_fps"] = FromSkate(f.skate_naive_clip);
+  d["skate_result_clip_fps"] = FromSkate(f.skate_result_clip);
+  d["knee_jump_source_rad"] = f.knee_jump_source_rad;
+  d["knee_jump_naive_rad"] = f.knee_jump_naive_rad;
+  d["knee_jump_result_rad"] = f.knee_jump_result_rad;
+  d["root_drop"] = f.root_drop_m;
+  return d;
 }
 
 pyb::list Roles(const std::vector<Role>& roles) {
@@ -203,6 +256,51 @@ void BindMapping(pyb::module_& m) {
       "Analytic two-bone IK on one pose (local rotations (J, 4) w,x,y,z; translations (J, 3) m). Swivel from the given pose. "
       "Returns (rotations (J, 4), remaining distance in metres).");
 
+  m.def("sole_tracks", [](const Skeleton& s, const Motion& motion, const pyb::object& map) {
+        const BoneMap bm = MapOrDetect(s, map, "the");
+        FootPoints feet[2];
+        for (int side = 0; side < 2; ++side) {
+          Result<FootPoints> r = MakeFootPoints(s, bm, side == 0);
+          Check(r.status);
+          feet[side] = r.value;
+        }
+        SoleTracks tracks;
+        Check(ComputeSoleTracks(s, motion, feet, &tracks));
+        const pyb::ssize_t nf = motion.num_frames;
+        Array out = NewArray({4, nf, 3});
+        double* o = out.mutable_data();
+        for (int k = 0; k < 4; ++k) {
+          for (pyb::ssize_t f = 0; f < nf; ++f) {
+            const Eigen::Vector3d p = tracks.tracks[k].empty() ? Eigen::Vector3d::Constant(std::nan("")) : tracks.tracks[k][f];
+            for (int c = 0; c < 3; ++c) o[(k * nf + f) * 3 + c] = p[c];
+          }
+        }
+        return out;
+      }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("bone_map") = pyb::none(),
+      "Sole points of both feet per frame (foot_contacts.h): (4, F, 3) metres, model space, rows left heel, left toe, "
+      "right heel, right toe (NaN rows when the rig has no toe bone).");
+
+  m.def("detect_floor_contacts", [](const Array& points, double fps, double floor_height, double height_tolerance,
+                                    double speed_tolerance, double smoothing_s, double min_duration_s, double max_gap_s) {
+        if (points.ndim() != 2 || points.shape(1) != 3) throw pyb::value_error("points of shape (F, 3) expected");
+        const std::vector<Eigen::Vector3d> p = ToVec3(points);
+        FloorContactOptions o;
+        o.height_tolerance_m = height_tolerance;
+        o.speed_tolerance_mps = speed_tolerance;
+        o.smoothing_sigma_s = smoothing_s;
+        o.min_duration_s = min_duration_s;
+        o.max_gap_s = max_gap_s;
+        std::vector<ContactInterval> out;
+        Check(DetectFloorContacts(p.data(), static_cast<int>(p.size()), fps, floor_height, o, &out));
+        std::vector<std::pair<int, int>> r;
+        for (const ContactInterval& c : out) r.emplace_back(c.start, c.end);
+        return r;
+      }, pyb::arg("points"), pyb::arg("fps"), pyb::arg("floor_height"), pyb::arg("height_tolerance") = FloorContactOptions().height_tolerance_m,
+      pyb::arg("speed_tolerance") = FloorContactOptions().speed_tolerance_mps, pyb::arg("smoothing_s") = FloorContactOptions().smoothing_sigma_s,
+      pyb::arg("min_duration_s") = FloorContactOptions().min_duration_s, pyb::arg("max_gap_s") = FloorContactOptions().max_gap_s,
+      "Floor contacts of one point track (F, 3) m at fps against the plane z = floor_height: [(start, end)] inclusive frames "
+      "where the smoothed point is within height_tolerance m of the floor and its horizontal speed below speed_tolerance m/s.");
+
   m.def("progress", [](const Motion& motion, const std::vector<int>& joints, int k0, int k1) {
         if (k1 <= k0) throw pyb::value_error("expected k1 > k0");
         Array out = NewArray({k1 - k0 + 1});
@@ -213,7 +311,8 @@ void BindMapping(pyb::module_& m) {
 
   m.def("retarget", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
                        const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
-                       const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight) {
+                       const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight,
+                       bool plant_feet, const pyb::object& floor_height, bool clearance, const pyb::list& obstacles) {
         RetargetRequest req;
         req.source = &src;
         req.source_motion = &motion;
@@ -238,6 +337,7 @@ void BindMapping(pyb::module_& m) {
           if (d.contains("offset_rotation")) c.offset_rotation_ls = Quat(d["offset_rotation"], "offset_rotation of shape (4,) as (w, x, y, z)");
           req.carried.push_back(c);
         }
+        for (size_t i = 0; i < obstacles.size(); ++i) req.obstacles.push_back(ToObstacle(obstacles[i].cast<pyb::dict>(), i));
         if (!line_of_sight.is_none()) {
           const pyb::dict d = line_of_sight.cast<pyb::dict>();
           if (!d.contains("head")) throw pyb::value_error("line_of_sight: needs 'head' (and optional 'origin', 'forward')");
@@ -251,6 +351,9 @@ void BindMapping(pyb::module_& m) {
         else throw pyb::value_error("mode must be 'warp' or 'profile', got '" + mode + "'");
         settings.spine_assist = spine_assist;
         settings.transfer.root_scale = root_scale;
+        settings.feet.enabled = plant_feet;
+        if (!floor_height.is_none()) settings.feet.floor_height_m = floor_height.cast<double>();
+        settings.clearance.enabled = clearance;
         RetargetResult res;
         Status st;
         {
@@ -293,21 +396,40 @@ void BindMapping(pyb::module_& m) {
         }
         out["carried"] = cl;
         out["warnings"] = res.warnings;
+        out["feet"] = FromFeet(res.feet);
+        pyb::dict cd;
+        cd["checked"] = res.clearance.checked;
+        cd["frames_inside_before"] = res.clearance.frames_inside_before;
+        cd["frames_inside_after"] = res.clearance.frames_inside_after;
+        cd["depth_before"] = res.clearance.depth_before_m;
+        cd["depth_after"] = res.clearance.depth_after_m;
+        cd["waypoints"] = res.clearance.waypoints;
+        cd["iterations"] = res.clearance.iterations;
+        out["clearance"] = cd;
         return out;
       }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::arg("source_map") = pyb::none(),
       pyb::arg("target_map") = pyb::none(), pyb::arg("goals") = pyb::list(), pyb::arg("gaze") = pyb::list(),
       pyb::arg("carried") = pyb::list(), pyb::arg("mode") = "warp", pyb::arg("spine_assist") = true, pyb::arg("root_scale") = 0.0,
-      pyb::arg("line_of_sight") = pyb::none(),
+      pyb::arg("line_of_sight") = pyb::none(), pyb::arg("plant_feet") = false, pyb::arg("floor_height") = pyb::none(),
+      pyb::arg("clearance") = false, pyb::arg("obstacles") = pyb::list(),
       "Map a clip onto the target keeping constraints. Maps: {role: joint} or None (detect). "
       "goals: [{'effector': name|index, 'frame': int, 'hold': (start, end) optional, 'location': (3,) model space m "
       "| 'relative_to': joint, 'offset': (3,) in that joint's frame, 'effector_offset': (3,) optional, "
-      "'orientation': (4,) w,x,y,z optional}]; gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "
+      "'orientation': (4,) w,x,y,z optional, 'obstacle': index into obstacles of the figure it touches, optional}]; gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "
       "'release_frame' (None = end), 'offset_position': (3,), 'offset_rotation': (4,) w,x,y,z}]. mode 'warp' | 'profile'. "
       "line_of_sight: None (derived as in abstraction) or {'head': joint, 'origin': (3,) m and 'forward': (3,) in the "
-      "head's frame}. "
+      "head's frame}. plant_feet: floor contacts of the source's heels and toes become planted feet on the target "
+      "(floor_height: the floor's z in metres, None = the source's lowest sole point). clearance: hands keep out of "
+      "obstacles [{'center': (3,), 'size': (3,) full extents m, 'rotation': (4,) w,x,y,z, 'first_frame', 'last_frame' "
+      "(None = to the end)}]. "
       "Returns {'motion': Motion, 'mapped': Motion, 'goals': [{'error_before', 'error_after', 'remaining' (m), 'reached', "
       "'spine_used'}], 'gaze': [{'error_before_deg', 'error_after_deg'}], 'carried': [{'positions': (F, 3), "
-      "'rotations': (F, 4) w,x,y,z}], 'warnings': [str]}.");
+      "'rotations': (F, 4) w,x,y,z}], 'warnings': [str], 'feet': {'measured', 'planted', 'source_floor', "
+      "'target_floor' (m), 'contacts': {'left_heel'|'left_toe'|'right_heel'|'right_toe': [(start, end)]} (source), "
+      "'plant_goals', 'plant_error' (m), 'skate_source'|'skate_naive'|'skate_result' (at 20 fps) and the same with "
+      "'_clip_fps': {'ratio', 'contact_steps', 'skating_steps', 'fps'}, 'knee_jump_source_rad'|'_naive_rad'|"
+      "'_result_rad', 'root_drop' (m)}, 'clearance': {'checked', 'frames_inside_before', 'frames_inside_after', "
+      "'depth_before', 'depth_after' (m), 'waypoints', 'iterations'}}.");
 }
 
 }  // namespace mimic::py

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "mimic/rotation.h"
@@ -97,6 +98,29 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
     if (bad_frame(r.gaze[i].frame)) return Status::Invalid("gaze " + std::to_string(i) + ": frame " + std::to_string(r.gaze[i].frame) + " is outside the clip");
     if (!r.gaze[i].point_ms.allFinite()) return Status::Invalid("gaze " + std::to_string(i) + ": non-finite point");
   }
+  for (size_t i = 0; i < r.obstacles.size(); ++i) {
+    const Obstacle& o = r.obstacles[i];
+    const std::string who = "obstacle " + std::to_string(i);
+    if (!o.center_ms.allFinite() || !Finite(o.rotation_ms) || !o.half_extents_m.allFinite() || !(o.half_extents_m.minCoeff() > 0.0)) {
+      return Status::Invalid(who + ": needs a finite centre and rotation and half extents > 0");
+    }
+    if (o.first_frame < 0 || (o.last_frame != -1 && o.last_frame < o.first_frame)) return Status::Invalid(who + ": frame range must be ordered, from frame 0 on");
+  }
+  for (size_t i = 0; i < r.goals.size(); ++i) {
+    if (r.goals[i].obstacle < -1 || r.goals[i].obstacle >= static_cast<int>(r.obstacles.size())) {
+      return Status::Invalid(GoalName(static_cast<int>(i)) + ": obstacle " + std::to_string(r.goals[i].obstacle) + " is not in the request");
+    }
+  }
+  const FootPlantSettings& feet = settings.feet;
+  if (feet.enabled) {
+    if (Status st = ValidateFloorContactOptions(feet.contact); !st.ok()) return st;
+    if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0)) {
+      return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease and drop >= 0)");
+    }
+  }
+  if (settings.clearance.enabled && (!(settings.clearance.margin_m >= 0.0) || settings.clearance.max_iterations < 0)) {
+    return Status::Invalid("clearance settings out of range (margin >= 0, iterations >= 0)");
+  }
   for (size_t i = 0; i < r.carried.size(); ++i) {
     const CarriedObject& c = r.carried[i];
     const std::string who = "carried object " + std::to_string(i);
@@ -157,6 +181,187 @@ void SolveGaze(const Skeleton& s, const GazeRig& rig, const Vector3d& point, dou
     if (e < 0) continue;
     TurnToward(s, e, pose->positions_ms[e], pose->rotations_ms[e] * rig.eye_forward_ls[k], point, 1.0, pose);
   }
+}
+
+// Where a planted sole point goes and how: one goal per foot per segment of constant contact
+// state (heel, both, toe) of a stance.
+struct PlantInput {
+  const Skeleton* target = nullptr;
+  const Motion* source_motion = nullptr;
+  FootPoints feet[2];
+  Limb legs[2];
+  double floor_m = 0.0;  // the target's floor
+  const SoleTracks* source = nullptr;  // the source's sole points, model space
+  double scale = 1.0;    // target / source leg length
+};
+
+// Two-bone solve of one planted-foot goal on `pose` (already loaded).
+Status SolvePlant(const PlantInput& in, int side, const EffectorGoal& g, const Vector3d& pole, FramePose* pose) {
+  const Skeleton& tgt = *in.target;
+  const Limb& l = in.legs[side];
+  IkTarget t;
+  t.effector = l.end;
+  const Vector3d point = pose->positions_ms[g.effector] + pose->rotations_ms[g.effector] * g.effector_offset_ls;
+  t.offset_ls = pose->rotations_ms[l.end].conjugate() * (point - pose->positions_ms[l.end]);
+  t.position_ms = g.location_ms;
+  if (g.keep_orientation) {
+    t.has_orientation = true;
+    t.orientation_ms = g.orientation_ms;
+  }
+  TwoBoneOptions tb;
+  tb.fallback_pole_ms = pole;
+  IkReport rep;
+  return SolveTwoBone(tgt, {l.upper, l.lower, l.end}, t, tb, pose, &rep);
+}
+
+// Contacts of each foot -> planted goals (in frame order per foot).
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const Vector3d& pole,
+                      FramePose* pose, std::vector<EffectorGoal>* goals, std::vector<int>* sides) {
+  const Skeleton& tgt = *in.target;
+  const int nf = motion.num_frames;
+  for (int side = 0; side < 2; ++side) {
+    const FootPoints& fp = in.feet[side];
+    std::vector<int> state(nf, 0);
+    for (int k = 0; k < 2; ++k) {
+      if (k == 1 && fp.toe < 0) continue;
+      for (const ContactInterval& c : report.contacts[2 * side + k]) {
+        for (int f = c.start; f <= c.end; ++f) state[f] |= 1 << k;
+      }
+    }
+    bool heel_set = false, toe_set = false;
+    Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
+    std::optional<EffectorGoal> prev;
+    for (int s = 0; s < nf;) {
+      if (state[s] == 0) {
+        heel_set = toe_set = false;
+        prev.reset();
+        ++s;
+        continue;
+      }
+      int e = s;
+      while (e + 1 < nf && state[e + 1] == state[s]) ++e;
+      LoadFrame(motion, s, pose, tgt);
+      // Continue from where the previous segment's solve left the foot, so nothing jumps.
+      if (prev) {
+        if (Status st = SolvePlant(in, side, *prev, pole, pose); !st.ok()) return st;
+      }
+      const bool first = !prev.has_value();
+      const Vector3d heel_p = pose->positions_ms[fp.foot] + pose->rotations_ms[fp.foot] * fp.heel_offset_ls;
+      const Vector3d toe_p = fp.toe >= 0 ? Vector3d(pose->positions_ms[fp.toe] + pose->rotations_ms[fp.toe] * fp.toe_offset_ls) : heel_p;
+      // A stance starts where the mapped foot touches, never below the target's floor.
+      auto on_floor = [&](const Vector3d& p) { return first ? Vector3d(p.x(), p.y(), std::max(p.z(), in.floor_m)) : p; };
+      EffectorGoal g;
+      g.frame = s;
+      g.hold_start = s;
+      g.hold_end = e;
+      g.kind = GoalLocationKind::kAbsolute;
+      if (state[s] == 2) {
+        if (!toe_set) toe_anchor = on_floor(toe_p);
+        toe_set = true;
+        g.effector = fp.toe;
+        g.effector_offset_ls = fp.toe_offset_ls;
+        g.location_ms = toe_anchor;
+      } else {
+        g.effector = fp.foot;
+        g.effector_offset_ls = fp.heel_offset_ls;
+        if (state[s] == 3) {
+          // Heel and toe down: the heel holds and the foot keeps the mapped foot's turn from
+          // the shin. Holding its model-space frame fixed (tried) jumps when the capture's
+          // heel starts to rise inside the contact, as the height tolerance allows.
+          if (!heel_set) {
+            heel_anchor = on_floor(heel_p);
+          }
+          toe_set = false;  // the toe is wherever the flat foot puts it
+        } else if (!heel_set) {
+          heel_anchor = on_floor(heel_p);
+        }
+        heel_set = true;
+        g.location_ms = heel_anchor;
+      }
+      // One goal per frame: the planted point holds its place on the floor plane (x, y) and
+      // follows only the source's own height change of that point since the segment began,
+      // scaled to the target (a heel rising inside the contact rises on the target too).
+      // Following the source's horizontal residual too (tried) copies its skating.
+      const std::vector<Vector3d>& src_track = in.source->tracks[2 * side + (state[s] == 2 ? 1 : 0)];
+      for (int f = s; f <= e; ++f) {
+        EffectorGoal gf = g;
+        gf.frame = gf.hold_start = gf.hold_end = f;
+        gf.location_ms = g.location_ms + in.scale * Vector3d(0.0, 0.0, src_track[f].z() - src_track[s].z());
+        goals->push_back(gf);
+        sides->push_back(side);
+      }
+      prev = goals->back();
+      if (state[s] == 2) toe_anchor = prev->location_ms; else heel_anchor = prev->location_ms;
+      s = e + 1;
+    }
+  }
+  return Status::Ok();
+}
+
+// Root lowering (model space metres, per frame) so no planted leg needs more than
+// max_extension of its reach: per frame the drop each planted leg needs, then spread by a max
+// filter of half-width w and a normalised Gaussian window of the same half-width (which keeps
+// the result at or above the need at every frame).
+void PlantRootDrop(const PlantInput& in, const std::vector<EffectorGoal>& goals, const std::vector<int>& sides,
+                   const Motion& motion, const FootPlantSettings& settings, FramePose* pose, std::vector<double>* drop) {
+  const Skeleton& tgt = *in.target;
+  const int nf = motion.num_frames;
+  std::vector<double> need(nf, 0.0);
+  std::vector<Vector3d> heads;
+  std::vector<Quaterniond> rests;
+  RestPose(tgt, &heads, &rests);
+  for (size_t i = 0; i < goals.size(); ++i) {
+    const EffectorGoal& g = goals[i];
+    const Limb& l = in.legs[sides[i]];
+    const double reach = settings.max_extension * ((heads[l.lower] - heads[l.upper]).norm() + (heads[l.end] - heads[l.lower]).norm());
+    for (int f = g.first(); f <= g.last(); ++f) {
+      LoadFrame(motion, f, pose, tgt);
+      const Vector3d point = pose->positions_ms[g.effector] + pose->rotations_ms[g.effector] * g.effector_offset_ls;
+      const Quaterniond r_end = g.keep_orientation ? g.orientation_ms : pose->rotations_ms[l.end];
+      const Vector3d offset_ls = pose->rotations_ms[l.end].conjugate() * (point - pose->positions_ms[l.end]);
+      const Vector3d ankle = g.location_ms - r_end * offset_ls;
+      const Vector3d d = ankle - pose->positions_ms[l.upper];
+      // A leg the mapped pose already holds this straight (standing) may stay so.
+      const double full = reach / settings.max_extension;
+      const double mapped = (pose->positions_ms[l.end] - pose->positions_ms[l.upper]).norm();
+      const double allowed = std::min(std::max(reach, mapped), 0.999 * full);
+      if (d.norm() <= allowed) continue;
+      const double h = d.head<2>().norm();
+      const double dz = h < allowed ? -std::sqrt(allowed * allowed - h * h) - d.z() : -d.z();
+      need[f] = std::max(need[f], std::clamp(dz, 0.0, settings.max_root_drop_m));
+    }
+  }
+  const int w = std::max(1, static_cast<int>(std::lround(settings.root_ease_s * motion.fps)));
+  std::vector<double> wide(nf, 0.0);
+  for (int f = 0; f < nf; ++f) {
+    for (int k = std::max(0, f - w); k <= std::min(nf - 1, f + w); ++k) wide[f] = std::max(wide[f], need[k]);
+  }
+  drop->assign(nf, 0.0);
+  const double sigma = 0.5 * w;
+  for (int f = 0; f < nf; ++f) {
+    double sum = 0.0, weight = 0.0;
+    for (int k = -w; k <= w; ++k) {
+      const double g = std::exp(-0.5 * k * k / (sigma * sigma));
+      const int q = std::clamp(f + k, 0, nf - 1);
+      sum += g * wide[q];
+      weight += g;
+    }
+    (*drop)[f] = sum / weight;
+  }
+}
+
+// Depth of `p` inside the box (> 0 inside) and the outward normal of the nearest face.
+double BoxDepth(const Obstacle& o, const Vector3d& p, Vector3d* normal_ms) {
+  const Vector3d q = o.rotation_ms.conjugate() * (p - o.center_ms);
+  double depth = std::numeric_limits<double>::infinity();
+  Vector3d n_ls = Vector3d::UnitZ();
+  for (int a = 0; a < 3; ++a) {
+    const double to_pos = o.half_extents_m[a] - q[a], to_neg = o.half_extents_m[a] + q[a];
+    if (to_pos < depth) { depth = to_pos; n_ls = Vector3d::Unit(a); }
+    if (to_neg < depth) { depth = to_neg; n_ls = -Vector3d::Unit(a); }
+  }
+  if (normal_ms) *normal_ms = o.rotation_ms * n_ls;
+  return depth;
 }
 
 }  // namespace
@@ -237,6 +442,11 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   const int nf = src_motion.num_frames, nt = tgt.num_joints();
   RetargetResult& out = *result;
   out.warnings.clear();
+  out.feet = FootReport();
+  out.clearance = ClearanceReport();
+  // The caller's goals, then the planted-foot goals of stage 0 (reported in out.feet).
+  std::vector<EffectorGoal> goals = request.goals;
+  const size_t nu = goals.size();
 
   // 1. Transfer.
   if (Status st = PrepareTransfer(src, request.source_map, tgt, tmap, settings.transfer, &ctx.setup); !st.ok()) return st;
@@ -259,7 +469,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
 
   ctx.pose.Resize(nt);
   FramePose& pose = ctx.pose;
-  const size_t ng = request.goals.size();
+  size_t ng = goals.size();
   out.goals.assign(ng, GoalReport());
 
   for (int f = 0; f < nf && out.warnings.size() < 64; ++f) {
@@ -278,7 +488,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   std::vector<Solver> solver(ng, Solver::kNone);
   std::vector<std::vector<DlsJoint>> chain_dls(ng);
   for (size_t i = 0; i < ng; ++i) {
-    const EffectorGoal& g = request.goals[i];
+    const EffectorGoal& g = goals[i];
     limbs[i] = LimbOf(tgt, tmap, g.effector);
     if (limbs[i].upper >= 0) {
       solver[i] = Solver::kLimb;
@@ -308,7 +518,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // Absolute goals first: a relative goal may hang on a limb another goal moves (hands meeting).
   for (auto& [f, active] : goals_at) {
     std::stable_sort(active.begin(), active.end(), [&](int a, int b) {
-      return request.goals[a].kind < request.goals[b].kind;
+      return goals[a].kind < goals[b].kind;
     });
   }
 
@@ -320,7 +530,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
 
   // The wrist (ankle) point a goal asks for, and the limb's end-effector target.
   auto make_target = [&](int gi, const FramePose& p) {
-    const EffectorGoal& g = request.goals[gi];
+    const EffectorGoal& g = goals[gi];
     const Limb& l = limbs[gi];
     IkTarget t;
     t.effector = l.end;
@@ -348,7 +558,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     for (const auto& [f, active] : root_goals_at) {
       if (active.size() > 1) out.warnings.push_back("several root goals at frame " + std::to_string(f) + "; the last wins");
       LoadFrame(out.motion, f, &pose, tgt);
-      const EffectorGoal& g = request.goals[active.back()];
+      const EffectorGoal& g = goals[active.back()];
       const Vector3d point = pose.positions_ms[0] + pose.rotations_ms[0] * g.effector_offset_ls;
       frames.push_back(f);
       deltas.push_back(GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data()) - point);
@@ -375,6 +585,101 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         d = (1.0 - s_hat) * deltas[k] + s_hat * deltas[k + 1];
       }
       out.motion.translations[static_cast<size_t>(f) * nt] += to_local * d;
+    }
+  }
+
+  // 0. Floor contacts -> planted feet (after the root goals: they move the hips).
+  PlantInput plant;
+  plant.target = &tgt;
+  plant.source_motion = &src_motion;
+  SoleTracks source_soles;
+  plant.source = &source_soles;
+  {
+    FootPoints sp[2];
+    bool ok = true;
+    for (int side = 0; side < 2 && ok; ++side) {
+      Result<FootPoints> a = MakeFootPoints(src, request.source_map, side == 0);
+      Result<FootPoints> b = MakeFootPoints(tgt, tmap, side == 0);
+      ok = a.ok() && b.ok();
+      if (!ok) break;
+      sp[side] = a.value;
+      plant.feet[side] = b.value;
+      plant.legs[side] = LimbOf(tgt, tmap, b.value.foot);
+      ok = plant.legs[side].upper >= 0 && (b.value.toe < 0 || LimbOf(tgt, tmap, b.value.toe).end == b.value.foot);
+    }
+    if (ok) ok = ComputeSoleTracks(src, src_motion, sp, &source_soles).ok();
+    if (ok) {
+      std::vector<Vector3d> sh, th;
+      std::vector<Quaterniond> sr, tr;
+      RestPose(src, &sh, &sr);
+      RestPose(tgt, &th, &tr);
+      double ls = 0.0, lt = 0.0;
+      for (Role r : {Role::kLeftThigh, Role::kLeftShin}) {
+        const int a = request.source_map[r], b = r == Role::kLeftThigh ? request.source_map[Role::kLeftShin] : request.source_map[Role::kLeftFoot];
+        const int c = tmap[r], d = r == Role::kLeftThigh ? tmap[Role::kLeftShin] : tmap[Role::kLeftFoot];
+        if (a >= 0 && b >= 0) ls += (sh[b] - sh[a]).norm();
+        if (c >= 0 && d >= 0) lt += (th[d] - th[c]).norm();
+      }
+      plant.scale = ls > 1e-9 && lt > 1e-9 ? lt / ls : 1.0;
+    }
+    SoleTracks naive_soles;
+    if (ok) ok = ComputeSoleTracks(tgt, out.mapped, plant.feet, &naive_soles).ok();
+    if (ok) {
+      FootReport& fr = out.feet;
+      fr.measured = true;
+      const bool given = std::isfinite(settings.feet.floor_height_m);
+      fr.source_floor_m = given ? settings.feet.floor_height_m : LowestSoleHeight(source_soles);
+      fr.target_floor_m = given ? settings.feet.floor_height_m : LowestSoleHeight(naive_soles);
+      plant.floor_m = fr.target_floor_m;
+      for (int k = 0; k < 4; ++k) {
+        if (source_soles.tracks[k].empty()) continue;
+        if (Status st = DetectFloorContacts(source_soles.tracks[k].data(), nf, src_motion.fps, fr.source_floor_m,
+                                            settings.feet.contact, &fr.contacts[k]); !st.ok()) return st;
+      }
+    } else if (settings.feet.enabled) {
+      out.warnings.push_back("feet: the rigs do not map thighs, shins and feet on both sides; feet are not planted");
+    }
+  }
+  std::vector<int> plant_side;
+  if (settings.feet.enabled && out.feet.measured) {
+    std::vector<EffectorGoal> planted;
+    if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &plant_side); !st.ok()) return st;
+    // A caller's goal on a leg wins over planting there.
+    std::vector<EffectorGoal> kept;
+    std::vector<int> kept_side;
+    for (size_t p = 0; p < planted.size(); ++p) {
+      bool clash = false;
+      for (size_t i = 0; i < nu; ++i) {
+        if (limbs[i].chain != plant.legs[plant_side[p]].chain || solver[i] != Solver::kLimb) continue;
+        clash |= goals[i].first() <= planted[p].last() && planted[p].first() <= goals[i].last();
+      }
+      if (!clash) {
+        kept.push_back(planted[p]);
+        kept_side.push_back(plant_side[p]);
+      }
+    }
+    plant_side = std::move(kept_side);
+    std::vector<double> drop;
+    PlantRootDrop(plant, kept, plant_side, out.motion, settings.feet, &pose, &drop);
+    const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
+    for (int f = 0; f < nf; ++f) {
+      out.motion.translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -drop[f]);
+      out.feet.root_drop_m = std::max(out.feet.root_drop_m, drop[f]);
+    }
+    for (size_t p = 0; p < kept.size(); ++p) {
+      const int gi = static_cast<int>(goals.size());
+      goals.push_back(kept[p]);
+      limbs.push_back(plant.legs[plant_side[p]]);
+      solver.push_back(Solver::kLimb);
+      chain_dls.emplace_back();
+      for (int f = kept[p].first(); f <= kept[p].last(); ++f) goals_at[f].push_back(gi);
+    }
+    ng = goals.size();
+    out.goals.assign(ng, GoalReport());
+    out.feet.planted = true;
+    out.feet.plant_goals = static_cast<int>(kept.size());
+    for (auto& [f, active] : goals_at) {
+      std::stable_sort(active.begin(), active.end(), [&](int a, int b) { return goals[a].kind < goals[b].kind; });
     }
   }
 
@@ -447,7 +752,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       if (solver[i] == Solver::kLimb || solver[i] == Solver::kChain) driven[static_cast<int>(limbs[i].chain)] = true;
     }
     for (size_t i = 0; i < ng; ++i) {
-      const EffectorGoal& g = request.goals[i];
+      const EffectorGoal& g = goals[i];
       if (g.kind != GoalLocationKind::kRelative) continue;
       for (int p = g.relative_joint; p >= 0; p = tgt.parents[p]) {
         const int c = out.chains.chain_of_joint[p];
@@ -470,7 +775,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         if (pass_of[gi] != pass) continue;
         const Limb& l = limbs[gi];
         if (solver[gi] == Solver::kChain) {
-          const EffectorGoal& g = request.goals[gi];
+          const EffectorGoal& g = goals[gi];
           IkTarget t;
           t.effector = g.effector;
           t.offset_ls = g.effector_offset_ls;
@@ -532,6 +837,114 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
   }
 
+  // 4b. Clearance: hands out of the obstacle boxes, by waypoints between the arm's keys.
+  if (settings.clearance.enabled && !request.obstacles.empty()) {
+    ClearanceReport& cr = out.clearance;
+    cr.checked = true;
+    struct Hand { int joint; Limb limb; };
+    std::vector<Hand> hands;
+    for (Role r : {Role::kLeftHand, Role::kRightHand}) {
+      const int j = tmap[r];
+      if (j < 0) continue;
+      const Limb l = LimbOf(tgt, tmap, j);
+      if (l.upper >= 0) hands.push_back({j, l});
+    }
+    PoseTrack track;
+    // (hand, obstacle) frames that do not count: the goal touching that figure, during its hold.
+    auto excused = [&](const Hand& h, int o, int f) {
+      for (size_t i = 0; i < nu; ++i) {
+        if (goals[i].obstacle == o && limbs[i].chain == h.limb.chain && f >= goals[i].first() && f <= goals[i].last()) return true;
+      }
+      return false;
+    };
+    struct Run { int hand, obstacle, deepest; double depth; Vector3d normal, point; };
+    auto scan = [&](std::vector<Run>* runs, int* frames_inside, double* deepest) -> Status {
+      if (Status st = ForwardKinematics(tgt, out.motion, &track); !st.ok()) return st;
+      *frames_inside = 0;
+      *deepest = 0.0;
+      runs->clear();
+      for (size_t h = 0; h < hands.size(); ++h) {
+        for (size_t o = 0; o < request.obstacles.size(); ++o) {
+          const Obstacle& ob = request.obstacles[o];
+          const int last = ob.last_frame < 0 ? nf - 1 : std::min(ob.last_frame, nf - 1);
+          bool open = false;
+          for (int f = ob.first_frame; f <= last + 1; ++f) {
+            Vector3d n;
+            const Vector3d p = f <= last ? track.position(f, hands[h].joint) : Vector3d::Zero();
+            const double d = f <= last && !excused(hands[h], static_cast<int>(o), f) ? BoxDepth(ob, p, &n) : -1.0;
+            if (d > 0.0) {
+              ++*frames_inside;
+              *deepest = std::max(*deepest, d);
+              if (!open || d > runs->back().depth) {
+                if (!open) runs->push_back(Run{0, 0, 0, 0.0, Vector3d::Zero(), Vector3d::Zero()});
+                runs->back() = Run{static_cast<int>(h), static_cast<int>(o), f, d, n, p};
+              }
+              open = true;
+            } else {
+              open = false;
+            }
+          }
+        }
+      }
+      return Status::Ok();
+    };
+    std::vector<Run> runs;
+    if (Status st = scan(&runs, &cr.frames_inside_before, &cr.depth_before_m); !st.ok()) return st;
+    cr.frames_inside_after = cr.frames_inside_before;
+    cr.depth_after_m = cr.depth_before_m;
+    TwoBoneOptions tb;
+    tb.tolerance_m = settings.reach_tolerance_m * 0.1;
+    for (int it = 0; it < settings.clearance.max_iterations && !runs.empty(); ++it) {
+      cr.iterations = it + 1;
+      for (size_t h = 0; h < hands.size(); ++h) {
+        const int c = static_cast<int>(hands[h].limb.chain);
+        const std::vector<int>& old = anchors[c];
+        ChainKeys keys = chain_keys(hands[h].limb.chain);
+        std::vector<std::pair<int, Vector3d>> points;
+        for (const Run& r : runs) {
+          if (r.hand == static_cast<int>(h) && !std::binary_search(old.begin(), old.end(), r.deepest)) {
+            points.emplace_back(r.deepest, r.point + r.normal * (r.depth + settings.clearance.margin_m));
+          }
+        }
+        if (points.empty()) continue;
+        std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        size_t a = 0, b = 0;
+        std::vector<int> frames;
+        while (a < old.size() || b < points.size()) {
+          if (b >= points.size() || (a < old.size() && old[a] < points[b].first)) {
+            LoadFrame(out.motion, old[a], &pose, tgt);
+            AddKey(&keys, old[a], pose);
+            frames.push_back(old[a++]);
+            continue;
+          }
+          if (!frames.empty() && frames.back() == points[b].first) { ++b; continue; }
+          LoadFrame(out.motion, points[b].first, &pose, tgt);
+          const Limb& l = hands[h].limb;
+          IkTarget t;
+          t.effector = l.end;
+          t.offset_ls = pose.rotations_ms[l.end].conjugate() * (pose.positions_ms[hands[h].joint] - pose.positions_ms[l.end]);
+          t.position_ms = points[b].second;
+          tb.fallback_pole_ms = Vector3d(-Vector3d::UnitZ() - 0.5 * forward);
+          IkReport rep;
+          if (Status st = SolveTwoBone(tgt, {l.upper, l.lower, l.end}, t, tb, &pose, &rep); !st.ok()) return st;
+          AddKey(&keys, points[b].first, pose);
+          frames.push_back(points[b].first);
+          ++cr.waypoints;
+          ++b;
+        }
+        // The current motion is the base: existing keys carry no new correction, so the
+        // constraint frames stay exactly where they were.
+        if (Status st = InterpolateChain(keys, src_motion, settings.mode, &out.motion, &ctx.interpolate); !st.ok()) return st;
+        anchors[c] = keys.frames;
+      }
+      if (Status st = scan(&runs, &cr.frames_inside_after, &cr.depth_after_m); !st.ok()) return st;
+    }
+    if (cr.frames_inside_after > 0) {
+      out.warnings.push_back("clearance: a hand is still inside a tagged figure on " + std::to_string(cr.frames_inside_after) +
+                             " frames (deepest " + std::to_string(cr.depth_after_m) + " m)");
+    }
+  }
+
   // 5. Report, through forward kinematics of the result and of the naive copy.
   ctx.positions.resize(nt);
   ctx.rotations.resize(nt);
@@ -542,7 +955,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     naive.Update(tgt);
   };
   for (size_t i = 0; i < ng; ++i) {
-    const EffectorGoal& g = request.goals[i];
+    const EffectorGoal& g = goals[i];
     GoalReport& rep = out.goals[i];
     for (int f = g.first(); f <= g.last(); ++f) {
       LoadFrame(out.motion, f, &pose, tgt);
@@ -553,10 +966,33 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       rep.error_before_m = std::max(rep.error_before_m, (q - GoalLocation(g, naive.positions_ms.data(), naive.rotations_ms.data())).norm());
     }
     rep.reached = rep.error_after_m <= settings.reach_tolerance_m;
+    if (i >= nu) {
+      out.feet.plant_error_m = std::max(out.feet.plant_error_m, rep.error_after_m);
+      continue;
+    }
     if (!rep.reached && solver[i] != Solver::kNone) {
       out.warnings.push_back(GoalName(static_cast<int>(i)) + " ('" + tgt.names[g.effector] + "' at frame " + std::to_string(g.frame) +
                              "): out of reach, " + std::to_string(rep.error_after_m) + " m short");
     }
+  }
+  out.goals.resize(nu);
+  if (out.feet.measured) {
+    FootReport& fr = out.feet;
+    SoleTracks naive_soles, result_soles;
+    if (Status st = ComputeSoleTracks(tgt, out.mapped, plant.feet, &naive_soles); !st.ok()) return st;
+    if (Status st = ComputeSoleTracks(tgt, out.motion, plant.feet, &result_soles); !st.ok()) return st;
+    FootSkateOptions at_clip = settings.feet.skate;
+    at_clip.eval_fps = 0.0;
+    fr.skate_source = FootSkateRatio(source_soles, nf, src_motion.fps, fr.source_floor_m, settings.feet.skate);
+    fr.skate_naive = FootSkateRatio(naive_soles, nf, src_motion.fps, fr.target_floor_m, settings.feet.skate);
+    fr.skate_result = FootSkateRatio(result_soles, nf, src_motion.fps, fr.target_floor_m, settings.feet.skate);
+    fr.skate_source_clip = FootSkateRatio(source_soles, nf, src_motion.fps, fr.source_floor_m, at_clip);
+    fr.skate_naive_clip = FootSkateRatio(naive_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
+    fr.skate_result_clip = FootSkateRatio(result_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
+    KneeAngles knees;
+    if (ComputeKneeAngles(src, request.source_map, src_motion, &knees).ok()) fr.knee_jump_source_rad = knees.max_jump_rad;
+    if (ComputeKneeAngles(tgt, tmap, out.mapped, &knees).ok()) fr.knee_jump_naive_rad = knees.max_jump_rad;
+    if (ComputeKneeAngles(tgt, tmap, out.motion, &knees).ok()) fr.knee_jump_result_rad = knees.max_jump_rad;
   }
   out.gaze.assign(request.gaze.size(), GazeReport());
   for (size_t i = 0; i < request.gaze.size(); ++i) {

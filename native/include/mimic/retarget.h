@@ -2,6 +2,12 @@
 //
 // Stages, each on the previous one's output:
 //  1. transfer (transfer.h): rest-pose-aware rotation mapping, root scaled by leg length;
+//  0. floor contacts (foot_contacts.h, beyond the paper, §1 leaves it open): the source's heel
+//     and toe points are tracked against the floor; each contact becomes planted-foot goals on
+//     the target (heel, heel + foot orientation when heel and toe are down, or toe), held at
+//     where the mapped foot first touches, on the target's floor; where a planted leg would
+//     need more than `max_extension` of its reach, the root is lowered by a smooth offset
+//     (no knee snapping straight); these goals are then solved with the limbs (stage 4);
 //  1b. root goals (effector = the root, e.g. hips on a seat): the root translates so the point
 //     lands on the location; offsets blend between keys by the source root's travel and ease
 //     out over one second beyond the first and last key;
@@ -17,6 +23,12 @@
 //     then each chain is interpolated between its keys by s_hat (earlier stages' keys kept).
 //     Relative goals on joints another chain's goals move (a hand on the other, itself
 //     constrained, hand) are solved in a second pass, on that chain's final motion;
+//  4b. clearance (beyond the paper, §8 leaves it open): FK of the result; a run of frames where a
+//     hand's point is inside an obstacle box (a tagged figure; not the one the hand is
+//     constrained to during that goal's hold) gets a waypoint at its deepest frame, pushed out
+//     along the nearest face's normal plus a margin; the arm is solved there and re-interpolated
+//     between its existing keys and the waypoints (constraint keys are kept exactly); repeated
+//     a few times;
 //  5. report: every goal is re-measured through forward kinematics of the result (and of the
 //     naive copy for error_before), carried objects are placed per frame.
 // Chains without goals keep the mapped angles (paper Fig. 3).
@@ -26,10 +38,12 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "mimic/bone_map.h"
+#include "mimic/foot_contacts.h"
 #include "mimic/gaze.h"
 #include "mimic/ik.h"
 #include "mimic/interpolate.h"
@@ -59,6 +73,9 @@ struct EffectorGoal {
   Eigen::Vector3d relative_offset_ls = Eigen::Vector3d::Zero();  // kRelative: k's frame, metres
   bool keep_orientation = false;  // also hold the effector's model-space frame (a grasp)
   Eigen::Quaterniond orientation_ms = Eigen::Quaterniond::Identity();
+  // Index into RetargetRequest::obstacles of the figure this goal touches (its tag's figure),
+  // which is then no obstacle for this limb during the hold; -1 = none.
+  int obstacle = -1;
 
   int first() const { return hold_start < 0 ? frame : hold_start; }
   int last() const { return hold_end < 0 ? frame : hold_end; }
@@ -81,6 +98,37 @@ struct CarriedObject {
   Eigen::Quaterniond offset_rotation_ls = Eigen::Quaterniond::Identity();
 };
 
+// An oriented box the hands keep out of (a tagged figure's bounding box), static over
+// [first_frame, last_frame] (last_frame -1 = to the clip's end).
+struct Obstacle {
+  Eigen::Vector3d center_ms = Eigen::Vector3d::Zero();         // metres
+  Eigen::Quaterniond rotation_ms = Eigen::Quaterniond::Identity();  // box axes in model space
+  Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();    // > 0 on every axis
+  int first_frame = 0;
+  int last_frame = -1;
+};
+
+struct FootPlantSettings {
+  bool enabled = false;  // the add-on's default is on (pipeline.Settings.plant_feet)
+  // Source floor height (model space z, metres); NaN = the source's lowest sole point over the
+  // clip. The target's floor is this same plane when given, else the naive copy's lowest sole
+  // point (the same definition on the target).
+  double floor_height_m = std::numeric_limits<double>::quiet_NaN();
+  FloorContactOptions contact;
+  // A planted leg uses at most this fraction of its straight length; beyond, the root is
+  // lowered by a smooth offset rather than snapping the knee straight.
+  double max_extension = 0.97;
+  double root_ease_s = 0.2;    // the lowering is spread over about this much either side, seconds
+  double max_root_drop_m = 0.1;
+  FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
+};
+
+struct ClearanceSettings {
+  bool enabled = false;  // the add-on's default is on (pipeline.Settings.clearance)
+  double margin_m = 0.015;  // waypoints sit this far outside the face
+  int max_iterations = 6;
+};
+
 struct RetargetSettings {
   // Default warp: measured on CMU 14_37 adult -> 9-year-old (retarget_test ModeQuality), both
   // modes meet every constraint exactly; warp stays closer to the mapped motion (mean arm
@@ -93,6 +141,8 @@ struct RetargetSettings {
   double clavicle_limit_rad = 0.35;   // from the mapped pose
   double reach_tolerance_m = 1e-4;    // a goal within this is "reached"
   double neck_share = 0.25;           // fraction of the gaze turn taken by the neck
+  FootPlantSettings feet;
+  ClearanceSettings clearance;
 };
 
 struct RetargetRequest {
@@ -104,6 +154,7 @@ struct RetargetRequest {
   std::vector<EffectorGoal> goals;
   std::vector<GazeGoal> gaze;
   std::vector<CarriedObject> carried;
+  std::vector<Obstacle> obstacles;  // for clearance
   // The target's line of sight; head < 0 derives it (MakeGazeRig).
   LineOfSight line_of_sight{-1, {}, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, -1.0, 0.0)};
 };
@@ -126,6 +177,29 @@ struct CarriedTrack {
   std::vector<Eigen::Quaterniond> rotations_ms;  // per frame
 };
 
+// Feet, measured on the source (its own scale and floor), the naive copy and the result (the
+// target's floor). Filled whenever both rigs map feet, planting on or off.
+struct FootReport {
+  bool measured = false;
+  bool planted = false;
+  double source_floor_m = 0.0, target_floor_m = 0.0;
+  std::vector<ContactInterval> contacts[4];  // source contacts: [2 * side + (0 heel | 1 toe)], side 0 left
+  int plant_goals = 0;
+  double plant_error_m = 0.0;  // largest miss of a planted sole point over its hold, result FK
+  FootSkate skate_source, skate_naive, skate_result;                 // at skate.eval_fps
+  FootSkate skate_source_clip, skate_naive_clip, skate_result_clip;  // at the clip's rate
+  double knee_jump_source_rad = 0.0, knee_jump_naive_rad = 0.0, knee_jump_result_rad = 0.0;
+  double root_drop_m = 0.0;  // largest root lowering applied
+};
+
+struct ClearanceReport {
+  bool checked = false;
+  int frames_inside_before = 0, frames_inside_after = 0;  // (hand, obstacle, frame) triples
+  double depth_before_m = 0.0, depth_after_m = 0.0;       // deepest inside any box
+  int waypoints = 0;
+  int iterations = 0;
+};
+
 struct RetargetResult {
   Motion motion;  // the target's motion, same frames and fps as the source
   Motion mapped;  // stage 1 only (rest-aware transfer), for comparison and plots
@@ -134,6 +208,8 @@ struct RetargetResult {
   std::vector<CarriedTrack> carried;
   std::vector<std::string> warnings;
   ChainDecomposition chains;  // of the target
+  FootReport feet;
+  ClearanceReport clearance;
 };
 
 // The target rig's line of sight, the same definition the abstraction uses (gaze.h): a ray in

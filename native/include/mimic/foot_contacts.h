@@ -1,0 +1,104 @@
+// Floor contacts of the feet, and the measures that say whether feet stay planted.
+//
+// Beyond the paper: Bindiganavale & Badler leave foot sliding open (§1). Mimic treats each
+// foot's heel and toe as tracking sensors against a FIXED floor (a horizontal plane at
+// `floor_height_m`, model space Z up): a contact is a run of frames where the point is near
+// the floor AND nearly still, on the Gaussian-smoothed trajectory (signal.h, the same filters
+// as the paper's zero-crossings). Each contact is a hold interval; retarget.h turns them into
+// planted-foot goals.
+//
+// Sole points: the heel point is the foot joint's head (the ankle) dropped, in the rest pose,
+// to the sole height; the toe point is the toe joint's head (the ball of the foot) dropped the
+// same way. The sole height is the lowest rest height of the toe joint's head and its end site
+// (the toe tip). Both offsets are fixed in their joint's frame, so they move rigidly with the
+// foot and toe bones on any rig convention.
+//
+// Foot-skate ratio (the measure of motion-generation research, e.g. GMD, Karunratanakul et
+// al. 2023, there at 20 fps): over the clip resampled to `eval_fps` (every k-th frame, k =
+// round(fps / eval_fps); eval_fps <= 0 = the clip's own rate), for each sole point and each
+// step (f, f + k): the step is a contact step when the point is below `height_m` above the
+// floor at both ends; it skates when its horizontal (XY) displacement over the step exceeds
+// `displacement_m`. ratio = skating steps / contact steps, over all sole points of both feet.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "mimic/bone_map.h"
+#include "mimic/motion.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+
+namespace mimic {
+
+// One foot's sole points on a rig.
+struct FootPoints {
+  int foot = -1;  // joint carrying the heel point (the foot role)
+  int toe = -1;   // joint carrying the toe point (the toes role); -1: the rig has no toe bone
+  Eigen::Vector3d heel_offset_ls = Eigen::Vector3d::Zero();  // foot's frame, metres
+  Eigen::Vector3d toe_offset_ls = Eigen::Vector3d::Zero();   // toe's frame, metres
+  // Rest-pose toe point in the foot's frame (metres): where the toe point sits on a rigid foot.
+  Eigen::Vector3d toe_in_foot_ls = Eigen::Vector3d::Zero();
+};
+
+// Sole points of the left (left = true) or right foot from the bone map. Refuses a map without
+// the foot role. Without a toe role (or its end site) the sole height is the foot's head.
+Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, bool left);
+
+struct FloorContactOptions {
+  double height_tolerance_m = 0.10;  // smoothed point at most this far above the floor (metres; captures
+                                     // rarely keep a standing foot level: 5-9 cm seen on CMU 131_01)
+  double speed_tolerance_mps = 0.30; // smoothed horizontal speed at most this, m/s
+  double smoothing_sigma_s = 0.025;  // Gaussian width of the trajectory filter, seconds
+  double min_duration_s = 0.08;      // shorter contacts are dropped
+  double max_gap_s = 0.15;           // gaps at most this long are closed (toe-joint jitter; a swing is longer)
+};
+
+struct ContactInterval {
+  int start = -1;  // first frame, inclusive
+  int end = -1;    // last frame, inclusive
+};
+
+Status ValidateFloorContactOptions(const FloorContactOptions& options);
+
+// Contacts of one point track (num_frames model-space points at `fps`) with the floor plane
+// z = floor_height_m. Refuses fewer than 2 frames, non-finite points or bad options. `out` is
+// cleared and filled in frame order, non-overlapping.
+Status DetectFloorContacts(const Eigen::Vector3d* points_ms, int num_frames, double fps, double floor_height_m,
+                           const FloorContactOptions& options, std::vector<ContactInterval>* out);
+
+// Sole point tracks of both feet over a clip: tracks[2 * side + (0 heel | 1 toe)], side 0 left;
+// the toe track is empty when the rig has no toe bone. FK of the given motion.
+struct SoleTracks {
+  std::vector<Eigen::Vector3d> tracks[4];
+};
+Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out);
+
+// Lowest height (metres, model space z) of any sole point over the clip: the default floor.
+double LowestSoleHeight(const SoleTracks& tracks);
+
+struct FootSkateOptions {
+  double height_m = 0.05;        // a contact step: point below this above the floor at both ends
+  double displacement_m = 0.025; // a skating step: horizontal displacement above this
+  double eval_fps = 20.0;        // resample rate; <= 0 = the clip's own rate
+};
+
+struct FootSkate {
+  int contact_steps = 0;
+  int skating_steps = 0;
+  double ratio = 0.0;        // skating / contact steps; 0 when there are no contact steps
+  double eval_fps = 0.0;     // the rate actually used (fps / k)
+};
+
+FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, double floor_height_m,
+                         const FootSkateOptions& options);
+
+// Knee angles (radians, 0 = straight) per frame: angle between thigh (hip -> knee) and shin
+// (knee -> ankle) directions, from FK of `motion`; and the largest frame-to-frame change.
+struct KneeAngles {
+  std::vector<double> angles[2];  // [side][frame], side 0 left
+  double max_jump_rad = 0.0;      // over both knees
+};
+Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out);
+
+}  // namespace mimic
