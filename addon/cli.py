@@ -58,6 +58,10 @@ def parse_args(argv):
     p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
     p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
     p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
+    p.add_argument("--no-plant-feet", action="store_true", help="do not plant the feet on floor contacts")
+    p.add_argument("--floor-height", type=float, default=None,
+                   help="floor plane height, metres (default: the source's lowest heel/toe point)")
+    p.add_argument("--no-clearance", action="store_true", help="let hands pass through tagged figures")
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
     p.add_argument("--report", help="write the report JSON here")

@@ -14,7 +14,9 @@ from .native import call, core
 
 def settings_from_args(args):
     return pipeline.Settings(sensors=args.sensors.split(",") if args.sensors else None, epsilon=args.epsilon,
-                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze)
+                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze,
+                             plant_feet=not args.no_plant_feet, floor_height=args.floor_height,
+                             clearance=not args.no_clearance)
 
 
 def target_skeleton(args, clip):
@@ -97,5 +99,15 @@ def print_summary(data, target_description):
         before = "-" if g["error_before_deg"] is None else f"{g['error_before_deg']:.1f}"
         after = "-" if g["error_after_deg"] is None else f"{g['error_after_deg']:.2f}"
         print(f"gaze {g['id']:>2} frame {g['frame']:>6} at {g['tag']}: error before {before} deg, after {after} deg")
+    feet = data.get("feet")
+    if feet:
+        sk = feet["skate"]
+        print(f"feet: skate ratio at {feet['skate_fps']:g} fps source {sk['source']['ratio'] * 100:.1f}% naive "
+              f"{sk['naive']['ratio'] * 100:.1f}% result {sk['result']['ratio'] * 100:.1f}%; largest knee jump source "
+              f"{feet['knee_jump_deg']['source']:.1f} deg result {feet['knee_jump_deg']['result']:.1f} deg")
+    clear = data.get("clearance")
+    if clear:
+        print(f"clearance: hand frames inside tagged figures {clear['frames_inside_before']} before, "
+              f"{clear['frames_inside_after']} after ({clear['waypoints']} waypoints)")
     for w in data["warnings"]:
         print(f"mimic: warning: {w}")

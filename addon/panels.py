@@ -30,6 +30,9 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(settings, "mode", text="")
         row.prop(settings, "find_gaze")
+        row = col.row(align=True)
+        row.prop(settings, "plant_feet")
+        row.prop(settings, "clearance")
         row = layout.row(align=True)
         row.scale_y = 1.3
         row.operator("mimic.abstract", icon="VIEWZOOM")

@@ -29,6 +29,9 @@ class Settings:
     mode: str = "warp"                # "warp" (detail-preserving) or "profile" (paper's slerp by s-hat)
     find_gaze: bool = True
     spine_assist: bool = True
+    plant_feet: bool = True           # floor contacts of heels and toes -> planted feet on the target
+    floor_height: float | None = None  # floor plane z, metres; None = the source's lowest sole point
+    clearance: bool = True            # hands keep out of tagged figures' boxes
     source_map: dict = field(default_factory=dict)  # role -> bone name overrides
     target_map: dict = field(default_factory=dict)
 
@@ -68,6 +71,8 @@ class Retargeting:
     carried: list              # {"tag", "positions" (F,3), "rotations" (F,4), "grasp", "release"}
     warnings: list
     seconds: float = 0.0
+    feet: dict = field(default_factory=dict)       # the core's foot report (skate ratios, knee jumps)
+    clearance: dict = field(default_factory=dict)  # frames inside obstacles before / after
 
 
 def bone_map(skeleton, overrides, who):
@@ -157,6 +162,35 @@ def _same_world_rotation(source_frame, source_rest, target_rest):
     return rig_geometry.quat_multiply(delta, target_rest)
 
 
+def obstacles_for(abstraction, num_frames):
+    """Tagged FIXED / MOBILE figures as boxes the hands keep out of: {tag name: index}, [box].
+
+    A MOBILE figure is an obstacle where it waits, until it is grasped (then it moves with the
+    hand); a FIXED one for the whole clip."""
+    grasped = {}
+    for k in abstraction.carries:
+        name = k["tag"] if isinstance(k["tag"], str) else abstraction.tags[k["tag"]].name
+        grasped[name] = min(grasped.get(name, num_frames), int(k["start"]))
+    index, boxes = {}, []
+    for t in abstraction.tags:
+        if t.type == "SELF" or t.figure_size is None:
+            continue
+        axes = np.array(t.figure_axes, dtype=np.float64).T
+        centre = t.figure_center if t.figure_center is not None else t.location
+        box = {"center": np.asarray(centre, dtype=np.float64), "size": np.asarray(t.figure_size, dtype=np.float64),
+               "rotation": rig_geometry.matrices_to_quaternions(axes[None])[0]}
+        if t.type == "MOBILE":
+            if t.status == "CONSTRAINED":
+                continue
+            if t.name in grasped:
+                if grasped[t.name] <= 0:
+                    continue
+                box["last_frame"] = grasped[t.name] - 1
+        index[t.name] = len(boxes)
+        boxes.append(box)
+    return index, boxes
+
+
 def retarget(clip, abstraction, target, settings):
     """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4)."""
     start = time.perf_counter()
@@ -166,6 +200,7 @@ def retarget(clip, abstraction, target, settings):
     warnings = list(abstraction.raw.get("warnings", []))
     src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
     src_rot = None  # the source's joint frames, computed only if a grasp or put-down needs them
+    obstacle_of, obstacles = obstacles_for(abstraction, clip.motion.num_frames) if settings.clearance else ({}, [])
     for c in abstraction.constraints:
         if not c.get("enabled", True):
             continue
@@ -174,6 +209,8 @@ def retarget(clip, abstraction, target, settings):
             warnings.append(f"constraint {c['id']}: sensor '{c['sensor']}' has no target bone; skipped")
             continue
         goal = {"effector": target_map[role], "frame": int(c["frame"]), "hold": tuple(int(h) for h in c["hold"])}
+        if c["tag"] in obstacle_of:
+            goal["obstacle"] = obstacle_of[c["tag"]]
         if c["type"] == "SELF":
             tag_role = _role_of(source_map, c["bone"])
             if tag_role is None or tag_role not in target_map:
@@ -219,7 +256,8 @@ def retarget(clip, abstraction, target, settings):
         carried_meta.append({"tag": tag_name, "grasp": int(k["start"]), "release": int(k["end"])})
 
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
-               settings.mode, settings.spine_assist)
+               settings.mode, settings.spine_assist, 0.0, None, settings.plant_feet, settings.floor_height,
+               settings.clearance, obstacles)
     warnings += out["warnings"]
     target_pos, target_rot = call(core.forward_kinematics, target, out["motion"])
     results = []
@@ -238,7 +276,7 @@ def retarget(clip, abstraction, target, settings):
         meta.update(positions=track["positions"], rotations=track["rotations"])
     return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
                        gaze=gaze_results, carried=carried_meta, warnings=warnings,
-                       seconds=time.perf_counter() - start)
+                       seconds=time.perf_counter() - start, feet=out["feet"], clearance=out["clearance"])
 
 
 def report(clip, abstraction, retargeting, timing=None):
@@ -276,6 +314,34 @@ def report(clip, abstraction, retargeting, timing=None):
         timing_s["map"] = retargeting.seconds
     timing_s.update(timing or {})
     warnings = list(retargeting.warnings if retargeting else abstraction.raw.get("warnings", []))
-    return {"input": {"frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
+    data = {"input": {"frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
                       "bone_map": bone_map_pairs, "sensors": abstraction.sensors},
             "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s}
+    if retargeting and retargeting.feet.get("measured"):
+        data["feet"] = feet_report(retargeting.feet)
+    if retargeting and retargeting.clearance.get("checked"):
+        c = retargeting.clearance
+        data["clearance"] = {k: c[k] for k in ("frames_inside_before", "frames_inside_after", "depth_before",
+                                               "depth_after", "waypoints")}
+    return data
+
+
+def feet_report(feet):
+    """The report's `feet` section: foot-skate ratios (see foot_contacts.h for the definition)."""
+    def skate(s):
+        return {"ratio": float(s["ratio"]), "contact_steps": int(s["contact_steps"]),
+                "skating_steps": int(s["skating_steps"])}
+    return {
+        "planted": bool(feet["planted"]),
+        "source_floor": float(feet["source_floor"]), "target_floor": float(feet["target_floor"]),
+        "contacts": {k: [[int(a), int(b)] for a, b in v] for k, v in feet["contacts"].items()},
+        "skate_fps": float(feet["skate_source"]["fps"]),
+        "skate": {"source": skate(feet["skate_source"]), "naive": skate(feet["skate_naive"]),
+                  "result": skate(feet["skate_result"])},
+        "skate_clip_fps": {"source": skate(feet["skate_source_clip_fps"]), "naive": skate(feet["skate_naive_clip_fps"]),
+                           "result": skate(feet["skate_result_clip_fps"])},
+        "knee_jump_deg": {"source": float(np.degrees(feet["knee_jump_source_rad"])),
+                          "naive": float(np.degrees(feet["knee_jump_naive_rad"])),
+                          "result": float(np.degrees(feet["knee_jump_result_rad"]))},
+        "plant_error": float(feet["plant_error"]), "root_drop": float(feet["root_drop"]),
+    }

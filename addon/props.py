@@ -66,6 +66,12 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
                ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
         default="warp")
     find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
+    plant_feet: bpy.props.BoolProperty(
+        name="Plant Feet", default=True,
+        description="Heels and toes touching the floor in the source stay planted on the target")
+    clearance: bpy.props.BoolProperty(
+        name="Clearance", default=True,
+        description="Reaching hands keep out of tagged figures' boxes (except the one they touch)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()
     gaze: bpy.props.CollectionProperty(type=MimicGazeItem)

@@ -28,7 +28,8 @@ def settings_from_scene(scene):
     overrides_tgt = {i.role: i.target_bone for i in s.bone_map if i.target_bone}
     sensors = [n.strip() for n in s.sensors.split(",") if n.strip()] or None
     return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
-                             find_gaze=s.find_gaze, source_map=overrides_src, target_map=overrides_tgt)
+                             find_gaze=s.find_gaze, plant_feet=s.plant_feet, clearance=s.clearance,
+                             source_map=overrides_src, target_map=overrides_tgt)
 
 
 def _source_clip(context, source):

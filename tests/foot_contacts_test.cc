@@ -1,0 +1,194 @@
+#include "mimic/foot_contacts.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "mimic/anthropometry.h"
+#include "mimic/bvh.h"
+#include "mimic/kinematics.h"
+#include "mimic/retarget.h"
+#include "support/mapping_fixtures.h"
+
+namespace mimic {
+namespace {
+
+using Eigen::Vector3d;
+
+constexpr double kMetreTol = 1e-3;  // constraint keys, model space
+constexpr double kFps = 120.0;
+
+// A heel that steps: planted for `stance` frames, swings (lifted 10 cm, moving 1.5 m/s) for
+// `swing` frames, repeated; 1 mm noise-free. Returns the track and the true contact intervals.
+std::vector<Vector3d> Steps(int stance, int swing, int cycles, double floor, std::vector<ContactInterval>* truth) {
+  std::vector<Vector3d> p;
+  double x = 0.0;
+  for (int c = 0; c < cycles; ++c) {
+    truth->push_back({static_cast<int>(p.size()), static_cast<int>(p.size()) + stance - 1});
+    for (int f = 0; f < stance; ++f) p.emplace_back(x, 0.0, floor);
+    for (int f = 0; f < swing; ++f) {
+      const double s = (f + 1.0) / (swing + 1.0);
+      p.emplace_back(x + 1.5 * (f + 1) / kFps, 0.0, floor + 0.10 * std::sin(M_PI * s));
+    }
+    x += 1.5 * swing / kFps;
+  }
+  return p;
+}
+
+TEST(FootContacts, FindsSyntheticStepsWithinFourFrames) {
+  std::vector<ContactInterval> truth, found;
+  const std::vector<Vector3d> p = Steps(60, 48, 4, 0.02, &truth);
+  FloorContactOptions o;
+  ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, 0.02, o, &found).ok());
+  ASSERT_EQ(found.size(), truth.size());
+  for (size_t i = 0; i < truth.size(); ++i) {
+    std::printf("contact %zu: found [%d, %d], truth [%d, %d]\n", i, found[i].start, found[i].end, truth[i].start, truth[i].end);
+    // The clip's first contact starts at frame 0; the smoothed speed blurs the ends a little.
+    EXPECT_NEAR(found[i].start, truth[i].start, 4);
+    EXPECT_NEAR(found[i].end, truth[i].end, 4);
+  }
+}
+
+TEST(FootContacts, NoContactsWhileFloatingOrMoving) {
+  std::vector<ContactInterval> truth, found;
+  std::vector<Vector3d> p = Steps(60, 48, 3, 0.02, &truth);
+  ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, -0.5, {}, &found).ok());
+  EXPECT_TRUE(found.empty());  // 52 cm above this floor
+  for (size_t f = 0; f < p.size(); ++f) p[f] = Vector3d(f * 1.0 / kFps, 0.0, 0.02);  // 1 m/s slide
+  ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, 0.02, {}, &found).ok());
+  EXPECT_TRUE(found.empty());
+}
+
+TEST(FootContacts, RefusesBadInput) {
+  std::vector<ContactInterval> found;
+  std::vector<Vector3d> p(10, Vector3d::Zero());
+  EXPECT_FALSE(DetectFloorContacts(p.data(), 1, kFps, 0.0, {}, &found).ok());
+  EXPECT_FALSE(DetectFloorContacts(p.data(), 10, 0.0, 0.0, {}, &found).ok());
+  FloorContactOptions bad;
+  bad.speed_tolerance_mps = 0.0;
+  EXPECT_FALSE(DetectFloorContacts(p.data(), 10, kFps, 0.0, bad, &found).ok());
+  p[3].x() = std::nan("");
+  EXPECT_FALSE(DetectFloorContacts(p.data(), 10, kFps, 0.0, {}, &found).ok());
+}
+
+TEST(FootContacts, SkateRatioCountsSlidesBelowFiveCentimetres) {
+  SoleTracks t;
+  const int nf = 121;
+  for (int f = 0; f < nf; ++f) {
+    t.tracks[0].emplace_back(0.0, 0.0, 0.01);                    // planted
+    t.tracks[2].emplace_back(f * 1.0 / kFps, 0.0, 0.01);          // slides 1 m/s: 5 cm per 20-fps step
+    t.tracks[3].emplace_back(f * 1.0 / kFps, 0.0, 0.30);          // moving but high: not a contact
+  }
+  FootSkate at20 = FootSkateRatio(t, nf, kFps, 0.0, {});
+  EXPECT_DOUBLE_EQ(at20.eval_fps, 20.0);
+  EXPECT_EQ(at20.contact_steps, 40);
+  EXPECT_EQ(at20.skating_steps, 20);
+  EXPECT_DOUBLE_EQ(at20.ratio, 0.5);
+  FootSkateOptions clip;
+  clip.eval_fps = 0.0;  // at 120 fps the same slide is 8 mm per step: under 2.5 cm
+  EXPECT_EQ(FootSkateRatio(t, nf, kFps, 0.0, clip).skating_steps, 0);
+}
+
+class WalkTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
+    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+    Result<BvhClip> c = ReadBvhFile(path);
+    ASSERT_TRUE(c.ok());
+    clip = c.value;
+    map = DetectBoneMap(clip.skeleton).value.map;
+    Result<BodyScaleResult> ch = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+    ASSERT_TRUE(ch.ok());
+    child = ch.value.skeleton;
+    cmap = DetectBoneMap(child).value.map;
+  }
+  RetargetRequest Request() const {
+    RetargetRequest r;
+    r.source = &clip.skeleton;
+    r.source_motion = &clip.motion;
+    r.target = &child;
+    r.source_map = map;
+    r.target_map = cmap;
+    return r;
+  }
+  BvhClip clip;
+  BoneMap map, cmap;
+  Skeleton child;
+};
+
+TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
+  RetargetSettings s;
+  s.feet.enabled = true;
+  RetargetResult r;
+  ASSERT_TRUE(Retarget(Request(), s, &r).ok());
+  const FootReport& f = r.feet;
+  ASSERT_TRUE(f.measured && f.planted);
+  std::printf("walk -> child: %d planted goals, plant error %.3g m, root drop %.3f m\n", f.plant_goals, f.plant_error_m, f.root_drop_m);
+  std::printf("skate ratio @%.0f fps: source %.4f (%d/%d) naive %.4f (%d/%d) result %.4f (%d/%d)\n", f.skate_source.eval_fps,
+              f.skate_source.ratio, f.skate_source.skating_steps, f.skate_source.contact_steps, f.skate_naive.ratio,
+              f.skate_naive.skating_steps, f.skate_naive.contact_steps, f.skate_result.ratio, f.skate_result.skating_steps,
+              f.skate_result.contact_steps);
+  std::printf("skate ratio @clip %.0f fps: source %.4f naive %.4f result %.4f\n", f.skate_source_clip.eval_fps,
+              f.skate_source_clip.ratio, f.skate_naive_clip.ratio, f.skate_result_clip.ratio);
+  std::printf("largest knee jump (rad/frame): source %.4f naive %.4f result %.4f\n", f.knee_jump_source_rad,
+              f.knee_jump_naive_rad, f.knee_jump_result_rad);
+  for (int k = 0; k < 4; ++k) EXPECT_FALSE(f.contacts[k].empty()) << "sole point " << k;
+  EXPECT_GT(f.plant_goals, 0);
+  EXPECT_LE(f.plant_error_m, kMetreTol);
+  EXPECT_LE(f.root_drop_m, s.feet.max_root_drop_m + 1e-12);
+  EXPECT_TRUE(mapping_fixtures::AllFinite(r.motion));
+  // Off: the same report, nothing planted, the legs as mapped.
+  s.feet.enabled = false;
+  RetargetResult off;
+  ASSERT_TRUE(Retarget(Request(), s, &off).ok());
+  EXPECT_FALSE(off.feet.planted);
+  EXPECT_DOUBLE_EQ(off.feet.skate_result.ratio, off.feet.skate_naive.ratio);
+}
+
+TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
+  RetargetSettings s;
+  RetargetResult plain;
+  ASSERT_TRUE(Retarget(Request(), s, &plain).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(child, plain.motion, &t).ok());
+  // A 12 cm box centred on the naive right hand's path at frame 500, and a goal that must stay
+  // met: the left hand held where it is over [300, 320].
+  const int hand = cmap[Role::kRightHand];
+  RetargetRequest req = Request();
+  Obstacle box;
+  box.center_ms = t.position(500, hand);
+  box.half_extents_m = Vector3d::Constant(0.06);
+  req.obstacles.push_back(box);
+  EffectorGoal g;
+  g.effector = cmap[Role::kLeftHand];
+  g.frame = 310;
+  g.hold_start = 300;
+  g.hold_end = 320;
+  g.location_ms = t.position(310, g.effector) + Vector3d(0.0, 0.0, 0.05);
+  req.goals.push_back(g);
+  s.clearance.enabled = true;
+  RetargetResult r;
+  ASSERT_TRUE(Retarget(req, s, &r).ok());
+  std::printf("clearance: inside %d frames (deepest %.3f m) before, %d after (%.4f m), %d waypoints, %d iterations\n",
+              r.clearance.frames_inside_before, r.clearance.depth_before_m, r.clearance.frames_inside_after,
+              r.clearance.depth_after_m, r.clearance.waypoints, r.clearance.iterations);
+  EXPECT_GT(r.clearance.frames_inside_before, 0);
+  EXPECT_EQ(r.clearance.frames_inside_after, 0);
+  EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
+  ASSERT_TRUE(ForwardKinematics(child, r.motion, &t).ok());
+  for (int f = 0; f < clip.motion.num_frames; ++f) {
+    const Vector3d q = t.position(f, hand) - box.center_ms;
+    EXPECT_GT(q.cwiseAbs().maxCoeff(), 0.06 - 1e-9) << "frame " << f;
+  }
+  EXPECT_TRUE(mapping_fixtures::AllFinite(r.motion));
+  // The box the hand touches is no obstacle during that hold.
+  req.goals[0].obstacle = 0;
+  req.obstacles[0].center_ms = g.location_ms;
+  ASSERT_TRUE(Retarget(req, s, &r).ok());
+  EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
+}
+
+}  // namespace
+}  // namespace mimic
