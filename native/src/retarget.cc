@@ -4,6 +4,8 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "mimic/rotation.h"
@@ -193,6 +195,10 @@ struct PlantInput {
   double floor_m = 0.0;  // the target's floor
   const SoleTracks* source = nullptr;  // the source's sole points, model space
   double scale = 1.0;    // target / source leg length
+  int min_segment = 1;   // frames
+  int release_frames = 0;
+  double release_speed_mps = 0.2;
+  double fps = 0.0;
 };
 
 // Two-bone solve of one planted-foot goal on `pose` (already loaded).
@@ -227,6 +233,18 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       for (const ContactInterval& c : report.contacts[2 * side + k]) {
         for (int f = c.start; f <= c.end; ++f) state[f] |= 1 << k;
       }
+    }
+    // A state that lasts only a few frames inside a stance (a toe that stays down one frame
+    // after the heel lifts) keeps the state before it: switching the planted point for so
+    // short a time only makes the knee jump.
+    for (int s = 0, last_state = 0; s < nf;) {
+      int e = s;
+      while (e + 1 < nf && state[e + 1] == state[s]) ++e;
+      if (state[s] != 0 && last_state != 0 && e - s + 1 < in.min_segment) {
+        for (int f = s; f <= e; ++f) state[f] = last_state;
+      }
+      last_state = state[s];
+      s = e + 1;
     }
     bool heel_set = false, toe_set = false;
     Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
@@ -266,12 +284,13 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
         g.effector_offset_ls = fp.heel_offset_ls;
         if (state[s] == 3) {
           // Heel and toe down: the heel holds and the foot keeps the mapped foot's turn from
-          // the shin. Holding its model-space frame fixed (tried) jumps when the capture's
-          // heel starts to rise inside the contact, as the height tolerance allows.
+          // the shin. Holding its model-space frame fixed, or turning it so the toe stays on
+          // its first spot (both tried), made the knee jump or the heel skate where the
+          // capture pivots on the toe; the toe's own jitter is left as captured.
           if (!heel_set) {
             heel_anchor = on_floor(heel_p);
           }
-          toe_set = false;  // the toe is wherever the flat foot puts it
+          toe_set = false;  // a toe-only segment after this starts where this one leaves the toe
         } else if (!heel_set) {
           heel_anchor = on_floor(heel_p);
         }
@@ -283,15 +302,38 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       // scaled to the target (a heel rising inside the contact rises on the target too).
       // Following the source's horizontal residual too (tried) copies its skating.
       const std::vector<Vector3d>& src_track = in.source->tracks[2 * side + (state[s] == 2 ? 1 : 0)];
+      int stance_end = e;
+      while (stance_end + 1 < nf && state[stance_end + 1] != 0) ++stance_end;
+      // The release is as long as it takes to close the gap to the mapped foot at the stance's
+      // end at release_speed (the smoothstep's peak is 1.5x its mean); none at the clip's end.
+      int release = 0;
+      if (stance_end < nf - 1) {
+        LoadFrame(motion, stance_end, pose, tgt);
+        const Vector3d mapped_end = pose->positions_ms[g.effector] + pose->rotations_ms[g.effector] * g.effector_offset_ls;
+        const double gap = (mapped_end - g.location_ms).head<2>().norm();
+        release = std::max(in.release_frames, static_cast<int>(std::ceil(1.5 * gap / in.release_speed_mps * in.fps)));
+      }
+      Vector3d held = g.location_ms;
       for (int f = s; f <= e; ++f) {
         EffectorGoal gf = g;
         gf.frame = gf.hold_start = gf.hold_end = f;
-        gf.location_ms = g.location_ms + in.scale * Vector3d(0.0, 0.0, src_track[f].z() - src_track[s].z());
+        held = g.location_ms + in.scale * Vector3d(0.0, 0.0, src_track[f].z() - src_track[s].z());
+        gf.location_ms = held;
+        // Over the stance's last frames the point eases back onto the mapped foot, so the
+        // leg leaves the contact from where the swing continues (no knee snap at lift-off).
+        const int to_end = stance_end - f;
+        if (to_end < release) {
+          LoadFrame(motion, f, pose, tgt);
+          const Vector3d mapped = pose->positions_ms[gf.effector] + pose->rotations_ms[gf.effector] * gf.effector_offset_ls;
+          double w = 1.0 - static_cast<double>(to_end + 1) / (release + 1);
+          w = w * w * (3.0 - 2.0 * w);
+          gf.location_ms = (1.0 - w) * held + w * mapped;
+        }
         goals->push_back(gf);
         sides->push_back(side);
       }
       prev = goals->back();
-      if (state[s] == 2) toe_anchor = prev->location_ms; else heel_anchor = prev->location_ms;
+      if (state[s] == 2) toe_anchor = held; else heel_anchor = held;
       s = e + 1;
     }
   }
@@ -594,6 +636,10 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   plant.source_motion = &src_motion;
   SoleTracks source_soles;
   plant.source = &source_soles;
+  plant.min_segment = std::max(1, static_cast<int>(std::lround(settings.feet.min_segment_s * src_motion.fps)));
+  plant.release_speed_mps = settings.feet.release_speed_mps;
+  plant.fps = src_motion.fps;
+  plant.release_frames = std::max(0, static_cast<int>(std::lround(settings.feet.release_s * src_motion.fps)));
   {
     FootPoints sp[2];
     bool ok = true;
@@ -642,29 +688,38 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   std::vector<int> plant_side;
   if (settings.feet.enabled && out.feet.measured) {
-    std::vector<EffectorGoal> planted;
-    if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &plant_side); !st.ok()) return st;
-    // A caller's goal on a leg wins over planting there.
+    // Goals, then the root lowering they need; then once more on the lowered motion, so each
+    // segment continues from the pose the limbs stage will actually solve (the lowering turns
+    // the feet a little), and whatever lowering is still needed is added.
     std::vector<EffectorGoal> kept;
-    std::vector<int> kept_side;
-    for (size_t p = 0; p < planted.size(); ++p) {
-      bool clash = false;
-      for (size_t i = 0; i < nu; ++i) {
-        if (limbs[i].chain != plant.legs[plant_side[p]].chain || solver[i] != Solver::kLimb) continue;
-        clash |= goals[i].first() <= planted[p].last() && planted[p].first() <= goals[i].last();
-      }
-      if (!clash) {
-        kept.push_back(planted[p]);
-        kept_side.push_back(plant_side[p]);
-      }
-    }
-    plant_side = std::move(kept_side);
-    std::vector<double> drop;
-    PlantRootDrop(plant, kept, plant_side, out.motion, settings.feet, &pose, &drop);
     const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
-    for (int f = 0; f < nf; ++f) {
-      out.motion.translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -drop[f]);
-      out.feet.root_drop_m = std::max(out.feet.root_drop_m, drop[f]);
+    std::vector<double> total_drop(nf, 0.0);
+    for (int round = 0; round < 2; ++round) {
+      std::vector<EffectorGoal> planted;
+      std::vector<int> sides;
+      if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &sides); !st.ok()) return st;
+      // A caller's goal on a leg wins over planting there.
+      kept.clear();
+      plant_side.clear();
+      for (size_t p = 0; p < planted.size(); ++p) {
+        bool clash = false;
+        for (size_t i = 0; i < nu; ++i) {
+          if (limbs[i].chain != plant.legs[sides[p]].chain || solver[i] != Solver::kLimb) continue;
+          clash |= goals[i].first() <= planted[p].last() && planted[p].first() <= goals[i].last();
+        }
+        if (!clash) {
+          kept.push_back(planted[p]);
+          plant_side.push_back(sides[p]);
+        }
+      }
+      std::vector<double> drop;
+      PlantRootDrop(plant, kept, plant_side, out.motion, settings.feet, &pose, &drop);
+      for (int f = 0; f < nf; ++f) {
+        const double d = std::min(drop[f], std::max(0.0, settings.feet.max_root_drop_m - total_drop[f]));
+        out.motion.translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -d);
+        total_drop[f] += d;
+        out.feet.root_drop_m = std::max(out.feet.root_drop_m, total_drop[f]);
+      }
     }
     for (size_t p = 0; p < kept.size(); ++p) {
       const int gi = static_cast<int>(goals.size());

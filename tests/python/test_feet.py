@@ -112,16 +112,24 @@ def test_walk_report_matches_the_outputs(walk):
     assert naive["skate"]["result"] == naive["skate"]["naive"]
 
 
-@pytest.mark.xfail(strict=False, reason="issue 8 target not met yet: at 20 fps the result skates 5.3% vs the "
-                   "source's 5.0%, and planted legs snap at contact ends (knee jump 24 deg vs 8.5 deg)")
-def test_walk_meets_the_issue_targets(walk):
+def test_walk_no_more_skating_than_the_source_and_no_knee_pops(walk):
     source, out = walk
     bvh, report = out["planted"]
     rows, jumps = measured(source, bvh, report)
     result, src = rows[20]["result"][0], rows[20]["source"][0]
-    print(f"\nresult {result:.4f} vs source {src:.4f} (<= 0.02 wanted); knee {jumps['result']:.4f} vs {jumps['source']:.4f}")
-    assert result <= src and result <= 0.02
+    print(f"\nskate ratio at 20 fps: result {result:.4f} vs source {src:.4f}; largest knee jump result "
+          f"{jumps['result']:.5f} vs source {jumps['source']:.5f} rad/frame")
+    assert result <= src
     assert jumps["result"] <= jumps["source"] + 1e-9
+
+
+@pytest.mark.xfail(strict=False, reason="issue 8 target not met: at 20 fps the result skates 3.3% (naive 3.3%, "
+                   "source 5.0%); what is left is the capture's own toe pivots and toe-joint jitter")
+def test_walk_skates_at_most_two_percent(walk):
+    source, out = walk
+    rows, _ = measured(source, *out["planted"])
+    print(f"\nskate ratio at 20 fps: result {rows[20]['result'][0]:.4f} (<= 0.02 wanted)")
+    assert rows[20]["result"][0] <= 0.02
 
 
 @pytest.fixture(scope="module")

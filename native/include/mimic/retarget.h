@@ -120,6 +120,9 @@ struct FootPlantSettings {
   double max_extension = 0.97;
   double root_ease_s = 0.2;    // the lowering is spread over about this much either side, seconds
   double max_root_drop_m = 0.1;
+  double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
+  double release_s = 0.1;       // over a stance's last this-many seconds (at least) the foot eases onto the mapped one
+  double release_speed_mps = 0.2;  // ... and longer when the gap to close is larger, at about this mean speed
   FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
 };
 
