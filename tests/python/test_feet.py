@@ -181,3 +181,31 @@ def test_switches_turn_the_stages_off(drink, tmp_path):
         report = json.load(f)
     assert report["feet"]["planted"] is False
     assert "clearance" not in report
+
+
+def test_detect_floor_contacts_binding():
+    fps = 120.0
+    still = np.tile([0.0, 0.0, 0.01], (60, 1))
+    swing = np.column_stack([np.linspace(0.0, 0.6, 40), np.zeros(40), 0.01 + 0.15 * np.sin(np.linspace(0, np.pi, 40))])
+    points = np.vstack([still, swing, still + [0.6, 0.0, 0.0]])
+    contacts = core.detect_floor_contacts(points, fps, 0.0)
+    print(f"\ncontacts {contacts} (truth [0, 59], [100, 159])")
+    assert len(contacts) == 2
+    assert abs(contacts[0][0] - 0) <= 4 and abs(contacts[0][1] - 59) <= 4
+    assert abs(contacts[1][0] - 100) <= 4 and abs(contacts[1][1] - 159) <= 4
+    with pytest.raises(ValueError):
+        core.detect_floor_contacts(np.zeros((10, 2)), fps, 0.0)
+    with pytest.raises(Exception):
+        core.detect_floor_contacts(points, 0.0, 0.0)
+
+
+def test_sole_tracks_binding(walk):
+    source, _ = walk
+    tracks = core.sole_tracks(source.skeleton, source.motion)
+    assert tracks.shape == (4, source.motion.num_frames, 3)
+    pos, _ = core.forward_kinematics(source.skeleton, source.motion)
+    m = core.detect_bone_map(source.skeleton, {})["map"]
+    # The heel point hangs below the ankle by a fixed distance; the toe point below the toe joint.
+    for row, role in ((0, "left_foot"), (1, "left_toes"), (2, "right_foot"), (3, "right_toes")):
+        gap = np.linalg.norm(tracks[row] - pos[:, source.skeleton.find(m[role])], axis=1)
+        assert np.ptp(gap) < 1e-9
