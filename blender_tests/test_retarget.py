@@ -157,3 +157,32 @@ def test_mouth_helper_finds_the_drink(clean_scene):
     found = [(c.sensor, c.tag) for c in bpy.context.scene.mimic.constraints]
     print(f"\nmouth helper site: {found}")
     assert found == [("lHand", "mouth")]
+
+
+WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")
+
+
+def test_plant_feet_switch_changes_only_the_legs(clean_scene):
+    from mimic import bridge, pipeline
+    assert bpy.ops.mimic.import_bvh(filepath=WALK) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
+    child_skeleton, _ = pipeline.make_target(clip, age=9)
+    child = bridge.create_armature(bpy.context, "Child", child_skeleton)
+    s = bpy.context.scene.mimic
+    s.target, s.source = child, adult
+    assert s.plant_feet and s.clearance  # on by default
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    planted = _keys(child.animation_data.action)
+    s.plant_feet = False
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    free = _keys(child.animation_data.action)
+    assert planted.keys() == free.keys()
+
+    def differs(bone):
+        return max(float(np.max(np.abs(planted[k] - free[k]))) for k in planted if f'"{bone}"' in k[0])
+    legs = max(differs(b) for b in ("LeftHip", "LeftKnee", "RightHip", "RightKnee"))
+    arms = max(differs(b) for b in ("LeftShoulder", "LeftElbow", "RightShoulder", "RightElbow"))
+    print(f"\nplant feet on vs off: legs differ by up to {legs:.3f}, arms by {arms:.2e} (rotation keys)")
+    assert legs > 1e-2
+    assert arms < 1e-6
