@@ -273,6 +273,10 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       g.hold_start = s;
       g.hold_end = e;
       g.kind = GoalLocationKind::kAbsolute;
+      // An anchor lasts while its point stays down: a heel that lifts while the foot pivots
+      // on the toe lands again where the pivot put it, not where it first stood.
+      if (state[s] == 2) heel_set = false;
+      if (state[s] == 1) toe_set = false;
       if (state[s] == 2) {
         if (!toe_set) toe_anchor = on_floor(toe_p);
         toe_set = true;
