@@ -4,10 +4,12 @@
 //  1. transfer (transfer.h): rest-pose-aware rotation mapping, root scaled by leg length;
 //  0. floor contacts (foot_contacts.h, beyond the paper, §1 leaves it open): the source's heel
 //     and toe points are tracked against the floor; each contact becomes planted-foot goals on
-//     the target (heel, heel + foot orientation when heel and toe are down, or toe), held at
-//     where the mapped foot first touches, on the target's floor; where a planted leg would
-//     need more than `max_extension` of its reach, the root is lowered by a smooth offset
-//     (no knee snapping straight); these goals are then solved with the limbs (stage 4);
+//     the target, one per frame (the heel while the heel is down, else the toe), held where
+//     the mapped point first touches (never below the target's floor; only the source's own
+//     height change is followed), easing back onto the mapped foot over the stance's end;
+//     where a planted leg would need more than `max_extension` of its reach (and more than the
+//     mapped pose uses), the root is lowered by a smooth offset (no knee snapping straight);
+//     these goals are then solved with the limbs (stage 4) and measured in RetargetResult::feet;
 //  1b. root goals (effector = the root, e.g. hips on a seat): the root translates so the point
 //     lands on the location; offsets blend between keys by the source root's travel and ease
 //     out over one second beyond the first and last key;
