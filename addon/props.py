@@ -70,6 +70,12 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
         name="Key Tolerance", default=1e-5, min=0.0, soft_max=1e-3, precision=6,
         description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "
                     "is kept only where linear interpolation needs it. 0 keys every frame")
+    plant_feet: bpy.props.BoolProperty(
+        name="Plant Feet", default=True,
+        description="Heels and toes touching the floor in the source stay planted on the target")
+    clearance: bpy.props.BoolProperty(
+        name="Clearance", default=True,
+        description="Reaching hands keep out of tagged figures' boxes (except the one they touch)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()
     gaze: bpy.props.CollectionProperty(type=MimicGazeItem)

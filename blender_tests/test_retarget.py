@@ -181,3 +181,37 @@ def test_moved_rotated_scaled_target_still_meets_the_constraint(drink_scene, tra
     print(f"\n{transform}: worst hand-to-mouth over the hold {worst * 1000:.4f} mm; report {c.error_after * 1000:.4f} mm "
           f"(core's FK {native * 1000:.4f} mm)")
     assert worst < CONTACT_TOL_M
+
+
+WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")
+
+
+def test_plant_feet_switch_changes_only_the_legs(clean_scene):
+    from mimic import bridge, pipeline
+    assert bpy.ops.mimic.import_bvh(filepath=WALK) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
+    child_skeleton, _ = pipeline.make_target(clip, age=9)
+    child = bridge.create_armature(bpy.context, "Child", child_skeleton)
+    s = bpy.context.scene.mimic
+    s.target, s.source = child, adult
+    assert s.plant_feet and s.clearance  # on by default
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    scene = bpy.context.scene
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=np.float64)
+
+    def sampled(action):  # every curve at every frame (keys are kept only where needed)
+        return {(fc.data_path, fc.array_index): bridge._curve_samples(fc, frames) for fc in action.fcurves}
+    planted = sampled(child.animation_data.action)
+    s.plant_feet = False
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    free = sampled(child.animation_data.action)
+    assert planted.keys() == free.keys()
+
+    def differs(bone):
+        return max(float(np.max(np.abs(planted[k] - free[k]))) for k in planted if f'"{bone}"' in k[0])
+    legs = max(differs(b) for b in ("LeftHip", "LeftKnee", "RightHip", "RightKnee"))
+    arms = max(differs(b) for b in ("LeftShoulder", "LeftElbow", "RightShoulder", "RightElbow"))
+    print(f"\nplant feet on vs off: legs differ by up to {legs:.3f}, arms by {arms:.2e} (rotation keys)")
+    assert legs > 1e-2
+    assert arms < 1e-6
