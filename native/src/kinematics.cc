@@ -68,6 +68,11 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
                                PoseTrack* out) {
   if (Status s = skeleton.Validate(); !s.ok()) return s;
   if (Status s = motion.Validate(skeleton); !s.ok()) return s;
+  return ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, out);
+}
+
+Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
+                                        PoseTrack* out) {
   const int nj = skeleton.num_joints();
   std::vector<char> needed(nj, 0);
   out->column_of.assign(nj, -1);

@@ -933,8 +933,11 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       return false;
     };
     struct Run { int hand, obstacle, deepest; double depth; Vector3d normal, point; };
+    std::vector<int> hand_joints;
+    for (const Hand& h : hands) hand_joints.push_back(h.joint);
     auto scan = [&](std::vector<Run>* runs, int* frames_inside, double* deepest) -> Status {
-      if (Status st = ForwardKinematics(tgt, out.motion, &track); !st.ok()) return st;
+      // Only the hands are read: FK of their chains, a subset track.
+      if (Status st = ForwardKinematicsSubsetUnchecked(tgt, out.motion, hand_joints, &track); !st.ok()) return st;
       *frames_inside = 0;
       *deepest = 0.0;
       runs->clear();

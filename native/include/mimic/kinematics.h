@@ -51,6 +51,10 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
 // indices refused.
 Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                PoseTrack* out);
+// The same without validating skeleton and motion (callers that validated them already and
+// run FK repeatedly, e.g. retarget's clearance scans); joint indices are still checked.
+Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
+                                        PoseTrack* out);
 
 // FK of the listed frames only (0-based, any order, repeats allowed): out holds
 // frames.size() frames, in that order. Refuses a frame outside the clip, naming it.
