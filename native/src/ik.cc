@@ -61,6 +61,21 @@ void FramePose::Update(const Skeleton& skeleton) {
                          rotations_ms.data());
 }
 
+void FramePose::UpdateSubtree(const Skeleton& skeleton, int joint) {
+  const int n = skeleton.num_joints();
+  in_subtree.assign(n, 0);
+  const int* parents = skeleton.parents.data();
+  for (int j = joint; j < n; ++j) {  // parents come before children (Skeleton::Validate)
+    if (j != joint && (parents[j] < 0 || !in_subtree[parents[j]])) continue;
+    in_subtree[j] = 1;
+    const int p = parents[j];
+    const Quaterniond rest_ms = p < 0 ? skeleton.rest_rotations_ls[j] : rotations_ms[p] * skeleton.rest_rotations_ls[j];
+    const Vector3d head_ms = p < 0 ? skeleton.rest_offsets_ls[j] : Vector3d(positions_ms[p] + rotations_ms[p] * skeleton.rest_offsets_ls[j]);
+    positions_ms[j] = head_ms + rest_ms * translations[j];
+    rotations_ms[j] = (rest_ms * rotations[j]).normalized();
+  }
+}
+
 void RotateJointMs(const Skeleton& skeleton, int joint, const Quaterniond& delta_ms, FramePose* pose) {
   const int p = skeleton.parents[joint];
   const Quaterniond frame = p < 0 ? skeleton.rest_rotations_ls[joint]
@@ -68,7 +83,7 @@ void RotateJointMs(const Skeleton& skeleton, int joint, const Quaterniond& delta
   // new world = delta * world = frame * q'  =>  q' = frame^-1 * delta * frame * q
   const Quaterniond q = (frame.conjugate() * delta_ms * pose->rotations_ms[joint]).normalized();
   pose->rotations[joint] = SameHemisphere(q, pose->rotations[joint]);
-  pose->Update(skeleton);
+  pose->UpdateSubtree(skeleton, joint);
 }
 
 Vector3d EffectorPoint(const FramePose& pose, const IkTarget& target) {

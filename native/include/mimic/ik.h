@@ -28,6 +28,9 @@ struct FramePose {
 
   void Resize(int joints);
   void Update(const Skeleton& skeleton);  // forward kinematics of the local values
+  // After only `joint`'s local values changed (the rest up to date): FK of its subtree.
+  void UpdateSubtree(const Skeleton& skeleton, int joint);
+  std::vector<char> in_subtree;  // scratch of UpdateSubtree
 };
 
 // Turns joint `joint`'s model-space frame by `delta_ms` (pre-multiplied, about its head),
