@@ -1039,6 +1039,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       LoadFrame(out.motion, f, &pose, tgt);
       const Vector3d p = pose.positions_ms[g.effector] + pose.rotations_ms[g.effector] * g.effector_offset_ls;
       rep.error_after_m = std::max(rep.error_after_m, (p - GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data())).norm());
+      if (i >= nu) continue;  // a planted-foot goal: only its error after is reported (plant_error)
       naive_frame(f);
       const Vector3d q = naive.positions_ms[g.effector] + naive.rotations_ms[g.effector] * g.effector_offset_ls;
       rep.error_before_m = std::max(rep.error_before_m, (q - GoalLocation(g, naive.positions_ms.data(), naive.rotations_ms.data())).norm());
