@@ -7,6 +7,9 @@
 // starts where the previous one stopped. Each length is built once (static cache).
 #pragma once
 
+#include <malloc.h>
+
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <string>
@@ -15,6 +18,18 @@
 #include "mimic/bvh.h"
 
 namespace mimic_bench {
+
+// MIMIC_BENCH_REUSE_MEMORY=1: glibc keeps freed blocks of any size for reuse (no mmap per large
+// block), so iterations after the first measure computation on memory already touched.
+// Unset: every large temporary is a fresh mapping whose first touch faults its pages in, as in
+// a one-off run (on this VM first touch runs at about 190 MB/s, re-touch at about 10 GB/s).
+inline const bool kMemoryReuse = [] {
+  const char* v = std::getenv("MIMIC_BENCH_REUSE_MEMORY");
+  if (v == nullptr || std::string(v) != "1") return false;
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  return true;
+}();
 
 // 14_37 first: the abstraction tags (bench_clips users) sit where its hand stops at frames
 // 40 and 480, as in abstraction_bench.cc.

@@ -416,7 +416,8 @@ void BM_Retarget(benchmark::State& state) {
   state.SetLabel(s->goals_from_abstraction ? "goals from abstraction" : "synthetic goals");
 }
 
-#define MIMIC_STAGE_BENCH(fn) BENCHMARK(fn)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)
+#define MIMIC_STAGE_BENCH(fn) \
+  BENCHMARK(fn)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->MinWarmUpTime(0.1)
 MIMIC_STAGE_BENCH(BM_ForwardKinematics);
 MIMIC_STAGE_BENCH(BM_FilterAndZeroCrossings);
 MIMIC_STAGE_BENCH(BM_Proximity);

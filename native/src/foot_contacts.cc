@@ -89,7 +89,8 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   return Status::Ok();
 }
 
-Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out) {
+Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
+                         bool inputs_checked) {
   std::vector<int> joints;
   for (int s = 0; s < 2; ++s) {
     if (feet[s].foot < 0 || feet[s].foot >= skeleton.num_joints()) return Status::Invalid("sole tracks: foot joint is not in the skeleton");
@@ -98,7 +99,11 @@ Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const F
     if (feet[s].toe >= 0) joints.push_back(feet[s].toe);
   }
   PoseTrack track;
-  if (Status st = ForwardKinematicsSubset(skeleton, motion, joints, &track); !st.ok()) return st;
+  if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
+                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
+      !st.ok()) {
+    return st;
+  }
   const int nf = motion.num_frames;
   for (int s = 0; s < 2; ++s) {
     std::vector<Vector3d>& heel = out->tracks[2 * s];
@@ -141,7 +146,8 @@ FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, d
   return r;
 }
 
-Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out) {
+Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out,
+                         bool inputs_checked) {
   if (Status st = map.Validate(skeleton); !st.ok()) return st;
   const Role roles[2][3] = {{Role::kLeftThigh, Role::kLeftShin, Role::kLeftFoot}, {Role::kRightThigh, Role::kRightShin, Role::kRightFoot}};
   std::vector<int> joints;
@@ -152,7 +158,11 @@ Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Mot
     }
   }
   PoseTrack track;
-  if (Status st = ForwardKinematicsSubset(skeleton, motion, joints, &track); !st.ok()) return st;
+  if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
+                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
+      !st.ok()) {
+    return st;
+  }
   out->max_jump_rad = 0.0;
   for (int s = 0; s < 2; ++s) {
     std::vector<double>& a = out->angles[s];

@@ -512,11 +512,11 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     Result<FootPoints> left = MakeFootPoints(tgt, tmap, true), right = MakeFootPoints(tgt, tmap, false);
     if (left.ok() && right.ok()) {
       const FootPoints feet[2] = {left.value, right.value};
-      have_naive_soles = ComputeSoleTracks(tgt, out.motion, feet, &naive_soles).ok();
+      have_naive_soles = ComputeSoleTracks(tgt, out.motion, feet, &naive_soles, true).ok();
     }
   }
   KneeAngles naive_knees;
-  const bool have_naive_knees = ComputeKneeAngles(tgt, tmap, out.motion, &naive_knees).ok();
+  const bool have_naive_knees = ComputeKneeAngles(tgt, tmap, out.motion, &naive_knees, true).ok();
   Result<ChainDecomposition> chains = DecomposeChains(tgt, tmap);
   if (!chains.ok()) return chains.status;
   out.chains = std::move(chains.value);
@@ -674,7 +674,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       plant.legs[side] = LimbOf(tgt, tmap, b.value.foot);
       ok = plant.legs[side].upper >= 0 && (b.value.toe < 0 || LimbOf(tgt, tmap, b.value.toe).end == b.value.foot);
     }
-    if (ok) ok = ComputeSoleTracks(src, src_motion, sp, &source_soles).ok();
+    if (ok) ok = ComputeSoleTracks(src, src_motion, sp, &source_soles, true).ok();
     if (ok) {
       std::vector<Vector3d> sh, th;
       std::vector<Quaterniond> sr, tr;
@@ -1058,7 +1058,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   if (out.feet.measured) {
     FootReport& fr = out.feet;
     SoleTracks result_soles;
-    if (Status st = ComputeSoleTracks(tgt, out.motion, plant.feet, &result_soles); !st.ok()) return st;
+    if (Status st = ComputeSoleTracks(tgt, out.motion, plant.feet, &result_soles, true); !st.ok()) return st;
     FootSkateOptions at_clip = settings.feet.skate;
     at_clip.eval_fps = 0.0;
     fr.skate_source = FootSkateRatio(source_soles, nf, src_motion.fps, fr.source_floor_m, settings.feet.skate);
@@ -1068,9 +1068,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     fr.skate_naive_clip = FootSkateRatio(naive_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
     fr.skate_result_clip = FootSkateRatio(result_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
     KneeAngles knees;
-    if (ComputeKneeAngles(src, request.source_map, src_motion, &knees).ok()) fr.knee_jump_source_rad = knees.max_jump_rad;
+    if (ComputeKneeAngles(src, request.source_map, src_motion, &knees, true).ok()) fr.knee_jump_source_rad = knees.max_jump_rad;
     if (have_naive_knees) fr.knee_jump_naive_rad = naive_knees.max_jump_rad;
-    if (ComputeKneeAngles(tgt, tmap, out.motion, &knees).ok()) fr.knee_jump_result_rad = knees.max_jump_rad;
+    if (ComputeKneeAngles(tgt, tmap, out.motion, &knees, true).ok()) fr.knee_jump_result_rad = knees.max_jump_rad;
   }
   out.gaze.assign(request.gaze.size(), GazeReport());
   for (size_t i = 0; i < request.gaze.size(); ++i) {

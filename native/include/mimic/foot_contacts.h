@@ -72,7 +72,9 @@ Status DetectFloorContacts(const Eigen::Vector3d* points_ms, int num_frames, dou
 struct SoleTracks {
   std::vector<Eigen::Vector3d> tracks[4];
 };
-Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out);
+// inputs_checked: the caller validated skeleton and motion (retarget): skip the whole-clip checks.
+Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
+                         bool inputs_checked = false);
 
 // Lowest height (metres, model space z) of any sole point over the clip: the default floor.
 double LowestSoleHeight(const SoleTracks& tracks);
@@ -99,6 +101,7 @@ struct KneeAngles {
   std::vector<double> angles[2];  // [side][frame], side 0 left
   double max_jump_rad = 0.0;      // over both knees
 };
-Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out);
+Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out,
+                         bool inputs_checked = false);  // inputs_checked: as for ComputeSoleTracks
 
 }  // namespace mimic
