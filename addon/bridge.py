@@ -138,9 +138,7 @@ def evaluated_bone_matrices(context, obj, frames):
             scene.frame_set(int(f) + scene.frame_start)
             world = np.array(obj.matrix_world, dtype=np.float64)
             for pb in obj.pose.bones:
-                m = world @ np.array(pb.matrix, dtype=np.float64)
-                m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
-                out[pb.name][i] = m
+                out[pb.name][i] = rig_geometry.unscaled(world @ np.array(pb.matrix, dtype=np.float64))
     finally:
         scene.frame_set(current)
     return out
@@ -498,13 +496,6 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = _world_similarity(obj)
     return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance)
-
-
-def bake_world_motion(obj, skeleton_ws, motion, action_name, frame_start, key_tolerance=KEY_TOLERANCE):
-    """Bake a motion of skeleton_from_armature(obj) as action `action_name` on obj (replaced in
-    place if it exists). Returns the action."""
-    keys = world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance)
-    return write_action(obj, action_name, skeleton_ws.names, keys)
 
 
 def _write_curves(obj, action, names, keys):

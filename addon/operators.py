@@ -61,8 +61,7 @@ class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
 
     def run(self, context, progress):
         clip, abstraction = scene.abstract(context, progress=progress)
-        for warning in clip.warnings:
-            self.report({"WARNING"}, warning)
+        _report_warnings(self, clip.warnings)
         return f"Found {len(abstraction.constraints)} constraints and {len(abstraction.gaze)} gaze targets"
 
 
@@ -74,8 +73,7 @@ class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
 
     def run(self, context, progress):
         clip, *_, data = scene.retarget(context, use_stored=True, progress=progress)
-        for warning in clip.warnings:
-            self.report({"WARNING"}, warning)
+        _report_warnings(self, clip.warnings)
         return _summary(data)
 
 
@@ -87,9 +85,13 @@ class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
 
     def run(self, context, progress):
         clip, *_, data = scene.retarget(context, use_stored=False, progress=progress)
-        for warning in clip.warnings:
-            self.report({"WARNING"}, warning)
+        _report_warnings(self, clip.warnings)
         return _summary(data)
+
+
+def _report_warnings(operator, warnings):
+    for warning in warnings:
+        operator.report({"WARNING"}, warning)
 
 
 def _summary(data):
@@ -137,8 +139,7 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
         except MimicError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
-        for warning in info.warnings:
-            self.report({"WARNING"}, warning)
+        _report_warnings(self, info.warnings)
         if self.use_as_source and hasattr(context.scene, "mimic"):
             context.scene.mimic.source = obj
         elapsed = time.perf_counter() - start

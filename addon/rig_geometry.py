@@ -120,3 +120,10 @@ def quaternions_to_matrices(q):
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
         np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def unscaled(m):
+    """A 4x4 transform with the scale taken out of its axes (a rigid frame, same translation)."""
+    out = np.array(m, dtype=np.float64, copy=True)
+    out[:3, :3] /= np.linalg.norm(out[:3, :3], axis=0)
+    return out

@@ -272,7 +272,7 @@ def _carried_copies(context, abstraction, retargeting, frame_start):
         first = scene.frame_start
         site0 = bridge.world_matrices(site, [first], context)[0]
         orig0 = bridge.world_matrices(original, [first], context)[0]
-        rel = np.linalg.inv(_unscaled(site0)) @ orig0
+        rel = np.linalg.inv(rig_geometry.unscaled(site0)) @ orig0
         t = tag_names.index(item["tag"])
         tracks = (("mimic", item["positions"], item["rotations"]), ("source", sites[:, t], site_rotations[:, t]))
         for suffix, positions, rotations in tracks:
@@ -300,12 +300,6 @@ def _animated_copy(original, name, collection, rel, positions, rotations, frame_
     copy.scale = tuple(scale)
     bridge.bake_object_track(copy, world[:, :3, 3], quats, f"{name}.action", frame_start)
     return copy
-
-
-def _unscaled(m):
-    out = m.copy()
-    out[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
-    return out
 
 
 # --- Tags JSON as scene objects ---------------------------------------------------------

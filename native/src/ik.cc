@@ -68,11 +68,7 @@ void FramePose::UpdateSubtree(const Skeleton& skeleton, int joint) {
   for (int j = joint; j < n; ++j) {  // parents come before children (Skeleton::Validate)
     if (j != joint && (parents[j] < 0 || !in_subtree[parents[j]])) continue;
     in_subtree[j] = 1;
-    const int p = parents[j];
-    const Quaterniond rest_ms = p < 0 ? skeleton.rest_rotations_ls[j] : rotations_ms[p] * skeleton.rest_rotations_ls[j];
-    const Vector3d head_ms = p < 0 ? skeleton.rest_offsets_ls[j] : Vector3d(positions_ms[p] + rotations_ms[p] * skeleton.rest_offsets_ls[j]);
-    positions_ms[j] = head_ms + rest_ms * translations[j];
-    rotations_ms[j] = (rest_ms * rotations[j]).normalized();
+    ForwardKinematicsJoint(skeleton, j, rotations[j], translations[j], positions_ms.data(), rotations_ms.data());
   }
 }
 

@@ -7,16 +7,8 @@ namespace mimic {
 void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
                             const Eigen::Vector3d* translations, Eigen::Vector3d* positions_ms,
                             Eigen::Quaterniond* rotations_ms) {
-  const int n = skeleton.num_joints();
-  const int* parents = skeleton.parents.data();
-  const Eigen::Vector3d* offsets = skeleton.rest_offsets_ls.data();
-  const Eigen::Quaterniond* rests = skeleton.rest_rotations_ls.data();
-  for (int j = 0; j < n; ++j) {
-    const int p = parents[j];
-    const Eigen::Quaterniond rest_ms = p < 0 ? rests[j] : rotations_ms[p] * rests[j];
-    const Eigen::Vector3d head_ms = p < 0 ? offsets[j] : Eigen::Vector3d(positions_ms[p] + rotations_ms[p] * offsets[j]);
-    positions_ms[j] = head_ms + rest_ms * translations[j];
-    rotations_ms[j] = (rest_ms * rotations[j]).normalized();
+  for (int j = 0; j < skeleton.num_joints(); ++j) {
+    ForwardKinematicsJoint(skeleton, j, rotations[j], translations[j], positions_ms, rotations_ms);
   }
 }
 
@@ -96,19 +88,11 @@ Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& 
   out->rotations_ms.resize(static_cast<size_t>(motion.num_frames) * columns);
   std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());  // one frame, the chains only
   std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
-  const int* parents = skeleton.parents.data();
   for (int f = 0; f < motion.num_frames; ++f) {
     const size_t base = static_cast<size_t>(f) * nj;
     const Eigen::Quaterniond* rot = &motion.rotations[base];
     const Eigen::Vector3d* trans = &motion.translations[base];
-    for (int j : order) {
-      const int p = parents[j];
-      const Eigen::Quaterniond rest_ms = p < 0 ? skeleton.rest_rotations_ls[j] : rot_ms[p] * skeleton.rest_rotations_ls[j];
-      const Eigen::Vector3d head_ms =
-          p < 0 ? skeleton.rest_offsets_ls[j] : Eigen::Vector3d(pos_ms[p] + rot_ms[p] * skeleton.rest_offsets_ls[j]);
-      pos_ms[j] = head_ms + rest_ms * trans[j];
-      rot_ms[j] = (rest_ms * rot[j]).normalized();
-    }
+    for (int j : order) ForwardKinematicsJoint(skeleton, j, rot[j], trans[j], pos_ms.data(), rot_ms.data());
     const size_t row = static_cast<size_t>(f) * columns;
     for (int c = 0; c < columns; ++c) {
       out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
@@ -148,6 +132,14 @@ Status NewRestFrames(const Skeleton& skeleton, const std::vector<Eigen::Quaterni
   return Status::Ok();
 }
 
+// change_j maps the old rest frame onto the new one: A'^-1 A.
+std::vector<Eigen::Quaterniond> ChangeOfRest(const std::vector<Eigen::Quaterniond>& new_rest,
+                                             const std::vector<Eigen::Quaterniond>& old_rest) {
+  std::vector<Eigen::Quaterniond> change(new_rest.size());
+  for (size_t j = 0; j < new_rest.size(); ++j) change[j] = new_rest[j].conjugate() * old_rest[j];
+  return change;
+}
+
 }  // namespace
 
 Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
@@ -158,8 +150,7 @@ Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quater
   std::vector<Eigen::Vector3d> heads;
   std::vector<Eigen::Quaterniond> old_rest;
   RestPose(skeleton, &heads, &old_rest);
-  change->resize(new_rest.size());
-  for (size_t j = 0; j < new_rest.size(); ++j) (*change)[j] = new_rest[j].conjugate() * old_rest[j];
+  *change = ChangeOfRest(new_rest, old_rest);
   return Status::Ok();
 }
 
@@ -169,12 +160,12 @@ Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
   if (Status s = skeleton.Validate(); !s.ok()) return s;
   if (Status s = motion.Validate(skeleton); !s.ok()) return s;
   const int nj = skeleton.num_joints();
-  std::vector<Eigen::Quaterniond> new_rest, change;
+  std::vector<Eigen::Quaterniond> new_rest;
   if (Status s = NewRestFrames(skeleton, new_rest_rotations_ms, &new_rest); !s.ok()) return s;
-  if (Status s = RestFrameChange(skeleton, new_rest_rotations_ms, &change); !s.ok()) return s;
   std::vector<Eigen::Vector3d> heads;
   std::vector<Eigen::Quaterniond> old_rest;
   RestPose(skeleton, &heads, &old_rest);
+  const std::vector<Eigen::Quaterniond> change = ChangeOfRest(new_rest, old_rest);
 
   Skeleton s = skeleton;
   for (int j = 0; j < nj; ++j) {

@@ -36,6 +36,20 @@ struct PoseTrack {
   const Eigen::Quaterniond& rotation(int frame, int joint) const { return rotations_ms[index(frame, joint)]; }
 };
 
+// One joint of one frame: its model-space head and frame from its local pose values and its
+// parent's model-space head and frame (already computed). The formula every FK here uses.
+inline void ForwardKinematicsJoint(const Skeleton& skeleton, int j, const Eigen::Quaterniond& rotation,
+                                   const Eigen::Vector3d& translation, Eigen::Vector3d* positions_ms,
+                                   Eigen::Quaterniond* rotations_ms) {
+  const int p = skeleton.parents[j];
+  const Eigen::Quaterniond& rest = skeleton.rest_rotations_ls[j];
+  const Eigen::Vector3d& offset = skeleton.rest_offsets_ls[j];
+  const Eigen::Quaterniond rest_ms = p < 0 ? rest : rotations_ms[p] * rest;
+  const Eigen::Vector3d head_ms = p < 0 ? offset : Eigen::Vector3d(positions_ms[p] + rotations_ms[p] * offset);
+  positions_ms[j] = head_ms + rest_ms * translation;
+  rotations_ms[j] = (rest_ms * rotation).normalized();
+}
+
 // One frame: local pose values (arrays of skeleton.num_joints()) -> model-space heads/frames.
 // No validation: the hot loop of everything else. Rotations are normalised on the way.
 void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
