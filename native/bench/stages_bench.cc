@@ -416,6 +416,40 @@ void BM_Retarget(benchmark::State& state) {
   state.SetLabel(s->goals_from_abstraction ? "goals from abstraction" : "synthetic goals");
 }
 
+// As BM_Retarget, with what the add-on turns on by default: planted feet (stage 0, and the
+// feet report) and clearance against the FIXED tags' boxes (stage 4b).
+void BM_RetargetFeetAndClearance(benchmark::State& state) {
+  const Stage* s = StageOrSkip(state);
+  if (!s) return;
+  RetargetSettings settings;
+  settings.feet.enabled = true;
+  settings.clearance.enabled = true;
+  RetargetRequest request = s->request;
+  for (const TagSite& t : s->tags) {
+    if (t.type != TagType::kFixed || t.figure_ss.empty()) continue;
+    Obstacle o;
+    o.center_ms = t.location_ws + t.rotation_ws * t.figure_ss.center;
+    o.rotation_ms = t.rotation_ws * t.figure_ss.rotation;
+    o.half_extents_m = t.figure_ss.half_extents;
+    request.obstacles.push_back(o);
+  }
+  RetargetContext ctx;
+  RetargetResult result;
+  for (auto _ : state) {
+    const Status st = Retarget(request, settings, &result, &ctx);
+    if (!st.ok()) {
+      state.SkipWithError(st.message.c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(result.motion.rotations.data());
+  }
+  SetFrameRate(state, *s);
+  state.counters["plant_goals"] = result.feet.plant_goals;
+  state.counters["obstacles"] = static_cast<double>(request.obstacles.size());
+  state.counters["waypoints"] = static_cast<double>(result.clearance.waypoints);
+  state.counters["clearance_passes"] = static_cast<double>(result.clearance.iterations);
+}
+
 #define MIMIC_STAGE_BENCH(fn) \
   BENCHMARK(fn)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->MinWarmUpTime(0.1)
 MIMIC_STAGE_BENCH(BM_ForwardKinematics);
@@ -425,5 +459,6 @@ MIMIC_STAGE_BENCH(BM_Abstraction);
 MIMIC_STAGE_BENCH(BM_TwoBoneIK);
 MIMIC_STAGE_BENCH(BM_Interpolation);
 MIMIC_STAGE_BENCH(BM_Retarget);
+MIMIC_STAGE_BENCH(BM_RetargetFeetAndClearance);
 
 }  // namespace

@@ -72,6 +72,12 @@ void FramePose::UpdateSubtree(const Skeleton& skeleton, int joint) {
   }
 }
 
+void FramePose::UpdateJoints(const Skeleton& skeleton, const std::vector<int>& joints) {
+  for (int j : joints) {
+    ForwardKinematicsJoint(skeleton, j, rotations[j], translations[j], positions_ms.data(), rotations_ms.data());
+  }
+}
+
 void RotateJointMs(const Skeleton& skeleton, int joint, const Quaterniond& delta_ms, FramePose* pose) {
   const int p = skeleton.parents[joint];
   const Quaterniond frame = p < 0 ? skeleton.rest_rotations_ls[joint]

@@ -83,8 +83,17 @@ Status InterpolateChain(const ChainKeys& keys, const Motion& source, Interpolati
     }
   }
   auto corr = [&](int k, int i) -> const Quaterniond& { return scratch->corrections[static_cast<size_t>(k) * nj + i]; };
+  // Warp: a span between two keys that both carry no correction stays as it is (a chain
+  // re-interpolated after one new key, as clearance does, rewrites only the spans beside it).
+  auto uncorrected = [&](int k) {
+    for (int i = 0; i < nj; ++i) {
+      if (corr(k, i).vec().squaredNorm() > 1e-30) return false;
+    }
+    return true;
+  };
   for (int k = 0; k + 1 < nkeys; ++k) {
     const int k0 = frames[k], k1 = frames[k + 1];
+    if (mode == InterpolationMode::kWarp && uncorrected(k) && uncorrected(k + 1)) continue;
     if (k1 - k0 >= 2) {
       scratch->progress.resize(k1 - k0 + 1);
       if (Status st = ComputeProgress(source, keys.source_joints, k0, k1, scratch->progress.data()); !st.ok()) return st;

@@ -136,11 +136,36 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
   return Status::Ok();
 }
 
-void LoadFrame(const Motion& m, int f, FramePose* pose, const Skeleton& s) {
+// Frame f's local values into `pose`; its model-space values are not updated.
+void CopyFrame(const Motion& m, int f, FramePose* pose) {
   const size_t base = static_cast<size_t>(f) * m.num_joints;
   std::copy(m.rotations.begin() + base, m.rotations.begin() + base + m.num_joints, pose->rotations.begin());
   std::copy(m.translations.begin() + base, m.translations.begin() + base + m.num_joints, pose->translations.begin());
+}
+
+void LoadFrame(const Motion& m, int f, FramePose* pose, const Skeleton& s) {
+  CopyFrame(m, f, pose);
   pose->Update(s);
+}
+
+// As LoadFrame, with the model-space values of `joints` only (ascending, closed under
+// parents: JointsWithAncestors); the others keep stale values and must not be read.
+void LoadFrameJoints(const Motion& m, int f, FramePose* pose, const Skeleton& s, const std::vector<int>& joints) {
+  CopyFrame(m, f, pose);
+  pose->UpdateJoints(s, joints);
+}
+
+// Marks `j` and its ancestors in `mask` (one char per joint).
+void MarkWithAncestors(const Skeleton& s, int j, std::vector<char>* mask) {
+  for (; j >= 0 && !(*mask)[j]; j = s.parents[j]) (*mask)[j] = 1;
+}
+
+// The marked joints, ascending (parents before children).
+void MarkedJoints(const std::vector<char>& mask, std::vector<int>* joints) {
+  joints->clear();
+  for (int j = 0; j < static_cast<int>(mask.size()); ++j) {
+    if (mask[j]) joints->push_back(j);
+  }
 }
 
 void AddKey(ChainKeys* keys, int frame, const FramePose& pose) {
@@ -192,6 +217,7 @@ struct PlantInput {
   const Motion* source_motion = nullptr;
   FootPoints feet[2];
   Limb legs[2];
+  std::vector<int> leg_joints[2];  // what reading a leg's points needs in FK (LoadFrameJoints)
   double floor_m = 0.0;  // the target's floor
   const SoleTracks* source = nullptr;  // the source's sole points, model space
   double scale = 1.0;    // target / source leg length
@@ -258,7 +284,7 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       }
       int e = s;
       while (e + 1 < nf && state[e + 1] == state[s]) ++e;
-      LoadFrame(motion, s, pose, tgt);
+      LoadFrameJoints(motion, s, pose, tgt, in.leg_joints[side]);
       // Continue from where the previous segment's solve left the foot, so nothing jumps.
       if (prev) {
         if (Status st = SolvePlant(in, side, *prev, pole, pose); !st.ok()) return st;
@@ -312,7 +338,7 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       // end at release_speed (the smoothstep's peak is 1.5x its mean); none at the clip's end.
       int release = 0;
       if (stance_end < nf - 1) {
-        LoadFrame(motion, stance_end, pose, tgt);
+        LoadFrameJoints(motion, stance_end, pose, tgt, in.leg_joints[side]);
         const Vector3d mapped_end = pose->positions_ms[g.effector] + pose->rotations_ms[g.effector] * g.effector_offset_ls;
         const double gap = (mapped_end - g.location_ms).head<2>().norm();
         release = std::max(in.release_frames, static_cast<int>(std::ceil(1.5 * gap / in.release_speed_mps * in.fps)));
@@ -327,7 +353,7 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
         // leg leaves the contact from where the swing continues (no knee snap at lift-off).
         const int to_end = stance_end - f;
         if (to_end < release) {
-          LoadFrame(motion, f, pose, tgt);
+          LoadFrameJoints(motion, f, pose, tgt, in.leg_joints[side]);
           const Vector3d mapped = pose->positions_ms[gf.effector] + pose->rotations_ms[gf.effector] * gf.effector_offset_ls;
           double w = 1.0 - static_cast<double>(to_end + 1) / (release + 1);
           w = w * w * (3.0 - 2.0 * w);
@@ -361,7 +387,7 @@ void PlantRootDrop(const PlantInput& in, const std::vector<EffectorGoal>& goals,
     const Limb& l = in.legs[sides[i]];
     const double reach = settings.max_extension * ((heads[l.lower] - heads[l.upper]).norm() + (heads[l.end] - heads[l.lower]).norm());
     for (int f = g.first(); f <= g.last(); ++f) {
-      LoadFrame(motion, f, pose, tgt);
+      LoadFrameJoints(motion, f, pose, tgt, in.leg_joints[sides[i]]);
       const Vector3d point = pose->positions_ms[g.effector] + pose->rotations_ms[g.effector] * g.effector_offset_ls;
       const Quaterniond r_end = g.keep_orientation ? g.orientation_ms : pose->rotations_ms[l.end];
       const Vector3d offset_ls = pose->rotations_ms[l.end].conjugate() * (point - pose->positions_ms[l.end]);
@@ -377,21 +403,20 @@ void PlantRootDrop(const PlantInput& in, const std::vector<EffectorGoal>& goals,
       need[f] = std::max(need[f], std::clamp(dz, 0.0, settings.max_root_drop_m));
     }
   }
+  drop->assign(nf, 0.0);
+  if (std::all_of(need.begin(), need.end(), [](double n) { return n == 0.0; })) return;
   const int w = std::max(1, static_cast<int>(std::lround(settings.root_ease_s * motion.fps)));
   std::vector<double> wide(nf, 0.0);
   for (int f = 0; f < nf; ++f) {
     for (int k = std::max(0, f - w); k <= std::min(nf - 1, f + w); ++k) wide[f] = std::max(wide[f], need[k]);
   }
-  drop->assign(nf, 0.0);
   const double sigma = 0.5 * w;
+  std::vector<double> window(2 * w + 1);
+  double weight = 0.0;
+  for (int k = -w; k <= w; ++k) weight += window[k + w] = std::exp(-0.5 * k * k / (sigma * sigma));
   for (int f = 0; f < nf; ++f) {
-    double sum = 0.0, weight = 0.0;
-    for (int k = -w; k <= w; ++k) {
-      const double g = std::exp(-0.5 * k * k / (sigma * sigma));
-      const int q = std::clamp(f + k, 0, nf - 1);
-      sum += g * wide[q];
-      weight += g;
-    }
+    double sum = 0.0;
+    for (int k = -w; k <= w; ++k) sum += window[k + w] * wide[std::clamp(f + k, 0, nf - 1)];
     (*drop)[f] = sum / weight;
   }
 }
@@ -673,6 +698,11 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       plant.feet[side] = b.value;
       plant.legs[side] = LimbOf(tgt, tmap, b.value.foot);
       ok = plant.legs[side].upper >= 0 && (b.value.toe < 0 || LimbOf(tgt, tmap, b.value.toe).end == b.value.foot);
+      std::vector<char> mask(nt, 0);
+      for (int j : {b.value.foot, b.value.toe}) {
+        if (j >= 0) MarkWithAncestors(tgt, j, &mask);
+      }
+      MarkedJoints(mask, &plant.leg_joints[side]);
     }
     if (ok) ok = ComputeSoleTracks(src, src_motion, sp, &source_soles, true).ok();
     if (ok) {
@@ -758,6 +788,41 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
   }
 
+  // The joints whose model-space values a goal's solve and report read (its effector, the
+  // joint a relative goal hangs on, its limb; each with its ancestors), shared by goals alike:
+  // frames load those only (a planted foot reads one leg, not the whole body).
+  std::vector<std::vector<char>> reads_mask;
+  std::vector<std::vector<int>> reads_list;
+  std::vector<int> reads_of(ng, -1);
+  {
+    std::map<std::array<int, 3>, int> index;
+    for (size_t i = 0; i < ng; ++i) {
+      const EffectorGoal& g = goals[i];
+      const int rel = g.kind == GoalLocationKind::kRelative ? g.relative_joint : -1;
+      auto [it, fresh] = index.try_emplace({g.effector, rel, limbs[i].clavicle}, static_cast<int>(reads_mask.size()));
+      reads_of[i] = it->second;
+      if (!fresh) continue;
+      std::vector<char> mask(nt, 0);
+      for (int j : {g.effector, rel, limbs[i].upper, limbs[i].lower, limbs[i].end, limbs[i].clavicle}) {
+        if (j >= 0) MarkWithAncestors(tgt, j, &mask);
+      }
+      reads_list.emplace_back();
+      MarkedJoints(mask, &reads_list.back());
+      reads_mask.push_back(std::move(mask));
+    }
+  }
+  std::vector<char> frame_mask;
+  std::vector<int> frame_joints;
+  auto joints_read = [&](const std::vector<int>& active) -> const std::vector<int>& {
+    frame_mask.assign(nt, 0);
+    for (int gi : active) {
+      const std::vector<char>& m = reads_mask[reads_of[gi]];
+      for (int j = 0; j < nt; ++j) frame_mask[j] |= m[j];
+    }
+    MarkedJoints(frame_mask, &frame_joints);
+    return frame_joints;
+  };
+
   // Frames each chain was keyed at by an earlier stage: later stages keep them as anchors.
   std::array<std::vector<int>, kChainCount> anchors;
 
@@ -768,7 +833,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     std::vector<DlsJoint> dls;
     for (int j : spine_joints) dls.push_back({j, settings.spine_limit_rad, 2.0});
     for (const auto& [f, active] : goals_at) {
-      LoadFrame(out.motion, f, &pose, tgt);
+      if (std::none_of(active.begin(), active.end(), [&](int gi) { return limbs[gi].arm; })) continue;
+      LoadFrameJoints(out.motion, f, &pose, tgt, joints_read(active));
       bool moved = false;
       for (int gi : active) {
         const Limb& l = limbs[gi];
@@ -844,7 +910,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       bool any = false;
       for (int gi : all_active) any |= pass_of[gi] == pass;
       if (!any) continue;
-      LoadFrame(out.motion, f, &pose, tgt);
+      LoadFrameJoints(out.motion, f, &pose, tgt, joints_read(all_active));
       std::array<bool, kChainCount> touched{};
       for (int gi : all_active) {
         if (pass_of[gi] != pass) continue;
@@ -900,7 +966,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
                                     keys[c].rotations.begin() + row + keys[c].joints.size());
             ++b;
           } else {
-            LoadFrame(out.motion, anchors[c][a], &pose, tgt);
+            CopyFrame(out.motion, anchors[c][a], &pose);  // a key reads local values only
             AddKey(&merged, anchors[c][a], pose);
             ++a;
           }
@@ -945,11 +1011,16 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         for (size_t o = 0; o < request.obstacles.size(); ++o) {
           const Obstacle& ob = request.obstacles[o];
           const int last = ob.last_frame < 0 ? nf - 1 : std::min(ob.last_frame, nf - 1);
+          const double outside2 = ob.half_extents_m.squaredNorm();  // beyond the corners: outside
           bool open = false;
           for (int f = ob.first_frame; f <= last + 1; ++f) {
             Vector3d n;
             const Vector3d p = f <= last ? track.position(f, hands[h].joint) : Vector3d::Zero();
-            const double d = f <= last && !excused(hands[h], static_cast<int>(o), f) ? BoxDepth(ob, p, &n) : -1.0;
+            double d = -1.0;
+            if (f <= last && (p - ob.center_ms).squaredNorm() < outside2) {
+              d = BoxDepth(ob, p, &n);
+              if (d > 0.0 && excused(hands[h], static_cast<int>(o), f)) d = -1.0;
+            }
             if (d > 0.0) {
               ++*frames_inside;
               *deepest = std::max(*deepest, d);
@@ -990,7 +1061,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         std::vector<int> frames;
         while (a < old.size() || b < points.size()) {
           if (b >= points.size() || (a < old.size() && old[a] < points[b].first)) {
-            LoadFrame(out.motion, old[a], &pose, tgt);
+            CopyFrame(out.motion, old[a], &pose);
             AddKey(&keys, old[a], pose);
             frames.push_back(old[a++]);
             continue;
@@ -1036,7 +1107,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     const EffectorGoal& g = goals[i];
     GoalReport& rep = out.goals[i];
     for (int f = g.first(); f <= g.last(); ++f) {
-      LoadFrame(out.motion, f, &pose, tgt);
+      LoadFrameJoints(out.motion, f, &pose, tgt, reads_list[reads_of[i]]);
       const Vector3d p = pose.positions_ms[g.effector] + pose.rotations_ms[g.effector] * g.effector_offset_ls;
       rep.error_after_m = std::max(rep.error_after_m, (p - GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data())).norm());
       if (i >= nu) continue;  // a planted-foot goal: only its error after is reported (plant_error)

@@ -30,6 +30,9 @@ struct FramePose {
   void Update(const Skeleton& skeleton);  // forward kinematics of the local values
   // After only `joint`'s local values changed (the rest up to date): FK of its subtree.
   void UpdateSubtree(const Skeleton& skeleton, int joint);
+  // FK of `joints` only (ascending, each joint's parent listed before it or up to date): the
+  // other model-space values are left as they were. For callers that read a few chains.
+  void UpdateJoints(const Skeleton& skeleton, const std::vector<int>& joints);
   std::vector<char> in_subtree;  // scratch of UpdateSubtree
 };
 
