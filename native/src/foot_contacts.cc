@@ -89,22 +89,40 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   return Status::Ok();
 }
 
-Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
-                         bool inputs_checked) {
-  std::vector<int> joints;
+namespace {
+
+const Role kLegRoles[2][3] = {{Role::kLeftThigh, Role::kLeftShin, Role::kLeftFoot},
+                              {Role::kRightThigh, Role::kRightShin, Role::kRightFoot}};
+
+Status SoleJoints(const Skeleton& skeleton, const FootPoints feet[2], std::vector<int>* joints) {
   for (int s = 0; s < 2; ++s) {
     if (feet[s].foot < 0 || feet[s].foot >= skeleton.num_joints()) return Status::Invalid("sole tracks: foot joint is not in the skeleton");
     if (feet[s].toe >= skeleton.num_joints()) return Status::Invalid("sole tracks: toe joint is not in the skeleton");
-    joints.push_back(feet[s].foot);
-    if (feet[s].toe >= 0) joints.push_back(feet[s].toe);
+    joints->push_back(feet[s].foot);
+    if (feet[s].toe >= 0) joints->push_back(feet[s].toe);
   }
-  PoseTrack track;
-  if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
-                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
-      !st.ok()) {
-    return st;
+  return Status::Ok();
+}
+
+Status KneeJoints(const Skeleton& skeleton, const BoneMap& map, std::vector<int>* joints) {
+  if (Status st = map.Validate(skeleton); !st.ok()) return st;
+  for (const auto& side : kLegRoles) {
+    for (Role r : side) {
+      if (map[r] < 0) return Status::Invalid(std::string("knee angles: role '") + RoleName(r) + "' is not mapped");
+      joints->push_back(map[r]);
+    }
   }
-  const int nf = motion.num_frames;
+  return Status::Ok();
+}
+
+Status LegTrack(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints, bool inputs_checked,
+                PoseTrack* track) {
+  return inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, track)
+                        : ForwardKinematicsSubset(skeleton, motion, joints, track);
+}
+
+void SolesFromTrack(const PoseTrack& track, const FootPoints feet[2], SoleTracks* out) {
+  const int nf = track.num_frames;
   for (int s = 0; s < 2; ++s) {
     std::vector<Vector3d>& heel = out->tracks[2 * s];
     std::vector<Vector3d>& toe = out->tracks[2 * s + 1];
@@ -116,6 +134,31 @@ Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const F
       if (feet[s].toe >= 0) toe[f] = track.position(f, feet[s].toe) + track.rotation(f, feet[s].toe) * feet[s].toe_offset_ls;
     }
   }
+}
+
+void KneesFromTrack(const PoseTrack& track, const BoneMap& map, KneeAngles* out) {
+  out->max_jump_rad = 0.0;
+  for (int s = 0; s < 2; ++s) {
+    std::vector<double>& a = out->angles[s];
+    a.resize(track.num_frames);
+    for (int f = 0; f < track.num_frames; ++f) {
+      const Vector3d thigh = track.position(f, map[kLegRoles[s][1]]) - track.position(f, map[kLegRoles[s][0]]);
+      const Vector3d shin = track.position(f, map[kLegRoles[s][2]]) - track.position(f, map[kLegRoles[s][1]]);
+      a[f] = std::atan2(thigh.cross(shin).norm(), thigh.dot(shin));
+      if (f > 0) out->max_jump_rad = std::max(out->max_jump_rad, std::abs(a[f] - a[f - 1]));
+    }
+  }
+}
+
+}  // namespace
+
+Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
+                         bool inputs_checked) {
+  std::vector<int> joints;
+  if (Status st = SoleJoints(skeleton, feet, &joints); !st.ok()) return st;
+  PoseTrack track;
+  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
+  SolesFromTrack(track, feet, out);
   return Status::Ok();
 }
 
@@ -148,32 +191,23 @@ FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, d
 
 Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out,
                          bool inputs_checked) {
-  if (Status st = map.Validate(skeleton); !st.ok()) return st;
-  const Role roles[2][3] = {{Role::kLeftThigh, Role::kLeftShin, Role::kLeftFoot}, {Role::kRightThigh, Role::kRightShin, Role::kRightFoot}};
   std::vector<int> joints;
-  for (const auto& side : roles) {
-    for (Role r : side) {
-      if (map[r] < 0) return Status::Invalid(std::string("knee angles: role '") + RoleName(r) + "' is not mapped");
-      joints.push_back(map[r]);
-    }
-  }
+  if (Status st = KneeJoints(skeleton, map, &joints); !st.ok()) return st;
   PoseTrack track;
-  if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
-                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
-      !st.ok()) {
-    return st;
-  }
-  out->max_jump_rad = 0.0;
-  for (int s = 0; s < 2; ++s) {
-    std::vector<double>& a = out->angles[s];
-    a.resize(motion.num_frames);
-    for (int f = 0; f < motion.num_frames; ++f) {
-      const Vector3d thigh = track.position(f, map[roles[s][1]]) - track.position(f, map[roles[s][0]]);
-      const Vector3d shin = track.position(f, map[roles[s][2]]) - track.position(f, map[roles[s][1]]);
-      a[f] = std::atan2(thigh.cross(shin).norm(), thigh.dot(shin));
-      if (f > 0) out->max_jump_rad = std::max(out->max_jump_rad, std::abs(a[f] - a[f - 1]));
-    }
-  }
+  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
+  KneesFromTrack(track, map, out);
+  return Status::Ok();
+}
+
+Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, const FootPoints feet[2],
+                        SoleTracks* soles, KneeAngles* knees, bool inputs_checked) {
+  std::vector<int> joints;
+  if (Status st = SoleJoints(skeleton, feet, &joints); !st.ok()) return st;
+  if (Status st = KneeJoints(skeleton, map, &joints); !st.ok()) return st;
+  PoseTrack track;
+  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
+  SolesFromTrack(track, feet, soles);
+  KneesFromTrack(track, map, knees);
   return Status::Ok();
 }
 

@@ -531,17 +531,26 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   // The naive copy's soles and knees, for planting and the report, taken now: out.mapped is
   // not kept unless asked for (it is as large as the result).
+  // Soles and knees from one FK pass where the rig has both (else what it has).
+  auto leg_tracks = [](const Skeleton& s, const BoneMap& map, const Motion& m, const FootPoints* feet, SoleTracks* soles,
+                       KneeAngles* knees, bool* have_soles, bool* have_knees) {
+    *have_soles = *have_knees = false;
+    if (feet && ComputeLegTracks(s, map, m, feet, soles, knees, true).ok()) {
+      *have_soles = *have_knees = true;
+      return;
+    }
+    if (feet) *have_soles = ComputeSoleTracks(s, m, feet, soles, true).ok();
+    *have_knees = ComputeKneeAngles(s, map, m, knees, true).ok();
+  };
   SoleTracks naive_soles;
-  bool have_naive_soles = false;
+  KneeAngles naive_knees;
+  bool have_naive_soles = false, have_naive_knees = false;
   {
     Result<FootPoints> left = MakeFootPoints(tgt, tmap, true), right = MakeFootPoints(tgt, tmap, false);
-    if (left.ok() && right.ok()) {
-      const FootPoints feet[2] = {left.value, right.value};
-      have_naive_soles = ComputeSoleTracks(tgt, out.motion, feet, &naive_soles, true).ok();
-    }
+    const FootPoints feet[2] = {left.ok() ? left.value : FootPoints(), right.ok() ? right.value : FootPoints()};
+    leg_tracks(tgt, tmap, out.motion, left.ok() && right.ok() ? feet : nullptr, &naive_soles, &naive_knees,
+               &have_naive_soles, &have_naive_knees);
   }
-  KneeAngles naive_knees;
-  const bool have_naive_knees = ComputeKneeAngles(tgt, tmap, out.motion, &naive_knees, true).ok();
   Result<ChainDecomposition> chains = DecomposeChains(tgt, tmap);
   if (!chains.ok()) return chains.status;
   out.chains = std::move(chains.value);
@@ -681,6 +690,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   plant.target = &tgt;
   plant.source_motion = &src_motion;
   SoleTracks source_soles;
+  KneeAngles source_knees;
+  bool have_source_knees = false;
   plant.source = &source_soles;
   plant.min_segment = std::max(1, static_cast<int>(std::lround(settings.feet.min_segment_s * src_motion.fps)));
   plant.release_speed_mps = settings.feet.release_speed_mps;
@@ -704,7 +715,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       }
       MarkedJoints(mask, &plant.leg_joints[side]);
     }
-    if (ok) ok = ComputeSoleTracks(src, src_motion, sp, &source_soles, true).ok();
+    if (ok) leg_tracks(src, request.source_map, src_motion, sp, &source_soles, &source_knees, &ok, &have_source_knees);
     if (ok) {
       std::vector<Vector3d> sh, th;
       std::vector<Quaterniond> sr, tr;
@@ -1129,7 +1140,10 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   if (out.feet.measured) {
     FootReport& fr = out.feet;
     SoleTracks result_soles;
-    if (Status st = ComputeSoleTracks(tgt, out.motion, plant.feet, &result_soles, true); !st.ok()) return st;
+    KneeAngles result_knees;
+    bool have_result_soles = false, have_result_knees = false;
+    leg_tracks(tgt, tmap, out.motion, plant.feet, &result_soles, &result_knees, &have_result_soles, &have_result_knees);
+    if (!have_result_soles) return Status::Invalid("feet: the result's sole points could not be computed");
     FootSkateOptions at_clip = settings.feet.skate;
     at_clip.eval_fps = 0.0;
     fr.skate_source = FootSkateRatio(source_soles, nf, src_motion.fps, fr.source_floor_m, settings.feet.skate);
@@ -1138,10 +1152,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     fr.skate_source_clip = FootSkateRatio(source_soles, nf, src_motion.fps, fr.source_floor_m, at_clip);
     fr.skate_naive_clip = FootSkateRatio(naive_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
     fr.skate_result_clip = FootSkateRatio(result_soles, nf, src_motion.fps, fr.target_floor_m, at_clip);
-    KneeAngles knees;
-    if (ComputeKneeAngles(src, request.source_map, src_motion, &knees, true).ok()) fr.knee_jump_source_rad = knees.max_jump_rad;
+    if (have_source_knees) fr.knee_jump_source_rad = source_knees.max_jump_rad;
     if (have_naive_knees) fr.knee_jump_naive_rad = naive_knees.max_jump_rad;
-    if (ComputeKneeAngles(tgt, tmap, out.motion, &knees, true).ok()) fr.knee_jump_result_rad = knees.max_jump_rad;
+    if (have_result_knees) fr.knee_jump_result_rad = result_knees.max_jump_rad;
   }
   out.gaze.assign(request.gaze.size(), GazeReport());
   for (size_t i = 0; i < request.gaze.size(); ++i) {

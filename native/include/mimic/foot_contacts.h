@@ -104,4 +104,9 @@ struct KneeAngles {
 Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out,
                          bool inputs_checked = false);  // inputs_checked: as for ComputeSoleTracks
 
+// Both of the above from one forward kinematics pass over the legs (the retarget measures
+// three motions this way).
+Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, const FootPoints feet[2],
+                        SoleTracks* soles, KneeAngles* knees, bool inputs_checked = false);
+
 }  // namespace mimic
