@@ -147,6 +147,37 @@ TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
   EXPECT_DOUBLE_EQ(off.feet.skate_result.ratio, off.feet.skate_naive.ratio);
 }
 
+// Touchdown and lift-off: near the floor next to a stance the planted point slows to the
+// still-foot speed. Cross-check against the same retarget without it: fewer skating steps,
+// no knee jump above the source's, goals still met; bad settings are refused.
+TEST_F(WalkTest, TouchdownAndLiftOffSlowTheFootNearTheFloor) {
+  RetargetSettings s;
+  s.feet.enabled = true;
+  RetargetResult on, off;
+  ASSERT_TRUE(Retarget(Request(), s, &on).ok());
+  s.feet.touch_window_s = 0.0;
+  ASSERT_TRUE(Retarget(Request(), s, &off).ok());
+  std::printf("skating steps @20 fps: touchdown/lift-off on %d/%d, off %d/%d; knee jump on %.5f off %.5f source %.5f rad\n",
+              on.feet.skate_result.skating_steps, on.feet.skate_result.contact_steps, off.feet.skate_result.skating_steps,
+              off.feet.skate_result.contact_steps, on.feet.knee_jump_result_rad, off.feet.knee_jump_result_rad,
+              on.feet.knee_jump_source_rad);
+  EXPECT_GT(on.feet.plant_goals, off.feet.plant_goals);
+  EXPECT_LT(on.feet.skate_result.skating_steps, off.feet.skate_result.skating_steps);
+  EXPECT_LE(on.feet.skate_result.ratio, 0.02);
+  EXPECT_LE(on.feet.knee_jump_result_rad, on.feet.knee_jump_source_rad + 1e-9);
+  EXPECT_LE(on.feet.plant_error_m, kMetreTol);
+  EXPECT_EQ(on.feet.skate_result_clip.skating_steps, 0);
+  for (double bad : {-0.1, 2.0}) {
+    s.feet.touch_window_s = bad;
+    RetargetResult r;
+    EXPECT_FALSE(Retarget(Request(), s, &r).ok()) << "touch window " << bad;
+  }
+  s.feet.touch_window_s = 0.15;
+  s.feet.slide_speed_mps = -1.0;
+  RetargetResult r;
+  EXPECT_FALSE(Retarget(Request(), s, &r).ok());
+}
+
 TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
   RetargetSettings s;
   RetargetResult plain;

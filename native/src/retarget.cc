@@ -116,8 +116,10 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
   const FootPlantSettings& feet = settings.feet;
   if (feet.enabled) {
     if (Status st = ValidateFloorContactOptions(feet.contact); !st.ok()) return st;
-    if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0)) {
-      return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease and drop >= 0)");
+    if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0) ||
+        !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) || !(feet.slide_speed_mps >= 0.0 && std::isfinite(feet.slide_speed_mps))) {
+      return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease, drop, slide speed >= 0, "
+                             "touch window in [0, 1] s)");
     }
   }
   if (settings.clearance.enabled && (!(settings.clearance.margin_m >= 0.0) || settings.clearance.max_iterations < 0)) {
@@ -199,6 +201,12 @@ struct PlantInput {
   int release_frames = 0;
   double release_speed_mps = 0.2;
   double fps = 0.0;
+  // Touchdown and lift-off next to a stance (frames where the mapped point is below
+  // touch_height_m, at most touch_frames of them): the point moves at most slide_step_m per
+  // frame horizontally.
+  double touch_height_m = 0.05;
+  int touch_frames = 0;
+  double slide_step_m = 0.0;
 };
 
 // Two-bone solve of one planted-foot goal on `pose` (already loaded).
@@ -222,7 +230,8 @@ Status SolvePlant(const PlantInput& in, int side, const EffectorGoal& g, const V
 
 // Contacts of each foot -> planted goals (in frame order per foot).
 Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const Vector3d& pole,
-                      FramePose* pose, std::vector<EffectorGoal>* goals, std::vector<int>* sides) {
+                      FramePose* pose, std::vector<EffectorGoal>* goals, std::vector<int>* sides,
+                      std::vector<double>* mapped_share) {
   const Skeleton& tgt = *in.target;
   const int nf = motion.num_frames;
   for (int side = 0; side < 2; ++side) {
@@ -249,6 +258,30 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
     bool heel_set = false, toe_set = false;
     Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
     std::optional<EffectorGoal> prev;
+    // Mapped sole point k (0 heel, 1 toe) at frame f.
+    auto mapped_point = [&](int f, int k) {
+      LoadFrame(motion, f, pose, tgt);
+      const int j = k == 1 ? fp.toe : fp.foot;
+      return Vector3d(pose->positions_ms[j] + pose->rotations_ms[j] * (k == 1 ? fp.toe_offset_ls : fp.heel_offset_ls));
+    };
+    auto point_goal = [&](int f, int k, const Vector3d& location) {
+      EffectorGoal g;
+      g.effector = k == 1 ? fp.toe : fp.foot;
+      g.effector_offset_ls = k == 1 ? fp.toe_offset_ls : fp.heel_offset_ls;
+      g.frame = g.hold_start = g.hold_end = f;
+      g.kind = GoalLocationKind::kAbsolute;
+      g.location_ms = location;
+      goals->push_back(g);
+      sides->push_back(side);
+      mapped_share->push_back(1.0);
+    };
+    // The horizontal step from a toward b, at most slide_step long.
+    auto capped = [&](const Vector3d& a, const Vector3d& b) {
+      Vector3d d(b.x() - a.x(), b.y() - a.y(), 0.0);
+      const double n = d.norm();
+      return n > in.slide_step_m ? Vector3d(d * (in.slide_step_m / n)) : d;
+    };
+    int free_from = 0;  // first frame after this foot's last goal
     for (int s = 0; s < nf;) {
       if (state[s] == 0) {
         heel_set = toe_set = false;
@@ -258,6 +291,37 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       }
       int e = s;
       while (e + 1 < nf && state[e + 1] == state[s]) ++e;
+      // Touchdown: the frames before the stance where the mapped point is already near the
+      // floor. The capture's foot often still slides there (a heel strike moving 1 m/s at
+      // 3 cm); the point slows to slide_step per frame instead, and the stance holds where it
+      // then lands (the rest of the distance is closed by the release, in the air).
+      Vector3d landing_shift = Vector3d::Zero();
+      if (!prev && in.touch_frames > 0 && in.slide_step_m > 0.0) {
+        const int k = state[s] == 2 ? 1 : 0;
+        int a = s;
+        while (a - 1 >= std::max(free_from, s - in.touch_frames) && state[a - 1] == 0 &&
+               mapped_point(a - 1, k).z() - in.floor_m < in.touch_height_m) {
+          --a;
+        }
+        if (a < s) {
+          std::vector<Vector3d> track;
+          for (int f = a; f <= s; ++f) track.push_back(mapped_point(f, k));
+          Vector3d q = track[0];
+          std::vector<Vector3d> slowed{q};
+          for (size_t i = 1; i < track.size(); ++i) {
+            q += capped(q, track[i]);
+            q.z() = track[i].z();
+            slowed.push_back(q);
+          }
+          landing_shift = slowed.back() - track.back();
+          landing_shift.z() = 0.0;
+          if (landing_shift.norm() > 1e-6) {
+            for (int f = a; f < s; ++f) point_goal(f, k, slowed[f - a]);
+          } else {
+            landing_shift.setZero();
+          }
+        }
+      }
       LoadFrame(motion, s, pose, tgt);
       // Continue from where the previous segment's solve left the foot, so nothing jumps.
       if (prev) {
@@ -267,7 +331,9 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
       const Vector3d heel_p = pose->positions_ms[fp.foot] + pose->rotations_ms[fp.foot] * fp.heel_offset_ls;
       const Vector3d toe_p = fp.toe >= 0 ? Vector3d(pose->positions_ms[fp.toe] + pose->rotations_ms[fp.toe] * fp.toe_offset_ls) : heel_p;
       // A stance starts where the mapped foot touches, never below the target's floor.
-      auto on_floor = [&](const Vector3d& p) { return first ? Vector3d(p.x(), p.y(), std::max(p.z(), in.floor_m)) : p; };
+      auto on_floor = [&](const Vector3d& p) {
+        return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z(), in.floor_m)) + landing_shift) : p;
+      };
       EffectorGoal g;
       g.frame = s;
       g.hold_start = s;
@@ -323,6 +389,7 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
         gf.frame = gf.hold_start = gf.hold_end = f;
         held = g.location_ms + in.scale * Vector3d(0.0, 0.0, src_track[f].z() - src_track[s].z());
         gf.location_ms = held;
+        double share = 0.0;
         // Over the stance's last frames the point eases back onto the mapped foot, so the
         // leg leaves the contact from where the swing continues (no knee snap at lift-off).
         const int to_end = stance_end - f;
@@ -332,12 +399,45 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
           double w = 1.0 - static_cast<double>(to_end + 1) / (release + 1);
           w = w * w * (3.0 - 2.0 * w);
           gf.location_ms = (1.0 - w) * held + w * mapped;
+          share = w;
         }
         goals->push_back(gf);
         sides->push_back(side);
+        mapped_share->push_back(share);
       }
       prev = goals->back();
       if (state[s] == 2) toe_anchor = held; else heel_anchor = held;
+      free_from = e + 1;
+      // Lift-off: while the mapped point is still near the floor after the stance, it leaves
+      // at most slide_step per frame, then closes the lag in the air like a release.
+      if (e == stance_end && e + 1 < nf && in.touch_frames > 0 && in.slide_step_m > 0.0) {
+        const int k = state[e] == 2 ? 1 : 0;
+        Vector3d q = goals->back().location_ms;
+        std::vector<Vector3d> slowed;
+        int f = e + 1;
+        Vector3d p = Vector3d::Zero();
+        double lag = 0.0;
+        for (; f < nf && f <= e + in.touch_frames && state[f] == 0; ++f) {
+          p = mapped_point(f, k);
+          if (p.z() - in.floor_m >= in.touch_height_m) break;
+          q += capped(q, p);
+          q.z() = p.z();
+          slowed.push_back(q);
+          lag = std::max(lag, (p - q).norm());
+        }
+        if (lag > 1e-6) {
+          for (size_t i = 0; i < slowed.size(); ++i) point_goal(e + 1 + static_cast<int>(i), k, slowed[i]);
+          const Vector3d gap = slowed.back() - mapped_point(e + static_cast<int>(slowed.size()), k);
+          const int catch_up = std::max(in.release_frames, static_cast<int>(std::ceil(1.5 * gap.norm() / in.release_speed_mps * in.fps)));
+          int g = e + 1 + static_cast<int>(slowed.size());
+          for (int i = 1; i <= catch_up && g < nf && state[g] == 0; ++i, ++g) {
+            double w = static_cast<double>(i) / (catch_up + 1);
+            w = w * w * (3.0 - 2.0 * w);
+            point_goal(g, k, mapped_point(g, k) + (1.0 - w) * gap);
+          }
+          free_from = g;
+        }
+      }
       s = e + 1;
     }
   }
@@ -661,6 +761,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   plant.release_speed_mps = settings.feet.release_speed_mps;
   plant.fps = src_motion.fps;
   plant.release_frames = std::max(0, static_cast<int>(std::lround(settings.feet.release_s * src_motion.fps)));
+  plant.touch_height_m = settings.feet.skate.height_m;
+  plant.touch_frames = std::max(0, static_cast<int>(std::lround(settings.feet.touch_window_s * src_motion.fps)));
+  plant.slide_step_m = settings.feet.slide_speed_mps / src_motion.fps;
   {
     FootPoints sp[2];
     bool ok = true;
@@ -710,17 +813,24 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   if (settings.feet.enabled && out.feet.measured) {
     // Goals, then the root lowering they need; then once more on the lowered motion, so each
     // segment continues from the pose the limbs stage will actually solve (the lowering turns
-    // the feet a little), and whatever lowering is still needed is added.
+    // the feet a little), and whatever lowering is still needed is added. The goals of that
+    // last round move down with its lowering by their share taken from the mapped foot
+    // (release, touchdown, lift-off; held points stay): a released leg then meets the swing
+    // in the mapped pose, and no correction left at a stance's end bends the swing knee
+    // between two stances (where the clip's largest knee jumps are).
     std::vector<EffectorGoal> kept;
     const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
-    std::vector<double> total_drop(nf, 0.0);
+    std::vector<double> total_drop(nf, 0.0), drop, applied(nf, 0.0);
+    std::vector<double> kept_share;
     for (int round = 0; round < 2; ++round) {
       std::vector<EffectorGoal> planted;
       std::vector<int> sides;
-      if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &sides); !st.ok()) return st;
+      std::vector<double> share;
+      if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &sides, &share); !st.ok()) return st;
       // A caller's goal on a leg wins over planting there.
       kept.clear();
       plant_side.clear();
+      kept_share.clear();
       for (size_t p = 0; p < planted.size(); ++p) {
         bool clash = false;
         for (size_t i = 0; i < nu; ++i) {
@@ -730,17 +840,18 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         if (!clash) {
           kept.push_back(planted[p]);
           plant_side.push_back(sides[p]);
+          kept_share.push_back(share[p]);
         }
       }
-      std::vector<double> drop;
       PlantRootDrop(plant, kept, plant_side, out.motion, settings.feet, &pose, &drop);
       for (int f = 0; f < nf; ++f) {
-        const double d = std::min(drop[f], std::max(0.0, settings.feet.max_root_drop_m - total_drop[f]));
-        out.motion.translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -d);
-        total_drop[f] += d;
+        applied[f] = std::min(drop[f], std::max(0.0, settings.feet.max_root_drop_m - total_drop[f]));
+        out.motion.translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -applied[f]);
+        total_drop[f] += applied[f];
         out.feet.root_drop_m = std::max(out.feet.root_drop_m, total_drop[f]);
       }
     }
+    for (size_t p = 0; p < kept.size(); ++p) kept[p].location_ms.z() -= kept_share[p] * applied[kept[p].frame];
     for (size_t p = 0; p < kept.size(); ++p) {
       const int gi = static_cast<int>(goals.size());
       goals.push_back(kept[p]);

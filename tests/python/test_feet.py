@@ -123,8 +123,6 @@ def test_walk_no_more_skating_than_the_source_and_no_knee_pops(walk):
     assert jumps["result"] <= jumps["source"] + 1e-9
 
 
-@pytest.mark.xfail(strict=False, reason="issue 8 target not met: at 20 fps the result skates 3.0% (naive 3.3%, "
-                   "source 5.0%); what is left is the capture's own toe pivots and toe-joint jitter")
 def test_walk_skates_at_most_two_percent(walk):
     source, out = walk
     rows, _ = measured(source, *out["planted"])

@@ -125,6 +125,13 @@ struct FootPlantSettings {
   double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
   double release_s = 0.1;       // over a stance's last this-many seconds (at least) the foot eases onto the mapped one
   double release_speed_mps = 0.2;  // ... and longer when the gap to close is larger, at about this mean speed
+  // Touchdown and lift-off: over at most touch_window_s before and after each stance, while
+  // the mapped sole point (the one that lands / leaves last) is below skate.height_m, it moves
+  // horizontally at most slide_speed_mps (a foot that low touches or grazes the floor; the
+  // speed is the contact detector's still-foot tolerance). The stance then holds where the
+  // slowed point lands; after lift-off the lag closes in the air like a release. 0 = off.
+  double touch_window_s = 0.15;
+  double slide_speed_mps = 0.3;
   FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
 };
 
