@@ -15,10 +15,9 @@ from .errors import MimicError
 from .native import call, core
 
 FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
-# Baked keys stay within this of every frame's value (quaternion components ~ 0.002 degrees per
-# joint; metres), as Blender's own bake does with "Clean Curves" (threshold 0.001): a key is
-# kept where linear interpolation needs it. 0 keys every frame. Retargets use
-# pipeline.Settings.key_tolerance (same default).
+# Imported keys stay within this of every frame's value (quaternion components, ~0.001 degrees
+# per joint; metres): a key is kept where linear interpolation needs it; 0 keys every frame.
+# Baked retargets use pipeline.Settings.key_tolerance (1e-4, keyed exactly at constraints).
 KEY_TOLERANCE = 1e-5
 _LINEAR = 1  # bpy enum value of Keyframe.interpolation 'LINEAR'
 
@@ -485,17 +484,19 @@ def scene_tags(context, source):
 
 # --- Writing results ----------------------------------------------------------------------
 
-def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_TOLERANCE):
+def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_TOLERANCE, exact_frames=None):
     """Keys (core.curve_keys) of a motion of skeleton_from_armature(obj) (world space) in obj's
     own space. skeleton_ws differs from the armature-space skeleton only by the object's
     similarity transform folded into the root (rest frame and offset) and the scale of every
     offset, so the same local rotations pose both and translations only change by 1 / scale:
-    the pose values are keyed as they are, with no forward kinematics."""
+    the pose values are keyed as they are, with no forward kinematics. exact_frames: joint name ->
+    clip frames its curves key exactly, whatever the tolerance."""
     names = [b.name for b in depth_first_bones(obj)]
     if list(skeleton_ws.names) != names:
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = _world_similarity(obj)
-    return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance)
+    return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance,
+                exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
 
 
 def _write_curves(obj, action, names, keys):

@@ -58,8 +58,9 @@ def parse_args(argv):
     p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
     p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
     p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
-    p.add_argument("--key-tolerance", type=float, default=1e-5,
-                   help="baked keys stay within this of every frame (quaternion units; metres); 0 = every frame")
+    p.add_argument("--key-tolerance", type=float, default=1e-4,
+                   help="baked keys stay within this of every frame (quaternion units; metres), constraint frames "
+                        "exactly; 0 = every frame")
     p.add_argument("--no-plant-feet", action="store_true", help="do not plant the feet on floor contacts")
     p.add_argument("--floor-height", type=float, default=None,
                    help="floor plane height, metres (default: the source's lowest heel/toe point)")

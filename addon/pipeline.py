@@ -34,9 +34,11 @@ class Settings:
     clearance: bool = True            # hands keep out of tagged figures' boxes
     source_map: dict = field(default_factory=dict)  # role -> bone name overrides
     target_map: dict = field(default_factory=dict)
-    # Baked keys stay within this of every frame's value (quaternion components, ~0.002 degrees
-    # per joint at 1e-5; metres); 0 keys every frame. Blender's own "Clean Curves" uses 0.001.
-    key_tolerance: float = 1e-5
+    # Baked keys stay within this of every frame's value (quaternion components, ~0.01 degrees
+    # per joint at 1e-4; metres); 0 keys every frame. Constraint frames and holds are keyed
+    # exactly. At 1e-4 on the CMU clips every joint stays within 0.46 mm of the solved pose
+    # with 21-54 keys per frame (1e-5: 0.04 mm, 49-79 keys); Blender's "Clean Channels" uses 0.001.
+    key_tolerance: float = 1e-4
 
 
 @dataclass
@@ -71,7 +73,7 @@ class Retargeting:
     target_map: dict
     constraints: list          # enabled constraints, each with error_before/after, goal location
     gaze: list
-    carried: list              # {"tag", "positions" (F,3), "rotations" (F,4), "grasp", "release"}
+    carried: list              # {"tag", "effector", "positions" (F,3), "rotations" (F,4), "grasp", "release"}
     warnings: list
     seconds: float = 0.0
     feet: dict = field(default_factory=dict)       # the core's foot report (skate ratios, knee jumps)
@@ -264,7 +266,8 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
         carried.append({"effector": target_map[role], "grasp_frame": int(k["start"]), "release_frame": release,
                         "offset_position": offset, "offset_rotation": rotation})
         tag_name = k["tag"] if isinstance(k["tag"], str) else abstraction.tags[k["tag"]].name
-        carried_meta.append({"tag": tag_name, "grasp": int(k["start"]), "release": int(k["end"])})
+        carried_meta.append({"tag": tag_name, "effector": target_map[role], "grasp": int(k["start"]),
+                             "release": int(k["end"])})
 
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
                settings.mode, settings.spine_assist, 0.0, None, settings.plant_feet, settings.floor_height,

@@ -67,9 +67,10 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
         default="warp")
     find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
     key_tolerance: bpy.props.FloatProperty(
-        name="Key Tolerance", default=1e-5, min=0.0, soft_max=1e-3, precision=6,
+        name="Key Tolerance", default=1e-4, min=0.0, soft_max=1e-3, precision=6,
         description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "
-                    "is kept only where linear interpolation needs it. 0 keys every frame")
+                    "is kept only where linear interpolation needs it; constraint frames are keyed exactly. "
+                    "0 keys every frame")
     plant_feet: bpy.props.BoolProperty(
         name="Plant Feet", default=True,
         description="Heels and toes touching the floor in the source stay planted on the target")

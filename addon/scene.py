@@ -175,7 +175,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     start = time.perf_counter()
     action_name = f"{clip.name}.mimic"
     keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
-                                    settings.key_tolerance)
+                                    settings.key_tolerance, _exact_frames(target_skeleton, retargeting))
     if not keep_mapped:
         # Nothing after the bake needs the motions (the report needs their size only): free
         # them, so the memory they held goes to Blender's keys.
@@ -206,6 +206,29 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     _set_markers(scene, abstraction, clip.frame_start)
     s.last_report = json.dumps(report._clean(data))
     return clip, abstraction, retargeting, target_skeleton, data
+
+
+def _exact_frames(skeleton, retargeting):
+    """Bone name -> frames the bake keys exactly whatever the key tolerance: each constraint's
+    effector and the bone it is relative to, with their ancestors, at its frame and hold; the
+    carrying hand's chain while it carries (the copy is baked on every frame from the solved hand)."""
+    names, parents = skeleton.names, skeleton.parents
+    exact = {}
+
+    def keep(bone, frames):
+        j = skeleton.find(bone)
+        while j >= 0:
+            exact.setdefault(names[j], set()).update(frames)
+            j = parents[j]
+
+    for c in retargeting.constraints:
+        frames = {c["frame"], *range(c["hold"][0], c["hold"][1] + 1)}
+        for bone in (c["effector"], c["relative_to"]):
+            if bone is not None:
+                keep(bone, frames)
+    for item in retargeting.carried:
+        keep(item["effector"], range(item["grasp"], item["release"] + 1))
+    return exact
 
 
 def _measure_baked(context, target, target_skeleton, retargeting):

@@ -39,12 +39,23 @@ def test_blend_and_bvh_outputs_agree(tmp_path, mimic):
     assert bpy.data.objects["mouth"]["mimic_tag"] == "SELF"
     exported = core.read_bvh(str(tmp_path / "child.bvh"))
     expected, _ = core.forward_kinematics(exported.skeleton, exported.motion)
-    frames = list(range(0, 504, 7))
+    # The BVH holds every frame as solved; the .blend's keys stay within the key tolerance (1e-4:
+    # every joint within 0.5 mm, tests/python/test_core_bindings.py) and are exact on the
+    # constrained chain (the derived child keeps the source's bone names) at the constraint.
+    c = data["constraints"][0]
+    frames = sorted(set(range(0, 504, 7)) | {c["frame"], *c["hold"]})
     got = bridge.evaluated_heads(bpy.context, child, frames)
     order = [exported.skeleton.find(b.name) for b in child.pose.bones]
-    error = np.linalg.norm(got - expected[frames][:, order], axis=2).max()
-    print(f"\n.blend child vs exported BVH: max {error * 1000:.4f} mm over {len(frames)} frames")
-    assert error < 1e-4
+    error = np.linalg.norm(got - expected[frames][:, order], axis=2)
+    chain, j = [], exported.skeleton.find(c["sensor"])
+    while j >= 0:
+        chain.append(order.index(j))
+        j = exported.skeleton.parents[j]
+    at_constraint = error[[frames.index(f) for f in (c["frame"], *c["hold"])]][:, chain].max()
+    print(f"\n.blend child vs exported BVH: max {error.max() * 1000:.4f} mm over {len(frames)} frames, "
+          f"{at_constraint * 1000:.4f} mm on the constrained chain at the constraint")
+    assert error.max() < 5e-4
+    assert at_constraint < 1e-5
 
 
 def test_bad_input_in_blender_exits_2(tmp_path):

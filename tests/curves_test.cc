@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -39,6 +40,33 @@ TEST(ReduceLinearKeys, StaysWithinToleranceOnNoisyMotion) {
     EXPECT_LE(worst, tol * (1 + 1e-9)) << "tolerance " << tol;
     std::printf("tolerance %g: %zu of %zu keys kept, worst %.3g\n", tol, kept.size(), v.size(), worst);
   }
+}
+
+TEST(ReduceLinearKeysKeeping, KeepsTheExactFramesAndStaysWithinToleranceElsewhere) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 3e-5);
+  std::vector<double> v(3000);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = 0.3 * std::sin(i * 0.004) + noise(rng);
+  std::vector<int> exact = {0, 17, 400, 401, 402, 403, 1999, 2999};
+  std::vector<int> kept, plain;
+  const double tol = 1e-4;
+  ReduceLinearKeysKeeping(v.data(), static_cast<int>(v.size()), tol, exact, &kept);
+  ReduceLinearKeys(v.data(), static_cast<int>(v.size()), tol, &plain);
+  for (size_t i = 1; i < kept.size(); ++i) ASSERT_LT(kept[i - 1], kept[i]);
+  for (int f : exact) EXPECT_TRUE(std::binary_search(kept.begin(), kept.end(), f)) << "frame " << f;
+  const std::vector<double> r = Rebuild(v, kept);
+  double worst = 0.0;
+  for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::abs(r[i] - v[i]));
+  EXPECT_LE(worst, tol * (1 + 1e-9));
+  for (int f : exact) EXPECT_EQ(r[f], v[f]);
+  // Piecewise reduction costs about one key per exact frame, not a key per frame.
+  EXPECT_LE(kept.size(), plain.size() + exact.size() + 2);
+  std::printf("%zu keys with %zu exact frames, %zu without\n", kept.size(), exact.size(), plain.size());
+
+  // A still curve keeps its first key and one per exact frame (and the end).
+  std::vector<double> still(100, 0.25);
+  ReduceLinearKeysKeeping(still.data(), 100, tol, {30, 31}, &kept);
+  EXPECT_EQ(kept, (std::vector<int>{0, 30, 31, 99}));
 }
 
 TEST(ReduceLinearKeys, ConstantRampAndZeroTolerance) {

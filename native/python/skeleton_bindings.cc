@@ -151,8 +151,21 @@ void BindSkeleton(pyb::module_& m) {
       "(0-based indices) only those frames, in that order.");
 
   m.def("curve_keys", [](const Motion& mo, double frame_start, double translation_scale, double rotation_tolerance,
-                         double translation_tolerance, const Skeleton* skeleton, const pyb::object& new_rest) {
+                         double translation_tolerance, const Skeleton* skeleton, const pyb::object& new_rest,
+                         const std::vector<std::vector<int>>& exact_frames) {
         CurveKeySettings settings;
+        if (!exact_frames.empty() && static_cast<int>(exact_frames.size()) != mo.num_joints) {
+          throw pyb::value_error("exact_frames needs one list of frames per joint (or none)");
+        }
+        for (const std::vector<int>& frames : exact_frames) {
+          for (size_t i = 0; i < frames.size(); ++i) {
+            if (frames[i] < 0 || frames[i] >= mo.num_frames || (i > 0 && frames[i] <= frames[i - 1])) {
+              throw pyb::value_error("exact_frames must be increasing frames inside the clip (0-" +
+                                     std::to_string(mo.num_frames - 1) + ")");
+            }
+          }
+        }
+        settings.exact_frames = exact_frames;
         if (!new_rest.is_none()) {
           if (skeleton == nullptr) throw pyb::value_error("new_rest_rotations needs the skeleton");
           const Array rest = pyb::cast<Array>(new_rest);
@@ -189,12 +202,14 @@ void BindSkeleton(pyb::module_& m) {
       pyb::arg("rotation_tolerance") = CurveKeySettings().rotation_tolerance,
       pyb::arg("translation_tolerance") = CurveKeySettings().translation_tolerance_m,
       pyb::arg("skeleton") = nullptr, pyb::arg("new_rest_rotations") = pyb::none(),
+      pyb::arg("exact_frames") = std::vector<std::vector<int>>{},
       "The motion as linear animation keys, one float32 array of (time, value) pairs per curve: "
       "rotation_co [j * 4 + c] (w, x, y, z, sign-continuous); translated_joints (joints whose translation is "
       "non-zero somewhere) and their translation_co [k * 3 + c] (times translation_scale). Keys are kept only "
       "where linear interpolation would leave the tolerance (quaternion units; metres); 0 = every frame. "
       "With skeleton and new_rest_rotations (J, 4), keys are of the motion re-expressed over those model-space "
-      "rest frames, as reorient_rest would make it (without the copy).");
+      "rest frames, as reorient_rest would make it (without the copy). exact_frames: per joint, increasing frames "
+      "its curves key exactly whatever the tolerance (constrained chains at their constraints).");
 
   m.def("rest_pose", [](const Skeleton& s) {
         std::vector<Eigen::Vector3d> p;

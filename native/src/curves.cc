@@ -40,11 +40,37 @@ void ReduceLinearKeys(const double* v, int n, double tolerance, std::vector<int>
   }
 }
 
+void ReduceLinearKeysKeeping(const double* v, int n, double tolerance, const std::vector<int>& exact,
+                             std::vector<int>* kept) {
+  if (exact.empty()) {
+    ReduceLinearKeys(v, n, tolerance, kept);
+    return;
+  }
+  kept->clear();
+  std::vector<int> piece;
+  int a = 0;
+  for (size_t i = 0; i <= exact.size(); ++i) {
+    const int b = i < exact.size() ? exact[i] : n - 1;
+    if (b < a) continue;  // a repeated frame, or frame 0 first
+    ReduceLinearKeys(v + a, b - a + 1, tolerance, &piece);
+    if (piece.back() != b - a) piece.push_back(b - a);  // a flat piece keeps its end too
+    for (int k : piece) {
+      if (kept->empty() || a + k > kept->back()) kept->push_back(a + k);
+    }
+    a = b;
+  }
+}
+
 namespace {
 
-void AppendCurve(const std::vector<double>& values, double tolerance, double frame_start, std::vector<int>* kept,
-                 std::vector<float>* co) {
-  ReduceLinearKeys(values.data(), static_cast<int>(values.size()), tolerance, kept);
+const std::vector<int>& ExactFrames(const CurveKeySettings& settings, int joint) {
+  static const std::vector<int> none;
+  return settings.exact_frames.empty() ? none : settings.exact_frames[joint];
+}
+
+void AppendCurve(const std::vector<double>& values, double tolerance, const std::vector<int>& exact, double frame_start,
+                 std::vector<int>* kept, std::vector<float>* co) {
+  ReduceLinearKeysKeeping(values.data(), static_cast<int>(values.size()), tolerance, exact, kept);
   co->resize(2 * kept->size());
   for (size_t i = 0; i < kept->size(); ++i) {
     (*co)[2 * i] = static_cast<float>((*kept)[i] + frame_start);
@@ -74,7 +100,7 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
       for (int c = 0; c < 4; ++c) q[c][f] = w[c];
     }
     for (int c = 0; c < 4; ++c) {
-      AppendCurve(q[c], settings.rotation_tolerance, settings.frame_start, &kept, &out->rotation_co[j * 4 + c]);
+      AppendCurve(q[c], settings.rotation_tolerance, ExactFrames(settings, j), settings.frame_start, &kept, &out->rotation_co[j * 4 + c]);
     }
   }
   out->translated_joints.clear();
@@ -97,7 +123,7 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
                                          : motion.translation(f, j);
         values[f] = t[c] * settings.translation_scale;
       }
-      AppendCurve(values, tolerance, settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
+      AppendCurve(values, tolerance, ExactFrames(settings, j), settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
     }
   }
 }

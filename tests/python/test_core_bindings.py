@@ -172,6 +172,51 @@ def test_curve_keys_stay_within_tolerance_of_every_frame():
         core.curve_keys(clip.motion, 1.0, 1.0, -1.0, 0.0)
 
 
+def _keyed_motion(clip, keys):
+    """The motion Blender plays from curve_keys output (linear keys, frame_start 0)."""
+    frames = np.arange(clip.motion.num_frames, dtype=np.float64)
+    joints = clip.skeleton.num_joints
+    out = core.Motion.rest(clip.motion.num_frames, joints, clip.motion.fps)
+    for j in range(joints):
+        q = np.stack([np.interp(frames, *keys["rotation_co"][4 * j + c].reshape(-1, 2).T) for c in range(4)], axis=1)
+        t = None
+        if j in keys["translated_joints"]:
+            k = keys["translated_joints"].index(j)
+            t = np.stack([np.interp(frames, *keys["translation_co"][3 * k + c].reshape(-1, 2).T) for c in range(3)],
+                         axis=1)
+        out.set_joint(j, q / np.linalg.norm(q, axis=1, keepdims=True), t)
+    return out
+
+
+def test_curve_keys_key_exact_frames_on_every_curve_and_stay_close_elsewhere():
+    """The bake's default (1e-4, pipeline.Settings.key_tolerance): exact at the constraint frames,
+    every joint within 0.5 mm of the solved pose elsewhere."""
+    clip = core.read_bvh(DRINK)
+    exact = [0, 40, 41, 42, 43, 44, 45, 480, clip.motion.num_frames - 1]
+    joints = clip.skeleton.num_joints
+    keys = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[exact] * joints)
+    plain = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4)
+    for co in keys["rotation_co"] + keys["translation_co"]:
+        assert set(exact) <= set(co.reshape(-1, 2)[:, 0].astype(int).tolist())
+    assert keys["keys"] <= plain["keys"] + len(exact) * (len(keys["rotation_co"]) + len(keys["translation_co"]))
+    pos, _ = core.forward_kinematics(clip.skeleton, clip.motion)
+    keyed, _ = core.forward_kinematics(clip.skeleton, _keyed_motion(clip, keys))
+    d = np.linalg.norm(keyed - pos, axis=2)
+    print(f"\n1e-4: {keys['keys'] / clip.motion.num_frames:.1f} keys per frame, joints within {d.max() * 1000:.3f} mm, "
+          f"at the exact frames {d[exact].max() * 1000:.4f} mm")
+    assert d.max() <= 5e-4
+    assert d[exact].max() <= 1e-5  # float32 keys
+    with pytest.raises(ValueError, match="exact_frames must be increasing"):
+        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[5, 5]] * joints)
+    with pytest.raises(ValueError, match="exact_frames must be increasing"):
+        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[clip.motion.num_frames]] * joints)
+    with pytest.raises(ValueError, match="one list of frames per joint"):
+        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[1]])
+    # Only the listed joints' curves are pinned.
+    one = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[]] * (joints - 1) + [exact])
+    assert one["keys"] <= plain["keys"] + 4 * len(exact)
+
+
 def test_curve_keys_over_new_rest_frames_equal_keys_of_the_reoriented_motion():
     clip = core.read_bvh(DRINK)
     rng = np.random.default_rng(3)

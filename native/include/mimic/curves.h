@@ -24,6 +24,10 @@ struct CurveKeySettings {
   // Optional per-joint change of rest frame C (kinematics.h RestFrameChange): keys are of
   // C q C^-1 and C t, as if the motion had been re-expressed by ReorientRest (no copy made).
   std::vector<Eigen::Quaterniond> frame_change;
+  // Per joint (empty, or one list per joint): frames its curves key exactly, whatever the
+  // tolerance (a constrained chain at its constraint frames and holds, where the result must be
+  // met as solved). Each list ascending, inside the clip.
+  std::vector<std::vector<int>> exact_frames;
 };
 
 struct CurveKeys {
@@ -42,5 +46,10 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
 // feasible slope interval allows). Always keeps the first sample and, for n > 1 with any
 // change above tolerance, the last; a curve within tolerance of its first value keeps one.
 void ReduceLinearKeys(const double* values, int n, double tolerance, std::vector<int>* kept);
+
+// As ReduceLinearKeys, also keeping every frame of `exact` (ascending, in [0, n)): the curve is
+// reduced piecewise between them.
+void ReduceLinearKeysKeeping(const double* values, int n, double tolerance, const std::vector<int>& exact,
+                             std::vector<int>* kept);
 
 }  // namespace mimic
