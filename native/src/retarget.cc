@@ -863,27 +863,37 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
     std::vector<double> total_drop(nf, 0.0), drop, applied(nf, 0.0);
     std::vector<double> kept_share;
+    std::vector<EffectorGoal> planted;
+    std::vector<int> sides;
+    std::vector<double> share;
     for (int round = 0; round < 2; ++round) {
-      std::vector<EffectorGoal> planted;
-      std::vector<int> sides;
-      std::vector<double> share;
+      planted.clear();
+      sides.clear();
+      share.clear();
       if (Status st = MakePlantGoals(plant, out.feet, out.motion, forward, &pose, &planted, &sides, &share); !st.ok()) return st;
-      // A caller's goal on a leg wins over planting there.
-      kept.clear();
-      plant_side.clear();
-      kept_share.clear();
+      // A caller's goal on a leg wins over planting there (the others kept in order, in place:
+      // a long clip has a goal per planted frame).
+      size_t n = 0;
       for (size_t p = 0; p < planted.size(); ++p) {
         bool clash = false;
         for (size_t i = 0; i < nu; ++i) {
           if (limbs[i].chain != plant.legs[sides[p]].chain || solver[i] != Solver::kLimb) continue;
           clash |= goals[i].first() <= planted[p].last() && planted[p].first() <= goals[i].last();
         }
-        if (!clash) {
-          kept.push_back(planted[p]);
-          plant_side.push_back(sides[p]);
-          kept_share.push_back(share[p]);
+        if (clash) continue;
+        if (n != p) {
+          planted[n] = std::move(planted[p]);
+          sides[n] = sides[p];
+          share[n] = share[p];
         }
+        ++n;
       }
+      planted.erase(planted.begin() + static_cast<std::ptrdiff_t>(n), planted.end());
+      sides.resize(n);
+      share.resize(n);
+      kept.swap(planted);
+      plant_side.swap(sides);
+      kept_share.swap(share);
       PlantRootDrop(plant, kept, plant_side, out.motion, settings.feet, &pose, &drop);
       for (int f = 0; f < nf; ++f) {
         applied[f] = std::min(drop[f], std::max(0.0, settings.feet.max_root_drop_m - total_drop[f]));
@@ -893,13 +903,17 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       }
     }
     for (size_t p = 0; p < kept.size(); ++p) kept[p].location_ms.z() -= kept_share[p] * applied[kept[p].frame];
+    goals.reserve(goals.size() + kept.size());
+    limbs.reserve(goals.capacity());
+    solver.reserve(goals.capacity());
+    chain_dls.reserve(goals.capacity());
     for (size_t p = 0; p < kept.size(); ++p) {
       const int gi = static_cast<int>(goals.size());
-      goals.push_back(kept[p]);
+      goals.push_back(std::move(kept[p]));
       limbs.push_back(plant.legs[plant_side[p]]);
       solver.push_back(Solver::kLimb);
       chain_dls.emplace_back();
-      for (int f = kept[p].first(); f <= kept[p].last(); ++f) goals_at[f].push_back(gi);
+      for (int f = goals[gi].first(); f <= goals[gi].last(); ++f) goals_at[f].push_back(gi);
     }
     ng = goals.size();
     out.goals.assign(ng, GoalReport());
@@ -1025,7 +1039,11 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   for (const int pass : {0, 1}) {
     std::array<ChainKeys, kChainCount> keys;
-    for (int c = 0; c < kChainCount; ++c) keys[c] = chain_keys(static_cast<ChainKind>(c));
+    for (int c = 0; c < kChainCount; ++c) {
+      keys[c] = chain_keys(static_cast<ChainKind>(c));
+      keys[c].frames.reserve(goals_at.size());  // untouched capacity costs no memory
+      keys[c].rotations.reserve(goals_at.size() * keys[c].joints.size());
+    }
     TwoBoneOptions tb;
     tb.tolerance_m = settings.reach_tolerance_m * 0.1;
     for (const auto& [f, all_active] : goals_at) {
@@ -1217,8 +1235,6 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
 
   // 5. Report, through forward kinematics of the result and of the naive copy.
-  ctx.positions.resize(nt);
-  ctx.rotations.resize(nt);
   FramePose naive;
   naive.Resize(nt);
   auto naive_frame = [&](int f) {
@@ -1280,14 +1296,18 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       c.positions_ms.resize(nf);
       c.rotations_ms.resize(nf);
     }
+    // Only the carrying hands are read: FK of their chains, a subset track.
+    std::vector<int> effectors;
+    for (const CarriedObject& o : request.carried) effectors.push_back(o.effector);
+    PoseTrack track;
+    if (Status st = ForwardKinematicsSubsetUnchecked(tgt, out.motion, effectors, &track); !st.ok()) return st;
     for (int f = 0; f < nf; ++f) {
-      const size_t base = static_cast<size_t>(f) * nt;
-      ForwardKinematicsFrame(tgt, &out.motion.rotations[base], &out.motion.translations[base], ctx.positions.data(), ctx.rotations.data());
       for (size_t i = 0; i < request.carried.size(); ++i) {
         const CarriedObject& o = request.carried[i];
-        const int e = o.effector;
-        out.carried[i].positions_ms[f] = ctx.positions[e] + ctx.rotations[e] * o.offset_position_ls;
-        out.carried[i].rotations_ms[f] = (ctx.rotations[e] * o.offset_rotation_ls.normalized()).normalized();
+        const Vector3d p = track.position(f, o.effector);
+        const Quaterniond r = track.rotation(f, o.effector);
+        out.carried[i].positions_ms[f] = p + r * o.offset_position_ls;
+        out.carried[i].rotations_ms[f] = (r * o.offset_rotation_ls.normalized()).normalized();
       }
     }
     for (size_t i = 0; i < request.carried.size(); ++i) {

@@ -249,8 +249,6 @@ struct RetargetContext {
   FramePose pose;
   DlsScratch dls;
   InterpolateScratch interpolate;
-  std::vector<Eigen::Vector3d> positions;
-  std::vector<Eigen::Quaterniond> rotations;
 };
 
 // Validates every input first (names the culprit: "goal 3: frame 900 is outside the clip").
