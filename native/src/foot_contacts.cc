@@ -115,12 +115,6 @@ Status KneeJoints(const Skeleton& skeleton, const BoneMap& map, std::vector<int>
   return Status::Ok();
 }
 
-Status LegTrack(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints, bool inputs_checked,
-                PoseTrack* track) {
-  return inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, track)
-                        : ForwardKinematicsSubset(skeleton, motion, joints, track);
-}
-
 void SolesFromTrack(const PoseTrack& track, const FootPoints feet[2], SoleTracks* out) {
   const int nf = track.num_frames;
   for (int s = 0; s < 2; ++s) {
@@ -154,12 +148,7 @@ void KneesFromTrack(const PoseTrack& track, const BoneMap& map, KneeAngles* out)
 
 Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
                          bool inputs_checked) {
-  std::vector<int> joints;
-  if (Status st = SoleJoints(skeleton, feet, &joints); !st.ok()) return st;
-  PoseTrack track;
-  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
-  SolesFromTrack(track, feet, out);
-  return Status::Ok();
+  return ComputeLegTracks(skeleton, BoneMap(), motion, feet, out, nullptr, inputs_checked);
 }
 
 double LowestSoleHeight(const SoleTracks& tracks) {
@@ -191,23 +180,26 @@ FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, d
 
 Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, KneeAngles* out,
                          bool inputs_checked) {
-  std::vector<int> joints;
-  if (Status st = KneeJoints(skeleton, map, &joints); !st.ok()) return st;
-  PoseTrack track;
-  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
-  KneesFromTrack(track, map, out);
-  return Status::Ok();
+  return ComputeLegTracks(skeleton, map, motion, nullptr, nullptr, out, inputs_checked);
 }
 
 Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, const FootPoints feet[2],
                         SoleTracks* soles, KneeAngles* knees, bool inputs_checked) {
   std::vector<int> joints;
-  if (Status st = SoleJoints(skeleton, feet, &joints); !st.ok()) return st;
-  if (Status st = KneeJoints(skeleton, map, &joints); !st.ok()) return st;
+  if (soles) {
+    if (Status st = SoleJoints(skeleton, feet, &joints); !st.ok()) return st;
+  }
+  if (knees) {
+    if (Status st = KneeJoints(skeleton, map, &joints); !st.ok()) return st;
+  }
   PoseTrack track;
-  if (Status st = LegTrack(skeleton, motion, joints, inputs_checked, &track); !st.ok()) return st;
-  SolesFromTrack(track, feet, soles);
-  KneesFromTrack(track, map, knees);
+  if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
+                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
+      !st.ok()) {
+    return st;
+  }
+  if (soles) SolesFromTrack(track, feet, soles);
+  if (knees) KneesFromTrack(track, map, knees);
   return Status::Ok();
 }
 

@@ -105,7 +105,7 @@ Status ComputeKneeAngles(const Skeleton& skeleton, const BoneMap& map, const Mot
                          bool inputs_checked = false);  // inputs_checked: as for ComputeSoleTracks
 
 // Both of the above from one forward kinematics pass over the legs (the retarget measures
-// three motions this way).
+// three motions this way); soles (with feet) or knees (with map) may be null to skip them.
 Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, const FootPoints feet[2],
                         SoleTracks* soles, KneeAngles* knees, bool inputs_checked = false);
 
