@@ -321,7 +321,8 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
         base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'
 
         def channel(prop, size, default):
-            out = np.tile(np.asarray(default, dtype=np.float64), (count, 1))
+            out = np.empty((count, size))
+            out[:] = default
             found = False
             for i in range(size):
                 fc = curves.get((f"{base}.{prop}", i))
@@ -349,11 +350,10 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
             q = call(core.euler_to_quat, reordered, order)
         else:
             raise MimicError(f"bone '{name}' has rotation mode {mode}, which Mimic cannot read")
-        norms = np.linalg.norm(q, axis=1, keepdims=True)
-        if np.any(norms < 1e-9):
+        if np.einsum("ij,ij->i", q, q).min() < 1e-18:
             raise MimicError(f"bone '{name}' of '{obj.name}' has a zero rotation quaternion in action '{action.name}'")
         loc, moved = channel("location", 3, tuple(pb.location))
-        call(motion.set_joint, j, q / norms, loc * scale if moved or np.any(loc) else None)
+        call(motion.set_joint, j, q, loc * scale if moved or np.any(loc) else None)  # set_joint normalises
     return motion
 
 
