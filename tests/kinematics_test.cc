@@ -142,6 +142,9 @@ TEST(ForwardKinematicsSubset, MatchesFullFkOnTheChainsAsked) {
   EXPECT_EQ(part.columns(), 12);
   EXPECT_TRUE(part.has(4));
   EXPECT_FALSE(ForwardKinematicsSubset(s, m, {12}, &part).ok());
+  // What it computes: the joints asked for and their ancestors, parents first (-1 skipped).
+  EXPECT_EQ(JointsWithAncestors(s, {9, -1, 6, 9}), (std::vector<int>{0, 1, 2, 4, 6, 9}));
+  EXPECT_TRUE(JointsWithAncestors(s, {}).empty());
 }
 
 TEST(LocalPoseFromModel, InvertsForwardKinematics) {

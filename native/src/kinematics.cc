@@ -63,24 +63,32 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
   return ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, out);
 }
 
+std::vector<int> JointsWithAncestors(const Skeleton& skeleton, const std::vector<int>& joints) {
+  const int nj = skeleton.num_joints();
+  std::vector<char> needed(nj, 0);
+  for (int j : joints) {
+    for (int k = j; k >= 0 && !needed[k]; k = skeleton.parents[k]) needed[k] = 1;
+  }
+  std::vector<int> order;
+  for (int j = 0; j < nj; ++j) {
+    if (needed[j]) order.push_back(j);
+  }
+  return order;
+}
+
 Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                         PoseTrack* out) {
   const int nj = skeleton.num_joints();
-  std::vector<char> needed(nj, 0);
   out->column_of.assign(nj, -1);
   out->stored_joints.clear();
   for (int j : joints) {
     if (j < 0 || j >= nj) return Status::Invalid("joint index " + std::to_string(j) + " is not in the skeleton");
-    for (int k = j; k >= 0 && !needed[k]; k = skeleton.parents[k]) needed[k] = 1;
     if (out->column_of[j] < 0) {
       out->column_of[j] = static_cast<int>(out->stored_joints.size());
       out->stored_joints.push_back(j);
     }
   }
-  std::vector<int> order;  // ascending, so parents come first
-  for (int j = 0; j < nj; ++j) {
-    if (needed[j]) order.push_back(j);
-  }
+  const std::vector<int> order = JointsWithAncestors(skeleton, joints);  // parents first
   const int columns = static_cast<int>(out->stored_joints.size());
   out->num_frames = motion.num_frames;
   out->num_joints = nj;

@@ -150,25 +150,13 @@ void LoadFrame(const Motion& m, int f, FramePose* pose, const Skeleton& s) {
   pose->Update(s);
 }
 
-// As LoadFrame, with the model-space values of `joints` only (ascending, closed under
-// parents: JointsWithAncestors); the others keep stale values and must not be read.
+// As LoadFrame, with the model-space values of `joints` only (JointsWithAncestors); the
+// others keep stale values and must not be read.
 void LoadFrameJoints(const Motion& m, int f, FramePose* pose, const Skeleton& s, const std::vector<int>& joints) {
   CopyFrame(m, f, pose);
   pose->UpdateJoints(s, joints);
 }
 
-// Marks `j` and its ancestors in `mask` (one char per joint).
-void MarkWithAncestors(const Skeleton& s, int j, std::vector<char>* mask) {
-  for (; j >= 0 && !(*mask)[j]; j = s.parents[j]) (*mask)[j] = 1;
-}
-
-// The marked joints, ascending (parents before children).
-void MarkedJoints(const std::vector<char>& mask, std::vector<int>* joints) {
-  joints->clear();
-  for (int j = 0; j < static_cast<int>(mask.size()); ++j) {
-    if (mask[j]) joints->push_back(j);
-  }
-}
 
 void AddKey(ChainKeys* keys, int frame, const FramePose& pose) {
   keys->frames.push_back(frame);
@@ -812,11 +800,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       plant.feet[side] = b.value;
       plant.legs[side] = LimbOf(tgt, tmap, b.value.foot);
       ok = plant.legs[side].upper >= 0 && (b.value.toe < 0 || LimbOf(tgt, tmap, b.value.toe).end == b.value.foot);
-      std::vector<char> mask(nt, 0);
-      for (int j : {b.value.foot, b.value.toe}) {
-        if (j >= 0) MarkWithAncestors(tgt, j, &mask);
-      }
-      MarkedJoints(mask, &plant.leg_joints[side]);
+      plant.leg_joints[side] = JointsWithAncestors(tgt, {b.value.foot, b.value.toe});
     }
     if (ok) leg_tracks(src, request.source_map, src_motion, sp, &source_soles, &source_knees, &ok, &have_source_knees);
     if (ok) {
@@ -927,35 +911,30 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // The joints whose model-space values a goal's solve and report read (its effector, the
   // joint a relative goal hangs on, its limb; each with its ancestors), shared by goals alike:
   // frames load those only (a planted foot reads one leg, not the whole body).
-  std::vector<std::vector<char>> reads_mask;
-  std::vector<std::vector<int>> reads_list;
+  std::vector<std::vector<int>> reads_list;  // JointsWithAncestors of each distinct read set
   std::vector<int> reads_of(ng, -1);
   {
     std::map<std::array<int, 3>, int> index;
     for (size_t i = 0; i < ng; ++i) {
       const EffectorGoal& g = goals[i];
       const int rel = g.kind == GoalLocationKind::kRelative ? g.relative_joint : -1;
-      auto [it, fresh] = index.try_emplace({g.effector, rel, limbs[i].clavicle}, static_cast<int>(reads_mask.size()));
+      auto [it, fresh] = index.try_emplace({g.effector, rel, limbs[i].clavicle}, static_cast<int>(reads_list.size()));
       reads_of[i] = it->second;
-      if (!fresh) continue;
-      std::vector<char> mask(nt, 0);
-      for (int j : {g.effector, rel, limbs[i].upper, limbs[i].lower, limbs[i].end, limbs[i].clavicle}) {
-        if (j >= 0) MarkWithAncestors(tgt, j, &mask);
+      if (fresh) {
+        reads_list.push_back(JointsWithAncestors(tgt, {g.effector, rel, limbs[i].upper, limbs[i].lower, limbs[i].end,
+                                                       limbs[i].clavicle}));
       }
-      reads_list.emplace_back();
-      MarkedJoints(mask, &reads_list.back());
-      reads_mask.push_back(std::move(mask));
     }
   }
-  std::vector<char> frame_mask;
+  std::vector<int> frame_reads;
   std::vector<int> frame_joints;
   auto joints_read = [&](const std::vector<int>& active) -> const std::vector<int>& {
-    frame_mask.assign(nt, 0);
+    frame_reads.clear();
     for (int gi : active) {
-      const std::vector<char>& m = reads_mask[reads_of[gi]];
-      for (int j = 0; j < nt; ++j) frame_mask[j] |= m[j];
+      const std::vector<int>& r = reads_list[reads_of[gi]];
+      frame_reads.insert(frame_reads.end(), r.begin(), r.end());
     }
-    MarkedJoints(frame_mask, &frame_joints);
+    frame_joints = JointsWithAncestors(tgt, frame_reads);
     return frame_joints;
   };
 

@@ -70,6 +70,10 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
 Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                         PoseTrack* out);
 
+// `joints` (valid indices; -1 entries are skipped) with all their ancestors, ascending
+// (parents first): the joints FK of those joints has to compute.
+std::vector<int> JointsWithAncestors(const Skeleton& skeleton, const std::vector<int>& joints);
+
 // FK of the listed frames only (0-based, any order, repeats allowed): out holds
 // frames.size() frames, in that order. Refuses a frame outside the clip, naming it.
 Status ForwardKinematicsFrames(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& frames,
