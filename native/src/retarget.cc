@@ -908,32 +908,18 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
   }
 
-  // The joints whose model-space values a goal's solve and report read (its effector, the
-  // joint a relative goal hangs on, its limb; each with its ancestors), shared by goals alike:
-  // frames load those only (a planted foot reads one leg, not the whole body).
-  std::vector<std::vector<int>> reads_list;  // JointsWithAncestors of each distinct read set
-  std::vector<int> reads_of(ng, -1);
-  {
-    std::map<std::array<int, 3>, int> index;
-    for (size_t i = 0; i < ng; ++i) {
-      const EffectorGoal& g = goals[i];
-      const int rel = g.kind == GoalLocationKind::kRelative ? g.relative_joint : -1;
-      auto [it, fresh] = index.try_emplace({g.effector, rel, limbs[i].clavicle}, static_cast<int>(reads_list.size()));
-      reads_of[i] = it->second;
-      if (fresh) {
-        reads_list.push_back(JointsWithAncestors(tgt, {g.effector, rel, limbs[i].upper, limbs[i].lower, limbs[i].end,
-                                                       limbs[i].clavicle}));
-      }
-    }
-  }
+  // The joints whose model-space values a goal's solve and report read: its effector and the
+  // joint a relative goal hangs on, with their ancestors (the limb and any DLS chain are
+  // ancestors of the effector). Frames load those only: a planted foot reads one leg.
+  auto reads_of_goal = [&](const EffectorGoal& g, std::vector<int>* joints) {
+    joints->push_back(g.effector);
+    if (g.kind == GoalLocationKind::kRelative) joints->push_back(g.relative_joint);
+  };
   std::vector<int> frame_reads;
   std::vector<int> frame_joints;
   auto joints_read = [&](const std::vector<int>& active) -> const std::vector<int>& {
     frame_reads.clear();
-    for (int gi : active) {
-      const std::vector<int>& r = reads_list[reads_of[gi]];
-      frame_reads.insert(frame_reads.end(), r.begin(), r.end());
-    }
+    for (int gi : active) reads_of_goal(goals[gi], &frame_reads);
     frame_joints = JointsWithAncestors(tgt, frame_reads);
     return frame_joints;
   };
@@ -1220,11 +1206,16 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     NaiveCopyFrame(ctx.setup, src, src_motion, tgt, f, naive.rotations.data(), naive.translations.data());
     naive.Update(tgt);
   };
+  std::vector<int> goal_reads;
   for (size_t i = 0; i < ng; ++i) {
     const EffectorGoal& g = goals[i];
     GoalReport& rep = out.goals[i];
+    if (i == 0 || g.effector != goals[i - 1].effector || g.kind != goals[i - 1].kind ||
+        g.relative_joint != goals[i - 1].relative_joint) {
+      goal_reads = joints_read({static_cast<int>(i)});  // planted goals come in runs of one foot
+    }
     for (int f = g.first(); f <= g.last(); ++f) {
-      LoadFrameJoints(out.motion, f, &pose, tgt, reads_list[reads_of[i]]);
+      LoadFrameJoints(out.motion, f, &pose, tgt, goal_reads);
       const Vector3d p = pose.positions_ms[g.effector] + pose.rotations_ms[g.effector] * g.effector_offset_ls;
       rep.error_after_m = std::max(rep.error_after_m, (p - GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data())).norm());
       if (i >= nu) continue;  // a planted-foot goal: only its error after is reported (plant_error)
