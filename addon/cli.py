@@ -65,6 +65,9 @@ def parse_args(argv):
     p.add_argument("--floor-height", type=float, default=None,
                    help="floor plane height, metres (default: the source's lowest heel/toe point)")
     p.add_argument("--no-clearance", action="store_true", help="let hands pass through tagged figures")
+    p.add_argument("--root-motion", choices=("scaled", "in-place", "source"), default="scaled",
+                   help="the hips' travel: scaled by leg length (default), removed (in-place) or the source's own; "
+                        "the height above the floor is scaled in every mode")
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
     p.add_argument("--report", help="write the report JSON here")

@@ -17,7 +17,7 @@ def settings_from_args(args):
                              smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze,
                              key_tolerance=args.key_tolerance,
                              plant_feet=not args.no_plant_feet, floor_height=args.floor_height,
-                             clearance=not args.no_clearance)
+                             clearance=not args.no_clearance, root_motion=args.root_motion)
 
 
 def target_skeleton(args, clip):

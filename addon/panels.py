@@ -34,6 +34,7 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(settings, "plant_feet")
         row.prop(settings, "clearance")
+        col.prop(settings, "root_motion")
         row = layout.row(align=True)
         row.scale_y = 1.3
         row.operator("mimic.abstract", icon="VIEWZOOM")

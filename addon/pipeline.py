@@ -32,6 +32,9 @@ class Settings:
     plant_feet: bool = True           # floor contacts of heels and toes -> planted feet on the target
     floor_height: float | None = None  # floor plane z, metres; None = the source's lowest sole point
     clearance: bool = True            # hands keep out of tagged figures' boxes
+    # The hips' horizontal travel: "scaled" by leg length, "in-place" (travel removed, sway kept)
+    # or "source" (unscaled); their height above the floor is scaled in every mode.
+    root_motion: str = "scaled"
     source_map: dict = field(default_factory=dict)  # role -> bone name overrides
     target_map: dict = field(default_factory=dict)
     # Baked keys stay within this of every frame's value (quaternion components, ~0.01 degrees
@@ -271,7 +274,7 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
 
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
                settings.mode, settings.spine_assist, 0.0, None, settings.plant_feet, settings.floor_height,
-               settings.clearance, obstacles, keep_mapped=keep_mapped)
+               settings.clearance, obstacles, keep_mapped=keep_mapped, root_motion=settings.root_motion)
     warnings += out["warnings"]
     # Where relative (SELF) goals landed: FK of their frames only, not of the whole clip.
     relative_frames = sorted({g["frame"] for g in goals if "relative_to" in g})

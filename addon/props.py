@@ -77,6 +77,13 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     clearance: bpy.props.BoolProperty(
         name="Clearance", default=True,
         description="Reaching hands keep out of tagged figures' boxes (except the one they touch)")
+    root_motion: bpy.props.EnumProperty(
+        name="Root Motion",
+        items=[("scaled", "Scaled", "The hips travel as the source's, scaled by leg length"),
+               ("in-place", "In Place", "The travel is removed; the hips sway about the start"),
+               ("source", "Source", "The source's own travel, unscaled")],
+        default="scaled",
+        description="How the hips travel (their height above the floor is scaled in every mode)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()
     gaze: bpy.props.CollectionProperty(type=MimicGazeItem)

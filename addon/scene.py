@@ -33,7 +33,7 @@ def settings_from_scene(scene):
     return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
                              find_gaze=s.find_gaze, plant_feet=s.plant_feet, clearance=s.clearance,
                              source_map=overrides_src, target_map=overrides_tgt,
-                             key_tolerance=s.key_tolerance)
+                             key_tolerance=s.key_tolerance, root_motion=s.root_motion)
 
 
 def _source_clip(context, source):

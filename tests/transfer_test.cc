@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "mimic/anthropometry.h"
@@ -65,7 +66,7 @@ TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
   // The naive copy of local rotations, for contrast.
   Motion naive = out;
   for (int f = 0; f < naive.num_frames; ++f) {
-    NaiveCopyFrame(setup, clip.skeleton, clip.motion, target, f, &naive.rotations[static_cast<size_t>(f) * target.num_joints()],
+    NaiveCopyFrame(setup, clip.motion, target, &scratch, f, &naive.rotations[static_cast<size_t>(f) * target.num_joints()],
                    &naive.translations[static_cast<size_t>(f) * target.num_joints()]);
   }
   PoseTrack tn;
@@ -132,8 +133,11 @@ TEST_F(TransferTest, ChildRootScaledByLegLength) {
   ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(target, out, &t).ok());
+  // The hips keep their height above the source's floor (its lowest sole point), scaled.
+  const double floor = scratch.floor_m;
+  EXPECT_LT(floor, source_track.position(0, map[Role::kLeftFoot]).z());
   for (int f = 0; f < out.num_frames; f += 50) {
-    EXPECT_NEAR(t.position(f, 0).z(), ratio * source_track.position(f, 0).z(), 1e-9);
+    EXPECT_NEAR(t.position(f, 0).z() - floor, ratio * (source_track.position(f, 0).z() - floor), 1e-9);
     const Eigen::Vector3d ds = source_track.position(f, 0) - source_track.position(0, 0);
     const Eigen::Vector3d dt = t.position(f, 0) - t.position(0, 0);
     EXPECT_NEAR(dt.x(), ratio * ds.x(), 1e-9);
@@ -144,6 +148,129 @@ TEST_F(TransferTest, ChildRootScaledByLegLength) {
   fixed.root_scale = 0.5;
   ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, fixed, &setup).ok());
   EXPECT_EQ(setup.root_scale, 0.5);
+}
+
+// The target with its root's rest head moved (Mixamo's Hips 1 m up where the BVH has them at
+// 0) and with every rest frame turned (an object rotation folded into the root, FBX bone
+// orientations): the mapped motion is the same in model space.
+TEST_F(TransferTest, RootRestPlacementAndRestFramesDoNotMoveTheResult) {
+  Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+  ASSERT_TRUE(child.ok());
+  const Skeleton& target = child.value.skeleton;
+  TransferSetup setup;
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, {}, &setup).ok());
+  Motion out;
+  TransferScratch scratch;
+  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
+  PoseTrack expected;
+  ASSERT_TRUE(ForwardKinematics(target, out, &expected).ok());
+
+  Skeleton raised = target;
+  raised.rest_offsets_ls[0] += Eigen::Vector3d(0.3, -0.2, 1.0);
+  std::vector<Eigen::Quaterniond> turned(target.num_joints());
+  for (int j = 0; j < target.num_joints(); ++j) {
+    turned[j] = (Eigen::AngleAxisd(0.3 + 0.1 * j, Eigen::Vector3d(1, 2, 3).normalized()) *
+                 Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())).normalized();
+  }
+  Skeleton reoriented;
+  Motion unused;
+  ASSERT_TRUE(ReorientRest(raised, Motion::Rest(1, raised.num_joints(), 30.0), turned, &reoriented, &unused).ok());
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, reoriented, map, {}, &setup).ok());
+  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, reoriented, &out, &scratch).ok());
+  PoseTrack got;
+  ASSERT_TRUE(ForwardKinematics(reoriented, out, &got).ok());
+  double worst = 0.0;
+  for (size_t i = 0; i < got.positions_ms.size(); ++i) worst = std::max(worst, (got.positions_ms[i] - expected.positions_ms[i]).norm());
+  std::printf("root rest head moved 1 m and rest frames turned: joints move %.2e m\n", worst);
+  EXPECT_LT(worst, 1e-9);
+}
+
+// A separate root bone at the origin with the hips under it (Rigify's root + torso, Unreal's
+// root + pelvis): the root bone carries the motion and the hips go where they go without it.
+TEST_F(TransferTest, RootBoneAboveTheHipsCarriesTheHipsMotion) {
+  Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+  ASSERT_TRUE(child.ok());
+  const Skeleton& target = child.value.skeleton;
+  Skeleton rooted;
+  rooted.AddJoint("root", -1, Eigen::Vector3d::Zero());
+  for (int j = 0; j < target.num_joints(); ++j) {
+    rooted.AddJoint(target.names[j], target.parents[j] + 1, target.rest_offsets_ls[j], target.rest_rotations_ls[j]);
+    rooted.end_sites_ls[j + 1] = target.end_sites_ls[j];
+    rooted.has_end_site[j + 1] = target.has_end_site[j];
+  }
+  ASSERT_TRUE(rooted.Validate().ok());
+  const BoneMap rooted_map = DetectBoneMap(rooted).value.map;
+  ASSERT_EQ(rooted_map[Role::kHips], 1);
+  TransferSetup setup;
+  Motion out;
+  TransferScratch scratch;
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, {}, &setup).ok());
+  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
+  PoseTrack expected;
+  ASSERT_TRUE(ForwardKinematics(target, out, &expected).ok());
+  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, rooted, rooted_map, {}, &setup).ok());
+  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, rooted, &out, &scratch).ok());
+  PoseTrack got;
+  ASSERT_TRUE(ForwardKinematics(rooted, out, &got).ok());
+  double worst = 0.0;
+  for (int f = 0; f < got.num_frames; ++f) {
+    for (int j = 0; j < target.num_joints(); ++j) worst = std::max(worst, (got.position(f, j + 1) - expected.position(f, j)).norm());
+    EXPECT_TRUE(out.rotation(f, 0).isApprox(Eigen::Quaterniond::Identity(), 1e-12));
+  }
+  std::printf("root bone above the hips: joints differ by %.2e m\n", worst);
+  EXPECT_LT(worst, 1e-9);
+}
+
+// On a walk (CMU 131_01: starts, walks about 4 m, stops).
+TEST(TransferWalkTest, RootMotionModes) {
+  const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
+  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  ASSERT_TRUE(c.ok());
+  const BvhClip& clip = c.value;
+  const BoneMap map = DetectBoneMap(clip.skeleton).value.map;
+  PoseTrack source_track;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &source_track).ok());
+  Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
+  ASSERT_TRUE(child.ok());
+  const Skeleton& target = child.value.skeleton;
+  auto hips_track = [&](RootMotion mode) {
+    TransferOptions o;
+    o.root_motion = mode;
+    TransferSetup setup;
+    Motion out;
+    TransferScratch scratch;
+    EXPECT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, o, &setup).ok());
+    EXPECT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
+    PoseTrack t;
+    EXPECT_TRUE(ForwardKinematics(target, out, &t).ok());
+    std::vector<Eigen::Vector3d> hips;
+    for (int f = 0; f < t.num_frames; ++f) hips.push_back(t.position(f, 0));
+    return hips;
+  };
+  const auto scaled = hips_track(RootMotion::kScaled);
+  const auto source = hips_track(RootMotion::kSource);
+  const auto in_place = hips_track(RootMotion::kInPlace);
+  const int last = static_cast<int>(scaled.size()) - 1;
+  double travel_source = 0.0, travel_in_place = 0.0;
+  for (int f = 0; f <= last; ++f) {
+    const Eigen::Vector3d s = source_track.position(f, 0);
+    EXPECT_NEAR(source[f].x(), s.x(), 1e-9);  // the source's own travel, unscaled
+    EXPECT_NEAR(source[f].y(), s.y(), 1e-9);
+    EXPECT_NEAR(scaled[f].z(), source[f].z(), 1e-9);  // the height is scaled in every mode
+    EXPECT_NEAR(in_place[f].z(), source[f].z(), 1e-9);
+    travel_source = std::max(travel_source, (s - source_track.position(0, 0)).head<2>().norm());
+    travel_in_place = std::max(travel_in_place, (in_place[f] - in_place[0]).head<2>().norm());
+  }
+  std::printf("hips travel: source %.3f m, in place %.3f m\n", travel_source, travel_in_place);
+  EXPECT_GT(travel_source, 2.0);
+  EXPECT_LT(travel_in_place, 0.1 * travel_source);
+  RootMotion parsed;
+  EXPECT_TRUE(ParseRootMotion("in-place", &parsed).ok());
+  EXPECT_EQ(parsed, RootMotion::kInPlace);
+  const Status bad = ParseRootMotion("inplace", &parsed);
+  EXPECT_FALSE(bad.ok());
+  EXPECT_NE(bad.message.find("'inplace'"), std::string::npos);
 }
 
 TEST_F(TransferTest, Refusals) {

@@ -175,11 +175,13 @@ void BindMapping(pyb::module_& m) {
       "bone_map None = detect.");
 
   m.def("transfer_motion", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
-                              const pyb::object& tgt_map, double root_scale, bool align_rest) {
+                              const pyb::object& tgt_map, double root_scale, bool align_rest,
+                              const std::string& root_motion) {
         const BoneMap sm = MapOrDetect(src, src_map, "source"), tm = MapOrDetect(tgt, tgt_map, "target");
         TransferOptions o;
         o.root_scale = root_scale;
         o.align_rest_directions = align_rest;
+        Check(ParseRootMotion(root_motion, &o.root_motion));
         TransferSetup setup;
         Check(PrepareTransfer(src, sm, tgt, tm, o, &setup));
         Motion out;
@@ -193,7 +195,10 @@ void BindMapping(pyb::module_& m) {
         return out;
       }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::arg("source_map") = pyb::none(),
       pyb::arg("target_map") = pyb::none(), pyb::arg("root_scale") = 0.0, pyb::arg("align_rest") = true,
+      pyb::arg("root_motion") = "scaled",
       "Rest-pose-aware rotation transfer (world-space deltas from each rig's rest). root_scale <= 0: leg-length ratio. "
+      "root_motion 'scaled' | 'in-place' | 'source': the hips' horizontal travel (their height above the source's "
+      "floor is always scaled). "
       "Returns the target Motion (same frames, fps).");
 
   m.def("map_offset", [](const Skeleton& src, const Skeleton& tgt, const pyb::handle& target_joint, const Array& offset,
@@ -313,7 +318,7 @@ void BindMapping(pyb::module_& m) {
                        const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
                        const std::string& mode, bool spine_assist, double root_scale, const pyb::object& line_of_sight,
                        bool plant_feet, const pyb::object& floor_height, bool clearance, const pyb::list& obstacles,
-                       bool keep_mapped) {
+                       bool keep_mapped, const std::string& root_motion) {
         RetargetRequest req;
         req.source = &src;
         req.source_motion = &motion;
@@ -353,6 +358,7 @@ void BindMapping(pyb::module_& m) {
         settings.spine_assist = spine_assist;
         settings.keep_mapped = keep_mapped;
         settings.transfer.root_scale = root_scale;
+        Check(ParseRootMotion(root_motion, &settings.transfer.root_motion));
         settings.feet.enabled = plant_feet;
         if (!floor_height.is_none()) settings.feet.floor_height_m = floor_height.cast<double>();
         settings.clearance.enabled = clearance;
@@ -414,7 +420,8 @@ void BindMapping(pyb::module_& m) {
       pyb::arg("carried") = pyb::list(), pyb::arg("mode") = "warp", pyb::arg("spine_assist") = true, pyb::arg("root_scale") = 0.0,
       pyb::arg("line_of_sight") = pyb::none(), pyb::arg("plant_feet") = false, pyb::arg("floor_height") = pyb::none(),
       pyb::arg("clearance") = false, pyb::arg("obstacles") = pyb::list(), pyb::arg("keep_mapped") = true,
-      "Map a clip onto the target keeping constraints. Maps: {role: joint} or None (detect). "
+      pyb::arg("root_motion") = "scaled",
+      "Map a clip onto the target keeping constraints. root_motion 'scaled' | 'in-place' | 'source' (see transfer_motion). Maps: {role: joint} or None (detect). "
       "goals: [{'effector': name|index, 'frame': int, 'hold': (start, end) optional, 'location': (3,) model space m "
       "| 'relative_to': joint, 'offset': (3,) in that joint's frame, 'effector_offset': (3,) optional, "
       "'orientation': (4,) w,x,y,z optional, 'obstacle': index into obstacles of the figure it touches, optional}]; gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "

@@ -607,18 +607,6 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   std::vector<EffectorGoal> goals = request.goals;
   const size_t nu = goals.size();
 
-  // 1. Transfer.
-  if (Status st = PrepareTransfer(src, request.source_map, tgt, tmap, settings.transfer, &ctx.setup); !st.ok()) return st;
-  out.warnings = ctx.setup.warnings;
-  // Inputs were validated above; the setup was made for these rigs.
-  TransferMotionUnchecked(ctx.setup, src, src_motion, tgt, &out.motion, &ctx.transfer);
-  if (settings.keep_mapped) {
-    out.mapped = out.motion;
-  } else {
-    out.mapped = Motion();
-  }
-  // The naive copy's soles and knees, for planting and the report, taken now: out.mapped is
-  // not kept unless asked for (it is as large as the result).
   // Soles and knees from one FK pass where the rig has both (else what it has).
   auto leg_tracks = [](const Skeleton& s, const BoneMap& map, const Motion& m, const FootPoints* feet, SoleTracks* soles,
                        KneeAngles* knees, bool* have_soles, bool* have_knees) {
@@ -630,6 +618,40 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     if (feet) *have_soles = ComputeSoleTracks(s, m, feet, soles, true).ok();
     *have_knees = ComputeKneeAngles(s, map, m, knees, true).ok();
   };
+  // The source's soles and knees (floor contacts and the report), and its floor: the plane the
+  // hips' height is measured from in the transfer.
+  FootPoints source_feet[2];
+  bool have_source_feet = true;
+  for (int side = 0; side < 2; ++side) {
+    Result<FootPoints> a = MakeFootPoints(src, request.source_map, side == 0);
+    have_source_feet = have_source_feet && a.ok();
+    if (a.ok()) source_feet[side] = a.value;
+  }
+  SoleTracks source_soles;
+  KneeAngles source_knees;
+  bool have_source_soles = false, have_source_knees = false;
+  leg_tracks(src, request.source_map, src_motion, have_source_feet ? source_feet : nullptr, &source_soles, &source_knees,
+             &have_source_soles, &have_source_knees);
+  const bool floor_given = std::isfinite(settings.feet.floor_height_m);
+  TransferOptions transfer_options = settings.transfer;
+  if (floor_given) {
+    transfer_options.floor_m = settings.feet.floor_height_m;
+  } else if (have_source_soles) {
+    transfer_options.floor_m = LowestSoleHeight(source_soles);
+  }
+
+  // 1. Transfer.
+  if (Status st = PrepareTransfer(src, request.source_map, tgt, tmap, transfer_options, &ctx.setup); !st.ok()) return st;
+  out.warnings = ctx.setup.warnings;
+  // Inputs were validated above; the setup was made for these rigs.
+  if (Status st = TransferMotionUnchecked(ctx.setup, src, src_motion, tgt, &out.motion, &ctx.transfer); !st.ok()) return st;
+  if (settings.keep_mapped) {
+    out.mapped = out.motion;
+  } else {
+    out.mapped = Motion();
+  }
+  // The naive copy's soles and knees, for planting and the report, taken now: out.mapped is
+  // not kept unless asked for (it is as large as the result).
   SoleTracks naive_soles;
   KneeAngles naive_knees;
   bool have_naive_soles = false, have_naive_knees = false;
@@ -777,9 +799,6 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   PlantInput plant;
   plant.target = &tgt;
   plant.source_motion = &src_motion;
-  SoleTracks source_soles;
-  KneeAngles source_knees;
-  bool have_source_knees = false;
   plant.source = &source_soles;
   plant.min_segment = std::max(1, static_cast<int>(std::lround(settings.feet.min_segment_s * src_motion.fps)));
   plant.release_speed_mps = settings.feet.release_speed_mps;
@@ -789,41 +808,26 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   plant.touch_frames = std::max(0, static_cast<int>(std::lround(settings.feet.touch_window_s * src_motion.fps)));
   plant.slide_step_m = settings.feet.slide_speed_mps / src_motion.fps;
   {
-    FootPoints sp[2];
-    bool ok = true;
+    bool ok = have_source_soles;
     for (int side = 0; side < 2 && ok; ++side) {
-      Result<FootPoints> a = MakeFootPoints(src, request.source_map, side == 0);
       Result<FootPoints> b = MakeFootPoints(tgt, tmap, side == 0);
-      ok = a.ok() && b.ok();
+      ok = b.ok();
       if (!ok) break;
-      sp[side] = a.value;
       plant.feet[side] = b.value;
       plant.legs[side] = LimbOf(tgt, tmap, b.value.foot);
       ok = plant.legs[side].upper >= 0 && (b.value.toe < 0 || LimbOf(tgt, tmap, b.value.toe).end == b.value.foot);
       plant.leg_joints[side] = JointsWithAncestors(tgt, {b.value.foot, b.value.toe});
     }
-    if (ok) leg_tracks(src, request.source_map, src_motion, sp, &source_soles, &source_knees, &ok, &have_source_knees);
-    if (ok) {
-      std::vector<Vector3d> sh, th;
-      std::vector<Quaterniond> sr, tr;
-      RestPose(src, &sh, &sr);
-      RestPose(tgt, &th, &tr);
-      double ls = 0.0, lt = 0.0;
-      for (Role r : {Role::kLeftThigh, Role::kLeftShin}) {
-        const int a = request.source_map[r], b = r == Role::kLeftThigh ? request.source_map[Role::kLeftShin] : request.source_map[Role::kLeftFoot];
-        const int c = tmap[r], d = r == Role::kLeftThigh ? tmap[Role::kLeftShin] : tmap[Role::kLeftFoot];
-        if (a >= 0 && b >= 0) ls += (sh[b] - sh[a]).norm();
-        if (c >= 0 && d >= 0) lt += (th[d] - th[c]).norm();
-      }
-      plant.scale = ls > 1e-9 && lt > 1e-9 ? lt / ls : 1.0;
-    }
+    // Stride and drop scale: the transfer's root scale (leg-length ratio unless the caller set one).
+    plant.scale = ctx.setup.root_scale;
     if (ok) ok = have_naive_soles;
     if (ok) {
       FootReport& fr = out.feet;
       fr.measured = true;
-      const bool given = std::isfinite(settings.feet.floor_height_m);
-      fr.source_floor_m = given ? settings.feet.floor_height_m : LowestSoleHeight(source_soles);
-      fr.target_floor_m = given ? settings.feet.floor_height_m : LowestSoleHeight(naive_soles);
+      // The mapped hips keep their scaled height above the source's floor; the target's floor
+      // is the same definition on the naive copy (within the rigs' proportions of it).
+      fr.source_floor_m = ctx.transfer.floor_m;
+      fr.target_floor_m = LowestSoleHeight(naive_soles);
       plant.floor_m = fr.target_floor_m;
       for (int k = 0; k < 4; ++k) {
         if (source_soles.tracks[k].empty()) continue;
@@ -1203,7 +1207,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   FramePose naive;
   naive.Resize(nt);
   auto naive_frame = [&](int f) {
-    NaiveCopyFrame(ctx.setup, src, src_motion, tgt, f, naive.rotations.data(), naive.translations.data());
+    NaiveCopyFrame(ctx.setup, src_motion, tgt, &ctx.transfer, f, naive.rotations.data(), naive.translations.data());
     naive.Update(tgt);
   };
   std::vector<int> goal_reads;

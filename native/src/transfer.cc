@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "mimic/foot_contacts.h"
 #include "mimic/kinematics.h"
 #include "mimic/rotation.h"
+#include "mimic/signal.h"
 
 namespace mimic {
 namespace {
@@ -62,24 +65,109 @@ struct DirPair {
   Vector3d target, source;
 };
 
-// Root world position of a frame (metres).
-Vector3d RootPosition(const Skeleton& s, const Motion& m, int frame) {
-  return s.rest_offsets_ls[0] + s.rest_rotations_ls[0] * m.translation(frame, 0);
+// Root .. joint, root first.
+std::vector<int> PathFromRoot(const Skeleton& s, int joint) {
+  std::vector<int> path;
+  for (int p = joint; p >= 0; p = s.parents[p]) path.push_back(p);
+  std::reverse(path.begin(), path.end());
+  return path;
 }
 
-Vector3d ScaledRootTranslation(const TransferSetup& setup, const Skeleton& source,
-                               const Motion& source_motion, const Skeleton& target, int frame) {
-  const Vector3d p0 = RootPosition(source, source_motion, 0);
-  const Vector3d p = RootPosition(source, source_motion, frame);
+// Model-space head of the path's last joint from one frame's local pose values (arrays of
+// s.num_joints(), read on the path only); heads / frames are scratch of s.num_joints().
+Vector3d PathHead(const Skeleton& s, const std::vector<int>& path, const Quaterniond* rotations,
+                  const Vector3d* translations, Vector3d* heads, Quaterniond* frames) {
+  for (int j : path) ForwardKinematicsJoint(s, j, rotations[j], translations[j], heads, frames);
+  return heads[path.back()];
+}
+
+// The lowest sole point of a motion (the lowest joint head when the map has no feet), metres.
+double LowestSolePoint(const Skeleton& s, const BoneMap& map, const Motion& m) {
+  Result<FootPoints> left = MakeFootPoints(s, map, true), right = MakeFootPoints(s, map, false);
+  if (left.ok() && right.ok()) {
+    const FootPoints feet[2] = {left.value, right.value};
+    SoleTracks soles;
+    if (ComputeSoleTracks(s, m, feet, &soles, true).ok()) return LowestSoleHeight(soles);
+  }
+  std::vector<int> all(s.num_joints());
+  for (int j = 0; j < s.num_joints(); ++j) all[j] = j;
+  PoseTrack track;
+  double lowest = std::numeric_limits<double>::infinity();
+  if (!ForwardKinematicsSubsetUnchecked(s, m, all, &track).ok()) return 0.0;
+  for (const Vector3d& p : track.positions_ms) lowest = std::min(lowest, p.z());
+  return lowest;
+}
+
+// Where the target's hips go on every frame (TransferScratch::hips_track_ms).
+Status MakeHipsTrack(const TransferSetup& setup, const Skeleton& source, const Motion& m, TransferScratch* scratch) {
+  const int nf = m.num_frames, ns = source.num_joints();
+  std::vector<Vector3d> heads(ns);
+  std::vector<Quaterniond> frames(ns);
+  std::vector<Vector3d>& track = scratch->hips_track_ms;
+  track.resize(nf);
+  for (int f = 0; f < nf; ++f) {
+    const size_t at = static_cast<size_t>(f) * ns;
+    track[f] = PathHead(source, setup.source_hips_path, &m.rotations[at], &m.translations[at], heads.data(), frames.data());
+  }
+  double floor = setup.floor_m;
+  if (!std::isfinite(floor)) floor = LowestSolePoint(source, setup.source_map, m);
+  scratch->floor_m = floor;
   const double k = setup.root_scale;
-  Vector3d pt;
-  pt.x() = p0.x() + k * (p.x() - p0.x());
-  pt.y() = p0.y() + k * (p.y() - p0.y());
-  pt.z() = setup.target_rest_heads_ms[0].z() + k * (p.z() - setup.source_rest_heads_ms[0].z());
-  return target.rest_rotations_ls[0].conjugate() * (pt - target.rest_offsets_ls[0]);
+  const Vector3d p0 = track[0];
+  std::vector<Vector3d> path;
+  if (setup.root_motion == RootMotion::kInPlace && nf >= 2) {
+    GaussianKernels kernels;
+    SignalScratch signal;
+    FilteredTrajectory smooth;
+    if (Status st = MakeGaussianKernels(kInPlaceSigmaS, m.fps, &kernels); !st.ok()) return st;
+    if (Status st = FilterTrajectory(track.data(), nf, kernels, &signal, &smooth); !st.ok()) return st;
+    path = std::move(smooth.position);
+  }
+  for (int f = 0; f < nf; ++f) {
+    const Vector3d p = track[f];
+    Vector3d out = p;
+    switch (setup.root_motion) {
+      case RootMotion::kScaled: out = p0 + k * (p - p0); break;
+      case RootMotion::kSource: break;
+      case RootMotion::kInPlace: out = path.empty() ? p0 : Vector3d(path[0] + k * (p - path[f])); break;
+    }
+    out.z() = floor + k * (p.z() - floor);
+    track[f] = out;
+  }
+  return Status::Ok();
+}
+
+// The target root joint's translation that puts its hips at `hips_ms`, given the frame's local
+// rotations (the root translation moves the whole rig rigidly along the root's rest frame).
+Vector3d RootTranslationFor(const TransferSetup& setup, const Skeleton& target, const Quaterniond* rotations,
+                            const Vector3d& hips_ms, Vector3d* heads, Quaterniond* frames) {
+  static const Vector3d kZero = Vector3d::Zero();
+  for (int j : setup.target_hips_path) {
+    ForwardKinematicsJoint(target, j, rotations[j], kZero, heads, frames);
+  }
+  return target.rest_rotations_ls[0].conjugate() * (hips_ms - heads[setup.target_hips_path.back()]);
 }
 
 }  // namespace
+
+const char* RootMotionName(RootMotion mode) {
+  switch (mode) {
+    case RootMotion::kScaled: return "scaled";
+    case RootMotion::kInPlace: return "in-place";
+    case RootMotion::kSource: return "source";
+  }
+  return "";
+}
+
+Status ParseRootMotion(const std::string& name, RootMotion* out) {
+  for (RootMotion m : {RootMotion::kScaled, RootMotion::kInPlace, RootMotion::kSource}) {
+    if (name == RootMotionName(m)) {
+      *out = m;
+      return Status::Ok();
+    }
+  }
+  return Status::Invalid("root motion must be 'scaled', 'in-place' or 'source', got '" + name + "'");
+}
 
 double LegLength(const Skeleton& skeleton, const BoneMap& map) {
   std::vector<Vector3d> heads;
@@ -106,6 +194,7 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
   Result<std::vector<int>> paired = PairJoints(source, source_map, target, target_map);
   if (!paired.ok()) return paired.status;
   if (!std::isfinite(options.root_scale)) return Status::Invalid("root_scale must be finite");
+  if (std::isinf(options.floor_m)) return Status::Invalid("floor height must be finite");
   TransferSetup& t = *out;
   t = TransferSetup();
   t.source_joints = source.num_joints();
@@ -113,7 +202,11 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
   t.source_of_target = std::move(paired.value);
   RestPose(source, &t.source_rest_heads_ms, &t.source_rest_ms);
   RestPose(target, &t.target_rest_heads_ms, &t.target_rest_ms);
-  if (t.source_of_target[0] < 0) t.warnings.push_back("target root '" + target.names[0] + "' has no source partner");
+  t.root_motion = options.root_motion;
+  t.floor_m = options.floor_m;
+  t.source_hips_path = PathFromRoot(source, std::max(0, source_map[Role::kHips]));
+  t.target_hips_path = PathFromRoot(target, std::max(0, target_map[Role::kHips]));
+  t.source_map = source_map;
 
   if (options.root_scale > 0.0) {
     t.root_scale = options.root_scale;
@@ -239,13 +332,15 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
   if (setup.source_joints != source.num_joints() || setup.target_joints != target.num_joints()) {
     return Status::Invalid("transfer setup was prepared for other skeletons");
   }
-  TransferMotionUnchecked(setup, source, source_motion, target, out, scratch);
-  return Status::Ok();
+  return TransferMotionUnchecked(setup, source, source_motion, target, out, scratch);
 }
 
-void TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
-                             const Skeleton& target, Motion* out, TransferScratch* scratch) {
+Status TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+                               const Skeleton& target, Motion* out, TransferScratch* scratch) {
   const int ns = source.num_joints(), nt = target.num_joints(), nf = source_motion.num_frames;
+  if (Status st = MakeHipsTrack(setup, source, source_motion, scratch); !st.ok()) return st;
+  scratch->target_heads.resize(nt);
+  scratch->target_frames.resize(nt);
   out->fps = source_motion.fps;
   out->num_frames = nf;
   out->num_joints = nt;
@@ -287,19 +382,26 @@ void TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source,
       qt[j] = prev ? SameHemisphere(q, prev[j]) : SameHemisphere(q, Quaterniond::Identity());
       wt[j] = w;
     }
-    out->translations[static_cast<size_t>(f) * nt] = ScaledRootTranslation(setup, source, source_motion, target, f);
+    out->translations[static_cast<size_t>(f) * nt] =
+        RootTranslationFor(setup, target, qt, scratch->hips_track_ms[f], scratch->target_heads.data(),
+                           scratch->target_frames.data());
   }
+  return Status::Ok();
 }
 
-void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
-                    const Skeleton& target, int frame, Quaterniond* rotations, Vector3d* translations) {
+void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion,
+                    const Skeleton& target, TransferScratch* scratch, int frame, Quaterniond* rotations,
+                    Vector3d* translations) {
   const int nt = target.num_joints();
   for (int j = 0; j < nt; ++j) {
     const int s = setup.source_of_target[j];
     rotations[j] = s < 0 ? Quaterniond::Identity() : source_motion.rotation(frame, s);
     translations[j] = Vector3d::Zero();
   }
-  translations[0] = ScaledRootTranslation(setup, source, source_motion, target, frame);
+  scratch->target_heads.resize(nt);
+  scratch->target_frames.resize(nt);
+  translations[0] = RootTranslationFor(setup, target, rotations, scratch->hips_track_ms[frame], scratch->target_heads.data(),
+                                       scratch->target_frames.data());
 }
 
 }  // namespace mimic

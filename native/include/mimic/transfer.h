@@ -10,14 +10,20 @@
 // Local pose values follow from the target's own parent chain. Target joints without a
 // source partner keep their rest pose relative to their parent.
 //
-// Root translation: the root's world position is scaled by `root_scale` (default: target leg
-// length / source leg length): horizontally relative to the first frame (the character starts
-// where the source started, so absolute constraints stay nearby), vertically relative to the
-// rest pose (feet stay on the floor). Non-root translation channels are dropped (mocap rigs
-// animate only the root; a warning says so when they are not zero).
+// Root motion: the hips (the hips role; the root joint when the map has none) follow the
+// source's hips, wherever either rig's root bone and rest pose put them (Mixamo's Hips at 1 m,
+// a `root` bone at the origin with the pelvis above it, a BVH whose rest root sits at 0).
+// Vertically the hips keep the source's height above the source's floor, scaled by `root_scale`
+// (default: target leg length / source leg length), so the feet stand on that floor;
+// horizontally as RootMotion says (scaled from the first frame by default: the character starts
+// where the source started, so absolute constraints stay nearby). The motion is written as the
+// translation of the target's root joint (the hips themselves, or the root bone above them).
+// Non-root translation channels are dropped (mocap rigs animate only the root; a warning says
+// so when they are not zero).
 #pragma once
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +34,18 @@
 
 namespace mimic {
 
+// How the hips travel horizontally (vertically they always keep the scaled height above the floor).
+enum class RootMotion : int {
+  kScaled = 0,   // travel scaled by root_scale from the first frame (the default)
+  kInPlace = 1,  // travel removed: the hips sway about the first frame's place (the path smoothed
+                 // by a Gaussian of kInPlaceSigmaS is taken out), the sway scaled
+  kSource = 2,   // the source's own travel, unscaled
+};
+constexpr double kInPlaceSigmaS = 0.5;
+// "scaled", "in-place", "source"; ParseRootMotion refuses anything else (naming it).
+const char* RootMotionName(RootMotion mode);
+Status ParseRootMotion(const std::string& name, RootMotion* out);
+
 struct TransferOptions {
   // Target / source root-motion scale; <= 0 means the leg-length ratio (thigh + shin + foot
   // heights, averaged over both sides; hip height above the lowest rest joint when the map
@@ -36,6 +54,11 @@ struct TransferOptions {
   // Turn each target rest bone onto the source rest bone (C_j above). Off: C_j = identity,
   // i.e. pure world-space deltas (same as the naive copy when rest frames coincide).
   bool align_rest_directions = true;
+  RootMotion root_motion = RootMotion::kScaled;
+  // The source's floor (model-space z, metres) that the hips' height is measured from; NaN =
+  // the source's lowest sole point over the clip (foot_contacts.h), or its lowest joint head
+  // when the map has no feet.
+  double floor_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Everything the per-frame transfer needs, computed once from the two rigs.
@@ -61,6 +84,11 @@ struct TransferSetup {
   // length); root_scale where the joint has no bone to measure.
   std::vector<double> segment_scale;
   double root_scale = 1.0;
+  RootMotion root_motion = RootMotion::kScaled;
+  double floor_m = std::numeric_limits<double>::quiet_NaN();  // as given in TransferOptions
+  // Root joint .. hips on each rig, root first (one entry when the hips are the root).
+  std::vector<int> source_hips_path, target_hips_path;
+  BoneMap source_map;  // for the floor when floor_m is NaN
   std::vector<std::string> warnings;
 };
 
@@ -78,11 +106,18 @@ Result<Eigen::Vector3d> MapOffsetToTarget(const TransferSetup& setup, int target
 // Leg length of a rig in metres (see TransferOptions::root_scale).
 double LegLength(const Skeleton& skeleton, const BoneMap& map);
 
+
 // Caller-owned scratch so whole-clip transfers do not allocate per frame.
 struct TransferScratch {
   std::vector<Eigen::Quaterniond> source_world;
   std::vector<Eigen::Quaterniond> target_world;
   std::vector<Eigen::Vector3d> source_heads;  // metres, only when needs_source_positions
+  // Where the target's hips go on each frame (model space, metres): filled by TransferMotion,
+  // read by NaiveCopyFrame.
+  std::vector<Eigen::Vector3d> hips_track_ms;
+  double floor_m = 0.0;  // the source floor the track was measured from
+  std::vector<Eigen::Vector3d> target_heads;     // FK of the target's root .. hips
+  std::vector<Eigen::Quaterniond> target_frames;
 };
 
 // Maps the whole source motion onto the target (same frames and fps). `out` is resized.
@@ -92,13 +127,14 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
 
 // TransferMotion without re-validating (for callers that validated the same inputs already,
 // e.g. Retarget; saves a pass over the clip). Sizes must agree with the setup.
-void TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
+Status TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
                              const Skeleton& target, Motion* out, TransferScratch* scratch);
 
 // The naive mapping the report compares against: local rotations copied joint for joint,
-// root translation scaled as above. One frame into caller arrays of target.num_joints().
-void NaiveCopyFrame(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
-                    const Skeleton& target, int frame, Eigen::Quaterniond* rotations,
-                    Eigen::Vector3d* translations);
+// root translation as above (the hips track of the TransferMotion that filled `scratch`). One
+// frame into caller arrays of target.num_joints().
+void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion,
+                    const Skeleton& target, TransferScratch* scratch, int frame,
+                    Eigen::Quaterniond* rotations, Eigen::Vector3d* translations);
 
 }  // namespace mimic
