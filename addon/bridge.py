@@ -37,6 +37,7 @@ def create_armature(context, name, skeleton):
             raise MimicError(f"joint name '{n[:40]}...' is longer than Blender's 63-byte bone name limit")
 
     data = bpy.data.armatures.new(name)
+    data["mimic_skeleton"] = True  # every bone is a joint of the skeleton (humanoid_bones keeps them all)
     obj = bpy.data.objects.new(name, data)
     context.collection.objects.link(obj)
     previous_mode = context.object.mode if context.object else "OBJECT"
@@ -76,8 +77,13 @@ def bone_rest_rotations(obj):
 
 def write_action(obj, action_name, names, keys):
     """Write core.curve_keys output as action `action_name` on obj and assign it. An existing
-    action of that name is replaced in place (same datablock), so re-runs never duplicate it."""
+    action of that name is replaced in place (same datablock), so re-runs never duplicate it,
+    unless another object plays it (the same clip retargeted onto another character): then
+    this one gets a new action (Blender numbers its name)."""
     action = bpy.data.actions.get(action_name)
+    if action is not None and any(o is not obj and o.animation_data and o.animation_data.action == action
+                                  for o in bpy.data.objects):
+        action = None
     if action is None:
         action = bpy.data.actions.new(action_name)
     else:
@@ -228,17 +234,64 @@ def _world_similarity(obj):
     return float(scales[0]), quat, world[:3, 3].copy()
 
 
-def skeleton_from_armature(obj, world=True):
-    """A native Skeleton of the armature's bones in world space (Blender's, metres).
+def humanoid_bones(obj, keep=(), whole=False, keyed=False):
+    """The bones Mimic reads and keys, parents first (list of bpy Bone).
 
-    The object's transform (uniform scale, rotation, translation) is folded into the root, so
-    FK of the result gives world positions (world=False: armature space, as the bones' keys are). Joints are ordered parents first; use
-    `[b.name for b in depth_first_bones(obj)]` order, which is skeleton.names.
-    Returns (skeleton, scale) where scale converts armature-space lengths to metres.
-    """
+    The humanoid is found by role (core.detect_bone_map over every bone, whatever the number of
+    root bones): its role bones and their ancestors, plus the bones named in `keep` (bone-map
+    overrides) with theirs. Control, mechanism, widget and property bones, face bones, breasts
+    and heels are left out: they are neither keyed nor a reason to refuse. whole=True: every
+    bone under the humanoid's root bone (a source's tags and sensors may name any bone). An
+    armature Mimic built from a BVH keeps every joint (they are the file's joints). keyed=True
+    (a target): refuse bones that constraints or drivers move (refuse_constraint_driven)."""
     bones = depth_first_bones(obj)
     if not bones:
         raise MimicError(f"armature '{obj.name}' has no bones")
+    roots = [b for b in bones if b.parent is None]
+    if obj.data.get("mimic_skeleton") and len(roots) == 1:
+        return bones
+    index = {b.name: i for i, b in enumerate(bones)}
+    shift = 1 if len(roots) > 1 else 0  # several roots: a virtual one above them, for detection only
+    names = ["mimic:armature"] * shift + [b.name for b in bones]
+    parents = [-1] * shift + [index[b.parent.name] + shift if b.parent else shift - 1 for b in bones]
+    count = len(names)
+    detection = call(core.Skeleton, names, parents, np.zeros((count, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (count, 1)),
+                     np.zeros((count, 3)), [False] * count)
+    found = call(core.detect_bone_map, detection, {})
+    wanted = set(found["map"].values()) | {k for k in keep if k in index}
+    if not wanted:
+        if len(roots) == 1:
+            return bones
+        raise MimicError(f"armature '{obj.name}': no humanoid hierarchy found under its root bones "
+                         f"({', '.join(r.name for r in roots[:4])}{', ...' if len(roots) > 4 else ''})")
+    included = set()
+    for name in wanted:
+        bone = obj.data.bones[name]
+        while bone is not None and bone.name not in included:
+            included.add(bone.name)
+            bone = bone.parent
+    if keyed:
+        refuse_constraint_driven(obj, [b.name for b in bones if b.name in included])
+    tops = {b.name for b in roots if b.name in included}
+    if len(tops) > 1:
+        raise MimicError(f"armature '{obj.name}': its humanoid bones hang from several root bones "
+                         f"({', '.join(sorted(tops))}); parent them under one root")
+    if whole:
+        top = obj.data.bones[tops.pop()]
+        included = {top.name} | {b.name for b in top.children_recursive}
+    return [b for b in bones if b.name in included]
+
+
+def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
+    """A native Skeleton of the armature's humanoid bones (humanoid_bones) in world space
+    (Blender's, metres).
+
+    The object's transform (uniform scale, rotation, translation) is folded into the root, so
+    FK of the result gives world positions (world=False: armature space, as the bones' keys are).
+    Joints are ordered parents first: skeleton.names is [b.name for b in humanoid_bones(obj, ...)].
+    Returns (skeleton, scale) where scale converts armature-space lengths to metres.
+    """
+    bones = humanoid_bones(obj, keep, whole, keyed)
     bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
     index = {b.name: i for i, b in enumerate(bones)}
     scale, world_q, world_t = _world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
@@ -301,6 +354,19 @@ def needs_depsgraph(obj):
     if ad is not None and (len(ad.drivers) or any(not t.mute for t in ad.nla_tracks)):
         return True
     return False
+
+
+def refuse_constraint_driven(obj, names):
+    """Mimic keys a target's bones directly: refuse (naming one) when constraints or drivers
+    decide where those bones go, since keys there would be overridden (a generated control
+    rig such as Rigify's: its deforming bones follow mechanism bones)."""
+    driven = {fc.data_path.split('"')[1] for fc in (obj.animation_data.drivers if obj.animation_data else ())
+              if fc.data_path.startswith('pose.bones["')}
+    for name in names:
+        pb = obj.pose.bones[name]
+        if name in driven or any(not c.mute and c.influence > 0.0 for c in pb.constraints):
+            raise MimicError(f"target '{obj.name}': bone '{name}' is driven by constraints or drivers (a control rig?); "
+                             f"Mimic keys deforming skeletons: retarget onto the rig's metarig or a copy without them")
 
 
 def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0, frames=None):
@@ -388,7 +454,7 @@ def read_source(context, obj):
     Reads the action's curves directly when the pose depends on the action alone; otherwise
     samples Blender's evaluated pose frame by frame.
     """
-    skeleton, scale = skeleton_from_armature(obj)
+    skeleton, scale = skeleton_from_armature(obj, whole=True)
     scene = context.scene
     fps = scene.render.fps / scene.render.fps_base
     start, end = scene.frame_start, scene.frame_end
@@ -491,8 +557,11 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
     offset, so the same local rotations pose both and translations only change by 1 / scale:
     the pose values are keyed as they are, with no forward kinematics. exact_frames: joint name ->
     clip frames its curves key exactly, whatever the tolerance."""
-    names = [b.name for b in depth_first_bones(obj)]
-    if list(skeleton_ws.names) != names:
+    names = list(skeleton_ws.names)
+    bones = obj.data.bones
+    if any(n not in bones for n in names) or any(
+            (bones[n].parent.name if bones[n].parent else None) != (names[p] if p >= 0 else None)
+            for n, p in zip(names, skeleton_ws.parents)):
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = _world_similarity(obj)
     return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance,

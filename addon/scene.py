@@ -167,7 +167,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
         _apply_edits(scene, abstraction)
     progress("map")
-    target_skeleton, _ = bridge.skeleton_from_armature(target)
+    target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
                                     keep_mapped=keep_mapped)
     # Everything is computed: now write.
@@ -382,7 +382,7 @@ def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     6 cm below and 2 cm in front of the eyes, or 10 cm in front of and 1 cm above the head
     joint when the rig has no eyes. Replaces an earlier site of that name on the same rig."""
     from .native import call, core
-    skeleton, scale = bridge.skeleton_from_armature(source, world=False)
+    skeleton, scale = bridge.skeleton_from_armature(source, world=False, whole=True)
     sight = call(core.find_line_of_sight, skeleton)
     if sight["head"] < 0:
         raise MimicError(f"source '{source.name}' has no head bone to put a mouth on")

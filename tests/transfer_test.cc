@@ -133,11 +133,14 @@ TEST_F(TransferTest, ChildRootScaledByLegLength) {
   ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(target, out, &t).ok());
-  // The hips keep their height above the source's floor (its lowest sole point), scaled.
+  // Over the source's floor (its lowest sole point) the hips stand at the target's standing
+  // height, plus the source's rise or drop from its own, scaled.
   const double floor = scratch.floor_m;
   EXPECT_LT(floor, source_track.position(0, map[Role::kLeftFoot]).z());
+  const double hs = StandingHipHeight(clip.skeleton, map), ht = StandingHipHeight(target, map);
+  EXPECT_GT(hs, ht);
   for (int f = 0; f < out.num_frames; f += 50) {
-    EXPECT_NEAR(t.position(f, 0).z() - floor, ratio * (source_track.position(f, 0).z() - floor), 1e-9);
+    EXPECT_NEAR(t.position(f, 0).z() - floor - ht, ratio * (source_track.position(f, 0).z() - floor - hs), 1e-9);
     const Eigen::Vector3d ds = source_track.position(f, 0) - source_track.position(0, 0);
     const Eigen::Vector3d dt = t.position(f, 0) - t.position(0, 0);
     EXPECT_NEAR(dt.x(), ratio * ds.x(), 1e-9);

@@ -935,8 +935,15 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   const std::vector<int>& spine_joints = out.chains.joints[static_cast<int>(ChainKind::kSpine)];
   if (settings.spine_assist && !spine_joints.empty() && !goals_at.empty()) {
     ChainKeys keys = chain_keys(ChainKind::kSpine);
-    std::vector<DlsJoint> dls;
-    for (int j : spine_joints) dls.push_back({j, settings.spine_limit_rad, 2.0});
+    // Per arm: the spine joints the shoulder hangs from (not bones the spine chain merely
+    // carries, e.g. breasts under the chest).
+    std::vector<DlsJoint> arm_dls[2];
+    for (int side = 0; side < 2; ++side) {
+      const int upper = tmap[side == 0 ? Role::kLeftUpperArm : Role::kRightUpperArm];
+      for (int j : spine_joints) {
+        if (upper >= 0 && IsAncestorOrSelf(tgt, j, upper)) arm_dls[side].push_back({j, settings.spine_limit_rad, 2.0});
+      }
+    }
     for (const auto& [f, active] : goals_at) {
       if (std::none_of(active.begin(), active.end(), [&](int gi) { return limbs[gi].arm; })) continue;
       LoadFrameJoints(out.motion, f, &pose, tgt, joints_read(active));
@@ -953,6 +960,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
         IkTarget st;
         st.effector = l.upper;
         st.position_ms = wrist + (shoulder - wrist).normalized() * 0.97 * reach;
+        const std::vector<DlsJoint>& dls = arm_dls[l.upper == tmap[Role::kLeftUpperArm] ? 0 : 1];
+        if (dls.empty()) continue;
         IkReport rep;
         if (Status s = SolveDls(tgt, dls, st, DlsOptions(), &pose, &rep, &ctx.dls); !s.ok()) return s;
         moved = true;

@@ -131,7 +131,7 @@ Status MakeHipsTrack(const TransferSetup& setup, const Skeleton& source, const M
       case RootMotion::kSource: break;
       case RootMotion::kInPlace: out = path.empty() ? p0 : Vector3d(path[0] + k * (p - path[f])); break;
     }
-    out.z() = floor + k * (p.z() - floor);
+    out.z() = floor + setup.target_standing_m + k * (p.z() - floor - setup.source_standing_m);
     track[f] = out;
   }
   return Status::Ok();
@@ -189,6 +189,25 @@ double LegLength(const Skeleton& skeleton, const BoneMap& map) {
   return heads[0].z() - lowest;
 }
 
+double StandingHipHeight(const Skeleton& skeleton, const BoneMap& map) {
+  std::vector<Vector3d> heads;
+  std::vector<Quaterniond> rots;
+  RestPose(skeleton, &heads, &rots);
+  const int hips = std::max(0, map[Role::kHips]);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (bool left : {true, false}) {
+    Result<FootPoints> feet = MakeFootPoints(skeleton, map, left);
+    if (!feet.ok()) continue;
+    const FootPoints& p = feet.value;
+    lowest = std::min(lowest, (heads[p.foot] + rots[p.foot] * p.heel_offset_ls).z());
+    if (p.toe >= 0) lowest = std::min(lowest, (heads[p.toe] + rots[p.toe] * p.toe_offset_ls).z());
+  }
+  if (!std::isfinite(lowest)) {
+    for (const Vector3d& h : heads) lowest = std::min(lowest, h.z());
+  }
+  return heads[hips].z() - lowest;
+}
+
 Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
                        const BoneMap& target_map, const TransferOptions& options, TransferSetup* out) {
   Result<std::vector<int>> paired = PairJoints(source, source_map, target, target_map);
@@ -207,6 +226,8 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
   t.source_hips_path = PathFromRoot(source, std::max(0, source_map[Role::kHips]));
   t.target_hips_path = PathFromRoot(target, std::max(0, target_map[Role::kHips]));
   t.source_map = source_map;
+  t.source_standing_m = StandingHipHeight(source, source_map);
+  t.target_standing_m = StandingHipHeight(target, target_map);
 
   if (options.root_scale > 0.0) {
     t.root_scale = options.root_scale;
@@ -221,6 +242,7 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
     if (target_map.joints[r] >= 0) role_of_target[target_map.joints[r]] = static_cast<Role>(r);
   }
   const auto children = target.Children();
+  const auto source_kids = source.Children();
   const int nt = target.num_joints();
   t.align_ms.assign(nt, Quaterniond::Identity());
   t.rest_change.assign(nt, Quaterniond::Identity());
@@ -257,9 +279,14 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
         dirs.push_back({dt, ds});
         dir_source.push_back(sc);
       }
-      if (dirs.empty() && target.has_end_site[j] && source.has_end_site[s]) {
+      // A target leaf (a finger tip, the end of a head) points where the source bone points:
+      // along the source's end site, or to the source joint's first child.
+      const std::vector<int>& source_children = source_kids[s];
+      if (dirs.empty() && target.has_end_site[j] && (source.has_end_site[s] || !source_children.empty())) {
         const Vector3d dt = t.target_rest_ms[j] * target.end_sites_ls[j];
-        const Vector3d ds = t.source_rest_ms[s] * source.end_sites_ls[s];
+        const Vector3d ds = source.has_end_site[s] ? Vector3d(t.source_rest_ms[s] * source.end_sites_ls[s])
+                                                   : Vector3d(t.source_rest_heads_ms[source_children.front()] -
+                                                              t.source_rest_heads_ms[s]);
         if (dt.norm() > 1e-6 && ds.norm() > 1e-6) {
           dirs.push_back({dt, ds});
           dir_source.push_back(-1);

@@ -13,8 +13,10 @@
 // Root motion: the hips (the hips role; the root joint when the map has none) follow the
 // source's hips, wherever either rig's root bone and rest pose put them (Mixamo's Hips at 1 m,
 // a `root` bone at the origin with the pelvis above it, a BVH whose rest root sits at 0).
-// Vertically the hips keep the source's height above the source's floor, scaled by `root_scale`
-// (default: target leg length / source leg length), so the feet stand on that floor;
+// Vertically the hips stand at the target's standing hip height (hips above the lowest sole
+// point in the rest pose) above the source's floor, plus the source's own rise or drop from
+// its standing height scaled by `root_scale` (default: target leg length / source leg
+// length), so the feet stand on that floor whatever either rig's proportions;
 // horizontally as RootMotion says (scaled from the first frame by default: the character starts
 // where the source started, so absolute constraints stay nearby). The motion is written as the
 // translation of the target's root joint (the hips themselves, or the root bone above them).
@@ -89,6 +91,7 @@ struct TransferSetup {
   // Root joint .. hips on each rig, root first (one entry when the hips are the root).
   std::vector<int> source_hips_path, target_hips_path;
   BoneMap source_map;  // for the floor when floor_m is NaN
+  double source_standing_m = 0.0, target_standing_m = 0.0;  // StandingHipHeight of each rig
   std::vector<std::string> warnings;
 };
 
@@ -105,6 +108,9 @@ Result<Eigen::Vector3d> MapOffsetToTarget(const TransferSetup& setup, int target
 
 // Leg length of a rig in metres (see TransferOptions::root_scale).
 double LegLength(const Skeleton& skeleton, const BoneMap& map);
+// Height of the hips above the lowest sole point in the rest pose (metres); above the lowest
+// joint when the map has no feet.
+double StandingHipHeight(const Skeleton& skeleton, const BoneMap& map);
 
 
 // Caller-owned scratch so whole-clip transfers do not allocate per frame.
