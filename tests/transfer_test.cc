@@ -13,6 +13,21 @@
 namespace mimic {
 namespace {
 
+// The source motion mapped onto `target` and posed (FK of the transfer's result); the mapped
+// motion goes to `mapped` when given.
+PoseTrack MapAndPose(const Skeleton& source, const BoneMap& source_map, const Motion& motion, const Skeleton& target,
+                     const BoneMap& target_map, const TransferOptions& options = {}, Motion* mapped = nullptr) {
+  TransferSetup setup;
+  Motion out;
+  TransferScratch scratch;
+  PoseTrack track;
+  EXPECT_TRUE(PrepareTransfer(source, source_map, target, target_map, options, &setup).ok());
+  EXPECT_TRUE(TransferMotion(setup, source, motion, target, &out, &scratch).ok());
+  EXPECT_TRUE(ForwardKinematics(target, out, &track).ok());
+  if (mapped) *mapped = std::move(out);
+  return track;
+}
+
 class TransferTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -160,13 +175,7 @@ TEST_F(TransferTest, RootRestPlacementAndRestFramesDoNotMoveTheResult) {
   Result<BodyScaleResult> child = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
   ASSERT_TRUE(child.ok());
   const Skeleton& target = child.value.skeleton;
-  TransferSetup setup;
-  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, {}, &setup).ok());
-  Motion out;
-  TransferScratch scratch;
-  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
-  PoseTrack expected;
-  ASSERT_TRUE(ForwardKinematics(target, out, &expected).ok());
+  const PoseTrack expected = MapAndPose(clip.skeleton, map, clip.motion, target, map);
 
   Skeleton raised = target;
   raised.rest_offsets_ls[0] += Eigen::Vector3d(0.3, -0.2, 1.0);
@@ -178,10 +187,7 @@ TEST_F(TransferTest, RootRestPlacementAndRestFramesDoNotMoveTheResult) {
   Skeleton reoriented;
   Motion unused;
   ASSERT_TRUE(ReorientRest(raised, Motion::Rest(1, raised.num_joints(), 30.0), turned, &reoriented, &unused).ok());
-  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, reoriented, map, {}, &setup).ok());
-  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, reoriented, &out, &scratch).ok());
-  PoseTrack got;
-  ASSERT_TRUE(ForwardKinematics(reoriented, out, &got).ok());
+  const PoseTrack got = MapAndPose(clip.skeleton, map, clip.motion, reoriented, map);
   double worst = 0.0;
   for (size_t i = 0; i < got.positions_ms.size(); ++i) worst = std::max(worst, (got.positions_ms[i] - expected.positions_ms[i]).norm());
   std::printf("root rest head moved 1 m and rest frames turned: joints move %.2e m\n", worst);
@@ -204,17 +210,9 @@ TEST_F(TransferTest, RootBoneAboveTheHipsCarriesTheHipsMotion) {
   ASSERT_TRUE(rooted.Validate().ok());
   const BoneMap rooted_map = DetectBoneMap(rooted).value.map;
   ASSERT_EQ(rooted_map[Role::kHips], 1);
-  TransferSetup setup;
+  const PoseTrack expected = MapAndPose(clip.skeleton, map, clip.motion, target, map);
   Motion out;
-  TransferScratch scratch;
-  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, {}, &setup).ok());
-  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
-  PoseTrack expected;
-  ASSERT_TRUE(ForwardKinematics(target, out, &expected).ok());
-  ASSERT_TRUE(PrepareTransfer(clip.skeleton, map, rooted, rooted_map, {}, &setup).ok());
-  ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, rooted, &out, &scratch).ok());
-  PoseTrack got;
-  ASSERT_TRUE(ForwardKinematics(rooted, out, &got).ok());
+  const PoseTrack got = MapAndPose(clip.skeleton, map, clip.motion, rooted, rooted_map, {}, &out);
   double worst = 0.0;
   for (int f = 0; f < got.num_frames; ++f) {
     for (int j = 0; j < target.num_joints(); ++j) worst = std::max(worst, (got.position(f, j + 1) - expected.position(f, j)).norm());
@@ -240,13 +238,7 @@ TEST(TransferWalkTest, RootMotionModes) {
   auto hips_track = [&](RootMotion mode) {
     TransferOptions o;
     o.root_motion = mode;
-    TransferSetup setup;
-    Motion out;
-    TransferScratch scratch;
-    EXPECT_TRUE(PrepareTransfer(clip.skeleton, map, target, map, o, &setup).ok());
-    EXPECT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
-    PoseTrack t;
-    EXPECT_TRUE(ForwardKinematics(target, out, &t).ok());
+    const PoseTrack t = MapAndPose(clip.skeleton, map, clip.motion, target, map, o);
     std::vector<Eigen::Vector3d> hips;
     for (int f = 0; f < t.num_frames; ++f) hips.push_back(t.position(f, 0));
     return hips;
