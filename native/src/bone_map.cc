@@ -5,6 +5,8 @@
 #include <cstring>
 #include <set>
 
+#include "mimic/rig_presets.h"
+
 namespace mimic {
 namespace {
 
@@ -33,10 +35,8 @@ bool IsSep(char c) { return c == '.' || c == '_' || c == '-' || c == ' '; }
 
 ParsedName Parse(const std::string& raw, bool def_only) {
   ParsedName p;
-  std::string s = raw;
   // Namespaces ("mixamorig:", "mixamorig1:", Character1:) carry no meaning for roles.
-  const size_t colon = s.rfind(':');
-  if (colon != std::string::npos) s = s.substr(colon + 1);
+  std::string s = WithoutNamespace(raw);
   for (const char* skip : {"ORG-", "MCH-", "WGT-", "VIS_", "CTRL_", "ctrl_"}) {
     if (StartsWith(s, skip)) p.excluded = true;
   }
@@ -399,7 +399,21 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
     }
   }
 
-  // Explicit choices win; a joint moved to a new role leaves its old one.
+  // A known rig's table, then explicit choices, win over the names; a joint moved to a new role
+  // leaves its old one.
+  const RigPreset* preset = MatchRigPreset(skeleton.names);
+  if (preset != nullptr) {
+    std::map<std::string, int> by_name;
+    for (int j = 0; j < n; ++j) by_name.emplace(WithoutNamespace(skeleton.names[j]), j);
+    for (const auto& [role, bone] : preset->roles) {
+      const auto it = by_name.find(bone);
+      if (it == by_name.end()) continue;
+      for (int& other : map.joints) {
+        if (other == it->second) other = -1;
+      }
+      map[role] = it->second;
+    }
+  }
   for (const auto& [role_name, joint_name] : overrides) {
     Role role;
     if (!ParseRole(role_name, &role)) return Status::NotFound("bone map override names unknown role '" + role_name + "'");
@@ -420,6 +434,8 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
 
   BoneMapDetection out;
   out.map = map;
+  out.preset = preset != nullptr ? preset->id : kGenericPresetId;
+  out.preset_label = preset != nullptr ? preset->label : kGenericPresetLabel;
   for (int r = 0; r < kRoleCount; ++r) {
     if (map.joints[r] >= 0) continue;
     out.unmapped.push_back(static_cast<Role>(r));

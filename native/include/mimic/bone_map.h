@@ -88,6 +88,8 @@ struct BoneMap {
 
 struct BoneMapDetection {
   BoneMap map;
+  std::string preset;                  // RigPreset id the names match (rig_presets.h), or "generic"
+  std::string preset_label;            // its label, "Generic" when none matches
   std::vector<Role> unmapped;          // every role with no joint (optional ones included)
   std::vector<Role> missing_required;  // the subset of `unmapped` that IsRequiredRole
 };
@@ -96,7 +98,9 @@ struct BoneMapDetection {
 // forces the role unmapped. Unknown role or joint names are refused (kNotFound).
 using BoneMapOverrides = std::map<std::string, std::string>;
 
-// Detects roles from names and hierarchy; validates the skeleton first.
+// Detects roles from names and hierarchy; validates the skeleton first. A rig matching a known
+// preset (rig_presets.h) takes the preset's explicit roles over name parsing; overrides win
+// over both.
 Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton,
                                        const BoneMapOverrides& overrides = {});
 
