@@ -9,6 +9,7 @@
 #include "mimic/ik.h"
 #include "mimic/interpolate.h"
 #include "mimic/retarget.h"
+#include "mimic/rig_presets.h"
 #include "mimic/transfer.h"
 
 namespace mimic::py {
@@ -155,10 +156,19 @@ void BindMapping(pyb::module_& m) {
         out["map"] = FromBoneMap(s, d.value.map);
         out["unmapped"] = Roles(d.value.unmapped);
         out["missing_required"] = Roles(d.value.missing_required);
+        out["preset"] = d.value.preset;
+        out["preset_label"] = d.value.preset_label;
         return out;
       }, pyb::arg("skeleton"), pyb::arg("overrides") = RoleDict(),
-      "Roles from bone names (CMU, Mixamo, Rigify/DEF-, Unreal, MakeHuman/Rokoko). overrides: {role: joint name}, "
-      "'' forces a role unmapped. Returns {'map': {role: joint}, 'unmapped': [role], 'missing_required': [role]}.");
+      "Roles from bone names (CMU, Mixamo, Rigify/DEF-, Unreal, MakeHuman/Rokoko, DAZ, Character Creator). "
+      "overrides: {role: joint name}, '' forces a role unmapped. Returns {'map': {role: joint}, 'unmapped': [role], "
+      "'missing_required': [role], 'preset': id ('generic' when no known rig matches), 'preset_label': str}.");
+
+  m.def("match_rig_preset", [](const std::vector<std::string>& names) {
+        const RigPreset* p = MatchRigPreset(names);
+        return std::make_pair(std::string(p ? p->id : kGenericPresetId), std::string(p ? p->label : kGenericPresetLabel));
+      }, pyb::arg("bone_names"),
+      "The known rig the bone names match (names only, no hierarchy): (id, label), ('generic', 'Generic') when none.");
 
   m.def("decompose_chains", [](const Skeleton& s, const pyb::object& map) {
         Result<ChainDecomposition> c = DecomposeChains(s, MapOrDetect(s, map, "the"));

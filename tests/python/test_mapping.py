@@ -34,12 +34,23 @@ def test_bone_roles_and_detect(clip):
     assert d["map"]["left_upper_arm"] == "lShldr"
     assert d["missing_required"] == []
     assert "upper_chest" in d["unmapped"]
+    assert (d["preset"], d["preset_label"]) == ("cmu_daz", "CMU BVH (DAZ-friendly)")
     o = mn.detect_bone_map(clip.skeleton, {"neck": ""})
     assert "neck" not in o["map"]
     with pytest.raises(ValueError, match="elbow"):
         mn.detect_bone_map(clip.skeleton, {"elbow": "lHand"})
     with pytest.raises(ValueError, match="nope"):
         mn.detect_bone_map(clip.skeleton, {"neck": "nope"})
+
+
+def test_match_rig_preset():
+    ue4 = ["root", "pelvis", "spine_01", "spine_02", "spine_03", "neck_01", "head", "clavicle_l", "upperarm_l",
+           "lowerarm_l", "hand_l", "thigh_l", "calf_l", "foot_l", "ball_l"]
+    assert mn.match_rig_preset(ue4) == ("unreal_ue4", "Unreal Mannequin (UE4)")
+    assert mn.match_rig_preset(ue4 + ["spine_04", "spine_05", "neck_02"])[0] == "unreal_ue5"
+    assert mn.match_rig_preset(["Root"] + ue4[1:]) == ("makehuman_game_engine", "MakeHuman / MPFB game engine")
+    assert mn.match_rig_preset(ue4[1:]) == ("generic", "Generic")
+    assert mn.match_rig_preset([]) == ("generic", "Generic")
 
 
 def test_decompose_chains(clip):
