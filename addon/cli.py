@@ -2,7 +2,7 @@
 
     blender -b [scene.blend] --python-exit-code 1 -P addon/cli.py -- \\
         [--source Adult | --bvh clip.bvh] [--target Child | --target-bvh rig.bvh | --target-age 9 |
-        --target-stature 1.33] [--tags tags.json] [--out result.blend] [--export-bvh result.bvh]
+        --target-stature 1.33] [--tags tags.json] [--bone-map map.json] [--out result.blend] [--export-bvh result.bvh]
         [--report report.json] [--plots DIR]
     python3 addon/cli.py --bvh clip.bvh --target-age 9 --tags tags.json --export-bvh out.bvh --report r.json
 
@@ -53,6 +53,8 @@ def parse_args(argv):
     tgt.add_argument("--target-age", type=float, help="derive the target from the source for this age (years)")
     tgt.add_argument("--target-stature", type=float, help="derive the target from the source for this stature (m)")
     p.add_argument("--tags", help="tag sites from JSON (SPEC §6)")
+    p.add_argument("--bone-map", help='bone-map JSON: {"mimic_bone_map": 1, "source": {role: bone}, '
+                                      '"target": {role: bone}} (either side optional; see addon/bone_map_file.py)')
     p.add_argument("--sensors", help="comma-separated source bones to track (default: both hands and the head)")
     p.add_argument("--epsilon", type=float, default=0.15, help="default proximity threshold, metres")
     p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")

@@ -8,16 +8,19 @@ import time
 
 import numpy as np
 
-from . import pipeline, plots, report
+from . import bone_map_file, pipeline, plots, report
 from .native import call, core
 
 
 def settings_from_args(args):
+    """The run's Settings; reads --bone-map (MimicError naming the file and key at fault)."""
+    maps = bone_map_file.load(args.bone_map) if args.bone_map else bone_map_file.BoneMapFile()
     return pipeline.Settings(sensors=args.sensors.split(",") if args.sensors else None, epsilon=args.epsilon,
                              smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze,
                              key_tolerance=args.key_tolerance,
                              plant_feet=not args.no_plant_feet, floor_height=args.floor_height,
-                             clearance=not args.no_clearance)
+                             clearance=not args.no_clearance, source_map=maps.source, target_map=maps.target,
+                             bone_map_file=args.bone_map)
 
 
 def target_skeleton(args, clip):

@@ -34,6 +34,7 @@ class Settings:
     clearance: bool = True            # hands keep out of tagged figures' boxes
     source_map: dict = field(default_factory=dict)  # role -> bone name overrides
     target_map: dict = field(default_factory=dict)
+    bone_map_file: str | None = None  # the file source_map / target_map came from (named in errors)
     # Baked keys stay within this of every frame's value (quaternion components, ~0.01 degrees
     # per joint at 1e-4; metres); 0 keys every frame. Constraint frames and holds are keyed
     # exactly. At 1e-4 on the CMU clips every joint stays within 0.46 mm of the solved pose
@@ -64,6 +65,8 @@ class Abstraction:
     raw: dict                  # the core's whole answer (signals for plots)
     epsilons: dict = field(default_factory=dict)  # tag name -> proximity threshold used, metres
     seconds: float = 0.0
+    source_preset: str = "generic"                # the rig preset the source's names match (rig_presets.h)
+    source_missing: list = field(default_factory=list)  # optional roles the source has no bone for
 
 
 @dataclass
@@ -78,19 +81,29 @@ class Retargeting:
     seconds: float = 0.0
     feet: dict = field(default_factory=dict)       # the core's foot report (skate ratios, knee jumps)
     clearance: dict = field(default_factory=dict)  # frames inside obstacles before / after
+    target_preset: str = "generic"
+    target_missing: list = field(default_factory=list)
 
 
-def bone_map(skeleton, overrides, who):
-    """{role: bone} detected from names (overrides win). Raises MimicError naming `who` (e.g.
-    "source 'walk'") and the missing roles."""
+@dataclass
+class RigMap:
+    map: dict                  # role -> bone
+    preset: str                # rig preset id ("mixamo", ...; "generic")
+    missing: list              # optional roles with no bone (every required one has a bone)
+
+
+def bone_map(skeleton, overrides, who, origin=None):
+    """The rig's roles detected from names (overrides win). Raises MimicError naming `who` (e.g.
+    "source 'walk'"), the file the overrides came from (`origin`, if any) and the missing roles."""
+    where = f"{origin}: " if origin else ""
     try:
         det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
     except MimicError as err:  # an override naming a bone the armature lacks
-        raise MimicError(f"{who} armature: {err}") from None
+        raise MimicError(f"{where}{who} armature: {err}") from None
     if det["missing_required"]:
-        raise MimicError(f"{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
+        raise MimicError(f"{where}{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
                          f"(set them in the bone map)")
-    return det["map"]
+    return RigMap(map=det["map"], preset=det["preset"], missing=list(det["unmapped"]))
 
 
 def _tag_dict(t, default_epsilon):
@@ -121,7 +134,8 @@ def abstract(clip, tags, settings):
     start = time.perf_counter()
     if clip.motion.num_frames < 2:
         raise MimicError(f"{clip.name}: the clip has {clip.motion.num_frames} frame; Mimic needs at least 2")
-    source_map = bone_map(clip.skeleton, settings.source_map, f"source '{clip.name}'")
+    source_rig = bone_map(clip.skeleton, settings.source_map, f"source '{clip.name}'", settings.bone_map_file)
+    source_map = source_rig.map
     names = clip.skeleton.names
     if settings.sensors is None:
         sensors = [source_map[r] for r in DEFAULT_SENSOR_ROLES if r in source_map]
@@ -140,7 +154,8 @@ def abstract(clip, tags, settings):
         c["enabled"] = True
     return Abstraction(constraints=raw["constraints"], gaze=raw["gaze"], carries=raw["carries"], sensors=sensors,
                        tags=list(tags), source_map=source_map, raw=raw,
-                       epsilons={d["name"]: d["epsilon"] for d in native_tags}, seconds=time.perf_counter() - start)
+                       epsilons={d["name"]: d["epsilon"] for d in native_tags}, seconds=time.perf_counter() - start,
+                       source_preset=source_rig.preset, source_missing=source_rig.missing)
 
 
 def make_target(clip, age=None, stature=None):
@@ -207,7 +222,9 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
     keep_mapped=False leaves Retargeting.mapped None (the naive copy is only for plots and
     comparisons; it is as large as the result)."""
     start = time.perf_counter()
-    target_map = bone_map(target, settings.target_map, f"target '{target_name}'" if target_name else "target")
+    target_rig = bone_map(target, settings.target_map, f"target '{target_name}'" if target_name else "target",
+                          settings.bone_map_file)
+    target_map = target_rig.map
     source_map = abstraction.source_map
     goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))
@@ -294,7 +311,8 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
         meta.update(positions=track["positions"], rotations=track["rotations"])
     return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
                        gaze=gaze_results, carried=carried_meta, warnings=warnings,
-                       seconds=time.perf_counter() - start, feet=out["feet"], clearance=out["clearance"])
+                       seconds=time.perf_counter() - start, feet=out["feet"], clearance=out["clearance"],
+                       target_preset=target_rig.preset, target_missing=target_rig.missing)
 
 
 def report(clip, abstraction, retargeting, timing=None):
@@ -333,7 +351,11 @@ def report(clip, abstraction, retargeting, timing=None):
     timing_s.update(timing or {})
     warnings = list(retargeting.warnings if retargeting else abstraction.raw.get("warnings", []))
     data = {"input": {"frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
-                      "bone_map": bone_map_pairs, "sensors": abstraction.sensors},
+                      "bone_map": bone_map_pairs, "sensors": abstraction.sensors,
+                      "source_preset": abstraction.source_preset,
+                      "target_preset": retargeting.target_preset if retargeting else None,
+                      "missing_roles": {"source": list(abstraction.source_missing),
+                                        "target": list(retargeting.target_missing) if retargeting else []}},
             "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s}
     if retargeting and retargeting.feet.get("measured"):
         data["feet"] = feet_report(retargeting.feet)

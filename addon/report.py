@@ -4,6 +4,8 @@ import json
 import math
 import os
 
+from . import json_io
+
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "report_schema.json")
 
 
@@ -22,16 +24,7 @@ def _clean(value):
 
 def write_json(path, data):
     """Write data as JSON via a temporary file and rename (never half a file)."""
-    path = os.path.abspath(path)
-    tmp = f"{path}.tmp-{os.getpid()}"
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            json.dump(_clean(data), f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    json_io.write_atomic(path, _clean(data))
 
 
 def load_schema():

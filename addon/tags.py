@@ -4,10 +4,10 @@ bpy-free: the bridge turns tagged objects into TagSpec; the CLI reads JSON into 
 World space is Blender's (Z up, metres).
 """
 
-import json
 import math
 from dataclasses import dataclass, field
 
+from . import json_io
 from .errors import MimicError
 
 TYPES = ("SELF", "FIXED", "MOBILE")
@@ -99,16 +99,7 @@ def validate(tags, bone_names=None):
 
 def load_json(path, bone_names=None):
     """Reads SPEC §6's tags JSON. Raises MimicError naming the file and the tag at fault."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as err:
-        raise MimicError(f"{path}: cannot read ({err.strerror})") from None
-    except ValueError as err:  # JSONDecodeError, UnicodeDecodeError, integers past 4300 digits
-        raise MimicError(f"{path}: not valid JSON ({err})") from None
-    except RecursionError:
-        raise MimicError(f"{path}: not valid tags JSON (nested too deeply)") from None
-    return parse(doc, path, bone_names)
+    return parse(json_io.read(path, "tags JSON"), path, bone_names)
 
 
 def parse(doc, path="tags JSON", bone_names=None):

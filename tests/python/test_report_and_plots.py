@@ -17,7 +17,9 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def _example():
-    return {"input": {"frames": 10, "fps": 120.0, "units": "cm", "bone_map": {"hand_l": ["lHand", "hand_l"]}},
+    return {"input": {"frames": 10, "fps": 120.0, "units": "cm", "bone_map": {"hand_l": ["lHand", "hand_l"]},
+                      "source_preset": "cmu_daz", "target_preset": "unreal_ue4",
+                      "missing_roles": {"source": ["upper_chest"], "target": []}},
             "constraints": [{"id": 0, "frame": 4, "hold": [3, 6], "sensor": "lHand", "tag": "mouth", "type": "SELF",
                              "location": np.array([0.1, 0.2, 1.4]), "distance": np.float64(0.05),
                              "error_before": 0.04, "error_after": float("nan")}],
