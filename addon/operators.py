@@ -3,9 +3,9 @@
 import time
 
 import bpy
-from bpy_extras.io_utils import ImportHelper
+from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import bridge, scene
+from . import bone_map_file, bridge, scene
 from .errors import MimicError
 
 
@@ -210,12 +210,65 @@ class MIMIC_OT_add_mouth(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class _BoneMapFileOperator:
+    bl_options = {"REGISTER", "UNDO"}
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        return getattr(context.scene, "mimic", None) is not None
+
+
+class MIMIC_OT_save_bone_map(_BoneMapFileOperator, bpy.types.Operator, ExportHelper):
+    """Save the Bone Map list (source and target bones per role) as a bone-map JSON file"""
+
+    bl_idname = "mimic.save_bone_map"
+    bl_label = "Save Bone Map"
+
+    def execute(self, context):
+        items = context.scene.mimic.bone_map
+        source = {i.role: i.source_bone for i in items if i.source_bone}
+        target = {i.role: i.target_bone for i in items if i.target_bone}
+        try:
+            bone_map_file.save(self.filepath, source, target)
+        except (MimicError, OSError) as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Saved {len(source)} source and {len(target)} target roles to {self.filepath}")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_load_bone_map(_BoneMapFileOperator, bpy.types.Operator, ImportHelper):
+    """Replace the Bone Map list with a bone-map JSON file's roles"""
+
+    bl_idname = "mimic.load_bone_map"
+    bl_label = "Load Bone Map"
+
+    def execute(self, context):
+        try:
+            maps = bone_map_file.load(self.filepath)
+        except MimicError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        items = context.scene.mimic.bone_map
+        items.clear()
+        for role in sorted(set(maps.source) | set(maps.target)):
+            item = items.add()
+            item.role = role
+            item.source_bone = maps.source.get(role, "")
+            item.target_bone = maps.target.get(role, "")
+        self.report({"INFO"}, f"Loaded {len(maps.source)} source and {len(maps.target)} target roles")
+        return {"FINISHED"}
+
+
 def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
 classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_abstract, MIMIC_OT_retarget,
-           MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth)
+           MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth, MIMIC_OT_save_bone_map,
+           MIMIC_OT_load_bone_map)
 
 
 def add_menu_entries():

@@ -133,7 +133,21 @@ class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.mimic
-        self.layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
+        layout = self.layout
+        col = layout.column(align=True)
+        for which, obj in (("Source", s.source), ("Target", s.target)):
+            if obj is not None:
+                col.label(text=f"{which}: {_preset_label(obj)}", icon="ARMATURE_DATA")
+        layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
+        row = layout.row(align=True)
+        row.operator("mimic.load_bone_map", icon="IMPORT")
+        row.operator("mimic.save_bone_map", icon="EXPORT")
+
+
+def _preset_label(armature):
+    """The known rig an armature's bone names match ("Mixamo", ..., "Generic")."""
+    from .native import core
+    return core.match_rig_preset([b.name for b in armature.data.bones])[1]
 
 
 classes = (MIMIC_UL_constraints, MIMIC_UL_gaze, MIMIC_UL_bone_map, MIMIC_PT_main, MIMIC_PT_tags,
