@@ -11,7 +11,10 @@
 //   Mixamo ("mixamorig:" or any "prefix:"), Rokoko / MakeHuman game rigs (same words),
 //   Rigify metarig (spine, spine.001..006, upper_arm.L, forearm.L, f_index.01.L ...) and its
 //   generated DEF- bones (twist segments .001 are skipped), Unreal mannequin (pelvis,
-//   spine_01.., clavicle_l, upperarm_l, lowerarm_l, hand_l, thigh_l, calf_l, foot_l, ball_l).
+//   spine_01.., clavicle_l, upperarm_l, lowerarm_l, hand_l, thigh_l, calf_l, foot_l, ball_l),
+//   DAZ Genesis (lShldrBend, lForearmBend, lThighBend; Twist bones skipped), Character
+//   Creator (CC_Base_L_Upperarm ...). rig_presets.h names these conventions and settles, per
+//   rig, the roles these rules get wrong.
 // Names give a side (l/L/left prefix, .L/_l suffix ...) and a word; the hierarchy settles what
 // words cannot: "LeftShoulder" is the clavicle in Mixamo but the upper arm under a
 // "LeftCollar" in CMU's 3dsMax release, so limb roles are found by walking up from the hand
