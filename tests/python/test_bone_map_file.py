@@ -9,7 +9,10 @@ import pytest
 
 from conftest import REPO, SHARED_DATA
 
+import _mimic_native  # noqa: E402  (from addon/, as the other binding tests load it)
+
 sys.path.insert(0, REPO)
+sys.modules["addon._mimic_native"] = _mimic_native  # one module object, not a second load of the .so
 from addon import bone_map_file  # noqa: E402
 from addon.errors import MimicError  # noqa: E402
 
