@@ -824,10 +824,10 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     if (ok) {
       FootReport& fr = out.feet;
       fr.measured = true;
-      // The mapped hips keep their scaled height above the source's floor; the target's floor
-      // is the same definition on the naive copy (within the rigs' proportions of it).
+      // The mapped hips stand above the source's floor; the target's floor is the given plane,
+      // else the same definition on the naive copy.
       fr.source_floor_m = ctx.transfer.floor_m;
-      fr.target_floor_m = LowestSoleHeight(naive_soles);
+      fr.target_floor_m = floor_given ? settings.feet.floor_height_m : LowestSoleHeight(naive_soles);
       plant.floor_m = fr.target_floor_m;
       for (int k = 0; k < 4; ++k) {
         if (source_soles.tracks[k].empty()) continue;
