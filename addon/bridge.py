@@ -131,18 +131,20 @@ def evaluated_heads(context, obj, frames):
     return out
 
 
-def evaluated_bone_matrices(context, obj, frames):
-    """World frames of the posed bones at clip frames, evaluated by Blender: {bone name:
-    (len(frames), 4, 4)}, rigid (the object's scale taken out of the axes, so offsets in metres
-    apply as they are) with the head at the translation. Steps the scene; for a few frames."""
+def evaluated_bone_matrices(context, obj, frames, names=None):
+    """World frames of the posed bones (all, or those named) at clip frames, evaluated by
+    Blender: {bone name: (len(frames), 4, 4)}, rigid (the object's scale taken out of the axes,
+    so offsets in metres apply as they are) with the head at the translation. Steps the scene;
+    for a few frames."""
     scene = context.scene
     current = scene.frame_current
-    out = {b.name: np.empty((len(frames), 4, 4)) for b in obj.pose.bones}
+    pose_bones = [obj.pose.bones[n] for n in names] if names is not None else list(obj.pose.bones)
+    out = {pb.name: np.empty((len(frames), 4, 4)) for pb in pose_bones}
     try:
         for i, f in enumerate(frames):
             scene.frame_set(int(f) + scene.frame_start)
             world = np.array(obj.matrix_world, dtype=np.float64)
-            for pb in obj.pose.bones:
+            for pb in pose_bones:
                 out[pb.name][i] = rig_geometry.unscaled(world @ np.array(pb.matrix, dtype=np.float64))
     finally:
         scene.frame_set(current)
@@ -292,6 +294,15 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     Returns (skeleton, scale) where scale converts armature-space lengths to metres.
     """
     bones = humanoid_bones(obj, keep, whole, keyed)
+    parents = [b.parent.name if b.parent else None for b in bones]
+    return skeleton_of_bones(obj, bones, parents, [len(b.children) == 0 for b in bones], world)
+
+
+def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
+    """A native Skeleton of some of obj's bones (parents first) under the given parents (bone
+    names, None for a root: a control rig's original bones hang from mechanism bones, their
+    logical parents are given instead). has_end: per bone, whether its tail is an end site.
+    Returns (skeleton, scale) as skeleton_from_armature."""
     bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
     index = {b.name: i for i, b in enumerate(bones)}
     scale, world_q, world_t = _world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
@@ -302,7 +313,7 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     for b, length in zip(bones, lengths):
         if length < 1e-6:
             raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
-    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
+    parents = [index[p] if p is not None else -1 for p in parent_names]
     # World rest frames: the object's rotation times the armature-space frames.
     rest_ws = np.array([rig_geometry.quat_multiply(world_q, q) for q in rest_ms])
     heads_ws = rig_geometry.rotate(np.tile(world_q, (len(bones), 1)), heads * scale) + world_t
@@ -319,8 +330,7 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     tails = np.array([b.tail_local for b in bones], dtype=np.float64)
     end_ls = np.array([rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms[j]), (tails[j] - heads[j]) * scale)
                        for j in range(len(bones))])
-    has_end = [len(b.children) == 0 for b in bones]
-    skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, has_end)
+    skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, list(has_end))
     return skeleton, scale
 
 
@@ -578,6 +588,14 @@ def _write_curves(obj, action, names, keys):
     for k, j in enumerate(keys["translated_joints"]):
         base = f'pose.bones["{bpy.utils.escape_identifier(names[j])}"]'
         _write_channel(action, f"{base}.location", keys["translation_co"][3 * k:3 * k + 3], names[j])
+
+
+def write_property_keys(action, properties, frame):
+    """One constant key per (pose bone, custom property, value): a control rig's switches."""
+    for bone, prop, value in properties:
+        base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
+        co = np.array([frame, value], dtype=np.float32)
+        _write_channel(action, f'{base}["{bpy.utils.escape_identifier(prop)}"]', [co], bone)
 
 
 def _write_channel(action, data_path, curves, group):

@@ -16,13 +16,14 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import bridge, pipeline, report, rig_geometry, tags
+from . import bridge, control_rig, pipeline, report, rig_geometry, tags
 from .errors import MimicError
 from .native import call, core
 
 RESULT_COLLECTION = "Mimic Result"
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
 MARKER_PREFIX = "mimic "
+FOLLOW_TOL_M = 1e-3  # a control rig's bones against the mapped pose, as Blender evaluates them
 
 
 def settings_from_scene(scene):
@@ -167,21 +168,33 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
         _apply_edits(scene, abstraction)
     progress("map")
-    target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
+    rig = control_rig.detect(target)
+    if rig is not None:
+        target_skeleton, _ = control_rig.skeleton(rig)
+    else:
+        target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
-                                    keep_mapped=keep_mapped)
+                                    keep_mapped=keep_mapped or rig is not None)
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
     action_name = f"{clip.name}.mimic"
-    keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
-                                    settings.key_tolerance, _exact_frames(target_skeleton, retargeting))
+    exact = _exact_frames(target_skeleton, retargeting)
+    if rig is not None:
+        names, keys = control_rig.control_keys(rig, target_skeleton, retargeting.motion, clip.frame_start,
+                                               settings.key_tolerance, set().union(*exact.values()))
+        control_rig.write(rig, action_name, names, keys, clip.frame_start)
+        _check_follow(context, rig, target_skeleton, retargeting, clip.warnings)
+    else:
+        keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
+                                        settings.key_tolerance, exact)
     if not keep_mapped:
         # Nothing after the bake needs the motions (the report needs their size only): free
         # them, so the memory they held goes to Blender's keys.
         clip.motion = _MotionShape(clip.motion.num_frames, clip.motion.fps)
         retargeting.motion = None
-    bridge.write_action(target, action_name, target_skeleton.names, keys)
+    if rig is None:
+        bridge.write_action(target, action_name, target_skeleton.names, keys)
     del keys
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
@@ -206,6 +219,19 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     _set_markers(scene, abstraction, clip.frame_start)
     s.last_report = json.dumps(report._clean(data))
     return clip, abstraction, retargeting, target_skeleton, data
+
+
+def _check_follow(context, rig, target_skeleton, retargeting, warnings):
+    """Warn when the control rig's mechanism does not follow the solved controls (settings or
+    rig types the solve does not know): measured by Blender at the constraint frames, or at the
+    clip's first, middle and last frames."""
+    frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+    count = retargeting.motion.num_frames
+    frames = frames or sorted({0, count // 2, count - 1})
+    worst, bone = control_rig.follow_error(context, rig, target_skeleton, retargeting.motion, frames)
+    if worst > FOLLOW_TOL_M:
+        warnings.append(f"{rig.spec.name} rig '{rig.obj.name}': bone '{bone}' lands {worst * 1000:.1f} mm from "
+                        f"the mapped pose (a rig setting or rig type Mimic does not know?)")
 
 
 def _exact_frames(skeleton, retargeting):

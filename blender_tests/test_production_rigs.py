@@ -207,9 +207,11 @@ def run(source_clip, target, tags_json=None, mouth=False):
     return source, out
 
 
-def check_constraints(target, out):
+def check_constraints(target, out, bone=lambda name: name):
     """Every reached constraint: the target's hand bone as Blender evaluates it within 1 mm of
-    the constraint at its frame and over its hold; the report's error_after is that evaluation."""
+    the constraint at its frame and over its hold; the report's error_after is that evaluation.
+    bone: the bone to evaluate for a constraint's effector and relative bone (a control rig's
+    deforming bone for the original one Mimic mapped)."""
     clip, _, retargeting, _, data = out
     start = bpy.context.scene.frame_start
     by_id = {c["id"]: c for c in data["constraints"]}
@@ -219,16 +221,16 @@ def check_constraints(target, out):
         if not c["reached"]:
             continue
         frames = sorted({c["frame"], *range(c["hold"][0], c["hold"][1] + 1)})
-        names = [c["effector"]] + ([c["relative_to"]] if c["relative_to"] else [])
+        effector, rel = bone(c["effector"]), bone(c["relative_to"])
+        names = [effector] + ([rel] if rel else [])
         heads, _, rots = _evaluated(target, [f + start for f in frames], names)
         errors = {}
         for i, f in enumerate(frames):
-            if c["relative_to"]:
-                rel = c["relative_to"]
+            if rel:
                 goal = heads[rel][i] + np.array(rots[rel][i] @ Vector(c["offset"]))
             else:
                 goal = np.asarray(c["goal_location"])
-            errors[f] = float(np.linalg.norm(heads[c["effector"]][i] - goal))
+            errors[f] = float(np.linalg.norm(heads[effector][i] - goal))
         assert max(errors.values()) <= CONTACT_TOL_M, (c["tag"], max(errors.items(), key=lambda kv: kv[1]))
         measured = max(errors[f] for f in {c["frame"], *c["hold"]})
         assert abs(by_id[c["id"]]["error_after"] - measured) <= REPORT_TOL_M, (c["tag"], by_id[c["id"]]["error_after"], measured)
@@ -342,19 +344,55 @@ def test_rigify_metarig(clean_scene):
     check_constraints(target, out2)
 
 
-def test_rigify_control_rig_is_refused_with_one_line(clean_scene):
-    from mimic.errors import MimicError
+def rigify_control_rig():
     meta = rigify_metarig()
     bpy.context.view_layer.objects.active = meta
     assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
     rig = bpy.context.view_layer.objects.active
     assert rig is not meta and rig.type == "ARMATURE"
-    from mimic import bridge
-    source, _ = bridge.import_bvh(bpy.context, DRINK, name="Source")
-    bpy.context.scene.mimic.source = source
-    bpy.context.scene.mimic.target = rig
-    before = set(bpy.data.actions)
-    from mimic import scene
-    with pytest.raises(MimicError, match=r"bone 'DEF-[^']+' is driven by constraints"):
-        scene.retarget(bpy.context, use_stored=False)
-    assert set(bpy.data.actions) == before
+    bpy.data.objects.remove(meta)
+    return rig
+
+
+def _deforming(name):
+    """The DEF- bone a Rigify original (ORG-) bone drives: what the mesh follows."""
+    return "DEF-" + name[4:] if name and name.startswith("ORG-") else name
+
+
+def test_rigify_control_rig_keys_controls(clean_scene):
+    rig = rigify_control_rig()
+    source, out = run(DRINK, rig, mouth=True)
+    data = out[4]
+    worst = check_constraints(rig, out, bone=_deforming)
+    feet = [f"DEF-{p}.{s}" for p in ("foot", "toe") for s in "LR"]
+    off = check_floor(source, rig, out, feet)
+    action = rig.animation_data.action
+    keyed = {fc.data_path.split('"')[1] for fc in action.fcurves}
+    assert not any(n.split("-")[0] in ("DEF", "ORG", "MCH") for n in keyed), sorted(keyed)
+    for control in ("torso", "hips", "chest", "neck", "head", "upper_arm_fk.L", "forearm_fk.R", "hand_fk.L",
+                    "thigh_fk.R", "shin_fk.L", "foot_fk.R", "toe_fk.L", "hand_ik.L", "foot_ik.R",
+                    "upper_arm_ik_target.L", "thigh_ik_target.R"):
+        assert control in keyed, control
+    ik_fk = {fc.data_path: fc for fc in action.fcurves if fc.data_path.endswith('["IK_FK"]')}
+    assert len(ik_fk) == 4 and all(fc.evaluate(1) == 1.0 for fc in ik_fk.values())  # FK
+    assert not any(w.startswith("Rigify rig") for w in data["warnings"]), data["warnings"]
+    # Switching every limb to IK keeps its hand and foot where FK put them.
+    clip = out[0]
+    start = bpy.context.scene.frame_start
+    frames = [start + f for f in range(0, clip.motion.num_frames, 25)]
+    ends = [f"DEF-{p}.{s}" for p in ("hand", "foot") for s in "LR"]
+    fk_heads, _, _ = _evaluated(rig, frames, ends)
+    for fc in ik_fk.values():
+        fc.keyframe_points[0].co.y = 0.0
+        fc.update()
+    ik_heads, _, _ = _evaluated(rig, frames, ends)
+    drift = max(float(np.linalg.norm(ik_heads[n] - fk_heads[n], axis=1).max()) for n in ends)
+    assert drift <= CONTACT_TOL_M, drift
+    print(f"\nrigify control rig: worst constraint {worst * 1000:.4f} mm, floor offset {off * 100:.2f} cm, "
+          f"IK/FK switch moves hands and feet {drift * 1000:.3f} mm, {len(keyed)} bones keyed")
+    for fc in ik_fk.values():
+        fc.keyframe_points[0].co.y = 1.0
+        fc.update()
+    _, out2 = run(TOUCH, rig, tags_json=TOUCH_TAGS)
+    worst2 = check_constraints(rig, out2, bone=_deforming)
+    print(f"rigify control rig, table touch: worst constraint {worst2 * 1000:.4f} mm")

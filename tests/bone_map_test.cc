@@ -155,6 +155,24 @@ TEST(BoneMap, RigifyMetarigAndDef) {
                        {Role::kLeftThigh, "DEF-thigh.L"}, {Role::kLeftShin, "DEF-shin.L"}, {Role::kLeftFoot, "DEF-foot.L"}});
 }
 
+TEST(BoneMap, RigifyOriginalBonesAlone) {
+  // What Mimic maps a generated Rigify rig onto: its ORG- bones (the metarig's, renamed) in the
+  // metarig's hierarchy. Mixed with other bones, ORG- bones stay excluded (test above).
+  const Skeleton org = NamesOnly({{"ORG-spine", ""}, {"ORG-spine.001", "ORG-spine"}, {"ORG-spine.002", "ORG-spine.001"},
+                                  {"ORG-spine.003", "ORG-spine.002"}, {"ORG-spine.004", "ORG-spine.003"},
+                                  {"ORG-spine.005", "ORG-spine.004"}, {"ORG-spine.006", "ORG-spine.005"},
+                                  {"ORG-shoulder.L", "ORG-spine.003"}, {"ORG-upper_arm.L", "ORG-shoulder.L"},
+                                  {"ORG-forearm.L", "ORG-upper_arm.L"}, {"ORG-hand.L", "ORG-forearm.L"},
+                                  {"ORG-thigh.L", "ORG-spine"}, {"ORG-shin.L", "ORG-thigh.L"}, {"ORG-foot.L", "ORG-shin.L"},
+                                  {"ORG-toe.L", "ORG-foot.L"}, {"ORG-heel.02.L", "ORG-foot.L"}});
+  const BoneMap m = Detect(org);
+  ExpectRoles(org, m, {{Role::kHips, "ORG-spine"}, {Role::kSpine, "ORG-spine.001"}, {Role::kHead, "ORG-spine.006"},
+                       {Role::kNeck, "ORG-spine.004"}, {Role::kLeftClavicle, "ORG-shoulder.L"},
+                       {Role::kLeftUpperArm, "ORG-upper_arm.L"}, {Role::kLeftForearm, "ORG-forearm.L"},
+                       {Role::kLeftHand, "ORG-hand.L"}, {Role::kLeftThigh, "ORG-thigh.L"}, {Role::kLeftShin, "ORG-shin.L"},
+                       {Role::kLeftFoot, "ORG-foot.L"}, {Role::kLeftToes, "ORG-toe.L"}});
+}
+
 TEST(BoneMap, UnrealMannequinAndMakeHuman) {
   const Skeleton ue = NamesOnly({{"root", ""}, {"pelvis", "root"}, {"spine_01", "pelvis"}, {"spine_02", "spine_01"},
                                  {"spine_03", "spine_02"}, {"neck_01", "spine_03"}, {"head", "neck_01"},

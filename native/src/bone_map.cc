@@ -33,10 +33,13 @@ bool StartsWith(const std::string& s, const char* prefix) {
 
 bool IsSep(char c) { return c == '.' || c == '_' || c == '-' || c == ' '; }
 
-ParsedName Parse(const std::string& raw, bool def_only) {
+ParsedName Parse(const std::string& raw, bool def_only, bool org_only) {
   ParsedName p;
   // Namespaces ("mixamorig:", "mixamorig1:", Character1:) carry no meaning for roles.
   std::string s = WithoutNamespace(raw);
+  // A skeleton of a generated Rigify rig's original bones alone (what Mimic maps a control rig
+  // onto): they are the metarig's bones, renamed.
+  if (org_only) s = s.substr(4);
   for (const char* skip : {"ORG-", "MCH-", "WGT-", "VIS_", "CTRL_", "ctrl_"}) {
     if (StartsWith(s, skip)) p.excluded = true;
   }
@@ -261,10 +264,14 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
   if (Status st = skeleton.Validate(); !st.ok()) return st;
   const int n = skeleton.num_joints();
   bool def_only = false;
-  for (const std::string& name : skeleton.names) def_only |= StartsWith(name, "DEF-");
+  bool org_only = n > 0;
+  for (const std::string& name : skeleton.names) {
+    def_only |= StartsWith(name, "DEF-");
+    org_only &= StartsWith(name, "ORG-");
+  }
   Detector d{skeleton, {}};
   d.names.reserve(n);
-  for (const std::string& name : skeleton.names) d.names.push_back(Parse(name, def_only));
+  for (const std::string& name : skeleton.names) d.names.push_back(Parse(name, def_only, org_only));
   const auto& P = d.names;
   BoneMap map;
 

@@ -1,0 +1,410 @@
+"""Generated control rigs as targets (Rigify's): the humanoid is read from the rig's original
+bones, mapped like any skeleton, and keyed on the controls an animator animates.
+
+A generated rig's deforming bones follow mechanism bones through constraints, so keys on them
+would be overridden. Its ORG- bones keep the metarig's rest frames: Mimic maps onto those (in
+their logical hierarchy, not under the mechanism bones they hang from in Blender), then solves
+each control so that the bone it moves lands where the mapped bone is.
+
+The solve assumes that a control's Blender parent moves rigidly with the nearest keyed control
+above it (or stays at rest). That holds for Rigify's mechanism once the switch properties keyed
+here are set (limbs in FK, no rotation follow, poles on, IK and pole parents at the root, neck
+and head following their own chain) and the tweak and secondary controls rest; Blender's own
+evaluation checks it after the bake (`follow_error`), and the report's constraint errors are
+Blender's evaluation too.
+"""
+
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from . import bridge, rig_geometry
+from .errors import MimicError
+from .native import call, core
+
+SIDES = (".L", ".R")
+_TRANSLATION_EPS = 1e-6  # armature units: a solved control location below this is round-off
+
+
+@dataclass(frozen=True)
+class Follow:
+    """Control `control` moves rigidly with original bone `bone` (as they are at rest); with
+    `aim`, it is turned (least rotation) so that its tail points at that bone's head."""
+    control: str
+    bone: str
+    aim: str = None
+    location: bool = False  # key location as well (the control is free to move)
+
+
+@dataclass(frozen=True)
+class Pole:
+    """An IK pole target placed in the plane of the chain upper-lower-end, in front of the
+    middle joint, as far from it as at rest."""
+    control: str
+    upper: str
+    lower: str
+    end: str
+
+
+@dataclass(frozen=True)
+class ControlRigSpec:
+    name: str
+    signature: tuple       # bones whose presence identifies the rig
+    prefix: str            # of the original bones
+    follows: tuple
+    poles: tuple
+    at_rest: tuple         # controls keyed at their rest pose
+    properties: tuple      # (bone, property, value) keyed once
+
+
+def _sided(pattern_pairs):
+    return tuple(Follow(c + s, b + s, location=loc) for s in SIDES for c, b, loc in pattern_pairs)
+
+
+RIGIFY = ControlRigSpec(
+    name="Rigify",
+    signature=("torso", "ORG-spine", "upper_arm_parent.L", "upper_arm_fk.L"),
+    prefix="ORG-",
+    follows=(
+        # The torso carries the body with the spine's second bone, so the lower spine's FK
+        # control rests and the rig's half-following pivot bone does too.
+        Follow("torso", "ORG-spine.001", location=True),
+        Follow("spine_fk.001", "ORG-spine.001"),
+        Follow("spine_fk", "ORG-spine"),
+        Follow("spine_fk.002", "ORG-spine.002"),
+        Follow("spine_fk.003", "ORG-spine.003"),
+        # One neck control spans both neck bones: it points from the neck's base to the head.
+        Follow("neck", "ORG-spine.004", aim="ORG-spine.006"),
+        Follow("head", "ORG-spine.006"),
+    ) + _sided((
+        ("shoulder", "ORG-shoulder", False), ("upper_arm_fk", "ORG-upper_arm", False),
+        ("forearm_fk", "ORG-forearm", False), ("hand_fk", "ORG-hand", False),
+        ("thigh_fk", "ORG-thigh", False), ("shin_fk", "ORG-shin", False), ("foot_fk", "ORG-foot", False),
+        ("toe_fk", "ORG-toe", False),
+        ("hand_ik", "ORG-hand", True), ("foot_ik", "ORG-foot", True), ("toe_ik", "ORG-toe", False),
+    )),
+    poles=tuple(Pole(p + s, u + s, l + s, e + s) for s in SIDES for p, u, l, e in (
+        ("upper_arm_ik_target", "ORG-upper_arm", "ORG-forearm", "ORG-hand"),
+        ("thigh_ik_target", "ORG-thigh", "ORG-shin", "ORG-foot"))),
+    at_rest=("hips", "chest"),
+    properties=(("torso", "neck_follow", 1.0), ("torso", "head_follow", 1.0), ("torso", "torso_parent", 1)) + tuple(
+        (limb + s, prop, value) for s in SIDES for limb in ("upper_arm_parent", "thigh_parent")
+        for prop, value in (("IK_FK", 1.0), ("FK_limb_follow", 0.0), ("pole_vector", 1),
+                            ("IK_parent", 1), ("pole_parent", 1))),
+)
+
+SPECS = (RIGIFY,)
+
+
+@dataclass
+class ControlRig:
+    """A detected control rig: what Mimic maps onto (`bones`, their logical `parents`) and what
+    it keys (the spec's entries whose bones the rig has, parents first)."""
+    obj: object
+    spec: ControlRigSpec
+    bones: list            # original bone names, parents first
+    parents: list          # logical parent name or None, per bone
+    follows: list
+    poles: list
+    at_rest: list
+    properties: list = field(default_factory=list)
+
+    @property
+    def keyed_bones(self):
+        return [f.control for f in self.follows] + [p.control for p in self.poles] + list(self.at_rest)
+
+
+def detect(obj):
+    """The ControlRig for an armature generated by a known rigging system, or None."""
+    bones = obj.data.bones
+    for spec in SPECS:
+        if all(name in bones for name in spec.signature):
+            return _read(obj, spec)
+    return None
+
+
+def _logical_parents(obj, names):
+    """Each original bone's parent among the original bones: the nearest one above it in
+    Blender's hierarchy, else the one whose tail meets its head (a spine bone that hangs from a
+    mechanism chain), else None."""
+    bones = obj.data.bones
+    chosen = set(names)
+    size = max(b.length for b in bones)
+    tails = {n: np.array(bones[n].tail_local) for n in names}
+    out = {}
+    for name in names:
+        bone = bones[name].parent
+        while bone is not None and bone.name not in chosen:
+            bone = bone.parent
+        if bone is not None:
+            out[name] = bone.name
+            continue
+        head = np.array(bones[name].head_local)
+        near = [(float(np.linalg.norm(tails[n] - head)), n) for n in names if n != name]
+        dist, best = min(near) if near else (np.inf, None)
+        out[name] = best if dist < 1e-4 * size else None
+    return out
+
+
+def _depth_first(names, parents):
+    children = {}
+    for n in names:
+        children.setdefault(parents[n], []).append(n)
+    ordered, stack = [], list(reversed(children.get(None, [])))
+    while stack:
+        n = stack.pop()
+        ordered.append(n)
+        stack.extend(reversed(children.get(n, [])))
+    return ordered
+
+
+def _read(obj, spec):
+    bones = obj.data.bones
+    originals = [b.name for b in bones if b.name.startswith(spec.prefix)]
+    logical = _logical_parents(obj, originals)
+    order = _depth_first(originals, logical)
+    index = {n: i for i, n in enumerate(order)}
+    count = len(order)
+    detection = call(core.Skeleton, order, [index[logical[n]] if logical[n] else -1 for n in order],
+                     np.zeros((count, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (count, 1)), np.zeros((count, 3)),
+                     [False] * count)
+    found = call(core.detect_bone_map, detection, {})
+    wanted = set(found["map"].values())
+    if not wanted:
+        raise MimicError(f"{spec.name} rig '{obj.name}': no humanoid among its {spec.prefix} bones")
+    included = set()
+    for name in wanted:
+        while name is not None and name not in included:
+            included.add(name)
+            name = logical[name]
+    roots = [n for n in included if logical[n] is None]
+    if len(roots) != 1:
+        raise MimicError(f"{spec.name} rig '{obj.name}': its {spec.prefix} humanoid bones hang from "
+                         f"{len(roots)} roots ({', '.join(sorted(roots))})")
+    names = [n for n in order if n in included]
+    have = set(names)
+    follows = [f for f in spec.follows if f.control in bones and f.bone in have and (f.aim is None or f.aim in have)]
+    poles = [p for p in spec.poles if p.control in bones and {p.upper, p.lower, p.end} <= have]
+    if spec.follows[0] not in follows:
+        raise MimicError(f"{spec.name} rig '{obj.name}': control '{spec.follows[0].control}' is missing")
+    pose = obj.pose.bones
+    properties = [(b, p, v) for b, p, v in spec.properties if b in pose and p in pose[b].keys()]
+    rig = ControlRig(obj, spec, names, [logical[n] for n in names], follows, poles,
+                     [b for b in spec.at_rest if b in bones], properties)
+    return rig
+
+
+def skeleton(rig):
+    """The native Skeleton (world space, metres) Mimic maps onto: the original bones in their
+    logical hierarchy. Returns (skeleton, scale) as bridge.skeleton_from_armature."""
+    bones = [rig.obj.data.bones[n] for n in rig.bones]
+    parents = set(p for p in rig.parents if p is not None)
+    return bridge.skeleton_of_bones(rig.obj, bones, rig.parents, [n not in parents for n in rig.bones])
+
+
+# --- Solving the controls ----------------------------------------------------------------
+
+def _rigid_inverse(m):
+    out = np.zeros_like(m)
+    rt = np.swapaxes(m[..., :3, :3], -1, -2)
+    out[..., :3, :3] = rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", rt, m[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _rest(obj, name):
+    return np.array(obj.data.bones[name].matrix_local, dtype=np.float64)
+
+
+def _mapped_matrices(rig, skeleton_ws, motion):
+    """{original bone: (F, 4, 4)} armature-space frames of the mapped motion (core FK)."""
+    pos, rot = call(core.forward_kinematics, skeleton_ws, motion)
+    scale, world_q, world_t = bridge._world_similarity(rig.obj)
+    inv_q = rig_geometry.quat_conjugate(world_q)
+    out = {}
+    for j, name in enumerate(skeleton_ws.names):
+        m = np.zeros((motion.num_frames, 4, 4))
+        q = rig_geometry.quat_multiply(inv_q[None], rot[:, j])
+        m[:, :3, :3] = rig_geometry.quaternions_to_matrices(q)
+        m[:, :3, 3] = rig_geometry.rotate(np.tile(inv_q, (len(pos), 1)), pos[:, j] - world_t) / scale
+        m[:, 3, 3] = 1.0
+        out[name] = m
+    return out
+
+
+def _aim(world, target_head):
+    """Turn each frame (F, 4, 4) about its head by the least rotation taking its Y axis (the
+    bone's direction) onto the direction to target_head (F, 3)."""
+    y = world[:, :3, 1]
+    d = target_head - world[:, :3, 3]
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    axis = np.cross(y, d)
+    s = np.linalg.norm(axis, axis=1)
+    c = np.einsum("fi,fi->f", y, d)
+    angle = np.arctan2(s, c)
+    axis = np.where(s[:, None] > 1e-12, axis / np.maximum(s, 1e-12)[:, None], np.array([1.0, 0.0, 0.0]))
+    q = np.column_stack([np.cos(angle / 2), axis * np.sin(angle / 2)[:, None]])
+    out = world.copy()
+    out[:, :3, :3] = rig_geometry.quaternions_to_matrices(q) @ world[:, :3, :3]
+    return out
+
+
+def _pole(obj, pole, mapped):
+    """Armature-space frames (F, 4, 4) of a pole target: in the chain's plane, on the side the
+    middle joint bends to, at its rest distance from the middle joint; a straight chain keeps the
+    side it had at rest, carried by the upper bone."""
+    upper, lower, end = (mapped[n][:, :3, 3] for n in (pole.upper, pole.lower, pole.end))
+    rest_pole = _rest(obj, pole.control)
+    rest_mid = _rest(obj, pole.lower)[:3, 3]
+    distance = float(np.linalg.norm(rest_pole[:3, 3] - rest_mid))
+    line = end - upper
+    line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
+    out_dir = (lower - upper) - np.einsum("fi,fi->f", lower - upper, line)[:, None] * line
+    # Where the chain is straight, the rest side, carried by the upper bone.
+    carried = mapped[pole.upper] @ (_rigid_inverse(_rest(obj, pole.upper)) @ rest_pole)
+    fallback = carried[:, :3, 3] - lower
+    length = np.linalg.norm(out_dir, axis=1)
+    bent = length > 1e-3 * np.linalg.norm(lower - upper, axis=1)
+    out_dir = np.where(bent[:, None], out_dir, fallback)
+    out_dir /= np.maximum(np.linalg.norm(out_dir, axis=1, keepdims=True), 1e-12)
+    world = np.tile(rest_pole, (len(upper), 1, 1))
+    world[:, :3, 3] = lower + distance * out_dir
+    return world
+
+
+def _copied_from(pose_bone):
+    """The bone a pose bone copies its world transform from (its first full, world-space Copy
+    Transforms), or None."""
+    for c in pose_bone.constraints:
+        if (c.type == "COPY_TRANSFORMS" and not c.mute and c.influence == 1.0 and c.mix_mode == "REPLACE"
+                and c.owner_space == "WORLD" and c.target_space == "WORLD" and c.target == pose_bone.id_data
+                and c.subtarget):
+            return c.subtarget
+    return None
+
+
+def _moved_by(obj, name, keyed):
+    """The keyed control that moves bone `name` (not counting itself) and the bone under it on
+    the way, or (None, None): up the parents, through world-space copies (an ORG- bone copying a
+    control)."""
+    pose = obj.pose.bones
+    below, bone = name, pose[name].parent
+    while bone is not None:
+        if bone.name in keyed:
+            return bone.name, below
+        source = _copied_from(bone)
+        below, bone = bone.name, (pose[source] if source else bone.parent)
+    return None, None
+
+
+def _basis(obj, control, world, solved, above):
+    """Pose-basis matrices (F, 4, 4) that put `control` at `world`, its parent moving rigidly
+    with the solved control `above` (or at rest)."""
+    bone = obj.data.bones[control]
+    rest_c = _rest(obj, control)
+    if bone.parent is None:
+        return _rigid_inverse(rest_c)[None] @ world
+    rest_p = _rest(obj, bone.parent.name)
+    if above is None:
+        parent_world = np.broadcast_to(rest_p, world.shape)
+    else:
+        parent_world = solved[above] @ (_rigid_inverse(_rest(obj, above)) @ rest_p)
+    # Blender: world = parent_world @ rest_p^-1 @ rest_c @ basis.
+    return _rigid_inverse(parent_world @ (_rigid_inverse(rest_p) @ rest_c)) @ world
+
+
+def _solve_order(obj, follows):
+    """Follows with every control after the keyed control that moves it: [(follow, above)]."""
+    keyed = {f.control for f in follows}
+    above = {f.control: _moved_by(obj, f.control, keyed)[0] for f in follows}
+    done, ordered, pending = set(), [], list(follows)
+    while pending:
+        ready = [f for f in pending if above[f.control] is None or above[f.control] in done]
+        if not ready:
+            raise MimicError(f"control rig '{obj.name}': controls move each other in a loop "
+                             f"({', '.join(f.control for f in pending[:4])})")
+        for f in ready:
+            ordered.append((f, above[f.control]))
+            done.add(f.control)
+        pending = [f for f in pending if f.control not in done]
+    return ordered
+
+
+def solve(rig, skeleton_ws, motion):
+    """Pose-basis frames of every keyed control for a motion of skeleton(rig): {control:
+    (F, 4, 4)}, in the order they are keyed (parents first, then poles, then controls at rest)."""
+    obj = rig.obj
+    mapped = _mapped_matrices(rig, skeleton_ws, motion)
+    solved, bases = {}, {}
+    for f, above in _solve_order(obj, rig.follows):
+        world = mapped[f.bone] @ (_rigid_inverse(_rest(obj, f.bone)) @ _rest(obj, f.control))
+        if f.aim is not None:
+            world = _aim(world, mapped[f.aim][:, :3, 3])
+        bases[f.control] = _basis(obj, f.control, world, solved, above)
+        solved[f.control] = world
+    keyed = set(solved)
+    for p in rig.poles:
+        above = _moved_by(obj, p.control, keyed)[0]
+        bases[p.control] = _basis(obj, p.control, _pole(obj, p, mapped), solved, above)
+    identity = np.broadcast_to(np.eye(4), (motion.num_frames, 4, 4))
+    for name in rig.at_rest:
+        bases[name] = identity
+    return bases
+
+
+def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_frames=()):
+    """(control names, core.curve_keys output) for the controls; rotation for every control,
+    location for those free to move (torso, IK controls, poles) and any other whose solved
+    location is not round-off. exact_frames: clip frames every control keys exactly."""
+    bases = solve(rig, skeleton_ws, motion)
+    names = list(bases)
+    free = {f.control for f in rig.follows if f.location} | {p.control for p in rig.poles}
+    frames = motion.num_frames
+    rotations = np.empty((frames, len(names), 4))
+    translations = np.zeros((frames, len(names), 3))
+    for j, name in enumerate(names):
+        m = np.asarray(bases[name])
+        rotations[:, j] = rig_geometry.matrices_to_quaternions(m[:, :3, :3])
+        t = m[:, :3, 3]
+        bone = rig.obj.data.bones[name]
+        if not bone.use_local_location:
+            # Its location is in the parent's axes, not its own: turn by the bone's rest frame in
+            # its parent's.
+            rel = _rest(rig.obj, name) if bone.parent is None else (
+                _rigid_inverse(_rest(rig.obj, bone.parent.name)) @ _rest(rig.obj, name))
+            t = t @ rel[:3, :3].T
+        connected = bone.use_connect
+        if not connected and (name in free or np.abs(t).max() > _TRANSLATION_EPS):
+            translations[:, j] = t
+    controls_motion = call(core.Motion, rotations, translations, motion.fps)
+    exact = [sorted(exact_frames)] * len(names) if exact_frames else []
+    keys = call(core.curve_keys, controls_motion, float(frame_start), 1.0, key_tolerance, key_tolerance,
+                exact_frames=exact)
+    return names, keys
+
+
+def write(rig, action_name, names, keys, frame_start):
+    """Bake the control keys and the switch properties (one constant key each) as a new action."""
+    action = bridge.write_action(rig.obj, action_name, names, keys)
+    bridge.write_property_keys(action, rig.properties, frame_start)
+    return action
+
+
+def follow_error(context, rig, skeleton_ws, motion, frames):
+    """Largest distance (metres) at clip `frames` between an original bone's head as Blender
+    evaluates the baked controls and the mapped bone's head, with the bone: how far the rig's
+    mechanism strayed from what the solve assumed (0 when it holds)."""
+    followed = sorted({f.bone for f in rig.follows})
+    if not frames or not followed:
+        return 0.0, None
+    evaluated = bridge.evaluated_bone_matrices(context, rig.obj, frames, followed)
+    pos, _ = call(core.forward_kinematics, skeleton_ws, motion, [int(f) for f in frames])
+    worst, where = 0.0, None
+    for name in followed:
+        j = skeleton_ws.find(name)
+        err = float(np.max(np.linalg.norm(evaluated[name][:, :3, 3] - pos[:, j], axis=1)))
+        if err > worst:
+            worst, where = err, name
+    return worst, where
