@@ -366,17 +366,20 @@ def needs_depsgraph(obj):
     return False
 
 
-def refuse_constraint_driven(obj, names):
-    """Mimic keys a target's bones directly: refuse (naming one) when constraints or drivers
-    decide where those bones go, since keys there would be overridden (a generated control
-    rig such as Rigify's: its deforming bones follow mechanism bones)."""
+def constraint_driven(obj, names):
+    """The named bones whose pose constraints or drivers decide (a list, in the given order)."""
     driven = {fc.data_path.split('"')[1] for fc in (obj.animation_data.drivers if obj.animation_data else ())
               if fc.data_path.startswith('pose.bones["')}
-    for name in names:
-        pb = obj.pose.bones[name]
-        if name in driven or any(not c.mute and c.influence > 0.0 for c in pb.constraints):
-            raise MimicError(f"target '{obj.name}': bone '{name}' is driven by constraints or drivers (a control rig?); "
-                             f"Mimic keys deforming skeletons: retarget onto the rig's metarig or a copy without them")
+    return [n for n in names if n in driven or any(not c.mute and c.influence > 0.0
+                                                    for c in obj.pose.bones[n].constraints)]
+
+
+def refuse_constraint_driven(obj, names):
+    """Refuse (naming one) when constraints or drivers decide where bones Mimic would key go,
+    and control_rig cannot key what moves them instead: keys there would be overridden."""
+    for name in constraint_driven(obj, names)[:1]:
+        raise MimicError(f"target '{obj.name}': bone '{name}' is driven by constraints or drivers that Mimic cannot "
+                         f"key through (it keys the bones a Copy Transforms follows, and Rigify's controls)")
 
 
 def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale=1.0, frames=None):

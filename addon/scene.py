@@ -168,7 +168,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
         _apply_edits(scene, abstraction)
     progress("map")
-    rig = control_rig.detect(target)
+    rig = control_rig.detect(target, keep=settings.target_map.values())
     if rig is not None:
         target_skeleton, _ = control_rig.skeleton(rig)
     else:

@@ -396,3 +396,57 @@ def test_rigify_control_rig_keys_controls(clean_scene):
     _, out2 = run(TOUCH, rig, tags_json=TOUCH_TAGS)
     worst2 = check_constraints(rig, out2, bone=_deforming)
     print(f"rigify control rig, table touch: worst constraint {worst2 * 1000:.4f} mm")
+
+
+def add_copy_controls(obj, free_hands=True):
+    """A hand-made control rig over obj's bones: a non-deforming CTRL_<bone> at each humanoid
+    bone (parented like it, the hands straight to the controls' root when free_hands) that the
+    bone follows through a world-space Copy Transforms."""
+    from mimic import bridge
+    names = [b.name for b in bridge.humanoid_bones(obj)]
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit = obj.data.edit_bones
+    for n in names:
+        src = edit[n]
+        ctrl = edit.new("CTRL_" + n)
+        ctrl.head, ctrl.tail, ctrl.roll, ctrl.use_deform = src.head, src.tail, src.roll, False
+    for n in names:
+        parent = edit[n].parent
+        if free_hands and n.startswith("hand_"):
+            parent = edit[names[0]]
+        if parent is not None:
+            edit["CTRL_" + n].parent = edit["CTRL_" + parent.name]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for n in names:
+        con = obj.pose.bones[n].constraints.new("COPY_TRANSFORMS")
+        con.target, con.subtarget = obj, "CTRL_" + n
+    return names
+
+
+def test_copy_transforms_control_rig_keys_its_controls(clean_scene):
+    target = build_rig("Controlled", UNREAL, root_bone=True)
+    names = add_copy_controls(target)
+    source, out = run(DRINK, target, mouth=True)
+    worst = check_constraints(target, out)
+    off = check_floor(source, target, out, ["ball_l", "ball_r", "foot_l", "foot_r"])
+    keyed = only_role_bones_keyed(target, out)
+    assert keyed and all(n.startswith("CTRL_") for n in keyed), sorted(keyed)
+    assert {"CTRL_hand_l", "CTRL_pelvis", "CTRL_root"} <= keyed
+    print(f"\ncopy-transforms control rig: worst constraint {worst * 1000:.4f} mm, floor offset {off * 100:.2f} cm, "
+          f"{len(keyed)} of {len(names)} controls keyed")
+
+
+def test_unknown_constraint_on_a_target_bone_is_refused(clean_scene):
+    from mimic import bridge, scene
+    from mimic.errors import MimicError
+    target = build_rig("Tracked", UNREAL, root_bone=True)
+    add_copy_controls(target)
+    con = target.pose.bones["lowerarm_l"].constraints.new("DAMPED_TRACK")
+    con.target, con.subtarget = target, "CTRL_hand_l"
+    source, _ = bridge.import_bvh(bpy.context, DRINK, name="Source")
+    bpy.context.scene.mimic.source, bpy.context.scene.mimic.target = source, target
+    before = set(bpy.data.actions)
+    with pytest.raises(MimicError, match=r"^target 'Tracked': bone 'lowerarm_l' is driven by constraints"):
+        scene.retarget(bpy.context, use_stored=False)
+    assert set(bpy.data.actions) == before and target.animation_data is None
