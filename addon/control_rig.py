@@ -253,73 +253,66 @@ def skeleton(rig):
 
 # --- Solving the controls ----------------------------------------------------------------
 
-def _rigid_inverse(m):
-    out = np.zeros_like(m)
-    rt = np.swapaxes(m[..., :3, :3], -1, -2)
-    out[..., :3, :3] = rt
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", rt, m[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
+# Rigid frames are (rotation (..., 4) w,x,y,z, translation (..., 3)) pairs: per frame, a bone's
+# head and axes in armature space; vectorised over frames.
+
+def _compose(a, b):
+    return rig_geometry.quat_multiply(a[0], b[0]), a[1] + rig_geometry.rotate(a[0], b[1])
+
+
+def _inverse(a):
+    q = rig_geometry.quat_conjugate(a[0])
+    return q, -rig_geometry.rotate(q, a[1])
 
 
 def _rest(obj, name):
-    return np.array(obj.data.bones[name].matrix_local, dtype=np.float64)
+    """A bone's rest frame in armature space."""
+    m = np.array(obj.data.bones[name].matrix_local, dtype=np.float64)
+    return rig_geometry.matrices_to_quaternions(m[None, :3, :3])[0], m[:3, 3].copy()
 
 
-def _mapped_matrices(rig, skeleton_ws, motion):
-    """{original bone: (F, 4, 4)} armature-space frames of the mapped motion (core FK)."""
+def _mapped_frames(rig, skeleton_ws, motion, names):
+    """{original bone: rigid frames (F, ...)} of the mapped motion (core FK) in armature space."""
     pos, rot = call(core.forward_kinematics, skeleton_ws, motion)
     scale, world_q, world_t = bridge._world_similarity(rig.obj)
     inv_q = rig_geometry.quat_conjugate(world_q)
     out = {}
-    for j, name in enumerate(skeleton_ws.names):
-        m = np.zeros((motion.num_frames, 4, 4))
-        q = rig_geometry.quat_multiply(inv_q[None], rot[:, j])
-        m[:, :3, :3] = rig_geometry.quaternions_to_matrices(q)
-        m[:, :3, 3] = rig_geometry.rotate(np.tile(inv_q, (len(pos), 1)), pos[:, j] - world_t) / scale
-        m[:, 3, 3] = 1.0
-        out[name] = m
+    for name in names:
+        j = skeleton_ws.find(name)
+        out[name] = (rig_geometry.quat_multiply(inv_q, rot[:, j]), rig_geometry.rotate(inv_q, pos[:, j] - world_t) / scale)
     return out
 
 
 def _aim(world, target_head):
-    """Turn each frame (F, 4, 4) about its head by the least rotation taking its Y axis (the
-    bone's direction) onto the direction to target_head (F, 3)."""
-    y = world[:, :3, 1]
-    d = target_head - world[:, :3, 3]
+    """Turn each frame about its head by the least rotation taking its Y axis (the bone's
+    direction) onto the direction to target_head (F, 3)."""
+    q, t = world
+    y = rig_geometry.rotate(q, np.array([0.0, 1.0, 0.0]))
+    d = target_head - t
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     axis = np.cross(y, d)
     s = np.linalg.norm(axis, axis=1)
-    c = np.einsum("fi,fi->f", y, d)
-    angle = np.arctan2(s, c)
+    angle = np.arctan2(s, np.einsum("fi,fi->f", y, d))
     axis = np.where(s[:, None] > 1e-12, axis / np.maximum(s, 1e-12)[:, None], np.array([1.0, 0.0, 0.0]))
-    q = np.column_stack([np.cos(angle / 2), axis * np.sin(angle / 2)[:, None]])
-    out = world.copy()
-    out[:, :3, :3] = rig_geometry.quaternions_to_matrices(q) @ world[:, :3, :3]
-    return out
+    turn = np.column_stack([np.cos(angle / 2), axis * np.sin(angle / 2)[:, None]])
+    return rig_geometry.quat_multiply(turn, q), t
 
 
 def _pole(obj, pole, mapped):
-    """Armature-space frames (F, 4, 4) of a pole target: in the chain's plane, on the side the
-    middle joint bends to, at its rest distance from the middle joint; a straight chain keeps the
-    side it had at rest, carried by the upper bone."""
-    upper, lower, end = (mapped[n][:, :3, 3] for n in (pole.upper, pole.lower, pole.end))
+    """Rigid frames of an IK pole target: in the chain's plane, on the side the middle joint
+    bends to, at its rest distance from the middle joint (rest axes); where the chain is
+    straight, on the side it had at rest, carried by the upper bone."""
+    upper, lower, end = (mapped[n][1] for n in (pole.upper, pole.lower, pole.end))
     rest_pole = _rest(obj, pole.control)
-    rest_mid = _rest(obj, pole.lower)[:3, 3]
-    distance = float(np.linalg.norm(rest_pole[:3, 3] - rest_mid))
+    distance = float(np.linalg.norm(rest_pole[1] - _rest(obj, pole.lower)[1]))
     line = end - upper
     line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
     out_dir = (lower - upper) - np.einsum("fi,fi->f", lower - upper, line)[:, None] * line
-    # Where the chain is straight, the rest side, carried by the upper bone.
-    carried = mapped[pole.upper] @ (_rigid_inverse(_rest(obj, pole.upper)) @ rest_pole)
-    fallback = carried[:, :3, 3] - lower
-    length = np.linalg.norm(out_dir, axis=1)
-    bent = length > 1e-3 * np.linalg.norm(lower - upper, axis=1)
-    out_dir = np.where(bent[:, None], out_dir, fallback)
+    carried = _compose(mapped[pole.upper], _compose(_inverse(_rest(obj, pole.upper)), rest_pole))[1]
+    bent = np.linalg.norm(out_dir, axis=1) > 1e-3 * np.linalg.norm(lower - upper, axis=1)
+    out_dir = np.where(bent[:, None], out_dir, carried - lower)
     out_dir /= np.maximum(np.linalg.norm(out_dir, axis=1, keepdims=True), 1e-12)
-    world = np.tile(rest_pole, (len(upper), 1, 1))
-    world[:, :3, 3] = lower + distance * out_dir
-    return world
+    return np.broadcast_to(rest_pole[0], (len(upper), 4)), lower + distance * out_dir
 
 
 def _copied_from(pose_bone):
@@ -348,19 +341,15 @@ def _moved_by(obj, name, keyed):
 
 
 def _basis(obj, control, world, solved, above):
-    """Pose-basis matrices (F, 4, 4) that put `control` at `world`, its parent moving rigidly
-    with the solved control `above` (or at rest)."""
-    bone = obj.data.bones[control]
+    """Pose-basis frames that put `control` at `world`, its parent moving rigidly with the
+    solved control `above` (or at rest)."""
     rest_c = _rest(obj, control)
-    if bone.parent is None:
-        return _rigid_inverse(rest_c)[None] @ world
-    rest_p = _rest(obj, bone.parent.name)
     if above is None:
-        parent_world = np.broadcast_to(rest_p, world.shape)
-    else:
-        parent_world = solved[above] @ (_rigid_inverse(_rest(obj, above)) @ rest_p)
-    # Blender: world = parent_world @ rest_p^-1 @ rest_c @ basis.
-    return _rigid_inverse(parent_world @ (_rigid_inverse(rest_p) @ rest_c)) @ world
+        return _compose(_inverse(rest_c), world)
+    # Blender: world = parent @ rest_parent^-1 @ rest_c @ basis, and parent moves with `above`:
+    # parent = solved[above] @ rest_above^-1 @ rest_parent.
+    offset = _compose(_inverse(_rest(obj, above)), rest_c)
+    return _compose(_inverse(offset), _compose(_inverse(solved[above]), world))
 
 
 def _solve_order(obj, follows):
@@ -381,24 +370,25 @@ def _solve_order(obj, follows):
 
 
 def solve(rig, skeleton_ws, motion):
-    """Pose-basis frames of every keyed control for a motion of skeleton(rig): {control:
-    (F, 4, 4)}, in the order they are keyed (parents first, then poles, then controls at rest)."""
+    """Pose-basis rigid frames of every keyed control for a motion of skeleton(rig): {control:
+    (rotations (F, 4), translations (F, 3))}, parents first, then poles, then controls at rest."""
     obj = rig.obj
-    mapped = _mapped_matrices(rig, skeleton_ws, motion)
+    needed = {f.bone for f in rig.follows} | {f.aim for f in rig.follows if f.aim} | {
+        n for p in rig.poles for n in (p.upper, p.lower, p.end)}
+    mapped = _mapped_frames(rig, skeleton_ws, motion, sorted(needed))
     solved, bases = {}, {}
     for f, above in _solve_order(obj, rig.follows):
-        world = mapped[f.bone] @ (_rigid_inverse(_rest(obj, f.bone)) @ _rest(obj, f.control))
+        world = _compose(mapped[f.bone], _compose(_inverse(_rest(obj, f.bone)), _rest(obj, f.control)))
         if f.aim is not None:
-            world = _aim(world, mapped[f.aim][:, :3, 3])
+            world = _aim(world, mapped[f.aim][1])
         bases[f.control] = _basis(obj, f.control, world, solved, above)
         solved[f.control] = world
     keyed = set(solved)
     for p in rig.poles:
         above = _moved_by(obj, p.control, keyed)[0]
         bases[p.control] = _basis(obj, p.control, _pole(obj, p, mapped), solved, above)
-    identity = np.broadcast_to(np.eye(4), (motion.num_frames, 4, 4))
     for name in rig.at_rest:
-        bases[name] = identity
+        bases[name] = (np.tile([1.0, 0.0, 0.0, 0.0], (motion.num_frames, 1)), np.zeros((motion.num_frames, 3)))
     return bases
 
 
@@ -413,18 +403,16 @@ def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_fra
     rotations = np.empty((frames, len(names), 4))
     translations = np.zeros((frames, len(names), 3))
     for j, name in enumerate(names):
-        m = np.asarray(bases[name])
-        rotations[:, j] = rig_geometry.matrices_to_quaternions(m[:, :3, :3])
-        t = m[:, :3, 3]
+        q, t = bases[name]
+        rotations[:, j] = q
         bone = rig.obj.data.bones[name]
         if not bone.use_local_location:
             # Its location is in the parent's axes, not its own: turn by the bone's rest frame in
             # its parent's.
-            rel = _rest(rig.obj, name) if bone.parent is None else (
-                _rigid_inverse(_rest(rig.obj, bone.parent.name)) @ _rest(rig.obj, name))
-            t = t @ rel[:3, :3].T
-        connected = bone.use_connect
-        if not connected and (name in free or np.abs(t).max() > _TRANSLATION_EPS):
+            rel = _rest(rig.obj, name) if bone.parent is None else _compose(
+                _inverse(_rest(rig.obj, bone.parent.name)), _rest(rig.obj, name))
+            t = rig_geometry.rotate(rel[0], t)
+        if not bone.use_connect and (name in free or np.abs(t).max() > _TRANSLATION_EPS):
             translations[:, j] = t
     controls_motion = call(core.Motion, rotations, translations, motion.fps)
     exact = [sorted(exact_frames)] * len(names) if exact_frames else []
@@ -440,19 +428,9 @@ def write(rig, action_name, names, keys, frame_start):
     return action
 
 
-def follow_error(context, rig, skeleton_ws, motion, frames):
-    """Largest distance (metres) at clip `frames` between an original bone's head as Blender
-    evaluates the baked controls and the mapped bone's head, with the bone: how far the rig's
-    mechanism strayed from what the solve assumed (0 when it holds)."""
+def mapped_heads(rig, skeleton_ws, motion, frames):
+    """{original bone a control follows: its mapped heads (len(frames), 3), world space} at clip
+    frames: what Blender must show on the baked controls when the solve's assumptions hold."""
     followed = sorted({f.bone for f in rig.follows})
-    if not frames or not followed:
-        return 0.0, None
-    evaluated = bridge.evaluated_bone_matrices(context, rig.obj, frames, followed)
     pos, _ = call(core.forward_kinematics, skeleton_ws, motion, [int(f) for f in frames])
-    worst, where = 0.0, None
-    for name in followed:
-        j = skeleton_ws.find(name)
-        err = float(np.max(np.linalg.norm(evaluated[name][:, :3, 3] - pos[:, j], axis=1)))
-        if err > worst:
-            worst, where = err, name
-    return worst, where
+    return {name: pos[:, skeleton_ws.find(name)] for name in followed}

@@ -175,6 +175,8 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
         target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
                                     keep_mapped=keep_mapped or rig is not None)
+    if rig is not None:  # the preset of the whole rig, not of the original bones Mimic maps onto
+        retargeting.target_preset = call(core.match_rig_preset, [b.name for b in target.data.bones])[0]
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
@@ -184,7 +186,7 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
         names, keys = control_rig.control_keys(rig, target_skeleton, retargeting.motion, clip.frame_start,
                                                settings.key_tolerance, set().union(*exact.values()))
         control_rig.write(rig, action_name, names, keys, clip.frame_start)
-        _check_follow(context, rig, target_skeleton, retargeting, clip.warnings)
+        follow = _follow_check(rig, target_skeleton, retargeting)
     else:
         keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
                                         settings.key_tolerance, exact)
@@ -199,7 +201,11 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
     start = time.perf_counter()
-    _measure_baked(context, target, target_skeleton, retargeting)  # Blender evaluates the new action here
+    # Blender evaluates the new action here.
+    mats = _measure_baked(context, target, target_skeleton, retargeting,
+                          extra_bones=follow[2] if rig is not None else ())
+    if rig is not None:
+        _warn_follow(context, rig, follow, mats, clip.warnings)
     timing["measure"] = time.perf_counter() - start
     timing["total"] = time.perf_counter() - begin
     data = pipeline.report(clip, abstraction, retargeting, timing)
@@ -221,14 +227,29 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     return clip, abstraction, retargeting, target_skeleton, data
 
 
-def _check_follow(context, rig, target_skeleton, retargeting, warnings):
-    """Warn when the control rig's mechanism does not follow the solved controls (settings or
-    rig types the solve does not know): measured by Blender at the constraint frames, or at the
-    clip's first, middle and last frames."""
-    frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+def _measure_frames(retargeting):
+    """Clip frames the bake is measured at: each constraint's frame and the ends of its hold."""
+    return sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+
+
+def _follow_check(rig, target_skeleton, retargeting):
+    """What a control rig's original bones must show where the bake is measured (the clip's
+    first, middle and last frames if it has no constraints): (frames, {bone: heads (F, 3)
+    world}, bones)."""
     count = retargeting.motion.num_frames
-    frames = frames or sorted({0, count // 2, count - 1})
-    worst, bone = control_rig.follow_error(context, rig, target_skeleton, retargeting.motion, frames)
+    frames = _measure_frames(retargeting) or sorted({0, count // 2, count - 1})
+    expected = control_rig.mapped_heads(rig, target_skeleton, retargeting.motion, frames)
+    return frames, expected, sorted(expected)
+
+
+def _warn_follow(context, rig, follow, mats, warnings):
+    """Warn when the control rig's mechanism, as Blender evaluates it, does not follow the solved
+    controls (settings or rig types the solve does not know)."""
+    frames, expected, _ = follow
+    if mats is None:  # no constraint frames: evaluate the check's own
+        mats = bridge.evaluated_bone_matrices(context, rig.obj, frames, sorted(expected))
+    worst, bone = max((float(np.linalg.norm(mats[n][:, :3, 3] - heads, axis=1).max()), n)
+                      for n, heads in expected.items())
     if worst > FOLLOW_TOL_M:
         warnings.append(f"{rig.spec.name} rig '{rig.obj.name}': bone '{bone}' lands {worst * 1000:.1f} mm from "
                         f"the mapped pose (a rig setting or rig type Mimic does not know?)")
@@ -257,19 +278,22 @@ def _exact_frames(skeleton, retargeting):
     return exact
 
 
-def _measure_baked(context, target, target_skeleton, retargeting):
+def _measure_baked(context, target, target_skeleton, retargeting, extra_bones=()):
     """Re-measure every kept constraint on the baked action (at the constraint frame and both
     ends of its hold); error_after becomes that measurement. The pose is read from the action's
     keys as Blender interpolates them (linear), then posed by the core's FK, which equals
     Blender's own evaluation (blender_tests/test_import_bvh.py); a target whose pose also
-    depends on constraints or drivers is evaluated by Blender, frame by frame."""
-    frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+    depends on constraints or drivers is evaluated by Blender, frame by frame (the constraints'
+    bones and `extra_bones`; those evaluated frames are returned, else None)."""
+    frames = _measure_frames(retargeting)
     if not frames:
-        return
+        return None
+    mats = None
     index = {f: i for i, f in enumerate(frames)}
     start = context.scene.frame_start
     if bridge.needs_depsgraph(target):
-        mats = bridge.evaluated_bone_matrices(context, target, frames)
+        bones = {b for c in retargeting.constraints for b in (c["effector"], c["relative_to"]) if b}
+        mats = bridge.evaluated_bone_matrices(context, target, frames, sorted(bones | set(extra_bones)))
         heads = {name: m[:, :3, 3] for name, m in mats.items()}
         rotations = {name: rig_geometry.matrices_to_quaternions(m[:, :3, :3]) for name, m in mats.items()}
     else:
@@ -293,6 +317,7 @@ def _measure_baked(context, target, target_skeleton, retargeting):
             worst = max(worst, float(np.linalg.norm(hand - goal)))
         c["error_after_native"] = c["error_after"]
         c["error_after"] = worst
+    return mats
 
 
 def _carried_copies(context, abstraction, retargeting, frame_start):

@@ -376,6 +376,7 @@ def test_rigify_control_rig_keys_controls(clean_scene):
     ik_fk = {fc.data_path: fc for fc in action.fcurves if fc.data_path.endswith('["IK_FK"]')}
     assert len(ik_fk) == 4 and all(fc.evaluate(1) == 1.0 for fc in ik_fk.values())  # FK
     assert not any(w.startswith("Rigify rig") for w in data["warnings"]), data["warnings"]
+    assert data["input"]["target_preset"] == "rigify", data["input"]
     # Switching every limb to IK keeps its hand and foot where FK put them.
     clip = out[0]
     start = bpy.context.scene.frame_start

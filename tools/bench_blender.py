@@ -129,7 +129,20 @@ def baseline_run(context, adult, child, frames):
     return elapsed
 
 
-def one_size(frames, baseline):
+def rigify_control_rig(context):
+    """Rigify's human metarig, generated into its control rig (706 bones); the metarig removed."""
+    import addon_utils
+    addon_utils.enable("rigify", default_set=True)
+    bpy.ops.object.armature_human_metarig_add()
+    meta = context.object
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
+    rig = context.view_layer.objects.active
+    bpy.data.objects.remove(meta)
+    return rig
+
+
+def one_size(frames, baseline, rigify=False):
     """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
     load_mimic()
     from mimic import bridge, pipeline, scene
@@ -141,8 +154,11 @@ def one_size(frames, baseline):
     t_import = time.perf_counter() - start
     adult = context.scene.mimic.source
     scene.add_tag_objects(context, ten_tags(), adult)
-    child_skeleton, _ = pipeline.make_target(pipeline.Clip(bridge.skeleton_from_armature(adult)[0], None), age=9)
-    child = bridge.create_armature(context, "Child", child_skeleton)
+    if rigify:
+        child = rigify_control_rig(context)
+    else:
+        child_skeleton, _ = pipeline.make_target(pipeline.Clip(bridge.skeleton_from_armature(adult)[0], None), age=9)
+        child = bridge.create_armature(context, "Child", child_skeleton)
     context.scene.mimic.source, context.scene.mimic.target = adult, child
     start = time.perf_counter()
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
@@ -153,7 +169,7 @@ def one_size(frames, baseline):
     start = time.perf_counter()  # again, as when an animator re-runs after editing a constraint
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
     t_again = time.perf_counter() - start
-    row = {"frames": frames, "import": t_import, "run": t_run, "again": t_again, "timing": report["timing_s"], "keys": keys,
+    row = {"frames": frames, "target": "Rigify control rig" if rigify else "child", "import": t_import, "run": t_run, "again": t_again, "timing": report["timing_s"], "keys": keys,
            "constraints": len(report["constraints"]), "gaze": len(report["gaze"]),
            "worst_mm": max((c["error_after"] for c in report["constraints"] if c["error_after"] is not None),
                            default=0.0) * 1000}
@@ -163,21 +179,23 @@ def one_size(frames, baseline):
 
 
 def table(rows):
-    lines = ["| frames | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s | frames/s "
+    lines = ["| frames | target | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s | frames/s "
              "| again s | constraint-and-bake s | its frames/s | ratio | keys | peak RSS MB |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     base_rate = None
     for r in rows:
         t = r["timing"]
         rate = r["frames"] / r["run"]
-        if r["baseline"]:
+        if r.get("target") != "child" and not r["baseline"]:
+            base = "not run | - | -"
+        elif r["baseline"]:
             base_rate = r["frames"] / r["baseline"]
             base = f"{r['baseline']:.1f} | {base_rate:.1f} | {rate / base_rate:.0f}x"
         elif base_rate:
             base = f"not run | (≤ {base_rate:.1f}) | ≥ {rate / base_rate:.0f}x"
         else:
             base = "not run | - | -"
-        lines.append(f"| {r['frames']:,} | {r['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
+        lines.append(f"| {r['frames']:,} | {r.get('target', 'child')} | {r['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
                      f"{t['bake']:.3f} | {t['measure']:.3f} | {r['run']:.3f} | {rate:,.0f} | {r['again']:.3f} | {base} | {r['keys']:,} | "
                      f"{r['peak_mb']:,.0f} |")
     return "\n".join(lines)
@@ -188,17 +206,21 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--sizes", default="1000,10000,100000")
     p.add_argument("--baseline-max", type=int, default=1000)
+    p.add_argument("--rigify-sizes", default="10000", help="sizes also run onto a generated Rigify control rig")
     p.add_argument("--out")
     p.add_argument("--one", type=int, help=argparse.SUPPRESS)  # internal: run one size here
     p.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--rigify", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.one:
-        one_size(args.one, args.baseline)
+        one_size(args.one, args.baseline, args.rigify)
         return
     rows = []
-    for frames in [int(s) for s in args.sizes.split(",")]:
+    runs = [(int(s), False) for s in args.sizes.split(",") if s] + [(int(s), True) for s in args.rigify_sizes.split(",") if s]
+    for frames, rigify in runs:
         cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", __file__, "--",
-               "--one", str(frames)] + (["--baseline"] if frames <= args.baseline_max else [])
+               "--one", str(frames)] + (["--baseline"] if frames <= args.baseline_max and not rigify else []) + (
+               ["--rigify"] if rigify else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
         line = next((l for l in done.stdout.splitlines() if l.startswith("BENCH ")), None)
         if done.returncode != 0 or line is None:
@@ -206,7 +228,7 @@ def main():
             raise SystemExit(f"bench: the {frames}-frame run failed")
         rows.append(json.loads(line[6:]))
         r = rows[-1]
-        print(f"bench: {frames} frames: Abstract & Retarget {r['run']:.3f} s, {r['constraints']} constraints, "
+        print(f"bench: {frames} frames onto the {r['target']}: Abstract & Retarget {r['run']:.3f} s, {r['constraints']} constraints, "
               f"{r['gaze']} gaze, worst error {r['worst_mm']:.3f} mm, peak {r['peak_mb']:.0f} MB"
               + (f", constraint-and-bake {r['baseline']:.1f} s" if r["baseline"] else ""), flush=True)
     text = table(rows)
