@@ -24,7 +24,6 @@ from .errors import MimicError
 from .native import call, core
 
 SIDES = (".L", ".R")
-_TRANSLATION_EPS = 1e-6  # armature units: a solved control location below this is round-off
 
 
 @dataclass(frozen=True)
@@ -271,50 +270,6 @@ def _rest(obj, name):
     return rig_geometry.matrices_to_quaternions(m[None, :3, :3])[0], m[:3, 3].copy()
 
 
-def _mapped_frames(rig, skeleton_ws, motion, names):
-    """{original bone: rigid frames (F, ...)} of the mapped motion (core FK) in armature space."""
-    pos, rot = call(core.forward_kinematics, skeleton_ws, motion)
-    scale, world_q, world_t = bridge._world_similarity(rig.obj)
-    inv_q = rig_geometry.quat_conjugate(world_q)
-    out = {}
-    for name in names:
-        j = skeleton_ws.find(name)
-        out[name] = (rig_geometry.quat_multiply(inv_q, rot[:, j]), rig_geometry.rotate(inv_q, pos[:, j] - world_t) / scale)
-    return out
-
-
-def _aim(world, target_head):
-    """Turn each frame about its head by the least rotation taking its Y axis (the bone's
-    direction) onto the direction to target_head (F, 3)."""
-    q, t = world
-    y = rig_geometry.rotate(q, np.array([0.0, 1.0, 0.0]))
-    d = target_head - t
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    axis = np.cross(y, d)
-    s = np.linalg.norm(axis, axis=1)
-    angle = np.arctan2(s, np.einsum("fi,fi->f", y, d))
-    axis = np.where(s[:, None] > 1e-12, axis / np.maximum(s, 1e-12)[:, None], np.array([1.0, 0.0, 0.0]))
-    turn = np.column_stack([np.cos(angle / 2), axis * np.sin(angle / 2)[:, None]])
-    return rig_geometry.quat_multiply(turn, q), t
-
-
-def _pole(obj, pole, mapped):
-    """Rigid frames of an IK pole target: in the chain's plane, on the side the middle joint
-    bends to, at its rest distance from the middle joint (rest axes); where the chain is
-    straight, on the side it had at rest, carried by the upper bone."""
-    upper, lower, end = (mapped[n][1] for n in (pole.upper, pole.lower, pole.end))
-    rest_pole = _rest(obj, pole.control)
-    distance = float(np.linalg.norm(rest_pole[1] - _rest(obj, pole.lower)[1]))
-    line = end - upper
-    line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
-    out_dir = (lower - upper) - np.einsum("fi,fi->f", lower - upper, line)[:, None] * line
-    carried = _compose(mapped[pole.upper], _compose(_inverse(_rest(obj, pole.upper)), rest_pole))[1]
-    bent = np.linalg.norm(out_dir, axis=1) > 1e-3 * np.linalg.norm(lower - upper, axis=1)
-    out_dir = np.where(bent[:, None], out_dir, carried - lower)
-    out_dir /= np.maximum(np.linalg.norm(out_dir, axis=1, keepdims=True), 1e-12)
-    return np.broadcast_to(rest_pole[0], (len(upper), 4)), lower + distance * out_dir
-
-
 def _copied_from(pose_bone):
     """The bone a pose bone copies its world transform from (its first full, world-space Copy
     Transforms), or None."""
@@ -340,18 +295,6 @@ def _moved_by(obj, name, keyed):
     return None, None
 
 
-def _basis(obj, control, world, solved, above):
-    """Pose-basis frames that put `control` at `world`, its parent moving rigidly with the
-    solved control `above` (or at rest)."""
-    rest_c = _rest(obj, control)
-    if above is None:
-        return _compose(_inverse(rest_c), world)
-    # Blender: world = parent @ rest_parent^-1 @ rest_c @ basis, and parent moves with `above`:
-    # parent = solved[above] @ rest_above^-1 @ rest_parent.
-    offset = _compose(_inverse(_rest(obj, above)), rest_c)
-    return _compose(_inverse(offset), _compose(_inverse(solved[above]), world))
-
-
 def _solve_order(obj, follows):
     """Follows with every control after the keyed control that moves it: [(follow, above)]."""
     keyed = {f.control for f in follows}
@@ -369,55 +312,56 @@ def _solve_order(obj, follows):
     return ordered
 
 
-def solve(rig, skeleton_ws, motion):
-    """Pose-basis rigid frames of every keyed control for a motion of skeleton(rig): {control:
-    (rotations (F, 4), translations (F, 3))}, parents first, then poles, then controls at rest."""
+def _targets(rig, skeleton_ws):
+    """(control names, core.solve_controls dicts): the follows in solve order, the poles, the
+    controls at rest; rest frames and offsets read from the armature."""
     obj = rig.obj
-    needed = {f.bone for f in rig.follows} | {f.aim for f in rig.follows if f.aim} | {
-        n for p in rig.poles for n in (p.upper, p.lower, p.end)}
-    mapped = _mapped_frames(rig, skeleton_ws, motion, sorted(needed))
-    solved, bases = {}, {}
+    names, targets = [], []
+
+    def placed(name, above, key_location):
+        """What every control needs: what moves its parent, and its location axes."""
+        bone = obj.data.bones[name]
+        rest = _rest(obj, name)
+        parent = rest if above is None else _compose(_inverse(_rest(obj, above)), rest)
+        axes = np.array([1.0, 0.0, 0.0, 0.0])
+        if not bone.use_local_location:  # location in the parent's axes: the bone's rest frame in its parent's
+            axes = (rest if bone.parent is None else _compose(_inverse(_rest(obj, bone.parent.name)), rest))[0]
+        names.append(name)
+        return {"above": names.index(above) if above is not None else -1, "parent_rotation": parent[0],
+                "parent_translation": parent[1], "location_axes": axes,
+                "key_location": "never" if bone.use_connect else key_location}
+
     for f, above in _solve_order(obj, rig.follows):
-        world = _compose(mapped[f.bone], _compose(_inverse(_rest(obj, f.bone)), _rest(obj, f.control)))
+        offset = _compose(_inverse(_rest(obj, f.bone)), _rest(obj, f.control))
+        t = placed(f.control, above, "always" if f.location else "if-moved")
+        t.update(kind="follow", joint=skeleton_ws.find(f.bone), offset_rotation=offset[0], offset_translation=offset[1])
         if f.aim is not None:
-            world = _aim(world, mapped[f.aim][1])
-        bases[f.control] = _basis(obj, f.control, world, solved, above)
-        solved[f.control] = world
-    keyed = set(solved)
+            t["aim_joint"] = skeleton_ws.find(f.aim)
+        targets.append(t)
+    keyed = {f.control for f in rig.follows}
     for p in rig.poles:
-        above = _moved_by(obj, p.control, keyed)[0]
-        bases[p.control] = _basis(obj, p.control, _pole(obj, p, mapped), solved, above)
+        rest = _rest(obj, p.control)
+        offset = _compose(_inverse(_rest(obj, p.upper)), rest)
+        t = placed(p.control, _moved_by(obj, p.control, keyed)[0], "always")
+        t.update(kind="pole", upper=skeleton_ws.find(p.upper), lower=skeleton_ws.find(p.lower),
+                 end=skeleton_ws.find(p.end), distance=float(np.linalg.norm(rest[1] - _rest(obj, p.lower)[1])),
+                 rest_rotation=rest[0], offset_rotation=offset[0], offset_translation=offset[1])
+        targets.append(t)
     for name in rig.at_rest:
-        bases[name] = (np.tile([1.0, 0.0, 0.0, 0.0], (motion.num_frames, 1)), np.zeros((motion.num_frames, 3)))
-    return bases
+        names.append(name)
+        targets.append({"kind": "rest"})
+    return names, targets
 
 
 def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_frames=()):
-    """(control names, core.curve_keys output) for the controls; rotation for every control,
-    location for those free to move (torso, IK controls, poles) and any other whose solved
-    location is not round-off. exact_frames: clip frames every control keys exactly."""
-    bases = solve(rig, skeleton_ws, motion)
-    names = list(bases)
-    free = {f.control for f in rig.follows if f.location} | {p.control for p in rig.poles}
-    frames = motion.num_frames
-    rotations = np.empty((frames, len(names), 4))
-    translations = np.zeros((frames, len(names), 3))
-    for j, name in enumerate(names):
-        q, t = bases[name]
-        rotations[:, j] = q
-        bone = rig.obj.data.bones[name]
-        if not bone.use_local_location:
-            # Its location is in the parent's axes, not its own: turn by the bone's rest frame in
-            # its parent's.
-            rel = _rest(rig.obj, name) if bone.parent is None else _compose(
-                _inverse(_rest(rig.obj, bone.parent.name)), _rest(rig.obj, name))
-            t = rig_geometry.rotate(rel[0], t)
-        if not bone.use_connect and (name in free or np.abs(t).max() > _TRANSLATION_EPS):
-            translations[:, j] = t
-    controls_motion = call(core.Motion, rotations, translations, motion.fps)
+    """(control names, core.curve_keys output): rotation for every control, location for those
+    free to move (torso, IK controls, poles) and any other the solve moves beyond round-off.
+    exact_frames: clip frames every control keys exactly."""
+    names, targets = _targets(rig, skeleton_ws)
+    scale, world_q, world_t = bridge._world_similarity(rig.obj)
+    bases = call(core.solve_controls, skeleton_ws, motion, scale, world_q, world_t, targets)
     exact = [sorted(exact_frames)] * len(names) if exact_frames else []
-    keys = call(core.curve_keys, controls_motion, float(frame_start), 1.0, key_tolerance, key_tolerance,
-                exact_frames=exact)
+    keys = call(core.curve_keys, bases, float(frame_start), 1.0, key_tolerance, key_tolerance, exact_frames=exact)
     return names, keys
 
 

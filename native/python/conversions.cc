@@ -113,4 +113,11 @@ void FromQuat(const std::vector<Eigen::Quaterniond>& q, double* out) {
   }
 }
 
+void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what) {
+  for (auto item : d) {
+    const std::string k = pyb::cast<std::string>(item.first);
+    if (!allowed.count(k)) throw pyb::value_error(what + ": unknown key '" + k + "'");
+  }
+}
+
 }  // namespace mimic::py

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Geometry>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,9 @@ size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what);
 void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const char* what);
 
 Array NewArray(std::vector<pyb::ssize_t> shape);
+
+// Refuses a settings dict key outside `allowed` (ValueError naming `what` and the key).
+void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what);
 
 std::vector<Eigen::Vector3d> ToVec3(const Array& a);
 // One vector (3,) or quaternion (4,) as (w, x, y, z), normalised; `what` names it in the ValueError.

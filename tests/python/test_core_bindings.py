@@ -244,3 +244,26 @@ def test_motion_built_a_joint_at_a_time_equals_the_whole_array_motion():
         built.set_joint(0, q[:10, 0])
     with pytest.raises(ValueError, match="joint 99 is out of range"):
         built.set_joint(99, q[:, 0])
+
+
+def test_solve_controls_puts_a_follower_on_its_joint_in_armature_space():
+    s = chain()
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(6, 3, 4))
+    motion = core.Motion(q / np.linalg.norm(q, axis=2, keepdims=True), np.zeros((6, 3, 3)), 30.0)
+    pos, rot = core.forward_kinematics(s, motion)
+    half = np.sqrt(0.5)
+    turn = np.array([half, half, 0.0, 0.0])  # the object turned 90 degrees about X, scale 0.01
+    bases = core.solve_controls(s, motion, 0.01, turn, [0.0, 0.0, 0.0],
+                                [{"kind": "follow", "joint": 2, "key_location": "always"}, {"kind": "rest"}])
+    assert bases.num_joints == 2 and bases.num_frames == 6
+    # Armature space: world = 0.01 * turn * armature.
+    back = 0.01 * np.array([[v[0], -v[2], v[1]] for v in bases.translations[:, 0]])
+    np.testing.assert_allclose(back, pos[:, 2], atol=1e-12)
+    np.testing.assert_allclose(bases.rotations[:, 1], np.tile([1.0, 0, 0, 0], (6, 1)))
+    with pytest.raises(ValueError, match="control 0: unknown key 'bone'"):
+        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"bone": "b"}])
+    with pytest.raises(core.InputError, match="control kind must be 'follow', 'pole' or 'rest', got 'fk'"):
+        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "fk"}])
+    with pytest.raises(core.InputError, match="control 0: joint index out of range"):
+        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "follow", "joint": 7}])
