@@ -113,7 +113,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
                 "gaze_offset_fraction", "default_epsilon",
                 "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "find_gaze", "gaze_smoothing_sigma_s",
                 "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
-                "gaze_max_distance", "head", "eye_origin", "gaze_forward"},
+                "gaze_max_distance", "gaze_cone_deg", "head", "eye_origin", "gaze_forward"},
             "settings");
   auto get = [&](const char* k, double* v) {
     if (d.contains(k)) *v = pyb::cast<double>(d[k]);
@@ -137,6 +137,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("gaze_offset_fraction", &g.zero_crossings.offset_fraction);
   get("gaze_max_fixation_speed", &g.max_fixation_speed);
   get("gaze_max_distance", &g.max_distance);
+  get("gaze_cone_deg", &g.cone_deg);
   if (d.contains("head")) {
     a.line_of_sight.head = pyb::cast<int>(d["head"]);
     if (d.contains("eye_origin")) a.line_of_sight.origin_ls = Vec3(d["eye_origin"], "eye_origin of shape (3,)");
@@ -237,6 +238,7 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["tag_index"] = g.tag;
     d["point"] = FromVec(g.point_ws);
     d["distance"] = g.distance;
+    d["angular_offset_deg"] = g.offset_rad * 180.0 / 3.14159265358979323846;
     gaze.append(d);
   }
   pyb::list carries;
@@ -298,7 +300,7 @@ settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still
   offset_fraction (of the neighbouring peak speed),
   default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, find_gaze, gaze_smoothing_sigma_s,
   gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_offset_fraction,
-  gaze_max_distance (m),
+  gaze_max_distance (m), gaze_cone_deg (visual cone, degrees; 0: the line of sight must hit the figure),
   head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
 Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (start, end), event_frame, sensor,
   sensor_index, tag, tag_index, type, action 'CONTACT'|'GRASP'|'RELEASE', released_tag, location_ws (3,),

@@ -9,7 +9,16 @@ namespace mimic {
 namespace {
 
 constexpr double kMinAxisLength = 1e-6;  // metres: shorter rest vectors give no direction
+constexpr double kPi = 3.14159265358979323846;
 constexpr double kParallelTol = 1e-12;   // ray direction component treated as parallel to a slab
+// Head top above the head joint as a fraction of the head joint's height over the lowest joint
+// (an adult's 0.11 of stature, the joint at 0.89 of it); an extent below kShortHeadOfHeight
+// of that height is a stub, not the skull.
+constexpr double kHeadOfHeight = 0.12;
+constexpr double kShortHeadOfHeight = 0.06;
+constexpr double kNearestTieRad = 1e-3;  // angular offsets this close are a tie: the nearer wins
+constexpr double kMinLookDistance = 0.05;  // metres: the line of sight starts this far from the eyes
+constexpr int kSearchSteps = 80;         // ternary-search steps along the line of sight
 
 std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -89,7 +98,9 @@ Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
     }
     forward = left.cross(up);
     forward -= forward.dot(up) * up;
-    los.origin_ls.setZero();
+    if (forward.norm() > kMinAxisLength) {
+      los.origin_ls = EstimatedEyeOrigin(skeleton, los.head, up, forward.normalized());
+    }
   }
   if (forward.norm() <= kMinAxisLength) {
     return Status::Invalid("line of sight: no eye joints and no left/right joint pair to find the head's forward axis; "
@@ -99,12 +110,40 @@ Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
   return los;
 }
 
+Eigen::Vector3d EstimatedEyeOrigin(const Skeleton& skeleton, int head, const Eigen::Vector3d& up_ms,
+                                   const Eigen::Vector3d& forward_ms) {
+  std::vector<Eigen::Vector3d> heads;
+  std::vector<Eigen::Quaterniond> frames;
+  RestPose(skeleton, &heads, &frames);
+  // The head's extent: how far its end site or its descendants reach above the joint.
+  double extent = 0.0;
+  auto reach = [&](int j) {
+    extent = std::max(extent, (heads[j] - heads[head]).dot(up_ms));
+    if (skeleton.has_end_site[j]) {
+      extent = std::max(extent, (heads[j] + frames[j] * skeleton.end_sites_ls[j] - heads[head]).dot(up_ms));
+    }
+  };
+  double lowest = 0.0;
+  for (int j = 0; j < skeleton.num_joints(); ++j) {
+    lowest = std::min(lowest, (heads[j] - heads[head]).dot(up_ms));
+    if (j == head || IsBelow(skeleton, j, head)) reach(j);
+  }
+  // A head bone that stops short of the skull (or none at all): the rig's height says it.
+  const double from_height = kHeadOfHeight * -lowest;
+  if (extent < kShortHeadOfHeight * -lowest) extent = from_height;
+  const Eigen::Vector3d origin_ms = kEyeHeightOfHead * extent * up_ms + kEyeForwardOfHead * extent * forward_ms;
+  return frames[head].conjugate() * origin_ms;
+}
+
 Status ValidateGazeSettings(const GazeSettings& s) {
   if (!(std::isfinite(s.smoothing_sigma_s) && s.smoothing_sigma_s > 0.0)) {
     return Status::Invalid("gaze: smoothing_sigma_s must be > 0 seconds, got " + std::to_string(s.smoothing_sigma_s));
   }
   if (!(std::isfinite(s.max_fixation_speed) && s.max_fixation_speed > 0.0)) {
     return Status::Invalid("gaze: max_fixation_speed must be > 0 rad/s, got " + std::to_string(s.max_fixation_speed));
+  }
+  if (!(s.cone_deg >= 0.0 && s.cone_deg < 90.0)) {
+    return Status::Invalid("gaze: cone_deg must be in [0, 90) degrees, got " + std::to_string(s.cone_deg));
   }
   if (!(s.max_distance > 0.0)) {
     return Status::Invalid("gaze: max_distance must be > 0 metres, got " + std::to_string(s.max_distance));
@@ -131,6 +170,66 @@ double RayBoxDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dire
   }
   if (t_out < t_in || t_out < 0.0 || t_in < 0.0) return -1.0;
   return t_in;
+}
+
+namespace {
+
+// Distance from a point to a box (0 inside).
+double PointBoxDistance(const Eigen::Vector3d& p, const OrientedBox& box) {
+  const Eigen::Vector3d q = box.rotation.conjugate() * (p - box.center);
+  return (q - q.cwiseMax(-box.half_extents).cwiseMin(box.half_extents)).norm();
+}
+
+// argmin over t in [lo, hi] of a quasi-convex f.
+template <class F>
+double TernaryMin(double lo, double hi, const F& f) {
+  for (int i = 0; i < kSearchSteps; ++i) {
+    const double a = lo + (hi - lo) / 3.0, b = hi - (hi - lo) / 3.0;
+    if (f(a) <= f(b)) hi = b; else lo = a;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double RayBoxAngle(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box,
+                   double max_distance, double* along) {
+  if (box.empty() || PointBoxDistance(origin, box) == 0.0) return -1.0;
+  const double hit = RayBoxDistance(origin, direction, box);
+  if (hit >= 0.0 && hit <= max_distance) {
+    if (along != nullptr) *along = hit;
+    return 0.0;
+  }
+  auto distance = [&](double t) { return PointBoxDistance(origin + t * direction, box); };
+  // Both are convex or quasi-convex along the ray: the distance itself, and distance over t,
+  // whose minimum is the sine of the smallest angle into the box.
+  if (along != nullptr) *along = TernaryMin(kMinLookDistance, max_distance, distance);
+  const double t = TernaryMin(kMinLookDistance, max_distance, [&](double u) { return distance(u) / u; });
+  return std::asin(std::min(1.0, distance(t) / t));
+}
+
+int FixatedFigure(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
+                  const Eigen::Vector3d& origin_ws, const Eigen::Vector3d& direction_ws, double max_distance,
+                  double cone_rad, double* offset_rad, double* along) {
+  int best = -1;
+  double best_offset = 0.0, best_along = 0.0;
+  for (int t = 0; t < static_cast<int>(tags.size()); ++t) {
+    if (tags[t].figure_ss.empty()) continue;
+    double a = 0.0;
+    const double offset = RayBoxAngle(origin_ws, direction_ws, WorldFigure(tags[t], tag_track, frame, t), max_distance, &a);
+    if (offset < 0.0 || offset > cone_rad) continue;
+    const bool tie = best >= 0 && std::abs(offset - best_offset) <= kNearestTieRad;
+    if (best < 0 || (tie ? a < best_along : offset < best_offset)) {
+      best = t;
+      best_offset = offset;
+      best_along = a;
+    }
+  }
+  if (best >= 0) {
+    if (offset_rad != nullptr) *offset_rad = best_offset;
+    if (along != nullptr) *along = best_along;
+  }
+  return best;
 }
 
 int NearestFigureHit(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
@@ -187,31 +286,35 @@ Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, dou
   auto origin = [&](int f) {
     return Eigen::Vector3d(track.position(f, sight.head) + track.rotation(f, sight.head) * sight.origin_ls);
   };
+  const double cone = settings.cone_deg * kPi / 180.0;
+  auto fixated = [&](int f, double* offset, double* along) {
+    return FixatedFigure(tags, tag_track, f, origin(f), ctx->directions[f], settings.max_distance, cone, offset, along);
+  };
   for (const SpeedExtremum& e : out->extrema) {
     if (e.kind != ExtremumKind::kMinimum || e.speed > settings.max_fixation_speed) continue;
-    int hit_tag = -1, hit_frame = -1;
-    double hit_t = 0.0;
-    for (int f = e.first_frame; f <= e.last_frame && hit_tag < 0; ++f) {
-      hit_tag = NearestFigureHit(tags, tag_track, f, origin(f), ctx->directions[f], settings.max_distance, &hit_t);
-      hit_frame = f;
-    }
-    if (hit_tag < 0) continue;
-    if (!out->constraints.empty() && out->constraints.back().tag == hit_tag) {
+    // What is looked at is decided where the head is stillest (the speed minimum); the gaze
+    // starts at the fixation's first frame that looks at it.
+    double offset = 0.0, along = 0.0;
+    int tag = fixated(e.frame, &offset, &along);
+    for (int f = e.first_frame; f <= e.last_frame && tag < 0; ++f) tag = fixated(f, &offset, &along);
+    if (tag < 0) continue;
+    int frame = e.first_frame;
+    while (frame < e.last_frame && fixated(frame, nullptr, nullptr) != tag) ++frame;
+    if (!out->constraints.empty() && out->constraints.back().tag == tag) {
       // Still looking at the same figure since the previous fixation: the same gaze.
       bool stayed = true;
-      for (int f = out->constraints.back().frame + 1; f < hit_frame && stayed; ++f) {
-        stayed = NearestFigureHit(tags, tag_track, f, origin(f), ctx->directions[f], settings.max_distance,
-                                  nullptr) == hit_tag;
-      }
+      for (int f = out->constraints.back().frame + 1; f < frame && stayed; ++f) stayed = fixated(f, nullptr, nullptr) == tag;
       if (stayed) continue;
     }
+    fixated(frame, &offset, &along);
     GazeConstraint g;
     g.id = static_cast<int>(out->constraints.size());
-    g.frame = hit_frame;
+    g.frame = frame;
     g.event_frame = e.frame;
-    g.tag = hit_tag;
-    g.distance = hit_t;
-    g.point_ws = origin(hit_frame) + hit_t * ctx->directions[hit_frame];
+    g.tag = tag;
+    g.distance = along;
+    g.offset_rad = offset;
+    g.point_ws = origin(frame) + along * ctx->directions[frame];
     out->constraints.push_back(g);
   }
   return Status::Ok();

@@ -567,8 +567,10 @@ Result<GazeRig> MakeGazeRig(const Skeleton& skeleton, const BoneMap& map, const 
       for (int e : rig.eyes) {
         if (e >= 0) { origin += heads[e]; ++n; }
       }
-      rig.line_of_sight.origin_ls = n > 0 ? Vector3d(rest[head].conjugate() * (origin / n - heads[head])) : Vector3d::Zero();
-      rig.line_of_sight.forward_ls = rest[head].conjugate() * lateral.normalized().cross(Vector3d::UnitZ());
+      const Vector3d forward_ms = lateral.normalized().cross(Vector3d::UnitZ());
+      rig.line_of_sight.origin_ls = n > 0 ? Vector3d(rest[head].conjugate() * (origin / n - heads[head]))
+                                          : EstimatedEyeOrigin(skeleton, head, Vector3d::UnitZ(), forward_ms);
+      rig.line_of_sight.forward_ls = rest[head].conjugate() * forward_ms;
     }
   }
   const int h = rig.line_of_sight.head;

@@ -31,9 +31,21 @@ struct LineOfSight {
 // contains "eye" below the head. Forward (in the rest pose, perpendicular to up = root->head):
 // from the head towards the eye midpoint when eyes exist, else left x up, where left is the
 // widest left/right-named joint pair ("Left"/"Right", "l"/"r" prefixes, ".L"/".R" and
-// "_l"/"_r" suffixes). NotFound when there is
-// no head, Invalid when no forward can be found (pass one explicitly then).
+// "_l"/"_r" suffixes). Origin: the eye midpoint, else EstimatedEyeOrigin. NotFound when there
+// is no head, Invalid when no forward can be found (pass one explicitly then).
 Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton);
+
+// Where the eyes of a rig without eye joints are, in the head joint's frame (metres): the head
+// joint of a game or capture rig sits at the skull's base, 8-12 cm below and behind the eyes.
+// From the head's extent h above its joint (its end site, else its farthest descendant such
+// as HeadTop_End or the face bones, measured along up; without any, 0.11 of the rig's height,
+// head over lowest joint): kEyeHeightOfHead * h up and kEyeForwardOfHead * h forward
+// (adult head proportions: eyes at mid-height of a 23 cm head, 9-10 cm in front of the atlas).
+// up_ms and forward_ms are the rest pose's unit axes.
+constexpr double kEyeHeightOfHead = 0.45;
+constexpr double kEyeForwardOfHead = 0.5;
+Eigen::Vector3d EstimatedEyeOrigin(const Skeleton& skeleton, int head, const Eigen::Vector3d& up_ms,
+                                   const Eigen::Vector3d& forward_ms);
 
 struct GazeSettings {
   // Gaussian smoothing width of the gaze direction, seconds (> 0).
@@ -44,6 +56,10 @@ struct GazeSettings {
   // A fixation whose lowest angular speed is above this (rad/s) is a sweep: no gaze there.
   double max_fixation_speed = 0.5;
   double max_distance = 20.0;  // metres; hits farther away are ignored
+  // Visual cone, degrees (0 <= cone < 90): a figure counts as looked at when it lies within
+  // this angle of the line of sight. People turn the head only part of the way to what they
+  // look at; the eyes do the rest, commonly 10-15 degrees. 0: the line of sight must hit it.
+  double cone_deg = 12.0;
 };
 
 Status ValidateGazeSettings(const GazeSettings& settings);
@@ -53,14 +69,31 @@ struct GazeConstraint {
   int frame = 0;        // first frame of the fixation whose ray hits the tag's figure
   int event_frame = 0;  // the angular-speed minimum the fixation was found at
   int tag = -1;         // index into the tags
-  Eigen::Vector3d point_ws = Eigen::Vector3d::Zero();  // hit point on the figure, world, metres
-  double distance = 0.0;                               // from the eye origin, metres
+  // The point of the line of sight nearest the figure (on it when the line hits), world,
+  // metres: what the target keeps looking at.
+  Eigen::Vector3d point_ws = Eigen::Vector3d::Zero();
+  double distance = 0.0;      // of that point from the eye origin, metres
+  double offset_rad = 0.0;    // angular offset of the figure from the line of sight (0: hit)
 };
 
 // Ray (origin, unit direction) against a box; returns the entry distance along the ray or -1
 // when it misses (or the box is empty, or the origin is inside it: a head inside its own
 // figure does not look at it).
 double RayBoxDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box);
+
+// Angular offset (radians) of a box from a ray: the smallest angle between the ray and a
+// direction from its origin into the box (0 when the ray hits it), searched along the ray up
+// to max_distance; *along: the distance along the ray of the point nearest the box. Returns
+// -1 for an empty box or one holding the origin.
+double RayBoxAngle(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box,
+                   double max_distance, double* along);
+
+// The figure looked at, at `frame`: among those within `cone_rad` of the ray, the smallest
+// angular offset, the nearer on a tie. Returns the tag index (or -1); *offset_rad and *along
+// (distance along the ray of its nearest point) when found.
+int FixatedFigure(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
+                  const Eigen::Vector3d& origin_ws, const Eigen::Vector3d& direction_ws, double max_distance,
+                  double cone_rad, double* offset_rad, double* along);
 
 // Nearest figure hit at `frame`: returns the tag index (or -1) and its distance.
 int NearestFigureHit(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
