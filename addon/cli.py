@@ -60,6 +60,9 @@ def parse_args(argv):
     p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
     p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
     p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
+    p.add_argument("--gaze-cone", type=float, default=12.0, metavar="DEGREES",
+                   help="visual cone: an object within this angle of the head's line of sight counts as looked at "
+                        "(default 12; 0: the line of sight must hit its figure)")
     p.add_argument("--key-tolerance", type=float, default=1e-4,
                    help="baked keys stay within this of every frame (quaternion units; metres), constraint frames "
                         "exactly; 0 = every frame")

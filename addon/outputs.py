@@ -20,7 +20,7 @@ def settings_from_args(args):
                              key_tolerance=args.key_tolerance,
                              plant_feet=not args.no_plant_feet, floor_height=args.floor_height,
                              clearance=not args.no_clearance, source_map=maps.source, target_map=maps.target,
-                             bone_map_file=args.bone_map, root_motion=args.root_motion)
+                             bone_map_file=args.bone_map, root_motion=args.root_motion, gaze_cone=args.gaze_cone)
 
 
 def target_skeleton(args, clip):

@@ -30,6 +30,7 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(settings, "mode", text="")
         row.prop(settings, "find_gaze")
+        col.prop(settings, "gaze_cone")
         col.prop(settings, "key_tolerance")
         row = col.row(align=True)
         row.prop(settings, "plant_feet")

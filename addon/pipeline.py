@@ -28,6 +28,9 @@ class Settings:
     smoothing_s: float = 0.055        # Gaussian width of the trajectory filters
     mode: str = "warp"                # "warp" (detail-preserving) or "profile" (paper's slerp by s-hat)
     find_gaze: bool = True
+    # Visual cone, degrees: an object counts as looked at within this angle of the head's line
+    # of sight (people turn the head part of the way, the eyes 10-15 degrees more).
+    gaze_cone: float = 12.0
     spine_assist: bool = True
     plant_feet: bool = True           # floor contacts of heels and toes -> planted feet on the target
     floor_height: float | None = None  # floor plane z, metres; None = the source's lowest sole point
@@ -151,7 +154,7 @@ def abstract(clip, tags, settings):
         raise MimicError("no tracking sensors: the source has no hands or head in its bone map")
     native_tags = [_tag_dict(t, settings.epsilon) for t in tags]
     options = {"smoothing_sigma_s": settings.smoothing_s, "default_epsilon": settings.epsilon,
-               "find_gaze": settings.find_gaze}
+               "find_gaze": settings.find_gaze, "gaze_cone_deg": settings.gaze_cone}
     raw = call(core.abstract, clip.skeleton, clip.motion, [{"joint": s} for s in sensors], native_tags, options)
     for c in raw["constraints"] + raw["gaze"]:
         c["enabled"] = True
@@ -346,6 +349,7 @@ def report(clip, abstraction, retargeting, timing=None):
         r = gaze_by_id.get(g["id"])
         gaze.append({"id": int(g["id"]), "frame": int(g["frame"]), "tag": g["tag"],
                      "point": list(map(float, g["point"])), "enabled": bool(g.get("enabled", True)),
+                     "angular_offset_deg": float(g.get("angular_offset_deg", 0.0)),
                      "error_before_deg": float(r["error_before_deg"]) if r else None,
                      "error_after_deg": float(r["error_after_deg"]) if r else None})
     timing_s = {"abstract": abstraction.seconds}

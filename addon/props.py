@@ -1,5 +1,7 @@
 """Mimic's settings and results, kept per scene under scene.mimic (saved in the .blend)."""
 
+import math
+
 import bpy
 
 
@@ -66,6 +68,10 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
                ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
         default="warp")
     find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
+    gaze_cone: bpy.props.FloatProperty(
+        name="Gaze Cone", default=math.radians(12.0), min=0.0, max=math.radians(89.0), subtype="ANGLE",
+        description="An object within this angle of the head's line of sight counts as looked at (the eyes "
+                    "turn further than the head); 0: the line of sight must hit its figure")
     key_tolerance: bpy.props.FloatProperty(
         name="Key Tolerance", default=1e-4, min=0.0, soft_max=1e-3, precision=6,
         description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "

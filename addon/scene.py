@@ -8,6 +8,7 @@ Everything is computed before anything is written, so a refused run changes noth
 """
 
 import json
+import math
 import os
 import sys
 import time
@@ -32,7 +33,7 @@ def settings_from_scene(scene):
     overrides_tgt = {i.role: i.target_bone for i in s.bone_map if i.target_bone}
     sensors = [n.strip() for n in s.sensors.split(",") if n.strip()] or None
     return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
-                             find_gaze=s.find_gaze, plant_feet=s.plant_feet, clearance=s.clearance,
+                             find_gaze=s.find_gaze, gaze_cone=math.degrees(s.gaze_cone), plant_feet=s.plant_feet, clearance=s.clearance,
                              source_map=overrides_src, target_map=overrides_tgt,
                              key_tolerance=s.key_tolerance, root_motion=s.root_motion)
 
