@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "mimic/enum_names.h"
 #include "mimic/kinematics.h"
 
 namespace mimic {
@@ -53,13 +54,8 @@ const char* ControlKindName(ControlKind kind) {
 }
 
 Status ParseControlKind(const std::string& name, ControlKind* out) {
-  for (ControlKind k : {ControlKind::kFollow, ControlKind::kPole, ControlKind::kRest}) {
-    if (name == ControlKindName(k)) {
-      *out = k;
-      return Status::Ok();
-    }
-  }
-  return Status::Invalid("control kind must be 'follow', 'pole' or 'rest', got '" + name + "'");
+  static constexpr ControlKind kAll[] = {ControlKind::kFollow, ControlKind::kPole, ControlKind::kRest};
+  return ParseEnumName(name, kAll, ControlKindName, "control kind", out);
 }
 
 const char* KeyLocationName(KeyLocation mode) {
@@ -72,13 +68,8 @@ const char* KeyLocationName(KeyLocation mode) {
 }
 
 Status ParseKeyLocation(const std::string& name, KeyLocation* out) {
-  for (KeyLocation k : {KeyLocation::kNever, KeyLocation::kAlways, KeyLocation::kIfMoved}) {
-    if (name == KeyLocationName(k)) {
-      *out = k;
-      return Status::Ok();
-    }
-  }
-  return Status::Invalid("key location must be 'never', 'always' or 'if-moved', got '" + name + "'");
+  static constexpr KeyLocation kAll[] = {KeyLocation::kNever, KeyLocation::kAlways, KeyLocation::kIfMoved};
+  return ParseEnumName(name, kAll, KeyLocationName, "key location", out);
 }
 
 Status SolveControls(const Skeleton& skeleton, const Motion& mapped, const Similarity& world_from_armature,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "mimic/enum_names.h"
 #include "mimic/foot_contacts.h"
 #include "mimic/kinematics.h"
 #include "mimic/rotation.h"
@@ -160,13 +161,8 @@ const char* RootMotionName(RootMotion mode) {
 }
 
 Status ParseRootMotion(const std::string& name, RootMotion* out) {
-  for (RootMotion m : {RootMotion::kScaled, RootMotion::kInPlace, RootMotion::kSource}) {
-    if (name == RootMotionName(m)) {
-      *out = m;
-      return Status::Ok();
-    }
-  }
-  return Status::Invalid("root motion must be 'scaled', 'in-place' or 'source', got '" + name + "'");
+  static constexpr RootMotion kAll[] = {RootMotion::kScaled, RootMotion::kInPlace, RootMotion::kSource};
+  return ParseEnumName(name, kAll, RootMotionName, "root motion", out);
 }
 
 double LegLength(const Skeleton& skeleton, const BoneMap& map) {
