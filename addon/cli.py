@@ -140,21 +140,30 @@ def run(argv):
     return scene.run_cli(args)
 
 
-def main(argv=None):
-    if argv is None:
-        argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+def run_checked(argv):
+    """The whole job of `cli.py ARGV` in this process: (exit code, one-line refusal or None).
+
+    Usage errors print their own line on stderr and return (2, None). batch.py runs every clip x
+    target through this, so what it writes is what cli.py writes for that clip alone."""
     _load_package()
     from mimic.errors import MimicError
     try:
-        return run(argv)
+        return run(argv), None
     except MimicError as err:
-        print(f"mimic: {err}", file=sys.stderr)
-        return 2
+        return 2, f"mimic: {err}"
     except OSError as err:  # an output that cannot be written (permissions, disk full): the file is named
-        print(f"mimic: {err.filename or 'output'}: cannot write ({err.strerror or err})", file=sys.stderr)
-        return 2
+        return 2, f"mimic: {err.filename or 'output'}: cannot write ({err.strerror or err})"
     except SystemExit as exit_request:
-        return int(exit_request.code or 0)
+        return int(exit_request.code or 0), None
+
+
+def main(argv=None):
+    if argv is None:
+        argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    code, message = run_checked(argv)
+    if message:
+        print(message, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":
