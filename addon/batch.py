@@ -40,6 +40,8 @@ import sys
 import tempfile
 import threading
 import time
+
+_STARTED = time.perf_counter()  # the batch's own time in summary.json starts here (before the add-on loads)
 from concurrent.futures import Executor, Future
 from contextlib import redirect_stderr, redirect_stdout
 
@@ -611,8 +613,8 @@ def write_manifest(out, jobs, rows_by_job):
     _write_text_atomic(os.path.join(out, "manifest.json"), json.dumps(doc, indent=1) + "\n")
 
 
-def run(argv):
-    start = time.perf_counter()
+def run(argv, start=None):
+    start = time.perf_counter() if start is None else start
     args = parse_args(argv)
     if args.blender_worker:
         return blender_worker(args.blender_worker)
@@ -657,11 +659,11 @@ def run(argv):
     return 2 if totals["refused"] else 0
 
 
-def main(argv=None):
+def main(argv=None, started=None):
     if argv is None:
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
     try:
-        return run(argv)
+        return run(argv, started)
     except BatchError as err:
         print(f"mimic-batch: {err}", file=sys.stderr)
         return 2
@@ -672,4 +674,4 @@ if __name__ == "__main__":
     # are named mimic.batch._task (workers import it; see dask_setup), not __main__'s copy.
     _load_mimic()
     import mimic.batch
-    sys.exit(mimic.batch.main())
+    sys.exit(mimic.batch.main(started=_STARTED))
