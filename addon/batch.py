@@ -482,6 +482,7 @@ def execute(jobs, args, blender, on_row):
     import distributed
     dask.config.set({"distributed.scheduler.allowed-failures": args.retries,
                      "distributed.admin.tick.limit": "60s"})
+    started = time.perf_counter()
     cluster = workers = None
     os.environ["MIMIC_ADDON"] = HERE  # inherited by the LocalCluster's worker processes (see dask_setup)
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")  # their logging: no INFO lines per preload
@@ -504,6 +505,7 @@ def execute(jobs, args, blender, on_row):
         client = distributed.Client(cluster)
         info = {"local_cluster": n}
     info["worker_pids"] = sorted(client.run(os.getpid).values())
+    info["start_s"] = time.perf_counter() - started  # cluster and workers up, add-on loaded on them
     if not args.no_progress:
         print(f"mimic-batch: {len(jobs)} jobs on {len(info['worker_pids'])} workers", file=sys.stderr)
     progress = _Progress(len(jobs), not args.no_progress)

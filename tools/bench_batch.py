@@ -5,8 +5,9 @@
 Makes COUNT clips from the CMU clips in ../shared/data (tools/bvh_library.py: cut segments,
 shifted roots), then runs the same batch (derived nine-year-old target, a mouth tag on each rig's
 head bone) with `--workers 0` (a plain loop in one process, no Dask), 1 and 2 (LocalCluster), each
-from scratch (--force). Reports wall time, clips/s, frames/s and, against the loop, the Dask
-overhead per task: (wall with 1 worker - wall of the loop) / COUNT, cluster start-up included.
+from scratch (--force). Reports wall time, clips/s, frames/s, the cluster's start-up and, against
+the loop, the Dask overhead per task: (wall with 1 worker - loop wall - start-up) / COUNT.
+The machine's load average is printed with each row: on a shared machine, read them with it.
 """
 
 import argparse
@@ -68,15 +69,22 @@ def main():
             jobs = summary["jobs"]
             frames = sum(j["frames"] for j in jobs)
             job_seconds = sum(j["seconds"] for j in jobs)
-            results[workers] = wall
+            results[workers] = (wall, summary["cluster"].get("start_s", 0.0), job_seconds)
             label = "plain loop (no Dask)" if workers == 0 else f"Dask LocalCluster, {workers} worker(s)"
             print(f"{label:>34}: {wall:7.1f} s wall, {len(jobs) / wall:6.2f} clips/s, {frames / wall:8.0f} frames/s; "
                   f"mean job {job_seconds / len(jobs) * 1000:.0f} ms; load average after {load_average()}")
-        if 0 in results:
-            for workers in (w for w in results if w):
-                overhead = (results[workers] * workers - results[0]) / a.count
-                print(f"Dask overhead per task, {workers} worker(s): "
-                      f"{overhead * 1000:.0f} ms (= (wall x workers - loop wall) / clips, start-up included)")
+        if 0 in results and 1 in results:
+            (loop, _, loop_jobs), (one, start, one_jobs) = results[0], results[1]
+            # Outside the jobs: start-up, hashing, summaries (both), and Dask's scheduling, transfer and
+            # result handling (Dask only). The jobs' own time moves with the machine's load; this does less.
+            outside = ((one - one_jobs) - (loop - loop_jobs)) / a.count
+            print(f"Dask, 1 worker against the loop: cluster start-up {start:.1f} s; wall difference "
+                  f"{(one - loop) / a.count * 1000:.0f} ms per task, of which outside the jobs "
+                  f"{outside * 1000:.0f} ms per task (start-up included)")
+        for workers in (w for w in results if w > 1):
+            base = results.get(1, results.get(0))[0]
+            print(f"{workers} workers: {base / results[workers][0]:.2f}x the 1-worker rate "
+                  f"(cluster start-up {results[workers][1]:.1f} s)")
     finally:
         if not a.keep:
             shutil.rmtree(root, ignore_errors=True)
