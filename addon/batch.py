@@ -351,10 +351,14 @@ def clip_names(paths):
     return names
 
 
-def sha256(path, _cache={}):
+_hashes = {}  # path -> sha256, once per batch
+
+
+def sha256(path):
+    """Hex sha256 of a file's bytes (None for no file); BatchError naming an unreadable one."""
     if path is None:
         return None
-    if path not in _cache:
+    if path not in _hashes:
         h = hashlib.sha256()
         try:
             with open(path, "rb") as f:
@@ -362,8 +366,8 @@ def sha256(path, _cache={}):
                     h.update(block)
         except OSError as err:
             raise BatchError(f"{path}: cannot read ({err.strerror})") from None
-        _cache[path] = h.hexdigest()
-    return _cache[path]
+        _hashes[path] = h.hexdigest()
+    return _hashes[path]
 
 
 def code_fingerprint():
@@ -418,8 +422,9 @@ def plan(args, blender):
             inputs = {"clip": [path, sha256(path)], "tags": [tags, sha256(tags)],
                       "bone_map": [bone_map, sha256(bone_map)]}
             inputs.update({"target_bvh": [p, sha256(p)] for p in target_inputs})
-            settings = {"target": target_args[:1] + target_args[1:2] if not target_inputs else ["--target-bvh"],
-                        "options": common if not bone_map else common[:-2], "plots": not args.no_plots,
+            # Files enter the key by their hash (inputs), not their path: a moved library is still done.
+            settings = {"target": ["--target-bvh"] if target_inputs else target_args,
+                        "options": [a for a in common if a != bone_map], "plots": not args.no_plots,
                         "blender": blender}
             keyed = {"format": FORMAT, "code": code, "settings": settings,
                      "inputs": {k: v[1] for k, v in inputs.items()}}

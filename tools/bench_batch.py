@@ -1,6 +1,6 @@
 """Batch throughput: a generated library of real clips through addon/batch.py.
 
-    python3 tools/bench_batch.py [--count 200] [--frames 480] [--workers 0 1 2] [--no-plots] [--keep DIR]
+    python3 tools/bench_batch.py [--count 200] [--frames 480] [--workers 0 1 2] [--no-plots] [--blender] [--keep DIR]
 
 Makes COUNT clips from the CMU clips in ../shared/data (tools/bvh_library.py: cut segments,
 shifted roots), then runs the same batch (derived nine-year-old target, a mouth tag on each rig's
@@ -40,6 +40,7 @@ def main():
     p.add_argument("--frames", type=int, default=480)
     p.add_argument("--workers", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--blender", action="store_true", help="the batch inside Blender (Blender workers, result.blend)")
     p.add_argument("--keep", help="make the library and outputs here (kept) instead of a temporary folder")
     a = p.parse_args()
     root = a.keep or tempfile.mkdtemp(prefix="mimic-bench-batch-")
@@ -54,14 +55,16 @@ def main():
         results = {}
         for workers in a.workers:
             out = os.path.join(root, f"out-{workers}")
-            cmd = ["/usr/bin/python3", os.path.join(REPO, "addon", "batch.py"), clips, "--out", out,
-                   "--target-age", "9", "--workers", str(workers), "--force", "--no-progress"]
+            script = os.path.join(REPO, "addon", "batch.py")
+            run = (["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"] if a.blender
+                   else ["/usr/bin/python3", script])
+            cmd = run + [clips, "--out", out, "--target-age", "9", "--workers", str(workers), "--force", "--no-progress"]
             if a.no_plots:
                 cmd.append("--no-plots")
             start = time.perf_counter()
             r = subprocess.run(cmd, capture_output=True, text=True)
             wall = time.perf_counter() - start
-            if r.returncode != 0:
+            if r.returncode != 0 or not os.path.exists(os.path.join(out, "summary.json")):
                 print(r.stderr[-3000:])
                 raise SystemExit(f"batch with --workers {workers} exited {r.returncode}")
             with open(os.path.join(out, "summary.json")) as f:
@@ -82,8 +85,8 @@ def main():
                   f"{(one - loop) / a.count * 1000:.0f} ms per task, of which outside the jobs "
                   f"{outside * 1000:.0f} ms per task (start-up included)")
         for workers in (w for w in results if w > 1):
-            base = results.get(1, results.get(0))[0]
-            print(f"{workers} workers: {base / results[workers][0]:.2f}x the 1-worker rate "
+            base, name = (results[1][0], "1-worker") if 1 in results else (results[0][0], "loop's")
+            print(f"{workers} workers: {base / results[workers][0]:.2f}x the {name} rate "
                   f"(cluster start-up {results[workers][1]:.1f} s)")
     finally:
         if not a.keep:
