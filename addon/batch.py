@@ -135,7 +135,7 @@ def run_job(spec):
         os.remove(stamp)  # outputs are about to change: no stamp until they are all in place
     # A .partial- folder left here is an attempt whose worker died mid-job: this is its re-run.
     interrupted = [n for n in os.listdir(job_dir) if n.startswith(".partial-")]
-    for name in interrupted:
+    for name in interrupted + [n for n in os.listdir(job_dir) if n.startswith("plots.old-")]:
         shutil.rmtree(os.path.join(job_dir, name), ignore_errors=True)
     tmp = tempfile.mkdtemp(prefix=".partial-", dir=job_dir)
     try:
@@ -150,7 +150,8 @@ def run_job(spec):
             code, message = cli.run_checked(argv)
         if message:
             err.write(message + "\n")
-        log = f"$ cli.py {' '.join(argv)}\n{out.getvalue()}{err.getvalue()}"
+        # The log names the outputs where they end up, not the temporary folder they were written in.
+        log = f"$ cli.py {' '.join(argv)}\n{out.getvalue()}{err.getvalue()}".replace(tmp, job_dir)
         row = {"clip": spec["clip"], "target": spec["target"], "clip_path": spec["clip_path"]}
         produced = {}
         if code == 0:
@@ -176,14 +177,15 @@ def run_job(spec):
                     os.remove(os.path.join(job_dir, name))
             shutil.rmtree(os.path.join(job_dir, "plots"), ignore_errors=True)
         else:
-            raise RuntimeError(f"{spec['clip']} -> {spec['target']}: cli exited {code}: "
-                               f"{err.getvalue().strip().splitlines()[-1:] or ''}")
+            last = (err.getvalue().strip().splitlines() or [""])[-1]
+            raise RuntimeError(f"{spec['clip']} -> {spec['target']}: cli exited {code}: {last}")
         _write_text_atomic(os.path.join(job_dir, "log.txt"), log)
         for name in os.listdir(job_dir):
             if not name.startswith("."):
                 path = os.path.join(job_dir, name)
                 if os.path.isfile(path):
                     produced[name] = os.path.getsize(path)
+        row["files"] = sorted(produced)
         row["seconds"] = time.perf_counter() - start
         row["interrupted_attempts"] = len(interrupted)
         row["worker"] = {"pid": os.getpid(), "host": os.uname().nodename, "loaded_at": _loaded_at}
@@ -246,23 +248,26 @@ def blender_worker(address):
 class BlenderWorkers:
     """N Blender processes serving as Dask workers; a dead one is started again while the batch runs."""
 
-    def __init__(self, address, count):
+    def __init__(self, address, count, log_dir):
+        self.log_dir = log_dir  # each worker's Blender output, appended: <out>/.mimic-workers/worker-<n>.log
+        os.makedirs(log_dir, exist_ok=True)
         self.command = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
                         "-P", os.path.join(HERE, "batch.py"), "--", "--blender-worker", address]
-        self.procs = [self._start() for _ in range(count)]
+        self.procs = [self._start(i) for i in range(count)]
         self.stopping = False
         self.restarts = 0
         self._thread = threading.Thread(target=self._watch, daemon=True)
         self._thread.start()
 
-    def _start(self):
-        return subprocess.Popen(self.command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    def _start(self, i):
+        with open(os.path.join(self.log_dir, f"worker-{i}.log"), "ab") as log:
+            return subprocess.Popen(self.command, stdout=log, stderr=subprocess.STDOUT)
 
     def _watch(self):
         while not self.stopping:
             for i, p in enumerate(self.procs):
                 if p.poll() is not None and not self.stopping:
-                    self.procs[i] = self._start()
+                    self.procs[i] = self._start(i)
                     self.restarts += 1
             time.sleep(0.5)
 
@@ -499,7 +504,8 @@ def execute(jobs, args, blender, on_row):
         cluster = distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1",
                                            dashboard_address=None, silence_logs=logging.ERROR)
         client = distributed.Client(cluster)
-        workers = BlenderWorkers(cluster.scheduler_address, n)
+        workers = BlenderWorkers(cluster.scheduler_address, n,
+                                 os.path.join(os.path.abspath(args.out), ".mimic-workers"))
         client.wait_for_workers(n, timeout=180)
         info = {"local_cluster": n, "blender_workers": True}
     else:
@@ -596,8 +602,7 @@ def index_html(rows, totals):
              "<th>seconds</th><th>files</th><th>figures</th></tr>"]
     for r in rows:
         base = f"{r['clip']}/{r['target']}"
-        files = " ".join(f"<a href='{e(base)}/{n}'>{n}</a>" for n in ("result.bvh", "report.json", "result.blend",
-                                                                    "log.txt") if r["status"] == "ok" or n == "log.txt")
+        files = " ".join(f"<a href='{e(base)}/{e(n)}'>{e(n)}</a>" for n in r.get("files", []))
         figures = "".join(f"<a href='{e(base)}/{e(f)}'><img src='{e(base)}/{e(f)}' alt='{e(f)}'></a>"
                           for f in r.get("figures", []))
         parts.append(f"<tr class='{e(r['status'])}'><td>{e(r['clip'])}</td><td>{e(r['target'])}</td>"

@@ -88,8 +88,9 @@ def test_batch_in_blender(tmp_path, mimic):
         clip_tags = os.path.splitext(path)[0] + ".tags.json"
         r = subprocess.run(blender(CLI, "--bvh", path, "--target-age", "9", "--tags",
                                    clip_tags if os.path.exists(clip_tags) else str(tags),
-                                   "--export-bvh", str(tmp_path / "alone.bvh"), "--report", str(tmp_path / "alone.json"),
-                                   "--out", str(tmp_path / "alone.blend")), capture_output=True, text=True, timeout=300)
+                                   "--export-bvh", str(tmp_path / "alone.bvh"),
+                                   "--report", str(tmp_path / "alone.json"), "--out", str(tmp_path / "alone.blend")),
+                           capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr[-2000:]
         assert (job / "result.bvh").read_bytes() == (tmp_path / "alone.bvh").read_bytes(), name
         got, alone = json.loads((job / "report.json").read_text()), json.loads((tmp_path / "alone.json").read_text())
@@ -100,6 +101,7 @@ def test_batch_in_blender(tmp_path, mimic):
             assert (out / r["clip"] / "age-9" / "result.blend").is_file()
     page = (out / "index.html").read_text()
     assert all(f"<td>{name}</td>" in page for name in rows)
+    assert all(f"href='{r['clip']}/age-9/result.blend'" in page for r in rows.values() if r["status"] == "ok")
     csv_clips = [line.split(",")[0] for line in (out / "summary.csv").read_text().splitlines()[1:]]
     assert sorted(csv_clips) == sorted(rows)
 

@@ -58,7 +58,8 @@ def main():
             script = os.path.join(REPO, "addon", "batch.py")
             run = (["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"] if a.blender
                    else ["/usr/bin/python3", script])
-            cmd = run + [clips, "--out", out, "--target-age", "9", "--workers", str(workers), "--force", "--no-progress"]
+            cmd = run + [clips, "--out", out, "--target-age", "9", "--workers", str(workers), "--force",
+                         "--no-progress"]
             if a.no_plots:
                 cmd.append("--no-plots")
             start = time.perf_counter()

@@ -172,6 +172,10 @@ def test_summary_files_and_index_list_every_clip(library, first_run):
     page = open(os.path.join(out, "index.html")).read()
     for name in names:
         assert f"<td>{name}</td>" in page
+    for r in first_run["summary"]["jobs"]:
+        for name in (("result.bvh", "report.json", "log.txt") if r["status"] == "ok" else ("log.txt",)):
+            assert f"href='{r['clip']}/age-9/{name}'" in page
+    assert "result.blend" not in page  # only Blender batches write one
     figures = [f for r in first_run["summary"]["jobs"] for f in r.get("figures", [])]
     assert figures and page.count("<img ") == len(figures)
     for r in first_run["summary"]["jobs"]:
