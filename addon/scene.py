@@ -16,13 +16,14 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import bridge, pipeline, report, rig_geometry, tags
+from . import bridge, control_rig, pipeline, report, rig_geometry, tags
 from .errors import MimicError
 from .native import call, core
 
 RESULT_COLLECTION = "Mimic Result"
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
 MARKER_PREFIX = "mimic "
+FOLLOW_TOL_M = 1e-3  # a control rig's bones against the mapped pose, as Blender evaluates them
 
 
 def settings_from_scene(scene):
@@ -167,26 +168,44 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
         _apply_edits(scene, abstraction)
     progress("map")
-    target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
+    rig = control_rig.detect(target, keep=settings.target_map.values())
+    if rig is not None:
+        target_skeleton, _ = control_rig.skeleton(rig)
+    else:
+        target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
-                                    keep_mapped=keep_mapped)
+                                    keep_mapped=keep_mapped or rig is not None)
+    if rig is not None:  # the preset of the whole rig, not of the original bones Mimic maps onto
+        retargeting.target_preset = call(core.match_rig_preset, [b.name for b in target.data.bones])[0]
     # Everything is computed: now write.
     progress("bake")
     start = time.perf_counter()
     action_name = f"{clip.name}.mimic"
-    keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
-                                    settings.key_tolerance, _exact_frames(target_skeleton, retargeting))
+    exact = _exact_frames(target_skeleton, retargeting)
+    if rig is not None:
+        names, keys = control_rig.control_keys(rig, target_skeleton, retargeting.motion, clip.frame_start,
+                                               settings.key_tolerance, set().union(*exact.values()))
+        control_rig.write(rig, action_name, names, keys, clip.frame_start)
+        follow = _follow_check(rig, target_skeleton, retargeting)
+    else:
+        keys = bridge.world_motion_keys(target, target_skeleton, retargeting.motion, clip.frame_start,
+                                        settings.key_tolerance, exact)
     if not keep_mapped:
         # Nothing after the bake needs the motions (the report needs their size only): free
         # them, so the memory they held goes to Blender's keys.
         clip.motion = _MotionShape(clip.motion.num_frames, clip.motion.fps)
         retargeting.motion = None
-    bridge.write_action(target, action_name, target_skeleton.names, keys)
+    if rig is None:
+        bridge.write_action(target, action_name, target_skeleton.names, keys)
     del keys
     _carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
     start = time.perf_counter()
-    _measure_baked(context, target, target_skeleton, retargeting)  # Blender evaluates the new action here
+    # Blender evaluates the new action here.
+    mats = _measure_baked(context, target, target_skeleton, retargeting,
+                          extra_bones=follow[2] if rig is not None else ())
+    if rig is not None:
+        _warn_follow(context, rig, follow, mats, clip.warnings)
     timing["measure"] = time.perf_counter() - start
     timing["total"] = time.perf_counter() - begin
     data = pipeline.report(clip, abstraction, retargeting, timing)
@@ -206,6 +225,34 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     _set_markers(scene, abstraction, clip.frame_start)
     s.last_report = json.dumps(report._clean(data))
     return clip, abstraction, retargeting, target_skeleton, data
+
+
+def _measure_frames(retargeting):
+    """Clip frames the bake is measured at: each constraint's frame and the ends of its hold."""
+    return sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+
+
+def _follow_check(rig, target_skeleton, retargeting):
+    """What a control rig's original bones must show where the bake is measured (the clip's
+    first, middle and last frames if it has no constraints): (frames, {bone: heads (F, 3)
+    world}, bones)."""
+    count = retargeting.motion.num_frames
+    frames = _measure_frames(retargeting) or sorted({0, count // 2, count - 1})
+    expected = control_rig.mapped_heads(rig, target_skeleton, retargeting.motion, frames)
+    return frames, expected, sorted(expected)
+
+
+def _warn_follow(context, rig, follow, mats, warnings):
+    """Warn when the control rig's mechanism, as Blender evaluates it, does not follow the solved
+    controls (settings or rig types the solve does not know)."""
+    frames, expected, _ = follow
+    if mats is None:  # no constraint frames: evaluate the check's own
+        mats = bridge.evaluated_bone_matrices(context, rig.obj, frames, sorted(expected))
+    worst, bone = max((float(np.linalg.norm(mats[n][:, :3, 3] - heads, axis=1).max()), n)
+                      for n, heads in expected.items())
+    if worst > FOLLOW_TOL_M:
+        warnings.append(f"{rig.spec.name} rig '{rig.obj.name}': bone '{bone}' lands {worst * 1000:.1f} mm from "
+                        f"the mapped pose (a rig setting or rig type Mimic does not know?)")
 
 
 def _exact_frames(skeleton, retargeting):
@@ -231,19 +278,22 @@ def _exact_frames(skeleton, retargeting):
     return exact
 
 
-def _measure_baked(context, target, target_skeleton, retargeting):
+def _measure_baked(context, target, target_skeleton, retargeting, extra_bones=()):
     """Re-measure every kept constraint on the baked action (at the constraint frame and both
     ends of its hold); error_after becomes that measurement. The pose is read from the action's
     keys as Blender interpolates them (linear), then posed by the core's FK, which equals
     Blender's own evaluation (blender_tests/test_import_bvh.py); a target whose pose also
-    depends on constraints or drivers is evaluated by Blender, frame by frame."""
-    frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
+    depends on constraints or drivers is evaluated by Blender, frame by frame (the constraints'
+    bones and `extra_bones`; those evaluated frames are returned, else None)."""
+    frames = _measure_frames(retargeting)
     if not frames:
-        return
+        return None
+    mats = None
     index = {f: i for i, f in enumerate(frames)}
     start = context.scene.frame_start
     if bridge.needs_depsgraph(target):
-        mats = bridge.evaluated_bone_matrices(context, target, frames)
+        bones = {b for c in retargeting.constraints for b in (c["effector"], c["relative_to"]) if b}
+        mats = bridge.evaluated_bone_matrices(context, target, frames, sorted(bones | set(extra_bones)))
         heads = {name: m[:, :3, 3] for name, m in mats.items()}
         rotations = {name: rig_geometry.matrices_to_quaternions(m[:, :3, :3]) for name, m in mats.items()}
     else:
@@ -267,6 +317,7 @@ def _measure_baked(context, target, target_skeleton, retargeting):
             worst = max(worst, float(np.linalg.norm(hand - goal)))
         c["error_after_native"] = c["error_after"]
         c["error_after"] = worst
+    return mats
 
 
 def _carried_copies(context, abstraction, retargeting, frame_start):

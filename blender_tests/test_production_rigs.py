@@ -207,9 +207,11 @@ def run(source_clip, target, tags_json=None, mouth=False):
     return source, out
 
 
-def check_constraints(target, out):
+def check_constraints(target, out, bone=lambda name: name):
     """Every reached constraint: the target's hand bone as Blender evaluates it within 1 mm of
-    the constraint at its frame and over its hold; the report's error_after is that evaluation."""
+    the constraint at its frame and over its hold; the report's error_after is that evaluation.
+    bone: the bone to evaluate for a constraint's effector and relative bone (a control rig's
+    deforming bone for the original one Mimic mapped)."""
     clip, _, retargeting, _, data = out
     start = bpy.context.scene.frame_start
     by_id = {c["id"]: c for c in data["constraints"]}
@@ -219,16 +221,16 @@ def check_constraints(target, out):
         if not c["reached"]:
             continue
         frames = sorted({c["frame"], *range(c["hold"][0], c["hold"][1] + 1)})
-        names = [c["effector"]] + ([c["relative_to"]] if c["relative_to"] else [])
+        effector, rel = bone(c["effector"]), bone(c["relative_to"])
+        names = [effector] + ([rel] if rel else [])
         heads, _, rots = _evaluated(target, [f + start for f in frames], names)
         errors = {}
         for i, f in enumerate(frames):
-            if c["relative_to"]:
-                rel = c["relative_to"]
+            if rel:
                 goal = heads[rel][i] + np.array(rots[rel][i] @ Vector(c["offset"]))
             else:
                 goal = np.asarray(c["goal_location"])
-            errors[f] = float(np.linalg.norm(heads[c["effector"]][i] - goal))
+            errors[f] = float(np.linalg.norm(heads[effector][i] - goal))
         assert max(errors.values()) <= CONTACT_TOL_M, (c["tag"], max(errors.items(), key=lambda kv: kv[1]))
         measured = max(errors[f] for f in {c["frame"], *c["hold"]})
         assert abs(by_id[c["id"]]["error_after"] - measured) <= REPORT_TOL_M, (c["tag"], by_id[c["id"]]["error_after"], measured)
@@ -342,19 +344,110 @@ def test_rigify_metarig(clean_scene):
     check_constraints(target, out2)
 
 
-def test_rigify_control_rig_is_refused_with_one_line(clean_scene):
-    from mimic.errors import MimicError
+def rigify_control_rig():
     meta = rigify_metarig()
     bpy.context.view_layer.objects.active = meta
     assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
     rig = bpy.context.view_layer.objects.active
     assert rig is not meta and rig.type == "ARMATURE"
+    bpy.data.objects.remove(meta)
+    return rig
+
+
+def _deforming(name):
+    """The DEF- bone a Rigify original (ORG-) bone drives: what the mesh follows."""
+    return "DEF-" + name[4:] if name and name.startswith("ORG-") else name
+
+
+def test_rigify_control_rig_keys_controls(clean_scene):
+    rig = rigify_control_rig()
+    source, out = run(DRINK, rig, mouth=True)
+    data = out[4]
+    worst = check_constraints(rig, out, bone=_deforming)
+    feet = [f"DEF-{p}.{s}" for p in ("foot", "toe") for s in "LR"]
+    off = check_floor(source, rig, out, feet)
+    action = rig.animation_data.action
+    keyed = {fc.data_path.split('"')[1] for fc in action.fcurves}
+    assert not any(n.split("-")[0] in ("DEF", "ORG", "MCH") for n in keyed), sorted(keyed)
+    for control in ("torso", "hips", "chest", "neck", "head", "upper_arm_fk.L", "forearm_fk.R", "hand_fk.L",
+                    "thigh_fk.R", "shin_fk.L", "foot_fk.R", "toe_fk.L", "hand_ik.L", "foot_ik.R",
+                    "upper_arm_ik_target.L", "thigh_ik_target.R"):
+        assert control in keyed, control
+    ik_fk = {fc.data_path: fc for fc in action.fcurves if fc.data_path.endswith('["IK_FK"]')}
+    assert len(ik_fk) == 4 and all(fc.evaluate(1) == 1.0 for fc in ik_fk.values())  # FK
+    assert not any(w.startswith("Rigify rig") for w in data["warnings"]), data["warnings"]
+    assert data["input"]["target_preset"] == "rigify", data["input"]
+    # Switching every limb to IK keeps its hand and foot where FK put them.
+    clip = out[0]
+    start = bpy.context.scene.frame_start
+    frames = [start + f for f in range(0, clip.motion.num_frames, 25)]
+    ends = [f"DEF-{p}.{s}" for p in ("hand", "foot") for s in "LR"]
+    fk_heads, _, _ = _evaluated(rig, frames, ends)
+    for fc in ik_fk.values():
+        fc.keyframe_points[0].co.y = 0.0
+        fc.update()
+    ik_heads, _, _ = _evaluated(rig, frames, ends)
+    drift = max(float(np.linalg.norm(ik_heads[n] - fk_heads[n], axis=1).max()) for n in ends)
+    assert drift <= CONTACT_TOL_M, drift
+    print(f"\nrigify control rig: worst constraint {worst * 1000:.4f} mm, floor offset {off * 100:.2f} cm, "
+          f"IK/FK switch moves hands and feet {drift * 1000:.3f} mm, {len(keyed)} bones keyed")
+    for fc in ik_fk.values():
+        fc.keyframe_points[0].co.y = 1.0
+        fc.update()
+    _, out2 = run(TOUCH, rig, tags_json=TOUCH_TAGS)
+    worst2 = check_constraints(rig, out2, bone=_deforming)
+    print(f"rigify control rig, table touch: worst constraint {worst2 * 1000:.4f} mm")
+
+
+def add_copy_controls(obj, free_hands=True):
+    """A hand-made control rig over obj's bones: a non-deforming CTRL_<bone> at each humanoid
+    bone (parented like it, the hands straight to the controls' root when free_hands) that the
+    bone follows through a world-space Copy Transforms."""
     from mimic import bridge
+    names = [b.name for b in bridge.humanoid_bones(obj)]
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit = obj.data.edit_bones
+    for n in names:
+        src = edit[n]
+        ctrl = edit.new("CTRL_" + n)
+        ctrl.head, ctrl.tail, ctrl.roll, ctrl.use_deform = src.head, src.tail, src.roll, False
+    for n in names:
+        parent = edit[n].parent
+        if free_hands and n.startswith("hand_"):
+            parent = edit[names[0]]
+        if parent is not None:
+            edit["CTRL_" + n].parent = edit["CTRL_" + parent.name]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for n in names:
+        con = obj.pose.bones[n].constraints.new("COPY_TRANSFORMS")
+        con.target, con.subtarget = obj, "CTRL_" + n
+    return names
+
+
+def test_copy_transforms_control_rig_keys_its_controls(clean_scene):
+    target = build_rig("Controlled", UNREAL, root_bone=True)
+    names = add_copy_controls(target)
+    source, out = run(DRINK, target, mouth=True)
+    worst = check_constraints(target, out)
+    off = check_floor(source, target, out, ["ball_l", "ball_r", "foot_l", "foot_r"])
+    keyed = only_role_bones_keyed(target, out)
+    assert keyed and all(n.startswith("CTRL_") for n in keyed), sorted(keyed)
+    assert {"CTRL_hand_l", "CTRL_pelvis", "CTRL_root"} <= keyed
+    print(f"\ncopy-transforms control rig: worst constraint {worst * 1000:.4f} mm, floor offset {off * 100:.2f} cm, "
+          f"{len(keyed)} of {len(names)} controls keyed")
+
+
+def test_unknown_constraint_on_a_target_bone_is_refused(clean_scene):
+    from mimic import bridge, scene
+    from mimic.errors import MimicError
+    target = build_rig("Tracked", UNREAL, root_bone=True)
+    add_copy_controls(target)
+    con = target.pose.bones["lowerarm_l"].constraints.new("DAMPED_TRACK")
+    con.target, con.subtarget = target, "CTRL_hand_l"
     source, _ = bridge.import_bvh(bpy.context, DRINK, name="Source")
-    bpy.context.scene.mimic.source = source
-    bpy.context.scene.mimic.target = rig
+    bpy.context.scene.mimic.source, bpy.context.scene.mimic.target = source, target
     before = set(bpy.data.actions)
-    from mimic import scene
-    with pytest.raises(MimicError, match=r"bone 'DEF-[^']+' is driven by constraints"):
+    with pytest.raises(MimicError, match=r"^target 'Tracked': bone 'lowerarm_l' is driven by constraints"):
         scene.retarget(bpy.context, use_stored=False)
-    assert set(bpy.data.actions) == before
+    assert set(bpy.data.actions) == before and target.animation_data is None
