@@ -16,7 +16,6 @@ Blender's evaluation too.
 
 from dataclasses import dataclass, field
 
-import bpy
 import numpy as np
 
 from . import bridge, rig_geometry
@@ -110,10 +109,6 @@ class ControlRig:
     properties: list = field(default_factory=list)
     has_end: list = field(default_factory=list)  # per bone: its tail is an end site
 
-    @property
-    def keyed_bones(self):
-        return [f.control for f in self.follows] + [p.control for p in self.poles] + list(self.at_rest)
-
 
 COPIES = ControlRigSpec(name="Control", signature=(), prefix="", follows=(), poles=(), at_rest=(), properties=())
 
@@ -165,9 +160,8 @@ def _read_copies(obj, keep):
         if control is None or control in names:
             bridge.refuse_constraint_driven(obj, [name])
         follows.append(Follow(control, name))
-    rig = ControlRig(obj, COPIES, names, [b.parent.name if b.parent else None for b in bones], follows, [], [])
-    rig.has_end = [len(b.children) == 0 for b in bones]
-    return rig
+    return ControlRig(obj, COPIES, names, [b.parent.name if b.parent else None for b in bones], follows, [], [],
+                      has_end=[len(b.children) == 0 for b in bones])
 
 
 def _logical_parents(obj, names):
@@ -236,11 +230,9 @@ def _read(obj, spec):
         raise MimicError(f"{spec.name} rig '{obj.name}': control '{spec.follows[0].control}' is missing")
     pose = obj.pose.bones
     properties = [(b, p, v) for b, p, v in spec.properties if b in pose and p in pose[b].keys()]
-    rig = ControlRig(obj, spec, names, [logical[n] for n in names], follows, poles,
-                     [b for b in spec.at_rest if b in bones], properties)
-    parents = set(rig.parents)
-    rig.has_end = [n not in parents for n in names]
-    return rig
+    parents = [logical[n] for n in names]
+    return ControlRig(obj, spec, names, parents, follows, poles, [b for b in spec.at_rest if b in bones], properties,
+                      has_end=[n not in set(parents) for n in names])
 
 
 def skeleton(rig):
