@@ -247,13 +247,14 @@ def lowest_sole(obj, bone_names, frames):
 
 
 def check_floor(source, target, out, target_feet):
-    """The target's lowest foot point over the clip (heads and tails of its foot and toe bones,
-    as Blender evaluates them) against the source's floor (its lowest sole point, at the same
-    joint heights): within 3 cm."""
-    clip, abstraction, retargeting, _, data = out
+    """The target's lowest foot point over the clip against the source's, both measured alike:
+    the lowest head or tail of the foot and toe bones, as Blender evaluates them (toe tips
+    included): within 3 cm."""
+    clip = out[0]
     start = bpy.context.scene.frame_start
     frames = [start + f for f in range(0, clip.motion.num_frames, 4)]
-    floor = data["feet"]["source_floor"]
+    source_feet = [b.name for b in source.data.bones if any(k in b.name.lower() for k in ("foot", "toe"))]
+    floor = lowest_sole(source, source_feet, frames)
     low = lowest_sole(target, target_feet, frames)
     assert abs(low - floor) <= FLOOR_TOL_M, (low, floor)
     return low - floor
@@ -359,8 +360,11 @@ def _deforming(name):
     return "DEF-" + name[4:] if name and name.startswith("ORG-") else name
 
 
-def test_rigify_control_rig_keys_controls(clean_scene):
+@pytest.mark.parametrize("placed", [False, True], ids=["at_origin", "moved_turned_scaled"])
+def test_rigify_control_rig_keys_controls(clean_scene, placed):
     rig = rigify_control_rig()
+    if placed:  # the object transform drops out
+        rig.location, rig.rotation_euler, rig.scale = (1.0, -2.0, 0.0), (0.0, 0.0, math.radians(30.0)), (1.2,) * 3
     source, out = run(DRINK, rig, mouth=True)
     data = out[4]
     worst = check_constraints(rig, out, bone=_deforming)
@@ -391,6 +395,8 @@ def test_rigify_control_rig_keys_controls(clean_scene):
     assert drift <= CONTACT_TOL_M, drift
     print(f"\nrigify control rig: worst constraint {worst * 1000:.4f} mm, floor offset {off * 100:.2f} cm, "
           f"IK/FK switch moves hands and feet {drift * 1000:.3f} mm, {len(keyed)} bones keyed")
+    if placed:
+        return  # 1.2 times the size, the character's hand no longer reaches the demo's table top
     for fc in ik_fk.values():
         fc.keyframe_points[0].co.y = 1.0
         fc.update()
