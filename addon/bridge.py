@@ -218,7 +218,7 @@ def depth_first_bones(obj):
     return ordered
 
 
-def _world_similarity(obj):
+def world_similarity(obj):
     """obj.matrix_world as (uniform scale, rotation quaternion, translation); refuses shear and
     non-uniform scale, which a skeleton of rigid bones cannot represent."""
     world = np.array(obj.matrix_world, dtype=np.float64)
@@ -294,7 +294,7 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     bones = humanoid_bones(obj, keep, whole, keyed)
     bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
     index = {b.name: i for i, b in enumerate(bones)}
-    scale, world_q, world_t = _world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
+    scale, world_q, world_t = world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
     heads = np.array([b.head_local for b in bones], dtype=np.float64)
     mats = np.array([np.array(b.matrix_local, dtype=np.float64)[:3, :3] for b in bones])
     rest_ms = rig_geometry.matrices_to_quaternions(mats)
@@ -327,7 +327,7 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
 _EULER_ORDERS = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}
 
 
-def _curve_samples(fc, frames):
+def curve_samples(fc, frames):
     """Values of one F-curve at integer `frames` (ndarray); bulk reads for baked or linear keys."""
     count = len(fc.keyframe_points)
     if count == 0:
@@ -393,7 +393,7 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
             for i in range(size):
                 fc = curves.get((f"{base}.{prop}", i))
                 if fc is not None and not fc.mute:
-                    values = _curve_samples(fc, frames)
+                    values = curve_samples(fc, frames)
                     if values is not None:
                         out[:, i] = values
                         found = True
@@ -440,7 +440,7 @@ def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
     finally:
         scene.frame_set(current)
     mats = mats[:, order]
-    scale, world_q, world_t = _world_similarity(obj)
+    scale, world_q, world_t = world_similarity(obj)
     rot = rig_geometry.matrices_to_quaternions(
         (mats[:, :, :3, :3] / np.linalg.norm(mats[:, :, :3, 0], axis=-1)[..., None, None]).reshape(-1, 3, 3))
     rot = rig_geometry.quat_multiply(np.tile(world_q, (len(rot), 1)), rot).reshape(len(frames), -1, 4)
@@ -483,7 +483,7 @@ def _figure_box(obj):
     return tuple(centre), tuple(map(tuple, axes.T)), tuple(np.maximum(size, 1e-4))
 
 
-def _has_geometry(obj):
+def has_geometry(obj):
     return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
 
@@ -522,7 +522,7 @@ def scene_tags(context, source):
                 if figure is None:
                     raise MimicError(f"{where}: mimic_figure '{figure_name}' is not an object in the scene")
             else:
-                figure = obj if _has_geometry(obj) else obj.parent
+                figure = obj if has_geometry(obj) else obj.parent
             spec = TagSpec(name=obj.name, type=kind, status=status.upper(),
                            epsilon=float(epsilon) if epsilon is not None else None, source=where)
             site_ws = np.array(obj.matrix_world.translation, dtype=np.float64)
@@ -539,7 +539,7 @@ def scene_tags(context, source):
                 spec.offset = tuple(rest[:3, :3] @ offset_ls[:3])  # world axes at rest, metres
             else:
                 spec.location = tuple(site_ws)
-            if _has_geometry(figure):
+            if has_geometry(figure):
                 spec.figure_center, spec.figure_axes, spec.figure_size = _figure_box(figure)
             tags.append(spec)
     finally:
@@ -563,7 +563,7 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
             (bones[n].parent.name if bones[n].parent else None) != (names[p] if p >= 0 else None)
             for n, p in zip(names, skeleton_ws.parents)):
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
-    scale, _, _ = _world_similarity(obj)
+    scale, _, _ = world_similarity(obj)
     return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance,
                 exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
 

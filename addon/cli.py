@@ -42,6 +42,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv):
+    from mimic.pipeline import Settings
+    defaults = Settings()
     p = _Parser(prog="mimic", description="Abstract and retarget motion capture keeping its spatial constraints.")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
@@ -56,18 +58,19 @@ def parse_args(argv):
     p.add_argument("--bone-map", help='bone-map JSON: {"mimic_bone_map": 1, "source": {role: bone}, '
                                       '"target": {role: bone}} (either side optional; see addon/bone_map_file.py)')
     p.add_argument("--sensors", help="comma-separated source bones to track (default: both hands and the head)")
-    p.add_argument("--epsilon", type=float, default=0.15, help="default proximity threshold, metres")
-    p.add_argument("--smoothing", type=float, default=0.055, help="trajectory smoothing width, seconds")
-    p.add_argument("--mode", choices=("warp", "profile"), default="warp", help="interpolation between constraints")
+    p.add_argument("--epsilon", type=float, default=defaults.epsilon, help="default proximity threshold, metres")
+    p.add_argument("--smoothing", type=float, default=defaults.smoothing_s, help="trajectory smoothing width, seconds")
+    p.add_argument("--mode", choices=("warp", "profile"), default=defaults.mode,
+                   help="interpolation between constraints")
     p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
-    p.add_argument("--key-tolerance", type=float, default=1e-4,
+    p.add_argument("--key-tolerance", type=float, default=defaults.key_tolerance,
                    help="baked keys stay within this of every frame (quaternion units; metres), constraint frames "
                         "exactly; 0 = every frame")
     p.add_argument("--no-plant-feet", action="store_true", help="do not plant the feet on floor contacts")
-    p.add_argument("--floor-height", type=float, default=None,
+    p.add_argument("--floor-height", type=float, default=defaults.floor_height,
                    help="floor plane height, metres (default: the source's lowest heel/toe point)")
     p.add_argument("--no-clearance", action="store_true", help="let hands pass through tagged figures")
-    p.add_argument("--root-motion", choices=("scaled", "in-place", "source"), default="scaled",
+    p.add_argument("--root-motion", choices=("scaled", "in-place", "source"), default=defaults.root_motion,
                    help="the hips' travel: scaled by leg length (default), removed (in-place) or the source's own; "
                         "the height above the floor is scaled in every mode")
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
@@ -128,16 +131,76 @@ def run_without_blender(args):
     return 0
 
 
+def run_in_blender(args):
+    """The work inside Blender; returns the exit code (MimicError propagates).
+
+    Inputs are all read and checked before the first output is written.
+    """
+    from mimic import bridge, outputs, tag_objects, tags
+    from mimic import scene as mimic_scene
+    from mimic.errors import MimicError
+    if not bpy.data.filepath:
+        # No scene given: start from an empty one rather than the default cube, camera and light.
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        if not hasattr(bpy.types.Scene, "mimic"):
+            sys.modules["mimic"].register()
+    context = bpy.context
+    scene = context.scene
+    timing = {}
+    if args.bvh:
+        start = time.perf_counter()
+        source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale)
+        timing["import"] = time.perf_counter() - start
+        for warning in clip_in.warnings:
+            print(f"mimic: warning: {warning}", file=sys.stderr)  # as without Blender
+    else:
+        source = scene.objects.get(args.source)
+        if source is None or source.type != "ARMATURE":
+            raise MimicError(f"--source '{args.source}' is not an armature in {bpy.data.filepath or 'the scene'}")
+    scene.mimic.source = source
+    if args.tags:
+        tag_objects.add_tag_objects(context, tags.load_json(args.tags, {b.name for b in source.data.bones}), source)
+    if args.target:
+        target = scene.objects.get(args.target)
+        if target is None or target.type != "ARMATURE":
+            raise MimicError(f"--target '{args.target}' is not an armature in {bpy.data.filepath or 'the scene'}")
+        description = f"armature '{target.name}'"
+    else:
+        skeleton, description = outputs.target_skeleton(args, mimic_scene.source_clip(context, source))
+        name = os.path.splitext(os.path.basename(args.target_bvh))[0] if args.target_bvh else "Child"
+        target = bridge.create_armature(context, name, skeleton)
+    scene.mimic.target = target
+    settings = outputs.settings_from_args(args)
+    clip, abstraction, retargeting, target_skeleton, data = mimic_scene.retarget(context, settings, use_stored=False,
+                                                                           keep_mapped=True)
+    outputs.write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data)
+    if args.out:
+        _save_blend(args.out)
+        print(f"mimic: wrote {args.out}")
+    outputs.print_summary(data, description)
+    return 0
+
+
+def _save_blend(path):
+    path = os.path.abspath(path)
+    tmp = f"{path}.tmp-{os.getpid()}.blend"
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+        os.replace(tmp, path)
+    finally:
+        for leftover in (tmp, tmp + "1"):
+            if os.path.exists(leftover):
+                os.remove(leftover)
+
+
 def run(argv):
     args = parse_args(argv)
     _check_outputs(args)
     if bpy is None:
         return run_without_blender(args)
-    package = sys.modules["mimic"]
     if not hasattr(bpy.types.Scene, "mimic"):  # e.g. blender --factory-startup: register for this run
-        package.register()
-    from mimic import scene
-    return scene.run_cli(args)
+        sys.modules["mimic"].register()
+    return run_in_blender(args)
 
 
 def main(argv=None):

@@ -5,11 +5,11 @@ import time
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import bone_map_file, bridge, scene
+from . import bone_map_file, bridge, scene, tag_objects
 from .errors import MimicError
 
 
-def _why_not_ready(context, need_target):
+def why_not_ready(context, need_target):
     """The reason an Abstract/Retarget button is disabled, or None."""
     s = getattr(context.scene, "mimic", None)
     if s is None:
@@ -32,7 +32,7 @@ class _MimicRun:
 
     @classmethod
     def poll(cls, context):
-        why = _why_not_ready(context, cls.need_target)
+        why = why_not_ready(context, cls.need_target)
         if why:
             cls.poll_message_set(why)
         return why is None
@@ -202,7 +202,7 @@ class MIMIC_OT_add_mouth(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            empty = scene.add_mouth_site(context, context.scene.mimic.source)
+            empty = tag_objects.add_mouth_site(context, context.scene.mimic.source)
         except MimicError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}

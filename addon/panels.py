@@ -40,8 +40,8 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row.operator("mimic.abstract", icon="VIEWZOOM")
         row.operator("mimic.retarget", icon="ARMATURE_DATA")
         layout.operator("mimic.abstract_retarget", icon="PLAY")
-        from .operators import _why_not_ready
-        why = _why_not_ready(context, True)
+        from .operators import why_not_ready
+        why = why_not_ready(context, True)
         if why:
             layout.label(text=why, icon="INFO")
 
@@ -138,14 +138,14 @@ class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
         col = layout.column(align=True)
         for which, obj in (("Source", s.source), ("Target", s.target)):
             if obj is not None:
-                col.label(text=f"{which}: {_preset_label(obj)}", icon="ARMATURE_DATA")
+                col.label(text=f"{which}: {preset_label(obj)}", icon="ARMATURE_DATA")
         layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
         row = layout.row(align=True)
         row.operator("mimic.load_bone_map", icon="IMPORT")
         row.operator("mimic.save_bone_map", icon="EXPORT")
 
 
-def _preset_label(armature):
+def preset_label(armature):
     """The known rig an armature's bone names match ("Mixamo", ..., "Generic")."""
     from .native import core
     return core.match_rig_preset([b.name for b in armature.data.bones])[1]

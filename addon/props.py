@@ -1,6 +1,12 @@
-"""Mimic's settings and results, kept per scene under scene.mimic (saved in the .blend)."""
+"""Mimic's settings and results, kept per scene under scene.mimic (saved in the .blend).
+
+The run settings' defaults are pipeline.Settings' (one definition, shared with cli.py)."""
 
 import bpy
+
+from .pipeline import Settings
+
+_DEFAULTS = Settings()
 
 
 def _is_armature(_self, obj):
@@ -55,34 +61,35 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
         name="Sensors", default="",
         description="Comma-separated source bones to track; empty = both hands and the head from the bone map")
     epsilon: bpy.props.FloatProperty(
-        name="Epsilon", default=0.15, min=0.001, soft_max=0.5, unit="LENGTH",
+        name="Epsilon", default=_DEFAULTS.epsilon, min=0.001, soft_max=0.5, unit="LENGTH",
         description="Default proximity threshold (a tag's mimic_epsilon overrides it)")
     smoothing: bpy.props.FloatProperty(
-        name="Smoothing", default=0.055, min=0.001, soft_max=0.3, unit="TIME_ABSOLUTE",
+        name="Smoothing", default=_DEFAULTS.smoothing_s, min=0.001, soft_max=0.3, unit="TIME_ABSOLUTE",
         description="Gaussian width of the trajectory filters, seconds")
     mode: bpy.props.EnumProperty(
         name="Interpolation",
         items=[("warp", "Warp", "IK corrections as smooth displacement curves on the mapped motion (keeps detail)"),
                ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
-        default="warp")
-    find_gaze: bpy.props.BoolProperty(name="Gaze", default=True, description="Find and keep gaze constraints")
+        default=_DEFAULTS.mode)
+    find_gaze: bpy.props.BoolProperty(name="Gaze", default=_DEFAULTS.find_gaze,
+                                      description="Find and keep gaze constraints")
     key_tolerance: bpy.props.FloatProperty(
-        name="Key Tolerance", default=1e-4, min=0.0, soft_max=1e-3, precision=6,
+        name="Key Tolerance", default=_DEFAULTS.key_tolerance, min=0.0, soft_max=1e-3, precision=6,
         description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "
                     "is kept only where linear interpolation needs it; constraint frames are keyed exactly. "
                     "0 keys every frame")
     plant_feet: bpy.props.BoolProperty(
-        name="Plant Feet", default=True,
+        name="Plant Feet", default=_DEFAULTS.plant_feet,
         description="Heels and toes touching the floor in the source stay planted on the target")
     clearance: bpy.props.BoolProperty(
-        name="Clearance", default=True,
+        name="Clearance", default=_DEFAULTS.clearance,
         description="Reaching hands keep out of tagged figures' boxes (except the one they touch)")
     root_motion: bpy.props.EnumProperty(
         name="Root Motion",
         items=[("scaled", "Scaled", "The hips travel as the source's, scaled by leg length"),
                ("in-place", "In Place", "The travel is removed; the hips sway about the start"),
                ("source", "Source", "The source's own travel, unscaled")],
-        default="scaled",
+        default=_DEFAULTS.root_motion,
         description="How the hips travel (their height above the floor is scaled in every mode)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()

@@ -9,14 +9,14 @@ from . import json_io
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "report_schema.json")
 
 
-def _clean(value):
+def clean(value):
     """JSON-safe copy: numpy scalars/arrays to Python, non-finite floats to None."""
     if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
+        return {str(k): clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
+        return [clean(v) for v in value]
     if hasattr(value, "tolist"):
-        return _clean(value.tolist())
+        return clean(value.tolist())
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
@@ -24,7 +24,7 @@ def _clean(value):
 
 def write_json(path, data):
     """Write data as JSON via a temporary file and rename (never half a file)."""
-    json_io.write_atomic(path, _clean(data))
+    json_io.write_atomic(path, clean(data))
 
 
 def load_schema():

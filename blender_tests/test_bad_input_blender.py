@@ -118,10 +118,10 @@ def assert_unchanged(before, after, allow_new_objects=(), retargeted=None):
 @pytest.fixture
 def base_scene(clean_scene):
     """A source from good.bvh with its tags, a child target holding another action."""
-    from mimic import bridge, pipeline, scene, tags
+    from mimic import bridge, pipeline, tag_objects, tags
     assert bpy.ops.mimic.import_bvh(filepath=os.path.join(CORPUS, "good.bvh")) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
-    scene.add_tag_objects(bpy.context, tags.load_json(os.path.join(CORPUS, "tags_good.json")), adult)
+    tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(CORPUS, "tags_good.json")), adult)
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
     other = bpy.data.actions.new("Child wave")

@@ -36,11 +36,11 @@ def _finished(message):
 
 def _drink_scene():
     """The CMU drink clip as the source with a SELF mouth site, and a nine-year-old target."""
-    from mimic import bridge, pipeline, scene, tags
+    from mimic import bridge, pipeline, tag_objects, tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
-    scene.add_tag_objects(bpy.context, [mouth], adult)
+    tag_objects.add_tag_objects(bpy.context, [mouth], adult)
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
     bpy.context.scene.mimic.source = adult

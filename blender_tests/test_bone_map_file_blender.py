@@ -34,8 +34,8 @@ def _scene_with_rigs(context):
 def test_load_then_save_is_identical(clean_scene, tmp_path):
     from mimic import bone_map_file, panels
     s = _scene_with_rigs(clean_scene)
-    assert panels._preset_label(s.source) == "CMU BVH (DAZ-friendly)"
-    assert panels._preset_label(s.target) == "Unreal Mannequin (UE4)"
+    assert panels.preset_label(s.source) == "CMU BVH (DAZ-friendly)"
+    assert panels.preset_label(s.target) == "Unreal Mannequin (UE4)"
     original = str(tmp_path / "in.json")
     bone_map_file.save(original, {"left_hand": "lHand", "neck": "neck", "hips": "hip"},
                        {"left_hand": "hand_l", "left_toes": "ball_l"})

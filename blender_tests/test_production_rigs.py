@@ -191,16 +191,16 @@ def _evaluated(obj, frames, bone_names):
 def run(source_clip, target, tags_json=None, mouth=False):
     """Import the clip as the source, tag, retarget onto `target`; return (source, the output
     of scene.retarget). Objects of an earlier run (its source, tags and results) are removed."""
-    from mimic import bridge, scene, tags
+    from mimic import bridge, scene, tag_objects, tags
     context = bpy.context
     for obj in [o for o in bpy.data.objects if o != target]:
         bpy.data.objects.remove(obj)
     context.scene.mimic.bone_map.clear()  # the last source's bones
     source, _ = bridge.import_bvh(context, source_clip, name="Source")
     if mouth:
-        scene.add_mouth_site(context, source)
+        tag_objects.add_mouth_site(context, source)
     if tags_json:
-        scene.add_tag_objects(context, tags.load_json(tags_json, {b.name for b in source.data.bones}), source)
+        tag_objects.add_tag_objects(context, tags.load_json(tags_json, {b.name for b in source.data.bones}), source)
     context.scene.mimic.source = source
     context.scene.mimic.target = target
     out = scene.retarget(context, use_stored=False)

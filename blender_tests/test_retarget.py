@@ -28,11 +28,11 @@ def _keys(action):
 
 @pytest.fixture
 def drink_scene(clean_scene):
-    from mimic import bridge, pipeline, scene, tags
+    from mimic import bridge, pipeline, tag_objects, tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
-    scene.add_tag_objects(bpy.context, [mouth], adult)
+    tag_objects.add_tag_objects(bpy.context, [mouth], adult)
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child_skeleton, info = pipeline.make_target(clip, age=9)
     child = bridge.create_armature(bpy.context, "Child", child_skeleton)
@@ -49,7 +49,7 @@ def _child_hand_and_goal(adult, child, frame, constraint_id):
     from mimic.native import core
     src, _ = bridge.skeleton_from_armature(adult)
     tgt, _ = bridge.skeleton_from_armature(child)
-    clip = mimic_scene._source_clip(bpy.context, adult)
+    clip = mimic_scene.source_clip(bpy.context, adult)
     abstraction = pipeline.abstract(clip, bridge.scene_tags(bpy.context, adult), pipeline.Settings())
     c = next(c for c in abstraction.constraints if c["id"] == constraint_id)
     assert c["bone"] == "head"
@@ -201,7 +201,7 @@ def test_plant_feet_switch_changes_only_the_legs(clean_scene):
     frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=np.float64)
 
     def sampled(action):  # every curve at every frame (keys are kept only where needed)
-        return {(fc.data_path, fc.array_index): bridge._curve_samples(fc, frames) for fc in action.fcurves}
+        return {(fc.data_path, fc.array_index): bridge.curve_samples(fc, frames) for fc in action.fcurves}
     planted = sampled(child.animation_data.action)
     s.plant_feet = False
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}

@@ -132,7 +132,7 @@ def baseline_run(context, adult, child, frames):
 def one_size(frames, baseline):
     """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
     load_mimic()
-    from mimic import bridge, pipeline, scene
+    from mimic import bridge, pipeline, tag_objects
     context = bpy.context
     path = os.path.join(tempfile.mkdtemp(), f"concatenated_{frames}.bvh")
     concatenated_bvh(path, frames)
@@ -140,7 +140,7 @@ def one_size(frames, baseline):
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     t_import = time.perf_counter() - start
     adult = context.scene.mimic.source
-    scene.add_tag_objects(context, ten_tags(), adult)
+    tag_objects.add_tag_objects(context, ten_tags(), adult)
     child_skeleton, _ = pipeline.make_target(pipeline.Clip(bridge.skeleton_from_armature(adult)[0], None), age=9)
     child = bridge.create_armature(context, "Child", child_skeleton)
     context.scene.mimic.source, context.scene.mimic.target = adult, child

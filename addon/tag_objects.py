@@ -1,0 +1,103 @@
+"""Tag sites as scene objects: tagged Empties (and figure boxes) from tags JSON, and the SELF
+"mouth" site on the source's head. They hold the same custom properties (SPEC §2) as
+hand-made tags.
+"""
+
+import bpy
+import numpy as np
+
+from . import bridge
+from .errors import MimicError
+from .native import call, core
+
+
+def add_tag_objects(context, tag_specs, source):
+    """Create tagged Empties (and figure boxes) for TagSpecs read from JSON, so the scene and
+    the saved .blend hold them like hand-made tags. Returns the created objects."""
+    scene = context.scene
+    coll = scene.collection
+    created = []
+    context.view_layer.update()
+    for t in tag_specs:
+        if t.name in bpy.data.objects:
+            raise MimicError(f"tag '{t.name}' from JSON: an object of that name already exists")
+        empty = bpy.data.objects.new(t.name, None)
+        empty.empty_display_type = "SPHERE"
+        empty.empty_display_size = 0.03
+        coll.objects.link(empty)
+        created.append(empty)
+        empty["mimic_tag"] = t.type
+        if t.type == "MOBILE":
+            empty["mimic_status"] = t.status
+        if t.epsilon is not None:
+            empty["mimic_epsilon"] = t.epsilon
+        if t.type == "SELF":
+            if t.bone not in source.data.bones:
+                raise MimicError(f"tag '{t.name}': bone '{t.bone}' is not in the source armature '{source.name}'")
+            world = np.array(source.matrix_world, dtype=np.float64)
+            rest = world @ np.array(source.data.bones[t.bone].matrix_local, dtype=np.float64)
+            pose = world @ np.array(source.pose.bones[t.bone].matrix, dtype=np.float64)
+            offset_ls = np.linalg.solve(rest[:3, :3], np.asarray(t.offset))
+            site = pose @ np.append(offset_ls, 1.0)
+            empty.parent = source
+            empty.parent_type = "BONE"
+            empty.parent_bone = t.bone
+            context.view_layer.update()
+            empty.matrix_world = _matrix(np.eye(3), site[:3])
+        else:
+            empty.location = t.location
+            if t.figure_size is not None:
+                box = bridge.box_mesh_object(f"{t.name}.figure", t.figure_size, coll)
+                axes = np.array(t.figure_axes, dtype=np.float64).T
+                box.matrix_world = _matrix(axes, t.figure_center)
+                box.display_type = "WIRE"
+                created.append(box)
+                empty["mimic_figure"] = box.name
+                if t.type == "MOBILE":
+                    # The mug moves as one piece: its box follows the handle site.
+                    box.parent = empty
+                    box.matrix_parent_inverse = _matrix(np.eye(3), t.location).inverted()
+    context.view_layer.update()
+    return created
+
+
+def add_mouth_site(context, source, name="mouth", epsilon=0.15):
+    """A SELF "mouth" Empty on the source's head bone, placed from the rig's line of sight:
+    6 cm below and 2 cm in front of the eyes, or 10 cm in front of and 1 cm above the head
+    joint when the rig has no eyes. Replaces an earlier site of that name on the same rig."""
+    skeleton, scale = bridge.skeleton_from_armature(source, world=False, whole=True)
+    sight = call(core.find_line_of_sight, skeleton)
+    if sight["head"] < 0:
+        raise MimicError(f"source '{source.name}' has no head bone to put a mouth on")
+    head = sight["head_name"]
+    rest = np.array(source.data.bones[head].matrix_local, dtype=np.float64)[:3, :3]
+    up_ls = rest.T @ np.array([0.0, 0.0, 1.0])
+    forward = np.asarray(sight["forward"])
+    if sight["eyes"]:
+        offset_ls = np.asarray(sight["origin"]) + 0.02 * forward - 0.06 * up_ls
+    else:
+        offset_ls = 0.10 * forward + 0.01 * up_ls
+    old = bpy.data.objects.get(name)
+    if old is not None and old.parent == source and old.get("mimic_tag") == "SELF":
+        bpy.data.objects.remove(old)
+    elif old is not None:
+        raise MimicError(f"an object named '{name}' exists already and is not this rig's mouth site")
+    empty = bpy.data.objects.new(name, None)
+    empty.empty_display_type = "SPHERE"
+    empty.empty_display_size = 0.02
+    context.scene.collection.objects.link(empty)
+    empty.parent, empty.parent_type, empty.parent_bone = source, "BONE", head
+    empty["mimic_tag"] = "SELF"
+    empty["mimic_epsilon"] = epsilon
+    context.view_layer.update()
+    pose = np.array(source.matrix_world, dtype=np.float64) @ np.array(source.pose.bones[head].matrix)
+    empty.matrix_world = _matrix(np.eye(3), (pose @ np.append(offset_ls, 1.0))[:3])
+    return empty
+
+
+def _matrix(rotation, translation):
+    from mathutils import Matrix
+    m = np.eye(4)
+    m[:3, :3] = rotation
+    m[:3, 3] = translation
+    return Matrix(m.tolist())
