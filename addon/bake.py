@@ -35,19 +35,20 @@ def exact_frames(skeleton, retargeting):
     return exact
 
 
-def measure_baked(context, target, target_skeleton, retargeting):
+def measure_baked(context, target, target_skeleton, retargeting, frame_start):
     """Re-measure every kept constraint on the baked action (at the constraint frame and both
     ends of its hold); error_after becomes that measurement. The pose is read from the action's
     keys as Blender interpolates them (linear), then posed by the core's FK, which equals
     Blender's own evaluation (blender_tests/test_import_bvh.py); a target whose pose also
-    depends on constraints or drivers is evaluated by Blender, frame by frame."""
+    depends on constraints or drivers is evaluated by Blender, frame by frame. Clip frame 0 is
+    scene frame frame_start."""
     frames = sorted({f for c in retargeting.constraints for f in (c["frame"], *c["hold"])})
     if not frames:
         return
     index = {f: i for i, f in enumerate(frames)}
-    start = context.scene.frame_start
+    start = frame_start
     if bridge.needs_depsgraph(target):
-        mats = bridge.evaluated_bone_matrices(context, target, frames)
+        mats = bridge.evaluated_bone_matrices(context, target, frames, frame_start)
         heads = {name: m[:, :3, 3] for name, m in mats.items()}
         rotations = {name: rig_geometry.matrices_to_quaternions(m[:, :3, :3]) for name, m in mats.items()}
     else:
@@ -96,7 +97,7 @@ def carried_copies(context, abstraction, retargeting, frame_start):
         original = scene.objects.get(figure_name) if figure_name else (
             site if bridge.has_geometry(site) else (site.parent if bridge.has_geometry(site.parent) else site))
         # The copy keeps its pose relative to the site: world(f) = site(f) @ site(0)^-1 @ original(0).
-        first = scene.frame_start
+        first = frame_start
         site0 = bridge.world_matrices(site, [first], context)[0]
         orig0 = bridge.world_matrices(original, [first], context)[0]
         rel = np.linalg.inv(rig_geometry.unscaled(site0)) @ orig0

@@ -131,16 +131,19 @@ def evaluated_heads(context, obj, frames):
     return out
 
 
-def evaluated_bone_matrices(context, obj, frames):
+def evaluated_bone_matrices(context, obj, frames, frame_start=None):
     """World frames of the posed bones at clip frames, evaluated by Blender: {bone name:
     (len(frames), 4, 4)}, rigid (the object's scale taken out of the axes, so offsets in metres
-    apply as they are) with the head at the translation. Steps the scene; for a few frames."""
+    apply as they are) with the head at the translation. Clip frame 0 is scene frame frame_start
+    (default: the scene's first frame). Steps the scene; for a few frames."""
     scene = context.scene
+    if frame_start is None:
+        frame_start = scene.frame_start
     current = scene.frame_current
     out = {b.name: np.empty((len(frames), 4, 4)) for b in obj.pose.bones}
     try:
         for i, f in enumerate(frames):
-            scene.frame_set(int(f) + scene.frame_start)
+            scene.frame_set(int(f) + frame_start)
             world = np.array(obj.matrix_world, dtype=np.float64)
             for pb in obj.pose.bones:
                 out[pb.name][i] = rig_geometry.unscaled(world @ np.array(pb.matrix, dtype=np.float64))
@@ -448,8 +451,23 @@ def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
     return call(core.local_pose_from_model, skeleton, pos, rot, fps)
 
 
+def source_frame_range(context, obj):
+    """(first, last) scene frame of an armature's motion: its action's frame range (the manual
+    range when the action has one), whatever the scene's range is; the scene's range for an
+    armature without an action (posed by constraints or drivers alone)."""
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is not None and action.use_frame_range:
+        return int(round(action.frame_start)), int(round(action.frame_end))
+    # The keys' extent (action.frame_range pads a one-key action to two frames).
+    ranges = [fc.range() for fc in action.fcurves if len(fc.keyframe_points)] if action is not None else []
+    if not ranges:
+        return context.scene.frame_start, context.scene.frame_end
+    return int(round(min(r[0] for r in ranges))), int(round(max(r[1] for r in ranges)))
+
+
 def read_source(context, obj):
-    """(skeleton, motion, frame_start) of an armature over the scene's frame range.
+    """(skeleton, motion, frame_start) of an armature over its action's frame range
+    (source_frame_range).
 
     Reads the action's curves directly when the pose depends on the action alone; otherwise
     samples Blender's evaluated pose frame by frame.
@@ -457,7 +475,7 @@ def read_source(context, obj):
     skeleton, scale = skeleton_from_armature(obj, whole=True)
     scene = context.scene
     fps = scene.render.fps / scene.render.fps_base
-    start, end = scene.frame_start, scene.frame_end
+    start, end = source_frame_range(context, obj)
     action = obj.animation_data.action if obj.animation_data else None
     if action is None and not needs_depsgraph(obj):
         raise MimicError(f"armature '{obj.name}' has no action to read")
@@ -487,15 +505,16 @@ def has_geometry(obj):
     return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
 
-def scene_tags(context, source):
+def scene_tags(context, source, first_frame=None):
     """Every object with `mimic_tag` as a TagSpec, validated against the source armature.
 
-    Locations are read at the scene's first frame. Raises MimicError naming the object.
+    Locations are read at first_frame (the clip's first scene frame; default the scene's).
+    Raises MimicError naming the object.
     """
     from .tags import STATUSES, TYPES, TagSpec, validate
     scene = context.scene
     current = scene.frame_current
-    scene.frame_set(scene.frame_start)
+    scene.frame_set(scene.frame_start if first_frame is None else first_frame)
     try:
         tags = []
         world_src = np.array(source.matrix_world, dtype=np.float64) if source else None

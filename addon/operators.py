@@ -26,6 +26,20 @@ def why_not_ready(context, need_target):
     return None
 
 
+def report(operator, kind, message):
+    """operator.report, also kept in window_manager.mimic_messages (the last operation's reports)."""
+    operator.report({kind}, message)
+    wm = bpy.context.window_manager
+    if hasattr(wm, "mimic_messages"):
+        wm.mimic_messages = (wm.mimic_messages + "\n" if wm.mimic_messages else "") + f"{kind}: {message}"
+
+
+def _begin_messages():
+    wm = bpy.context.window_manager
+    if hasattr(wm, "mimic_messages"):
+        wm.mimic_messages = ""
+
+
 class _MimicRun:
     bl_options = {"REGISTER", "UNDO"}
     need_target = True
@@ -39,16 +53,17 @@ class _MimicRun:
 
     def execute(self, context):
         wm = context.window_manager
+        _begin_messages()
         wm.progress_begin(0, len(scene.STAGES))
         start = time.perf_counter()
         try:
             message = self.run(context, lambda stage: wm.progress_update(scene.STAGES.index(stage)))
         except MimicError as err:
-            self.report({"ERROR"}, str(err))
+            report(self, "ERROR", str(err))
             return {"CANCELLED"}
         finally:
             wm.progress_end()
-        self.report({"INFO"}, f"{message} ({time.perf_counter() - start:.2f} s)")
+        report(self, "INFO", f"{message} ({time.perf_counter() - start:.2f} s)")
         return {"FINISHED"}
 
 
@@ -78,7 +93,8 @@ class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
 
 
 class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
-    """Abstract, then Retarget, in one step"""
+    """Find the constraints again, then Retarget, in one step (edits in the constraint list are replaced: """ \
+        """use Retarget to keep them)"""
 
     bl_idname = "mimic.abstract_retarget"
     bl_label = "Abstract & Retarget"
@@ -91,7 +107,7 @@ class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
 
 def _report_warnings(operator, warnings):
     for warning in warnings:
-        operator.report({"WARNING"}, warning)
+        report(operator, "WARNING", warning)
 
 
 def _summary(data):
@@ -101,14 +117,22 @@ def _summary(data):
 
 
 class MIMIC_OT_jump_to_constraint(bpy.types.Operator):
-    """Go to this constraint's frame"""
+    """Select this constraint and go to its frame"""
 
     bl_idname = "mimic.jump_to_constraint"
     bl_label = "Jump to Constraint"
-    frame: bpy.props.IntProperty()
+    frame: bpy.props.IntProperty(description="Scene frame")
+    index: bpy.props.IntProperty(default=-1, description="Row to select in the list")
+    list: bpy.props.EnumProperty(items=[("CONSTRAINTS", "Constraints", ""), ("GAZE", "Gaze", "")])
 
     def execute(self, context):
-        context.scene.frame_set(self.frame + context.scene.frame_start)
+        s = context.scene.mimic
+        if self.index >= 0:
+            if self.list == "GAZE":
+                s.gaze_index = self.index
+            else:
+                s.constraint_index = self.index
+        context.scene.frame_set(self.frame)
         return {"FINISHED"}
 
 
@@ -121,9 +145,12 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
 
     filename_ext = ".bvh"
     filter_glob: bpy.props.StringProperty(default="*.bvh", options={"HIDDEN"})
+    detect_units: bpy.props.BoolProperty(
+        name="Detect Units", default=True,
+        description="Detect cm, m, mm, inches or CMU units from the body's size")
     unit_scale: bpy.props.FloatProperty(
-        name="Scale", default=0.0, min=0.0, soft_max=1.0, precision=5,
-        description="Metres per file unit; 0 detects cm, m, mm, inches or CMU units from the body size")
+        name="Metres per Unit", default=1.0, min=0.0, soft_min=1e-4, soft_max=1.0, precision=4,
+        description="Metres per file unit, when units are not detected (0 also detects them)")
     set_scene_timing: bpy.props.BoolProperty(
         name="Set Scene Frame Rate and Range", default=True,
         description="Set the scene's fps and frame range to the clip's")
@@ -131,21 +158,61 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
         name="Use as Mimic Source", default=True,
         description="Pick the imported armature as Mimic's source")
 
+    def draw(self, _context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "detect_units")
+        row = layout.row()
+        row.active = not self.detect_units
+        row.prop(self, "unit_scale")
+        layout.prop(self, "set_scene_timing", text="Set Frame Rate and Range")
+        layout.prop(self, "use_as_source")
+
     def execute(self, context):
+        _begin_messages()
         start = time.perf_counter()
+        # A script's explicit unit_scale (e.g. unit_scale=0.01) is honoured as before.
+        explicit = self.properties.is_property_set("unit_scale") and not self.properties.is_property_set(
+            "detect_units")
+        scale = self.unit_scale if (explicit or not self.detect_units) else 0.0
+        scene = context.scene
+        source = scene.mimic.source if hasattr(scene, "mimic") else None
+        keep = bridge.source_frame_range(context, source) if source is not None and not self.use_as_source else None
         try:
-            obj, info = bridge.import_bvh(context, self.filepath, self.unit_scale,
-                                          set_timing=self.set_scene_timing)
+            obj, info = bridge.import_bvh(context, self.filepath, scale, set_timing=self.set_scene_timing)
         except MimicError as err:
-            self.report({"ERROR"}, str(err))
+            report(self, "ERROR", str(err))
             return {"CANCELLED"}
         _report_warnings(self, info.warnings)
-        if self.use_as_source and hasattr(context.scene, "mimic"):
-            context.scene.mimic.source = obj
+        if self.set_scene_timing and keep is not None:
+            # Not the source: the range still shows all of the source's clip.
+            scene.frame_start, scene.frame_end = min(scene.frame_start, keep[0]), max(scene.frame_end, keep[1])
+        if self.use_as_source and hasattr(scene, "mimic"):
+            scene.mimic.source = obj
+        if self.set_scene_timing:
+            _frame_timelines(context)
         elapsed = time.perf_counter() - start
-        self.report({"INFO"}, f"Imported {info.num_frames} frames of {info.num_joints} joints "
-                              f"({info.units}) in {elapsed:.2f} s")
+        report(self, "INFO", f"Imported '{obj.name}': {info.num_frames} frames of {info.num_joints} joints "
+                             f"({info.units}) in {elapsed:.2f} s; scene frames {scene.frame_start}-{scene.frame_end}")
         return {"FINISHED"}
+
+
+def _frame_timelines(context):
+    """Show the scene's whole frame range in every timeline and dope sheet of the window."""
+    screen = context.window.screen if context.window else None
+    if screen is None:
+        return
+    for area in screen.areas:
+        if area.type not in {"DOPESHEET_EDITOR", "GRAPH_EDITOR", "NLA_EDITOR"}:
+            continue
+        region = next((r for r in area.regions if r.type == "WINDOW"), None)
+        if region is None:
+            continue
+        view_all = {"DOPESHEET_EDITOR": bpy.ops.action.view_all, "GRAPH_EDITOR": bpy.ops.graph.view_all,
+                    "NLA_EDITOR": bpy.ops.nla.view_all}[area.type]
+        with context.temp_override(window=context.window, area=area, region=region):
+            view_all()
 
 
 class MIMIC_OT_tag_selected(bpy.types.Operator):
@@ -170,18 +237,47 @@ class MIMIC_OT_tag_selected(bpy.types.Operator):
         return True
 
     def execute(self, context):
-        keys = ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon")
+        _begin_messages()
+        source = getattr(context.scene, "mimic", None) and context.scene.mimic.source
+        done, armatures = [], []
         for obj in context.selected_objects:
             if obj.type == "ARMATURE":
+                armatures.append(obj.name)
                 continue
-            if self.tag_type == "NONE":
-                for key in keys:
-                    if key in obj.keys():
-                        del obj[key]
-                continue
-            obj["mimic_tag"] = self.tag_type
-            if self.tag_type == "MOBILE" and "mimic_status" not in obj.keys():
-                obj["mimic_status"] = "FREE"
+            obj.mimic_tag_props.type = self.tag_type
+            done.append(obj.name)
+            if self.tag_type == "SELF" and (obj.parent is None or obj.parent != source or obj.parent_type != "BONE"):
+                report(self, "WARNING", f"'{obj.name}' is tagged SELF but is not parented to a bone of the source "
+                                        "armature: Abstract will refuse it (parent it to a bone, or use Add Mouth Site)")
+        if armatures:
+            names = ", ".join(f"'{n}'" for n in armatures)
+            report(self, "WARNING" if done else "ERROR",
+                   f"Armatures are not tagged ({names}): tag Empties or meshes; for a site on the body use "
+                   "Add Mouth Site or parent an Empty to a bone")
+        if not done:
+            return {"CANCELLED"}
+        what = "Untagged" if self.tag_type == "NONE" else f"Tagged {self.tag_type}:"
+        report(self, "INFO", f"{what} {', '.join(repr(n) for n in done)}")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_select_tag(bpy.types.Operator):
+    """Select this tagged object and make it active (its tag fields show below the list)"""
+
+    bl_idname = "mimic.select_tag"
+    bl_label = "Select Tagged Object"
+    bl_options = {"REGISTER", "UNDO"}
+    name: bpy.props.StringProperty()
+
+    def execute(self, context):
+        obj = context.scene.objects.get(self.name)
+        if obj is None:
+            report(self, "ERROR", f"no object '{self.name}' in the scene")
+            return {"CANCELLED"}
+        for other in context.selected_objects:
+            other.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
         return {"FINISHED"}
 
 
@@ -201,12 +297,17 @@ class MIMIC_OT_add_mouth(bpy.types.Operator):
         return True
 
     def execute(self, context):
+        _begin_messages()
+        source = context.scene.mimic.source
+        old = bpy.data.objects.get("mouth")
+        was = old.parent.name if old is not None and old.parent is not None and old.parent != source else None
         try:
-            empty = tag_objects.add_mouth_site(context, context.scene.mimic.source)
+            empty = tag_objects.add_mouth_site(context, source)
         except MimicError as err:
-            self.report({"ERROR"}, str(err))
+            report(self, "ERROR", str(err))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"Added '{empty.name}' on bone '{empty.parent_bone}'")
+        moved = f" (moved from '{was}')" if was else ""
+        report(self, "INFO", f"Added '{empty.name}' on bone '{empty.parent_bone}' of '{source.name}'{moved}")
         return {"FINISHED"}
 
 
@@ -266,7 +367,7 @@ def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
-classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_abstract, MIMIC_OT_retarget,
+classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_select_tag, MIMIC_OT_abstract, MIMIC_OT_retarget,
            MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth, MIMIC_OT_save_bone_map,
            MIMIC_OT_load_bone_map)
 

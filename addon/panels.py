@@ -1,6 +1,13 @@
-"""The Mimic tab in the 3D viewport's sidebar (N panel)."""
+"""The Mimic tab in the 3D viewport's sidebar (N panel).
+
+Laid out for the default sidebar width: one setting a row with its label beside it
+(use_property_split, as Blender's own panels), sub-panels for settings, tags, constraints,
+gaze and the bone map; lengths and times carry units; frames are scene frames.
+"""
 
 import bpy
+
+from .operators import why_not_ready
 
 
 class _SidebarTab:
@@ -11,6 +18,12 @@ class _SidebarTab:
     bl_category = "Mimic"
 
 
+def _split(layout):
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    return layout
+
+
 class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
     bl_label = "Mimic"
     bl_idname = "MIMIC_PT_main"
@@ -18,32 +31,50 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.mimic
-        col = layout.column(align=True)
+        col = _split(layout.column(align=True))
         col.prop(settings, "source")
         col.prop(settings, "target")
-        layout.operator("mimic.import_bvh", icon="IMPORT")
+        layout.operator("mimic.import_bvh", text="Import BVH", icon="IMPORT")
         col = layout.column(align=True)
-        col.prop(settings, "sensors")
         row = col.row(align=True)
-        row.prop(settings, "epsilon")
-        row.prop(settings, "smoothing")
-        row = col.row(align=True)
-        row.prop(settings, "mode", text="")
-        row.prop(settings, "find_gaze")
-        col.prop(settings, "key_tolerance")
-        row = col.row(align=True)
-        row.prop(settings, "plant_feet")
-        row.prop(settings, "clearance")
-        col.prop(settings, "root_motion")
-        row = layout.row(align=True)
         row.scale_y = 1.3
         row.operator("mimic.abstract", icon="VIEWZOOM")
         row.operator("mimic.retarget", icon="ARMATURE_DATA")
-        layout.operator("mimic.abstract_retarget", icon="PLAY")
-        from .operators import why_not_ready
+        col.operator("mimic.abstract_retarget", icon="PLAY")
         why = why_not_ready(context, True)
         if why:
             layout.label(text=why, icon="INFO")
+        elif any(i.edited for i in settings.constraints) or any(i.edited for i in settings.gaze):
+            col = layout.column(align=True)
+            col.label(text="List edited: Retarget keeps", icon="INFO")
+            col.label(text="edits, Abstract & Retarget", icon="BLANK1")
+            col.label(text="replaces them", icon="BLANK1")
+
+
+def _labelled(layout, data, prop):
+    """Label | field at half the width each: Blender's property split gives labels 40 %, which
+    cuts "Interpolation" and "Key Tolerance" in a default-width sidebar."""
+    split = layout.split(factor=0.5, align=True)
+    row = split.row()
+    row.alignment = "RIGHT"
+    row.label(text=data.bl_rna.properties[prop].name)
+    split.prop(data, prop, text="")
+
+
+class MIMIC_PT_settings(_SidebarTab, bpy.types.Panel):
+    bl_label = "Settings"
+    bl_idname = "MIMIC_PT_settings"
+    bl_parent_id = "MIMIC_PT_main"
+
+    def draw(self, context):
+        s = context.scene.mimic
+        col = self.layout.column()
+        for prop in ("sensors", "epsilon", "smoothing", "mode", "key_tolerance", "root_motion"):
+            _labelled(col, s, prop)
+        col = _split(self.layout.column(heading="Keep"))
+        col.prop(s, "find_gaze")
+        col.prop(s, "plant_feet")
+        col.prop(s, "clearance")
 
 
 class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
@@ -53,54 +84,87 @@ class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        row = layout.row(align=True)
-        for kind, icon in (("SELF", "USER"), ("FIXED", "MESH_PLANE"), ("MOBILE", "OBJECT_DATA")):
-            row.operator("mimic.tag_selected", text=kind.title(), icon=icon).tag_type = kind
+        layout.label(text="Tag Selected Objects")
+        col = layout.column(align=True)
+        row = col.row(align=True)
+        for kind in ("SELF", "FIXED", "MOBILE"):
+            row.operator("mimic.tag_selected", text=kind.title()).tag_type = kind
+        row = col.row(align=True)
+        row.operator("mimic.add_mouth", icon="USER")
         row.operator("mimic.tag_selected", text="", icon="X").tag_type = "NONE"
-        layout.operator("mimic.add_mouth", icon="USER")
         tagged = [o for o in context.scene.objects if "mimic_tag" in o.keys()]
         if not tagged:
             layout.label(text="No tagged objects", icon="INFO")
-        box = layout.column(align=True)
+        col = layout.column(align=True)
+        active = context.view_layer.objects.active
         for obj in tagged:
-            line = box.row(align=True)
-            line.label(text=obj.name, icon="EMPTY_AXIS" if obj.type == "EMPTY" else "OBJECT_DATA")
-            kind = str(obj["mimic_tag"])
-            status = f" · {obj.get('mimic_status', 'FREE')}" if kind == "MOBILE" else ""
-            line.label(text=kind + status)
+            row = col.row(align=True)
+            icon = "EMPTY_AXIS" if obj.type == "EMPTY" else "OBJECT_DATA"
+            row.operator("mimic.select_tag", text=obj.name, icon=icon, emboss=False,
+                         depress=obj == active).name = obj.name
+            row.label(text=str(obj["mimic_tag"]).title())
+        if active is not None and "mimic_tag" in active.keys():
+            tag = active.mimic_tag_props
+            box = _split(layout.box().column())
+            box.label(text=active.name, icon="OBJECT_DATA")
+            box.prop(tag, "type")
+            if tag.type == "MOBILE":
+                box.prop(tag, "status")
+            row = box.row(heading="Threshold")
+            row.prop(tag, "use_epsilon", text="")
+            sub = row.row()
+            sub.active = tag.use_epsilon
+            sub.prop(tag, "epsilon", text="")
+            box.prop_search(tag, "figure", context.scene, "objects")
 
 
-def _list_row(layout, item, icon, error_text):
-    """[x] frame (click to jump) | tag | error: one row of the constraint and gaze lists."""
+def _list_row(layout, item, index, kind, icon, error_text):
+    """[x] frame (click: select and jump) | tag | error: one row of the constraint and gaze lists."""
     row = layout.row(align=True)
     row.prop(item, "enabled", text="")
-    split = row.split(factor=0.22, align=True)
+    split = row.split(factor=0.24, align=True)
     op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
-    op.frame = item.frame
-    split = split.split(factor=0.7, align=True)
-    split.label(text=item.tag, icon=icon)
+    op.frame, op.index, op.list = item.frame, index, kind
+    split = split.split(factor=0.48, align=True)
+    split.label(text=item.tag)
     split.label(text=error_text)
 
 
 class MIMIC_UL_constraints(bpy.types.UIList):
     ICONS = {"SELF": "USER", "FIXED": "MESH_PLANE", "MOBILE": "OBJECT_DATA"}
 
-    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
-        error = f"{item.error_after * 1000:.1f} mm" if item.error_after >= 0 else ""
-        _list_row(layout, item, self.ICONS.get(item.type, "DOT"), error)
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname, index=0):
+        error = f"{item.error_after * 1000:.2f} mm" if item.error_after >= 0 else ""
+        _list_row(layout, item, index, "CONSTRAINTS", self.ICONS.get(item.type, "DOT"), error)
 
 
 class MIMIC_UL_gaze(bpy.types.UIList):
-    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
-        _list_row(layout, item, "HIDE_OFF", f"{item.error_after_deg:.1f}°" if item.error_after_deg >= 0 else "")
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname, index=0):
+        error = f"{item.error_after_deg:.2f}°" if item.error_after_deg >= 0 else ""
+        _list_row(layout, item, index, "GAZE", "HIDE_OFF", error)
 
 
 class MIMIC_UL_bone_map(bpy.types.UIList):
-    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname):
+    def draw_item(self, context, layout, _data, item, _icon, _active, _propname, _index=0):
+        s = context.scene.mimic
         row = layout.row(align=True)
-        row.label(text=item.role)
-        row.prop(item, "source_bone", text="")
-        row.prop(item, "target_bone", text="")
+        row.label(text=item.role.replace("_", " ").title())
+        for prop, rig in (("source_bone", s.source), ("target_bone", s.target)):
+            if rig is not None and rig.type == "ARMATURE":
+                row.prop_search(item, prop, rig.data, "bones", text="")
+            else:
+                row.prop(item, prop, text="")
+
+
+def _describe(item):
+    """What the contact means, in two short lines: "rHand near mouth", "14.3 cm (within 15 cm)"."""
+    def length(metres):
+        return bpy.utils.units.to_string("METRIC", "LENGTH", metres, precision=1)
+    verb = {"GRASP": "takes", "RELEASE": "puts down on", "CONTACT": "at"}.get(item.action, "at")
+    if item.type == "SELF":
+        verb = "near"
+    distance = length(item.distance) + (f" (within {length(item.epsilon)})" if item.epsilon > 0 else "")
+    return f"{item.sensor} {verb} {item.tag}", distance
 
 
 class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
@@ -111,26 +175,38 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.mimic
         layout = self.layout
-        layout.template_list("MIMIC_UL_constraints", "", s, "constraints", s, "constraint_index", rows=4)
+        layout.template_list("MIMIC_UL_constraints", "", s, "constraints", s, "constraint_index", rows=3)
         if 0 <= s.constraint_index < len(s.constraints):
             item = s.constraints[s.constraint_index]
+            what, distance = _describe(item)
             col = layout.column(align=True)
+            col.label(text=what, icon=MIMIC_UL_constraints.ICONS.get(item.type, "DOT"))
+            col.label(text=distance, icon="BLANK1")
+            col = _split(layout.column(align=True))
             col.prop(item, "frame")
-            row = col.row(align=True)
-            row.prop(item, "hold_start")
-            row.prop(item, "hold_end")
+            col.prop(item, "hold_start", text="Hold Start")
+            col.prop(item, "hold_end", text="End")
             if item.type != "SELF":
                 col.prop(item, "location")
-            col.label(text=f"{item.sensor}: {item.action.lower()}, {item.distance * 100:.1f} cm away")
-        layout.label(text="Gaze")
-        layout.template_list("MIMIC_UL_gaze", "", s, "gaze", s, "gaze_index", rows=2)
+
+
+class MIMIC_PT_gaze(_SidebarTab, bpy.types.Panel):
+    bl_label = "Gaze"
+    bl_idname = "MIMIC_PT_gaze"
+    bl_parent_id = "MIMIC_PT_main"
+
+    def draw(self, context):
+        s = context.scene.mimic
+        self.layout.template_list("MIMIC_UL_gaze", "", s, "gaze", s, "gaze_index", rows=2)
+        if 0 <= s.gaze_index < len(s.gaze):
+            col = _split(self.layout.column(align=True))
+            col.prop(s.gaze[s.gaze_index], "frame")
 
 
 class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
     bl_label = "Bone Map"
     bl_idname = "MIMIC_PT_bone_map"
     bl_parent_id = "MIMIC_PT_main"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         s = context.scene.mimic
@@ -139,10 +215,13 @@ class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
         for which, obj in (("Source", s.source), ("Target", s.target)):
             if obj is not None:
                 col.label(text=f"{which}: {preset_label(obj)}", icon="ARMATURE_DATA")
+        row = layout.row(align=True)
+        for text in ("Role", "Source", "Target"):
+            row.label(text=text)
         layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
         row = layout.row(align=True)
-        row.operator("mimic.load_bone_map", icon="IMPORT")
-        row.operator("mimic.save_bone_map", icon="EXPORT")
+        row.operator("mimic.load_bone_map", text="Load", icon="IMPORT")
+        row.operator("mimic.save_bone_map", text="Save", icon="EXPORT")
 
 
 def preset_label(armature):
@@ -151,5 +230,5 @@ def preset_label(armature):
     return core.match_rig_preset([b.name for b in armature.data.bones])[1]
 
 
-classes = (MIMIC_UL_constraints, MIMIC_UL_gaze, MIMIC_UL_bone_map, MIMIC_PT_main, MIMIC_PT_tags,
-           MIMIC_PT_constraints, MIMIC_PT_bone_map)
+classes = (MIMIC_UL_constraints, MIMIC_UL_gaze, MIMIC_UL_bone_map, MIMIC_PT_main, MIMIC_PT_settings, MIMIC_PT_tags,
+           MIMIC_PT_constraints, MIMIC_PT_gaze, MIMIC_PT_bone_map)

@@ -13,50 +13,189 @@ def _is_armature(_self, obj):
     return obj.type == "ARMATURE"
 
 
+def _edited(item, _context):
+    item.edited = True
+
+
 class MimicConstraintItem(bpy.types.PropertyGroup):
-    """One spatial constraint found by Abstract; edits here are used by Retarget."""
+    """One spatial constraint found by Abstract; edits here are used by Retarget (not by
+    Abstract & Retarget, which finds the constraints again). Frames are scene frames."""
 
     cid: bpy.props.IntProperty(name="ID")
-    enabled: bpy.props.BoolProperty(name="Enabled", default=True, description="Keep this constraint on the target")
-    frame: bpy.props.IntProperty(name="Frame", min=0, description="Clip frame (0-based) of the constraint")
-    hold_start: bpy.props.IntProperty(name="Hold Start", min=0)
-    hold_end: bpy.props.IntProperty(name="Hold End", min=0)
+    enabled: bpy.props.BoolProperty(name="Enabled", default=True, update=_edited,
+                                    description="Keep this constraint on the target")
+    frame: bpy.props.IntProperty(name="Frame", update=_edited, description="Scene frame of the constraint")
+    hold_start: bpy.props.IntProperty(name="Hold Start", update=_edited,
+                                      description="First scene frame the contact holds")
+    hold_end: bpy.props.IntProperty(name="Hold End", update=_edited, description="Last scene frame the contact holds")
     sensor: bpy.props.StringProperty(name="Sensor")
     tag: bpy.props.StringProperty(name="Tag")
     type: bpy.props.StringProperty(name="Type")
     action: bpy.props.StringProperty(name="Action")
     distance: bpy.props.FloatProperty(name="Distance", unit="LENGTH")
-    location: bpy.props.FloatVectorProperty(name="Location", size=3, unit="LENGTH",
+    epsilon: bpy.props.FloatProperty(name="Threshold", unit="LENGTH", default=-1.0)
+    location: bpy.props.FloatVectorProperty(name="Location", size=3, unit="LENGTH", update=_edited,
                                             description="World location (FIXED/MOBILE constraints)")
     error_before: bpy.props.FloatProperty(name="Error Before", unit="LENGTH", default=-1.0)
     error_after: bpy.props.FloatProperty(name="Error After", unit="LENGTH", default=-1.0)
+    edited: bpy.props.BoolProperty(name="Edited", description="Changed in the list since Abstract found it")
 
 
 class MimicGazeItem(bpy.types.PropertyGroup):
     gid: bpy.props.IntProperty(name="ID")
-    enabled: bpy.props.BoolProperty(name="Enabled", default=True)
-    frame: bpy.props.IntProperty(name="Frame", min=0)
+    enabled: bpy.props.BoolProperty(name="Enabled", default=True, update=_edited)
+    frame: bpy.props.IntProperty(name="Frame", update=_edited, description="Scene frame of the gaze constraint")
     tag: bpy.props.StringProperty(name="Tag")
-    point: bpy.props.FloatVectorProperty(name="Point", size=3, unit="LENGTH")
+    point: bpy.props.FloatVectorProperty(name="Point", size=3, unit="LENGTH", update=_edited)
     error_after_deg: bpy.props.FloatProperty(name="Error After (deg)", default=-1.0)
+    edited: bpy.props.BoolProperty(name="Edited")
 
 
 class MimicBoneMapItem(bpy.types.PropertyGroup):
     role: bpy.props.StringProperty(name="Role")
-    source_bone: bpy.props.StringProperty(name="Source Bone")
-    target_bone: bpy.props.StringProperty(name="Target Bone")
+    source_bone: bpy.props.StringProperty(name="Source Bone", description="The source's bone for this role")
+    target_bone: bpy.props.StringProperty(name="Target Bone", description="The target's bone for this role")
+
+
+# --- A tag's properties as fields: the custom properties of SPEC §2, read and written in place
+
+_TAG_TYPES = [("NONE", "None", "Not a Mimic tag"),
+              ("SELF", "Self", "A site on the source's own body (parented to one of its bones)"),
+              ("FIXED", "Fixed", "An object that does not move (table, floor)"),
+              ("MOBILE", "Mobile", "An object the character picks up and moves (mug)")]
+_TAG_KEYS = ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon")
+
+
+def _get_type(self):
+    kind = str(self.id_data.get("mimic_tag", "NONE")).upper()
+    names = [t[0] for t in _TAG_TYPES]
+    return names.index(kind) if kind in names else 0
+
+
+def _set_type(self, value):
+    obj = self.id_data
+    kind = _TAG_TYPES[value][0]
+    if kind == "NONE":
+        for key in _TAG_KEYS:
+            if key in obj.keys():
+                del obj[key]
+        return
+    obj["mimic_tag"] = kind
+    if kind == "MOBILE" and "mimic_status" not in obj.keys():
+        obj["mimic_status"] = "FREE"
+
+
+def _get_status(self):
+    return 1 if str(self.id_data.get("mimic_status", "FREE")).upper() == "CONSTRAINED" else 0
+
+
+def _set_status(self, value):
+    self.id_data["mimic_status"] = ("FREE", "CONSTRAINED")[value]
+
+
+def _get_use_epsilon(self):
+    return "mimic_epsilon" in self.id_data.keys()
+
+
+def _set_use_epsilon(self, value):
+    obj = self.id_data
+    if value and "mimic_epsilon" not in obj.keys():
+        scene = bpy.context.scene
+        obj["mimic_epsilon"] = float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _DEFAULTS.epsilon
+    elif not value and "mimic_epsilon" in obj.keys():
+        del obj["mimic_epsilon"]
+
+
+def _get_epsilon(self):
+    value = self.id_data.get("mimic_epsilon")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    scene = bpy.context.scene
+    return float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _DEFAULTS.epsilon
+
+
+def _set_epsilon(self, value):
+    self.id_data["mimic_epsilon"] = float(value)
+
+
+def _get_figure(self):
+    return str(self.id_data.get("mimic_figure", ""))
+
+
+def _set_figure(self, value):
+    obj = self.id_data
+    if value:
+        obj["mimic_figure"] = value
+    elif "mimic_figure" in obj.keys():
+        del obj["mimic_figure"]
+
+
+class MimicObjectTag(bpy.types.PropertyGroup):
+    """Object.mimic_tag_props: the object's tag custom properties (mimic_tag, mimic_status,
+    mimic_epsilon, mimic_figure) as fields; nothing is stored besides those properties."""
+
+    type: bpy.props.EnumProperty(name="Type", items=_TAG_TYPES, get=_get_type, set=_set_type,
+                                 description="The tag type (custom property mimic_tag)")
+    status: bpy.props.EnumProperty(
+        name="Status", get=_get_status, set=_set_status,
+        items=[("FREE", "Free", "Lies free at the first frame"),
+               ("CONSTRAINED", "In Hand", "Already in the nearest hand at the first frame")],
+        description="A mobile object's status at the first frame (mimic_status)")
+    use_epsilon: bpy.props.BoolProperty(name="Own Threshold", get=_get_use_epsilon, set=_set_use_epsilon,
+                                        description="This tag has its own proximity threshold (mimic_epsilon); "
+                                                    "otherwise the scene's Epsilon is used")
+    epsilon: bpy.props.FloatProperty(name="Threshold", get=_get_epsilon, set=_set_epsilon, min=0.001, soft_max=0.5,
+                                     unit="LENGTH", description="This tag's proximity threshold (mimic_epsilon)")
+    figure: bpy.props.StringProperty(name="Figure", get=_get_figure, set=_set_figure,
+                                     description="Object whose bounds are the tag figure (mimic_figure); empty: "
+                                                 "the site itself if it has geometry, else its parent")
+
+
+def _source_changed(settings, context):
+    """Another source: the list, its markers and the source bones of the map belong to the old one."""
+    name = settings.source.name if settings.source else ""
+    if name == settings.picked_source:
+        return
+    settings.picked_source = name
+    if settings.abstracted_source and settings.abstracted_source != name:
+        forget_constraints(context.scene)
+    for item in settings.bone_map:
+        item.source_bone = ""
+
+
+def _target_changed(settings, _context):
+    name = settings.target.name if settings.target else ""
+    if name == settings.picked_target:
+        return
+    settings.picked_target = name
+    for item in settings.bone_map:
+        item.target_bone = ""
+
+
+MARKER_PREFIX = "mimic "
+
+
+def forget_constraints(scene):
+    """Clear the constraint and gaze lists and Mimic's timeline markers."""
+    s = scene.mimic
+    s.constraints.clear()
+    s.gaze.clear()
+    s.abstracted_source = ""
+    remove_markers(scene)
+
+
+def remove_markers(scene):
+    for m in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
+        scene.timeline_markers.remove(m)
 
 
 class MimicSceneSettings(bpy.types.PropertyGroup):
     source: bpy.props.PointerProperty(
-        name="Source", type=bpy.types.Object, poll=_is_armature,
-        description="Armature with the captured motion (the primary agent)")
+        name="Source", type=bpy.types.Object, poll=_is_armature, update=_source_changed,
+        description="Armature with the captured motion (the primary agent); its action's frame range is read")
     target: bpy.props.PointerProperty(
-        name="Target", type=bpy.types.Object, poll=_is_armature,
+        name="Target", type=bpy.types.Object, poll=_is_armature, update=_target_changed,
         description="Armature to retarget onto (the secondary agent)")
-    bvh_scale: bpy.props.FloatProperty(
-        name="BVH Scale", default=0.0, min=0.0, soft_max=1.0, precision=5,
-        description="Metres per BVH unit when importing; 0 detects the unit from body size")
     sensors: bpy.props.StringProperty(
         name="Sensors", default="",
         description="Comma-separated source bones to track; empty = both hands and the head from the bone map")
@@ -74,10 +213,10 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     find_gaze: bpy.props.BoolProperty(name="Gaze", default=_DEFAULTS.find_gaze,
                                       description="Find and keep gaze constraints")
     key_tolerance: bpy.props.FloatProperty(
-        name="Key Tolerance", default=_DEFAULTS.key_tolerance, min=0.0, soft_max=1e-3, precision=6,
-        description="Baked keys stay within this of every frame's value (quaternion components; metres): a key "
-                    "is kept only where linear interpolation needs it; constraint frames are keyed exactly. "
-                    "0 keys every frame")
+        name="Key Tolerance", default=_DEFAULTS.key_tolerance, min=0.0, soft_max=1e-3, precision=2, unit="LENGTH",
+        description="Baked location keys stay within this distance of every frame's value, rotation keys within "
+                    "the same number in quaternion components (0.1 mm: about 0.01 degrees); a key is kept only "
+                    "where linear interpolation needs it; constraint frames are keyed exactly. 0 keys every frame")
     plant_feet: bpy.props.BoolProperty(
         name="Plant Feet", default=_DEFAULTS.plant_feet,
         description="Heels and toes touching the floor in the source stay planted on the target")
@@ -100,14 +239,24 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     abstracted_source: bpy.props.StringProperty(
         description="Name of the source armature the constraint list was found on")
     last_report: bpy.props.StringProperty(description="The last run's report, JSON")
+    list_frame_start: bpy.props.IntProperty(
+        description="Scene frame of the listed constraints' clip frame 0 (the source action's first frame)")
+    tag_index: bpy.props.IntProperty()
+    picked_source: bpy.props.StringProperty(description="The source's name when it was picked")
+    picked_target: bpy.props.StringProperty(description="The target's name when it was picked")
 
 
-classes = (MimicConstraintItem, MimicGazeItem, MimicBoneMapItem, MimicSceneSettings)
+classes = (MimicConstraintItem, MimicGazeItem, MimicBoneMapItem, MimicObjectTag, MimicSceneSettings)
 
 
 def attach():
     bpy.types.Scene.mimic = bpy.props.PointerProperty(type=MimicSceneSettings)
+    bpy.types.Object.mimic_tag_props = bpy.props.PointerProperty(type=MimicObjectTag)
+    bpy.types.WindowManager.mimic_messages = bpy.props.StringProperty(
+        description="The last Mimic operation's reports, one a line (as in the Info editor)")
 
 
 def detach():
+    del bpy.types.WindowManager.mimic_messages
+    del bpy.types.Object.mimic_tag_props
     del bpy.types.Scene.mimic

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bake, bridge, pipeline, report
+from . import bake, bridge, pipeline, props, report
 from .errors import MimicError
 from .native import call, core
 
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
-MARKER_PREFIX = "mimic "
+MARKER_PREFIX = props.MARKER_PREFIX
 
 
 def settings_from_scene(scene):
@@ -66,36 +66,51 @@ def abstract(context, settings=None, progress=_no_progress):
     progress("read")
     clip = source_clip(context, source)
     progress("abstract")
-    tag_specs = bridge.scene_tags(context, source)
+    tag_specs = bridge.scene_tags(context, source, clip.frame_start)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
-    _store(scene, abstraction)
+    _store(scene, abstraction, clip.frame_start)
     scene.mimic.abstracted_source = source.name
     _set_markers(scene, abstraction, clip.frame_start)
     return clip, abstraction
 
 
-def _store(scene, abstraction):
+def _store(scene, abstraction, frame_start, target_map=None):
+    """The constraint and gaze lists (in scene frames: clip frame + frame_start) and the bone map."""
     s = scene.mimic
+    s.list_frame_start = frame_start
     s.constraints.clear()
     for c in abstraction.constraints:
         item = s.constraints.add()
-        item.cid, item.frame = int(c["id"]), int(c["frame"])
-        item.hold_start, item.hold_end = int(c["hold"][0]), int(c["hold"][1])
+        item.cid, item.frame = int(c["id"]), int(c["frame"]) + frame_start
+        item.hold_start, item.hold_end = int(c["hold"][0]) + frame_start, int(c["hold"][1]) + frame_start
         item.sensor, item.tag, item.type = c["sensor"], c["tag"], c["type"]
         item.action = c.get("action", "")
         item.distance = float(c["distance"])
+        item.epsilon = float(abstraction.epsilons.get(c["tag"], -1.0))
         item.location = tuple(map(float, c["location_ws"]))
+        item.edited = False
     s.gaze.clear()
     for g in abstraction.gaze:
         item = s.gaze.add()
-        item.gid, item.frame, item.tag = int(g["id"]), int(g["frame"]), g["tag"]
+        item.gid, item.frame, item.tag = int(g["id"]), int(g["frame"]) + frame_start, g["tag"]
         item.point = tuple(map(float, g["point"]))
+        item.edited = False
     roles = {i.role: i for i in s.bone_map}
-    for role, bone in abstraction.source_map.items():
-        item = roles.get(role) or s.bone_map.add()
-        item.role = role
-        if not item.source_bone:
-            item.source_bone = bone
+    for role in sorted(set(abstraction.source_map) | set(target_map or {})):
+        item = roles.get(role)
+        if item is None:
+            item = roles[role] = s.bone_map.add()
+            item.role = role
+        if not item.source_bone and role in abstraction.source_map:
+            item.source_bone = abstraction.source_map[role]
+        if not item.target_bone and target_map and role in target_map:
+            item.target_bone = target_map[role]
+
+
+def count_edits(scene):
+    """How many listed constraints and gaze constraints were changed since Abstract found them."""
+    s = scene.mimic
+    return sum(i.edited for i in s.constraints) + sum(i.edited for i in s.gaze)
 
 
 def _apply_edits(scene, abstraction):
@@ -106,11 +121,13 @@ def _apply_edits(scene, abstraction):
             c["id"] not in stored or stored[c["id"]].tag != c["tag"] for c in abstraction.constraints):
         raise MimicError("the scene changed since Abstract (tags, source or settings): press Abstract again")
     last = len(abstraction.raw["tag_sites"]) - 1
+    offset = s.list_frame_start
     for c in abstraction.constraints:
         item = stored[c["id"]]
         c["enabled"] = item.enabled
-        frame = min(item.frame, last)
-        start, end = min(item.hold_start, frame), max(item.hold_end, frame)
+        frame = min(max(item.frame - offset, 0), last)
+        start = min(max(item.hold_start - offset, 0), frame)
+        end = max(min(item.hold_end - offset, last), frame)
         c["frame"], c["hold"] = frame, (start, end)
         if c["type"] != "SELF":
             c["location_ws"] = np.array(item.location, dtype=np.float64)
@@ -118,13 +135,12 @@ def _apply_edits(scene, abstraction):
     for g in abstraction.gaze:
         if g["id"] in gaze:
             g["enabled"] = gaze[g["id"]].enabled
-            g["frame"] = gaze[g["id"]].frame
+            g["frame"] = min(max(gaze[g["id"]].frame - offset, 0), last)
             g["point"] = np.array(gaze[g["id"]].point, dtype=np.float64)
 
 
 def _set_markers(scene, abstraction, frame_start):
-    for m in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
-        scene.timeline_markers.remove(m)
+    props.remove_markers(scene)
     for c in abstraction.constraints:
         scene.timeline_markers.new(f"{MARKER_PREFIX}{c['id']} {c['sensor']}>{c['tag']}",
                                    frame=int(c["frame"]) + frame_start)
@@ -159,10 +175,14 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     clip = source_clip(context, source)
     timing["read"] = time.perf_counter() - start
     progress("abstract")
-    tag_specs = bridge.scene_tags(context, source)
+    tag_specs = bridge.scene_tags(context, source, clip.frame_start)
     abstraction = pipeline.abstract(clip, tag_specs, settings)
-    if use_stored and s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0:
+    listed = s.abstracted_source == source.name and len(s.constraints) + len(s.gaze) > 0
+    if use_stored and listed:
         _apply_edits(scene, abstraction)
+    elif listed and count_edits(scene):
+        clip.warnings.append(f"Abstract & Retarget found the constraints again: your edits to {count_edits(scene)} "
+                             "listed constraints were replaced (Retarget keeps edits)")
     progress("map")
     target_skeleton, _ = bridge.skeleton_from_armature(target, keep=settings.target_map.values(), keyed=True)
     retargeting = pipeline.retarget(clip, abstraction, target_skeleton, settings, target_name=target.name,
@@ -183,20 +203,22 @@ def retarget(context, settings=None, use_stored=True, progress=_no_progress, kee
     bake.carried_copies(context, abstraction, retargeting, clip.frame_start)
     timing["bake"] = time.perf_counter() - start
     start = time.perf_counter()
-    bake.measure_baked(context, target, target_skeleton, retargeting)  # Blender evaluates the new action here
+    bake.measure_baked(context, target, target_skeleton, retargeting, clip.frame_start)  # Blender evaluates the new action here
     timing["measure"] = time.perf_counter() - start
     timing["total"] = time.perf_counter() - begin
     data = pipeline.report(clip, abstraction, retargeting, timing)
     data["warnings"][:0] = clip.warnings
-    _store(scene, abstraction)
+    _store(scene, abstraction, clip.frame_start, retargeting.target_map)
     by_id = {c["id"]: c for c in data["constraints"]}
     for item in s.constraints:
         c = by_id.get(item.cid)
         if c and c["error_after"] is not None:
             item.error_before, item.error_after = c["error_before"], c["error_after"]
         item.enabled = c["enabled"] if c else item.enabled
+        item.edited = False
     for item, g in zip(s.gaze, data["gaze"]):
         item.enabled = g["enabled"]
+        item.edited = False
         if g["error_after_deg"] is not None:
             item.error_after_deg = g["error_after_deg"]
     s.abstracted_source = source.name

@@ -64,7 +64,8 @@ def add_tag_objects(context, tag_specs, source):
 def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     """A SELF "mouth" Empty on the source's head bone, placed from the rig's line of sight:
     6 cm below and 2 cm in front of the eyes, or 10 cm in front of and 1 cm above the head
-    joint when the rig has no eyes. Replaces an earlier site of that name on the same rig."""
+    joint when the rig has no eyes. Replaces an earlier site of that name on this rig or on
+    another armature (a previous source's: SELF sites must sit on the source)."""
     skeleton, scale = bridge.skeleton_from_armature(source, world=False, whole=True)
     sight = call(core.find_line_of_sight, skeleton)
     if sight["head"] < 0:
@@ -78,10 +79,11 @@ def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     else:
         offset_ls = 0.10 * forward + 0.01 * up_ls
     old = bpy.data.objects.get(name)
-    if old is not None and old.parent == source and old.get("mimic_tag") == "SELF":
+    if old is not None and old.get("mimic_tag") == "SELF" and old.parent is not None and old.parent.type == "ARMATURE":
+        # This rig's earlier site, or a previous source's: a SELF site belongs to the source.
         bpy.data.objects.remove(old)
     elif old is not None:
-        raise MimicError(f"an object named '{name}' exists already and is not this rig's mouth site")
+        raise MimicError(f"an object named '{name}' exists already and is not a mouth site on an armature")
     empty = bpy.data.objects.new(name, None)
     empty.empty_display_type = "SPHERE"
     empty.empty_display_size = 0.02

@@ -5,7 +5,7 @@
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 packages=(blender cmake g++ clang libclang-rt-14-dev pybind11-dev libeigen3-dev googletest libgtest-dev libbenchmark-dev
-          python3-dev python3-numpy python3-pytest python3-matplotlib python3-jsonschema xvfb assimp-testmodels)
+          python3-dev python3-numpy python3-pytest python3-matplotlib python3-jsonschema xvfb xdotool x11-utils assimp-testmodels)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

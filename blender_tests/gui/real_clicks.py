@@ -1,0 +1,577 @@
+#!/usr/bin/python3
+"""The sidebar as an animator meets it (issue 19): Blender's real window under Xvfb, driven by
+real mouse clicks and key presses (xdotool), checked step by step from the state that
+probe.py logs inside Blender.
+
+    blender_tests/gui/real_clicks.py [--out DIR] [--keep]     (CTest entry "blender_real_clicks")
+
+Buttons are found by looking for them: the pointer sweeps the sidebar and F7 asks Blender
+what is under it (probe.py: the button's Python command or data path), so no pixel position
+is typed here. Screenshots of every step are kept in DIR/screens (default
+$MIMIC_BUILD_DIR/real_clicks). Each defect of issue 19 has its check, named D1..D11 in the
+summary; exit 1 if any check fails. Needs Xvfb, xdotool, Blender and the add-on linked into
+$BLENDER_USER_SCRIPTS (tools/install_addon.sh).
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+WIDTH, HEIGHT = 1600, 1000
+RESULT = "adult_drink_from_mug.mimic"  # the new action Retarget writes on the child
+SCAN_STEP = 10  # px between sweep points, half a widget row at UI scale 1
+
+
+def clean_env(**extra):
+    """The environment without a pyenv/conda Python in front: Blender's Python is Debian's."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYENV", "CONDA", "PYTHONHOME", "PYTHONPATH"))}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                  if ".pyenv" not in p and "conda" not in p)
+    env.update(extra)
+    return env
+
+
+class Failed(Exception):
+    pass
+
+
+class Session:
+    def __init__(self, out):
+        self.out = out
+        self.screens = os.path.join(out, "screens")
+        self.results = []  # (id, ok, text)
+        self.shots = 0
+        self.requests = 0
+        self.hits_read = 0
+        self.procs = []
+        self.cache = None  # the last sweep of the sidebar
+
+    # --- processes --------------------------------------------------------------------
+
+    def start(self, adult, child, other):
+        read, write = os.pipe()
+        xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", f"{WIDTH}x{HEIGHT}x24",
+                                 "-nolisten", "tcp"], pass_fds=(write,), stderr=subprocess.DEVNULL)
+        os.close(write)
+        self.procs.append(xvfb)
+        display = os.read(read, 64).decode().strip()  # (read stays open: Xvfb exits if it is closed)
+        self.env = clean_env(DISPLAY=f":{display}")
+        for _ in range(100):  # the server answers
+            if subprocess.run(["xdpyinfo"], env=self.env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL).returncode == 0:
+                break
+            time.sleep(0.1)
+        print(f"real clicks: Xvfb on :{display}", flush=True)
+        log = open(os.path.join(self.out, "blender.log"), "w")
+        blender = subprocess.Popen(["blender", "--factory-startup", "-p", "0", "0", str(WIDTH), str(HEIGHT),
+                                    "-P", os.path.join(HERE, "probe.py"), "--", self.out, adult, child, other],
+                                   env=self.env, stdout=log, stderr=subprocess.STDOUT)
+        self.procs.append(blender)
+        self.blender = blender
+        state = self.wait(lambda s: s.get("ready") or s.get("error"), 90, "Blender's window and the set-up")
+        if state.get("error"):
+            raise Failed(f"probe set-up failed:\n{state['error']}")
+        self.window = subprocess.check_output(["xdotool", "search", "--sync", "--onlyvisible", "--class", "blender"],
+                                              env=self.env, text=True).split()[0]
+
+    def stop(self):
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.terminate()
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+
+    # --- the probe's state --------------------------------------------------------------
+
+    def state(self):
+        try:
+            with open(os.path.join(self.out, "state.json")) as f:
+                return json.load(f)
+        except (OSError, ValueError):
+            return {}
+
+    def wait(self, predicate, timeout, what):
+        end = time.time() + timeout
+        state = {}
+        while time.time() < end:
+            if self.blender.poll() is not None:
+                raise Failed(f"Blender exited (code {self.blender.returncode}) waiting for {what}")
+            state = self.state()
+            if state.get("error"):
+                raise Failed(f"probe error waiting for {what}:\n{state['error']}")
+            try:
+                if state and predicate(state):
+                    return state
+            except (KeyError, IndexError, TypeError):
+                pass
+            time.sleep(0.05)
+        raise Failed(f"timed out after {timeout} s waiting for {what}")
+
+    def settle(self):
+        """A fresh state: two probe ticks after now (the events before it are handled)."""
+        seq = self.state().get("seq", 0)
+        return self.wait(lambda s: s["seq"] >= seq + 2, 20, "the probe")
+
+    def request(self, **req):
+        self.requests += 1
+        with open(os.path.join(self.out, "request.json.tmp"), "w") as f:
+            json.dump(dict(req, n=self.requests), f)
+        os.replace(os.path.join(self.out, "request.json.tmp"), os.path.join(self.out, "request.json"))
+        n = self.requests
+        return self.wait(lambda s: s.get("done_requests", 0) >= n, 30, f"request {req}")
+
+    def screenshot(self, name):
+        self.shots += 1
+        path = os.path.join(self.screens, f"{self.shots:02d}-{name}.png")
+        self.request(screenshot=path)
+        return path
+
+    # --- input --------------------------------------------------------------------------
+
+    def xdo(self, *args):
+        subprocess.run(["xdotool", *map(str, args)], env=self.env, check=True)
+
+    def to_screen(self, x, y):
+        """Blender window pixels (origin bottom left) to X window pixels (origin top left)."""
+        return int(round(x)), int(round(self.state()["window"]["height"] - 1 - y))
+
+    def move(self, x, y):
+        sx, sy = self.to_screen(x, y)
+        self.xdo("mousemove", "--window", self.window, sx, sy)
+
+    def click(self, x, y, button=1, double=False):
+        sx, sy = self.to_screen(x, y)
+        self.xdo("mousemove", "--window", self.window, sx, sy, "sleep", 0.15, "click",
+                 *(("--repeat", 2, "--delay", 80) if double else ()), button)
+        time.sleep(0.1)
+
+    def key(self, *keys):
+        self.xdo("key", "--delay", 60, *keys)
+
+    def type(self, text):
+        self.xdo("type", "--delay", 40, text)
+
+    # --- finding buttons ----------------------------------------------------------------
+
+    def region(self, area_type, region_type):
+        state = self.state()
+        areas = [a for a in state["areas"] if a["type"] == area_type]
+        area = max(areas, key=lambda a: a["width"] * a["height"])
+        return next(r for r in area["regions"] if r["type"] == region_type and r["width"] > 1)
+
+    def sweep(self, rect, columns=(0.1, 0.25, 0.45, 0.6, 0.75, 0.9)):
+        """Ask Blender what is under the pointer at points over rect; the hits, one per point."""
+        points = [(rect["x"] + f * rect["width"], y) for f in columns
+                  for y in range(rect["y"] + rect["height"] - 6, rect["y"] + 4, -SCAN_STEP)]
+        hits_path = os.path.join(self.out, "hits.jsonl")
+        before = self._hit_lines(hits_path)
+        chain = []
+        for x, y in points:
+            sx, sy = self.to_screen(x, y)
+            chain += ["mousemove", "--window", self.window, sx, sy, "sleep", 0.005, "key", "F7"]
+        start = time.time()
+        self.xdo(*chain)
+        end = time.time() + 10
+        while self._hit_lines(hits_path) < before + len(points) and time.time() < end:
+            time.sleep(0.05)
+        with open(hits_path) as f:
+            hits = [json.loads(line) for line in f.readlines()[before:]]
+        print(f"  sweep: {len(hits)} of {len(points)} points in {time.time() - start:.1f} s", flush=True)
+        return hits
+
+    @staticmethod
+    def _hit_lines(path):
+        if not os.path.exists(path):
+            return 0
+        with open(path) as f:
+            return sum(1 for _ in f)
+
+    def sidebar(self):
+        return self.region("VIEW_3D", "UI")
+
+    def find(self, match, what, hits=None, scroll=True):
+        """Centre of the button whose command or data path satisfies match, sweeping the sidebar
+        (and scrolling it down, then back up, when the button is not in view)."""
+        if self.cache and hits is None:  # the last sweep, if the layout has not moved the button
+            found = widgets(self.cache, match)
+            point = self.verify(found[0]) if found else None
+            if point:
+                return point
+        tries = [0, 6, 6, 6, -30] if scroll else [0]
+        for wheel in tries:
+            if wheel:
+                rect = self.sidebar()
+                self.move(rect["x"] + rect["width"] / 2, rect["y"] + rect["height"] / 2)
+                self.xdo("click", "--repeat", abs(wheel), "--delay", 30, 5 if wheel > 0 else 4)
+                self.settle()
+                hits = None
+            if hits is None:
+                hits = self.cache = self.sweep(self.sidebar())
+            found = widgets(hits, match)
+            if found:
+                point = self.verify(found[0])
+                if point:
+                    return point
+        raise Failed(f"no button for {what} in the sidebar")
+
+    def ask(self, x, y):
+        """What is under the pointer at (x, y), asked once the pointer has rested there."""
+        hits_path = os.path.join(self.out, "hits.jsonl")
+        before = self._hit_lines(hits_path)
+        sx, sy = self.to_screen(x, y)
+        # Twice, the second answer counts: the first may still name where the pointer was.
+        self.xdo("mousemove", "--window", self.window, sx, sy, "sleep", 0.15, "key", "F7", "sleep", 0.15, "key", "F7")
+        end = time.time() + 5
+        while self._hit_lines(hits_path) < before + 2 and time.time() < end:
+            time.sleep(0.02)
+        with open(hits_path) as f:
+            lines = f.readlines()[before:]
+        hits = [json.loads(line) for line in lines]
+        answers = [h.get("command") or h.get("path") for h in hits]
+        if len(set(answers)) > 1:
+            print(f"  asked at {x:.0f},{y:.0f}: first {answers[0]!r}, then {answers[-1]!r}", flush=True)
+        return answers[-1] if answers else None
+
+    def verify(self, widget):
+        """A point where the button answers when asked at rest. The sweep's answers lag behind
+        the pointer (a few points when it moves fast), so its estimate is checked, and nudged up
+        (against the lag) when needed."""
+        for dy in (5, 15, -5, 25, -15, 35):
+            if self.ask(widget["x"], widget["y"] + dy) == widget["key"]:
+                return dict(widget, y=widget["y"] + dy)
+        return None
+
+    # --- results ------------------------------------------------------------------------
+
+    def check(self, ident, ok, text):
+        self.results.append((ident, bool(ok), text))
+        print(f"{'PASS' if ok else 'FAIL'} {ident}: {text}", flush=True)
+        return ok
+
+
+def widgets(hits, match):
+    """Buttons (their hits grouped by command/path) that match, top first: {key, x, y, x0, x1}."""
+    groups = {}
+    for h in hits:
+        key = h.get("command") or h.get("path")
+        if key and match(key):
+            groups.setdefault(key, []).append(h)
+    out = []
+    for key, hs in groups.items():
+        # The sweep runs down each column: a button answers from the first point inside it, and
+        # goes on answering for a few points after the pointer has left it (Blender lets go of
+        # the hovered button late), so its top is exact and its bottom is not. Its first hit is
+        # within one step below its top edge: the middle of a row is half a row below the edge.
+        top = max(h["y"] for h in hs)
+        row = sorted(h["x"] for h in hs if h["y"] == top)
+        out.append({"key": key, "x": (row[0] + row[-1]) / 2, "y": top - 5, "x0": row[0], "x1": row[-1]})
+    return sorted(out, key=lambda w: -w["y"])
+
+
+def constraint_markers(state):
+    return [m for m in state["markers"] if m[0].startswith("mimic ") and not m[0].startswith("mimic gaze")]
+
+
+def workflow(t):
+    """The animator's session, step by step; each defect's check says what it measures."""
+    view = t.region("VIEW_3D", "WINDOW")
+    # The splash of a factory start-up: Escape over it.
+    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    t.key("Escape")
+    t.settle()
+    t.screenshot("start")
+
+    # D10: after the 864-frame import the timeline shows the clip and its markers.
+    state = t.settle()
+    tl = state["timeline_view"]
+    t.check("D10", tl and tl[0] <= state["frame"]["start"] and tl[1] >= 864,
+            f"timeline shows frames {tl[0]:.0f}-{tl[1]:.0f} after importing the 864-frame clip "
+            f"(scene range {state['frame']['start']}-{state['frame']['end']})" if tl else "no timeline")
+
+    # Open the sidebar (N over the viewport), then its Mimic tab (Ctrl+Wheel cycles the tabs).
+    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    t.key("n")
+    t.wait(lambda s: s["sidebar_shown"], 10, "the sidebar")
+    for _ in range(8):
+        hits = t.sweep(t.sidebar(), columns=(0.6,))
+        if widgets(hits, lambda k: ".mimic." in k or "bpy.ops.mimic." in k):
+            break
+        rect = t.sidebar()  # over the tab strip at the region's edge, where no field takes the wheel
+        t.move(rect["x"] + rect["width"] - 6, rect["y"] + rect["height"] / 2)
+        t.xdo("keydown", "ctrl", "click", 5, "keyup", "ctrl")
+        t.settle()
+    else:
+        raise Failed("the Mimic tab did not come up")
+    t.screenshot("mimic-tab")
+
+    # Pick the target: click the Target field, type the rig's name into its search, Enter.
+    target = t.find(lambda k: k.endswith(".mimic.target"), "Target")
+    t.click(target["x"], target["y"])
+    time.sleep(0.4)
+    t.type("Child")
+    time.sleep(0.3)
+    t.key("Return")
+    state = t.wait(lambda s: s["mimic"]["target"] == "Child", 10, "the target picked")
+    t.screenshot("target-picked")
+
+    # D4: with the child armature selected (the last import), press Fixed.
+    fixed = t.find(lambda k: "tag_selected(tag_type='FIXED')" in k, "Fixed")
+    t.click(fixed["x"], fixed["y"])
+    state = t.settle()
+    messages = state["mimic"]["messages"] or ""
+    t.check("D4", "Armatures are not tagged ('Child')" in messages
+            and "mimic_tag" not in state["objects"]["Child"]["props"],
+            f"Fixed with the armature selected says: {messages!r}")
+    t.screenshot("tag-armature")
+
+    # Tag the table and the mug: click them in the viewport, then Fixed / Mobile.
+    for name, kind in (("Table", "FIXED"), ("Mug", "MOBILE")):
+        for x, y in t.state()["pick"][name]:
+            t.click(x, y)
+            if t.settle()["selected"] == [name]:
+                break
+        else:
+            raise Failed(f"clicking the {name} did not select it")
+        button = t.find(lambda k, kind=kind: f"tag_selected(tag_type='{kind}')" in k, kind.title())
+        t.click(button["x"], button["y"])
+        state = t.wait(lambda s, name=name, kind=kind: s["objects"][name]["props"].get("mimic_tag") == kind, 10,
+                       f"{name} tagged {kind}")
+        t.check("D4", f"Tagged {kind}: '{name}'" in (state["mimic"]["messages"] or ""),
+                f"{kind.title()} on the {name} says: {state['mimic']['messages']!r}")
+    t.screenshot("tagged")
+
+    # D9: the mug's own threshold and figure are fields of the Tags panel (the mug is active).
+    try:
+        own = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.use_epsilon'), "the mug's Own Threshold")
+        t.click(own["x"], own["y"])
+        field = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.epsilon'), "the mug's Threshold")
+        t.click(field["x"], field["y"], double=True)
+        time.sleep(0.3)
+        t.key("ctrl+a", "BackSpace")
+        t.type("0.06")
+        t.key("Return")
+        state = t.wait(lambda s: abs(s["objects"]["Mug"]["props"].get("mimic_epsilon", 0) - 0.06) < 1e-6, 10,
+                       "the mug's threshold")
+        figure = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.figure'), "the mug's Figure")
+        t.check("D9", figure is not None and state["objects"]["Mug"]["props"].get("mimic_status") == "FREE",
+                "the mug's threshold typed into its field (6 cm), its status and figure fields are there")
+    except Failed as err:
+        t.check("D9", False, str(err))
+    t.screenshot("tag-fields")
+
+    # Add Mouth Site, Abstract.
+    mouth = t.find(lambda k: "bpy.ops.mimic.add_mouth(" in k, "Add Mouth Site")
+    t.click(mouth["x"], mouth["y"])
+    t.wait(lambda s: "mouth" in s["objects"], 10, "the mouth site")
+    abstract = t.find(lambda k: k.startswith("bpy.ops.mimic.abstract("), "Abstract")
+    t.click(abstract["x"], abstract["y"])
+    state = t.wait(lambda s: len(s["mimic"]["constraints"]) > 0 or "ERROR" in (s["mimic"]["messages"] or ""), 60,
+                   "Abstract")
+    constraints = state["mimic"]["constraints"]
+    tags = [c["tag"] for c in constraints]
+    # D1: the child's import (552 frames) made the scene range shorter than the source's clip.
+    t.check("D1", {"Mug", "mouth", "Table"} <= set(tags) and max(c["frame"] for c in constraints) > 552,
+            f"Abstract found {tags} at frames {[c['frame'] for c in constraints]} (the clip has 864 frames; "
+            f"scene range {state['frame']['start']}-{state['frame']['end']})")
+    # D6: the list's frames are the markers' frames.
+    markers = constraint_markers(state)
+    t.check("D6", [c["frame"] for c in constraints] == [m[1] for m in markers],
+            f"list frames {[c['frame'] for c in constraints]}, marker frames {[m[1] for m in markers]}")
+    t.screenshot("abstracted")
+
+    # D5: click the last row's frame number: it jumps there and the row becomes the selected one.
+    n = len(constraints)
+    try:
+        last = t.find(lambda k: k.startswith("bpy.ops.mimic.jump_to_constraint(") and f"index={n - 1}, " in k
+                      and "GAZE" not in k, "the last row's frame")
+        t.click(last["x"], last["y"])
+        state = t.settle()
+        row_frame = state["mimic"]["constraints"][-1]["frame"]
+        t.check("D5", state["mimic"]["constraint_index"] == n - 1 and state["frame"]["current"] == row_frame,
+                f"clicked the last row's frame ({row_frame}): current frame {state['frame']['current']}, "
+                f"selected row {state['mimic']['constraint_index'] + 1} of {n}")
+        t.check("D6", state["frame"]["current"] == constraint_markers(state)[-1][1],
+                f"the jump lands on the marker: frame {state['frame']['current']}, "
+                f"marker {constraint_markers(state)[-1]}")
+    except Failed as err:
+        t.check("D5", False, str(err))
+    t.screenshot("jumped")
+
+    # Edit a constraint: untick the first row's checkbox; Retarget keeps the edit.
+    first = t.find(lambda k: k.endswith(".mimic.constraints[0].enabled"), "the first row's checkbox")
+    t.click(first["x"], first["y"])
+    t.wait(lambda s: not s["mimic"]["constraints"][0]["enabled"], 10, "the first constraint disabled")
+    retarget = t.find(lambda k: k.startswith("bpy.ops.mimic.retarget("), "Retarget")
+    t.click(retarget["x"], retarget["y"])
+    state = t.wait(lambda s: s["objects"]["Child"]["action"] == RESULT or "ERROR" in (s["mimic"]["messages"] or ""),
+                   90, "Retarget")
+    t.check("retarget", state["objects"]["Child"]["action"] == RESULT
+            and not state["mimic"]["constraints"][0]["enabled"],
+            f"Retarget wrote {state['objects']['Child']['action']}, kept the disabled row; "
+            f"{state['mimic']['messages']!r}")
+    # D2: the Bone Map's Target column is filled after Retarget.
+    filled = [r for r in state["mimic"]["bone_map"] if r[1] and r[2]]
+    t.check("D2", len(filled) >= 15 and all(r[1] for r in state["mimic"]["bone_map"]),
+            f"{len(filled)} of {len(state['mimic']['bone_map'])} bone-map rows name both bones after Retarget")
+    t.screenshot("retargeted")
+
+    # D2: that the Bone Map's cells are bone pickers (prop_search) is checked headless, in
+    # blender_tests/test_sidebar.py: typing into a cell here would send letters to the viewport
+    # as shortcuts whenever the cell did not open.
+
+    # Undo (Ctrl+Z over the viewport) takes the retarget back.
+    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    undone = False
+    for _ in range(4):
+        t.key("ctrl+z")
+        state = t.settle()
+        if state["objects"]["Child"]["action"] != RESULT:
+            undone = True
+            break
+    t.check("undo", undone and RESULT not in state["actions"] and state["objects"]["Child"]["action"] == "Child",
+            f"after Ctrl+Z the child's action is {state['objects']['Child']['action']}")
+    t.screenshot("undone")
+
+    # D3: with the edit listed, Abstract & Retarget says it replaces it.
+    state = t.settle()
+    if state["mimic"]["constraints"] and state["mimic"]["constraints"][0]["enabled"]:
+        first = t.find(lambda k: k.endswith(".mimic.constraints[0].enabled"), "the first row's checkbox")
+        t.click(first["x"], first["y"])
+        t.wait(lambda s: not s["mimic"]["constraints"][0]["enabled"], 10, "the first constraint disabled")
+    both = t.find(lambda k: k.startswith("bpy.ops.mimic.abstract_retarget("), "Abstract & Retarget")
+    t.click(both["x"], both["y"])
+    state = t.wait(lambda s: s["objects"]["Child"]["action"] == RESULT or "ERROR" in (s["mimic"]["messages"] or ""),
+                   90, "Abstract & Retarget")
+    t.check("D3", "replaced" in (state["mimic"]["messages"] or "") and "Retarget keeps" in state["mimic"]["messages"],
+            f"Abstract & Retarget over an edited list says: {state['mimic']['messages']!r}")
+    t.screenshot("abstract-retarget")
+
+    # D8: labels fit the default sidebar width.
+    check_labels(t)
+
+    # D7: another source clip: the old list and markers go; Add Mouth Site moves the mouth.
+    source = t.find(lambda k: k.endswith(".mimic.source"), "Source")
+    t.click(source["x"], source["y"])
+    time.sleep(0.4)
+    t.type("adult_touch")
+    time.sleep(0.3)
+    t.key("Return")
+    state = t.wait(lambda s: s["mimic"]["source"] == "adult_touch_table", 10, "the new source")
+    t.check("D7", not state["mimic"]["constraints"] and not [m for m in state["markers"] if m[0].startswith("mimic ")],
+            f"after switching the source: {len(state['mimic']['constraints'])} listed constraints, markers "
+            f"{[m for m in state['markers'] if m[0].startswith('mimic ')]}")
+    mouth = t.find(lambda k: "bpy.ops.mimic.add_mouth(" in k, "Add Mouth Site")
+    t.click(mouth["x"], mouth["y"])
+    state = t.settle()
+    t.check("D7", state["objects"].get("mouth", {}).get("parent") == "adult_touch_table",
+            f"Add Mouth Site on the new source: mouth's parent {state['objects'].get('mouth', {}).get('parent')}; "
+            f"{state['mimic']['messages']!r}")
+    t.screenshot("new-source")
+
+
+def check_labels(t):
+    """D8: what the issue saw cut, at the default sidebar width."""
+    state = t.settle()
+    static = state["static"]
+    t.check("D8", static["key_tolerance_unit"] != "NONE",
+            f"Key Tolerance's unit: {static['key_tolerance_unit']}")
+    props = static["importer_props"]
+    t.check("D8", "detect_units" in props and props.get("unit_scale") != 0.0,
+            f"the importer's scale options: {props} (0.00000 meant automatic)")
+    # Each field or button the issue saw cut, found, then swept across its row at 3 px: a field
+    # that starts at the panel's left holds its label inside ("Epsilon 0.15 m") and must be
+    # wide enough for label and value, or Blender cuts it ("E 0.15 m"); with the label beside
+    # the field (property split) the label has the space left of the field. Text widths are
+    # Blender's (blf, the widget font).
+    items = [(".mimic.sensors", "Sensors", "rHand, lHand"), (".mimic.epsilon", "Epsilon", "0.15 m"),
+             (".mimic.smoothing", "Smoothing", "55 ms"), (".mimic.key_tolerance", "Key Tolerance", "0.10 mm"),
+             (".mimic.mode", "Interpolation", "Warp"), ("tag_selected(tag_type='FIXED')", "Fixed", ""),
+             ("tag_selected(tag_type='MOBILE')", "Mobile", "")]
+    widths = t.request(measure=[text for _, a, b in items for text in (a, b)])["measured"]
+    rect = t.sidebar()
+    for key, label, value in items:
+        try:
+            w = t.find(lambda k, key=key: k.endswith(key) or key in k, label)
+        except Failed as err:
+            t.check("D8", False, str(err))
+            continue
+        xs = [rect["x"] + 2 + 3 * i for i in range(int((rect["width"] - 4) / 3))]
+        hits_path = os.path.join(t.out, "hits.jsonl")
+        before = t._hit_lines(hits_path)
+        chain = []
+        for x in xs:
+            sx, sy = t.to_screen(x, w["y"])
+            chain += ["mousemove", "--window", t.window, sx, sy, "sleep", 0.01, "key", "F7"]
+        t.xdo(*chain)
+        end = time.time() + 10
+        while t._hit_lines(hits_path) < before + len(xs) and time.time() < end:
+            time.sleep(0.05)
+        with open(hits_path) as f:
+            row = [json.loads(line) for line in f.readlines()[before:]]
+        own = [h["x"] for h in row if (h.get("command") or h.get("path")) == w["key"]]
+        x0, x1 = min(own), max(own) + 3
+        width = x1 - x0
+        text = widths[label] + (widths[value] + 8 if value else 0) + 14
+        if value and x0 - rect["x"] > 0.3 * rect["width"]:
+            ok = widths[label] + 12 <= x0 - rect["x"]
+            t.check("D8", ok, f"{label}: beside its field, {widths[label]:.0f} px of text in {x0 - rect['x']:.0f} px")
+        elif key == ".mimic.mode":
+            t.check("D8", False, f"{label}: the menu has no label ({width:.0f} px wide from the panel's left)")
+        else:
+            t.check("D8", width >= text, f"{label}: inside a {width:.0f} px {'field' if value else 'button'}, "
+                                         f"needs {text:.0f} px")
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--out", default=os.path.join(os.environ.get("MIMIC_BUILD_DIR", os.path.join(REPO, "build")),
+                                                  "real_clicks"))
+    args = p.parse_args()
+    out = os.path.abspath(args.out)
+    if os.path.isdir(out):
+        shutil.rmtree(out)
+    os.makedirs(os.path.join(out, "screens"))
+    subprocess.run([os.path.join(REPO, "tools", "install_addon.sh")], check=True, stdout=subprocess.DEVNULL)
+    child = os.path.join(out, "Child.bvh")
+    # The child rig: the touch-table clip retargeted onto a nine-year-old (552 frames), from the
+    # CLI without Blender.
+    subprocess.run(["/usr/bin/python3", os.path.join(REPO, "addon", "cli.py"), "--bvh",
+                    os.path.join(REPO, "assets", "adult_touch_table.bvh"), "--target-age", "9", "--no-gaze",
+                    "--export-bvh", child], check=True, stdout=subprocess.DEVNULL)
+    t = Session(out)
+    start = time.time()
+    try:
+        t.start(os.path.join(REPO, "assets", "adult_drink_from_mug.bvh"), child,
+                os.path.join(REPO, "assets", "adult_touch_table.bvh"))
+        workflow(t)
+    except Failed as err:
+        t.check("workflow", False, str(err))
+        try:
+            t.screenshot("failure")
+        except Failed:
+            pass
+    finally:
+        try:
+            if t.blender.poll() is None:
+                t.request(quit=True)
+        except (Failed, AttributeError):
+            pass
+        t.stop()
+    failed = [r for r in t.results if not r[1]]
+    print(f"\nreal clicks: {len(t.results) - len(failed)} checks passed, {len(failed)} failed, "
+          f"{time.time() - start:.0f} s; screenshots in {t.screens}")
+    for ident, _, text in failed:
+        print(f"  FAIL {ident}: {text}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
