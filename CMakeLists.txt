@@ -75,6 +75,14 @@ if(MIMIC_BUILD_TESTS)
     add_test(NAME blender_tests
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/run.sh)
     set_tests_properties(blender_tests PROPERTIES LABELS blender TIMEOUT 2400)
+    # Blender's real window under Xvfb, driven by xdotool (issue 19); screenshots in the build dir.
+    add_test(NAME blender_real_clicks
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/gui/real_clicks.py
+              --out ${CMAKE_BINARY_DIR}/real_clicks)
+    set_tests_properties(blender_real_clicks PROPERTIES LABELS blender TIMEOUT 600 RUN_SERIAL TRUE)
+    # dist/mimic-<version>.zip installed into a fresh user-scripts folder, the demo run through it.
+    add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/package_test.sh)
+    set_tests_properties(package PROPERTIES LABELS blender TIMEOUT 300)
   endif()
 endif()
 

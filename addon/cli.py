@@ -203,9 +203,38 @@ def run(argv):
     return run_in_blender(args)
 
 
+def python_problem():
+    """Why this Python cannot run Mimic without Blender (None if it can): numpy missing, or the
+    native module built for another Python version than this one (a pyenv or conda python3
+    first on PATH)."""
+    import glob
+    import sysconfig
+    here = os.path.dirname(os.path.abspath(__file__))
+    this = f"Python {sys.version_info.major}.{sys.version_info.minor} ({sys.executable})"
+    built = sorted(os.path.basename(p) for p in glob.glob(os.path.join(here, "_mimic_native*.so")))
+    if not built:
+        return f"the native module is not built in {here}: run tools/setup.sh"
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ""
+    if f"_mimic_native{suffix}" not in built:
+        return (f"{this} cannot load the native module, which is built for another Python "
+                f"({built[0]}): run it with the Python it was built for, e.g. /usr/bin/python3 addon/cli.py ..., "
+                f"or inside Blender: blender -b -P addon/cli.py -- ...")
+    try:
+        import numpy  # noqa: F401
+    except ImportError:
+        return (f"{this} has no numpy: run /usr/bin/python3 addon/cli.py ... (Debian's python3 with python3-numpy), "
+                f"or inside Blender: blender -b -P addon/cli.py -- ...")
+    return None
+
+
 def main(argv=None):
     if argv is None:
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    if bpy is None:
+        problem = python_problem()
+        if problem:
+            print(f"mimic: {problem}", file=sys.stderr)
+            return 2
     _load_package()
     from mimic.errors import MimicError
     try:

@@ -102,8 +102,11 @@ def test_zero_rotation_quaternion_in_the_source_action_is_named(drink):
 
 
 def test_one_frame_range_is_refused_naming_the_clip(drink):
-    scene = bpy.context.scene
-    scene.frame_end = scene.frame_start
+    """The source's range is its action's (a manual frame range when the action has one), not
+    the scene's."""
+    action = drink[0].animation_data.action
+    action.use_frame_range = True
+    action.frame_start = action.frame_end = bpy.context.scene.frame_start
     before = snapshot()
     assert _error(bpy.ops.mimic.abstract_retarget) == (
         "cmu_14_37_drink_soda: the clip has 1 frame; Mimic needs at least 2")
