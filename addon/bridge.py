@@ -181,6 +181,12 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
         names = clip.skeleton.names
         del clip  # the motion is in the keys now: its memory is free for Blender's
         write_action(obj, base, names, keys)
+        # The clip's frames are the action's manual frame range: its keys alone do not tell
+        # (constant channels keep one key), and the source is read over this range.
+        action = obj.animation_data.action
+        action.use_frame_range = True
+        action.frame_end = FRAME_OFFSET + info.num_frames - 1
+        action.frame_start = FRAME_OFFSET
     except Exception:
         if obj is not None:
             remove_object(obj)

@@ -144,16 +144,17 @@ class MIMIC_UL_gaze(bpy.types.UIList):
         _list_row(layout, item, index, "GAZE", "HIDE_OFF", error)
 
 
+def _role_name(role):
+    return role.replace("_", " ").title()
+
+
 class MIMIC_UL_bone_map(bpy.types.UIList):
-    def draw_item(self, context, layout, _data, item, _icon, _active, _propname, _index=0):
-        s = context.scene.mimic
-        row = layout.row(align=True)
-        row.label(text=item.role.replace("_", " ").title())
-        for prop, rig in (("source_bone", s.source), ("target_bone", s.target)):
-            if rig is not None and rig.type == "ARMATURE":
-                row.prop_search(item, prop, rig.data, "bones", text="")
-            else:
-                row.prop(item, prop, text="")
+    """Role | target bone; the selected row's bones are picked below the list."""
+
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _propname, _index=0):
+        split = layout.split(factor=0.5)
+        split.label(text=_role_name(item.role))
+        split.label(text=item.target_bone or "-")
 
 
 def _describe(item):
@@ -213,12 +214,22 @@ class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
         layout = self.layout
         col = layout.column(align=True)
         for which, obj in (("Source", s.source), ("Target", s.target)):
-            if obj is not None:
-                col.label(text=f"{which}: {preset_label(obj)}", icon="ARMATURE_DATA")
-        row = layout.row(align=True)
-        for text in ("Role", "Source", "Target"):
-            row.label(text=text)
-        layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=5)
+            if obj is not None:  # the rig the names match, on a line of its own (the names are long)
+                col.label(text=f"{which} rig:")
+                col.label(text=preset_label(obj), icon="ARMATURE_DATA")
+        split = layout.split(factor=0.5)
+        split.label(text="Role")
+        split.label(text="Target Bone")
+        layout.template_list("MIMIC_UL_bone_map", "", s, "bone_map", s, "bone_map_index", rows=4)
+        if 0 <= s.bone_map_index < len(s.bone_map):
+            item = s.bone_map[s.bone_map_index]
+            col = _split(layout.column(align=True))
+            col.label(text=_role_name(item.role))
+            for prop, rig, text in (("source_bone", s.source, "Source"), ("target_bone", s.target, "Target")):
+                if rig is not None and rig.type == "ARMATURE":
+                    col.prop_search(item, prop, rig.data, "bones", text=text)
+                else:
+                    col.prop(item, prop, text=text)
         row = layout.row(align=True)
         row.operator("mimic.load_bone_map", text="Load", icon="IMPORT")
         row.operator("mimic.save_bone_map", text="Save", icon="EXPORT")

@@ -21,7 +21,8 @@ class Recorder:
         return call
 
 
-def test_bone_map_cells_are_bone_pickers(clean_scene):
+def test_bone_map_bones_are_picked_from_the_rigs(clean_scene):
+    """The Bone Map's bones are picked from each rig's bones (prop_search), not typed."""
     from mimic import panels
     adult = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
     assert bpy.ops.mimic.import_bvh(filepath=adult) == {"FINISHED"}
@@ -30,7 +31,12 @@ def test_bone_map_cells_are_bone_pickers(clean_scene):
     s.target = bpy.context.scene.objects["adult_drink_from_mug.001"]
     item = s.bone_map.add()
     item.role = "head"
+    s.bone_map_index = 0
     calls = []
-    panels.MIMIC_UL_bone_map.draw_item(None, bpy.context, Recorder(calls), s, item, 0, s, "bone_map_index")
+
+    class Panel:
+        layout = Recorder(calls)
+
+    panels.MIMIC_PT_bone_map.draw(Panel(), bpy.context)
     searches = {args[1]: (args[2], args[3]) for name, args, _ in calls if name == "prop_search"}
     assert searches == {"source_bone": (s.source.data, "bones"), "target_bone": (s.target.data, "bones")}, calls

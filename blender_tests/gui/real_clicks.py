@@ -129,10 +129,32 @@ class Session:
         return self.wait(lambda s: s.get("done_requests", 0) >= n, 30, f"request {req}")
 
     def screenshot(self, name):
+        """A screenshot of the window, with the sidebar's place beside it (NN-name.json)."""
+        time.sleep(0.1)
         self.shots += 1
         path = os.path.join(self.screens, f"{self.shots:02d}-{name}.png")
-        self.request(screenshot=path)
+        state = self.request(screenshot=path)
+        try:
+            sidebar = self.sidebar() if state.get("sidebar_shown") else None
+        except (StopIteration, KeyError, ValueError):
+            sidebar = None
+        with open(path[:-4] + ".json", "w") as f:
+            json.dump({"window": state.get("window"), "sidebar": sidebar}, f)
         return path
+
+    def screenshot_scrolled(self, name, clicks=12):
+        """A screenshot with the sidebar scrolled down (the lists), then scrolled back to the top."""
+        rect = self.sidebar()
+        self.move(rect["x"] + rect["width"] / 2, rect["y"] + rect["height"] / 2)
+        self.xdo("click", "--repeat", clicks, "--delay", 30, 5)
+        view = self.region("VIEW_3D", "WINDOW")  # no tooltip in the picture
+        self.move(view["x"] + 20, view["y"] + 20)
+        time.sleep(0.3)
+        self.settle()
+        self.screenshot(name)
+        self.move(rect["x"] + rect["width"] / 2, rect["y"] + rect["height"] / 2)
+        self.xdo("click", "--repeat", clicks + 10, "--delay", 20, 4)
+        self.settle()
 
     # --- input --------------------------------------------------------------------------
 
@@ -205,16 +227,17 @@ class Session:
             point = self.verify(found[0]) if found else None
             if point:
                 return point
-        tries = [0, 6, 6, 6, -30] if scroll else [0]
-        for wheel in tries:
+        # Three columns find most buttons; all six the small ones (a checkbox beside its label).
+        tries = [(0, (0.25, 0.5, 0.8)), (0, None)]
+        if scroll:
+            tries += [(6, None), (6, None), (6, None), (-30, None)]
+        for wheel, columns in tries:
             if wheel:
                 rect = self.sidebar()
                 self.move(rect["x"] + rect["width"] / 2, rect["y"] + rect["height"] / 2)
                 self.xdo("click", "--repeat", abs(wheel), "--delay", 30, 5 if wheel > 0 else 4)
                 self.settle()
-                hits = None
-            if hits is None:
-                hits = self.cache = self.sweep(self.sidebar())
+            hits = self.cache = self.sweep(self.sidebar(), **({"columns": columns} if columns else {}))
             found = widgets(hits, match)
             if found:
                 point = self.verify(found[0])
@@ -365,6 +388,8 @@ def workflow(t):
                 "the mug's threshold typed into its field (6 cm), its status and figure fields are there")
     except Failed as err:
         t.check("D9", False, str(err))
+    t.move(view["x"] + 20, view["y"] + 20)  # no tooltip in the picture (the README's)
+    time.sleep(0.3)
     t.screenshot("tag-fields")
 
     # Add Mouth Site, Abstract.
@@ -386,6 +411,7 @@ def workflow(t):
     t.check("D6", [c["frame"] for c in constraints] == [m[1] for m in markers],
             f"list frames {[c['frame'] for c in constraints]}, marker frames {[m[1] for m in markers]}")
     t.screenshot("abstracted")
+    t.screenshot_scrolled("abstracted-lists")
 
     # D5: click the last row's frame number: it jumps there and the row becomes the selected one.
     n = len(constraints)
@@ -422,6 +448,7 @@ def workflow(t):
     t.check("D2", len(filled) >= 15 and all(r[1] for r in state["mimic"]["bone_map"]),
             f"{len(filled)} of {len(state['mimic']['bone_map'])} bone-map rows name both bones after Retarget")
     t.screenshot("retargeted")
+    t.screenshot_scrolled("retargeted-lists", clicks=20)
 
     # D2: that the Bone Map's cells are bone pickers (prop_search) is checked headless, in
     # blender_tests/test_sidebar.py: typing into a cell here would send letters to the viewport
@@ -505,18 +532,34 @@ def check_labels(t):
             continue
         xs = [rect["x"] + 2 + 3 * i for i in range(int((rect["width"] - 4) / 3))]
         hits_path = os.path.join(t.out, "hits.jsonl")
+        # Rest at the panel's left margin first, so the answers do not start with the button
+        # asked about last; the answers then lag the pointer by a constant few points, which
+        # moves the button's run of answers right but keeps its width.
+        sx, sy = t.to_screen(xs[0], w["y"])
+        t.xdo("mousemove", "--window", t.window, sx, sy, "sleep", 0.3)
         before = t._hit_lines(hits_path)
         chain = []
         for x in xs:
             sx, sy = t.to_screen(x, w["y"])
-            chain += ["mousemove", "--window", t.window, sx, sy, "sleep", 0.01, "key", "F7"]
+            chain += ["mousemove", "--window", t.window, sx, sy, "sleep", 0.02, "key", "F7"]
         t.xdo(*chain)
         end = time.time() + 10
         while t._hit_lines(hits_path) < before + len(xs) and time.time() < end:
             time.sleep(0.05)
         with open(hits_path) as f:
             row = [json.loads(line) for line in f.readlines()[before:]]
-        own = [h["x"] for h in row if (h.get("command") or h.get("path")) == w["key"]]
+        runs, run = [], []
+        for h in row:  # the longest run of answers naming this button
+            if (h.get("command") or h.get("path")) == w["key"]:
+                run.append(h["x"])
+            elif run:
+                runs.append(run)
+                run = []
+        runs.append(run)
+        own = max(runs, key=len)
+        if not own:
+            t.check("D8", False, f"{label}: not found across its row")
+            continue
         x0, x1 = min(own), max(own) + 3
         width = x1 - x0
         text = widths[label] + (widths[value] + 8 if value else 0) + 14
@@ -525,6 +568,8 @@ def check_labels(t):
             t.check("D8", ok, f"{label}: beside its field, {widths[label]:.0f} px of text in {x0 - rect['x']:.0f} px")
         elif key == ".mimic.mode":
             t.check("D8", False, f"{label}: the menu has no label ({width:.0f} px wide from the panel's left)")
+        elif key == ".mimic.sensors":  # a text field gives its inline label a fixed part, cut here
+            t.check("D8", False, f"{label}: the label is inside the {width:.0f} px text field, not beside it")
         else:
             t.check("D8", width >= text, f"{label}: inside a {width:.0f} px {'field' if value else 'button'}, "
                                          f"needs {text:.0f} px")
@@ -534,12 +579,15 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--out", default=os.path.join(os.environ.get("MIMIC_BUILD_DIR", os.path.join(REPO, "build")),
                                                   "real_clicks"))
+    p.add_argument("--no-install", action="store_true",
+                   help="use the add-on already linked into $BLENDER_USER_SCRIPTS (e.g. another checkout's)")
     args = p.parse_args()
     out = os.path.abspath(args.out)
     if os.path.isdir(out):
         shutil.rmtree(out)
     os.makedirs(os.path.join(out, "screens"))
-    subprocess.run([os.path.join(REPO, "tools", "install_addon.sh")], check=True, stdout=subprocess.DEVNULL)
+    if not args.no_install:
+        subprocess.run([os.path.join(REPO, "tools", "install_addon.sh")], check=True, stdout=subprocess.DEVNULL)
     child = os.path.join(out, "Child.bvh")
     # The child rig: the touch-table clip retargeted onto a nine-year-old (552 frames), from the
     # CLI without Blender.
