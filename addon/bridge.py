@@ -131,18 +131,20 @@ def evaluated_heads(context, obj, frames):
     return out
 
 
-def evaluated_bone_matrices(context, obj, frames, names=None):
+def evaluated_bone_matrices(context, obj, frames, names=None, frame_start=None):
     """World frames of the posed bones (all, or those named) at clip frames, evaluated by
     Blender: {bone name: (len(frames), 4, 4)}, rigid (the object's scale taken out of the axes,
-    so offsets in metres apply as they are) with the head at the translation. Steps the scene;
-    for a few frames."""
+    so offsets in metres apply as they are) with the head at the translation. Clip frame 0 is
+    scene frame frame_start (default: the scene's first frame). Steps the scene; for a few frames."""
     scene = context.scene
+    if frame_start is None:
+        frame_start = scene.frame_start
     current = scene.frame_current
     pose_bones = [obj.pose.bones[n] for n in names] if names is not None else list(obj.pose.bones)
     out = {pb.name: np.empty((len(frames), 4, 4)) for pb in pose_bones}
     try:
         for i, f in enumerate(frames):
-            scene.frame_set(int(f) + scene.frame_start)
+            scene.frame_set(int(f) + frame_start)
             world = np.array(obj.matrix_world, dtype=np.float64)
             for pb in pose_bones:
                 out[pb.name][i] = rig_geometry.unscaled(world @ np.array(pb.matrix, dtype=np.float64))
@@ -180,6 +182,12 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
         names = clip.skeleton.names
         del clip  # the motion is in the keys now: its memory is free for Blender's
         write_action(obj, base, names, keys)
+        # The clip's frames are the action's manual frame range: its keys alone do not tell
+        # (constant channels keep one key), and the source is read over this range.
+        action = obj.animation_data.action
+        action.use_frame_range = True
+        action.frame_end = FRAME_OFFSET + info.num_frames - 1
+        action.frame_start = FRAME_OFFSET
     except Exception:
         if obj is not None:
             remove_object(obj)
@@ -220,7 +228,7 @@ def depth_first_bones(obj):
     return ordered
 
 
-def _world_similarity(obj):
+def world_similarity(obj):
     """obj.matrix_world as (uniform scale, rotation quaternion, translation); refuses shear and
     non-uniform scale, which a skeleton of rigid bones cannot represent."""
     world = np.array(obj.matrix_world, dtype=np.float64)
@@ -305,7 +313,7 @@ def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
     Returns (skeleton, scale) as skeleton_from_armature."""
     bpy.context.view_layer.update()  # matrix_world is stale after edits until the depsgraph runs
     index = {b.name: i for i, b in enumerate(bones)}
-    scale, world_q, world_t = _world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
+    scale, world_q, world_t = world_similarity(obj) if world else (1.0, np.array([1.0, 0, 0, 0]), np.zeros(3))
     heads = np.array([b.head_local for b in bones], dtype=np.float64)
     mats = np.array([np.array(b.matrix_local, dtype=np.float64)[:3, :3] for b in bones])
     rest_ms = rig_geometry.matrices_to_quaternions(mats)
@@ -337,7 +345,7 @@ def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
 _EULER_ORDERS = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}
 
 
-def _curve_samples(fc, frames):
+def curve_samples(fc, frames):
     """Values of one F-curve at integer `frames` (ndarray); bulk reads for baked or linear keys."""
     count = len(fc.keyframe_points)
     if count == 0:
@@ -406,7 +414,7 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
             for i in range(size):
                 fc = curves.get((f"{base}.{prop}", i))
                 if fc is not None and not fc.mute:
-                    values = _curve_samples(fc, frames)
+                    values = curve_samples(fc, frames)
                     if values is not None:
                         out[:, i] = values
                         found = True
@@ -453,7 +461,7 @@ def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
     finally:
         scene.frame_set(current)
     mats = mats[:, order]
-    scale, world_q, world_t = _world_similarity(obj)
+    scale, world_q, world_t = world_similarity(obj)
     rot = rig_geometry.matrices_to_quaternions(
         (mats[:, :, :3, :3] / np.linalg.norm(mats[:, :, :3, 0], axis=-1)[..., None, None]).reshape(-1, 3, 3))
     rot = rig_geometry.quat_multiply(np.tile(world_q, (len(rot), 1)), rot).reshape(len(frames), -1, 4)
@@ -461,8 +469,23 @@ def motion_from_depsgraph(context, obj, skeleton, frame_start, frame_end, fps):
     return call(core.local_pose_from_model, skeleton, pos, rot, fps)
 
 
+def source_frame_range(context, obj):
+    """(first, last) scene frame of an armature's motion: its action's frame range (the manual
+    range when the action has one), whatever the scene's range is; the scene's range for an
+    armature without an action (posed by constraints or drivers alone)."""
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is not None and action.use_frame_range:
+        return int(round(action.frame_start)), int(round(action.frame_end))
+    # The keys' extent (action.frame_range pads a one-key action to two frames).
+    ranges = [fc.range() for fc in action.fcurves if len(fc.keyframe_points)] if action is not None else []
+    if not ranges:
+        return context.scene.frame_start, context.scene.frame_end
+    return int(round(min(r[0] for r in ranges))), int(round(max(r[1] for r in ranges)))
+
+
 def read_source(context, obj):
-    """(skeleton, motion, frame_start) of an armature over the scene's frame range.
+    """(skeleton, motion, frame_start) of an armature over its action's frame range
+    (source_frame_range).
 
     Reads the action's curves directly when the pose depends on the action alone; otherwise
     samples Blender's evaluated pose frame by frame.
@@ -470,7 +493,7 @@ def read_source(context, obj):
     skeleton, scale = skeleton_from_armature(obj, whole=True)
     scene = context.scene
     fps = scene.render.fps / scene.render.fps_base
-    start, end = scene.frame_start, scene.frame_end
+    start, end = source_frame_range(context, obj)
     action = obj.animation_data.action if obj.animation_data else None
     if action is None and not needs_depsgraph(obj):
         raise MimicError(f"armature '{obj.name}' has no action to read")
@@ -496,19 +519,20 @@ def _figure_box(obj):
     return tuple(centre), tuple(map(tuple, axes.T)), tuple(np.maximum(size, 1e-4))
 
 
-def _has_geometry(obj):
+def has_geometry(obj):
     return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
 
-def scene_tags(context, source):
+def scene_tags(context, source, first_frame=None):
     """Every object with `mimic_tag` as a TagSpec, validated against the source armature.
 
-    Locations are read at the scene's first frame. Raises MimicError naming the object.
+    Locations are read at first_frame (the clip's first scene frame; default the scene's).
+    Raises MimicError naming the object.
     """
     from .tags import STATUSES, TYPES, TagSpec, validate
     scene = context.scene
     current = scene.frame_current
-    scene.frame_set(scene.frame_start)
+    scene.frame_set(scene.frame_start if first_frame is None else first_frame)
     try:
         tags = []
         world_src = np.array(source.matrix_world, dtype=np.float64) if source else None
@@ -535,7 +559,7 @@ def scene_tags(context, source):
                 if figure is None:
                     raise MimicError(f"{where}: mimic_figure '{figure_name}' is not an object in the scene")
             else:
-                figure = obj if _has_geometry(obj) else obj.parent
+                figure = obj if has_geometry(obj) else obj.parent
             spec = TagSpec(name=obj.name, type=kind, status=status.upper(),
                            epsilon=float(epsilon) if epsilon is not None else None, source=where)
             site_ws = np.array(obj.matrix_world.translation, dtype=np.float64)
@@ -552,7 +576,7 @@ def scene_tags(context, source):
                 spec.offset = tuple(rest[:3, :3] @ offset_ls[:3])  # world axes at rest, metres
             else:
                 spec.location = tuple(site_ws)
-            if _has_geometry(figure):
+            if has_geometry(figure):
                 spec.figure_center, spec.figure_axes, spec.figure_size = _figure_box(figure)
             tags.append(spec)
     finally:
@@ -576,7 +600,7 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
             (bones[n].parent.name if bones[n].parent else None) != (names[p] if p >= 0 else None)
             for n, p in zip(names, skeleton_ws.parents)):
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
-    scale, _, _ = _world_similarity(obj)
+    scale, _, _ = world_similarity(obj)
     return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance,
                 exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
 

@@ -350,7 +350,7 @@ def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_fra
     free to move (torso, IK controls, poles) and any other the solve moves beyond round-off.
     exact_frames: clip frames every control keys exactly."""
     names, targets = _targets(rig, skeleton_ws)
-    scale, world_q, world_t = bridge._world_similarity(rig.obj)
+    scale, world_q, world_t = bridge.world_similarity(rig.obj)
     bases = call(core.solve_controls, skeleton_ws, motion, scale, world_q, world_t, targets)
     exact = [sorted(exact_frames)] * len(names) if exact_frames else []
     keys = call(core.curve_keys, bases, float(frame_start), 1.0, key_tolerance, key_tolerance, exact_frames=exact)

@@ -36,11 +36,11 @@ def _finished(message):
 
 def _drink_scene():
     """The CMU drink clip as the source with a SELF mouth site, and a nine-year-old target."""
-    from mimic import bridge, pipeline, scene, tags
+    from mimic import bridge, pipeline, tag_objects, tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
-    scene.add_tag_objects(bpy.context, [mouth], adult)
+    tag_objects.add_tag_objects(bpy.context, [mouth], adult)
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
     bpy.context.scene.mimic.source = adult
@@ -102,8 +102,11 @@ def test_zero_rotation_quaternion_in_the_source_action_is_named(drink):
 
 
 def test_one_frame_range_is_refused_naming_the_clip(drink):
-    scene = bpy.context.scene
-    scene.frame_end = scene.frame_start
+    """The source's range is its action's (a manual frame range when the action has one), not
+    the scene's."""
+    action = drink[0].animation_data.action
+    action.use_frame_range = True
+    action.frame_start = action.frame_end = bpy.context.scene.frame_start
     before = snapshot()
     assert _error(bpy.ops.mimic.abstract_retarget) == (
         "cmu_14_37_drink_soda: the clip has 1 frame; Mimic needs at least 2")

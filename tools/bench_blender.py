@@ -145,7 +145,7 @@ def rigify_control_rig(context):
 def one_size(frames, baseline, rigify=False):
     """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
     load_mimic()
-    from mimic import bridge, pipeline, scene
+    from mimic import bridge, pipeline, tag_objects
     context = bpy.context
     path = os.path.join(tempfile.mkdtemp(), f"concatenated_{frames}.bvh")
     concatenated_bvh(path, frames)
@@ -153,7 +153,7 @@ def one_size(frames, baseline, rigify=False):
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     t_import = time.perf_counter() - start
     adult = context.scene.mimic.source
-    scene.add_tag_objects(context, ten_tags(), adult)
+    tag_objects.add_tag_objects(context, ten_tags(), adult)
     if rigify:
         child = rigify_control_rig(context)
     else:
