@@ -189,8 +189,8 @@ TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
   const int hand = cmap[Role::kRightHand];
   RetargetRequest req = Request();
   Obstacle box;
-  box.center_ms = t.position(500, hand);
-  box.half_extents_m = Vector3d::Constant(0.06);
+  box.box_ms.center = t.position(500, hand);
+  box.box_ms.half_extents = Vector3d::Constant(0.06);
   req.obstacles.push_back(box);
   EffectorGoal g;
   g.effector = cmap[Role::kLeftHand];
@@ -210,13 +210,13 @@ TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
   EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
   ASSERT_TRUE(ForwardKinematics(child, r.motion, &t).ok());
   for (int f = 0; f < clip.motion.num_frames; ++f) {
-    const Vector3d q = t.position(f, hand) - box.center_ms;
+    const Vector3d q = t.position(f, hand) - box.box_ms.center;
     EXPECT_GT(q.cwiseAbs().maxCoeff(), 0.06 - 1e-9) << "frame " << f;
   }
   EXPECT_TRUE(mapping_fixtures::AllFinite(r.motion));
   // The box the hand touches is no obstacle during that hold.
   req.goals[0].obstacle = 0;
-  req.obstacles[0].center_ms = g.location_ms;
+  req.obstacles[0].box_ms.center = g.location_ms;
   ASSERT_TRUE(Retarget(req, s, &r).ok());
   EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
 }

@@ -428,9 +428,9 @@ void BM_RetargetFeetAndClearance(benchmark::State& state) {
   for (const TagSite& t : s->tags) {
     if (t.type != TagType::kFixed || t.figure_ss.empty()) continue;
     Obstacle o;
-    o.center_ms = t.location_ws + t.rotation_ws * t.figure_ss.center;
-    o.rotation_ms = t.rotation_ws * t.figure_ss.rotation;
-    o.half_extents_m = t.figure_ss.half_extents;
+    o.box_ms.center = t.location_ws + t.rotation_ws * t.figure_ss.center;
+    o.box_ms.rotation = t.rotation_ws * t.figure_ss.rotation;
+    o.box_ms.half_extents = t.figure_ss.half_extents;
     request.obstacles.push_back(o);
   }
   RetargetContext ctx;

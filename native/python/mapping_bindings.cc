@@ -87,9 +87,9 @@ Obstacle ToObstacle(const pyb::dict& d, size_t index) {
   const std::string who = "obstacle " + std::to_string(index);
   if (!d.contains("center") || !d.contains("size")) throw pyb::value_error(who + ": needs 'center' and 'size'");
   Obstacle o;
-  o.center_ms = Vec3(d["center"], "obstacle center of shape (3,)");
-  o.half_extents_m = 0.5 * Vec3(d["size"], "obstacle size of shape (3,)");
-  if (d.contains("rotation") && !d["rotation"].is_none()) o.rotation_ms = Quat(d["rotation"], "obstacle rotation of shape (4,) as (w, x, y, z)");
+  o.box_ms.center = Vec3(d["center"], "obstacle center of shape (3,)");
+  o.box_ms.half_extents = 0.5 * Vec3(d["size"], "obstacle size of shape (3,)");
+  if (d.contains("rotation") && !d["rotation"].is_none()) o.box_ms.rotation = Quat(d["rotation"], "obstacle rotation of shape (4,) as (w, x, y, z)");
   if (d.contains("first_frame") && !d["first_frame"].is_none()) o.first_frame = d["first_frame"].cast<int>();
   if (d.contains("last_frame") && !d["last_frame"].is_none()) o.last_frame = d["last_frame"].cast<int>();
   return o;

@@ -121,12 +121,7 @@ struct Detector {
   const Skeleton& s;
   std::vector<ParsedName> names;
 
-  bool IsAncestor(int a, int j) const {  // a is a proper ancestor of j
-    for (int p = s.parents[j]; p >= 0; p = s.parents[p]) {
-      if (p == a) return true;
-    }
-    return false;
-  }
+  bool IsAncestor(int a, int j) const { return a != j && s.IsAncestorOrSelf(a, j); }  // a is a proper ancestor of j
 
   // The ancestor-most candidate: the joint nearest the root among those matching.
   template <class Pred>

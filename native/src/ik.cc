@@ -13,13 +13,6 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-bool IsAncestorOrSelf(const Skeleton& s, int a, int j) {
-  for (int p = j; p >= 0; p = s.parents[p]) {
-    if (p == a) return true;
-  }
-  return false;
-}
-
 // Rotation vector (axis * angle, radians) of a unit quaternion, shortest way.
 Vector3d Log(const Quaterniond& q_in) {
   Quaterniond q = q_in.w() < 0.0 ? Quaterniond(-q_in.w(), -q_in.x(), -q_in.y(), -q_in.z()) : q_in;
@@ -89,7 +82,23 @@ void RotateJointMs(const Skeleton& skeleton, int joint, const Quaterniond& delta
 }
 
 Vector3d EffectorPoint(const FramePose& pose, const IkTarget& target) {
-  return pose.positions_ms[target.effector] + pose.rotations_ms[target.effector] * target.offset_ls;
+  return PointOnJoint(pose, target.effector, target.offset_ls);
+}
+
+void CopyFrame(const Motion& m, int f, FramePose* pose) {
+  const size_t base = static_cast<size_t>(f) * m.num_joints;
+  std::copy(m.rotations.begin() + base, m.rotations.begin() + base + m.num_joints, pose->rotations.begin());
+  std::copy(m.translations.begin() + base, m.translations.begin() + base + m.num_joints, pose->translations.begin());
+}
+
+void LoadFrame(const Motion& m, int f, FramePose* pose, const Skeleton& s) {
+  CopyFrame(m, f, pose);
+  pose->Update(s);
+}
+
+void LoadFrameJoints(const Motion& m, int f, FramePose* pose, const Skeleton& s, const std::vector<int>& joints) {
+  CopyFrame(m, f, pose);
+  pose->UpdateJoints(s, joints);
 }
 
 Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const IkTarget& target,
@@ -100,8 +109,8 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
   }
   if (target.effector != chain.effector_joint) return Status::Invalid("two-bone target effector is not the chain's end joint");
   if (chain.upper == chain.lower || chain.lower == chain.effector_joint ||
-      !IsAncestorOrSelf(skeleton, chain.upper, chain.lower) ||
-      !IsAncestorOrSelf(skeleton, chain.lower, chain.effector_joint)) {
+      !skeleton.IsAncestorOrSelf(chain.upper, chain.lower) ||
+      !skeleton.IsAncestorOrSelf(chain.lower, chain.effector_joint)) {
     return Status::Invalid("two-bone chain '" + skeleton.names[chain.upper] + "' > '" + skeleton.names[chain.lower] +
                            "' > '" + skeleton.names[chain.effector_joint] + "' is not nested");
   }
@@ -166,7 +175,7 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
   if (chain.empty()) return Status::Invalid("DLS chain is empty");
   for (const DlsJoint& dj : chain) {
     if (dj.joint < 0 || dj.joint >= n) return Status::Invalid("DLS chain joint " + std::to_string(dj.joint) + " is not in the skeleton");
-    if (!IsAncestorOrSelf(skeleton, dj.joint, target.effector)) {
+    if (!skeleton.IsAncestorOrSelf(dj.joint, target.effector)) {
       return Status::Invalid("DLS chain joint '" + skeleton.names[dj.joint] + "' does not move effector '" +
                              skeleton.names[target.effector] + "'");
     }

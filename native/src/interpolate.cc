@@ -2,12 +2,49 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "mimic/rotation.h"
 
 namespace mimic {
 
 using Eigen::Quaterniond;
+
+ChainKeys ChainKeysFor(const std::vector<int>& joints, const std::vector<int>& source_of_target) {
+  ChainKeys k;
+  k.joints = joints;
+  for (int j : k.joints) {
+    if (source_of_target[j] >= 0) k.source_joints.push_back(source_of_target[j]);
+  }
+  return k;
+}
+
+void AddKey(ChainKeys* keys, int frame, const Eigen::Quaterniond* local_rotations) {
+  keys->frames.push_back(frame);
+  for (int j : keys->joints) keys->rotations.push_back(local_rotations[j]);
+}
+
+void MergeKeys(const std::vector<int>& anchors, const Motion& motion, ChainKeys* keys) {
+  if (anchors.empty()) return;
+  ChainKeys merged;
+  merged.joints = keys->joints;
+  merged.source_joints = keys->source_joints;
+  const size_t nj = keys->joints.size();
+  size_t a = 0, b = 0;
+  while (a < anchors.size() || b < keys->frames.size()) {
+    const bool take_key = a >= anchors.size() || (b < keys->frames.size() && keys->frames[b] <= anchors[a]);
+    if (take_key) {
+      if (a < anchors.size() && anchors[a] == keys->frames[b]) ++a;
+      merged.frames.push_back(keys->frames[b]);
+      merged.rotations.insert(merged.rotations.end(), keys->rotations.begin() + b * nj, keys->rotations.begin() + (b + 1) * nj);
+      ++b;
+    } else {
+      AddKey(&merged, anchors[a], &motion.rotations[static_cast<size_t>(anchors[a]) * motion.num_joints]);
+      ++a;
+    }
+  }
+  *keys = std::move(merged);
+}
 
 double AngleBetween(const Quaterniond& a, const Quaterniond& b) {
   const Quaterniond d = a.conjugate() * b;

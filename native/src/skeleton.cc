@@ -45,6 +45,13 @@ Status Skeleton::Validate() const {
   return Status::Ok();
 }
 
+bool Skeleton::IsAncestorOrSelf(int ancestor, int joint) const {
+  for (int p = joint; p >= 0; p = parents[p]) {
+    if (p == ancestor) return true;
+  }
+  return false;
+}
+
 int Skeleton::Find(const std::string& name) const {
   for (int j = 0; j < num_joints(); ++j) {
     if (names[j] == name) return j;

@@ -3,12 +3,40 @@
 #include <cmath>
 #include <fstream>
 
+#include "mimic/anthropometry.h"
 #include "mimic/interpolate.h"
 #include "mimic/rotation.h"
 
 namespace mimic::mapping_fixtures {
 
 bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
+
+std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChild* out) {
+  if (!FileExists(path)) return "missing test clip " + path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  if (!c.ok()) return path + ": " + c.status.message;
+  out->clip = c.value;
+  Result<BoneMapDetection> m = DetectBoneMap(out->clip.skeleton);
+  if (!m.ok()) return path + ": " + m.status.message;
+  out->map = m.value.map;
+  Result<BodyScaleResult> ch = DeriveScaledSkeleton(out->clip.skeleton, out->map, {age_years, -1.0});
+  if (!ch.ok()) return path + ": " + ch.status.message;
+  out->child = ch.value.skeleton;
+  Result<BoneMapDetection> cm = DetectBoneMap(out->child);
+  if (!cm.ok()) return "child of " + path + ": " + cm.status.message;
+  out->child_map = cm.value.map;
+  return "";
+}
+
+RetargetRequest BareRequest(const ClipOnChild& c) {
+  RetargetRequest r;
+  r.source = &c.clip.skeleton;
+  r.source_motion = &c.clip.motion;
+  r.target = &c.child;
+  r.source_map = c.map;
+  r.target_map = c.child_map;
+  return r;
+}
 
 Skeleton NamesOnly(const std::vector<std::pair<std::string, std::string>>& name_parent) {
   Skeleton s;

@@ -41,6 +41,19 @@ int SlowestFrame(const PoseTrack& track, int joint, int lo, int hi);
 double MaxAngularAcceleration(const Motion& m, int lo, int hi, const std::vector<int>& joints);
 
 bool AllFinite(const Motion& m);
+
+// A real clip and a child derived from it (anthropometry.h), both rigs' maps detected: the
+// set-up the retarget and stage tests share.
+struct ClipOnChild {
+  BvhClip clip;
+  BoneMap map;        // the clip's
+  Skeleton child;
+  BoneMap child_map;  // detected on the child
+};
+// `path`: a BVH file. Returns an empty message or why it could not be made.
+std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChild* out);
+// A request of the clip onto the child with no goals.
+RetargetRequest BareRequest(const ClipOnChild& c);
 // True when consecutive quaternions of every joint stay in one hemisphere (dot >= 0).
 bool NoHemisphereFlips(const Motion& m);
 

@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
+#include "mimic/motion.h"
 #include "mimic/skeleton.h"
 #include "mimic/status.h"
 
@@ -35,6 +36,21 @@ struct FramePose {
   void UpdateJoints(const Skeleton& skeleton, const std::vector<int>& joints);
   std::vector<char> in_subtree;  // scratch of UpdateSubtree
 };
+
+// A point on a joint (the sensor point of a goal, a sole point, the eye origin): the joint's
+// model-space head plus its frame times `offset_ls` (metres, the joint's frame). The one
+// formula every stage uses; `pose` must have the joint's model-space values up to date.
+inline Eigen::Vector3d PointOnJoint(const FramePose& pose, int joint, const Eigen::Vector3d& offset_ls) {
+  return pose.positions_ms[joint] + pose.rotations_ms[joint] * offset_ls;
+}
+
+// Frame `frame` of `motion` (valid, same joints as the pose): CopyFrame sets the local values
+// only (model-space values left stale); LoadFrame also runs FK; LoadFrameJoints runs FK of
+// `joints` only (JointsWithAncestors, kinematics.h): the others keep stale values and must not
+// be read.
+void CopyFrame(const Motion& motion, int frame, FramePose* pose);
+void LoadFrame(const Motion& motion, int frame, FramePose* pose, const Skeleton& skeleton);
+void LoadFrameJoints(const Motion& motion, int frame, FramePose* pose, const Skeleton& skeleton, const std::vector<int>& joints);
 
 // Turns joint `joint`'s model-space frame by `delta_ms` (pre-multiplied, about its head),
 // by changing only its local rotation, and refreshes the pose.

@@ -42,6 +42,19 @@ struct ChainKeys {
   std::vector<Eigen::Quaterniond> rotations;
 };
 
+// A chain's keys with no frames yet: `joints` and the source joints paired with them
+// (source_of_target: per target joint, -1 unpaired, e.g. TransferSetup's).
+ChainKeys ChainKeysFor(const std::vector<int>& joints, const std::vector<int>& source_of_target);
+
+// Appends a key at `frame` (after the last one) with the chain joints' values of
+// `local_rotations` (indexed by target joint, e.g. FramePose::rotations).
+void AddKey(ChainKeys* keys, int frame, const Eigen::Quaterniond* local_rotations);
+
+// Key merging, the one place later stages keep earlier stages' keys: `anchors` (strictly
+// increasing frames keyed before) join `keys` (strictly increasing) with their current values
+// in `motion`; at a frame in both, `keys` wins. No anchors: `keys` unchanged.
+void MergeKeys(const std::vector<int>& anchors, const Motion& motion, ChainKeys* keys);
+
 struct InterpolateScratch {
   std::vector<double> progress;
   std::vector<int> frames;                      // keys plus the clip's ends

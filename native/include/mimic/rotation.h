@@ -49,4 +49,7 @@ inline Eigen::Quaterniond SameHemisphere(const Eigen::Quaterniond& q,
   return q.dot(reference) < 0.0 ? Eigen::Quaterniond(-q.w(), -q.x(), -q.y(), -q.z()) : q;
 }
 
+// A quaternion that can stand for a rotation once normalised: finite and not (near) zero.
+inline bool IsUsableRotation(const Eigen::Quaterniond& q) { return q.coeffs().allFinite() && q.squaredNorm() > 1e-12; }
+
 }  // namespace mimic

@@ -41,6 +41,9 @@ struct Skeleton {
   // finite values and unit rest rotations. The message names the offending joint.
   Status Validate() const;
 
+  // True when `ancestor` is `joint` or on its parent path (both valid indices).
+  bool IsAncestorOrSelf(int ancestor, int joint) const;
+
   // Index of the joint called `name`, or -1.
   int Find(const std::string& name) const;
 

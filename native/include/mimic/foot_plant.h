@@ -1,0 +1,143 @@
+// Planted feet (retarget stage 3, after the root goals: they move the hips; beyond the paper,
+// §1 leaves it open). Steps, in the order Retarget runs them:
+//  1. ComputeLegs: the sole points and knee angles of a motion (the source's, the naive
+//     copy's, later the result's), one FK pass over the legs;
+//  2. PrepareFootPlant: the target's sole points and legs, the floors, and the source's floor
+//     contacts (foot_contacts.h) into FootReport; nothing planted when the rigs lack legs;
+//  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame (the
+//     heel while the heel is down, else the toe), held where the mapped point first touches
+//     (never below the target's floor; only the source's own height change is followed),
+//     easing back onto the mapped foot over the stance's end; touchdown and lift-off slowed
+//     near the floor; where a planted leg would need more than `max_extension` of its reach
+//     (and more than the mapped pose uses), the root is lowered by a smooth offset. The goals
+//     are solved with the limbs (limb_solve.h);
+//  4. MeasureFeet: skate ratios and knee jumps of source, naive copy and result.
+//
+// Spaces: "ms" = the target's model space (Z up, metres). Frames are 0-based clip indices.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "mimic/bone_map.h"
+#include "mimic/foot_contacts.h"
+#include "mimic/goal_plan.h"
+#include "mimic/ik.h"
+#include "mimic/motion.h"
+#include "mimic/skeleton.h"
+#include "mimic/status.h"
+
+namespace mimic {
+
+struct FootPlantSettings {
+  bool enabled = false;  // the add-on's default is on (pipeline.Settings.plant_feet)
+  // Source floor height (model space z, metres); NaN = the source's lowest sole point over the
+  // clip. The target's floor is this same plane when given, else the naive copy's lowest sole
+  // point (the same definition on the target).
+  double floor_height_m = std::numeric_limits<double>::quiet_NaN();
+  FloorContactOptions contact;
+  // A planted leg uses at most this fraction of its straight length; beyond, the root is
+  // lowered by a smooth offset rather than snapping the knee straight. In (0.5, 1].
+  double max_extension = 0.97;
+  double root_ease_s = 0.2;    // the lowering is spread over about this much either side, seconds, >= 0
+  double max_root_drop_m = 0.1;  // >= 0
+  double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
+  double release_s = 0.1;       // over a stance's last this-many seconds (at least) the foot eases onto the mapped one
+  double release_speed_mps = 0.2;  // ... and longer when the gap to close is larger, at about this mean speed
+  // Touchdown and lift-off: over at most touch_window_s before and after each stance, while
+  // the mapped sole point (the one that lands / leaves last) is below skate.height_m, it moves
+  // horizontally at most slide_speed_mps (a foot that low touches or grazes the floor; the
+  // speed is the contact detector's still-foot tolerance). The stance then holds where the
+  // slowed point lands; after lift-off the lag closes in the air like a release. 0 = off.
+  double touch_window_s = 0.15;  // in [0, 1]
+  double slide_speed_mps = 0.3;  // finite, >= 0
+  FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
+};
+
+// Checked when planting is enabled; the message names the ranges.
+Status ValidateFootPlantSettings(const FootPlantSettings& settings);
+
+// Feet, measured on the source (its own scale and floor), the naive copy and the result (the
+// target's floor). Filled whenever both rigs map feet, planting on or off.
+struct FootReport {
+  bool measured = false;
+  bool planted = false;
+  double source_floor_m = 0.0, target_floor_m = 0.0;
+  std::vector<ContactInterval> contacts[4];  // source contacts: [2 * side + (0 heel | 1 toe)], side 0 left
+  int plant_goals = 0;
+  double plant_error_m = 0.0;  // largest miss of a planted sole point over its hold, result FK
+  FootSkate skate_source, skate_naive, skate_result;                 // at skate.eval_fps
+  FootSkate skate_source_clip, skate_naive_clip, skate_result_clip;  // at the clip's rate
+  double knee_jump_source_rad = 0.0, knee_jump_naive_rad = 0.0, knee_jump_result_rad = 0.0;
+  double root_drop_m = 0.0;  // largest root lowering applied
+};
+
+// Sole points and knee angles of a motion, from one FK pass where the rig has both (else what
+// it has). feet == nullptr: knees only. Inputs are valid (checked by the caller).
+struct LegTracks {
+  SoleTracks soles;
+  KneeAngles knees;
+  bool have_soles = false, have_knees = false;
+};
+void ComputeLegs(const Skeleton& skeleton, const BoneMap& map, const Motion& motion, const FootPoints* feet,
+                 LegTracks* out);
+
+// Where a planted sole point goes and how (PrepareFootPlant fills it).
+struct PlantInput {
+  const Skeleton* target = nullptr;
+  FootPoints feet[2];              // the target's sole points, side 0 left
+  Limb legs[2];
+  std::vector<int> leg_joints[2];  // what reading a leg's points needs in FK (LoadFrameJoints)
+  double floor_m = 0.0;            // the target's floor
+  const SoleTracks* source = nullptr;  // the source's sole points, model space
+  double scale = 1.0;    // the transfer's root scale (target / source leg length unless the caller set one)
+  int min_segment = 1;   // frames
+  int release_frames = 0;
+  double release_speed_mps = 0.2;
+  double fps = 0.0;
+  // Touchdown and lift-off next to a stance (frames where the mapped point is below
+  // touch_height_m, at most touch_frames of them): the point moves at most slide_step_m per
+  // frame horizontally.
+  double touch_height_m = 0.05;
+  int touch_frames = 0;
+  double slide_step_m = 0.0;
+};
+
+// The target's feet and legs, the floors (source: `source_floor_m`, the transfer's; target:
+// settings.floor_height_m when given, else the naive copy's lowest sole point) and the
+// source's floor contacts into `report` (report->measured). `root_scale`: TransferSetup's.
+// Without legs on both rigs nothing is measured (a warning when planting is enabled).
+Status PrepareFootPlant(const Skeleton& target, const BoneMap& target_map, const Motion& source_motion,
+                        const LegTracks& source_legs, const LegTracks& naive_legs, double root_scale,
+                        double source_floor_m, const FootPlantSettings& settings, PlantInput* in, FootReport* report,
+                        std::vector<std::string>* warnings);
+
+// Contacts of each foot -> planted goals on `motion` (in frame order per foot), appended to
+// `goals` as planted PlannedGoals with their side and mapped share. `pole_ms`: the knees'
+// fallback pole (LimbPole). `pose` is scratch.
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const Eigen::Vector3d& pole_ms,
+                      FramePose* pose, std::vector<PlannedGoal>* goals);
+
+// Root lowering (metres per frame) so no planted leg of `goals` needs more than max_extension
+// of its reach on `motion`: per frame the drop each planted leg needs, spread by a max filter
+// and a normalised Gaussian window of half-width root_ease_s (at or above the need everywhere).
+void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, const Motion& motion,
+                   const FootPlantSettings& settings, FramePose* pose, std::vector<double>* drop);
+
+// The stage: planted goals (two rounds: goals, the lowering they need, then again on the
+// lowered motion), minus those that overlap a caller's limb goal on the same leg; lowers the
+// root of `motion`; appends the goals to `plan` (after the caller's, which it reads) and fills
+// report->planted, plant_goals and root_drop_m. Needs report->measured.
+Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const Eigen::Vector3d& forward_ms,
+                 Motion* motion, FramePose* pose, std::vector<PlannedGoal>* plan, FootReport* report);
+
+// Skate ratios (at the skate rate and at the clip's) and knee jumps of source, naive copy and
+// `result` into `report` (report->measured). Refuses a result whose sole points cannot be
+// computed.
+Status MeasureFeet(const Skeleton& target, const BoneMap& target_map, const PlantInput& in, const Motion& result,
+                   const Motion& source_motion, const LegTracks& source_legs, const LegTracks& naive_legs,
+                   const FootPlantSettings& settings, FootReport* report);
+
+}  // namespace mimic

@@ -1,0 +1,47 @@
+#include "mimic/root_goals.h"
+
+#include <algorithm>
+
+namespace mimic {
+
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+void ApplyRootGoals(const Skeleton& tgt, const Motion& src_motion, const std::vector<PlannedGoal>& plan,
+                    const GoalFrames& root_frames, Motion* motion, FramePose* pose, std::vector<std::string>* warnings) {
+  if (root_frames.empty()) return;
+  const int nf = src_motion.num_frames, nt = tgt.num_joints();
+  std::vector<int> frames;
+  std::vector<Vector3d> deltas;
+  for (const auto& [f, active] : root_frames) {
+    if (active.size() > 1) warnings->push_back("several root goals at frame " + std::to_string(f) + "; the last wins");
+    LoadFrame(*motion, f, pose, tgt);
+    const EffectorGoal& g = plan[active.back()].goal;
+    const Vector3d point = PointOnJoint(*pose, 0, g.effector_offset_ls);
+    frames.push_back(f);
+    deltas.push_back(GoalLocation(g, pose->positions_ms.data(), pose->rotations_ms.data()) - point);
+  }
+  std::vector<double> travel(nf, 0.0);
+  for (int f = 1; f < nf; ++f) travel[f] = travel[f - 1] + (src_motion.translation(f, 0) - src_motion.translation(f - 1, 0)).norm();
+  const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
+  const double ease = src_motion.fps;  // frames: one second
+  auto smooth = [](double x) { x = std::clamp(x, 0.0, 1.0); return x * x * (3.0 - 2.0 * x); };
+  size_t k = 0;
+  for (int f = 0; f < nf; ++f) {
+    while (k + 1 < frames.size() && frames[k + 1] <= f) ++k;
+    Vector3d d;
+    if (f <= frames.front()) {
+      d = deltas.front() * smooth(1.0 - (frames.front() - f) / ease);
+    } else if (k + 1 >= frames.size()) {
+      d = deltas.back() * smooth(1.0 - (f - frames.back()) / ease);
+    } else {
+      const double span = travel[frames[k + 1]] - travel[frames[k]];
+      const double s_hat = span > 1e-9 ? (travel[f] - travel[frames[k]]) / span
+                                       : static_cast<double>(f - frames[k]) / (frames[k + 1] - frames[k]);
+      d = (1.0 - s_hat) * deltas[k] + s_hat * deltas[k + 1];
+    }
+    motion->translations[static_cast<size_t>(f) * nt] += to_local * d;
+  }
+}
+
+}  // namespace mimic
