@@ -14,29 +14,70 @@ option(MIMIC_BUILD_PYTHON "Build the pybind11 module into addon/" ON)
 option(MIMIC_BUILD_BENCHMARKS "Build Google Benchmark suites (not run by tests)" ON)
 option(MIMIC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(MIMIC_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+option(MIMIC_WERROR "Treat compiler warnings as errors (every target)" OFF)
+set(MIMIC_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "The real motion capture the tests and benchmarks read (CMU clips; see its README)")
 
 if(MIMIC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Warnings: one interface target that every target links, so they are the same everywhere.
+add_library(mimic_warnings INTERFACE)
+target_compile_options(mimic_warnings INTERFACE -Wall -Wextra -Wshadow $<$<BOOL:${MIMIC_WERROR}>:-Werror>)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-# The core: one .cc per header in native/include/mimic; pure C++ on Eigen, no Python types.
-file(GLOB MIMIC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cc)
+# The core: one .cc per header in native/include/mimic, in the order a clip goes through them;
+# pure C++ on Eigen, no Python types.
+set(MIMIC_CORE_SOURCES
+  # data in
+  native/src/bvh.cc native/src/skeleton.cc native/src/motion.cc native/src/kinematics.cc native/src/rotation.cc
+  # abstraction (paper §3-4, §6)
+  native/src/signal.cc native/src/zero_crossings.cc native/src/tags.cc native/src/constraints.cc native/src/gaze.cc
+  native/src/abstraction.cc
+  # mapping (§5): bone maps, transfer, IK, interpolation, the retarget and its stages
+  native/src/bone_map.cc native/src/rig_presets.cc native/src/transfer.cc native/src/anthropometry.cc native/src/ik.cc
+  native/src/interpolate.cc native/src/constraint_goals.cc native/src/goal_plan.cc native/src/root_goals.cc native/src/foot_contacts.cc
+  native/src/foot_plant.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc
+  native/src/retarget_report.cc native/src/retarget.cc
+  # writing keys
+  native/src/curves.cc)
 add_library(mimic_core STATIC ${MIMIC_CORE_SOURCES})
 target_include_directories(mimic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
-target_link_libraries(mimic_core PUBLIC Eigen3::Eigen)
-target_compile_options(mimic_core PRIVATE -Wall -Wextra)
+target_link_libraries(mimic_core PUBLIC Eigen3::Eigen PRIVATE mimic_warnings)
 
 if(MIMIC_BUILD_PYTHON)
-  # Debian's Python 3.11 is the one Debian's Blender embeds, so the module imports in both.
-  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python the module is built for")
-  find_package(Python 3.11 EXACT REQUIRED COMPONENTS Interpreter Development.Module)
+  # The module must import in the Python Blender embeds (Debian's Blender: Debian's Python):
+  # ask Blender for its prefix and version once, then let FindPython look there first.
+  if(NOT DEFINED Python3_EXECUTABLE AND NOT DEFINED CACHE{MIMIC_BLENDER_PYTHON})
+    find_program(MIMIC_BLENDER blender)
+    set(blender_python "")
+    if(MIMIC_BLENDER)
+      execute_process(
+        COMMAND ${MIMIC_BLENDER} -b --factory-startup --python-expr
+                "import sys; print('MIMIC_PYTHON=%s;%d.%d' % (sys.prefix, *sys.version_info[:2]))"
+        OUTPUT_VARIABLE blender_out ERROR_QUIET TIMEOUT 120)
+      string(REGEX MATCH "MIMIC_PYTHON=([^\n]*)" blender_match "${blender_out}")
+      set(blender_python "${CMAKE_MATCH_1}")
+    endif()
+    set(MIMIC_BLENDER_PYTHON "${blender_python}" CACHE STRING "prefix;version of the Python Blender embeds (empty: no Blender found)")
+  endif()
+  if(MIMIC_BLENDER_PYTHON)
+    list(GET MIMIC_BLENDER_PYTHON 0 blender_prefix)
+    list(GET MIMIC_BLENDER_PYTHON 1 blender_version)
+    set(Python3_ROOT_DIR "${blender_prefix}")
+    find_package(Python3 ${blender_version} EXACT REQUIRED COMPONENTS Interpreter Development.Module)
+  else()
+    find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+  endif()
   find_package(pybind11 CONFIG REQUIRED)
-  file(GLOB MIMIC_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/python/*.cc)
-  pybind11_add_module(_mimic_native ${MIMIC_BINDING_SOURCES})
-  target_link_libraries(_mimic_native PRIVATE mimic_core)
+  pybind11_add_module(_mimic_native
+    native/python/module.cc native/python/conversions.cc native/python/skeleton_bindings.cc
+    native/python/bvh_bindings.cc native/python/abstraction_bindings.cc native/python/mapping_bindings.cc
+    native/python/retarget_bindings.cc)
+  target_link_libraries(_mimic_native PRIVATE mimic_core mimic_warnings)
   # The add-on loads the module from its own folder (addon/ is the "mimic" package).
   set_target_properties(_mimic_native PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/addon)
@@ -46,31 +87,31 @@ if(MIMIC_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  # One executable per area: tests/<area>_test.cc.
-  file(GLOB MIMIC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
-  file(GLOB MIMIC_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/support/*.cc)
-  if(MIMIC_TEST_SUPPORT)
-    add_library(mimic_test_support STATIC ${MIMIC_TEST_SUPPORT})
-    target_link_libraries(mimic_test_support PUBLIC mimic_core GTest::gtest)
-    target_include_directories(mimic_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  endif()
-  foreach(src ${MIMIC_TEST_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE mimic_core GTest::gtest_main)
-    if(MIMIC_TEST_SUPPORT)
-      target_link_libraries(${name} PRIVATE mimic_test_support)
-    endif()
-    target_compile_definitions(${name} PRIVATE
-      MIMIC_SHARED_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
-      MIMIC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_library(mimic_test_support STATIC tests/support/mapping_fixtures.cc tests/support/synthetic_motion.cc)
+  target_link_libraries(mimic_test_support PUBLIC mimic_core GTest::gtest PRIVATE mimic_warnings)
+  target_include_directories(mimic_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_compile_definitions(mimic_test_support PUBLIC
+    MIMIC_SHARED_DATA="${MIMIC_SHARED_DATA_DIR}"
+    MIMIC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # One executable per area: tests/<area>_test.cc, one per header of the core.
+  set(MIMIC_TESTS
+    bvh_test kinematics_test rotation_test
+    signal_test zero_crossings_test tags_test constraints_test gaze_test abstraction_test
+    bone_map_test rig_presets_test transfer_test anthropometry_test ik_test interpolate_test constraint_goals_test
+    goal_plan_test
+    root_goals_test foot_contacts_test foot_plant_test limb_solve_test gaze_solve_test clearance_test
+    retarget_report_test retarget_test
+    curves_test)
+  foreach(name ${MIMIC_TESTS})
+    add_executable(${name} tests/${name}.cc)
+    target_link_libraries(${name} PRIVATE mimic_core mimic_test_support GTest::gtest_main mimic_warnings)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp)
   endforeach()
 
   if(MIMIC_BUILD_PYTHON)
     # Python tests of the bindings (plain python3, no bpy) and the in-Blender tests.
     add_test(NAME python_bindings
-      COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
     set_tests_properties(python_bindings PROPERTIES LABELS python)
     add_test(NAME blender_tests
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/run.sh)
@@ -81,25 +122,18 @@ endif()
 if(MIMIC_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)
   if(benchmark_FOUND)
-    file(GLOB MIMIC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/bench/*_bench.cc)
-    foreach(src ${MIMIC_BENCH_SOURCES})
-      get_filename_component(name ${src} NAME_WE)
-      add_executable(${name} ${src})
-      target_link_libraries(${name} PRIVATE mimic_core benchmark::benchmark_main)
-      target_compile_definitions(${name} PRIVATE
-        MIMIC_SHARED_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
+    foreach(name bvh_bench abstraction_bench mapping_bench stages_bench)
+      add_executable(${name} native/bench/${name}.cc)
+      target_link_libraries(${name} PRIVATE mimic_core benchmark::benchmark_main mimic_warnings)
+      target_compile_definitions(${name} PRIVATE MIMIC_SHARED_DATA="${MIMIC_SHARED_DATA_DIR}")
     endforeach()
   endif()
 endif()
 
 if(MIMIC_FUZZ)
   # libFuzzer + ASan + UBSan; run by tools/fuzz.sh with a bounded time.
-  file(GLOB MIMIC_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/*_fuzz.cc)
-  foreach(src ${MIMIC_FUZZ_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE mimic_core)
-    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  endforeach()
+  add_executable(bvh_fuzz tests/fuzz/bvh_fuzz.cc)
+  target_link_libraries(bvh_fuzz PRIVATE mimic_core mimic_warnings)
+  target_compile_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(bvh_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()

@@ -173,23 +173,6 @@ def make_target(clip, age=None, stature=None):
     return skeleton, info
 
 
-def _role_of(source_map, bone):
-    for role, name in source_map.items():
-        if name == bone:
-            return role
-    return None
-
-
-def _rest_q(skeleton):
-    return call(core.rest_pose, skeleton)[1]
-
-
-def _same_world_rotation(source_frame, source_rest, target_rest):
-    """Target joint frame with the same world rotation from rest as the source's: W A_s^-1 A_t."""
-    delta = rig_geometry.quat_multiply(source_frame, rig_geometry.quat_conjugate(source_rest))
-    return rig_geometry.quat_multiply(delta, target_rest)
-
-
 def obstacles_for(abstraction, num_frames):
     """Tagged FIXED / MOBILE figures as boxes the hands keep out of: {tag name: index}, [box].
 
@@ -197,8 +180,7 @@ def obstacles_for(abstraction, num_frames):
     hand); a FIXED one for the whole clip."""
     grasped = {}
     for k in abstraction.carries:
-        name = k["tag"] if isinstance(k["tag"], str) else abstraction.tags[k["tag"]].name
-        grasped[name] = min(grasped.get(name, num_frames), int(k["start"]))
+        grasped[k["tag"]] = min(grasped.get(k["tag"], num_frames), int(k["start"]))
     index, boxes = {}, []
     for t in abstraction.tags:
         if t.type == "SELF" or t.figure_size is None:
@@ -219,6 +201,22 @@ def obstacles_for(abstraction, num_frames):
     return index, boxes
 
 
+def native_settings(settings, keep_mapped=True):
+    """The core's RetargetSettings (named fields, the core's defaults) for a run's Settings."""
+    native = core.RetargetSettings()
+    try:  # a mode or root motion the core does not know: its InputError names it
+        native.mode = settings.mode
+        native.root_motion = settings.root_motion
+    except core.InputError as exc:
+        raise MimicError(str(exc)) from None
+    native.spine_assist = settings.spine_assist
+    native.keep_mapped = keep_mapped
+    native.feet.enabled = settings.plant_feet
+    native.feet.floor_height = settings.floor_height
+    native.clearance.enabled = settings.clearance
+    return native
+
+
 def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=True):
     """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4).
 
@@ -229,69 +227,27 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
                           settings.bone_map_file)
     target_map = target_rig.map
     source_map = abstraction.source_map
-    goals, used = [], []
     warnings = list(abstraction.raw.get("warnings", []))
-    src_rest, tgt_rest = _rest_q(clip.skeleton), _rest_q(target)
-    src_rot = None  # the source's joint frames, computed only if a grasp or put-down needs them
     obstacle_of, obstacles = obstacles_for(abstraction, clip.motion.num_frames) if settings.clearance else ({}, [])
-    for c in abstraction.constraints:
-        if not c.get("enabled", True):
-            continue
-        role = _role_of(source_map, c["sensor"])
-        if role is None or role not in target_map:
-            warnings.append(f"constraint {c['id']}: sensor '{c['sensor']}' has no target bone; skipped")
-            continue
-        goal = {"effector": target_map[role], "frame": int(c["frame"]), "hold": tuple(int(h) for h in c["hold"])}
-        if c["tag"] in obstacle_of:
-            goal["obstacle"] = obstacle_of[c["tag"]]
-        if c["type"] == "SELF":
-            tag_role = _role_of(source_map, c["bone"])
-            if tag_role is None or tag_role not in target_map:
-                warnings.append(f"constraint {c['id']}: bone '{c['bone']}' of tag '{c['tag']}' has no target bone; "
-                                f"skipped")
-                continue
-            goal["relative_to"] = target_map[tag_role]
-            goal["offset"] = call(core.map_offset, clip.skeleton, target, target_map[tag_role],
-                                  np.asarray(c["location"], dtype=np.float64), source_map, target_map)
-        else:
-            goal["location"] = np.asarray(c["location_ws"], dtype=np.float64)
-        if c.get("action") in ("GRASP", "RELEASE"):
-            if src_rot is None:
-                _, src_rot = call(core.forward_kinematics, clip.skeleton, clip.motion)
-            # Take and put down the object with the source's hand orientation, so the object
-            # sits exactly as the source held it (the same world rotation from rest).
-            goal["orientation"] = _same_world_rotation(src_rot[int(c["frame"]), clip.skeleton.find(c["sensor"])],
-                                                       src_rest[clip.skeleton.find(c["sensor"])],
-                                                       tgt_rest[target.find(goal["effector"])])
-        goals.append(goal)
-        used.append(c)
+    # Constraints -> goals and carried objects in the core (constraint_goals.h): roles, SELF
+    # offsets by bone size, grasp orientations, grasp offsets in the target hand's frame.
+    enabled = [c for c in abstraction.constraints if c.get("enabled", True)]
+    mapped = call(core.constraint_goals, clip.skeleton, clip.motion, target, source_map=source_map,
+                  target_map=target_map, constraints=enabled, carries=abstraction.carries, obstacles=obstacle_of)
+    goals = mapped["goals"]
+    used = [enabled[i] for i in mapped["constraint_of_goal"]]
+    warnings += mapped["warnings"]
     gaze = [{"frame": int(g["frame"]), "point": np.asarray(g["point"], dtype=np.float64)}
             for g in abstraction.gaze if g.get("enabled", True)]
     used_gaze = [g for g in abstraction.gaze if g.get("enabled", True)]
+    carried = mapped["carried"]
+    carried_meta = [{"tag": abstraction.carries[i]["tag"], "effector": c["effector"],
+                     "grasp": int(abstraction.carries[i]["start"]), "release": int(abstraction.carries[i]["end"])}
+                    for i, c in zip(mapped["carry_of"], carried)]
 
-    # Carried objects: the grasp offset moves from the source hand's frame to the target's, by
-    # rotation only: the target takes the object where it is, with the source's hand orientation.
-    carried, carried_meta = [], []
-    last = clip.motion.num_frames - 1
-    for k in abstraction.carries:
-        sensor = abstraction.sensors[k["sensor"]] if isinstance(k["sensor"], int) else k["sensor"]
-        role = _role_of(source_map, sensor)
-        if role is None or role not in target_map:
-            continue
-        tj, sj = target.find(target_map[role]), clip.skeleton.find(sensor)
-        change = rig_geometry.quat_multiply(rig_geometry.quat_conjugate(tgt_rest[tj]), src_rest[sj])
-        offset = rig_geometry.rotate(change, np.asarray(k["grasp_offset"], dtype=np.float64))
-        rotation = rig_geometry.quat_multiply(change, np.asarray(k["grasp_rotation"], dtype=np.float64))
-        release = None if int(k["end"]) >= last else int(k["end"])
-        carried.append({"effector": target_map[role], "grasp_frame": int(k["start"]), "release_frame": release,
-                        "offset_position": offset, "offset_rotation": rotation})
-        tag_name = k["tag"] if isinstance(k["tag"], str) else abstraction.tags[k["tag"]].name
-        carried_meta.append({"tag": tag_name, "effector": target_map[role], "grasp": int(k["start"]),
-                             "release": int(k["end"])})
-
-    out = call(core.retarget, clip.skeleton, clip.motion, target, source_map, target_map, goals, gaze, carried,
-               settings.mode, settings.spine_assist, 0.0, None, settings.plant_feet, settings.floor_height,
-               settings.clearance, obstacles, keep_mapped=keep_mapped, root_motion=settings.root_motion)
+    out = call(core.retarget, clip.skeleton, clip.motion, target, source_map=source_map, target_map=target_map,
+               goals=goals, gaze=gaze, carried=carried, obstacles=obstacles,
+               settings=native_settings(settings, keep_mapped=keep_mapped))
     warnings += out["warnings"]
     # Where relative (SELF) goals landed: FK of their frames only, not of the whole clip.
     relative_frames = sorted({g["frame"] for g in goals if "relative_to" in g})

@@ -65,7 +65,9 @@ TEST(Anthropometry, NineYearOldFromAdult) {
   EXPECT_EQ(c.parents, a.skeleton.parents);
   for (int j = 1; j < c.num_joints(); ++j) {
     const Eigen::Vector3d da = a.skeleton.rest_offsets_ls[j], dc = c.rest_offsets_ls[j];
-    if (da.norm() > 1e-9) EXPECT_GT(da.normalized().dot(dc.normalized()), 1.0 - 1e-12);
+    if (da.norm() > 1e-9) {
+      EXPECT_GT(da.normalized().dot(dc.normalized()), 1.0 - 1e-12);
+    }
   }
 }
 

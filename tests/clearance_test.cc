@@ -69,17 +69,11 @@ TEST(ClearanceRefusals, BadObstaclesAndSettingsWithTheirMessages) {
 // CMU 131_01 on a child: a 12 cm box on the mapped right hand's path at frame 500; the stage
 // takes the hand out of it by waypoints, and a goal touching the box is excused.
 TEST(ClearanceStage, KeepsTheHandOutOfABoxOnItsPath) {
-  mapping_fixtures::ClipOnChild c;
+  mapping_fixtures::MappedClip c;
   const std::string error =
-      mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &c);
+      mapping_fixtures::LoadMappedClip(mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &c);
   ASSERT_TRUE(error.empty()) << error;
-  TransferSetup setup;
-  ASSERT_TRUE(PrepareTransfer(c.clip.skeleton, c.map, c.child, c.child_map, {}, &setup).ok());
-  TransferScratch transfer;
-  Motion mapped;
-  ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &transfer).ok());
-  Result<ChainDecomposition> chains = DecomposeChains(c.child, c.child_map);
-  ASSERT_TRUE(chains.ok());
+  const Motion& mapped = c.mapped;
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(c.child, mapped, &t).ok());
   const int hand = c.child_map[Role::kRightHand];
@@ -93,7 +87,7 @@ TEST(ClearanceStage, KeepsTheHandOutOfABoxOnItsPath) {
   work.pose = &pose;
   work.dls = &dls;
   work.interpolate = &interpolate;
-  const LimbRig rig{&c.child, &c.child_map, &chains.value, &setup.source_of_target, &c.clip.motion, Vector3d(0.0, -1.0, 0.0)};
+  const LimbRig rig{&c.child, &c.child_map, &c.chains, &c.setup.source_of_target, &c.clip.motion, Vector3d(0.0, -1.0, 0.0)};
   ClearanceSettings settings;
   settings.enabled = true;
   Motion m = mapped;

@@ -108,7 +108,7 @@ TEST(CurveKeys, SignContinuousOneKeyForStillCurvesAndTranslatedJoints) {
   settings.translation_scale = 2.0;
   settings.frame_start = 1.0;
   CurveKeys keys;
-  MakeCurveKeys(m, settings, &keys);
+  ASSERT_TRUE(MakeCurveKeys(m, settings, &keys).ok());
   ASSERT_EQ(keys.rotation_co.size(), 8u);
   // Joint 0: w and z move (a key per frame), x and y stay 0 (one key). Joint 1 never moves.
   const size_t expected[] = {2 * nf, 2, 2, 2 * nf, 2, 2, 2, 2};
@@ -148,6 +148,32 @@ TEST(ForwardKinematicsFrames, MatchesWholeClipRowsAndRefusesOutside) {
   const Status bad = ForwardKinematicsFrames(s, m, {20}, &some);
   EXPECT_FALSE(bad.ok());
   EXPECT_NE(bad.message.find("frame 20 is outside the clip"), std::string::npos) << bad.message;
+}
+
+TEST(CurveKeys, RefusesBadSettingsNamingThem) {
+  const Motion m = TwoJointMotion(10);
+  CurveKeys keys;
+  auto message = [&](const CurveKeySettings& settings) { return MakeCurveKeys(m, settings, &keys).message; };
+  CurveKeySettings s;
+  EXPECT_TRUE(ValidateCurveKeySettings(m, s).ok());
+  s.rotation_tolerance = -1e-5;
+  EXPECT_EQ(message(s), "key tolerances must be >= 0");
+  s = CurveKeySettings();
+  s.translation_tolerance_m = std::nan("");
+  EXPECT_EQ(message(s), "key tolerances must be >= 0");
+  s = CurveKeySettings();
+  s.translation_scale = INFINITY;
+  EXPECT_EQ(message(s), "key translation_scale and frame_start must be finite");
+  s = CurveKeySettings();
+  s.frame_change.assign(3, Eigen::Quaterniond::Identity());
+  EXPECT_EQ(message(s), "key frame_change needs one rotation per joint (or none)");
+  s = CurveKeySettings();
+  s.exact_frames = {{1}};
+  EXPECT_EQ(message(s), "exact_frames needs one list of frames per joint (or none)");
+  s.exact_frames = {{1, 1}, {}};
+  EXPECT_EQ(message(s), "exact_frames must be increasing frames inside the clip (0-9)");
+  s.exact_frames = {{}, {10}};
+  EXPECT_EQ(message(s), "exact_frames must be increasing frames inside the clip (0-9)");
 }
 
 }  // namespace

@@ -93,29 +93,16 @@ TEST(FootContacts, SkateRatioCountsSlidesBelowFiveCentimetres) {
 class WalkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
-    Result<BvhClip> c = ReadBvhFile(path);
-    ASSERT_TRUE(c.ok());
-    clip = c.value;
-    map = DetectBoneMap(clip.skeleton).value.map;
-    Result<BodyScaleResult> ch = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
-    ASSERT_TRUE(ch.ok());
-    child = ch.value.skeleton;
-    cmap = DetectBoneMap(child).value.map;
+    const std::string error =
+        mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &walk);
+    ASSERT_TRUE(error.empty()) << error;
   }
-  RetargetRequest Request() const {
-    RetargetRequest r;
-    r.source = &clip.skeleton;
-    r.source_motion = &clip.motion;
-    r.target = &child;
-    r.source_map = map;
-    r.target_map = cmap;
-    return r;
-  }
-  BvhClip clip;
-  BoneMap map, cmap;
-  Skeleton child;
+  RetargetRequest Request() const { return mapping_fixtures::BareRequest(walk); }
+  mapping_fixtures::ClipOnChild walk;
+  const BvhClip& clip = walk.clip;
+  const BoneMap& map = walk.map;
+  const BoneMap& cmap = walk.child_map;
+  const Skeleton& child = walk.child;
 };
 
 TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {

@@ -90,6 +90,7 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
   ASSERT_FALSE(goals.empty());
   int last_frame[2] = {-1, -1};
   bool sides_seen[2] = {false, false};
+  int held = 0;
   for (const PlannedGoal& pg : goals) {
     ASSERT_TRUE(pg.side == 0 || pg.side == 1);
     sides_seen[pg.side] = true;
@@ -102,9 +103,13 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
     EXPECT_GE(pg.mapped_share, 0.0);
     EXPECT_LE(pg.mapped_share, 1.0);
     // A held point (nothing taken from the mapped foot) never stands below the floor.
-    if (pg.mapped_share == 0.0) EXPECT_GE(pg.goal.location_ms.z(), in.floor_m - 1e-9);
+    if (pg.mapped_share == 0.0) {
+      ++held;
+      EXPECT_GE(pg.goal.location_ms.z(), in.floor_m - 1e-9);
+    }
   }
   EXPECT_TRUE(sides_seen[0] && sides_seen[1]);
+  EXPECT_GT(held, static_cast<int>(goals.size()) / 2);  // most planted frames hold their point
 }
 
 TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals) {
@@ -124,10 +129,14 @@ TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals
   EXPECT_TRUE(report.planted);
   EXPECT_EQ(report.plant_goals, static_cast<int>(plan.size()) - 1);
   EXPECT_FALSE(plan[0].planted);
+  int left = 0;
   for (size_t i = 1; i < plan.size(); ++i) {
     EXPECT_TRUE(plan[i].planted);
-    if (plan[i].side == 0) EXPECT_TRUE(plan[i].goal.frame < 100 || plan[i].goal.frame > 200) << plan[i].goal.frame;
+    if (plan[i].side != 0) continue;
+    ++left;
+    EXPECT_TRUE(plan[i].goal.frame < 100 || plan[i].goal.frame > 200) << plan[i].goal.frame;
   }
+  EXPECT_GT(left, 0);  // the left foot is planted elsewhere
   EXPECT_LE(report.root_drop_m, settings.max_root_drop_m + 1e-12);
   // Only the root's height changed.
   for (int f = 0; f < m.num_frames; f += 11) {

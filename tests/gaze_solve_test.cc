@@ -12,18 +12,14 @@ namespace {
 using Eigen::Vector3d;
 using mapping_fixtures::kDegTol;
 
-class GazeSolveTest : public ::testing::Test {
+class GazeSolveTest : public mapping_fixtures::DrinkOnChildTest {
  protected:
   void SetUp() override {
-    const std::string error = mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
-    ASSERT_TRUE(error.empty()) << error;
+    DrinkOnChildTest::SetUp();
+    if (HasFatalFailure()) return;
     Result<GazeRig> r = MakeGazeRig(c.child, c.child_map);
     ASSERT_TRUE(r.ok()) << r.status.message;
     rig = r.value;
-    ASSERT_TRUE(PrepareTransfer(c.clip.skeleton, c.map, c.child, c.child_map, {}, &setup).ok());
-    TransferScratch scratch;
-    ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &scratch).ok());
-    pose.Resize(c.child.num_joints());
   }
   // A point 1.5 m away, 40 degrees to the side of the head's line of sight at `frame`.
   Vector3d PointAside(int frame) {
@@ -33,11 +29,7 @@ class GazeSolveTest : public ::testing::Test {
     const Vector3d turned = Eigen::AngleAxisd(0.7, Vector3d::UnitZ()) * dir;
     return PointOnJoint(pose, h, rig.line_of_sight.origin_ls) + 1.5 * turned;
   }
-  mapping_fixtures::ClipOnChild c;
   GazeRig rig;
-  TransferSetup setup;
-  Motion mapped;
-  FramePose pose;
 };
 
 TEST_F(GazeSolveTest, RigFromTheMapWithEyes) {
@@ -69,9 +61,7 @@ TEST_F(GazeSolveTest, OneFrameLooksAtThePointAndTheNeckTakesItsShare) {
 
 TEST_F(GazeSolveTest, StageKeysTheNeckHeadChainAndWarnsOnASecondPointAtOneFrame) {
   const std::vector<GazeGoal> gaze = {{300, PointAside(300)}, {100, PointAside(100)}, {300, PointAside(300) + Vector3d(0, 0, 0.3)}};
-  Result<ChainDecomposition> chains = DecomposeChains(c.child, c.child_map);
-  ASSERT_TRUE(chains.ok());
-  ChainKeys keys = ChainKeysFor(chains.value.joints[static_cast<int>(ChainKind::kNeckHead)], setup.source_of_target);
+  ChainKeys keys = ChainKeysFor(chains.joints[static_cast<int>(ChainKind::kNeckHead)], setup.source_of_target);
   Motion m = mapped;
   InterpolateScratch scratch;
   std::vector<std::string> warnings;

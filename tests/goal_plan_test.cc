@@ -13,23 +13,14 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-class GoalPlanTest : public ::testing::Test {
+class GoalPlanTest : public mapping_fixtures::DrinkOnChildTest {
  protected:
-  void SetUp() override {
-    const std::string error = mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
-    ASSERT_TRUE(error.empty()) << error;
-    Result<ChainDecomposition> ch = DecomposeChains(c.child, c.child_map);
-    ASSERT_TRUE(ch.ok());
-    chains = ch.value;
-  }
   EffectorGoal Goal(int effector, int frame) const {
     EffectorGoal g;
     g.effector = effector;
     g.frame = frame;
     return g;
   }
-  mapping_fixtures::ClipOnChild c;
-  ChainDecomposition chains;
 };
 
 TEST_F(GoalPlanTest, LimbsOfHandsFeetAndFingers) {
@@ -106,8 +97,6 @@ TEST_F(GoalPlanTest, FrameIndexPutsAbsoluteGoalsFirstAndSplitsRootGoals) {
 
 TEST_F(GoalPlanTest, LimbTargetReachAndPole) {
   const BoneMap& m = c.child_map;
-  FramePose pose;
-  pose.Resize(c.child.num_joints());
   // The child's rest pose (identity local rotations).
   pose.Update(c.child);
   const std::vector<std::vector<int>> children = c.child.Children();

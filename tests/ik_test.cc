@@ -156,6 +156,36 @@ TEST(DlsIk, LongChainWithLimitsAndBias) {
   std::printf("DLS unreachable: remaining %.3f m\n", rep.remaining_m);
 }
 
+// The analytic Jacobian against central finite differences of FK: each chain joint turned by
+// +-h about each model axis through its head (RotateJointMs), the effector point re-measured.
+TEST(DlsIk, JacobianMatchesFiniteDifferences) {
+  const Skeleton s = Arm();
+  const FramePose bent = Bent(s);
+  const std::vector<DlsJoint> chain = {{1}, {2}, {3}, {4}, {5}};
+  const Vector3d offset(0.03, 0.01, -0.02);
+  Eigen::MatrixXd jacobian;
+  PointJacobian(bent, chain, PointOnJoint(bent, 6, offset), &jacobian);
+  ASSERT_EQ(jacobian.rows(), 3);
+  ASSERT_EQ(jacobian.cols(), 15);
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (size_t i = 0; i < chain.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      FramePose plus = bent, minus = bent;
+      RotateJointMs(s, chain[i].joint, Quaterniond(Eigen::AngleAxisd(h, Vector3d::Unit(k))), &plus);
+      RotateJointMs(s, chain[i].joint, Quaterniond(Eigen::AngleAxisd(-h, Vector3d::Unit(k))), &minus);
+      const Vector3d fd = (Fk(s, plus, 6, offset) - Fk(s, minus, 6, offset)) / (2.0 * h);
+      worst = std::max(worst, (fd - jacobian.col(3 * static_cast<int>(i) + k)).norm());
+    }
+  }
+  std::printf("DLS Jacobian vs central differences: largest column error %.2e m/rad\n", worst);
+  EXPECT_LT(worst, 1e-7);
+  // A wrong Jacobian would fail: the same check against the point's own head (no offset) differs.
+  Eigen::MatrixXd at_head;
+  PointJacobian(bent, chain, bent.positions_ms[6], &at_head);
+  EXPECT_GT((at_head - jacobian).norm(), 1e-3);
+}
+
 TEST(DlsIk, Refusals) {
   const Skeleton s = Arm();
   FramePose p = Bent(s);

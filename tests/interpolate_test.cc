@@ -49,7 +49,9 @@ TEST(Progress, MatchesEquationsOneAndTwo) {
   double worst = 0.0;
   for (size_t i = 0; i < s.size(); ++i) {
     worst = std::max(worst, std::abs(s[i] - ref[i]));
-    if (i > 0) EXPECT_GE(s[i], s[i - 1]);
+    if (i > 0) {
+      EXPECT_GE(s[i], s[i - 1]);
+    }
   }
   EXPECT_EQ(s.front(), 0.0);
   EXPECT_EQ(s.back(), 1.0);

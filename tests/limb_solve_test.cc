@@ -13,18 +13,11 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using mapping_fixtures::kMetreTol;
 
-class LimbSolveTest : public ::testing::Test {
+class LimbSolveTest : public mapping_fixtures::DrinkOnChildTest {
  protected:
   void SetUp() override {
-    const std::string error = mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
-    ASSERT_TRUE(error.empty()) << error;
-    ASSERT_TRUE(PrepareTransfer(c.clip.skeleton, c.map, c.child, c.child_map, {}, &setup).ok());
-    TransferScratch scratch;
-    ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &scratch).ok());
-    Result<ChainDecomposition> ch = DecomposeChains(c.child, c.child_map);
-    ASSERT_TRUE(ch.ok());
-    chains = ch.value;
-    pose.Resize(c.child.num_joints());
+    DrinkOnChildTest::SetUp();
+    if (HasFatalFailure()) return;
     rig = LimbRig{&c.child, &c.child_map, &chains, &setup.source_of_target, &c.clip.motion, Vector3d(0.0, -1.0, 0.0)};
     work.pose = &pose;
     work.dls = &dls;
@@ -52,11 +45,6 @@ class LimbSolveTest : public ::testing::Test {
     AssignPasses(c.child, chains, plan);
     return Status::Ok();
   }
-  mapping_fixtures::ClipOnChild c;
-  TransferSetup setup;
-  Motion mapped;
-  ChainDecomposition chains;
-  FramePose pose;
   DlsScratch dls;
   InterpolateScratch interpolate;
   LimbRig rig;

@@ -13,22 +13,15 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-class RetargetReportTest : public ::testing::Test {
+class RetargetReportTest : public mapping_fixtures::DrinkOnChildTest {
  protected:
   void SetUp() override {
-    const std::string error = mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
-    ASSERT_TRUE(error.empty()) << error;
-    ASSERT_TRUE(PrepareTransfer(c.clip.skeleton, c.map, c.child, c.child_map, {}, &setup).ok());
-    ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &scratch).ok());
+    DrinkOnChildTest::SetUp();
+    if (HasFatalFailure()) return;
     ASSERT_TRUE(ForwardKinematics(c.child, mapped, &track).ok());
-    pose.Resize(c.child.num_joints());
   }
-  mapping_fixtures::ClipOnChild c;
-  TransferSetup setup;
-  TransferScratch scratch;
-  Motion mapped;
+  TransferScratch& scratch = c.scratch;
   PoseTrack track;
-  FramePose pose;
 };
 
 TEST_F(RetargetReportTest, GoalErrorsAreMeasuredThroughForwardKinematics) {

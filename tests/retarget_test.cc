@@ -141,7 +141,10 @@ class RetargetTest : public ::testing::Test {
                   g.kind == GoalLocationKind::kAbsolute ? "absolute" : "relative hold", g.first(), g.last(),
                   res.goals[i].error_before_m * 1e3, worst * 1e3, res.goals[i].error_after_m * 1e3,
                   reachable ? "" : " (not reachable from the mapped shoulder)");
-      if (reachable) EXPECT_LE(worst, mapping_fixtures::kMetreTol) << "goal " << i;
+      // Every goal of these fixtures is reachable from the mapped shoulder: the guard holds, so
+      // the error bound below is checked on each of them.
+      EXPECT_TRUE(reachable) << "goal " << i;
+      EXPECT_LE(worst, mapping_fixtures::kMetreTol) << "goal " << i;
       EXPECT_NEAR(worst, res.goals[i].error_after_m, 1e-9);
     }
     // Gaze, measured by FK with the project's line of sight (head ray and both eyes).
@@ -377,6 +380,7 @@ TEST_F(RetargetTest, RefusesBrokenInputs) {
 TEST_F(RetargetTest, ModeQualityComparison) {
   const RetargetRequest req = Request(child, map);
   std::vector<int> arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
+  double deviation_deg[2] = {0.0, 0.0}, lost_detail[2] = {0.0, 0.0};  // [warp, profile]
   for (InterpolationMode mode : {InterpolationMode::kWarp, InterpolationMode::kProfile}) {
     RetargetSettings s;
     s.mode = mode;
@@ -403,7 +407,16 @@ TEST_F(RetargetTest, ModeQualityComparison) {
     std::printf("%s: mean arm deviation from mapped %.2f deg, RMS lost detail %.2e rad/frame^2, max accel %.0f rad/s^2\n",
                 mode == InterpolationMode::kWarp ? "warp" : "profile", dev / n * 180.0 / M_PI, std::sqrt(detail / n),
                 mapping_fixtures::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
+    const int k = mode == InterpolationMode::kWarp ? 0 : 1;
+    deviation_deg[k] = dev / n * 180.0 / M_PI;
+    lost_detail[k] = std::sqrt(detail / n);
+    for (const GoalReport& g : res.goals) EXPECT_LE(g.error_after_m, mapping_fixtures::kMetreTol);
   }
+  // Why warp is the default (RetargetSettings, README): both meet every goal, warp stays closer
+  // to the mapped motion and keeps more of its frame-to-frame detail (README: 8.3 vs 19.6 deg).
+  EXPECT_LT(deviation_deg[0], deviation_deg[1]);
+  EXPECT_LT(lost_detail[0], lost_detail[1]);
+  EXPECT_LT(deviation_deg[0], 0.6 * deviation_deg[1]);
 }
 
 // CMU 14_30: sits on a step stool, hand on chin, stands up. The seat is placed under the

@@ -13,17 +13,8 @@ namespace {
 using Eigen::Vector3d;
 using mapping_fixtures::kMetreTol;
 
-class RootGoalsTest : public ::testing::Test {
+class RootGoalsTest : public mapping_fixtures::DrinkOnChildTest {
  protected:
-  void SetUp() override {
-    const std::string error = mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
-    ASSERT_TRUE(error.empty()) << error;
-    TransferSetup setup;
-    ASSERT_TRUE(PrepareTransfer(c.clip.skeleton, c.map, c.child, c.child_map, {}, &setup).ok());
-    TransferScratch scratch;
-    ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &scratch).ok());
-    pose.Resize(c.child.num_joints());
-  }
   PlannedGoal RootGoal(int frame, const Vector3d& shift) {
     PlannedGoal pg;
     pg.goal.effector = 0;
@@ -38,9 +29,6 @@ class RootGoalsTest : public ::testing::Test {
     LoadFrame(m, f, &pose, c.child);
     return pose.positions_ms[0];
   }
-  mapping_fixtures::ClipOnChild c;
-  Motion mapped;
-  FramePose pose;
 };
 
 TEST_F(RootGoalsTest, MeetsKeysBlendsAndEasesOut) {

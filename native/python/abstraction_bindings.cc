@@ -33,23 +33,6 @@ Array FromQ(const Eigen::Quaterniond& q) {
   return a;
 }
 
-void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what) {
-  for (auto item : d) {
-    const std::string k = pyb::cast<std::string>(item.first);
-    if (!allowed.count(k)) throw pyb::value_error(what + ": unknown key '" + k + "'");
-  }
-}
-
-int JointIndex(const Skeleton& s, const pyb::handle& h, const std::string& what) {
-  if (pyb::isinstance<pyb::str>(h)) {
-    const std::string name = pyb::cast<std::string>(h);
-    const int j = s.Find(name);
-    if (j < 0) throw pyb::value_error(what + ": no joint named '" + name + "'");
-    return j;
-  }
-  return pyb::cast<int>(h);  // range checked by the core
-}
-
 std::vector<Sensor> ToSensors(const Skeleton& s, const pyb::list& sensors) {
   std::vector<Sensor> out;
   for (size_t i = 0; i < sensors.size(); ++i) {
@@ -79,10 +62,7 @@ std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
     if (d.contains("name")) t.name = pyb::cast<std::string>(d["name"]);
     const std::string who = t.name.empty() ? what : "tag '" + t.name + "'";
     const std::string type = d.contains("type") ? pyb::cast<std::string>(d["type"]) : "";
-    if (type == "SELF") t.type = TagType::kSelf;
-    else if (type == "FIXED") t.type = TagType::kFixed;
-    else if (type == "MOBILE") t.type = TagType::kMobile;
-    else throw pyb::value_error(who + ": type must be 'SELF', 'FIXED' or 'MOBILE', got '" + type + "'");
+    if (Status st = ParseTagType(type, &t.type); !st.ok()) throw pyb::value_error(who + ": " + st.message);
     if (d.contains("bone")) t.bone = JointIndex(s, d["bone"], who);
     if (d.contains("offset")) t.offset_ls = Vec3(d["offset"], "tag offset (bone frame) of shape (3,)");
     if (d.contains("offset_rest")) {
@@ -101,10 +81,8 @@ std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
     }
     if (d.contains("epsilon")) t.epsilon = pyb::cast<double>(d["epsilon"]);
     if (d.contains("status")) {
-      const std::string st = pyb::cast<std::string>(d["status"]);
-      if (st == "FREE") t.initial_status = MobileStatus::kFree;
-      else if (st == "CONSTRAINED") t.initial_status = MobileStatus::kConstrained;
-      else throw pyb::value_error(who + ": status must be 'FREE' or 'CONSTRAINED', got '" + st + "'");
+      const std::string status = pyb::cast<std::string>(d["status"]);
+      if (Status st = ParseMobileStatus(status, &t.initial_status); !st.ok()) throw pyb::value_error(who + ": " + st.message);
     }
     if (d.contains("carrier")) t.initial_carrier = pyb::cast<int>(d["carrier"]);
     out.push_back(t);
@@ -201,15 +179,6 @@ pyb::dict SightDict(const Skeleton& s, const LineOfSight& l) {
   return d;
 }
 
-const char* ActionName(ConstraintAction a) {
-  switch (a) {
-    case ConstraintAction::kContact: return "CONTACT";
-    case ConstraintAction::kGrasp: return "GRASP";
-    case ConstraintAction::kRelease: return "RELEASE";
-  }
-  return "?";
-}
-
 pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
                      const AbstractionResult& r) {
   pyb::list constraints;
@@ -225,7 +194,7 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["tag"] = tags[c.tag].name;
     d["tag_index"] = c.tag;
     d["type"] = TagTypeName(c.type);
-    d["action"] = ActionName(c.action);
+    d["action"] = ConstraintActionName(c.action);
     d["released_tag"] = c.released_tag >= 0 ? pyb::cast(tags[c.released_tag].name) : pyb::none();
     d["location_ws"] = FromVec(c.location_ws);
     d["location"] = FromVec(c.location);

@@ -36,6 +36,23 @@ size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what) {
   return rows;
 }
 
+void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what) {
+  for (auto item : d) {
+    const std::string k = pyb::cast<std::string>(item.first);
+    if (!allowed.count(k)) throw pyb::value_error(what + ": unknown key '" + k + "'");
+  }
+}
+
+int JointIndex(const Skeleton& s, const pyb::handle& h, const std::string& who) {
+  if (pyb::isinstance<pyb::str>(h)) {
+    const std::string name = pyb::cast<std::string>(h);
+    const int j = s.Find(name);
+    if (j < 0) Raise(Status::NotFound(who + ": no joint named '" + name + "'"));
+    return j;
+  }
+  return pyb::cast<int>(h);
+}
+
 void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const char* what) {
   bool ok = a.ndim() == static_cast<pyb::ssize_t>(shape.size());
   int i = 0;

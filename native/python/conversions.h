@@ -6,9 +6,11 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Geometry>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "mimic/bone_map.h"
 #include "mimic/kinematics.h"
 #include "mimic/status.h"
 
@@ -30,6 +32,18 @@ size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what);
 void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const char* what);
 
 Array NewArray(std::vector<pyb::ssize_t> shape);
+
+// A dict argument's keys: anything outside `allowed` raises ValueError "<what>: unknown key 'k'".
+void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what);
+
+// The one joint lookup of every binding: a joint given by name (str) or index (int). An
+// unknown name raises InputError "<who>: no joint named '<name>'"; indices are range-checked
+// by the core.
+int JointIndex(const Skeleton& skeleton, const pyb::handle& joint, const std::string& who);
+
+// A {role name: joint name} dict as a bone map (validated), or None = detected from the names;
+// `which` ("source", "target") names the rig in errors. Defined in mapping_bindings.cc.
+BoneMap MapOrDetect(const Skeleton& skeleton, const pyb::object& map, const char* which);
 
 std::vector<Eigen::Vector3d> ToVec3(const Array& a);
 // One vector (3,) or quaternion (4,) as (w, x, y, z), normalised; `what` names it in the ValueError.

@@ -6,6 +6,7 @@ void BindSkeleton(pyb::module_& m);
 void BindBvh(pyb::module_& m);
 void BindAbstraction(pyb::module_& m);
 void BindMapping(pyb::module_& m);
+void BindRetarget(pyb::module_& m);
 }  // namespace mimic::py
 
 PYBIND11_MODULE(_mimic_native, m) {
@@ -16,4 +17,5 @@ PYBIND11_MODULE(_mimic_native, m) {
   mimic::py::BindBvh(m);
   mimic::py::BindAbstraction(m);
   mimic::py::BindMapping(m);
+  mimic::py::BindRetarget(m);
 }

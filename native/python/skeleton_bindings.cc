@@ -154,17 +154,6 @@ void BindSkeleton(pyb::module_& m) {
                          double translation_tolerance, const Skeleton* skeleton, const pyb::object& new_rest,
                          const std::vector<std::vector<int>>& exact_frames) {
         CurveKeySettings settings;
-        if (!exact_frames.empty() && static_cast<int>(exact_frames.size()) != mo.num_joints) {
-          throw pyb::value_error("exact_frames needs one list of frames per joint (or none)");
-        }
-        for (const std::vector<int>& frames : exact_frames) {
-          for (size_t i = 0; i < frames.size(); ++i) {
-            if (frames[i] < 0 || frames[i] >= mo.num_frames || (i > 0 && frames[i] <= frames[i - 1])) {
-              throw pyb::value_error("exact_frames must be increasing frames inside the clip (0-" +
-                                     std::to_string(mo.num_frames - 1) + ")");
-            }
-          }
-        }
         settings.exact_frames = exact_frames;
         if (!new_rest.is_none()) {
           if (skeleton == nullptr) throw pyb::value_error("new_rest_rotations needs the skeleton");
@@ -177,14 +166,13 @@ void BindSkeleton(pyb::module_& m) {
         settings.translation_scale = translation_scale;
         settings.rotation_tolerance = rotation_tolerance;
         settings.translation_tolerance_m = translation_tolerance;
-        if (!(rotation_tolerance >= 0.0) || !(translation_tolerance >= 0.0)) {
-          throw pyb::value_error("key tolerances must be >= 0");
-        }
         CurveKeys keys;
+        Status st;
         {
           pyb::gil_scoped_release release;
-          MakeCurveKeys(mo, settings, &keys);
+          st = MakeCurveKeys(mo, settings, &keys);
         }
+        Check(st);
         auto arrays = [](const std::vector<std::vector<float>>& curves) {
           pyb::list out;
           for (const std::vector<float>& co : curves) {

@@ -252,60 +252,61 @@ Status BoneMap::Validate(const Skeleton& skeleton) const {
   return Status::Ok();
 }
 
-Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOverrides& overrides) {
-  if (Status st = skeleton.Validate(); !st.ok()) return st;
-  const int n = skeleton.num_joints();
-  bool def_only = false;
-  for (const std::string& name : skeleton.names) def_only |= StartsWith(name, "DEF-");
-  Detector d{skeleton, {}};
-  d.names.reserve(n);
-  for (const std::string& name : skeleton.names) d.names.push_back(Parse(name, def_only));
-  const auto& P = d.names;
-  BoneMap map;
+namespace {
 
-  // Limbs, from the hand / foot upward (see header: words alone are ambiguous).
-  for (int side = 0; side < 2; ++side) {
-    const bool left = side == 0;
-    const int hand = d.TopMost([&](int j) {
-      return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"hand", "wrist"});
-    });
-    if (hand >= 0) {
-      map[left ? Role::kLeftHand : Role::kRightHand] = hand;
-      const int fore = d.SegmentAbove(hand);
-      if (fore >= 0 && P[fore].side == side) {
-        map[left ? Role::kLeftForearm : Role::kRightForearm] = fore;
-        const int upper = d.SegmentAbove(fore);
-        if (upper >= 0 && P[upper].side == side) {
-          map[left ? Role::kLeftUpperArm : Role::kRightUpperArm] = upper;
-          int clav = -1;
-          for (int p = skeleton.parents[upper]; p >= 0 && P[p].side == side; p = skeleton.parents[p]) {
-            if (P[p].excluded) continue;
-            if (clav < 0 || In(P[p].word, {"clavicle", "collar"})) clav = p;
-            if (In(P[p].word, {"clavicle", "collar"})) break;
-          }
-          if (clav >= 0) map[left ? Role::kLeftClavicle : Role::kRightClavicle] = clav;
+// Limbs of one side (0 left), from the hand / foot upward (see header: words alone are
+// ambiguous).
+void MapLimbs(const Detector& d, int side, BoneMap* out) {
+  const Skeleton& skeleton = d.s;
+  const auto& P = d.names;
+  BoneMap& map = *out;
+  const bool left = side == 0;
+  const int hand = d.TopMost([&](int j) {
+    return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"hand", "wrist"});
+  });
+  if (hand >= 0) {
+    map[left ? Role::kLeftHand : Role::kRightHand] = hand;
+    const int fore = d.SegmentAbove(hand);
+    if (fore >= 0 && P[fore].side == side) {
+      map[left ? Role::kLeftForearm : Role::kRightForearm] = fore;
+      const int upper = d.SegmentAbove(fore);
+      if (upper >= 0 && P[upper].side == side) {
+        map[left ? Role::kLeftUpperArm : Role::kRightUpperArm] = upper;
+        int clav = -1;
+        for (int p = skeleton.parents[upper]; p >= 0 && P[p].side == side; p = skeleton.parents[p]) {
+          if (P[p].excluded) continue;
+          if (clav < 0 || In(P[p].word, {"clavicle", "collar"})) clav = p;
+          if (In(P[p].word, {"clavicle", "collar"})) break;
         }
+        if (clav >= 0) map[left ? Role::kLeftClavicle : Role::kRightClavicle] = clav;
       }
-    }
-    const int foot = d.TopMost([&](int j) {
-      return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"foot", "ankle"});
-    });
-    if (foot >= 0) {
-      map[left ? Role::kLeftFoot : Role::kRightFoot] = foot;
-      const int shin = d.SegmentAbove(foot);
-      if (shin >= 0 && P[shin].side == side) {
-        map[left ? Role::kLeftShin : Role::kRightShin] = shin;
-        const int thigh = d.SegmentAbove(shin);
-        if (thigh >= 0 && P[thigh].side == side) map[left ? Role::kLeftThigh : Role::kRightThigh] = thigh;
-      }
-      const int toes = d.TopMost([&](int j) {
-        return d.IsAncestor(foot, j) && In(P[j].word, {"toe", "toes", "toebase", "ball"});
-      });
-      if (toes >= 0) map[left ? Role::kLeftToes : Role::kRightToes] = toes;
     }
   }
+  const int foot = d.TopMost([&](int j) {
+    return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"foot", "ankle"});
+  });
+  if (foot >= 0) {
+    map[left ? Role::kLeftFoot : Role::kRightFoot] = foot;
+    const int shin = d.SegmentAbove(foot);
+    if (shin >= 0 && P[shin].side == side) {
+      map[left ? Role::kLeftShin : Role::kRightShin] = shin;
+      const int thigh = d.SegmentAbove(shin);
+      if (thigh >= 0 && P[thigh].side == side) map[left ? Role::kLeftThigh : Role::kRightThigh] = thigh;
+    }
+    const int toes = d.TopMost([&](int j) {
+      return d.IsAncestor(foot, j) && In(P[j].word, {"toe", "toes", "toebase", "ball"});
+    });
+    if (toes >= 0) map[left ? Role::kLeftToes : Role::kRightToes] = toes;
+  }
+}
 
-  // Trunk. Rigify names the whole column spine, spine.001 .. spine.006 (hips .. head).
+// Trunk: hips, spine joints, neck, head and eyes, given the limbs. Rigify names the whole
+// column spine, spine.001 .. spine.006 (hips .. head).
+void MapTrunk(const Detector& d, BoneMap* out) {
+  const Skeleton& skeleton = d.s;
+  const int n = skeleton.num_joints();
+  const auto& P = d.names;
+  BoneMap& map = *out;
   int rigify_top = -1, rigify_base = -1;
   for (int j = 0; j < n; ++j) {
     if (P[j].excluded || P[j].side >= 0 || P[j].word != "spine") continue;
@@ -373,8 +374,14 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
     }
     if (ns < static_cast<int>(path.size())) map[Role::kNeck] = path[ns];
   }
+}
 
-  // Fingers: below each hand, phalanx = depth among joints of the same finger.
+// Fingers: below each hand, phalanx = depth among joints of the same finger.
+void MapFingers(const Detector& d, BoneMap* out) {
+  const Skeleton& skeleton = d.s;
+  const int n = skeleton.num_joints();
+  const auto& P = d.names;
+  BoneMap& map = *out;
   for (int side = 0; side < 2; ++side) {
     const int hand = map[side == 0 ? Role::kLeftHand : Role::kRightHand];
     if (hand < 0) continue;
@@ -393,9 +400,13 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
       if (depth < 3 && map[role] < 0) map[role] = j;
     }
   }
+}
 
-  // A known rig's table, then explicit choices, win over the names; a joint moved to a new role
-  // leaves its old one.
+// A known rig's table, then explicit choices, win over the names; a joint moved to a new role
+// leaves its old one. Returns the preset matched (or null).
+Result<const RigPreset*> ApplyPresetAndOverrides(const Skeleton& skeleton, const BoneMapOverrides& overrides, BoneMap* out) {
+  const int n = skeleton.num_joints();
+  BoneMap& map = *out;
   const RigPreset* preset = MatchRigPreset(skeleton.names);
   if (preset != nullptr) {
     std::map<std::string, int> by_name;
@@ -426,6 +437,27 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
     }
     map[role] = j;
   }
+  return preset;
+}
+
+}  // namespace
+
+Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOverrides& overrides) {
+  if (Status st = skeleton.Validate(); !st.ok()) return st;
+  const int n = skeleton.num_joints();
+  bool def_only = false;
+  for (const std::string& name : skeleton.names) def_only |= StartsWith(name, "DEF-");
+  Detector d{skeleton, {}};
+  d.names.reserve(n);
+  for (const std::string& name : skeleton.names) d.names.push_back(Parse(name, def_only));
+  BoneMap map;
+
+  for (int side = 0; side < 2; ++side) MapLimbs(d, side, &map);
+  MapTrunk(d, &map);
+  MapFingers(d, &map);
+  Result<const RigPreset*> matched = ApplyPresetAndOverrides(skeleton, overrides, &map);
+  if (!matched.ok()) return matched.status;
+  const RigPreset* preset = matched.value;
 
   BoneMapDetection out;
   out.map = map;

@@ -1,5 +1,7 @@
 #include "mimic/constraints.h"
 
+#include "mimic/enum_names.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -37,6 +39,15 @@ void SitePose(const PoseTrack& track, const std::vector<Sensor>& sensors, const 
 }
 
 }  // namespace
+
+constexpr EnumNames<ConstraintAction, 3> kActionNames = {
+    {{ConstraintAction::kContact, "CONTACT"}, {ConstraintAction::kGrasp, "GRASP"}, {ConstraintAction::kRelease, "RELEASE"}}};
+
+const char* ConstraintActionName(ConstraintAction a) { return EnumName(kActionNames, a); }
+
+Status ParseConstraintAction(const std::string& name, ConstraintAction* out) {
+  return ParseEnum(kActionNames, name, "action", out);
+}
 
 Status ValidateConstraintSettings(const ConstraintSettings& s) {
   if (!(std::isfinite(s.smoothing_sigma_s) && s.smoothing_sigma_s > 0.0)) {
@@ -90,9 +101,10 @@ Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fp
   return Status::Ok();
 }
 
-Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps,
-                              const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
-                              const ConstraintSettings& settings, ConstraintContext* ctx, ConstraintResult* out) {
+namespace {
+
+Status CheckInputs(const Skeleton& skeleton, const PoseTrack& track, double fps, const std::vector<Sensor>& sensors,
+                   const std::vector<TagSite>& tags, const ConstraintSettings& settings) {
   if (Status s = ValidateTrack(skeleton, track, fps); !s.ok()) return s;
   if (Status s = ValidateSensors(skeleton, sensors); !s.ok()) return s;
   if (Status s = ValidateTags(skeleton, tags, static_cast<int>(sensors.size())); !s.ok()) return s;
@@ -105,16 +117,17 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       return Status::Invalid("tag '" + t.name + "': bone '" + skeleton.names[t.bone] + "' is not in the pose track");
     }
   }
+  return Status::Ok();
+}
 
+// Each sensor's smoothed trajectory and speed extrema into out->sensors.
+Status AnalyseSensors(const PoseTrack& track, double fps, const std::vector<Sensor>& sensors,
+                      const ConstraintSettings& settings, ConstraintContext* ctx, ConstraintResult* out) {
   const int nf = track.num_frames;
   const int ns = static_cast<int>(sensors.size());
-  const int nt = static_cast<int>(tags.size());
   if (ctx->kernels.sigma_s != settings.smoothing_sigma_s || ctx->kernels.fps != fps) {
     if (Status s = MakeGaussianKernels(settings.smoothing_sigma_s, fps, &ctx->kernels); !s.ok()) return s;
   }
-
-  out->constraints.clear();
-  out->carries.clear();
   out->sensors.resize(ns);
   ctx->points.resize(nf);
   for (int s = 0; s < ns; ++s) {
@@ -129,11 +142,14 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       return st;
     }
   }
+  return Status::Ok();
+}
 
-  // Stops of all sensors in time order: grasps and releases by different hands interact.
+// Stops of all sensors in time order: grasps and releases by different hands interact.
+void CollectStops(const ConstraintSettings& settings, const ConstraintResult& out, ConstraintContext* ctx) {
   ctx->stops.clear();
-  for (int s = 0; s < ns; ++s) {
-    const auto& ex = out->sensors[s].extrema;
+  for (int s = 0; s < static_cast<int>(out.sensors.size()); ++s) {
+    const auto& ex = out.sensors[s].extrema;
     for (int i = 0; i < static_cast<int>(ex.size()); ++i) {
       const SpeedExtremum& e = ex[i];
       if (e.kind == ExtremumKind::kMaximum && !settings.contacts_at_speed_maxima) continue;
@@ -143,19 +159,18 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
   }
   std::stable_sort(ctx->stops.begin(), ctx->stops.end(), [&](const ConstraintContext::Stop& a,
                                                               const ConstraintContext::Stop& b) {
-    return out->sensors[a.sensor].extrema[a.index].first_frame < out->sensors[b.sensor].extrema[b.index].first_frame;
+    return out.sensors[a.sensor].extrema[a.index].first_frame < out.sensors[b.sensor].extrema[b.index].first_frame;
   });
+}
 
-  std::vector<int> order(nt);
-  for (int t = 0; t < nt; ++t) order[t] = t;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return VisitRank(tags[a].type) < VisitRank(tags[b].type); });
-
-  std::vector<TagState> state(nt);
-  std::vector<int> carrying(ns, -1);
-  for (int t = 0; t < nt; ++t) {
-    state[t].rest_ws = tags[t].location_ws;
-    state[t].rest_rot_ws = tags[t].rotation_ws;
+// MOBILE tags CONSTRAINED from the start: carried from frame 0 by their carrier (else the
+// nearest sensor then).
+void StartCarries(const PoseTrack& track, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+                  std::vector<TagState>* state, std::vector<int>* carrying, ConstraintResult* out) {
+  const int ns = static_cast<int>(sensors.size());
+  for (int t = 0; t < static_cast<int>(tags.size()); ++t) {
+    (*state)[t].rest_ws = tags[t].location_ws;
+    (*state)[t].rest_rot_ws = tags[t].rotation_ws;
     if (tags[t].type != TagType::kMobile || tags[t].initial_status != MobileStatus::kConstrained) continue;
     int c = tags[t].initial_carrier;
     if (c < 0) {
@@ -169,18 +184,152 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     carry.tag = t;
     carry.sensor = c;
     carry.start = 0;
-    carry.end = nf - 1;
+    carry.end = track.num_frames - 1;
     GraspOffset(track, sensors[c], 0, tags[t].location_ws, tags[t].rotation_ws, &carry);
-    state[t].carrier = c;
-    state[t].carry = static_cast<int>(out->carries.size());
-    carrying[c] = t;
+    (*state)[t].carrier = c;
+    (*state)[t].carry = static_cast<int>(out->carries.size());
+    (*carrying)[c] = t;
     out->carries.push_back(carry);
   }
+}
+
+// Distance (metres) from a sensor's smoothed point to one tag site, per frame.
+struct SiteDistance {
+  const PoseTrack& track;
+  const std::vector<Sensor>& sensors;
+  const TagSite& tag;
+  const TagState& state;
+  const std::vector<CarryInterval>& carries;
+  const std::vector<Eigen::Vector3d>& points;
+  double operator()(int f) const {
+    Eigen::Vector3d site;
+    Eigen::Quaterniond site_rot;
+    SitePose(track, sensors, tag, state, carries, f, &site, &site_rot);
+    return (points[f] - site).norm();
+  }
+};
+
+// A contact at stop `e`: its first frame within eps (the stop's own moment for a touch) and the
+// hold around it. hit < 0: no contact.
+struct Hold {
+  int hit = -1;
+  double distance = 0.0;
+  int start = -1, end = -1;
+};
+Hold FindHold(const SpeedExtremum& e, const std::vector<double>& speed, int nf, double eps, double touch_span,
+              const ConstraintSettings& settings, const SiteDistance& distance) {
+  Hold h;
+  if (e.last_frame - e.first_frame < touch_span && distance(e.frame) < eps) {
+    h.hit = e.frame;
+    h.distance = distance(e.frame);
+  }
+  for (int f = e.first_frame; f <= e.last_frame && h.hit < 0; ++f) {
+    const double d = distance(f);
+    if (d < eps) { h.hit = f; h.distance = d; break; }
+  }
+  if (h.hit < 0) return h;
+  h.end = h.hit;
+  while (h.end + 1 <= e.last_frame && distance(h.end + 1) < eps) ++h.end;
+  // Past the stop's own zero-crossings the hold goes on while the sensor is nearly still.
+  if (h.end == e.last_frame) {
+    while (h.end + 1 < nf && speed[h.end + 1] <= settings.hold_max_speed && distance(h.end + 1) < eps) ++h.end;
+  }
+  h.start = h.hit;
+  while (h.start - 1 >= 0 && speed[h.start - 1] <= settings.hold_max_speed && distance(h.start - 1) < eps) --h.start;
+  return h;
+}
+
+// The constraint's location, averaged over the hold from arrival on: the smoothed point at
+// arrival still leans a few millimetres back along the approach, and the hold's samples
+// average the noise away.
+void AverageLocation(const PoseTrack& track, const TagSite& tag, const std::vector<Eigen::Vector3d>& p, int hit, int hold_end,
+                     SpatialConstraint* c) {
+  Eigen::Vector3d sum_ws = Eigen::Vector3d::Zero(), sum_ls = Eigen::Vector3d::Zero();
+  for (int f = hit; f <= hold_end; ++f) {
+    sum_ws += p[f];
+    if (tag.type == TagType::kSelf) sum_ls += track.rotation(f, tag.bone).conjugate() * (p[f] - track.position(f, tag.bone));
+  }
+  const double count = hold_end - hit + 1;
+  c->location_ws = sum_ws / count;
+  if (tag.type == TagType::kSelf) {
+    c->bone = tag.bone;
+    c->location = sum_ls / count;
+  } else {
+    c->location = c->location_ws;
+  }
+}
+
+// What the contact of sensor s with tag t does to carried objects: a FIXED tag puts down what
+// s carries (returns the tag released), a free MOBILE tag is grasped. Returns -1 otherwise.
+int PutDownOrGrasp(const PoseTrack& track, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags, int s,
+                   int t, int hit, int hold_end, int released_here, std::vector<TagState>* state,
+                   std::vector<int>* carrying, SpatialConstraint* c, ConstraintResult* out) {
+  const TagSite& tag = tags[t];
+  std::vector<TagState>& st = *state;
+  Eigen::Vector3d site;
+  Eigen::Quaterniond site_rot;
+  SitePose(track, sensors, tag, st[t], out->carries, hit, &site, &site_rot);
+  if (tag.type == TagType::kFixed && (*carrying)[s] >= 0) {
+    // Put down: the object rests where the sensor holds it at this frame.
+    const int m = (*carrying)[s];
+    CarryInterval& carry = out->carries[st[m].carry];
+    carry.end = hit;
+    SitePose(track, sensors, tags[m], st[m], out->carries, hit, &st[m].rest_ws, &st[m].rest_rot_ws);
+    st[m].carrier = -1;
+    st[m].carry = -1;
+    (*carrying)[s] = -1;
+    c->action = ConstraintAction::kRelease;
+    c->released_tag = m;
+    return m;
+  }
+  if (tag.type == TagType::kMobile && st[t].carrier < 0 && (*carrying)[s] < 0 && t != released_here) {
+    CarryInterval carry;
+    carry.tag = t;
+    carry.sensor = s;
+    carry.start = hit;
+    carry.end = track.num_frames - 1;
+    GraspOffset(track, sensors[s], hit, site, site_rot, &carry);
+    // The object is still at rest while the hand holds it before lifting: averaging the
+    // offset over that hold removes the single grasp frame's sensor noise.
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int f = hit; f <= hold_end; ++f) {
+      SitePose(track, sensors, tag, st[t], out->carries, f, &site, &site_rot);
+      sum += track.rotation(f, sensors[s].joint).conjugate() * (site - SensorPoint(track, sensors[s], f));
+    }
+    carry.grasp_offset_ls = sum / static_cast<double>(hold_end - hit + 1);
+    st[t].carrier = s;
+    st[t].carry = static_cast<int>(out->carries.size());
+    (*carrying)[s] = t;
+    out->carries.push_back(carry);
+    c->action = ConstraintAction::kGrasp;
+  }
+  return -1;
+}
+
+}  // namespace
+
+Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps,
+                              const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+                              const ConstraintSettings& settings, ConstraintContext* ctx, ConstraintResult* out) {
+  if (Status s = CheckInputs(skeleton, track, fps, sensors, tags, settings); !s.ok()) return s;
+  const int nf = track.num_frames;
+  const int ns = static_cast<int>(sensors.size());
+  const int nt = static_cast<int>(tags.size());
+  out->constraints.clear();
+  out->carries.clear();
+  if (Status s = AnalyseSensors(track, fps, sensors, settings, ctx, out); !s.ok()) return s;
+  CollectStops(settings, *out, ctx);
+
+  std::vector<int> order(nt);
+  for (int t = 0; t < nt; ++t) order[t] = t;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return VisitRank(tags[a].type) < VisitRank(tags[b].type); });
+  std::vector<TagState> state(nt);
+  std::vector<int> carrying(ns, -1);
+  StartCarries(track, sensors, tags, &state, &carrying, out);
 
   const double touch_span = kTouchSpanSigmas * settings.smoothing_sigma_s * fps;
   std::vector<int> last_constraint(static_cast<size_t>(ns) * nt, -1);
-  Eigen::Vector3d site;
-  Eigen::Quaterniond site_rot;
   for (const ConstraintContext::Stop& stop : ctx->stops) {
     const int s = stop.sensor;
     const SpeedExtremum& e = out->sensors[s].extrema[stop.index];
@@ -194,109 +343,33 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       // A site on the sensor's own bone keeps a constant distance to it: never a contact.
       if (tag.type == TagType::kSelf && tag.bone == sensors[s].joint) continue;
       const double eps = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
-      auto distance = [&](int f) {
-        SitePose(track, sensors, tag, state[t], out->carries, f, &site, &site_rot);
-        return (p[f] - site).norm();
-      };
-      int hit = -1;
-      double hit_distance = 0.0;
-      if (e.last_frame - e.first_frame < touch_span && distance(e.frame) < eps) {
-        hit = e.frame;
-        hit_distance = distance(e.frame);
-      }
-      for (int f = e.first_frame; f <= e.last_frame && hit < 0; ++f) {
-        const double d = distance(f);
-        if (d < eps) { hit = f; hit_distance = d; break; }
-      }
-      if (hit < 0) continue;
-      const std::vector<double>& speed = out->sensors[s].filtered.speed;
-      int hold_end = hit;
-      while (hold_end + 1 <= e.last_frame && distance(hold_end + 1) < eps) ++hold_end;
-      // Past the stop's own zero-crossings the hold goes on while the sensor is nearly still.
-      if (hold_end == e.last_frame) {
-        while (hold_end + 1 < nf && speed[hold_end + 1] <= settings.hold_max_speed && distance(hold_end + 1) < eps) {
-          ++hold_end;
-        }
-      }
-      int hold_start = hit;
-      while (hold_start - 1 >= 0 && speed[hold_start - 1] <= settings.hold_max_speed &&
-             distance(hold_start - 1) < eps) {
-        --hold_start;
-      }
-
+      const SiteDistance distance{track, sensors, tag, state[t], out->carries, p};
+      const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
+      if (h.hit < 0) continue;
       // One lasting contact: the sensor never left epsilon since the previous constraint with
       // this tag, so this stop only extends its hold.
       const int k = last_constraint[static_cast<size_t>(s) * nt + t];
       if (k >= 0) {
         SpatialConstraint& prev = out->constraints[k];
         bool stayed = true;
-        for (int f = prev.hold_end + 1; f < hold_start && stayed; ++f) stayed = distance(f) < eps;
+        for (int f = prev.hold_end + 1; f < h.start && stayed; ++f) stayed = distance(f) < eps;
         if (stayed) {
-          prev.hold_end = std::max(prev.hold_end, hold_end);
+          prev.hold_end = std::max(prev.hold_end, h.end);
           continue;
         }
       }
-
       SpatialConstraint c;
-      c.frame = hit;
-      c.hold_start = hold_start;
-      c.hold_end = hold_end;
+      c.frame = h.hit;
+      c.hold_start = h.start;
+      c.hold_end = h.end;
       c.event_frame = e.frame;
       c.sensor = s;
       c.tag = t;
       c.type = tag.type;
-      c.distance = hit_distance;
-      // Averaged over the hold from arrival on: the smoothed point at arrival still leans a few
-      // millimetres back along the approach, and the hold's samples average the noise away.
-      Eigen::Vector3d sum_ws = Eigen::Vector3d::Zero(), sum_ls = Eigen::Vector3d::Zero();
-      for (int f = hit; f <= hold_end; ++f) {
-        sum_ws += p[f];
-        if (tag.type == TagType::kSelf) {
-          sum_ls += track.rotation(f, tag.bone).conjugate() * (p[f] - track.position(f, tag.bone));
-        }
-      }
-      const double count = hold_end - hit + 1;
-      c.location_ws = sum_ws / count;
-      if (tag.type == TagType::kSelf) {
-        c.bone = tag.bone;
-        c.location = sum_ls / count;
-      } else {
-        c.location = c.location_ws;
-      }
-      SitePose(track, sensors, tag, state[t], out->carries, hit, &site, &site_rot);
-      if (tag.type == TagType::kFixed && carrying[s] >= 0) {
-        // Put down: the object rests where the sensor holds it at this frame.
-        const int m = carrying[s];
-        CarryInterval& carry = out->carries[state[m].carry];
-        carry.end = hit;
-        SitePose(track, sensors, tags[m], state[m], out->carries, hit, &state[m].rest_ws, &state[m].rest_rot_ws);
-        state[m].carrier = -1;
-        state[m].carry = -1;
-        carrying[s] = -1;
-        released_here = m;
-        c.action = ConstraintAction::kRelease;
-        c.released_tag = m;
-      } else if (tag.type == TagType::kMobile && state[t].carrier < 0 && carrying[s] < 0 && t != released_here) {
-        CarryInterval carry;
-        carry.tag = t;
-        carry.sensor = s;
-        carry.start = hit;
-        carry.end = nf - 1;
-        GraspOffset(track, sensors[s], hit, site, site_rot, &carry);
-        // The object is still at rest while the hand holds it before lifting: averaging the
-        // offset over that hold removes the single grasp frame's sensor noise.
-        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-        for (int f = hit; f <= hold_end; ++f) {
-          SitePose(track, sensors, tag, state[t], out->carries, f, &site, &site_rot);
-          sum += track.rotation(f, sensors[s].joint).conjugate() * (site - SensorPoint(track, sensors[s], f));
-        }
-        carry.grasp_offset_ls = sum / static_cast<double>(hold_end - hit + 1);
-        state[t].carrier = s;
-        state[t].carry = static_cast<int>(out->carries.size());
-        carrying[s] = t;
-        out->carries.push_back(carry);
-        c.action = ConstraintAction::kGrasp;
-      }
+      c.distance = h.distance;
+      AverageLocation(track, tag, p, h.hit, h.end, &c);
+      const int released = PutDownOrGrasp(track, sensors, tags, s, t, h.hit, h.end, released_here, &state, &carrying, &c, out);
+      if (released >= 0) released_here = released;
       last_constraint[static_cast<size_t>(s) * nt + t] = static_cast<int>(out->constraints.size());
       out->constraints.push_back(c);
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace mimic {
 
@@ -80,15 +81,41 @@ void AppendCurve(const std::vector<double>& values, double tolerance, const std:
 
 }  // namespace
 
-void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out) {
+Status ValidateCurveKeySettings(const Motion& motion, const CurveKeySettings& settings) {
+  if (!(settings.rotation_tolerance >= 0.0 && std::isfinite(settings.rotation_tolerance)) ||
+      !(settings.translation_tolerance_m >= 0.0 && std::isfinite(settings.translation_tolerance_m))) {
+    return Status::Invalid("key tolerances must be >= 0");
+  }
+  if (!std::isfinite(settings.translation_scale) || !std::isfinite(settings.frame_start)) {
+    return Status::Invalid("key translation_scale and frame_start must be finite");
+  }
+  if (!settings.frame_change.empty() && static_cast<int>(settings.frame_change.size()) != motion.num_joints) {
+    return Status::Invalid("key frame_change needs one rotation per joint (or none)");
+  }
+  const std::vector<std::vector<int>>& exact = settings.exact_frames;
+  if (!exact.empty() && static_cast<int>(exact.size()) != motion.num_joints) {
+    return Status::Invalid("exact_frames needs one list of frames per joint (or none)");
+  }
+  for (const std::vector<int>& frames : exact) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      if (frames[i] < 0 || frames[i] >= motion.num_frames || (i > 0 && frames[i] <= frames[i - 1])) {
+        return Status::Invalid("exact_frames must be increasing frames inside the clip (0-" + std::to_string(motion.num_frames - 1) + ")");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+Status MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out) {
+  if (Status st = ValidateCurveKeySettings(motion, settings); !st.ok()) return st;
   const int nf = motion.num_frames, nj = motion.num_joints;
   std::vector<double> values(static_cast<size_t>(nf));
   std::vector<std::vector<double>> q(4, std::vector<double>(static_cast<size_t>(nf)));
   std::vector<int> kept;
   out->rotation_co.assign(static_cast<size_t>(nj) * 4, {});
   const bool change = !settings.frame_change.empty();
-  auto changed = [&](int j, const Eigen::Quaterniond& q) {
-    return change ? Eigen::Quaterniond((settings.frame_change[j] * q * settings.frame_change[j].conjugate()).normalized()) : q;
+  auto changed = [&](int j, const Eigen::Quaterniond& r) {
+    return change ? Eigen::Quaterniond((settings.frame_change[j] * r * settings.frame_change[j].conjugate()).normalized()) : r;
   };
   for (int j = 0; j < nj; ++j) {
     Eigen::Vector4d previous(1.0, 0.0, 0.0, 0.0);
@@ -126,6 +153,7 @@ void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Curve
       AppendCurve(values, tolerance, ExactFrames(settings, j), settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
     }
   }
+  return Status::Ok();
 }
 
 }  // namespace mimic

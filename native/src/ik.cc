@@ -168,6 +168,16 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
   return Status::Ok();
 }
 
+void PointJacobian(const FramePose& pose, const std::vector<DlsJoint>& chain, const Vector3d& point_ms,
+                   Eigen::MatrixXd* jacobian) {
+  const int m = static_cast<int>(chain.size());
+  jacobian->resize(3, 3 * m);
+  for (int i = 0; i < m; ++i) {
+    const Vector3d r = point_ms - pose.positions_ms[chain[i].joint];
+    for (int k = 0; k < 3; ++k) jacobian->col(3 * i + k) = Vector3d::Unit(k).cross(r);
+  }
+}
+
 Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, const IkTarget& target,
                 const DlsOptions& options, FramePose* pose, IkReport* report, DlsScratch* scratch) {
   const int n = skeleton.num_joints();
@@ -201,10 +211,7 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
     const Vector3d e = EffectorPoint(*pose, target);
     const Vector3d err = target.position_ms - e;
     s.normal.setZero();
-    for (int i = 0; i < m; ++i) {
-      const Vector3d r = e - pose->positions_ms[chain[i].joint];
-      for (int k = 0; k < 3; ++k) s.jacobian.col(3 * i + k) = Vector3d::Unit(k).cross(r);
-    }
+    PointJacobian(*pose, chain, e, &s.jacobian);
     s.normal.noalias() = s.jacobian.transpose() * s.jacobian;
     s.rhs.noalias() = s.jacobian.transpose() * err;
     // The pull toward the starting pose fades as the target is approached, so it shapes the

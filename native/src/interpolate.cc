@@ -4,11 +4,20 @@
 #include <string>
 #include <utility>
 
+#include "mimic/enum_names.h"
 #include "mimic/rotation.h"
 
 namespace mimic {
 
 using Eigen::Quaterniond;
+
+constexpr EnumNames<InterpolationMode, 2> kModeNames = {{{InterpolationMode::kWarp, "warp"}, {InterpolationMode::kProfile, "profile"}}};
+
+const char* InterpolationModeName(InterpolationMode mode) { return EnumName(kModeNames, mode); }
+
+Status ParseInterpolationMode(const std::string& name, InterpolationMode* out) {
+  return ParseEnum(kModeNames, name, "mode", out);
+}
 
 ChainKeys ChainKeysFor(const std::vector<int>& joints, const std::vector<int>& source_of_target) {
   ChainKeys k;

@@ -1,5 +1,7 @@
 #include "mimic/tags.h"
 
+#include "mimic/enum_names.h"
+
 #include <cmath>
 #include <set>
 
@@ -14,13 +16,17 @@ bool UnitQuat(const Eigen::Quaterniond& q) {
 
 }  // namespace
 
-const char* TagTypeName(TagType type) {
-  switch (type) {
-    case TagType::kSelf: return "SELF";
-    case TagType::kFixed: return "FIXED";
-    case TagType::kMobile: return "MOBILE";
-  }
-  return "?";
+constexpr EnumNames<TagType, 3> kTagTypeNames = {{{TagType::kSelf, "SELF"}, {TagType::kFixed, "FIXED"}, {TagType::kMobile, "MOBILE"}}};
+constexpr EnumNames<MobileStatus, 2> kMobileStatusNames = {{{MobileStatus::kFree, "FREE"}, {MobileStatus::kConstrained, "CONSTRAINED"}}};
+
+const char* TagTypeName(TagType type) { return EnumName(kTagTypeNames, type); }
+
+Status ParseTagType(const std::string& name, TagType* out) { return ParseEnum(kTagTypeNames, name, "type", out); }
+
+const char* MobileStatusName(MobileStatus status) { return EnumName(kMobileStatusNames, status); }
+
+Status ParseMobileStatus(const std::string& name, MobileStatus* out) {
+  return ParseEnum(kMobileStatusNames, name, "status", out);
 }
 
 Status ValidateSensors(const Skeleton& skeleton, const std::vector<Sensor>& sensors) {

@@ -1,5 +1,7 @@
 #include "mimic/transfer.h"
 
+#include "mimic/enum_names.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -150,23 +152,13 @@ Vector3d RootTranslationFor(const TransferSetup& setup, const Skeleton& target, 
 
 }  // namespace
 
-const char* RootMotionName(RootMotion mode) {
-  switch (mode) {
-    case RootMotion::kScaled: return "scaled";
-    case RootMotion::kInPlace: return "in-place";
-    case RootMotion::kSource: return "source";
-  }
-  return "";
-}
+constexpr EnumNames<RootMotion, 3> kRootMotionNames = {
+    {{RootMotion::kScaled, "scaled"}, {RootMotion::kInPlace, "in-place"}, {RootMotion::kSource, "source"}}};
+
+const char* RootMotionName(RootMotion mode) { return EnumName(kRootMotionNames, mode); }
 
 Status ParseRootMotion(const std::string& name, RootMotion* out) {
-  for (RootMotion m : {RootMotion::kScaled, RootMotion::kInPlace, RootMotion::kSource}) {
-    if (name == RootMotionName(m)) {
-      *out = m;
-      return Status::Ok();
-    }
-  }
-  return Status::Invalid("root motion must be 'scaled', 'in-place' or 'source', got '" + name + "'");
+  return ParseEnum(kRootMotionNames, name, "root motion", out);
 }
 
 double LegLength(const Skeleton& skeleton, const BoneMap& map) {

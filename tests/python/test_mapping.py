@@ -154,7 +154,9 @@ def test_retarget(clip, child):
     gaze = [{"frame": grasp, "point": pos[grasp, hand]}]
     carried = [{"effector": "lHand", "grasp_frame": grasp, "release_frame": 475, "offset_position": [0, -0.03, 0.05]}]
     for mode in ("warp", "profile"):
-        r = mn.retarget(src, clip.motion, skel, goals=goals, gaze=gaze, carried=carried, mode=mode)
+        settings = mn.RetargetSettings()
+        settings.mode = mode
+        r = mn.retarget(src, clip.motion, skel, goals=goals, gaze=gaze, carried=carried, settings=settings)
         m = r["motion"]
         assert m.rotations.shape == (clip.motion.num_frames, skel.num_joints, 4)
         assert r["mapped"].rotations.shape == m.rotations.shape
@@ -177,8 +179,14 @@ def test_retarget(clip, child):
         mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"forward": [0.0, -1.0, 0.0]})
     with pytest.raises(ValueError):
         mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"head": "head", "forward": [0.0, 0.0, 0.0]})
-    with pytest.raises(ValueError, match="mode"):
-        mn.retarget(src, clip.motion, skel, mode="fast")
+    with pytest.raises(ValueError, match="mode must be 'warp' or 'profile', got 'fast'"):
+        mn.RetargetSettings().mode = "fast"
+    with pytest.raises(TypeError):  # everything after the target by keyword
+        mn.retarget(src, clip.motion, skel, None)
+    with pytest.raises(ValueError, match="goal 0: unknown key 'locaton'"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1, "locaton": [0, 0, 1]}])
+    with pytest.raises(ValueError, match="goal 0: no joint named 'nobody'"):
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": "nobody", "frame": 1, "location": [0, 0, 1]}])
     with pytest.raises(ValueError, match="goal 0"):
         mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 99999, "location": [0, 0, 1]}])
     with pytest.raises(ValueError, match="nobody"):
@@ -191,3 +199,60 @@ def test_retarget(clip, child):
         mn.retarget(src, clip.motion, skel, gaze=[{"frame": 1}])
     with pytest.raises(ValueError, match="carried"):
         mn.retarget(src, clip.motion, skel, carried=[{"effector": "lHand", "grasp_frame": 10, "release_frame": 5}])
+
+
+def test_retarget_settings_are_named_fields_with_the_cores_defaults_and_names():
+    s = mn.RetargetSettings()
+    assert (s.mode, s.root_motion, s.spine_assist, s.keep_mapped) == ("warp", "scaled", True, True)
+    assert s.root_scale == 0.0 and s.reach_tolerance_m == pytest.approx(1e-4)
+    assert not s.feet.enabled and s.feet.floor_height is None and s.feet.max_extension == pytest.approx(0.97)
+    assert not s.clearance.enabled and s.clearance.max_iterations == 6
+    s.feet.enabled = True  # nested settings are edited in place
+    s.feet.floor_height = 0.02
+    s.clearance.margin_m = 0.03
+    s.root_motion = "in-place"
+    assert s.feet.enabled and s.feet.floor_height == pytest.approx(0.02) and s.clearance.margin_m == pytest.approx(0.03)
+    assert s.root_motion == "in-place"
+    s.feet.floor_height = None
+    assert s.feet.floor_height is None
+    with pytest.raises(ValueError, match="root motion must be"):
+        s.root_motion = "sideways"
+    with pytest.raises(AttributeError):
+        s.plant_feet = True  # not a field: refused, not silently added
+    with pytest.raises(AttributeError):
+        s.feet.floor = 0.0
+
+
+def test_constraint_goals_maps_roles_offsets_orientations_and_carries(clip, child):
+    skel, _ = child
+    src = clip.skeleton
+    pos, _ = mn.forward_kinematics(src, clip.motion)
+    hand = src.find("lHand")
+    constraints = [
+        {"id": 0, "frame": 26, "hold": (20, 30), "sensor": "lHand", "tag": "bottle", "type": "MOBILE",
+         "action": "GRASP", "location_ws": pos[26, hand], "enabled": True},
+        {"id": 1, "frame": 245, "hold": (200, 290), "sensor": "lHand", "tag": "mouth", "type": "SELF",
+         "bone": "head", "location": [0.02, -0.1, 0.03], "action": "CONTACT"},
+    ]
+    carries = [{"tag": "bottle", "sensor": "lHand", "start": 26, "end": clip.motion.num_frames - 1,
+                "grasp_offset": [0.0, 0.05, 0.0], "grasp_rotation": [1.0, 0.0, 0.0, 0.0]}]
+    out = mn.constraint_goals(src, clip.motion, skel, constraints=constraints, carries=carries,
+                              obstacles={"bottle": 0})
+    assert out["constraint_of_goal"] == [0, 1] and out["warnings"] == []
+    grasp, mouth = out["goals"]
+    assert grasp["effector"] == "lHand" and grasp["hold"] == (20, 30) and grasp["obstacle"] == 0
+    assert np.allclose(grasp["location"], pos[26, hand]) and grasp["orientation"].shape == (4,)
+    assert mouth["relative_to"] == "head" and "orientation" not in mouth
+    assert np.allclose(mouth["offset"], mn.map_offset(src, skel, "head", [0.02, -0.1, 0.03]))
+    (carried,) = out["carried"]
+    assert carried["effector"] == "lHand" and carried["release_frame"] is None and out["carry_of"] == [0]
+    # The goals are what retarget takes.
+    r = mn.retarget(src, clip.motion, skel, goals=out["goals"], carried=out["carried"],
+                    obstacles=[{"center": pos[26, hand], "size": [0.1, 0.1, 0.1]}])
+    assert all(g["reached"] for g in r["goals"])
+    with pytest.raises(ValueError, match="constraint 0: type must be 'SELF', 'FIXED' or 'MOBILE', got 'TABLE'"):
+        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], type="TABLE")])
+    with pytest.raises(ValueError, match="constraint 0: no joint named 'nobody'"):
+        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], sensor="nobody")])
+    with pytest.raises(ValueError, match="constraint 0: frame 99999 is outside the clip"):
+        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], frame=99999)])

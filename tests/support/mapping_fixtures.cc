@@ -28,6 +28,21 @@ std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChi
   return "";
 }
 
+std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out, const TransferOptions& options) {
+  if (std::string error = LoadClipOnChild(path, age_years, out); !error.empty()) return error;
+  if (Status st = PrepareTransfer(out->clip.skeleton, out->map, out->child, out->child_map, options, &out->setup); !st.ok()) {
+    return path + ": transfer: " + st.message;
+  }
+  if (Status st = TransferMotion(out->setup, out->clip.skeleton, out->clip.motion, out->child, &out->mapped, &out->scratch);
+      !st.ok()) {
+    return path + ": transfer: " + st.message;
+  }
+  Result<ChainDecomposition> chains = DecomposeChains(out->child, out->child_map);
+  if (!chains.ok()) return path + ": chains: " + chains.status.message;
+  out->chains = chains.value;
+  return "";
+}
+
 RetargetRequest BareRequest(const ClipOnChild& c) {
   RetargetRequest r;
   r.source = &c.clip.skeleton;
@@ -86,7 +101,7 @@ double MaxBoneDirectionErrorDeg(const Skeleton& a, const PoseTrack& ta, const Sk
     for (int j = 1; j < a.num_joints(); ++j) {
       const int p = a.parents[j];
       const int bj = b_of_a[j], bp = b_of_a[p];
-      if (bj < 0 || bp < 0) continue;
+      if (bj < 0 || bp < 0 || bj >= b.num_joints() || bp >= b.num_joints()) continue;
       const Eigen::Vector3d da = ta.position(f, j) - ta.position(f, p);
       const Eigen::Vector3d db = tb.position(f, bj) - tb.position(f, bp);
       if (da.norm() < 1e-6 || db.norm() < 1e-6) continue;

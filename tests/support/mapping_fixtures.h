@@ -2,14 +2,18 @@
 // the source motion (no dataset records where the bottle was; see shared/data/README.md).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <string>
 #include <vector>
 
 #include "mimic/bone_map.h"
 #include "mimic/bvh.h"
+#include "mimic/ik.h"
 #include "mimic/kinematics.h"
 #include "mimic/retarget.h"
 #include "mimic/skeleton.h"
+#include "mimic/transfer.h"
 
 namespace mimic::mapping_fixtures {
 
@@ -54,6 +58,34 @@ struct ClipOnChild {
 std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChild* out);
 // A request of the clip onto the child with no goals.
 RetargetRequest BareRequest(const ClipOnChild& c);
+
+// The same rigs with the clip transferred onto the child (TransferMotion with `options`) and
+// the child's chains: the set-up of the retarget stages' tests.
+struct MappedClip : ClipOnChild {
+  TransferSetup setup;
+  TransferScratch scratch;
+  Motion mapped;
+  ChainDecomposition chains;
+};
+std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out, const TransferOptions& options = {});
+
+#ifdef MIMIC_SHARED_DATA
+// The fixture the retarget stages' tests share: CMU 14_37 (drink soda) mapped onto a
+// nine-year-old, and a pose sized for the child. Derived fixtures call SetUp() first.
+class DrinkOnChildTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string error = LoadMappedClip(SharedData("bvh/cmu_14_37_drink_soda.bvh"), 9.0, &c);
+    ASSERT_TRUE(error.empty()) << error;
+    pose.Resize(c.child.num_joints());
+  }
+  MappedClip c;
+  const TransferSetup& setup = c.setup;
+  const Motion& mapped = c.mapped;
+  const ChainDecomposition& chains = c.chains;
+  FramePose pose;
+};
+#endif
 // True when consecutive quaternions of every joint stay in one hemisphere (dot >= 0).
 bool NoHemisphereFlips(const Motion& m);
 

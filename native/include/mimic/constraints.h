@@ -59,6 +59,9 @@ enum class ConstraintAction : int {
   kRelease = 2,  // FIXED contact that put down the MOBILE tag `released_tag`
 };
 
+const char* ConstraintActionName(ConstraintAction action);  // "CONTACT", "GRASP", "RELEASE"
+Status ParseConstraintAction(const std::string& name, ConstraintAction* out);  // refuses others, naming them
+
 struct SpatialConstraint {
   int id = 0;          // 0-based, in frame order
   int frame = 0;       // first zero-crossing of the stop within epsilon: arrival

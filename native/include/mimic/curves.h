@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mimic/motion.h"
+#include "mimic/status.h"
 
 namespace mimic {
 
@@ -39,7 +40,13 @@ struct CurveKeys {
   size_t total_keys() const;
 };
 
-void MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out);
+// Refuses negative or non-finite tolerances, a non-finite scale or start, a frame change that
+// is not one rotation per joint, and exact frames that are not one increasing list per joint
+// inside the clip; the message names the setting.
+Status ValidateCurveKeySettings(const Motion& motion, const CurveKeySettings& settings);
+
+// Validates the settings (above), then fills `out`.
+Status MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, CurveKeys* out);
 
 // Indices of the samples to key so that linear interpolation between consecutive kept samples
 // is within `tolerance` of every sample (greedy, one pass: each key reaches as far as the

@@ -96,6 +96,12 @@ struct DlsJoint {
   double stiffness = 1.0;          // >= 1 moves less (damping and bias scale with it)
 };
 
+// The DLS Jacobian: d(point_ms)/d(omega) for a model-space rotation omega (radians, model
+// axes) of each chain joint about its head: 3 columns per joint, in chain order, column
+// 3 i + k = e_k x (point_ms - head of joint i). `jacobian` is resized to 3 x 3 * chain size.
+void PointJacobian(const FramePose& pose, const std::vector<DlsJoint>& chain, const Eigen::Vector3d& point_ms,
+                   Eigen::MatrixXd* jacobian);
+
 struct DlsOptions {
   int max_iterations = 60;
   double damping = 0.03;      // metres; larger = slower but steadier near singularities

@@ -28,7 +28,11 @@ struct Sensor {
 enum class TagType : int { kSelf = 0, kFixed = 1, kMobile = 2 };
 enum class MobileStatus : int { kFree = 0, kConstrained = 1 };
 
+// Enum <-> string tables (the names the tags JSON, the add-on and the bindings use).
 const char* TagTypeName(TagType type);  // "SELF", "FIXED", "MOBILE"
+Status ParseTagType(const std::string& name, TagType* out);  // refuses others, naming them
+const char* MobileStatusName(MobileStatus status);  // "FREE", "CONSTRAINED"
+Status ParseMobileStatus(const std::string& name, MobileStatus* out);
 
 // A box: centre, orientation and half sizes, in the frame its owner names.
 struct OrientedBox {
