@@ -93,29 +93,16 @@ TEST(FootContacts, SkateRatioCountsSlidesBelowFiveCentimetres) {
 class WalkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
-    Result<BvhClip> c = ReadBvhFile(path);
-    ASSERT_TRUE(c.ok());
-    clip = c.value;
-    map = DetectBoneMap(clip.skeleton).value.map;
-    Result<BodyScaleResult> ch = DeriveScaledSkeleton(clip.skeleton, map, {9.0, -1.0});
-    ASSERT_TRUE(ch.ok());
-    child = ch.value.skeleton;
-    cmap = DetectBoneMap(child).value.map;
+    const std::string error =
+        mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &walk);
+    ASSERT_TRUE(error.empty()) << error;
   }
-  RetargetRequest Request() const {
-    RetargetRequest r;
-    r.source = &clip.skeleton;
-    r.source_motion = &clip.motion;
-    r.target = &child;
-    r.source_map = map;
-    r.target_map = cmap;
-    return r;
-  }
-  BvhClip clip;
-  BoneMap map, cmap;
-  Skeleton child;
+  RetargetRequest Request() const { return mapping_fixtures::BareRequest(walk); }
+  mapping_fixtures::ClipOnChild walk;
+  const BvhClip& clip = walk.clip;
+  const BoneMap& map = walk.map;
+  const BoneMap& cmap = walk.child_map;
+  const Skeleton& child = walk.child;
 };
 
 TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
@@ -189,8 +176,8 @@ TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
   const int hand = cmap[Role::kRightHand];
   RetargetRequest req = Request();
   Obstacle box;
-  box.center_ms = t.position(500, hand);
-  box.half_extents_m = Vector3d::Constant(0.06);
+  box.box_ms.center = t.position(500, hand);
+  box.box_ms.half_extents = Vector3d::Constant(0.06);
   req.obstacles.push_back(box);
   EffectorGoal g;
   g.effector = cmap[Role::kLeftHand];
@@ -210,13 +197,13 @@ TEST_F(WalkTest, ClearanceKeepsTheHandOutOfABoxOnItsPath) {
   EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
   ASSERT_TRUE(ForwardKinematics(child, r.motion, &t).ok());
   for (int f = 0; f < clip.motion.num_frames; ++f) {
-    const Vector3d q = t.position(f, hand) - box.center_ms;
+    const Vector3d q = t.position(f, hand) - box.box_ms.center;
     EXPECT_GT(q.cwiseAbs().maxCoeff(), 0.06 - 1e-9) << "frame " << f;
   }
   EXPECT_TRUE(mapping_fixtures::AllFinite(r.motion));
   // The box the hand touches is no obstacle during that hold.
   req.goals[0].obstacle = 0;
-  req.obstacles[0].center_ms = g.location_ms;
+  req.obstacles[0].box_ms.center = g.location_ms;
   ASSERT_TRUE(Retarget(req, s, &r).ok());
   EXPECT_LE(r.goals[0].error_after_m, kMetreTol);
 }

@@ -44,32 +44,18 @@ Status Check(const ControlTarget& c, int index, int joints, bool rest_above) {
 
 }  // namespace
 
-const char* ControlKindName(ControlKind kind) {
-  switch (kind) {
-    case ControlKind::kFollow: return "follow";
-    case ControlKind::kPole: return "pole";
-    case ControlKind::kRest: return "rest";
-  }
-  return "";
-}
+constexpr EnumNames<ControlKind, 3> kControlKindNames = {
+    {{ControlKind::kFollow, "follow"}, {ControlKind::kPole, "pole"}, {ControlKind::kRest, "rest"}}};
+constexpr EnumNames<KeyLocation, 3> kKeyLocationNames = {
+    {{KeyLocation::kNever, "never"}, {KeyLocation::kAlways, "always"}, {KeyLocation::kIfMoved, "if-moved"}}};
 
+const char* ControlKindName(ControlKind kind) { return EnumName(kControlKindNames, kind); }
 Status ParseControlKind(const std::string& name, ControlKind* out) {
-  static constexpr ControlKind kAll[] = {ControlKind::kFollow, ControlKind::kPole, ControlKind::kRest};
-  return ParseEnumName(name, kAll, ControlKindName, "control kind", out);
+  return ParseEnum(kControlKindNames, name, "control kind", out);
 }
-
-const char* KeyLocationName(KeyLocation mode) {
-  switch (mode) {
-    case KeyLocation::kNever: return "never";
-    case KeyLocation::kAlways: return "always";
-    case KeyLocation::kIfMoved: return "if-moved";
-  }
-  return "";
-}
-
+const char* KeyLocationName(KeyLocation mode) { return EnumName(kKeyLocationNames, mode); }
 Status ParseKeyLocation(const std::string& name, KeyLocation* out) {
-  static constexpr KeyLocation kAll[] = {KeyLocation::kNever, KeyLocation::kAlways, KeyLocation::kIfMoved};
-  return ParseEnumName(name, kAll, KeyLocationName, "key location", out);
+  return ParseEnum(kKeyLocationNames, name, "key location", out);
 }
 
 Status SolveControls(const Skeleton& skeleton, const Motion& mapped, const Similarity& world_from_armature,

@@ -1,10 +1,11 @@
 #include "mimic/transfer.h"
 
+#include "mimic/enum_names.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "mimic/enum_names.h"
 #include "mimic/foot_contacts.h"
 #include "mimic/kinematics.h"
 #include "mimic/rotation.h"
@@ -151,18 +152,13 @@ Vector3d RootTranslationFor(const TransferSetup& setup, const Skeleton& target, 
 
 }  // namespace
 
-const char* RootMotionName(RootMotion mode) {
-  switch (mode) {
-    case RootMotion::kScaled: return "scaled";
-    case RootMotion::kInPlace: return "in-place";
-    case RootMotion::kSource: return "source";
-  }
-  return "";
-}
+constexpr EnumNames<RootMotion, 3> kRootMotionNames = {
+    {{RootMotion::kScaled, "scaled"}, {RootMotion::kInPlace, "in-place"}, {RootMotion::kSource, "source"}}};
+
+const char* RootMotionName(RootMotion mode) { return EnumName(kRootMotionNames, mode); }
 
 Status ParseRootMotion(const std::string& name, RootMotion* out) {
-  static constexpr RootMotion kAll[] = {RootMotion::kScaled, RootMotion::kInPlace, RootMotion::kSource};
-  return ParseEnumName(name, kAll, RootMotionName, "root motion", out);
+  return ParseEnum(kRootMotionNames, name, "root motion", out);
 }
 
 double LegLength(const Skeleton& skeleton, const BoneMap& map) {

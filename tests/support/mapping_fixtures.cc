@@ -3,12 +3,55 @@
 #include <cmath>
 #include <fstream>
 
+#include "mimic/anthropometry.h"
 #include "mimic/interpolate.h"
 #include "mimic/rotation.h"
 
 namespace mimic::mapping_fixtures {
 
 bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
+
+std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChild* out) {
+  if (!FileExists(path)) return "missing test clip " + path;
+  Result<BvhClip> c = ReadBvhFile(path);
+  if (!c.ok()) return path + ": " + c.status.message;
+  out->clip = c.value;
+  Result<BoneMapDetection> m = DetectBoneMap(out->clip.skeleton);
+  if (!m.ok()) return path + ": " + m.status.message;
+  out->map = m.value.map;
+  Result<BodyScaleResult> ch = DeriveScaledSkeleton(out->clip.skeleton, out->map, {age_years, -1.0});
+  if (!ch.ok()) return path + ": " + ch.status.message;
+  out->child = ch.value.skeleton;
+  Result<BoneMapDetection> cm = DetectBoneMap(out->child);
+  if (!cm.ok()) return "child of " + path + ": " + cm.status.message;
+  out->child_map = cm.value.map;
+  return "";
+}
+
+std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out, const TransferOptions& options) {
+  if (std::string error = LoadClipOnChild(path, age_years, out); !error.empty()) return error;
+  if (Status st = PrepareTransfer(out->clip.skeleton, out->map, out->child, out->child_map, options, &out->setup); !st.ok()) {
+    return path + ": transfer: " + st.message;
+  }
+  if (Status st = TransferMotion(out->setup, out->clip.skeleton, out->clip.motion, out->child, &out->mapped, &out->scratch);
+      !st.ok()) {
+    return path + ": transfer: " + st.message;
+  }
+  Result<ChainDecomposition> chains = DecomposeChains(out->child, out->child_map);
+  if (!chains.ok()) return path + ": chains: " + chains.status.message;
+  out->chains = chains.value;
+  return "";
+}
+
+RetargetRequest BareRequest(const ClipOnChild& c) {
+  RetargetRequest r;
+  r.source = &c.clip.skeleton;
+  r.source_motion = &c.clip.motion;
+  r.target = &c.child;
+  r.source_map = c.map;
+  r.target_map = c.child_map;
+  return r;
+}
 
 Skeleton NamesOnly(const std::vector<std::pair<std::string, std::string>>& name_parent) {
   Skeleton s;
@@ -58,7 +101,7 @@ double MaxBoneDirectionErrorDeg(const Skeleton& a, const PoseTrack& ta, const Sk
     for (int j = 1; j < a.num_joints(); ++j) {
       const int p = a.parents[j];
       const int bj = b_of_a[j], bp = b_of_a[p];
-      if (bj < 0 || bp < 0) continue;
+      if (bj < 0 || bp < 0 || bj >= b.num_joints() || bp >= b.num_joints()) continue;
       const Eigen::Vector3d da = ta.position(f, j) - ta.position(f, p);
       const Eigen::Vector3d db = tb.position(f, bj) - tb.position(f, bp);
       if (da.norm() < 1e-6 || db.norm() < 1e-6) continue;

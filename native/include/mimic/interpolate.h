@@ -19,6 +19,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <string>
 #include <vector>
 
 #include "mimic/motion.h"
@@ -27,6 +28,8 @@
 namespace mimic {
 
 enum class InterpolationMode : int { kProfile = 0, kWarp = 1 };
+const char* InterpolationModeName(InterpolationMode mode);  // "profile", "warp"
+Status ParseInterpolationMode(const std::string& name, InterpolationMode* out);  // refuses others, naming them
 
 // s_hat for frames k0..k1 of `source` (0 <= k0 < k1 < frames) into out[0 .. k1-k0]:
 // out[0] = 0, out[k1-k0] = 1, non-decreasing. When the joints do not move over the period
@@ -41,6 +44,19 @@ struct ChainKeys {
   // Solved local rotations, frames.size() x joints.size(), row per key.
   std::vector<Eigen::Quaterniond> rotations;
 };
+
+// A chain's keys with no frames yet: `joints` and the source joints paired with them
+// (source_of_target: per target joint, -1 unpaired, e.g. TransferSetup's).
+ChainKeys ChainKeysFor(const std::vector<int>& joints, const std::vector<int>& source_of_target);
+
+// Appends a key at `frame` (after the last one) with the chain joints' values of
+// `local_rotations` (indexed by target joint, e.g. FramePose::rotations).
+void AddKey(ChainKeys* keys, int frame, const Eigen::Quaterniond* local_rotations);
+
+// Key merging, the one place later stages keep earlier stages' keys: `anchors` (strictly
+// increasing frames keyed before) join `keys` (strictly increasing) with their current values
+// in `motion`; at a frame in both, `keys` wins. No anchors: `keys` unchanged.
+void MergeKeys(const std::vector<int>& anchors, const Motion& motion, ChainKeys* keys);
 
 struct InterpolateScratch {
   std::vector<double> progress;
