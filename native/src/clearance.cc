@@ -28,7 +28,7 @@ struct Run {
 // (hand, obstacle) frames that do not count: the goal touching that figure, during its hold.
 bool Excused(const std::vector<PlannedGoal>& plan, const Hand& h, int o, int f) {
   for (const PlannedGoal& pg : plan) {
-    if (pg.planted) continue;
+    if (pg.planted) break;  // planted goals come after the caller's and touch no figure
     if (pg.goal.obstacle == o && pg.limb.chain == h.limb.chain && f >= pg.goal.first() && f <= pg.goal.last()) return true;
   }
   return false;

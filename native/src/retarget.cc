@@ -128,7 +128,12 @@ Status TransferStage(const RetargetRequest& request, const RetargetSettings& set
   out->warnings = ctx->setup.warnings;
   // Inputs were validated above; the setup was made for these rigs.
   if (Status st = TransferMotionUnchecked(ctx->setup, src, src_motion, tgt, &out->motion, &ctx->transfer); !st.ok()) return st;
-  out->mapped = settings.keep_mapped ? out->motion : Motion();
+  // Assigned, not built from a conditional: a reused result keeps its storage.
+  if (settings.keep_mapped) {
+    out->mapped = out->motion;
+  } else {
+    out->mapped = Motion();
+  }
   // The naive copy's legs, for planting and the report, taken now: out->mapped is not kept
   // unless asked for (it is as large as the result).
   Result<FootPoints> left = MakeFootPoints(tgt, request.target_map, true), right = MakeFootPoints(tgt, request.target_map, false);
