@@ -1,6 +1,7 @@
 #include "mimic/bone_map.h"
 
 #include <algorithm>
+#include <utility>
 #include <cctype>
 #include <cstring>
 #include <set>
@@ -254,45 +255,47 @@ Status BoneMap::Validate(const Skeleton& skeleton) const {
 
 namespace {
 
-// Limbs of one side (0 left), from the hand / foot upward (see header: words alone are
-// ambiguous).
+// A limb of one side, from its end upward (see header: words alone are ambiguous): the
+// top-most non-twist joint named by `end_words`, then the two segments above it on the same
+// side. Maps what it finds into roles[0] (end), roles[1] (lower), roles[2] (upper); returns
+// the end and the upper joint (-1 where not found).
+std::pair<int, int> MapLimbChain(const Detector& d, int side, std::initializer_list<const char*> end_words,
+                                 const Role (&roles)[3], BoneMap* map) {
+  const auto& P = d.names;
+  const int end = d.TopMost([&](int j) { return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, end_words); });
+  if (end < 0) return {-1, -1};
+  (*map)[roles[0]] = end;
+  const int lower = d.SegmentAbove(end);
+  if (lower < 0 || P[lower].side != side) return {end, -1};
+  (*map)[roles[1]] = lower;
+  const int upper = d.SegmentAbove(lower);
+  if (upper < 0 || P[upper].side != side) return {end, -1};
+  (*map)[roles[2]] = upper;
+  return {end, upper};
+}
+
+// Limbs of one side (0 left): arm with its clavicle, leg with its toes.
 void MapLimbs(const Detector& d, int side, BoneMap* out) {
   const Skeleton& skeleton = d.s;
   const auto& P = d.names;
   BoneMap& map = *out;
   const bool left = side == 0;
-  const int hand = d.TopMost([&](int j) {
-    return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"hand", "wrist"});
-  });
-  if (hand >= 0) {
-    map[left ? Role::kLeftHand : Role::kRightHand] = hand;
-    const int fore = d.SegmentAbove(hand);
-    if (fore >= 0 && P[fore].side == side) {
-      map[left ? Role::kLeftForearm : Role::kRightForearm] = fore;
-      const int upper = d.SegmentAbove(fore);
-      if (upper >= 0 && P[upper].side == side) {
-        map[left ? Role::kLeftUpperArm : Role::kRightUpperArm] = upper;
-        int clav = -1;
-        for (int p = skeleton.parents[upper]; p >= 0 && P[p].side == side; p = skeleton.parents[p]) {
-          if (P[p].excluded) continue;
-          if (clav < 0 || In(P[p].word, {"clavicle", "collar"})) clav = p;
-          if (In(P[p].word, {"clavicle", "collar"})) break;
-        }
-        if (clav >= 0) map[left ? Role::kLeftClavicle : Role::kRightClavicle] = clav;
-      }
+  const Role arm[3] = {left ? Role::kLeftHand : Role::kRightHand, left ? Role::kLeftForearm : Role::kRightForearm,
+                       left ? Role::kLeftUpperArm : Role::kRightUpperArm};
+  const int upper = MapLimbChain(d, side, {"hand", "wrist"}, arm, out).second;
+  if (upper >= 0) {
+    int clav = -1;
+    for (int p = skeleton.parents[upper]; p >= 0 && P[p].side == side; p = skeleton.parents[p]) {
+      if (P[p].excluded) continue;
+      if (clav < 0 || In(P[p].word, {"clavicle", "collar"})) clav = p;
+      if (In(P[p].word, {"clavicle", "collar"})) break;
     }
+    if (clav >= 0) map[left ? Role::kLeftClavicle : Role::kRightClavicle] = clav;
   }
-  const int foot = d.TopMost([&](int j) {
-    return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"foot", "ankle"});
-  });
+  const Role leg[3] = {left ? Role::kLeftFoot : Role::kRightFoot, left ? Role::kLeftShin : Role::kRightShin,
+                       left ? Role::kLeftThigh : Role::kRightThigh};
+  const int foot = MapLimbChain(d, side, {"foot", "ankle"}, leg, out).first;
   if (foot >= 0) {
-    map[left ? Role::kLeftFoot : Role::kRightFoot] = foot;
-    const int shin = d.SegmentAbove(foot);
-    if (shin >= 0 && P[shin].side == side) {
-      map[left ? Role::kLeftShin : Role::kRightShin] = shin;
-      const int thigh = d.SegmentAbove(shin);
-      if (thigh >= 0 && P[thigh].side == side) map[left ? Role::kLeftThigh : Role::kRightThigh] = thigh;
-    }
     const int toes = d.TopMost([&](int j) {
       return d.IsAncestor(foot, j) && In(P[j].word, {"toe", "toes", "toebase", "ball"});
     });
