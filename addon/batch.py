@@ -531,8 +531,7 @@ def execute(jobs, args, blender, on_row):
                 row = future.result()
             except Exception as exc:  # raised every retry, or its workers kept dying: internal error
                 text = str(exc).strip().splitlines()[-1:] or [""]
-                row = {"clip": job["clip"], "target": job["target"], "clip_path": job["clip_path"],
-                       "status": "error", "message": f"{type(exc).__name__}: {text[0]}", "figures": []}
+                row = _error_row(job, f"{type(exc).__name__}: {text[0]}")
             row["ran"] = True
             progress.update(row["status"])
             on_row(job, row)
@@ -547,6 +546,12 @@ def execute(jobs, args, blender, on_row):
     return info
 
 
+def _error_row(job, message):
+    """The summary row of a job that ended in an internal error."""
+    return {"clip": job["clip"], "target": job["target"], "clip_path": job["clip_path"], "status": "error",
+            "message": message, "figures": []}
+
+
 def run_here(jobs, args, on_row):
     """--workers 0: the same jobs in a plain loop in this process (no Dask; the benchmark's baseline)."""
     progress = _Progress(len(jobs), not args.no_progress)
@@ -555,8 +560,7 @@ def run_here(jobs, args, on_row):
             try:
                 row = run_job({k: v for k, v in job.items() if k not in ("inputs", "settings")})
             except Exception as exc:
-                row = {"clip": job["clip"], "target": job["target"], "clip_path": job["clip_path"],
-                       "status": "error", "message": f"{type(exc).__name__}: {exc}", "figures": []}
+                row = _error_row(job, f"{type(exc).__name__}: {exc}")
             row["ran"] = True
             progress.update(row["status"])
             on_row(job, row)
