@@ -86,7 +86,7 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
   std::vector<std::string> warnings;
   ASSERT_TRUE(Prepare(&warnings).ok());
   std::vector<PlannedGoal> goals;
-  ASSERT_TRUE(MakePlantGoals(in, report, mapped, Vector3d(0.0, -1.0, 0.0), &pose, &goals).ok());
+  ASSERT_TRUE(MakePlantGoals(in, report, mapped, {}, Vector3d(0.0, -1.0, 0.0), &pose, &goals).ok());
   ASSERT_FALSE(goals.empty());
   int last_frame[2] = {-1, -1};
   bool sides_seen[2] = {false, false};

@@ -218,7 +218,8 @@ void BindMapping(pyb::module_& m) {
       "right heel, right toe (NaN rows when the rig has no toe bone).");
 
   m.def("detect_floor_contacts", [](const Array& points, double fps, double floor_height, double height_tolerance,
-                                    double speed_tolerance, double smoothing_s, double min_duration_s, double max_gap_s) {
+                                    double speed_tolerance, double smoothing_s, double min_duration_s, double max_gap_s,
+                                    double level_tolerance, bool raised_supports) {
         if (points.ndim() != 2 || points.shape(1) != 3) throw pyb::value_error("points of shape (F, 3) expected");
         const std::vector<Eigen::Vector3d> p = ToVec3(points);
         FloorContactOptions o;
@@ -227,16 +228,23 @@ void BindMapping(pyb::module_& m) {
         o.smoothing_sigma_s = smoothing_s;
         o.min_duration_s = min_duration_s;
         o.max_gap_s = max_gap_s;
+        o.level_tolerance_m = level_tolerance;
+        o.raised_supports = raised_supports;
         std::vector<ContactInterval> out;
         Check(DetectFloorContacts(p.data(), static_cast<int>(p.size()), fps, floor_height, o, &out));
         std::vector<std::pair<int, int>> r;
         for (const ContactInterval& c : out) r.emplace_back(c.start, c.end);
         return r;
-      }, pyb::arg("points"), pyb::arg("fps"), pyb::arg("floor_height"), pyb::arg("height_tolerance") = FloorContactOptions().height_tolerance_m,
+      }, pyb::arg("points"), pyb::arg("fps"), pyb::arg("floor_height"), pyb::kw_only(),
+      pyb::arg("height_tolerance") = FloorContactOptions().height_tolerance_m,
       pyb::arg("speed_tolerance") = FloorContactOptions().speed_tolerance_mps, pyb::arg("smoothing_s") = FloorContactOptions().smoothing_sigma_s,
       pyb::arg("min_duration_s") = FloorContactOptions().min_duration_s, pyb::arg("max_gap_s") = FloorContactOptions().max_gap_s,
+      pyb::arg("level_tolerance") = FloorContactOptions().level_tolerance_m,
+      pyb::arg("raised_supports") = FloorContactOptions().raised_supports,
       "Floor contacts of one point track (F, 3) m at fps against the plane z = floor_height: [(start, end)] inclusive frames "
-      "where the smoothed point is within height_tolerance m of the floor and its horizontal speed below speed_tolerance m/s.");
+      "where the smoothed point is within height_tolerance m of the floor (or, raised_supports, still in height too) and its "
+      "horizontal speed below speed_tolerance m/s, trimmed to the frames within level_tolerance m of the contact's lowest. "
+      "Options keyword-only.");
 
   m.def("progress", [](const Motion& motion, const std::vector<int>& joints, int k0, int k1) {
         if (k1 <= k0) throw pyb::value_error("expected k1 > k0");

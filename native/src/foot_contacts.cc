@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "mimic/kinematics.h"
@@ -45,9 +46,10 @@ Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, 
 
 Status ValidateFloorContactOptions(const FloorContactOptions& o) {
   if (!(o.height_tolerance_m > 0.0) || !(o.speed_tolerance_mps > 0.0) || !(o.smoothing_sigma_s > 0.0) ||
-      !(o.min_duration_s >= 0.0) || !(o.max_gap_s >= 0.0) || !std::isfinite(o.height_tolerance_m + o.speed_tolerance_mps +
-                                                                          o.smoothing_sigma_s + o.min_duration_s + o.max_gap_s)) {
-    return Status::Invalid("floor contact options: tolerances and smoothing must be > 0, durations >= 0");
+      !(o.min_duration_s >= 0.0) || !(o.max_gap_s >= 0.0) || !(o.level_tolerance_m > 0.0) ||
+      !std::isfinite(o.height_tolerance_m + o.speed_tolerance_mps + o.smoothing_sigma_s + o.min_duration_s + o.max_gap_s +
+                     o.level_tolerance_m)) {
+    return Status::Invalid("floor contact options: tolerances (height, speed, level) and smoothing must be > 0, durations >= 0");
   }
   return Status::Ok();
 }
@@ -67,7 +69,9 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   for (int f = 0; f < num_frames; ++f) {
     const double height = filtered.position[f].z() - floor_height_m;
     const double speed = filtered.velocity[f].head<2>().norm();
-    on[f] = height <= options.height_tolerance_m && speed <= options.speed_tolerance_mps;
+    const bool low = height <= options.height_tolerance_m ||
+                     (options.raised_supports && std::abs(filtered.velocity[f].z()) <= options.speed_tolerance_mps);
+    on[f] = low && speed <= options.speed_tolerance_mps;
   }
   const int max_gap = static_cast<int>(std::floor(options.max_gap_s * fps + 1e-9));
   const int min_len = std::max(1, static_cast<int>(std::ceil(options.min_duration_s * fps - 1e-9)));
@@ -83,7 +87,12 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
     }
     f = e + 1;
   }
-  for (const ContactInterval& r : runs) {
+  for (ContactInterval r : runs) {
+    double level = std::numeric_limits<double>::infinity();
+    for (int f = r.start; f <= r.end; ++f) level = std::min(level, filtered.position[f].z());
+    const double top = level + options.level_tolerance_m;
+    while (r.start < r.end && filtered.position[r.start].z() > top) ++r.start;
+    while (r.end > r.start && filtered.position[r.end].z() > top) --r.end;
     if (r.end - r.start + 1 >= min_len) out->push_back(r);
   }
   return Status::Ok();

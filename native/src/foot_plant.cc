@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <cstdio>
+#include <cstdlib>
 
 #include "mimic/kinematics.h"
 
@@ -12,14 +14,12 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
+// Heel above toe by this much (metres), the foot pivots on the toe alone; the toe above by as
+// much, on the heel; in between the two share.
+constexpr double kPivotBand = 0.04;
+
 // Smoothstep of w in [0, 1].
 double Smooth(double w) { return w * w * (3.0 - 2.0 * w); }
-
-// Frames a release takes: at least `min_frames`, and long enough to close `gap_m` at the
-// release speed (the smoothstep's peak is 1.5x its mean).
-int ReleaseFrames(const PlantInput& in, double gap_m) {
-  return std::max(in.release_frames, static_cast<int>(std::ceil(1.5 * gap_m / in.release_speed_mps * in.fps)));
-}
 
 // Per-frame contact state of one foot: bit 0 heel down, bit 1 toe down. A state that lasts
 // only a few frames inside a stance (a toe that stays down one frame after the heel lifts)
@@ -46,67 +46,134 @@ std::vector<int> ContactStates(const PlantInput& in, const FootReport& report, i
 }
 
 // Two-bone solve of one planted-foot goal on `pose` (already loaded).
-Status SolvePlant(const PlantInput& in, int side, const EffectorGoal& g, const Vector3d& pole, FramePose* pose) {
-  const Limb& l = in.legs[side];
-  IkTarget t;
-  t.effector = l.end;
-  const Vector3d point = PointOnJoint(*pose, g.effector, g.effector_offset_ls);
-  t.offset_ls = pose->rotations_ms[l.end].conjugate() * (point - pose->positions_ms[l.end]);
-  t.position_ms = g.location_ms;
-  if (g.keep_orientation) {
-    t.has_orientation = true;
-    t.orientation_ms = g.orientation_ms;
-  }
+Status SolvePlant(const PlantInput& in, const PlannedGoal& pg, const Vector3d& pole, FramePose* pose) {
+  const Limb& l = in.legs[pg.side];
   TwoBoneOptions tb;
   tb.fallback_pole_ms = pole;
   IkReport rep;
-  return SolveTwoBone(*in.target, {l.upper, l.lower, l.end}, t, tb, pose, &rep);
+  return SolveTwoBone(*in.target, {l.upper, l.lower, l.end}, LimbTarget(pg, *pose), tb, pose, &rep);
+}
+
+// How much a swinging foot is lifted per frame (metres; `lift` sized like the tracks) so that it
+// does not skate by the measure reported: where its heel or toe moves horizontally more than
+// 0.8 of skate.displacement_m over a skate step (centred), it is kept kLiftMargin above
+// skate.height_m; the need is spread by a max filter and a Gaussian of a skate step, and it
+// rises at most kLiftSpeed from the swing's ends (`from`, `to`: the stance frames, indices into
+// the tracks, possibly outside them at the clip's ends), where the foot is on the floor.
+constexpr double kLiftMargin = 0.005;  // metres
+constexpr double kLiftSpeed = 1.0;     // metres per second: a brisk toe-off
+constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (Swing)
+void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe, int from,
+                   int to, std::vector<double>* lift) {
+  const int n = static_cast<int>(heel.size()), k = std::max(1, in.skate_step);
+  lift->assign(n, 0.0);
+  if (!(in.skate_displacement_m > 0.0) || !(in.touch_height_m > 0.0)) return;
+  std::vector<double> need(n, 0.0);
+  const int half = k / 2;
+  for (int i = 0; i < n; ++i) {
+    const int a = std::max(0, i - half), b = std::min(n - 1, i - half + k);
+    if (b <= a) continue;
+    const double moved = std::max((heel[b] - heel[a]).head<2>().norm(), (toe[b] - toe[a]).head<2>().norm()) * k / (b - a);
+    if (moved <= 0.8 * in.skate_displacement_m) continue;
+    const double low = std::min(heel[i].z(), toe[i].z()) - in.floor_m;
+    need[i] = std::max(0.0, in.touch_height_m + kLiftMargin - low);
+  }
+  if (std::all_of(need.begin(), need.end(), [](double v) { return v == 0.0; })) return;
+  std::vector<double> wide(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = std::max(0, i - k); j <= std::min(n - 1, i + k); ++j) wide[i] = std::max(wide[i], need[j]);
+  }
+  const double sigma = 0.5 * k, rise = kLiftSpeed / in.fps;
+  for (int i = 0; i < n; ++i) {
+    double sum = 0.0, weight = 0.0;
+    for (int j = -k; j <= k; ++j) {
+      const double g = std::exp(-0.5 * j * j / (sigma * sigma));
+      sum += g * wide[std::clamp(i + j, 0, n - 1)];
+      weight += g;
+    }
+    // The blur of the widened need is at least the need (every frame within k of a need is
+    // at least it after the max filter).
+    (*lift)[i] = std::max(0.0, std::min(sum / weight, rise * std::min(i - from, to - i)));
+  }
 }
 
 // One foot's goal making, carried from segment to segment of its contact states.
+//
+// While the source foot is in contact, the planted points do not move on the floor: the heel
+// holds where it touched while the heel is down, the toe where it touched while the toe is
+// down, and while both are down the foot turns (a minimal rotation from the mapped foot's) so
+// that both hold. Only the source's own height change of a point is followed. Every
+// correction is left to the swing: lift-off and touchdown are slowed near the floor, and the
+// leg's correction at lift-off is interpolated to the next touchdown's by the limbs stage
+// (limb_solve.h, joint space, the source's velocity profile), as footskate cleanup does it
+// (Kovar, Schreiner and Gleicher 2002). After a two-point hold the foot's turn eases back
+// onto the mapped foot's over `release_frames`, pivoting on the point still down.
 struct FootGoals {
-  FootGoals(const PlantInput& plant, const Motion& m, const std::vector<int>& states, int foot, FramePose* scratch,
-            std::vector<PlannedGoal>* out)
-      : in(plant), motion(m), state(states), side(foot), pose(scratch), goals(out) {}
+  FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering, const std::vector<int>& states,
+            int foot, const Vector3d& knee_pole, FramePose* scratch, std::vector<PlannedGoal>* out)
+      : in(plant), motion(m), lowered(lowering), state(states), side(foot), pole(knee_pole), pose(scratch), goals(out) {}
   const PlantInput& in;
   const Motion& motion;
+  const std::vector<double>& lowered;  // the root lowering `motion` carries, per frame (empty: none)
   const std::vector<int>& state;
   int side;
+  Vector3d pole;
   FramePose* pose;
   std::vector<PlannedGoal>* goals;
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
-  std::optional<EffectorGoal> prev;  // the last goal of the previous segment of this stance
-  int free_from = 0;                 // first frame after this foot's last goal
+  std::optional<PlannedGoal> prev;  // the last goal of the previous segment of this stance
+  int free_from = 0;                // first frame after this foot's last goal
+  Quaterniond turn_exit = Quaterniond::Identity();  // the foot's turn when its two-point hold ended
+  int turn_frames_left = 0;                          // frames of that turn's easing still to come
 
   int nf() const { return motion.num_frames; }
   int Joint(int k) const { return k == 1 ? in.feet[side].toe : in.feet[side].foot; }
   const Vector3d& Offset(int k) const { return k == 1 ? in.feet[side].toe_offset_ls : in.feet[side].heel_offset_ls; }
   void Load(int f) { LoadFrameJoints(motion, f, pose, *in.target, in.leg_joints[side]); }
-  // Mapped sole point k (0 heel, 1 toe) at frame f.
+  // The root lowering carried at frame f: whether a foot is near the floor is the mapped
+  // motion's, not a consequence of planting.
+  double Lowered(int f) const { return lowered.empty() ? 0.0 : lowered[f]; }
+  // Mapped sole point k (0 heel, 1 toe) at frame f, at its height as mapped (before any root
+  // lowering): goal heights are absolute, so lowering the root gives planted legs reach.
   Vector3d MappedPoint(int f, int k) {
     Load(f);
-    return PointOnJoint(*pose, Joint(k), Offset(k));
+    return PointOnJoint(*pose, Joint(k), Offset(k)) + Vector3d(0.0, 0.0, Lowered(f));
   }
-  void Push(const EffectorGoal& g, double share) {
+  // A goal on sole point k at frame f.
+  PlannedGoal Goal(int f, int k, const Vector3d& location) const {
     PlannedGoal pg;
-    pg.goal = g;
-    pg.limb = in.legs[side];
-    pg.solver = GoalSolver::kLimb;
-    pg.planted = true;
-    pg.side = side;
-    pg.mapped_share = share;
-    goals->push_back(std::move(pg));
-  }
-  // A goal on sole point k at frame f, all of it taken from the mapped foot.
-  void PointGoal(int f, int k, const Vector3d& location) {
-    EffectorGoal g;
+    EffectorGoal& g = pg.goal;
     g.effector = Joint(k);
     g.effector_offset_ls = Offset(k);
     g.frame = g.hold_start = g.hold_end = f;
     g.kind = GoalLocationKind::kAbsolute;
     g.location_ms = location;
-    Push(g, 1.0);
+    pg.limb = in.legs[side];
+    pg.solver = GoalSolver::kLimb;
+    pg.planted = true;
+    pg.side = side;
+    return pg;
+  }
+  // Sets the goal's orientation: `turn` times the mapped foot's (model space). A planted foot
+  // keeps the mapped foot's turn on the floor; a foot that turned with the shin instead (its
+  // local rotation kept) would dig its toe in wherever the knee bends more than mapped.
+  void Orient(const Quaterniond& turn, PlannedGoal* pg) {
+    Load(pg->goal.frame);
+    pg->goal.keep_orientation = true;
+    pg->goal.orientation_ms = (turn * pose->rotations_ms[pg->goal.effector]).normalized();
+  }
+  // Pushes a goal outside a two-point hold, with the mapped foot's turn; what is left of a
+  // two-point hold's turn eases out.
+  void Push(PlannedGoal pg) {
+    Quaterniond turn = Quaterniond::Identity();
+    if (turn_frames_left > 0) {
+      const double w = Smooth(1.0 - static_cast<double>(turn_frames_left) / (in.release_frames + 1));
+      --turn_frames_left;
+      turn = turn_exit.slerp(w, Quaterniond::Identity());
+    }
+    Orient(turn, &pg);
+    goals->push_back(std::move(pg));
   }
   // The horizontal step from a toward b, at most slide_step long.
   Vector3d Capped(const Vector3d& a, const Vector3d& b) const {
@@ -115,153 +182,229 @@ struct FootGoals {
     return n > in.slide_step_m ? Vector3d(d * (in.slide_step_m / n)) : d;
   }
 
-  Vector3d Touchdown(int s);
-  Status Stance(int s, int e, const Vector3d& pole, const Vector3d& landing_shift);
-  void LiftOff(int e);
+  // A goal's correction of the mapped foot: the heel point's offset (model space, metres) and
+  // the foot's turn.
+  struct Correction {
+    Vector3d offset = Vector3d::Zero();
+    Quaterniond turn = Quaterniond::Identity();
+  };
+  Status CorrectionAt(const PlannedGoal& pg, Correction* out);
+  void Swing(int from, const Correction& at_from, int to, const Correction& at_to);
+  Vector3d Centring(int s, int stance_end);
+  Vector3d Touchdown(int s, const Vector3d& centring);
+  Status Stance(int s, int e, const Vector3d& landing_shift);
+  Status LiftOff(int e);
 };
+
+// The correction a planted goal makes: solved on its frame's pose.
+Status FootGoals::CorrectionAt(const PlannedGoal& pg, Correction* out) {
+  const FootPoints& fp = in.feet[side];
+  const Vector3d mapped = MappedPoint(pg.goal.frame, 0);
+  const Quaterniond mapped_turn = pose->rotations_ms[fp.foot];
+  if (Status st = SolvePlant(in, pg, pole, pose); !st.ok()) return st;
+  out->offset = PointOnJoint(*pose, fp.foot, fp.heel_offset_ls) - mapped;
+  out->turn = (pose->rotations_ms[fp.foot] * mapped_turn.conjugate()).normalized();
+  return Status::Ok();
+}
+
+// The swing between two planted goals of this foot (frames `from` and `to`, exclusive; -1 and
+// nf: the clip's ends, where nothing is corrected): the heel follows the mapped heel at its
+// height as mapped (never lowered with the root, never below the floor) plus a correction
+// blended by smoothstep from the one at `from` to the one at `to`; over a long swing each
+// fades within swing_frames of its end and the middle is the mapped foot. A foot that moves
+// as fast as a skating step (skate.displacement_m per skate step, 0.8 of it to be sure) is
+// lifted to the skate height where it passes lower (FootClearance). Frames with nothing to
+// correct get no goal (the limbs stage interpolates there).
+void FootGoals::Swing(int from, const Correction& at_from, int to, const Correction& at_to) {
+  const int span = to - from, w = std::max(1, in.swing_frames);
+  const int first = std::max(0, from), last = std::min(nf() - 1, to);  // the ends' own frames too
+  const int n = last - first + 1;
+  if (span <= 1 || n <= 0) return;
+  std::vector<Vector3d> heel(n), toe(n);
+  std::vector<Quaterniond> turns(n);
+  std::vector<char> wanted(n, 0);
+  // A swing between two stances leaves and lands slowly over the floor: its horizontal way is
+  // retimed by u + kEaseShare u (1 - u) (2u - 1) (speed 1 - kEaseShare of the mapped foot's at
+  // either end, 1 + kEaseShare / 2 midway; the same path, the same frames at the ends).
+  const bool retime = from >= 0 && to < nf() && span <= 2 * w;
+  for (int f = first; f <= last; ++f) {
+    double a = 0.0, b = 0.0;  // weights of at_from and at_to
+    if (f <= from) {
+      a = 1.0;
+    } else if (f >= to) {
+      b = 1.0;
+    } else if (span <= 2 * w) {
+      b = Smooth(static_cast<double>(f - from) / span);
+      a = 1.0 - b;
+    } else {
+      a = 1.0 - Smooth(std::min(1.0, static_cast<double>(f - from) / w));
+      b = Smooth(std::max(0.0, 1.0 - static_cast<double>(to - f) / w));
+    }
+    const Vector3d offset = a * at_from.offset + b * at_to.offset;
+    const int i = f - first;
+    turns[i] = Quaterniond::Identity().slerp(a, at_from.turn) * Quaterniond::Identity().slerp(b, at_to.turn);
+    const Vector3d mapped_heel = MappedPoint(f, 0);
+    heel[i] = mapped_heel + offset;
+    if (retime && f > from && f < to) {
+      // The heel's way over the floor, retimed (its height keeps its own timing).
+      const double u = static_cast<double>(f - from) / span;
+      const double t = from + span * (u + kEaseShare * u * (1.0 - u) * (2.0 * u - 1.0));
+      const int t0 = std::clamp(static_cast<int>(std::floor(t)), from, to - 1);
+      const double x = t - t0;
+      const Vector3d along = (1.0 - x) * MappedPoint(t0, 0) + x * MappedPoint(t0 + 1, 0);
+      heel[i].head<2>() = along.head<2>() + offset.head<2>();
+    }
+    heel[i].z() = std::max(heel[i].z(), in.floor_m);
+    toe[i] = in.feet[side].toe >= 0 ? Vector3d(heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel)) : heel[i];
+    wanted[i] = retime || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
+  }
+  std::vector<double> lift;
+  FootClearance(in, heel, toe, from - first, to - first, &lift);
+  for (int f = from + 1; f < to; ++f) {
+    const int i = f - first;
+    if (!wanted[i] && lift[i] < 1e-5) continue;
+    PlannedGoal pg = Goal(f, 0, heel[i] + Vector3d(0.0, 0.0, lift[i]));
+    Orient(turns[i], &pg);
+    goals->push_back(std::move(pg));
+  }
+}
+
+// Where a stance is planted, relative to the mapped foot at its touchdown (horizontal,
+// metres): the mean over the stance of how far the mapped foot has slid since (the point that
+// is down, the heel while it is), so the stance sits in the middle of the mapped foot's
+// slide and the correction left to either swing is about half of it.
+Vector3d FootGoals::Centring(int s, int stance_end) {
+  Vector3d slid = Vector3d::Zero(), sum = Vector3d::Zero();
+  for (int f = s + 1; f <= stance_end; ++f) {
+    const int k = (state[f] & 1) != 0 ? 0 : 1;
+    Vector3d step = MappedPoint(f, k) - MappedPoint(f - 1, k);
+    step.z() = 0.0;
+    slid += step;
+    sum += slid;
+  }
+  return sum / (stance_end - s + 1);
+}
 
 // Touchdown: the frames before the stance starting at s where the mapped point is already
 // near the floor. The capture's foot often still slides there (a heel strike moving 1 m/s at
-// 3 cm); the point slows to slide_step per frame instead, and the stance holds where it then
-// lands (the rest of the distance is closed by the release, in the air). Returns the landing
-// shift (horizontal, metres; zero when nothing slowed).
-Vector3d FootGoals::Touchdown(int s) {
-  Vector3d landing_shift = Vector3d::Zero();
-  if (prev || in.touch_frames <= 0 || !(in.slide_step_m > 0.0)) return landing_shift;
+// 3 cm); the point moves at most slide_step per frame instead, from the mapped point toward
+// the mapped point shifted by `centring`, and the stance holds where it then lands. Returns
+// where that is relative to the mapped point at s (horizontal; `centring` when no frame is
+// near the floor: the swing's interpolation then takes the foot there).
+Vector3d FootGoals::Touchdown(int s, const Vector3d& centring) {
+  if (prev || in.touch_frames <= 0 || !(in.slide_step_m > 0.0)) return centring;
   const int k = state[s] == 2 ? 1 : 0;
   int a = s;
   while (a - 1 >= std::max(free_from, s - in.touch_frames) && state[a - 1] == 0 &&
          MappedPoint(a - 1, k).z() - in.floor_m < in.touch_height_m) {
     --a;
   }
-  if (a >= s) return landing_shift;
+  if (a >= s) return centring;
   std::vector<Vector3d> track;
   for (int f = a; f <= s; ++f) track.push_back(MappedPoint(f, k));
   Vector3d q = track[0];
   std::vector<Vector3d> slowed{q};
+  double moved = 0.0;
   for (size_t i = 1; i < track.size(); ++i) {
-    q += Capped(q, track[i]);
+    q += Capped(q, track[i] + centring);
     q.z() = track[i].z();
     slowed.push_back(q);
+    moved = std::max(moved, (q - track[i]).norm());
   }
-  landing_shift = slowed.back() - track.back();
-  landing_shift.z() = 0.0;
-  if (landing_shift.norm() > 1e-6) {
-    for (int f = a; f < s; ++f) PointGoal(f, k, slowed[f - a]);
-  } else {
-    landing_shift.setZero();
+  if (moved > 1e-6) {
+    for (int f = a; f < s; ++f) Push(Goal(f, k, slowed[f - a]));
   }
-  return landing_shift;
+  Vector3d landing = slowed.back() - track.back();
+  landing.z() = 0.0;
+  return landing;
 }
 
 // The segment [s, e] of constant contact state: one goal per frame.
-Status FootGoals::Stance(int s, int e, const Vector3d& pole, const Vector3d& landing_shift) {
+Status FootGoals::Stance(int s, int e, const Vector3d& landing_shift) {
   const FootPoints& fp = in.feet[side];
+  const int st = state[s];
+  const bool heel_down = (st & 1) != 0, toe_down = (st & 2) != 0;
   Load(s);
   // Continue from where the previous segment's solve left the foot, so nothing jumps.
   if (prev) {
-    if (Status st = SolvePlant(in, side, *prev, pole, pose); !st.ok()) return st;
+    if (Status status = SolvePlant(in, *prev, pole, pose); !status.ok()) return status;
   }
   const bool first = !prev.has_value();
   const Vector3d heel_p = PointOnJoint(*pose, fp.foot, fp.heel_offset_ls);
   const Vector3d toe_p = fp.toe >= 0 ? PointOnJoint(*pose, fp.toe, fp.toe_offset_ls) : heel_p;
   // A stance starts where the mapped foot touches, never below the target's floor.
   auto on_floor = [&](const Vector3d& p) {
-    return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z(), in.floor_m)) + landing_shift) : p;
+    return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z() + Lowered(s), in.floor_m)) + landing_shift) : p;
   };
-  EffectorGoal g;
-  g.frame = s;
-  g.hold_start = s;
-  g.hold_end = e;
-  g.kind = GoalLocationKind::kAbsolute;
   // An anchor lasts while its point stays down: a heel that lifts while the foot pivots on
   // the toe lands again where the pivot put it, not where it first stood.
-  if (state[s] == 2) heel_set = false;
-  if (state[s] == 1) toe_set = false;
-  if (state[s] == 2) {
-    if (!toe_set) toe_anchor = on_floor(toe_p);
-    toe_set = true;
-    g.effector = fp.toe;
-    g.effector_offset_ls = fp.toe_offset_ls;
-    g.location_ms = toe_anchor;
-  } else {
-    g.effector = fp.foot;
-    g.effector_offset_ls = fp.heel_offset_ls;
-    // Heel and toe down (state 3): the heel holds and the foot keeps the mapped foot's turn
-    // from the shin. Holding its model-space frame fixed, or turning it so the toe stays on
-    // its first spot (both tried), made the knee jump or the heel skate where the capture
-    // pivots on the toe; the toe's own jitter is left as captured.
-    if (!heel_set) heel_anchor = on_floor(heel_p);
-    // A toe-only segment after this starts where this one leaves the toe.
-    if (state[s] == 3) toe_set = false;
-    heel_set = true;
-    g.location_ms = heel_anchor;
-  }
-  // One goal per frame: the planted point holds its place on the floor plane (x, y) and
-  // follows only the source's own height change of that point since the segment began,
+  if (!heel_down) heel_set = false;
+  if (!toe_down) toe_set = false;
+  if (heel_down && !heel_set) heel_anchor = on_floor(heel_p);
+  if (toe_down && !toe_set) toe_anchor = on_floor(toe_p);
+  heel_set = heel_down;
+  toe_set = toe_down;
+  // The held points follow only the source's own height change since the segment began,
   // scaled to the target (a heel rising inside the contact rises on the target too).
   // Following the source's horizontal residual too (tried) copies its skating.
-  const std::vector<Vector3d>& src_track = in.source->tracks[2 * side + (state[s] == 2 ? 1 : 0)];
-  int stance_end = e;
-  while (stance_end + 1 < nf() && state[stance_end + 1] != 0) ++stance_end;
-  // The release closes the gap to the mapped foot at the stance's end; none at the clip's end.
-  int release = 0;
-  if (stance_end < nf() - 1) {
-    Load(stance_end);
-    const Vector3d mapped_end = PointOnJoint(*pose, g.effector, g.effector_offset_ls);
-    release = ReleaseFrames(in, (mapped_end - g.location_ms).head<2>().norm());
-  }
-  Vector3d held = g.location_ms;
+  const std::vector<Vector3d>& heel_src = in.source->tracks[2 * side];
+  const std::vector<Vector3d>& toe_src = in.source->tracks[2 * side + 1];
+  auto held = [&](int f, int k) {
+    const std::vector<Vector3d>& src = k == 1 ? toe_src : heel_src;
+    return Vector3d((k == 1 ? toe_anchor : heel_anchor) + in.scale * Vector3d(0.0, 0.0, src[f].z() - src[s].z()));
+  };
   for (int f = s; f <= e; ++f) {
-    EffectorGoal gf = g;
-    gf.frame = gf.hold_start = gf.hold_end = f;
-    held = g.location_ms + in.scale * Vector3d(0.0, 0.0, src_track[f].z() - src_track[s].z());
-    gf.location_ms = held;
-    double share = 0.0;
-    // Over the stance's last frames the point eases back onto the mapped foot, so the leg
-    // leaves the contact from where the swing continues (no knee snap at lift-off).
-    const int to_end = stance_end - f;
-    if (to_end < release) {
+    if (st == 3) {
+      // Both down: the foot turns (minimally) so that its heel-to-toe line runs from one held
+      // point to the other; what the toe's bend leaves of their distance moves the higher of
+      // the two (the foot pivots on the point that bears: a rising heel about the toe).
+      PlannedGoal pg = Goal(f, 0, held(f, 0));
       Load(f);
-      const Vector3d mapped = PointOnJoint(*pose, gf.effector, gf.effector_offset_ls);
-      const double w = Smooth(1.0 - static_cast<double>(to_end + 1) / (release + 1));
-      gf.location_ms = (1.0 - w) * held + w * mapped;
-      share = w;
+      const Vector3d heel_to_toe = PointOnJoint(*pose, fp.toe, fp.toe_offset_ls) - PointOnJoint(*pose, fp.foot, fp.heel_offset_ls);
+      const Vector3d wanted = held(f, 1) - held(f, 0);
+      const Quaterniond turn = Quaterniond::FromTwoVectors(heel_to_toe, wanted);
+      const double heel_share = Smooth(std::clamp(0.5 + (held(f, 0).z() - held(f, 1).z()) / kPivotBand, 0.0, 1.0));
+      pg.goal.location_ms += heel_share * (wanted.norm() - heel_to_toe.norm()) * wanted.normalized();
+      Orient(turn, &pg);
+      turn_exit = turn;
+      turn_frames_left = in.release_frames;
+      goals->push_back(std::move(pg));
+    } else {
+      Push(Goal(f, toe_down ? 1 : 0, held(f, toe_down ? 1 : 0)));
     }
-    Push(gf, share);
   }
-  prev = goals->back().goal;
-  if (state[s] == 2) toe_anchor = held; else heel_anchor = held;
+  prev = goals->back();
+  if (heel_down) heel_anchor = held(e, 0);
+  if (toe_down) toe_anchor = held(e, 1);
   free_from = e + 1;
   return Status::Ok();
 }
 
 // Lift-off after the stance ending at e: while the mapped point is still near the floor it
-// leaves at most slide_step per frame, then closes the lag in the air like a release.
-void FootGoals::LiftOff(int e) {
-  if (!(e + 1 < nf() && in.touch_frames > 0 && in.slide_step_m > 0.0)) return;
-  const int k = state[e] == 2 ? 1 : 0;
-  Vector3d q = goals->back().goal.location_ms;
+// leaves at most slide_step per frame; the lag left is closed in the air (see FootGoals).
+Status FootGoals::LiftOff(int e) {
+  if (!(e + 1 < nf() && in.touch_frames > 0 && in.slide_step_m > 0.0)) return Status::Ok();
+  const int k = (state[e] & 1) != 0 ? 0 : 1;
+  Load(e);  // from where the stance's last goal leaves the point
+  if (Status st = SolvePlant(in, goals->back(), pole, pose); !st.ok()) return st;
+  Vector3d q = PointOnJoint(*pose, Joint(k), Offset(k));
+  const double rise = q.z() - MappedPoint(e, k).z();  // kept while slowed: no step down or up
   std::vector<Vector3d> slowed;
   double lag = 0.0;
   for (int f = e + 1; f < nf() && f <= e + in.touch_frames && state[f] == 0; ++f) {
     const Vector3d p = MappedPoint(f, k);
     if (p.z() - in.floor_m >= in.touch_height_m) break;
     q += Capped(q, p);
-    q.z() = p.z();
+    q.z() = std::max(p.z() + rise, in.floor_m);
     slowed.push_back(q);
     lag = std::max(lag, (p - q).norm());
   }
-  if (!(lag > 1e-6)) return;
-  for (size_t i = 0; i < slowed.size(); ++i) PointGoal(e + 1 + static_cast<int>(i), k, slowed[i]);
-  const Vector3d gap = slowed.back() - MappedPoint(e + static_cast<int>(slowed.size()), k);
-  const int catch_up = ReleaseFrames(in, gap.norm());
-  int frame = e + 1 + static_cast<int>(slowed.size());
-  for (int i = 1; i <= catch_up && frame < nf() && state[frame] == 0; ++i, ++frame) {
-    const double w = Smooth(static_cast<double>(i) / (catch_up + 1));
-    PointGoal(frame, k, MappedPoint(frame, k) + (1.0 - w) * gap);
+  if (!(lag > 1e-6)) return Status::Ok();
+  for (size_t i = 0; i < slowed.size(); ++i) {
+    Push(Goal(e + 1 + static_cast<int>(i), k, slowed[i]));
   }
-  free_from = frame;
+  free_from = e + 1 + static_cast<int>(slowed.size());
+  return Status::Ok();
 }
 
 }  // namespace
@@ -269,9 +412,10 @@ void FootGoals::LiftOff(int e) {
 Status ValidateFootPlantSettings(const FootPlantSettings& feet) {
   if (Status st = ValidateFloorContactOptions(feet.contact); !st.ok()) return st;
   if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0) ||
-      !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) || !(feet.slide_speed_mps >= 0.0 && std::isfinite(feet.slide_speed_mps))) {
+      !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) || !(feet.slide_speed_mps >= 0.0 && std::isfinite(feet.slide_speed_mps)) ||
+      !(feet.swing_blend_s > 0.0 && std::isfinite(feet.swing_blend_s))) {
     return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease, drop, slide speed >= 0, "
-                           "touch window in [0, 1] s)");
+                           "touch window in [0, 1] s, swing blend > 0 s)");
   }
   return Status::Ok();
 }
@@ -295,9 +439,11 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   in->target = &tgt;
   in->source = &source_legs.soles;
   in->min_segment = std::max(1, static_cast<int>(std::lround(settings.min_segment_s * fps)));
-  in->release_speed_mps = settings.release_speed_mps;
   in->fps = fps;
   in->release_frames = std::max(0, static_cast<int>(std::lround(settings.release_s * fps)));
+  in->swing_frames = std::max(1, static_cast<int>(std::lround(settings.swing_blend_s * fps)));
+  in->skate_step = settings.skate.eval_fps > 0.0 ? std::max(1, static_cast<int>(std::lround(fps / settings.skate.eval_fps))) : 1;
+  in->skate_displacement_m = settings.skate.displacement_m;
   in->touch_height_m = settings.skate.height_m;
   in->touch_frames = std::max(0, static_cast<int>(std::lround(settings.touch_window_s * fps)));
   in->slide_step_m = settings.slide_speed_mps / fps;
@@ -335,28 +481,49 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   return Status::Ok();
 }
 
-Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const Vector3d& pole,
-                      FramePose* pose, std::vector<PlannedGoal>* goals) {
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const std::vector<double>& lowered,
+                      const Vector3d& pole, FramePose* pose, std::vector<PlannedGoal>* goals) {
   const int nf = motion.num_frames;
   for (int side = 0; side < 2; ++side) {
     const std::vector<int> state = ContactStates(in, report, side, nf);
-    FootGoals foot(in, motion, state, side, pose, goals);
+    FootGoals foot(in, motion, lowered, state, side, pole, pose, goals);
+    // Each stance's goals (touchdown, the stance, lift-off), then the swings between them.
+    std::vector<std::vector<PlannedGoal>> stances;
     for (int s = 0; s < nf;) {
       if (state[s] == 0) {
         foot.heel_set = foot.toe_set = false;
         foot.prev.reset();
+        foot.turn_frames_left = 0;
         ++s;
         continue;
       }
       int e = s;
       while (e + 1 < nf && state[e + 1] == state[s]) ++e;
-      const Vector3d landing_shift = foot.Touchdown(s);
-      if (Status st = foot.Stance(s, e, pole, landing_shift); !st.ok()) return st;
       int stance_end = e;
       while (stance_end + 1 < nf && state[stance_end + 1] != 0) ++stance_end;
-      if (e == stance_end) foot.LiftOff(e);
+      if (!foot.prev) {
+        stances.emplace_back();
+        foot.goals = &stances.back();
+      }
+      const Vector3d landing_shift = foot.prev ? Vector3d::Zero() : foot.Touchdown(s, foot.Centring(s, stance_end));
+      if (Status st = foot.Stance(s, e, landing_shift); !st.ok()) return st;
+      if (e == stance_end) {
+        if (Status st = foot.LiftOff(e); !st.ok()) return st;
+      }
       s = e + 1;
     }
+    foot.goals = goals;
+    FootGoals::Correction before;  // the clip's first frame: none
+    int last = -1;
+    for (const std::vector<PlannedGoal>& stance : stances) {
+      FootGoals::Correction first;
+      if (Status st = foot.CorrectionAt(stance.front(), &first); !st.ok()) return st;
+      foot.Swing(last, before, stance.front().goal.frame, first);
+      goals->insert(goals->end(), stance.begin(), stance.end());
+      last = stance.back().goal.frame;
+      if (Status st = foot.CorrectionAt(stance.back(), &before); !st.ok()) return st;
+    }
+    foot.Swing(last, before, nf, FootGoals::Correction());
   }
   return Status::Ok();
 }
@@ -376,10 +543,8 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
     const double full = reach / settings.max_extension;
     for (int f = g.first(); f <= g.last(); ++f) {
       LoadFrameJoints(motion, f, pose, tgt, in.leg_joints[pg.side]);
-      const Vector3d point = PointOnJoint(*pose, g.effector, g.effector_offset_ls);
-      const Quaterniond r_end = g.keep_orientation ? g.orientation_ms : pose->rotations_ms[l.end];
-      const Vector3d offset_ls = pose->rotations_ms[l.end].conjugate() * (point - pose->positions_ms[l.end]);
-      const Vector3d ankle = g.location_ms - r_end * offset_ls;
+      const IkTarget t = LimbTarget(pg, *pose);  // the ankle's target: the end's frame, not the effector's
+      const Vector3d ankle = t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;
       const Vector3d d = ankle - pose->positions_ms[l.upper];
       // A leg the mapped pose already holds this straight (standing) may stay so.
       const double mapped = (pose->positions_ms[l.end] - pose->positions_ms[l.upper]).norm();
@@ -388,6 +553,7 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
       const double h = d.head<2>().norm();
       const double dz = h < allowed ? -std::sqrt(allowed * allowed - h * h) - d.z() : -d.z();
       need[f] = std::max(need[f], std::clamp(dz, 0.0, settings.max_root_drop_m));
+      if (getenv("MIMIC_DEBUG_NEED") && dz > 0.03) fprintf(stderr, "NEED f %d side %d eff %d dz %.3f d %.3f allowed %.3f reach %.3f mapped %.3f\n", f, pg.side, g.effector, dz, d.norm(), allowed, reach, mapped);
     }
   }
   drop->assign(nf, 0.0);
@@ -415,17 +581,14 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
   const size_t caller_goals = plan->size();
   // Goals, then the root lowering they need; then once more on the lowered motion, so each
   // segment continues from the pose the limbs stage will actually solve (the lowering turns
-  // the feet a little), and whatever lowering is still needed is added. The goals of that
-  // last round move down with its lowering by their share taken from the mapped foot
-  // (release, touchdown, lift-off; held points stay): a released leg then meets the swing in
-  // the mapped pose, and no correction left at a stance's end bends the swing knee between
-  // two stances (where the clip's largest knee jumps are).
+  // the feet a little), and whatever lowering is still needed is added. Goal heights are
+  // absolute (the mapped heights before lowering), so the lowering gives the legs reach.
   const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
   std::vector<double> total_drop(nf, 0.0), drop, applied(nf, 0.0);
   std::vector<PlannedGoal> planted;
   for (int round = 0; round < 2; ++round) {
     planted.clear();
-    if (Status st = MakePlantGoals(in, *report, *motion, forward_ms, pose, &planted); !st.ok()) return st;
+    if (Status st = MakePlantGoals(in, *report, *motion, total_drop, forward_ms, pose, &planted); !st.ok()) return st;
     // A caller's goal on a leg wins over planting there (the others kept in order).
     planted.erase(std::remove_if(planted.begin(), planted.end(), [&](const PlannedGoal& p) {
       for (size_t i = 0; i < caller_goals; ++i) {
@@ -443,7 +606,16 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
       report->root_drop_m = std::max(report->root_drop_m, total_drop[f]);
     }
   }
-  for (PlannedGoal& p : planted) p.goal.location_ms.z() -= p.mapped_share * applied[p.goal.frame];
+  if (getenv("MIMIC_DEBUG_FEET")) {
+    for (const PlannedGoal& p : planted) {
+      LoadFrameJoints(*motion, p.goal.frame, pose, tgt, in.leg_joints[p.side]);
+      const Vector3d m = PointOnJoint(*pose, p.goal.effector, p.goal.effector_offset_ls);
+      const Limb& l = in.legs[p.side];
+      fprintf(stderr, "DBG side %d f %d eff %d share %.2f ori %d goal %.4f %.4f %.4f mapped %.4f %.4f %.4f hip-goal %.4f drop %.4f\n", p.side, p.goal.frame,
+              p.goal.effector, 0.0, (int)p.goal.keep_orientation, p.goal.location_ms.x(), p.goal.location_ms.y(), p.goal.location_ms.z(),
+              m.x(), m.y(), m.z(), (p.goal.location_ms - pose->positions_ms[l.upper]).norm(), total_drop[p.goal.frame]);
+    }
+  }
   plan->reserve(plan->size() + planted.size());
   for (PlannedGoal& p : planted) plan->push_back(std::move(p));
   report->planted = true;

@@ -3,7 +3,8 @@
 // Beyond the paper: Bindiganavale & Badler leave foot sliding open (§1). Mimic treats each
 // foot's heel and toe as tracking sensors against a FIXED floor (a horizontal plane at
 // `floor_height_m`, model space Z up): a contact is a run of frames where the point is near
-// the floor AND nearly still, on the Gaussian-smoothed trajectory (signal.h, the same filters
+// the floor (or on a raised support: still in height too) AND nearly still, trimmed to the
+// frames at its support's level, on the Gaussian-smoothed trajectory (signal.h, the same filters
 // as the paper's zero-crossings). Each contact is a hold interval; retarget.h turns them into
 // planted-foot goals.
 //
@@ -52,6 +53,13 @@ struct FloorContactOptions {
   double smoothing_sigma_s = 0.025;  // Gaussian width of the trajectory filter, seconds
   double min_duration_s = 0.08;      // shorter contacts are dropped
   double max_gap_s = 0.15;           // gaps at most this long are closed (toe-joint jitter; a swing is longer)
+  // A contact is trimmed at both ends to the frames within this of its own lowest smoothed
+  // height (the support it stands on): a heel still 8 cm up while it comes down about the toe
+  // is not yet planted, whatever the floor tolerance lets in (metres, > 0).
+  double level_tolerance_m = 0.015;
+  // Also count a point still in all three axes (vertical speed too at most
+  // speed_tolerance_mps) at any height: a step, a stair, a stool's rung.
+  bool raised_supports = true;
 };
 
 struct ContactInterval {

@@ -4,13 +4,16 @@
 //     copy's, later the result's), one FK pass over the legs;
 //  2. PrepareFootPlant: the target's sole points and legs, the floors, and the source's floor
 //     contacts (foot_contacts.h) into FootReport; nothing planted when the rigs lack legs;
-//  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame (the
-//     heel while the heel is down, else the toe), held where the mapped point first touches
-//     (never below the target's floor; only the source's own height change is followed),
-//     easing back onto the mapped foot over the stance's end; touchdown and lift-off slowed
-//     near the floor; where a planted leg would need more than `max_extension` of its reach
-//     (and more than the mapped pose uses), the root is lowered by a smooth offset. The goals
-//     are solved with the limbs (limb_solve.h);
+//  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame: the
+//     heel holds while the heel is down, the toe while the toe is down (both down: the foot
+//     turns so both hold), each where the mapped point first touches (never below the
+//     target's floor; only the source's own height change is followed). Nothing planted moves
+//     on the floor during a contact: every correction happens in the swing (touchdown and
+//     lift-off slowed near the floor, the leg's correction interpolated between them by the
+//     limbs stage, as footskate cleanup does it: Kovar, Schreiner and Gleicher 2002). Where
+//     a planted leg would need more than `max_extension` of its reach (and more than the
+//     mapped pose uses), the root is lowered by a smooth offset. The goals are solved with
+//     the limbs (limb_solve.h);
 //  4. MeasureFeet: skate ratios and knee jumps of source, naive copy and result.
 //
 // Spaces: "ms" = the target's model space (Z up, metres). Frames are 0-based clip indices.
@@ -44,14 +47,16 @@ struct FootPlantSettings {
   double root_ease_s = 0.2;    // the lowering is spread over about this much either side, seconds, >= 0
   double max_root_drop_m = 0.1;  // >= 0
   double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
-  double release_s = 0.1;       // over a stance's last this-many seconds (at least) the foot eases onto the mapped one
-  double release_speed_mps = 0.2;  // ... and longer when the gap to close is larger, at about this mean speed
+  double release_s = 0.1;  // after a two-point hold the foot's turn eases onto the mapped foot's over this, seconds
   // Touchdown and lift-off: over at most touch_window_s before and after each stance, while
   // the mapped sole point (the one that lands / leaves last) is below skate.height_m, it moves
   // horizontally at most slide_speed_mps (a foot that low touches or grazes the floor; the
   // speed is the contact detector's still-foot tolerance). The stance then holds where the
   // slowed point lands; after lift-off the lag closes in the air like a release. 0 = off.
-  double touch_window_s = 0.15;  // in [0, 1]
+  double touch_window_s = 0.0;  // in [0, 1]
+  // A swing's correction (where the foot left its last stance, where it lands on the next)
+  // blends over the whole swing, but over at most this long from either end (seconds, > 0).
+  double swing_blend_s = 0.5;
   double slide_speed_mps = 0.3;  // finite, >= 0
   FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
 };
@@ -94,8 +99,10 @@ struct PlantInput {
   const SoleTracks* source = nullptr;  // the source's sole points, model space
   double scale = 1.0;    // the transfer's root scale (target / source leg length unless the caller set one)
   int min_segment = 1;   // frames
-  int release_frames = 0;
-  double release_speed_mps = 0.2;
+  int release_frames = 0;  // the turn's easing after a two-point hold
+  int swing_frames = 1;    // a swing's correction blends over at most this many frames from either end
+  int skate_step = 1;      // frames of a step of the skate measure
+  double skate_displacement_m = 0.025;  // ... and its skating displacement
   double fps = 0.0;
   // Touchdown and lift-off next to a stance (frames where the mapped point is below
   // touch_height_m, at most touch_frames of them): the point moves at most slide_step_m per
@@ -117,8 +124,10 @@ Status PrepareFootPlant(const Skeleton& target, const BoneMap& target_map, const
 // Contacts of each foot -> planted goals on `motion` (in frame order per foot), appended to
 // `goals` as planted PlannedGoals with their side and mapped share. `pole_ms`: the knees'
 // fallback pole (LimbPole). `pose` is scratch.
-Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const Eigen::Vector3d& pole_ms,
-                      FramePose* pose, std::vector<PlannedGoal>* goals);
+// `lowered`: the root lowering `motion` already carries per frame (empty: none), so nearness to
+// the floor is judged on the motion as mapped.
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const std::vector<double>& lowered,
+                      const Eigen::Vector3d& pole_ms, FramePose* pose, std::vector<PlannedGoal>* goals);
 
 // Root lowering (metres per frame) so no planted leg of `goals` needs more than max_extension
 // of its reach on `motion`: per frame the drop each planted leg needs, spread by a max filter

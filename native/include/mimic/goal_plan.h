@@ -83,7 +83,6 @@ struct PlannedGoal {
   int pass = 0;          // limb pass (0, or 1 for relative goals on another driven chain)
   bool planted = false;  // a planted-foot goal (foot_plant.h): reported in FootReport only
   int side = -1;          // planted goals: the foot, 0 left, 1 right
-  double mapped_share = 0.0;  // planted goals: weight taken from the mapped foot (release, touchdown)
   GoalReport report;
 };
 
