@@ -114,8 +114,7 @@ void BindRetargetSettings(pyb::module_& m) {
       .def_readwrite("min_segment_s", &FootPlantSettings::min_segment_s)
       .def_readwrite("release_s", &FootPlantSettings::release_s)
       .def_readwrite("touch_window_s", &FootPlantSettings::touch_window_s)
-      .def_readwrite("swing_blend_s", &FootPlantSettings::swing_blend_s)
-      .def_readwrite("slide_speed_mps", &FootPlantSettings::slide_speed_mps);
+      .def_readwrite("swing_blend_s", &FootPlantSettings::swing_blend_s);
   pyb::class_<ClearanceSettings>(m, "ClearanceSettings", "Hands out of the obstacle boxes (clearance.h).")
       .def(pyb::init<>())
       .def_readwrite("enabled", &ClearanceSettings::enabled)

@@ -57,12 +57,12 @@ Status SolvePlant(const PlantInput& in, const PlannedGoal& pg, const Vector3d& p
 // How much a swinging foot is lifted per frame (metres; `lift` sized like the tracks) so that it
 // does not skate by the measure reported: where its heel or toe moves horizontally more than
 // 0.8 of skate.displacement_m over a skate step (centred), it is kept kLiftMargin above
-// skate.height_m; the need is spread by a max filter and a Gaussian of a skate step, and it
+// skate.height_m; the need is spread by a max filter and a Gaussian of half a skate step, and it
 // rises at most kLiftSpeed from the swing's ends (`from`, `to`: the stance frames, indices into
 // the tracks, possibly outside them at the clip's ends), where the foot is on the floor.
 constexpr double kLiftMargin = 0.005;  // metres
-constexpr double kLiftSpeed = 1.0;     // metres per second: a brisk toe-off
-constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (Swing)
+constexpr double kLiftSpeed = 0.5;     // metres per second: a brisk toe-off
+constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (FootGoals::Swing)
 void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe, int from,
                    int to, std::vector<double>* lift) {
   const int n = static_cast<int>(heel.size()), k = std::max(1, in.skate_step);
@@ -79,14 +79,15 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
     need[i] = std::max(0.0, in.touch_height_m + kLiftMargin - low);
   }
   if (std::all_of(need.begin(), need.end(), [](double v) { return v == 0.0; })) return;
+  const int r = std::max(1, half);  // spread: half a skate step either way
   std::vector<double> wide(n, 0.0);
   for (int i = 0; i < n; ++i) {
-    for (int j = std::max(0, i - k); j <= std::min(n - 1, i + k); ++j) wide[i] = std::max(wide[i], need[j]);
+    for (int j = std::max(0, i - r); j <= std::min(n - 1, i + r); ++j) wide[i] = std::max(wide[i], need[j]);
   }
-  const double sigma = 0.5 * k, rise = kLiftSpeed / in.fps;
+  const double sigma = 0.5 * r, rise = kLiftSpeed / in.fps;
   for (int i = 0; i < n; ++i) {
     double sum = 0.0, weight = 0.0;
-    for (int j = -k; j <= k; ++j) {
+    for (int j = -r; j <= r; ++j) {
       const double g = std::exp(-0.5 * j * j / (sigma * sigma));
       sum += g * wide[std::clamp(i + j, 0, n - 1)];
       weight += g;
@@ -175,13 +176,6 @@ struct FootGoals {
     Orient(turn, &pg);
     goals->push_back(std::move(pg));
   }
-  // The horizontal step from a toward b, at most slide_step long.
-  Vector3d Capped(const Vector3d& a, const Vector3d& b) const {
-    Vector3d d(b.x() - a.x(), b.y() - a.y(), 0.0);
-    const double n = d.norm();
-    return n > in.slide_step_m ? Vector3d(d * (in.slide_step_m / n)) : d;
-  }
-
   // A goal's correction of the mapped foot: the heel point's offset (model space, metres) and
   // the foot's turn.
   struct Correction {
@@ -191,9 +185,7 @@ struct FootGoals {
   Status CorrectionAt(const PlannedGoal& pg, Correction* out);
   void Swing(int from, const Correction& at_from, int to, const Correction& at_to);
   Vector3d Centring(int s, int stance_end);
-  Vector3d Touchdown(int s, const Vector3d& centring);
-  Status Stance(int s, int e, const Vector3d& landing_shift);
-  Status LiftOff(int e);
+  Status Stance(int s, int e, const Vector3d& centring);
 };
 
 // The correction a planted goal makes: solved on its frame's pose.
@@ -223,10 +215,29 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
   std::vector<Vector3d> heel(n), toe(n);
   std::vector<Quaterniond> turns(n);
   std::vector<char> wanted(n, 0);
-  // A swing between two stances leaves and lands slowly over the floor: its horizontal way is
-  // retimed by u + kEaseShare u (1 - u) (2u - 1) (speed 1 - kEaseShare of the mapped foot's at
-  // either end, 1 + kEaseShare / 2 midway; the same path, the same frames at the ends).
-  const bool retime = from >= 0 && to < nf() && span <= 2 * w;
+  // Lift-off and touchdown are slowed over the floor: over the swing's first and last
+  // touch_frames (at most half of it each) its horizontal way is retimed, leaving and landing
+  // at 1 - kEaseShare of the mapped foot's speed (the same path, the same frames at the ends).
+  // Each window ends where the foot leaves the floor's reach (its lowest sole point above twice
+  // the skate height: a kick is not retimed, only its way off and back onto the floor).
+  auto near_floor = [&](int f) {
+    return std::min(MappedPoint(f, 0).z(), MappedPoint(f, in.feet[side].toe >= 0 ? 1 : 0).z()) - in.floor_m <
+           2.0 * in.touch_height_m;
+  };
+  int leave = 0, land = 0;
+  while (from >= 0 && leave < std::min(in.touch_frames, span / 2) && near_floor(from + leave + 1)) ++leave;
+  while (to < nf() && land < std::min(in.touch_frames, span / 2) && near_floor(to - land - 1)) ++land;
+  auto retimed = [&](int f) {
+    if (leave >= 2 && f - from < leave) {
+      const double v = static_cast<double>(f - from) / leave;
+      return from + leave * (v - kEaseShare * v * (1.0 - v) * (1.0 - v));
+    }
+    if (land >= 2 && to - f < land) {
+      const double v = static_cast<double>(f - (to - land)) / land;
+      return to - land + land * (v + kEaseShare * v * v * (1.0 - v));
+    }
+    return static_cast<double>(f);
+  };
   for (int f = first; f <= last; ++f) {
     double a = 0.0, b = 0.0;  // weights of at_from and at_to
     if (f <= from) {
@@ -245,18 +256,16 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
     turns[i] = Quaterniond::Identity().slerp(a, at_from.turn) * Quaterniond::Identity().slerp(b, at_to.turn);
     const Vector3d mapped_heel = MappedPoint(f, 0);
     heel[i] = mapped_heel + offset;
-    if (retime && f > from && f < to) {
+    const double t = f > from && f < to ? retimed(f) : f;
+    if (t != f) {
       // The heel's way over the floor, retimed (its height keeps its own timing).
-      const double u = static_cast<double>(f - from) / span;
-      const double t = from + span * (u + kEaseShare * u * (1.0 - u) * (2.0 * u - 1.0));
-      const int t0 = std::clamp(static_cast<int>(std::floor(t)), from, to - 1);
+      const int t0 = std::clamp(static_cast<int>(std::floor(t)), std::max(from, 0), std::min(to, nf() - 1) - 1);
       const double x = t - t0;
       const Vector3d along = (1.0 - x) * MappedPoint(t0, 0) + x * MappedPoint(t0 + 1, 0);
       heel[i].head<2>() = along.head<2>() + offset.head<2>();
     }
-    heel[i].z() = std::max(heel[i].z(), in.floor_m);
     toe[i] = in.feet[side].toe >= 0 ? Vector3d(heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel)) : heel[i];
-    wanted[i] = retime || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
+    wanted[i] = t != f || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
   }
   std::vector<double> lift;
   FootClearance(in, heel, toe, from - first, to - first, &lift);
@@ -285,42 +294,8 @@ Vector3d FootGoals::Centring(int s, int stance_end) {
   return sum / (stance_end - s + 1);
 }
 
-// Touchdown: the frames before the stance starting at s where the mapped point is already
-// near the floor. The capture's foot often still slides there (a heel strike moving 1 m/s at
-// 3 cm); the point moves at most slide_step per frame instead, from the mapped point toward
-// the mapped point shifted by `centring`, and the stance holds where it then lands. Returns
-// where that is relative to the mapped point at s (horizontal; `centring` when no frame is
-// near the floor: the swing's interpolation then takes the foot there).
-Vector3d FootGoals::Touchdown(int s, const Vector3d& centring) {
-  if (prev || in.touch_frames <= 0 || !(in.slide_step_m > 0.0)) return centring;
-  const int k = state[s] == 2 ? 1 : 0;
-  int a = s;
-  while (a - 1 >= std::max(free_from, s - in.touch_frames) && state[a - 1] == 0 &&
-         MappedPoint(a - 1, k).z() - in.floor_m < in.touch_height_m) {
-    --a;
-  }
-  if (a >= s) return centring;
-  std::vector<Vector3d> track;
-  for (int f = a; f <= s; ++f) track.push_back(MappedPoint(f, k));
-  Vector3d q = track[0];
-  std::vector<Vector3d> slowed{q};
-  double moved = 0.0;
-  for (size_t i = 1; i < track.size(); ++i) {
-    q += Capped(q, track[i] + centring);
-    q.z() = track[i].z();
-    slowed.push_back(q);
-    moved = std::max(moved, (q - track[i]).norm());
-  }
-  if (moved > 1e-6) {
-    for (int f = a; f < s; ++f) Push(Goal(f, k, slowed[f - a]));
-  }
-  Vector3d landing = slowed.back() - track.back();
-  landing.z() = 0.0;
-  return landing;
-}
-
 // The segment [s, e] of constant contact state: one goal per frame.
-Status FootGoals::Stance(int s, int e, const Vector3d& landing_shift) {
+Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   const FootPoints& fp = in.feet[side];
   const int st = state[s];
   const bool heel_down = (st & 1) != 0, toe_down = (st & 2) != 0;
@@ -334,7 +309,7 @@ Status FootGoals::Stance(int s, int e, const Vector3d& landing_shift) {
   const Vector3d toe_p = fp.toe >= 0 ? PointOnJoint(*pose, fp.toe, fp.toe_offset_ls) : heel_p;
   // A stance starts where the mapped foot touches, never below the target's floor.
   auto on_floor = [&](const Vector3d& p) {
-    return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z() + Lowered(s), in.floor_m)) + landing_shift) : p;
+    return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z() + Lowered(s), in.floor_m)) + centring) : p;
   };
   // An anchor lasts while its point stays down: a heel that lifts while the foot pivots on
   // the toe lands again where the pivot put it, not where it first stood.
@@ -380,41 +355,14 @@ Status FootGoals::Stance(int s, int e, const Vector3d& landing_shift) {
   return Status::Ok();
 }
 
-// Lift-off after the stance ending at e: while the mapped point is still near the floor it
-// leaves at most slide_step per frame; the lag left is closed in the air (see FootGoals).
-Status FootGoals::LiftOff(int e) {
-  if (!(e + 1 < nf() && in.touch_frames > 0 && in.slide_step_m > 0.0)) return Status::Ok();
-  const int k = (state[e] & 1) != 0 ? 0 : 1;
-  Load(e);  // from where the stance's last goal leaves the point
-  if (Status st = SolvePlant(in, goals->back(), pole, pose); !st.ok()) return st;
-  Vector3d q = PointOnJoint(*pose, Joint(k), Offset(k));
-  const double rise = q.z() - MappedPoint(e, k).z();  // kept while slowed: no step down or up
-  std::vector<Vector3d> slowed;
-  double lag = 0.0;
-  for (int f = e + 1; f < nf() && f <= e + in.touch_frames && state[f] == 0; ++f) {
-    const Vector3d p = MappedPoint(f, k);
-    if (p.z() - in.floor_m >= in.touch_height_m) break;
-    q += Capped(q, p);
-    q.z() = std::max(p.z() + rise, in.floor_m);
-    slowed.push_back(q);
-    lag = std::max(lag, (p - q).norm());
-  }
-  if (!(lag > 1e-6)) return Status::Ok();
-  for (size_t i = 0; i < slowed.size(); ++i) {
-    Push(Goal(e + 1 + static_cast<int>(i), k, slowed[i]));
-  }
-  free_from = e + 1 + static_cast<int>(slowed.size());
-  return Status::Ok();
-}
-
 }  // namespace
 
 Status ValidateFootPlantSettings(const FootPlantSettings& feet) {
   if (Status st = ValidateFloorContactOptions(feet.contact); !st.ok()) return st;
   if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0) ||
-      !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) || !(feet.slide_speed_mps >= 0.0 && std::isfinite(feet.slide_speed_mps)) ||
+      !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) ||
       !(feet.swing_blend_s > 0.0 && std::isfinite(feet.swing_blend_s))) {
-    return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease, drop, slide speed >= 0, "
+    return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
                            "touch window in [0, 1] s, swing blend > 0 s)");
   }
   return Status::Ok();
@@ -446,7 +394,6 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   in->skate_displacement_m = settings.skate.displacement_m;
   in->touch_height_m = settings.skate.height_m;
   in->touch_frames = std::max(0, static_cast<int>(std::lround(settings.touch_window_s * fps)));
-  in->slide_step_m = settings.slide_speed_mps / fps;
   bool ok = source_legs.have_soles;
   for (int side = 0; side < 2 && ok; ++side) {
     Result<FootPoints> b = MakeFootPoints(tgt, tmap, side == 0);
@@ -505,11 +452,8 @@ Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Moti
         stances.emplace_back();
         foot.goals = &stances.back();
       }
-      const Vector3d landing_shift = foot.prev ? Vector3d::Zero() : foot.Touchdown(s, foot.Centring(s, stance_end));
-      if (Status st = foot.Stance(s, e, landing_shift); !st.ok()) return st;
-      if (e == stance_end) {
-        if (Status st = foot.LiftOff(e); !st.ok()) return st;
-      }
+      const Vector3d centring = foot.prev ? Vector3d::Zero() : foot.Centring(s, stance_end);
+      if (Status st = foot.Stance(s, e, centring); !st.ok()) return st;
       s = e + 1;
     }
     foot.goals = goals;

@@ -48,16 +48,13 @@ struct FootPlantSettings {
   double max_root_drop_m = 0.1;  // >= 0
   double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
   double release_s = 0.1;  // after a two-point hold the foot's turn eases onto the mapped foot's over this, seconds
-  // Touchdown and lift-off: over at most touch_window_s before and after each stance, while
-  // the mapped sole point (the one that lands / leaves last) is below skate.height_m, it moves
-  // horizontally at most slide_speed_mps (a foot that low touches or grazes the floor; the
-  // speed is the contact detector's still-foot tolerance). The stance then holds where the
-  // slowed point lands; after lift-off the lag closes in the air like a release. 0 = off.
-  double touch_window_s = 0.0;  // in [0, 1]
+  // Touchdown and lift-off: over a swing's first and last touch_window_s (at most half the
+  // swing each) the foot's way over the floor is retimed to leave and land at 0.3 of the
+  // mapped foot's speed (the same path, the same frames). 0 = off.
+  double touch_window_s = 0.3;  // in [0, 1]; a walking swing lasts 0.3-0.5 s: its halves are retimed whole
   // A swing's correction (where the foot left its last stance, where it lands on the next)
   // blends over the whole swing, but over at most this long from either end (seconds, > 0).
   double swing_blend_s = 0.5;
-  double slide_speed_mps = 0.3;  // finite, >= 0
   FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
 };
 
@@ -104,12 +101,8 @@ struct PlantInput {
   int skate_step = 1;      // frames of a step of the skate measure
   double skate_displacement_m = 0.025;  // ... and its skating displacement
   double fps = 0.0;
-  // Touchdown and lift-off next to a stance (frames where the mapped point is below
-  // touch_height_m, at most touch_frames of them): the point moves at most slide_step_m per
-  // frame horizontally.
-  double touch_height_m = 0.05;
-  int touch_frames = 0;
-  double slide_step_m = 0.0;
+  double touch_height_m = 0.05;  // the skate measure's height: swinging feet pass above it
+  int touch_frames = 0;          // the lift-off and touchdown retiming (FootPlantSettings::touch_window_s)
 };
 
 // The target's feet and legs, the floors (source: `source_floor_m`, the transfer's; target:
