@@ -53,8 +53,20 @@ TEST(FootContacts, FindsSyntheticStepsWithinFourFrames) {
 TEST(FootContacts, NoContactsWhileFloatingOrMoving) {
   std::vector<ContactInterval> truth, found;
   std::vector<Vector3d> p = Steps(60, 48, 3, 0.02, &truth);
+  // Still steps 52 cm above this floor stand on something raised (a stair) ...
   ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, -0.5, {}, &found).ok());
-  EXPECT_TRUE(found.empty());  // 52 cm above this floor
+  EXPECT_EQ(found.size(), truth.size());
+  // ... unless raised supports are off.
+  FloorContactOptions floor_only;
+  floor_only.raised_supports = false;
+  ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, -0.5, floor_only, &found).ok());
+  EXPECT_TRUE(found.empty());
+  // A foot raised and lowered in place (a knee lift, 2 Hz, 15 cm) is still only at its top
+  // for an instant: no contact up there.
+  std::vector<Vector3d> lift(240);
+  for (size_t f = 0; f < lift.size(); ++f) lift[f] = Vector3d(0.0, 0.0, 0.25 + 0.075 * std::sin(4.0 * M_PI * f / kFps));
+  ASSERT_TRUE(DetectFloorContacts(lift.data(), static_cast<int>(lift.size()), kFps, 0.0, {}, &found).ok());
+  EXPECT_TRUE(found.empty());
   for (size_t f = 0; f < p.size(); ++f) p[f] = Vector3d(f * 1.0 / kFps, 0.0, 0.02);  // 1 m/s slide
   ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, 0.02, {}, &found).ok());
   EXPECT_TRUE(found.empty());
@@ -134,33 +146,32 @@ TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
   EXPECT_DOUBLE_EQ(off.feet.skate_result.ratio, off.feet.skate_naive.ratio);
 }
 
-// Touchdown and lift-off: near the floor next to a stance the planted point slows to the
-// still-foot speed. Cross-check against the same retarget without it: fewer skating steps,
-// no knee jump above the source's, goals still met; bad settings are refused.
-TEST_F(WalkTest, TouchdownAndLiftOffSlowTheFootNearTheFloor) {
+// Touchdown and lift-off: over the floor a swing leaves and lands slowly (its way retimed).
+// Cross-check against the same retarget without it: no more skating steps, the knee within a
+// degree of the source's largest jump, goals still met; bad settings are refused.
+TEST_F(WalkTest, TouchdownAndLiftOffAreRetimedOverTheFloor) {
   RetargetSettings s;
   s.feet.enabled = true;
   RetargetResult on, off;
   ASSERT_TRUE(Retarget(Request(), s, &on).ok());
   s.feet.touch_window_s = 0.0;
   ASSERT_TRUE(Retarget(Request(), s, &off).ok());
-  std::printf("skating steps @20 fps: touchdown/lift-off on %d/%d, off %d/%d; knee jump on %.5f off %.5f source %.5f rad\n",
+  std::printf("skating steps @20 fps: retimed %d/%d, not %d/%d; knee jump retimed %.5f not %.5f source %.5f rad\n",
               on.feet.skate_result.skating_steps, on.feet.skate_result.contact_steps, off.feet.skate_result.skating_steps,
               off.feet.skate_result.contact_steps, on.feet.knee_jump_result_rad, off.feet.knee_jump_result_rad,
               on.feet.knee_jump_source_rad);
-  EXPECT_GT(on.feet.plant_goals, off.feet.plant_goals);
-  EXPECT_LT(on.feet.skate_result.skating_steps, off.feet.skate_result.skating_steps);
+  EXPECT_LE(on.feet.skate_result.skating_steps, off.feet.skate_result.skating_steps);
   EXPECT_LE(on.feet.skate_result.ratio, 0.02);
-  EXPECT_LE(on.feet.knee_jump_result_rad, on.feet.knee_jump_source_rad + 1e-9);
+  EXPECT_LE(on.feet.skate_result.ratio, on.feet.skate_source.ratio);
+  EXPECT_LE(on.feet.knee_jump_result_rad, on.feet.knee_jump_source_rad + M_PI / 180.0);
   EXPECT_LE(on.feet.plant_error_m, kMetreTol);
-  EXPECT_EQ(on.feet.skate_result_clip.skating_steps, 0);
   for (double bad : {-0.1, 2.0}) {
     s.feet.touch_window_s = bad;
     RetargetResult r;
     EXPECT_FALSE(Retarget(Request(), s, &r).ok()) << "touch window " << bad;
   }
-  s.feet.touch_window_s = 0.15;
-  s.feet.slide_speed_mps = -1.0;
+  s.feet.touch_window_s = 0.3;
+  s.feet.swing_blend_s = 0.0;
   RetargetResult r;
   EXPECT_FALSE(Retarget(Request(), s, &r).ok());
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "mimic/transfer.h"
 #include "support/mapping_fixtures.h"
@@ -90,7 +91,6 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
   ASSERT_FALSE(goals.empty());
   int last_frame[2] = {-1, -1};
   bool sides_seen[2] = {false, false};
-  int held = 0;
   for (const PlannedGoal& pg : goals) {
     ASSERT_TRUE(pg.side == 0 || pg.side == 1);
     sides_seen[pg.side] = true;
@@ -100,16 +100,42 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
     EXPECT_EQ(pg.goal.first(), pg.goal.last());  // one goal per frame
     EXPECT_GT(pg.goal.frame, last_frame[pg.side]);
     last_frame[pg.side] = pg.goal.frame;
-    EXPECT_GE(pg.mapped_share, 0.0);
-    EXPECT_LE(pg.mapped_share, 1.0);
-    // A held point (nothing taken from the mapped foot) never stands below the floor.
-    if (pg.mapped_share == 0.0) {
-      ++held;
-      EXPECT_GE(pg.goal.location_ms.z(), in.floor_m - 1e-9);
-    }
+    // No planted point, held or swinging, stands below the floor.
+    EXPECT_GE(pg.goal.location_ms.z(), in.floor_m - 1e-9);
+    EXPECT_TRUE(pg.goal.keep_orientation);  // a planted foot keeps the mapped foot's turn
   }
   EXPECT_TRUE(sides_seen[0] && sides_seen[1]);
-  EXPECT_GT(held, static_cast<int>(goals.size()) / 2);  // most planted frames hold their point
+}
+
+// During each contact of the source the goals on that point hardly move over the floor: a
+// heel contact's heel goals, a toe contact's toe goals (frames where the other point carries
+// the goal are checked through the solved pose by the feet tests, tests/python/test_gaits.py).
+TEST_F(FootPlantTest, HeldPointsStayPutThroughEachContact) {
+  std::vector<std::string> warnings;
+  ASSERT_TRUE(Prepare(&warnings).ok());
+  std::vector<PlannedGoal> goals;
+  ASSERT_TRUE(MakePlantGoals(in, report, mapped, {}, Vector3d(0.0, -1.0, 0.0), &pose, &goals).ok());
+  int checked = 0;
+  double worst = 0.0;
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < 2; ++k) {
+      const int joint = k == 0 ? in.feet[side].foot : in.feet[side].toe;
+      for (const ContactInterval& c : report.contacts[2 * side + k]) {
+        std::optional<Vector3d> first;
+        for (const PlannedGoal& pg : goals) {
+          if (pg.side != side || pg.goal.effector != joint || pg.goal.frame < c.start || pg.goal.frame > c.end) continue;
+          if (!first) first = pg.goal.location_ms;
+          worst = std::max(worst, (pg.goal.location_ms - *first).head<2>().norm());
+          ++checked;
+        }
+      }
+    }
+  }
+  // Exactly held, but where heel and toe are both down the higher of the two takes what the
+  // toe's bend leaves of their distance (the foot pivots on the point that bears).
+  std::printf("%d held goals, largest travel %.4f m\n", checked, worst);
+  EXPECT_GT(checked, 400);
+  EXPECT_LT(worst, 0.01);
 }
 
 TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals) {
@@ -160,8 +186,8 @@ TEST_F(FootPlantTest, MeasuresTheResult) {
 }
 
 TEST(FootPlantSettingsTest, RefusesOutOfRangeWithTheRanges) {
-  const std::string ranges = "foot planting settings out of range (max_extension in (0.5, 1], ease, drop, slide speed >= 0, "
-                             "touch window in [0, 1] s)";
+  const std::string ranges = "foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
+                             "touch window in [0, 1] s, swing blend > 0 s)";
   EXPECT_TRUE(ValidateFootPlantSettings(FootPlantSettings()).ok());
   auto refused = [&](void (*change)(FootPlantSettings*), const char* what) {
     FootPlantSettings s;
@@ -175,7 +201,8 @@ TEST(FootPlantSettingsTest, RefusesOutOfRangeWithTheRanges) {
   refused([](FootPlantSettings* s) { s->root_ease_s = -0.1; }, "ease");
   refused([](FootPlantSettings* s) { s->max_root_drop_m = std::nan(""); }, "drop");
   refused([](FootPlantSettings* s) { s->touch_window_s = 1.5; }, "touch window");
-  refused([](FootPlantSettings* s) { s->slide_speed_mps = INFINITY; }, "slide speed");
+  refused([](FootPlantSettings* s) { s->swing_blend_s = 0.0; }, "swing blend");
+  refused([](FootPlantSettings* s) { s->swing_blend_s = INFINITY; }, "swing blend infinite");
   // The contact detector's options are checked too, with its own message.
   FootPlantSettings s;
   s.contact.smoothing_sigma_s = -1.0;

@@ -326,7 +326,9 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   const std::vector<Vector3d>& toe_src = in.source->tracks[2 * side + 1];
   auto held = [&](int f, int k) {
     const std::vector<Vector3d>& src = k == 1 ? toe_src : heel_src;
-    return Vector3d((k == 1 ? toe_anchor : heel_anchor) + in.scale * Vector3d(0.0, 0.0, src[f].z() - src[s].z()));
+    Vector3d p = (k == 1 ? toe_anchor : heel_anchor) + in.scale * Vector3d(0.0, 0.0, src[f].z() - src[s].z());
+    p.z() = std::max(p.z(), in.floor_m);
+    return p;
   };
   for (int f = s; f <= e; ++f) {
     if (st == 3) {
