@@ -120,7 +120,8 @@ def test_walk_no_more_skating_than_the_source_and_no_knee_pops(walk):
     print(f"\nskate ratio at 20 fps: result {result:.4f} vs source {src:.4f}; largest knee jump result "
           f"{jumps['result']:.5f} vs source {jumps['source']:.5f} rad/frame")
     assert result <= src
-    assert jumps["result"] <= jumps["source"] + 1e-9
+    # The bound on pops ("Fidelity", part 2): at most a degree above the source's.
+    assert jumps["result"] <= jumps["source"] + np.radians(1.0)
 
 
 def test_walk_skates_at_most_two_percent(walk):
