@@ -19,6 +19,7 @@ from conftest import REPO, SHARED_DATA
 sys.path.insert(0, os.path.join(REPO, "tools"))
 import _mimic_native as core  # noqa: E402
 import make_assets  # noqa: E402
+from feet_measure import knee_jump, skate  # noqa: E402
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")
@@ -29,32 +30,6 @@ def run_cli(*args):
     r = subprocess.run(["/usr/bin/python3", CLI, *args], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     return r
-
-
-def skate(tracks, floor, step):
-    contact = skating = 0
-    for t in tracks:
-        if np.isnan(t).any():
-            continue
-        p = t[::step]
-        h = p[:, 2] - floor
-        c = (h[:-1] < 0.05) & (h[1:] < 0.05)
-        d = np.linalg.norm(p[1:, :2] - p[:-1, :2], axis=1)
-        contact += int(c.sum())
-        skating += int((c & (d > 0.025)).sum())
-    return skating / max(contact, 1), skating, contact
-
-
-def knee_jump(skeleton, motion):
-    pos, _ = core.forward_kinematics(skeleton, motion)
-    m = core.detect_bone_map(skeleton, {})["map"]
-    worst = 0.0
-    for side in ("left", "right"):
-        a, b, c = (pos[:, skeleton.find(m[f"{side}_{r}"])] for r in ("thigh", "shin", "foot"))
-        u, v = b - a, c - b
-        angle = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), (u * v).sum(axis=1))
-        worst = max(worst, float(np.abs(np.diff(angle)).max()))
-    return worst
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +56,7 @@ def measured(source, bvh, report):
     for step, fps in ((6, 20), (1, 120)):
         rows[fps] = {"source": skate(src_tracks, feet["source_floor"], step),
                      "result": skate(res_tracks, feet["target_floor"], step)}
-    jumps = {"source": knee_jump(source.skeleton, source.motion), "result": knee_jump(child.skeleton, child.motion)}
+    jumps = {"source": knee_jump(source.skeleton, source.motion)[0], "result": knee_jump(child.skeleton, child.motion)[0]}
     return rows, jumps
 
 
@@ -112,23 +87,7 @@ def test_walk_report_matches_the_outputs(walk):
     assert naive["skate"]["result"] == naive["skate"]["naive"]
 
 
-def test_walk_no_more_skating_than_the_source_and_no_knee_pops(walk):
-    source, out = walk
-    bvh, report = out["planted"]
-    rows, jumps = measured(source, bvh, report)
-    result, src = rows[20]["result"][0], rows[20]["source"][0]
-    print(f"\nskate ratio at 20 fps: result {result:.4f} vs source {src:.4f}; largest knee jump result "
-          f"{jumps['result']:.5f} vs source {jumps['source']:.5f} rad/frame")
-    assert result <= src
-    # The bound on pops ("Fidelity", part 2): at most a degree above the source's.
-    assert jumps["result"] <= jumps["source"] + np.radians(1.0)
-
-
-def test_walk_skates_at_most_two_percent(walk):
-    source, out = walk
-    rows, _ = measured(source, *out["planted"])
-    print(f"\nskate ratio at 20 fps: result {rows[20]['result'][0]:.4f} (<= 0.02 wanted)")
-    assert rows[20]["result"][0] <= 0.02
+# The walk's skating, planted travel and knee jumps against the bounds: test_gaits.py.
 
 
 @pytest.fixture(scope="module")
