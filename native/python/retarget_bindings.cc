@@ -81,15 +81,21 @@ pyb::dict FromFeet(const FootReport& f) {
   d["contacts"] = by_point;
   d["plant_goals"] = f.plant_goals;
   d["plant_error"] = f.plant_error_m;
-  d["skate_source"] = FromSkate(f.skate_source);
-  d["skate_naive"] = FromSkate(f.skate_naive);
-  d["skate_result"] = FromSkate(f.skate_result);
-  d["skate_source_clip_fps"] = FromSkate(f.skate_source_clip);
-  d["skate_naive_clip_fps"] = FromSkate(f.skate_naive_clip);
-  d["skate_result_clip_fps"] = FromSkate(f.skate_result_clip);
-  d["knee_jump_source_rad"] = f.knee_jump_source_rad;
-  d["knee_jump_naive_rad"] = f.knee_jump_naive_rad;
-  d["knee_jump_result_rad"] = f.knee_jump_result_rad;
+  // Per motion measured: its skate ratio at the skate rate and at the clip's, its knee jump.
+  const struct {
+    const char* motion;
+    const FootSkate* skate;
+    const FootSkate* at_clip_rate;
+    double knee_jump_rad;
+  } measured[] = {{"source", &f.skate_source, &f.skate_source_clip, f.knee_jump_source_rad},
+                  {"naive", &f.skate_naive, &f.skate_naive_clip, f.knee_jump_naive_rad},
+                  {"result", &f.skate_result, &f.skate_result_clip, f.knee_jump_result_rad}};
+  for (const auto& m : measured) {
+    const std::string name = m.motion;
+    d[("skate_" + name).c_str()] = FromSkate(*m.skate);
+    d[("skate_" + name + "_clip_fps").c_str()] = FromSkate(*m.at_clip_rate);
+    d[("knee_jump_" + name + "_rad").c_str()] = m.knee_jump_rad;
+  }
   d["root_drop"] = f.root_drop_m;
   return d;
 }
