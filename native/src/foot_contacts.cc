@@ -32,6 +32,9 @@ Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, 
     for (int c = p.toe + 1; c < skeleton.num_joints(); ++c) {
       if (skeleton.parents[c] == p.toe) sole_z = std::min(sole_z, heads[c].z());
     }
+  } else if (p.foot < static_cast<int>(skeleton.has_end_site.size()) && skeleton.has_end_site[p.foot]) {
+    // No toe bone: the foot's own end site is its toe tip (DAZ-style clips end the leg there).
+    sole_z = std::min(sole_z, (heads[p.foot] + rest[p.foot] * skeleton.end_sites_ls[p.foot]).z());
   }
   // Sole below the foot head only: a rig whose toe sits above the ankle keeps the ankle.
   sole_z = std::min(sole_z, heads[p.foot].z());

@@ -11,8 +11,8 @@
 // Sole points: the heel point is the foot joint's head (the ankle) dropped, in the rest pose,
 // to the sole height; the toe point is the toe joint's head (the ball of the foot) dropped the
 // same way. The sole height is the lowest rest height of the toe joint's head and its end site
-// (the toe tip). Both offsets are fixed in their joint's frame, so they move rigidly with the
-// foot and toe bones on any rig convention.
+// (the toe tip); a foot without a toe bone uses its own end site. Both offsets are fixed in
+// their joint's frame, so they move rigidly with the foot and toe bones on any rig convention.
 //
 // Foot-skate ratio (the measure of motion-generation research, e.g. GMD, Karunratanakul et
 // al. 2023, there at 20 fps): over the clip resampled to `eval_fps` (every k-th frame, k =
@@ -43,7 +43,8 @@ struct FootPoints {
 };
 
 // Sole points of the left (left = true) or right foot from the bone map. Refuses a map without
-// the foot role. Without a toe role (or its end site) the sole height is the foot's head.
+// the foot role. Without a toe role the sole height is the foot's end site (its toe tip), and
+// without that either the foot's head.
 Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, bool left);
 
 struct FloorContactOptions {
