@@ -112,7 +112,23 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
 struct FootGoals {
   FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering, const std::vector<int>& states,
             int foot, const Vector3d& knee_pole, FramePose* scratch, std::vector<PlannedGoal>* out)
-      : in(plant), motion(m), lowered(lowering), state(states), side(foot), pole(knee_pole), pose(scratch), goals(out) {}
+      : in(plant), motion(m), lowered(lowering), state(states), side(foot), pole(knee_pole), pose(scratch), goals(out) {
+    // The mapped foot, read once per frame (one FK pass over the leg): its sole points and the
+    // model-space frames of the foot and toe joints.
+    const int n = m.num_frames;
+    for (int k = 0; k < 2; ++k) {
+      mapped_points[k].resize(n);
+      mapped_frames[k].resize(n);
+    }
+    for (int f = 0; f < n; ++f) {
+      Load(f);
+      for (int k = 0; k < 2; ++k) {
+        const int j = Joint(k) >= 0 ? Joint(k) : Joint(0);
+        mapped_points[k][f] = PointOnJoint(*pose, j, Joint(k) >= 0 ? Offset(k) : Offset(0)) + Vector3d(0.0, 0.0, Lowered(f));
+        mapped_frames[k][f] = pose->rotations_ms[j];
+      }
+    }
+  }
   const PlantInput& in;
   const Motion& motion;
   const std::vector<double>& lowered;  // the root lowering `motion` carries, per frame (empty: none)
@@ -121,10 +137,11 @@ struct FootGoals {
   Vector3d pole;
   FramePose* pose;
   std::vector<PlannedGoal>* goals;
+  std::vector<Vector3d> mapped_points[2];     // [heel | toe][frame], heights as mapped (MappedPoint)
+  std::vector<Quaterniond> mapped_frames[2];  // [foot | toe joint][frame], model space
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
   std::optional<PlannedGoal> prev;  // the last goal of the previous segment of this stance
-  int free_from = 0;                // first frame after this foot's last goal
   Quaterniond turn_exit = Quaterniond::Identity();  // the foot's turn when its two-point hold ended
   int turn_frames_left = 0;                          // frames of that turn's easing still to come
 
@@ -137,10 +154,7 @@ struct FootGoals {
   double Lowered(int f) const { return lowered.empty() ? 0.0 : lowered[f]; }
   // Mapped sole point k (0 heel, 1 toe) at frame f, at its height as mapped (before any root
   // lowering): goal heights are absolute, so lowering the root gives planted legs reach.
-  Vector3d MappedPoint(int f, int k) {
-    Load(f);
-    return PointOnJoint(*pose, Joint(k), Offset(k)) + Vector3d(0.0, 0.0, Lowered(f));
-  }
+  const Vector3d& MappedPoint(int f, int k) const { return mapped_points[k][f]; }
   // A goal on sole point k at frame f.
   PlannedGoal Goal(int f, int k, const Vector3d& location) const {
     PlannedGoal pg;
@@ -160,9 +174,8 @@ struct FootGoals {
   // keeps the mapped foot's turn on the floor; a foot that turned with the shin instead (its
   // local rotation kept) would dig its toe in wherever the knee bends more than mapped.
   void Orient(const Quaterniond& turn, PlannedGoal* pg) {
-    Load(pg->goal.frame);
     pg->goal.keep_orientation = true;
-    pg->goal.orientation_ms = (turn * pose->rotations_ms[pg->goal.effector]).normalized();
+    pg->goal.orientation_ms = (turn * mapped_frames[pg->goal.effector == Joint(0) ? 0 : 1][pg->goal.frame]).normalized();
   }
   // Pushes a goal outside a two-point hold, with the mapped foot's turn; what is left of a
   // two-point hold's turn eases out.
@@ -192,7 +205,8 @@ struct FootGoals {
 Status FootGoals::CorrectionAt(const PlannedGoal& pg, Correction* out) {
   const FootPoints& fp = in.feet[side];
   const Vector3d mapped = MappedPoint(pg.goal.frame, 0);
-  const Quaterniond mapped_turn = pose->rotations_ms[fp.foot];
+  const Quaterniond mapped_turn = mapped_frames[0][pg.goal.frame];
+  Load(pg.goal.frame);
   if (Status st = SolvePlant(in, pg, pole, pose); !st.ok()) return st;
   out->offset = PointOnJoint(*pose, fp.foot, fp.heel_offset_ls) - mapped;
   out->turn = (pose->rotations_ms[fp.foot] * mapped_turn.conjugate()).normalized();
@@ -336,8 +350,7 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
       // point to the other; what the toe's bend leaves of their distance moves the higher of
       // the two (the foot pivots on the point that bears: a rising heel about the toe).
       PlannedGoal pg = Goal(f, 0, held(f, 0));
-      Load(f);
-      const Vector3d heel_to_toe = PointOnJoint(*pose, fp.toe, fp.toe_offset_ls) - PointOnJoint(*pose, fp.foot, fp.heel_offset_ls);
+      const Vector3d heel_to_toe = MappedPoint(f, 1) - MappedPoint(f, 0);
       const Vector3d wanted = held(f, 1) - held(f, 0);
       const Quaterniond turn = Quaterniond::FromTwoVectors(heel_to_toe, wanted);
       const double heel_share = Smooth(std::clamp(0.5 + (held(f, 0).z() - held(f, 1).z()) / kPivotBand, 0.0, 1.0));
@@ -353,7 +366,6 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   prev = goals->back();
   if (heel_down) heel_anchor = held(e, 0);
   if (toe_down) toe_anchor = held(e, 1);
-  free_from = e + 1;
   return Status::Ok();
 }
 
