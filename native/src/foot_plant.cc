@@ -57,10 +57,11 @@ Status SolvePlant(const PlantInput& in, const PlannedGoal& pg, const Vector3d& p
 // How much a swinging foot is lifted per frame (metres; `lift` sized like the tracks) so that it
 // does not skate by the measure reported: where its heel or toe moves horizontally more than
 // 0.8 of skate.displacement_m over a skate step (centred), it is kept kLiftMargin above
-// skate.height_m; the need is spread by a max filter and a Gaussian of half a skate step, and it
+// skate.height_m; the need is spread by a max filter and a Gaussian of kLiftSpreadS, and it
 // rises at most kLiftSpeed from the swing's ends (`from`, `to`: the stance frames, indices into
 // the tracks, possibly outside them at the clip's ends), where the foot is on the floor.
 constexpr double kLiftMargin = 0.005;  // metres
+constexpr double kLiftSpreadS = 0.025;  // seconds either way: half a skate step at 20 fps, whatever the clip's rate
 constexpr double kLiftSpeed = 0.5;     // metres per second: a brisk toe-off
 constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (FootGoals::Swing)
 void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe, int from,
@@ -79,7 +80,7 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
     need[i] = std::max(0.0, in.touch_height_m + kLiftMargin - low);
   }
   if (std::all_of(need.begin(), need.end(), [](double v) { return v == 0.0; })) return;
-  const int r = std::max(1, half);  // spread: half a skate step either way
+  const int r = std::max(1, static_cast<int>(std::lround(kLiftSpreadS * in.fps)));  // frames either way
   std::vector<double> wide(n, 0.0);
   for (int i = 0; i < n; ++i) {
     for (int j = std::max(0, i - r); j <= std::min(n - 1, i + r); ++j) wide[i] = std::max(wide[i], need[j]);
