@@ -208,6 +208,25 @@ double RayBoxAngle(const Eigen::Vector3d& origin, const Eigen::Vector3d& directi
   return std::asin(std::min(1.0, distance(t) / t));
 }
 
+namespace {
+
+// True when every point of the box is more than cone_rad off the line of sight, so RayBoxAngle
+// would return more than cone_rad: the bounding sphere's angular radius taken from the angle to
+// its centre. The search over the ray costs ~300 box distances; this bound costs one.
+bool OutsideCone(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box,
+                 double cone_rad) {
+  constexpr double kMarginRad = 1e-9;  // rounding of the bound itself
+  if (!(cone_rad < 0.5 * kPi)) return false;  // offsets are at most 90 degrees
+  const Eigen::Vector3d to_centre = box.center - origin;
+  const double centre_distance = to_centre.norm();
+  const double radius = box.half_extents.norm();
+  if (!(centre_distance > radius)) return false;
+  const double centre_angle = std::atan2(direction.cross(to_centre).norm(), direction.dot(to_centre));
+  return centre_angle - std::asin(radius / centre_distance) > cone_rad + kMarginRad;
+}
+
+}  // namespace
+
 int FixatedFigure(const std::vector<TagSite>& tags, const TagTrack& tag_track, int frame,
                   const Eigen::Vector3d& origin_ws, const Eigen::Vector3d& direction_ws, double max_distance,
                   double cone_rad, double* offset_rad, double* along) {
@@ -216,7 +235,9 @@ int FixatedFigure(const std::vector<TagSite>& tags, const TagTrack& tag_track, i
   for (int t = 0; t < static_cast<int>(tags.size()); ++t) {
     if (tags[t].figure_ss.empty()) continue;
     double a = 0.0;
-    const double offset = RayBoxAngle(origin_ws, direction_ws, WorldFigure(tags[t], tag_track, frame, t), max_distance, &a);
+    const OrientedBox figure = WorldFigure(tags[t], tag_track, frame, t);
+    if (OutsideCone(origin_ws, direction_ws, figure, cone_rad)) continue;
+    const double offset = RayBoxAngle(origin_ws, direction_ws, figure, max_distance, &a);
     if (offset < 0.0 || offset > cone_rad) continue;
     const bool tie = best >= 0 && std::abs(offset - best_offset) <= kNearestTieRad;
     if (best < 0 || (tie ? a < best_along : offset < best_offset)) {
