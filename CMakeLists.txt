@@ -28,6 +28,9 @@ add_library(mimic_warnings INTERFACE)
 target_compile_options(mimic_warnings INTERFACE -Wall -Wextra -Wshadow $<$<BOOL:${MIMIC_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# std::thread: the stages that stream a whole clip split it between the cores.
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
 
 # The core: one .cc per header in native/include/mimic, in the order a clip goes through them;
 # pure C++ on Eigen, no Python types.
@@ -46,7 +49,7 @@ set(MIMIC_CORE_SOURCES
   native/src/curves.cc native/src/control_rig.cc)
 add_library(mimic_core STATIC ${MIMIC_CORE_SOURCES})
 target_include_directories(mimic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
-target_link_libraries(mimic_core PUBLIC Eigen3::Eigen PRIVATE mimic_warnings)
+target_link_libraries(mimic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE mimic_warnings)
 
 if(MIMIC_BUILD_PYTHON)
   # The module must import in the Python Blender embeds (Debian's Blender: Debian's Python):

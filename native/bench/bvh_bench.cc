@@ -2,6 +2,7 @@
 // Clips are the real CMU drink clip tiled to length (43 joints).
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -43,6 +44,22 @@ void BM_ReadBvh(benchmark::State& state) {
   state.counters["MB/s"] = benchmark::Counter(text.size() / 1e6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The importer's path: the file mapped from the page cache (written once before timing).
+void BM_ReadBvhFile(benchmark::State& state) {
+  const int frames = static_cast<int>(state.range(0));
+  const std::string text = TiledText(frames);
+  const std::string path = "/tmp/mimic_bvh_bench_" + std::to_string(frames) + ".bvh";
+  std::ofstream(path, std::ios::binary) << text;
+  for (auto _ : state) {
+    mimic::Result<mimic::BvhClip> r = mimic::ReadBvhFile(path);
+    if (!r.ok()) state.SkipWithError(r.status.message.c_str());
+    benchmark::DoNotOptimize(r.value.motion.rotations.data());
+  }
+  std::remove(path.c_str());
+  state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MB/s"] = benchmark::Counter(text.size() / 1e6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_ForwardKinematics(benchmark::State& state) {
   const int frames = static_cast<int>(state.range(0));
   mimic::Result<mimic::BvhClip> r = mimic::ReadBvhText(TiledText(frames));
@@ -58,7 +75,9 @@ void BM_ForwardKinematics(benchmark::State& state) {
   state.counters["joints/s"] = benchmark::Counter(double(frames) * joints, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-BENCHMARK(BM_ReadBvh)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+// Real time: the parser splits long clips between the cores (rates are per wall-clock second).
+BENCHMARK(BM_ReadBvh)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ReadBvhFile)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ForwardKinematics)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 }  // namespace

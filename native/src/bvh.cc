@@ -1,12 +1,18 @@
 #include "mimic/bvh.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string_view>
+#include <thread>
 #include <unistd.h>
 #include <unordered_set>
 
@@ -41,6 +47,8 @@ class Scanner {
     return text_.substr(start, pos_ - start);
   }
   int token_line() const { return token_line_; }
+  // The text not read yet; the line it starts on is line().
+  std::string_view Rest() const { return text_.substr(pos_); }
 
   // The rest of the current line, trimmed, stopping before a '{' (left for Token()).
   std::string_view RestOfLine() {
@@ -279,14 +287,14 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
   return Status::Ok();
 }
 
-struct RawMotion {
+struct MotionHeader {
   int header_frames = 0;
   double frame_time = 0.0;
-  int frames = 0;
-  std::vector<double> values;  // frames x total channels, file units and degrees
 };
 
-Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<std::string>* warnings) {
+// "MOTION", "Frames: N", "Frame Time: T" and the rest of that line; the scanner is left at the
+// first data line.
+Status ParseMotionHeader(Scanner& sc, MotionHeader* out) {
   std::string_view tok = sc.Token();
   if (tok == "ROOT") return LineError(sc.token_line(), "a second ROOT (only one skeleton per file is supported)");
   if (tok != "MOTION") {
@@ -310,50 +318,94 @@ Status ParseMotion(Scanner& sc, int total_channels, RawMotion* out, std::vector<
   if (!ParseNumber(tok, &out->frame_time) || out->frame_time <= 0.0) {
     return LineError(sc.token_line(), "Frame Time: needs a positive number, found '" + Quote(tok) + "'");
   }
-  // Finish the "Frame Time" line, then read data lines.
   std::string_view line_text;
-  sc.DataLine(&line_text);
-  if (total_channels == 0) return Status::Parse("the hierarchy declares no CHANNELS");
-  // Never trust the header for allocation: an absurd claim must not reserve gigabytes.
-  // Every value takes at least two bytes ("0 "), which bounds what the rest of the text can hold.
-  const size_t max_frames_in_text = sc.remaining() / (2 * static_cast<size_t>(total_channels)) + 1;
-  out->values.reserve(std::min(static_cast<size_t>(out->header_frames), max_frames_in_text) * total_channels);
-  int last_data_line = 0;
-  while (sc.DataLine(&line_text)) {
-    const int line = sc.token_line();
-    const char* p = line_text.data();
-    const char* end = p + line_text.size();
+  sc.DataLine(&line_text);  // the rest of the "Frame Time" line
+  return Status::Ok();
+}
+
+bool IsBlank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+// A stretch of data lines one thread parses: text, its first line number and first frame index.
+struct DataChunk {
+  std::string_view text;
+  int first_line = 0;
+  int first_frame = 0;
+  int frames = 0;  // non-blank lines in it
+};
+
+// Splits the data lines into up to `parts` chunks of about equal size at line starts, counting
+// frames (non-blank lines). Counting stops after the first non-blank line too short to hold
+// `total_channels` values ("0 " each): parsing fails there, so nothing beyond it is allocated for
+// (the header's claim is never trusted for allocation either).
+std::vector<DataChunk> SplitDataLines(std::string_view data, int first_line, int total_channels, int parts) {
+  const size_t min_length = 2 * static_cast<size_t>(total_channels) - 1;
+  const size_t target = data.size() / static_cast<size_t>(std::max(parts, 1)) + 1;
+  std::vector<DataChunk> chunks(1);
+  chunks[0].first_line = first_line;
+  size_t pos = 0, chunk_start = 0;
+  int line = first_line, frame = 0;
+  while (pos < data.size()) {
+    if (pos - chunk_start >= target && static_cast<int>(chunks.size()) < parts) {
+      chunks.back().text = data.substr(chunk_start, pos - chunk_start);
+      chunks.push_back({{}, line, frame, 0});
+      chunk_start = pos;
+    }
+    const void* nl = std::memchr(data.data() + pos, '\n', data.size() - pos);
+    const size_t end = nl ? static_cast<size_t>(static_cast<const char*>(nl) - data.data()) : data.size();
+    size_t first = pos;
+    while (first < end && IsBlank(data[first])) ++first;
+    pos = nl ? end + 1 : end;
+    ++line;
+    if (first == end) continue;
+    ++frame;
+    ++chunks.back().frames;
+    if (end - first < min_length) break;
+  }
+  chunks.back().text = data.substr(chunk_start, pos - chunk_start);
+  return chunks;
+}
+
+// Parses one chunk's lines; each complete line of values goes to convert(frame, values).
+// Stops at the chunk's first bad line with its message in *error (line-numbered).
+template <class Convert>
+Status ParseDataChunk(const DataChunk& chunk, int total_channels, const Convert& convert) {
+  std::vector<double> row(static_cast<size_t>(total_channels));
+  const char* p = chunk.text.data();
+  const char* const text_end = p + chunk.text.size();
+  int line = chunk.first_line, frame = chunk.first_frame;
+  while (p < text_end) {
+    const void* nl = std::memchr(p, '\n', static_cast<size_t>(text_end - p));
+    const char* end = nl ? static_cast<const char*>(nl) : text_end;
     int count = 0;
     while (true) {
-      while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+      while (p < end && IsBlank(*p)) ++p;
       if (p >= end) break;
       const char* tok_end = p;
-      while (tok_end < end && *tok_end != ' ' && *tok_end != '\t' && *tok_end != '\r') ++tok_end;
+      while (tok_end < end && !IsBlank(*tok_end)) ++tok_end;
       double v;
       if (!ParseNumber(std::string_view(p, tok_end - p), &v)) {
-        return LineError(line, "bad value '" + Quote(std::string_view(p, tok_end - p)) + "' in frame " + std::to_string(out->frames + 1));
+        return LineError(line, "bad value '" + Quote(std::string_view(p, tok_end - p)) + "' in frame " + std::to_string(frame + 1));
       }
-      if (count < total_channels) out->values.push_back(v);
+      if (count < total_channels) row[count] = v;
       ++count;
       p = tok_end;
     }
-    if (count == 0) continue;
-    if (count != total_channels) {
-      out->values.resize(static_cast<size_t>(out->frames) * total_channels);
-      return LineError(line, "frame " + std::to_string(out->frames + 1) + " has " + std::to_string(count) +
-                                 " values, the hierarchy declares " + std::to_string(total_channels) + " channels");
+    if (count != 0) {
+      if (count != total_channels) {
+        return LineError(line, "frame " + std::to_string(frame + 1) + " has " + std::to_string(count) +
+                                   " values, the hierarchy declares " + std::to_string(total_channels) + " channels");
+      }
+      convert(frame, row.data());
+      ++frame;
     }
-    ++out->frames;
-    last_data_line = line;
-  }
-  (void)last_data_line;
-  if (out->frames == 0) return Status::Parse("MOTION holds no frames");
-  if (out->frames != out->header_frames) {
-    warnings->push_back("header says " + std::to_string(out->header_frames) + " frames, the file holds " +
-                        std::to_string(out->frames) + "; using " + std::to_string(out->frames));
+    p = nl ? end + 1 : end;
+    ++line;
   }
   return Status::Ok();
 }
+
+// Below this many bytes of data lines one thread parses them all (a thread costs ~50 us).
+constexpr size_t kParallelParseBytes = 1 << 20;
 
 double RestExtent(const Skeleton& raw) {
   const int n = raw.num_joints();
@@ -392,47 +444,57 @@ BvhUnits DetectBvhUnits(double body_extent) {
   return best;
 }
 
-Result<BvhClip> ReadBvhText(const std::string& text, const BvhReadOptions& options) {
-  if (text.find('\0') != std::string::npos) return Status::Parse("not a text file (NUL byte)");
+namespace {
+
+Result<BvhClip> ReadBvhView(std::string_view text, const BvhReadOptions& options) {
+  if (text.find('\0') != std::string_view::npos) return Status::Parse("not a text file (NUL byte)");
   Scanner sc(text);
   RawHierarchy raw;
   if (Status s = ParseHierarchy(sc, &raw); !s.ok()) return s;
   int total_channels = 0;
   for (const auto& c : raw.channels) total_channels += static_cast<int>(c.size());
-  RawMotion rm;
+  MotionHeader header;
   BvhClip clip;
   clip.warnings = raw.warnings;
-  if (Status s = ParseMotion(sc, total_channels, &rm, &clip.warnings); !s.ok()) return s;
+  if (Status s = ParseMotionHeader(sc, &header); !s.ok()) return s;
+  if (total_channels == 0) return Status::Parse("the hierarchy declares no CHANNELS");
 
+  // Units and axes first: each data line is converted as it is parsed, with no table of raw values.
   clip.body_extent = RestExtent(raw.skeleton);
+  std::string unit_warning;
   if (options.unit_scale > 0.0) {
     clip.units = {options.unit_scale, "override"};
   } else {
     clip.units = DetectBvhUnits(clip.body_extent);
     const double size_m = clip.body_extent * clip.units.metres_per_unit;
     if (size_m < 0.5 || size_m > 3.0) {
-      clip.warnings.push_back("body size " + std::to_string(size_m) + " m after unit detection (" +
-                              clip.units.name + ") is not human; pass an explicit scale");
+      unit_warning = "body size " + std::to_string(size_m) + " m after unit detection (" + clip.units.name +
+                     ") is not human; pass an explicit scale";
     }
   }
   const double k = clip.units.metres_per_unit;
   const Eigen::Matrix3d axes = options.to_z_up ? YUpToZUp() : Eigen::Matrix3d::Identity();
   auto to_world_q = [&](const Eigen::Quaterniond& q) { return options.to_z_up ? YUpToZUp(q) : q; };
-
   const int nj = raw.skeleton.num_joints();
-  clip.skeleton = raw.skeleton;
-  for (int j = 0; j < nj; ++j) {
-    clip.skeleton.rest_offsets_ls[j] = axes * (raw.skeleton.rest_offsets_ls[j] * k);
-    clip.skeleton.end_sites_ls[j] = axes * (raw.skeleton.end_sites_ls[j] * k);
-  }
-  clip.channels = raw.channels;
-  clip.header_frames = rm.header_frames;
 
-  double fps = 1.0 / rm.frame_time;
+  const std::string_view data = sc.Rest();
+  const int threads = data.size() < kParallelParseBytes
+                          ? 1 : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  const std::vector<DataChunk> chunks = SplitDataLines(data, sc.line(), total_channels, threads);
+  int frames = 0;
+  for (const DataChunk& c : chunks) frames += c.frames;
+
+  double fps = 1.0 / header.frame_time;
   if (fps >= 1.0 && std::abs(fps - std::round(fps)) < 0.01) fps = std::round(fps);  // "0.0083333" means 120
-  clip.motion = Motion::Rest(rm.frames, nj, fps);
-  for (int f = 0; f < rm.frames; ++f) {
-    const double* v = &rm.values[static_cast<size_t>(f) * total_channels];
+  Motion& motion = clip.motion;
+  motion.fps = fps;
+  motion.num_frames = frames;
+  motion.num_joints = nj;
+  // Uninitialised (Eigen's default constructors): every element is written by its frame's
+  // thread, so each thread touches its own part of the fresh memory.
+  motion.rotations.resize(static_cast<size_t>(frames) * nj);
+  motion.translations.resize(static_cast<size_t>(frames) * nj);
+  auto convert = [&](int f, const double* v) {
     for (int j = 0; j < nj; ++j) {
       Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
       Eigen::Vector3d pos = raw.skeleton.rest_offsets_ls[j];
@@ -447,27 +509,99 @@ Result<BvhClip> ReadBvhText(const std::string& text, const BvhReadOptions& optio
         }
       }
       const size_t idx = static_cast<size_t>(f) * nj + j;
-      clip.motion.rotations[idx] = to_world_q(q).normalized();
-      if (has_pos) clip.motion.translations[idx] = axes * ((pos - raw.skeleton.rest_offsets_ls[j]) * k);
+      motion.rotations[idx] = to_world_q(q).normalized();
+      motion.translations[idx] =
+          has_pos ? Eigen::Vector3d(axes * ((pos - raw.skeleton.rest_offsets_ls[j]) * k)) : Eigen::Vector3d::Zero();
     }
+  };
+  std::vector<Status> status(chunks.size());
+  {
+    std::vector<std::thread> workers;
+    for (size_t c = 1; c < chunks.size(); ++c) {
+      workers.emplace_back([&, c] { status[c] = ParseDataChunk(chunks[c], total_channels, convert); });
+    }
+    status[0] = ParseDataChunk(chunks[0], total_channels, convert);
+    for (std::thread& w : workers) w.join();
   }
+  for (const Status& st : status) {  // the first bad line in the file, as a serial read finds it
+    if (!st.ok()) return st;
+  }
+  if (frames == 0) return Status::Parse("MOTION holds no frames");
+  if (frames != header.header_frames) {
+    clip.warnings.push_back("header says " + std::to_string(header.header_frames) + " frames, the file holds " +
+                            std::to_string(frames) + "; using " + std::to_string(frames));
+  }
+  if (!unit_warning.empty()) clip.warnings.push_back(unit_warning);
+
+  clip.skeleton = raw.skeleton;
+  for (int j = 0; j < nj; ++j) {
+    clip.skeleton.rest_offsets_ls[j] = axes * (raw.skeleton.rest_offsets_ls[j] * k);
+    clip.skeleton.end_sites_ls[j] = axes * (raw.skeleton.end_sites_ls[j] * k);
+  }
+  clip.channels = raw.channels;
+  clip.header_frames = header.header_frames;
   if (Status s = clip.skeleton.Validate(); !s.ok()) return s;
   return clip;
 }
 
-Result<BvhClip> ReadBvhFile(const std::string& path, const BvhReadOptions& options) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return Status::Io(path + ": cannot open");
-  // One read into a string of the file's size (a stream copy grows and copies it repeatedly).
-  const std::streamoff size = in.tellg();
-  std::string text;
-  if (size > 0) {
-    text.resize(static_cast<size_t>(size));
-    in.seekg(0);
-    in.read(text.data(), size);
+}  // namespace
+
+Result<BvhClip> ReadBvhText(const std::string& text, const BvhReadOptions& options) {
+  return ReadBvhView(text, options);
+}
+
+namespace {
+
+// A regular file mapped read-only: parsed in place from the page cache, so the text costs no
+// fresh memory (a copy of a 100k-frame clip is 100 MB of new pages). Empty when it cannot be mapped.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    struct stat st;
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (p != MAP_FAILED) {
+        data_ = p;
+        size_ = static_cast<size_t>(st.st_size);
+      }
+    }
+    ::close(fd);
   }
-  if (in.bad() || (size > 0 && in.gcount() != size)) return Status::Io(path + ": read error");
-  Result<BvhClip> r = ReadBvhText(text, options);
+  ~MappedFile() {
+    if (data_ != nullptr) ::munmap(data_, size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  bool ok() const { return data_ != nullptr; }
+  std::string_view text() const { return {static_cast<const char*>(data_), size_}; }
+
+ private:
+  void* data_ = nullptr;
+  size_t size_ = 0;
+};
+
+}  // namespace
+
+Result<BvhClip> ReadBvhFile(const std::string& path, const BvhReadOptions& options) {
+  Result<BvhClip> r;
+  if (MappedFile mapped(path); mapped.ok()) {
+    r = ReadBvhView(mapped.text(), options);
+  } else {
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    if (!in) return Status::Io(path + ": cannot open");
+    // One read into a string of the file's size (a stream copy grows and copies it repeatedly).
+    const std::streamoff size = in.tellg();
+    std::string text;
+    if (size > 0) {
+      text.resize(static_cast<size_t>(size));
+      in.seekg(0);
+      in.read(text.data(), size);
+    }
+    if (in.bad() || (size > 0 && in.gcount() != size)) return Status::Io(path + ": read error");
+    r = ReadBvhView(text, options);
+  }
   if (!r.ok()) {
     // "<path>:line N: problem" like a compiler; "<path>: problem" when there is no line.
     const bool has_line = r.status.message.rfind("line ", 0) == 0;
