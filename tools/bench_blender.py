@@ -14,8 +14,17 @@ In each process, timed: the Import BVH (Mimic) operator, then the real Abstract 
 operator (3 sensors: both hands and the head; 10 tags) onto a nine-year-old derived from the
 source, split by the report's stages: read (the source action's curves), abstract, map,
 bake (write the child's action and the carried copies), measure (Blender evaluates the new
-action, copying it into its depsgraph, and the errors are measured on it). "again" is a second
-Abstract & Retarget in the same session (the action is replaced in place).
+action, copying it into its depsgraph, and the errors are measured on it). "file to baked" is
+the import plus Abstract & Retarget, as the operators return (bpy.ops' own depsgraph update
+after each included). Then, re-run in the same session: a second Abstract & Retarget (the action
+is replaced in place) and a second import of the same file.
+
+The floor is Blender's own share, measured in another fresh Blender process: an action with the
+same curves and key counts as the imported source action, made with fcurves.new,
+keyframe_points.add and foreach_set alone (keys linear, fc.update(), as the add-on writes
+them), then the depsgraph's copy of it when an object plays it (view_layer.update()); then
+the same for the target's action. No work of Mimic's is in it: nothing written to Blender
+through its Python API can be faster.
 
 The baseline is what Blender retargeting add-ons do (Rokoko, Expy Kit, KeeMap): a Copy Rotation
 constraint on every mapped target bone (and Copy Location on the hips) toward the source, then
@@ -142,6 +151,46 @@ def rigify_control_rig(context):
     return rig
 
 
+def key_counts(action):
+    return [len(fc.keyframe_points) for fc in action.fcurves]
+
+
+def key_floor(context, counts, name):
+    """Blender's cost for an action of curves with these key counts: (seconds to make the curves
+    and keys with foreach_set alone, seconds for the depsgraph's copy of it)."""
+    linear = np.ones(max(counts), dtype=np.int32)  # 'LINEAR'
+    cos = []
+    for n in counts:
+        co = np.zeros(2 * n, dtype=np.float32)
+        co[0::2] = np.arange(1, n + 1, dtype=np.float32)
+        cos.append(co)
+    start = time.perf_counter()
+    action = bpy.data.actions.new(name)
+    for i, co in enumerate(cos):
+        fc = action.fcurves.new(f'["floor_{i}"]', index=0)
+        fc.keyframe_points.add(len(co) // 2)
+        fc.keyframe_points.foreach_set("co", co)
+        fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
+        fc.update()
+    t_keys = time.perf_counter() - start
+    obj = bpy.data.objects.new(name, None)
+    context.collection.objects.link(obj)
+    obj.animation_data_create()
+    obj.animation_data.action = action
+    start = time.perf_counter()
+    context.view_layer.update()
+    return t_keys, time.perf_counter() - start
+
+
+def floor_run(path):
+    """Runs in a fresh Blender: the floor of the source's action, then of the target's."""
+    counts = json.load(open(path))
+    context = bpy.context
+    src = key_floor(context, counts["source"], "floor_source")
+    tgt = key_floor(context, counts["target"], "floor_target")
+    print("FLOOR " + json.dumps({"source": src, "target": tgt}), flush=True)
+
+
 def one_size(frames, baseline, rigify=False):
     """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
     load_mimic()
@@ -164,12 +213,19 @@ def one_size(frames, baseline, rigify=False):
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
     t_run = time.perf_counter() - start
     report = json.loads(context.scene.mimic.last_report)
-    keys = sum(len(fc.keyframe_points) for fc in child.animation_data.action.fcurves)
+    counts = {"source": key_counts(adult.animation_data.action), "target": key_counts(child.animation_data.action)}
+    keys = sum(counts["target"])
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # import + first run
     start = time.perf_counter()  # again, as when an animator re-runs after editing a constraint
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
     t_again = time.perf_counter() - start
-    row = {"frames": frames, "target": "Rigify control rig" if rigify else "child", "import": t_import, "run": t_run, "again": t_again, "timing": report["timing_s"], "keys": keys,
+    timing_again = json.loads(context.scene.mimic.last_report)["timing_s"]
+    start = time.perf_counter()
+    assert bpy.ops.mimic.import_bvh(filepath=path, use_as_source=False) == {"FINISHED"}
+    t_import_again = time.perf_counter() - start
+    row = {"frames": frames, "target": "Rigify control rig" if rigify else "child", "import": t_import, "run": t_run,
+           "again": t_again, "import_again": t_import_again, "timing": report["timing_s"], "timing_again": timing_again,
+           "keys": keys, "source_keys": sum(counts["source"]), "counts": counts,
            "constraints": len(report["constraints"]), "gaze": len(report["gaze"]),
            "worst_mm": max((c["error_after"] for c in report["constraints"] if c["error_after"] is not None),
                            default=0.0) * 1000}
@@ -179,26 +235,43 @@ def one_size(frames, baseline, rigify=False):
 
 
 def table(rows):
-    lines = ["| frames | target | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s | frames/s "
-             "| again s | constraint-and-bake s | its frames/s | ratio | keys | peak RSS MB |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    """Three tables: the first run by stage, the re-run in the same session, Blender's floor."""
+    first = ["| frames | target | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s "
+             "| file to baked s | floor s | peak RSS MB | constraint-and-bake s | ratio | keys (source + target) |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    again = ["| frames | target | import s | read s | abstract s | map s | bake s | measure s | Abstract & Retarget s "
+             "| file to baked s |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    floor = ["| frames | target | source keys | keys with foreach_set s | depsgraph copy s | target keys "
+             "| keys with foreach_set s | depsgraph copy s | floor s | file to baked s | Mimic's share s |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     base_rate = None
     for r in rows:
-        t = r["timing"]
+        t, ta, fl = r["timing"], r["timing_again"], r["floor"]
         rate = r["frames"] / r["run"]
         if r.get("target") != "child" and not r["baseline"]:
-            base = "not run | - | -"
+            base = "not run | -"
         elif r["baseline"]:
             base_rate = r["frames"] / r["baseline"]
-            base = f"{r['baseline']:.1f} | {base_rate:.1f} | {rate / base_rate:.0f}x"
+            base = f"{r['baseline']:.1f} | {rate / base_rate:.0f}x"
         elif base_rate:
-            base = f"not run | (≤ {base_rate:.1f}) | ≥ {rate / base_rate:.0f}x"
+            base = f"not run | ≥ {rate / base_rate:.0f}x (against its {rows[0]['frames']:,}-frame rate)"
         else:
-            base = "not run | - | -"
-        lines.append(f"| {r['frames']:,} | {r.get('target', 'child')} | {r['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
-                     f"{t['bake']:.3f} | {t['measure']:.3f} | {r['run']:.3f} | {rate:,.0f} | {r['again']:.3f} | {base} | {r['keys']:,} | "
-                     f"{r['peak_mb']:,.0f} |")
-    return "\n".join(lines)
+            base = "not run | -"
+        floor_s = sum(fl["source"]) + sum(fl["target"])
+        total = r["import"] + r["run"]
+        name = f"| {r['frames']:,} | {r.get('target', 'child')} |"
+        first.append(f"{name} {r['import']:.3f} | {t['read']:.3f} | {t['abstract']:.3f} | {t['map']:.3f} | "
+                     f"{t['bake']:.3f} | {t['measure']:.3f} | {r['run']:.3f} | {total:.3f} | {floor_s:.3f} | "
+                     f"{r['peak_mb']:,.0f} | {base} | {r['source_keys']:,} + {r['keys']:,} |")
+        again.append(f"{name} {r['import_again']:.3f} | {ta['read']:.3f} | {ta['abstract']:.3f} | {ta['map']:.3f} | "
+                     f"{ta['bake']:.3f} | {ta['measure']:.3f} | {r['again']:.3f} | {r['import_again'] + r['again']:.3f} |")
+        floor.append(f"{name} {r['source_keys']:,} | {fl['source'][0]:.3f} | {fl['source'][1]:.3f} | {r['keys']:,} | "
+                     f"{fl['target'][0]:.3f} | {fl['target'][1]:.3f} | {floor_s:.3f} | {total:.3f} | {total - floor_s:.3f} |")
+    return ("First run (each size in a fresh Blender):\n\n" + "\n".join(first) +
+            "\n\nRun again in the same session (a second Abstract & Retarget, then a second import of the file):\n\n" +
+            "\n".join(again) + "\n\nBlender's floor (a fresh Blender: the same curves and key counts made with "
+            "foreach_set alone, then the depsgraph's copy; source action first, then the target's):\n\n" + "\n".join(floor))
 
 
 def main():
@@ -211,10 +284,15 @@ def main():
     p.add_argument("--one", type=int, help=argparse.SUPPRESS)  # internal: run one size here
     p.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--rigify", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--floor-of", help=argparse.SUPPRESS)  # internal: key counts (JSON file) to measure
     args = p.parse_args(argv)
     if args.one:
         one_size(args.one, args.baseline, args.rigify)
         return
+    if args.floor_of:
+        floor_run(args.floor_of)
+        return
+    load_before = os.getloadavg()[0]
     rows = []
     runs = [(int(s), False) for s in args.sizes.split(",") if s] + [(int(s), True) for s in args.rigify_sizes.split(",") if s]
     for frames, rigify in runs:
@@ -228,16 +306,30 @@ def main():
             raise SystemExit(f"bench: the {frames}-frame run failed")
         rows.append(json.loads(line[6:]))
         r = rows[-1]
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+            json.dump(r.pop("counts"), f)
+        cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", __file__, "--",
+               "--floor-of", f.name]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        os.unlink(f.name)
+        line = next((l for l in done.stdout.splitlines() if l.startswith("FLOOR ")), None)
+        if done.returncode != 0 or line is None:
+            sys.stderr.write(done.stdout[-2000:] + done.stderr[-2000:])
+            raise SystemExit(f"bench: the floor of the {frames}-frame run failed")
+        r["floor"] = json.loads(line[6:])
         print(f"bench: {frames} frames onto the {r['target']}: Abstract & Retarget {r['run']:.3f} s, {r['constraints']} constraints, "
-              f"{r['gaze']} gaze, worst error {r['worst_mm']:.3f} mm, peak {r['peak_mb']:.0f} MB"
+              f"{r['gaze']} gaze, worst error {r['worst_mm']:.3f} mm, peak {r['peak_mb']:.0f} MB; import {r['import']:.3f} s, "
+              f"file to baked {r['import'] + r['run']:.3f} s, floor {sum(r['floor']['source']) + sum(r['floor']['target']):.3f} s"
               + (f", constraint-and-bake {r['baseline']:.1f} s" if r["baseline"] else ""), flush=True)
     text = table(rows)
+    load = f"load average (1 min) {load_before:.2f} at the start, {os.getloadavg()[0]:.2f} at the end"
     print(text)
+    print(load)
     if args.out:
         with open(args.out, "w") as f:
             f.write(f"Blender {bpy.app.version_string}, {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
                     f"(43 joints) concatenated to each size; 3 sensors, 10 tags; target: a nine-year-old derived from "
-                    f"the source. Made by `tools/bench_blender.py`; each size in its own Blender process.\n\n"
+                    f"the source. Made by `tools/bench_blender.py`; each size in its own Blender process; {load}.\n\n"
                     f"{text}\n")
 
 
