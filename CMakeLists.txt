@@ -105,7 +105,7 @@ if(MIMIC_BUILD_TESTS)
     goal_plan_test
     root_goals_test foot_contacts_test foot_plant_test limb_solve_test gaze_solve_test clearance_test
     retarget_report_test retarget_test
-    curves_test control_rig_test)
+    curves_test control_rig_test parallel_test)
   foreach(name ${MIMIC_TESTS})
     add_executable(${name} tests/${name}.cc)
     target_link_libraries(${name} PRIVATE mimic_core mimic_test_support GTest::gtest_main mimic_warnings)

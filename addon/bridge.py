@@ -96,6 +96,22 @@ def write_action(obj, action_name, names, keys):
     return action
 
 
+# Fresh memory is slow on some machines (first writes to new pages at a few hundred MB/s on a
+# VM), and the first Abstract after an import reads a motion of the imported clip's size: the
+# import lends its parsed motion's storage to that read (motion_from_action fills it again from
+# the action's keys, so nothing of the parse is reused but the memory). One motion, taken once.
+_spare_motion = []
+
+
+def _rest_motion(count, joints, fps):
+    """core.Motion.rest(count, joints, fps), in the lent storage when there is one."""
+    if _spare_motion:
+        motion = _spare_motion.pop()
+        call(motion.reset_to_rest, count, joints, fps)
+        return motion
+    return call(core.Motion.rest, count, joints, fps)
+
+
 def bvh_keys(obj, skeleton, motion, key_tolerance=KEY_TOLERANCE):
     """Keys of a motion for the armature create_armature built from `skeleton`: its joint
     frames re-expressed over the Blender bones' rest frames, so posed bone heads equal the
@@ -180,7 +196,8 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
         obj = create_armature(context, base, clip.skeleton)
         keys = bvh_keys(obj, clip.skeleton, clip.motion)
         names = clip.skeleton.names
-        del clip  # the motion is in the keys now: its memory is free for Blender's
+        _spare_motion[:] = [clip.motion]  # the motion is in the keys now: its storage goes to the next read
+        del clip
         write_action(obj, base, names, keys)
         # The clip's frames are the action's manual frame range: its keys alone do not tell
         # (constant channels keep one key), and the source is read over this range.
@@ -402,7 +419,7 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
     curves = {}
     for fc in action.fcurves:
         curves[(fc.data_path, fc.array_index)] = fc
-    motion = call(core.Motion.rest, count, joints, fps)  # filled a joint at a time, in place
+    motion = _rest_motion(count, joints, fps)  # filled a joint at a time, in place
     for j, name in enumerate(skeleton.names):
         pb = obj.pose.bones[name]
         base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'

@@ -104,6 +104,14 @@ void BindSkeleton(pyb::module_& m) {
             return Motion::Rest(frames, joints, fps);
           }, pyb::arg("frames"), pyb::arg("joints"), pyb::arg("fps"),
           "The rest pose (identity rotations, zero translations) for frames x joints; fill it with set_joint.")
+      .def("reset_to_rest", [](Motion& mo, int frames, int joints, double fps) {
+            if (frames < 0 || joints < 0 || !(fps > 0.0) || !std::isfinite(fps)) {
+              throw pyb::value_error("Motion.reset_to_rest needs frames >= 0, joints >= 0 and fps > 0");
+            }
+            mo.ResetToRest(frames, joints, fps);
+          }, pyb::arg("frames"), pyb::arg("joints"), pyb::arg("fps"),
+          "Motion.rest in place, in this motion's storage (no fresh memory when it held at least frames x joints "
+          "poses): a motion no longer needed, filled again with set_joint.")
       .def("set_joint", [](Motion& mo, int joint, const Array& rotations, const std::optional<Array>& translations) {
             if (joint < 0 || joint >= mo.num_joints) throw pyb::value_error("joint " + std::to_string(joint) + " is out of range");
             CheckShape(rotations, {mo.num_frames, 4}, "rotations of shape (F, 4) as (w, x, y, z)");

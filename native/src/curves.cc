@@ -5,6 +5,8 @@
 #include <limits>
 #include <string>
 
+#include "mimic/parallel.h"
+
 namespace mimic {
 
 size_t CurveKeys::total_keys() const {
@@ -64,6 +66,8 @@ void ReduceLinearKeysKeeping(const double* v, int n, double tolerance, const std
 
 namespace {
 
+constexpr int kFramesForThreads = 4096;  // shorter clips are keyed on one thread
+
 const std::vector<int>& ExactFrames(const CurveKeySettings& settings, int joint) {
   static const std::vector<int> none;
   return settings.exact_frames.empty() ? none : settings.exact_frames[joint];
@@ -110,26 +114,31 @@ Status MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Cur
   if (Status st = ValidateCurveKeySettings(motion, settings); !st.ok()) return st;
   const int nf = motion.num_frames, nj = motion.num_joints;
   std::vector<double> values(static_cast<size_t>(nf));
-  std::vector<std::vector<double>> q(4, std::vector<double>(static_cast<size_t>(nf)));
   std::vector<int> kept;
   out->rotation_co.assign(static_cast<size_t>(nj) * 4, {});
   const bool change = !settings.frame_change.empty();
   auto changed = [&](int j, const Eigen::Quaterniond& r) {
     return change ? Eigen::Quaterniond((settings.frame_change[j] * r * settings.frame_change[j].conjugate()).normalized()) : r;
   };
-  for (int j = 0; j < nj; ++j) {
-    Eigen::Vector4d previous(1.0, 0.0, 0.0, 0.0);
-    for (int f = 0; f < nf; ++f) {
-      const Eigen::Quaterniond r = changed(j, motion.rotation(f, j));
-      Eigen::Vector4d w(r.w(), r.x(), r.y(), r.z());
-      if (f > 0 && w.dot(previous) < 0.0) w = -w;
-      previous = w;
-      for (int c = 0; c < 4; ++c) q[c][f] = w[c];
+  // Joints are independent: on long clips they are split between the cores.
+  ParallelRanges(nj, nf >= kFramesForThreads ? 1 : nj, [&](int begin, int end) {
+    std::vector<std::vector<double>> q(4, std::vector<double>(static_cast<size_t>(nf)));
+    std::vector<int> kept_here;
+    for (int j = begin; j < end; ++j) {
+      Eigen::Vector4d previous(1.0, 0.0, 0.0, 0.0);
+      for (int f = 0; f < nf; ++f) {
+        const Eigen::Quaterniond r = changed(j, motion.rotation(f, j));
+        Eigen::Vector4d w(r.w(), r.x(), r.y(), r.z());
+        if (f > 0 && w.dot(previous) < 0.0) w = -w;
+        previous = w;
+        for (int c = 0; c < 4; ++c) q[c][f] = w[c];
+      }
+      for (int c = 0; c < 4; ++c) {
+        AppendCurve(q[c], settings.rotation_tolerance, ExactFrames(settings, j), settings.frame_start, &kept_here,
+                    &out->rotation_co[j * 4 + c]);
+      }
     }
-    for (int c = 0; c < 4; ++c) {
-      AppendCurve(q[c], settings.rotation_tolerance, ExactFrames(settings, j), settings.frame_start, &kept, &out->rotation_co[j * 4 + c]);
-    }
-  }
+  });
   out->translated_joints.clear();
   for (int j = 0; j < nj; ++j) {
     for (int f = 0; f < nf; ++f) {

@@ -2,7 +2,15 @@
 
 #include <string>
 
+#include "mimic/parallel.h"
+
 namespace mimic {
+namespace {
+
+// Frames are independent: long clips are split between the cores.
+constexpr int kFramesPerThread = 2048;
+
+}  // namespace
 
 void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
                             const Eigen::Vector3d* translations, Eigen::Vector3d* positions_ms,
@@ -23,11 +31,13 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
   out->stored_joints.clear();
   out->positions_ms.resize(n);
   out->rotations_ms.resize(n);
-  for (int f = 0; f < motion.num_frames; ++f) {
-    const size_t base = static_cast<size_t>(f) * nj;
-    ForwardKinematicsFrame(skeleton, &motion.rotations[base], &motion.translations[base],
-                           &out->positions_ms[base], &out->rotations_ms[base]);
-  }
+  ParallelRanges(motion.num_frames, kFramesPerThread, [&](int begin, int end) {
+    for (int f = begin; f < end; ++f) {
+      const size_t base = static_cast<size_t>(f) * nj;
+      ForwardKinematicsFrame(skeleton, &motion.rotations[base], &motion.translations[base],
+                             &out->positions_ms[base], &out->rotations_ms[base]);
+    }
+  });
   return Status::Ok();
 }
 
@@ -94,19 +104,21 @@ Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& 
   out->num_joints = nj;
   out->positions_ms.resize(static_cast<size_t>(motion.num_frames) * columns);
   out->rotations_ms.resize(static_cast<size_t>(motion.num_frames) * columns);
-  std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());  // one frame, the chains only
-  std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
-  for (int f = 0; f < motion.num_frames; ++f) {
-    const size_t base = static_cast<size_t>(f) * nj;
-    const Eigen::Quaterniond* rot = &motion.rotations[base];
-    const Eigen::Vector3d* trans = &motion.translations[base];
-    for (int j : order) ForwardKinematicsJoint(skeleton, j, rot[j], trans[j], pos_ms.data(), rot_ms.data());
-    const size_t row = static_cast<size_t>(f) * columns;
-    for (int c = 0; c < columns; ++c) {
-      out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
-      out->rotations_ms[row + c] = rot_ms[out->stored_joints[c]];
+  ParallelRanges(motion.num_frames, kFramesPerThread, [&](int begin, int end) {
+    std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());  // one frame, the chains only
+    std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
+    for (int f = begin; f < end; ++f) {
+      const size_t base = static_cast<size_t>(f) * nj;
+      const Eigen::Quaterniond* rot = &motion.rotations[base];
+      const Eigen::Vector3d* trans = &motion.translations[base];
+      for (int j : order) ForwardKinematicsJoint(skeleton, j, rot[j], trans[j], pos_ms.data(), rot_ms.data());
+      const size_t row = static_cast<size_t>(f) * columns;
+      for (int c = 0; c < columns; ++c) {
+        out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
+        out->rotations_ms[row + c] = rot_ms[out->stored_joints[c]];
+      }
     }
-  }
+  });
   return Status::Ok();
 }
 

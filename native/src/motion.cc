@@ -7,13 +7,17 @@ namespace mimic {
 
 Motion Motion::Rest(int frames, int joints, double fps) {
   Motion m;
-  m.fps = fps;
-  m.num_frames = frames;
-  m.num_joints = joints;
-  const size_t n = static_cast<size_t>(frames) * joints;
-  m.translations.assign(n, Eigen::Vector3d::Zero());
-  m.rotations.assign(n, Eigen::Quaterniond::Identity());
+  m.ResetToRest(frames, joints, fps);
   return m;
+}
+
+void Motion::ResetToRest(int frames, int joints, double frames_per_second) {
+  fps = frames_per_second;
+  num_frames = frames;
+  num_joints = joints;
+  const size_t n = static_cast<size_t>(frames) * joints;
+  translations.assign(n, Eigen::Vector3d::Zero());  // assign keeps the capacity
+  rotations.assign(n, Eigen::Quaterniond::Identity());
 }
 
 Status Motion::Validate(const Skeleton& skeleton) const {

@@ -267,3 +267,17 @@ def test_solve_controls_puts_a_follower_on_its_joint_in_armature_space():
         core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "fk"}])
     with pytest.raises(core.InputError, match="control 0: joint index out of range"):
         core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "follow", "joint": 7}])
+
+
+def test_motion_reset_to_rest_refills_in_place():
+    """reset_to_rest is Motion.rest in the motion's own storage: shape, fps and rest values as new,
+    whatever it held before (translations of joints set_joint skips stay zero)."""
+    clip = core.read_bvh(DRINK)
+    motion = clip.motion
+    motion.reset_to_rest(10, 3, 24.0)
+    fresh = core.Motion.rest(10, 3, 24.0)
+    assert (motion.num_frames, motion.num_joints, motion.fps) == (10, 3, 24.0)
+    np.testing.assert_array_equal(motion.rotations, fresh.rotations)
+    np.testing.assert_array_equal(motion.translations, np.zeros((10, 3, 3)))
+    with pytest.raises(ValueError, match="fps > 0"):
+        motion.reset_to_rest(10, 3, 0.0)

@@ -21,6 +21,9 @@ struct Motion {
 
   // Identity poses (the rest pose) for `frames` frames of `joints` joints.
   static Motion Rest(int frames, int joints, double fps);
+  // The same in place, in this motion's storage: no fresh memory when it already held at least
+  // frames x joints poses (a motion that is no longer needed, filled again).
+  void ResetToRest(int frames, int joints, double frames_per_second);
 
   const Eigen::Quaterniond& rotation(int frame, int joint) const {
     return rotations[static_cast<size_t>(frame) * num_joints + joint];
