@@ -17,6 +17,7 @@
 #include <unordered_set>
 
 #include "mimic/kinematics.h"
+#include "mimic/parallel.h"
 #include "mimic/rotation.h"
 
 namespace mimic {
@@ -478,8 +479,7 @@ Result<BvhClip> ReadBvhView(std::string_view text, const BvhReadOptions& options
   const int nj = raw.skeleton.num_joints();
 
   const std::string_view data = sc.Rest();
-  const int threads = data.size() < kParallelParseBytes
-                          ? 1 : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  const int threads = data.size() < kParallelParseBytes ? 1 : MaxThreads();
   const std::vector<DataChunk> chunks = SplitDataLines(data, sc.line(), total_channels, threads);
   int frames = 0;
   for (const DataChunk& c : chunks) frames += c.frames;
