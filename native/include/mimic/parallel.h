@@ -2,14 +2,24 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdlib>
 #include <thread>
 #include <vector>
 
 namespace mimic {
 
-// The most threads ParallelRanges starts (the calling thread included): the machine's cores,
-// at least 1.
-inline int MaxThreads() { return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u)); }
+// The most threads ParallelRanges starts (the calling thread included): the machine's cores
+// (at most 8), or MIMIC_THREADS when it is set to a positive number (1: everything serial, for
+// comparisons). Read once.
+inline int MaxThreads() {
+  static const int threads = [] {
+    const char* env = std::getenv("MIMIC_THREADS");
+    const int asked = env != nullptr ? std::atoi(env) : 0;
+    return asked > 0 ? std::min(asked, 8)
+                     : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  }();
+  return threads;
+}
 
 // Calls body(begin, end) on contiguous ranges covering [0, n) exactly once, one range per thread,
 // the calling thread taking the first; returns when all are done. For loops whose iterations
