@@ -117,7 +117,8 @@ def bvh_keys(obj, skeleton, motion, key_tolerance=KEY_TOLERANCE):
     frames re-expressed over the Blender bones' rest frames, so posed bone heads equal the
     native forward kinematics (core.curve_keys)."""
     rest = bone_rest_rotations(obj)
-    return call(core.curve_keys, motion, float(FRAME_OFFSET), 1.0, key_tolerance, key_tolerance, skeleton, rest)
+    return call(core.curve_keys, motion, frame_start=float(FRAME_OFFSET), translation_scale=1.0, rotation_tolerance=key_tolerance,
+                translation_tolerance=key_tolerance, skeleton=skeleton, new_rest_rotations=rest)
 
 
 def set_scene_timing(scene, fps, num_frames):
@@ -618,8 +619,8 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
             for n, p in zip(names, skeleton_ws.parents)):
         raise MimicError(f"the motion does not fit armature '{obj.name}' (its bones changed); run Retarget again")
     scale, _, _ = world_similarity(obj)
-    return call(core.curve_keys, motion, float(frame_start), 1.0 / scale, key_tolerance, key_tolerance,
-                exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
+    return call(core.curve_keys, motion, frame_start=float(frame_start), translation_scale=1.0 / scale,
+                rotation_tolerance=key_tolerance, translation_tolerance=key_tolerance, exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
 
 
 def _write_curves(obj, action, names, keys):

@@ -353,7 +353,8 @@ def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_fra
     scale, world_q, world_t = bridge.world_similarity(rig.obj)
     bases = call(core.solve_controls, skeleton_ws, motion, scale, world_q, world_t, targets)
     exact = [sorted(exact_frames)] * len(names) if exact_frames else []
-    keys = call(core.curve_keys, bases, float(frame_start), 1.0, key_tolerance, key_tolerance, exact_frames=exact)
+    keys = call(core.curve_keys, bases, frame_start=float(frame_start), translation_scale=1.0, rotation_tolerance=key_tolerance,
+                translation_tolerance=key_tolerance, exact_frames=exact)
     return names, keys
 
 

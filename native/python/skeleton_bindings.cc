@@ -194,7 +194,7 @@ void BindSkeleton(pyb::module_& m) {
         out["translation_co"] = arrays(keys.translation_co);
         out["keys"] = keys.total_keys();
         return out;
-      }, pyb::arg("motion"), pyb::arg("frame_start") = 0.0, pyb::arg("translation_scale") = 1.0,
+      }, pyb::arg("motion"), pyb::kw_only(), pyb::arg("frame_start") = 0.0, pyb::arg("translation_scale") = 1.0,
       pyb::arg("rotation_tolerance") = CurveKeySettings().rotation_tolerance,
       pyb::arg("translation_tolerance") = CurveKeySettings().translation_tolerance_m,
       pyb::arg("skeleton") = nullptr, pyb::arg("new_rest_rotations") = pyb::none(),

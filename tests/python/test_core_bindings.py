@@ -150,7 +150,8 @@ def test_curve_keys_stay_within_tolerance_of_every_frame():
     frames = np.arange(clip.motion.num_frames, dtype=np.float64)
     counts = {}
     for tol in (0.0, 1e-5, 1e-4):
-        keys = core.curve_keys(clip.motion, 1.0, 2.0, tol, tol)
+        keys = core.curve_keys(clip.motion, frame_start=1.0, translation_scale=2.0,
+                               rotation_tolerance=tol, translation_tolerance=tol)
         assert keys["translated_joints"] == [0]
         worst = 0.0
         for j in range(clip.skeleton.num_joints):
@@ -169,7 +170,10 @@ def test_curve_keys_stay_within_tolerance_of_every_frame():
         assert loc_worst <= 2.0 * tol + 1e-5
     assert counts[0.0] > counts[1e-5] > counts[1e-4]
     with pytest.raises(ValueError, match="tolerances must be >= 0"):
-        core.curve_keys(clip.motion, 1.0, 1.0, -1.0, 0.0)
+        core.curve_keys(clip.motion, frame_start=1.0, translation_scale=1.0,
+                        rotation_tolerance=-1.0, translation_tolerance=0.0)
+    with pytest.raises(TypeError):  # the options are keyword-only
+        core.curve_keys(clip.motion, 1.0)
 
 
 def _keyed_motion(clip, keys):
@@ -194,8 +198,10 @@ def test_curve_keys_key_exact_frames_on_every_curve_and_stay_close_elsewhere():
     clip = core.read_bvh(DRINK)
     exact = [0, 40, 41, 42, 43, 44, 45, 480, clip.motion.num_frames - 1]
     joints = clip.skeleton.num_joints
-    keys = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[exact] * joints)
-    plain = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4)
+    keys = core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                           rotation_tolerance=1e-4, translation_tolerance=1e-4, exact_frames=[exact] * joints)
+    plain = core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                            rotation_tolerance=1e-4, translation_tolerance=1e-4)
     for co in keys["rotation_co"] + keys["translation_co"]:
         assert set(exact) <= set(co.reshape(-1, 2)[:, 0].astype(int).tolist())
     assert keys["keys"] <= plain["keys"] + len(exact) * (len(keys["rotation_co"]) + len(keys["translation_co"]))
@@ -207,13 +213,19 @@ def test_curve_keys_key_exact_frames_on_every_curve_and_stay_close_elsewhere():
     assert d.max() <= 5e-4
     assert d[exact].max() <= 1e-5  # float32 keys
     with pytest.raises(ValueError, match="exact_frames must be increasing"):
-        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[5, 5]] * joints)
+        core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                        rotation_tolerance=1e-4, translation_tolerance=1e-4, exact_frames=[[5, 5]] * joints)
     with pytest.raises(ValueError, match="exact_frames must be increasing"):
-        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[clip.motion.num_frames]] * joints)
+        core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                        rotation_tolerance=1e-4, translation_tolerance=1e-4,
+                        exact_frames=[[clip.motion.num_frames]] * joints)
     with pytest.raises(ValueError, match="one list of frames per joint"):
-        core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[1]])
+        core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                        rotation_tolerance=1e-4, translation_tolerance=1e-4, exact_frames=[[1]])
     # Only the listed joints' curves are pinned.
-    one = core.curve_keys(clip.motion, 0.0, 1.0, 1e-4, 1e-4, exact_frames=[[]] * (joints - 1) + [exact])
+    one = core.curve_keys(clip.motion, frame_start=0.0, translation_scale=1.0,
+                          rotation_tolerance=1e-4, translation_tolerance=1e-4,
+                          exact_frames=[[]] * (joints - 1) + [exact])
     assert one["keys"] <= plain["keys"] + 4 * len(exact)
 
 
@@ -223,13 +235,18 @@ def test_curve_keys_over_new_rest_frames_equal_keys_of_the_reoriented_motion():
     rest = rng.normal(size=(clip.skeleton.num_joints, 4))
     rest /= np.linalg.norm(rest, axis=1, keepdims=True)
     _, reoriented = core.reorient_rest(clip.skeleton, clip.motion, rest)
-    a = core.curve_keys(reoriented, 1.0, 1.0, 0.0, 0.0)
-    b = core.curve_keys(clip.motion, 1.0, 1.0, 0.0, 0.0, clip.skeleton, rest)
+    a = core.curve_keys(reoriented, frame_start=1.0, translation_scale=1.0,
+                        rotation_tolerance=0.0, translation_tolerance=0.0)
+    b = core.curve_keys(clip.motion, frame_start=1.0, translation_scale=1.0,
+                        rotation_tolerance=0.0, translation_tolerance=0.0,
+                        skeleton=clip.skeleton, new_rest_rotations=rest)
     assert a["translated_joints"] == b["translated_joints"] and a["keys"] == b["keys"]
     for x, y in zip(a["rotation_co"] + a["translation_co"], b["rotation_co"] + b["translation_co"]):
         assert np.allclose(x, y, atol=1e-6)
     with pytest.raises(ValueError, match="new_rest_rotations of shape"):
-        core.curve_keys(clip.motion, 1.0, 1.0, 0.0, 0.0, clip.skeleton, rest[:3])
+        core.curve_keys(clip.motion, frame_start=1.0, translation_scale=1.0,
+                        rotation_tolerance=0.0, translation_tolerance=0.0,
+                        skeleton=clip.skeleton, new_rest_rotations=rest[:3])
 
 
 def test_motion_built_a_joint_at_a_time_equals_the_whole_array_motion():

@@ -153,6 +153,9 @@ def test_detect_floor_contacts_binding():
     assert abs(contacts[1][0] - 100) <= 4 and abs(contacts[1][1] - 159) <= 4
     with pytest.raises(ValueError):
         core.detect_floor_contacts(np.zeros((10, 2)), fps, 0.0)
+    with pytest.raises(TypeError):  # the options are keyword-only
+        core.detect_floor_contacts(points, fps, 0.0, 0.1)
+    assert core.detect_floor_contacts(points, fps, 0.0, height_tolerance=0.1, raised_supports=False) == contacts
     with pytest.raises(Exception):
         core.detect_floor_contacts(points, 0.0, 0.0)
 
