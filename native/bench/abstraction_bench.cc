@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "bench_clips.h"
 #include "mimic/abstraction.h"
 #include "mimic/bvh.h"
 #include "mimic/kinematics.h"
@@ -48,44 +49,13 @@ const Setup& GetSetup() {
       }
     }
     if (!ForwardKinematics(out.skeleton, out.motion, &out.track).ok()) return out;
-    const int head = out.skeleton.Find("head");
-    const int lhand = out.skeleton.Find("lHand");
     for (const char* name : {"lHand", "rHand", "head"}) {
       Sensor sn;
       sn.name = name;
       sn.joint = out.skeleton.Find(name);
       out.sensors.push_back(sn);
     }
-    TagSite mouth;
-    mouth.name = "mouth";
-    mouth.type = TagType::kSelf;
-    mouth.bone = head;
-    mouth.offset_ls = SelfOffsetFromRestAxes(out.skeleton, head, Eigen::Vector3d(0, -0.10, 0.01));
-    mouth.epsilon = 0.15;
-    out.tags.push_back(mouth);
-    TagSite bottle;
-    bottle.name = "bottle";
-    bottle.type = TagType::kMobile;
-    bottle.location_ws = out.track.position(40, lhand) + Eigen::Vector3d(0, 0, 0.05);
-    bottle.figure_ss.half_extents = Eigen::Vector3d(0.035, 0.035, 0.11);
-    bottle.epsilon = 0.1;
-    out.tags.push_back(bottle);
-    TagSite table;
-    table.name = "table";
-    table.type = TagType::kFixed;
-    table.location_ws = out.track.position(480, lhand) + Eigen::Vector3d(0, 0, -0.03);
-    table.figure_ss.half_extents = Eigen::Vector3d(0.4, 0.3, 0.02);
-    table.epsilon = 0.1;
-    out.tags.push_back(table);
-    for (int i = 0; i < 7; ++i) {
-      TagSite box;
-      box.name = "box" + std::to_string(i);
-      box.type = TagType::kFixed;
-      const double a = -1.2 + 0.4 * i;
-      box.location_ws = Eigen::Vector3d(2.0 * std::sin(a), -2.0 * std::cos(a), 1.0 + 0.1 * i);
-      box.figure_ss.half_extents = Eigen::Vector3d(0.2, 0.2, 0.2);
-      out.tags.push_back(box);
-    }
+    out.tags = mimic_bench::DrinkSceneTags(out.skeleton, out.track);
     out.ok = true;
     return out;
   }();

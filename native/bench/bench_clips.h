@@ -9,6 +9,7 @@
 
 #include <malloc.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -16,6 +17,8 @@
 #include <vector>
 
 #include "mimic/bvh.h"
+#include "mimic/kinematics.h"
+#include "mimic/tags.h"
 
 namespace mimic_bench {
 
@@ -137,6 +140,47 @@ inline const ConcatenatedClip& ConcatenatedCmuClip(int frames) {
   std::unique_ptr<ConcatenatedClip>& slot = cache[frames];
   if (!slot) slot = std::make_unique<ConcatenatedClip>(detail::Build(frames));
   return *slot;
+}
+
+// The benchmarks' ten tags on CMU 14_37 (or a clip starting with it): a SELF mouth site on the
+// head, a MOBILE bottle where the left hand stops at frame 40, a FIXED table where it stops at
+// frame 480, and seven FIXED 40 cm boxes on an arc 2 m around the origin.
+inline std::vector<mimic::TagSite> DrinkSceneTags(const mimic::Skeleton& sk, const mimic::PoseTrack& track) {
+  using mimic::TagSite;
+  using mimic::TagType;
+  const int head = sk.Find("head"), lhand = sk.Find("lHand");
+  std::vector<TagSite> tags;
+  TagSite mouth;
+  mouth.name = "mouth";
+  mouth.type = TagType::kSelf;
+  mouth.bone = head;
+  mouth.offset_ls = mimic::SelfOffsetFromRestAxes(sk, head, Eigen::Vector3d(0, -0.10, 0.01));
+  mouth.epsilon = 0.15;
+  tags.push_back(mouth);
+  TagSite bottle;
+  bottle.name = "bottle";
+  bottle.type = TagType::kMobile;
+  bottle.location_ws = track.position(40, lhand) + Eigen::Vector3d(0, 0, 0.05);
+  bottle.figure_ss.half_extents = Eigen::Vector3d(0.035, 0.035, 0.11);
+  bottle.epsilon = 0.1;
+  tags.push_back(bottle);
+  TagSite table;
+  table.name = "table";
+  table.type = TagType::kFixed;
+  table.location_ws = track.position(480, lhand) + Eigen::Vector3d(0, 0, -0.03);
+  table.figure_ss.half_extents = Eigen::Vector3d(0.4, 0.3, 0.02);
+  table.epsilon = 0.1;
+  tags.push_back(table);
+  for (int i = 0; i < 7; ++i) {
+    TagSite box;
+    box.name = "box" + std::to_string(i);
+    box.type = TagType::kFixed;
+    const double a = -1.2 + 0.4 * i;
+    box.location_ws = Eigen::Vector3d(2.0 * std::sin(a), -2.0 * std::cos(a), 1.0 + 0.1 * i);
+    box.figure_ss.half_extents = Eigen::Vector3d(0.2, 0.2, 0.2);
+    tags.push_back(box);
+  }
+  return tags;
 }
 
 }  // namespace mimic_bench

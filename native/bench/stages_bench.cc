@@ -131,37 +131,7 @@ void Build(int frames, Stage* s) {
     }
     s->sensors.push_back(sn);
   }
-  const int head = sk.Find("head"), lhand = sk.Find("lHand");
-  TagSite mouth;
-  mouth.name = "mouth";
-  mouth.type = TagType::kSelf;
-  mouth.bone = head;
-  mouth.offset_ls = SelfOffsetFromRestAxes(sk, head, Eigen::Vector3d(0, -0.10, 0.01));
-  mouth.epsilon = 0.15;
-  s->tags.push_back(mouth);
-  TagSite bottle;
-  bottle.name = "bottle";
-  bottle.type = TagType::kMobile;
-  bottle.location_ws = s->track.position(40, lhand) + Eigen::Vector3d(0, 0, 0.05);
-  bottle.figure_ss.half_extents = Eigen::Vector3d(0.035, 0.035, 0.11);
-  bottle.epsilon = 0.1;
-  s->tags.push_back(bottle);
-  TagSite table;
-  table.name = "table";
-  table.type = TagType::kFixed;
-  table.location_ws = s->track.position(480, lhand) + Eigen::Vector3d(0, 0, -0.03);
-  table.figure_ss.half_extents = Eigen::Vector3d(0.4, 0.3, 0.02);
-  table.epsilon = 0.1;
-  s->tags.push_back(table);
-  for (int i = 0; i < 7; ++i) {
-    TagSite box;
-    box.name = "box" + std::to_string(i);
-    box.type = TagType::kFixed;
-    const double a = -1.2 + 0.4 * i;
-    box.location_ws = Eigen::Vector3d(2.0 * std::sin(a), -2.0 * std::cos(a), 1.0 + 0.1 * i);
-    box.figure_ss.half_extents = Eigen::Vector3d(0.2, 0.2, 0.2);
-    s->tags.push_back(box);
-  }
+  s->tags = mimic_bench::DrinkSceneTags(sk, s->track);
 
   Result<BoneMapDetection> det = DetectBoneMap(sk);
   if (!det.ok()) {

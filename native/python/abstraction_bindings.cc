@@ -103,23 +103,23 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   auto get = [&](const char* k, double* v) {
     if (d.contains(k)) *v = pyb::cast<double>(d[k]);
   };
+  // The hands' and the head's detectors take the same options, the head's prefixed "gaze_".
+  auto get_detector = [&](const std::string& prefix, double* smoothing_sigma_s, ZeroCrossingSettings* zc) {
+    get((prefix + "smoothing_sigma_s").c_str(), smoothing_sigma_s);
+    get((prefix + "min_prominence").c_str(), &zc->min_prominence);
+    get((prefix + "still_band").c_str(), &zc->still_band);
+    get((prefix + "rest_speed").c_str(), &zc->rest_speed);
+    get((prefix + "offset_fraction").c_str(), &zc->offset_fraction);
+  };
   ConstraintSettings& c = a.constraints;
-  get("smoothing_sigma_s", &c.smoothing_sigma_s);
-  get("min_prominence", &c.zero_crossings.min_prominence);
-  get("still_band", &c.zero_crossings.still_band);
-  get("rest_speed", &c.zero_crossings.rest_speed);
-  get("offset_fraction", &c.zero_crossings.offset_fraction);
+  get_detector("", &c.smoothing_sigma_s, &c.zero_crossings);
   get("default_epsilon", &c.default_epsilon);
   get("max_contact_speed", &c.max_contact_speed);
   get("hold_max_speed", &c.hold_max_speed);
   if (d.contains("contacts_at_speed_maxima")) c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
   if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
   GazeSettings& g = a.gaze;
-  get("gaze_smoothing_sigma_s", &g.smoothing_sigma_s);
-  get("gaze_min_prominence", &g.zero_crossings.min_prominence);
-  get("gaze_still_band", &g.zero_crossings.still_band);
-  get("gaze_rest_speed", &g.zero_crossings.rest_speed);
-  get("gaze_offset_fraction", &g.zero_crossings.offset_fraction);
+  get_detector("gaze_", &g.smoothing_sigma_s, &g.zero_crossings);
   get("gaze_max_fixation_speed", &g.max_fixation_speed);
   get("gaze_max_distance", &g.max_distance);
   get("gaze_cone_deg", &g.cone_deg);
@@ -288,6 +288,24 @@ Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (sta
   gaze_speed (F,) rad/s, gaze_extrema (dict as above), line_of_sight (dict head, head_name, eyes, origin (3,),
   forward (3,) in the head frame), warnings (list of str). Raises InputError (a ValueError) naming the culprit.)doc";
 
+// One abstraction call from Python: sensors, tags and settings converted under the GIL, the
+// run (`run(sensors, tags, settings, &context, &result)`) without it, the result as a dict.
+template <typename Run>
+pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings, Run run) {
+  const std::vector<Sensor> sn = ToSensors(s, sensors);
+  const std::vector<TagSite> tg = ToTags(s, tags);
+  const AbstractionSettings st = ToSettings(settings);
+  AbstractionContext ctx;
+  AbstractionResult r;
+  Status status;
+  {
+    pyb::gil_scoped_release release;
+    status = run(sn, tg, st, &ctx, &r);
+  }
+  Check(status);
+  return ResultDict(s, sn, tg, r);
+}
+
 }  // namespace
 
 void BindAbstraction(pyb::module_& m) {
@@ -352,36 +370,18 @@ void BindAbstraction(pyb::module_& m) {
 
   m.def("abstract", [](const Skeleton& s, const Motion& mo, const pyb::list& sensors, const pyb::list& tags,
                        const pyb::object& settings) {
-        const std::vector<Sensor> sn = ToSensors(s, sensors);
-        const std::vector<TagSite> tg = ToTags(s, tags);
-        const AbstractionSettings st = ToSettings(settings);
-        AbstractionContext ctx;
-        AbstractionResult r;
-        Status status;
-        {
-          pyb::gil_scoped_release release;
-          status = Abstract(s, mo, sn, tg, st, &ctx, &r);
-        }
-        Check(status);
-        return ResultDict(s, sn, tg, r);
+        return AbstractWith(s, sensors, tags, settings, [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg,
+                                                            const AbstractionSettings& st, AbstractionContext* ctx,
+                                                            AbstractionResult* r) { return Abstract(s, mo, sn, tg, st, ctx, r); });
       }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("sensors"), pyb::arg("tags"),
       pyb::arg("settings") = pyb::none(), kAbstractDoc);
 
   m.def("abstract_track", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps,
                              const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings) {
         const PoseTrack track = ToPoseTrack(s, positions, rotations);
-        const std::vector<Sensor> sn = ToSensors(s, sensors);
-        const std::vector<TagSite> tg = ToTags(s, tags);
-        const AbstractionSettings st = ToSettings(settings);
-        AbstractionContext ctx;
-        AbstractionResult r;
-        Status status;
-        {
-          pyb::gil_scoped_release release;
-          status = Abstract(s, track, fps, sn, tg, st, &ctx, &r);
-        }
-        Check(status);
-        return ResultDict(s, sn, tg, r);
+        return AbstractWith(s, sensors, tags, settings, [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg,
+                                                            const AbstractionSettings& st, AbstractionContext* ctx,
+                                                            AbstractionResult* r) { return Abstract(s, track, fps, sn, tg, st, ctx, r); });
       }, pyb::arg("skeleton"), pyb::arg("positions"), pyb::arg("rotations"), pyb::arg("fps"), pyb::arg("sensors"),
       pyb::arg("tags"), pyb::arg("settings") = pyb::none(),
       "abstract() over precomputed world joint transforms (forward_kinematics output): positions (F, J, 3) metres, "
