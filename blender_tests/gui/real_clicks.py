@@ -336,13 +336,24 @@ def workflow(t):
     t.screenshot("mimic-tab")
 
     # Pick the target: click the Target field, type the rig's name into its search, Enter.
+    # Under load the search popup can open after the typing has started (the keys then go to
+    # the viewport): the pick is tried again, at most three times, each from a settled UI.
     target = t.find(lambda k: k.endswith(".mimic.target"), "Target")
-    t.click(target["x"], target["y"])
-    time.sleep(0.4)
-    t.type("Child")
-    time.sleep(0.3)
-    t.key("Return")
-    state = t.wait(lambda s: s["mimic"]["target"] == "Child", 10, "the target picked")
+    for attempt in range(3):
+        t.click(target["x"], target["y"])
+        time.sleep(0.4 * (attempt + 1))
+        t.type("Child")
+        time.sleep(0.3 * (attempt + 1))
+        t.key("Return")
+        try:
+            state = t.wait(lambda s: s["mimic"]["target"] == "Child", 10, "the target picked")
+            break
+        except Failed:
+            if attempt == 2:
+                raise
+            print(f"  target pick attempt {attempt + 1} did not take; again")
+            t.key("Escape")
+            t.settle()
     t.screenshot("target-picked")
 
     # D4: with the child armature selected (the last import), press Fixed.
