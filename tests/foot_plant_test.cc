@@ -120,10 +120,10 @@ TEST_F(FootPlantTest, HeldPointsStayPutThroughEachContact) {
   for (int side = 0; side < 2; ++side) {
     for (int k = 0; k < 2; ++k) {
       const int joint = k == 0 ? in.feet[side].foot : in.feet[side].toe;
-      for (const ContactInterval& c : report.contacts[2 * side + k]) {
+      for (const ContactInterval& contact : report.contacts[2 * side + k]) {
         std::optional<Vector3d> first;
         for (const PlannedGoal& pg : goals) {
-          if (pg.side != side || pg.goal.effector != joint || pg.goal.frame < c.start || pg.goal.frame > c.end) continue;
+          if (pg.side != side || pg.goal.effector != joint || pg.goal.frame < contact.start || pg.goal.frame > contact.end) continue;
           if (!first) first = pg.goal.location_ms;
           worst = std::max(worst, (pg.goal.location_ms - *first).head<2>().norm());
           ++checked;

@@ -68,10 +68,9 @@ def knee_jump(skeleton, motion):
     return best
 
 
-def detected_contacts(source, floor):
-    """The core's floor contacts of the source's sole points: {point: [[start, end], ...]}."""
-    tracks = core.sole_tracks(source.skeleton, source.motion)
-    return {name: [list(c) for c in core.detect_floor_contacts(tracks[i], source.motion.fps, floor)]
+def detected_contacts(tracks, fps, floor):
+    """The core's floor contacts of sole tracks (core.sole_tracks): {point: [[start, end], ...]}."""
+    return {name: [list(c) for c in core.detect_floor_contacts(tracks[i], fps, floor)]
             for i, name in enumerate(POINTS) if not np.isnan(tracks[i]).any()}
 
 
@@ -108,7 +107,7 @@ def measure(source_bvh, result_bvh, report, contacts=None):
     fps = source.motion.fps
     step20 = max(1, int(round(fps / 20.0)))
     if contacts is None:
-        contacts = detected_contacts(source, src_floor)
+        contacts = detected_contacts(src_tracks, fps, src_floor)
     travel = planted_travel(res_tracks, contacts)
     src_travel = planted_travel(src_tracks, contacts)
     jump_src, jump_res = knee_jump(source.skeleton, source.motion), knee_jump(result.skeleton, result.motion)

@@ -171,10 +171,14 @@ double LowestSoleHeight(const SoleTracks& tracks) {
   return std::isfinite(lowest) ? lowest : 0.0;
 }
 
+int SkateStep(double fps, const FootSkateOptions& options) {
+  return options.eval_fps > 0.0 && fps > options.eval_fps ? std::max(1, static_cast<int>(std::lround(fps / options.eval_fps))) : 1;
+}
+
 FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, double floor_height_m,
                          const FootSkateOptions& options) {
   FootSkate r;
-  const int k = options.eval_fps > 0.0 && fps > options.eval_fps ? std::max(1, static_cast<int>(std::lround(fps / options.eval_fps))) : 1;
+  const int k = SkateStep(fps, options);
   r.eval_fps = fps / k;
   for (const auto& t : tracks.tracks) {
     if (static_cast<int>(t.size()) < num_frames) continue;

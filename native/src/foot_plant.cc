@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
-#include <cstdio>
-#include <cstdlib>
 
 #include "mimic/kinematics.h"
 
@@ -93,7 +91,7 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
       sum += g * wide[std::clamp(i + j, 0, n - 1)];
       weight += g;
     }
-    // The blur of the widened need is at least the need (every frame within k of a need is
+    // The blur of the widened need is at least the need (every frame within r of a need is
     // at least it after the max filter).
     (*lift)[i] = std::max(0.0, std::min(sum / weight, rise * std::min(i - from, to - i)));
   }
@@ -105,11 +103,11 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
 // holds where it touched while the heel is down, the toe where it touched while the toe is
 // down, and while both are down the foot turns (a minimal rotation from the mapped foot's) so
 // that both hold. Only the source's own height change of a point is followed. Every
-// correction is left to the swing: lift-off and touchdown are slowed near the floor, and the
-// leg's correction at lift-off is interpolated to the next touchdown's by the limbs stage
-// (limb_solve.h, joint space, the source's velocity profile), as footskate cleanup does it
-// (Kovar, Schreiner and Gleicher 2002). After a two-point hold the foot's turn eases back
-// onto the mapped foot's over `release_frames`, pivoting on the point still down.
+// correction is left to the swing (Swing): the foot's correction where it left the floor is
+// blended into the one where it lands, lift-off and touchdown are slowed over the floor and a
+// foot that would skate is lifted clear, as footskate cleanup does it (Kovar, Schreiner and
+// Gleicher 2002). After a two-point hold the foot's turn eases back onto the mapped foot's
+// over `release_frames`, pivoting on the point still down.
 struct FootGoals {
   FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering, const std::vector<int>& states,
             int foot, const Vector3d& knee_pole, FramePose* scratch, std::vector<PlannedGoal>* out)
@@ -138,7 +136,7 @@ struct FootGoals {
   Vector3d pole;
   FramePose* pose;
   std::vector<PlannedGoal>* goals;
-  std::vector<Vector3d> mapped_points[2];     // [heel | toe][frame], heights as mapped (MappedPoint)
+  std::vector<Vector3d> mapped_points[2];     // [heel | toe][frame], heights as mapped (MappedPoint); no toe bone: the heel's
   std::vector<Quaterniond> mapped_frames[2];  // [foot | toe joint][frame], model space
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
@@ -236,7 +234,7 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
   // Each window ends where the foot leaves the floor's reach (its lowest sole point above twice
   // the skate height: a kick is not retimed, only its way off and back onto the floor).
   auto near_floor = [&](int f) {
-    return std::min(MappedPoint(f, 0).z(), MappedPoint(f, in.feet[side].toe >= 0 ? 1 : 0).z()) - in.floor_m <
+    return std::min(MappedPoint(f, 0).z(), MappedPoint(f, 1).z()) - in.floor_m <
            2.0 * in.touch_height_m;
   };
   int leave = 0, land = 0;
@@ -279,7 +277,7 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
       const Vector3d along = (1.0 - x) * MappedPoint(t0, 0) + x * MappedPoint(t0 + 1, 0);
       heel[i].head<2>() = along.head<2>() + offset.head<2>();
     }
-    toe[i] = in.feet[side].toe >= 0 ? Vector3d(heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel)) : heel[i];
+    toe[i] = heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel);
     wanted[i] = t != f || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
   }
   std::vector<double> lift;
@@ -405,7 +403,7 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   in->fps = fps;
   in->release_frames = std::max(0, static_cast<int>(std::lround(settings.release_s * fps)));
   in->swing_frames = std::max(1, static_cast<int>(std::lround(settings.swing_blend_s * fps)));
-  in->skate_step = settings.skate.eval_fps > 0.0 ? std::max(1, static_cast<int>(std::lround(fps / settings.skate.eval_fps))) : 1;
+  in->skate_step = SkateStep(fps, settings.skate);
   in->skate_displacement_m = settings.skate.displacement_m;
   in->touch_height_m = settings.skate.height_m;
   in->touch_frames = std::max(0, static_cast<int>(std::lround(settings.touch_window_s * fps)));
@@ -512,7 +510,6 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
       const double h = d.head<2>().norm();
       const double dz = h < allowed ? -std::sqrt(allowed * allowed - h * h) - d.z() : -d.z();
       need[f] = std::max(need[f], std::clamp(dz, 0.0, settings.max_root_drop_m));
-      if (getenv("MIMIC_DEBUG_NEED") && dz > 0.03) fprintf(stderr, "NEED f %d side %d eff %d dz %.3f d %.3f allowed %.3f reach %.3f mapped %.3f\n", f, pg.side, g.effector, dz, d.norm(), allowed, reach, mapped);
     }
   }
   drop->assign(nf, 0.0);
@@ -543,7 +540,7 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
   // the feet a little), and whatever lowering is still needed is added. Goal heights are
   // absolute (the mapped heights before lowering), so the lowering gives the legs reach.
   const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
-  std::vector<double> total_drop(nf, 0.0), drop, applied(nf, 0.0);
+  std::vector<double> total_drop(nf, 0.0), drop;
   std::vector<PlannedGoal> planted;
   for (int round = 0; round < 2; ++round) {
     planted.clear();
@@ -559,20 +556,10 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
     }), planted.end());
     PlantRootDrop(in, planted, *motion, settings, pose, &drop);
     for (int f = 0; f < nf; ++f) {
-      applied[f] = std::min(drop[f], std::max(0.0, settings.max_root_drop_m - total_drop[f]));
-      motion->translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -applied[f]);
-      total_drop[f] += applied[f];
+      const double applied = std::min(drop[f], std::max(0.0, settings.max_root_drop_m - total_drop[f]));
+      motion->translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -applied);
+      total_drop[f] += applied;
       report->root_drop_m = std::max(report->root_drop_m, total_drop[f]);
-    }
-  }
-  if (getenv("MIMIC_DEBUG_FEET")) {
-    for (const PlannedGoal& p : planted) {
-      LoadFrameJoints(*motion, p.goal.frame, pose, tgt, in.leg_joints[p.side]);
-      const Vector3d m = PointOnJoint(*pose, p.goal.effector, p.goal.effector_offset_ls);
-      const Limb& l = in.legs[p.side];
-      fprintf(stderr, "DBG side %d f %d eff %d share %.2f ori %d goal %.4f %.4f %.4f mapped %.4f %.4f %.4f hip-goal %.4f drop %.4f\n", p.side, p.goal.frame,
-              p.goal.effector, 0.0, (int)p.goal.keep_orientation, p.goal.location_ms.x(), p.goal.location_ms.y(), p.goal.location_ms.z(),
-              m.x(), m.y(), m.z(), (p.goal.location_ms - pose->positions_ms[l.upper]).norm(), total_drop[p.goal.frame]);
     }
   }
   plan->reserve(plan->size() + planted.size());

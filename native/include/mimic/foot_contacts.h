@@ -101,6 +101,9 @@ struct FootSkate {
   double eval_fps = 0.0;     // the rate actually used (fps / k)
 };
 
+// Frames per step of the measure at `fps`: round(fps / eval_fps), 1 at or below eval_fps.
+int SkateStep(double fps, const FootSkateOptions& options);
+
 FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, double floor_height_m,
                          const FootSkateOptions& options);
 

@@ -8,9 +8,10 @@
 //     heel holds while the heel is down, the toe while the toe is down (both down: the foot
 //     turns so both hold), each where the mapped point first touches (never below the
 //     target's floor; only the source's own height change is followed). Nothing planted moves
-//     on the floor during a contact: every correction happens in the swing (touchdown and
-//     lift-off slowed near the floor, the leg's correction interpolated between them by the
-//     limbs stage, as footskate cleanup does it: Kovar, Schreiner and Gleicher 2002). Where
+//     on the floor during a contact: every correction happens in the swing (swing goals
+//     blend the correction at lift-off into the one at touchdown, lift-off and touchdown are
+//     slowed over the floor, a foot that would skate is lifted clear; as footskate cleanup
+//     does it: Kovar, Schreiner and Gleicher 2002). Where
 //     a planted leg would need more than `max_extension` of its reach (and more than the
 //     mapped pose uses), the root is lowered by a smooth offset. The goals are solved with
 //     the limbs (limb_solve.h);
@@ -115,7 +116,7 @@ Status PrepareFootPlant(const Skeleton& target, const BoneMap& target_map, const
                         std::vector<std::string>* warnings);
 
 // Contacts of each foot -> planted goals on `motion` (in frame order per foot), appended to
-// `goals` as planted PlannedGoals with their side and mapped share. `pole_ms`: the knees'
+// `goals` as planted PlannedGoals with their side (stances and swings). `pole_ms`: the knees'
 // fallback pole (LimbPole). `pose` is scratch.
 // `lowered`: the root lowering `motion` already carries per frame (empty: none), so nearness to
 // the floor is judged on the motion as mapped.
