@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 
+#include "mimic/bounded_steps.h"
 #include "mimic/kinematics.h"
 
 namespace mimic {
@@ -55,15 +56,20 @@ Status SolvePlant(const PlantInput& in, const PlannedGoal& pg, const Vector3d& p
 // How much a swinging foot is lifted per frame (metres; `lift` sized like the tracks) so that it
 // does not skate by the measure reported: where its heel or toe moves horizontally more than
 // 0.8 of skate.displacement_m over a skate step (centred), it is kept kLiftMargin above
-// skate.height_m; the need is spread by a max filter and a Gaussian of kLiftSpreadS, and it
-// rises at most kLiftSpeed from the swing's ends (`from`, `to`: the stance frames, indices into
-// the tracks, possibly outside them at the clip's ends), where the foot is on the floor.
+// skate.height_m; the need is widened by a max filter of kLiftSpreadS either way. The lift
+// is zero at the swing's ends (`from`, `to`: the stance frames, indices into the tracks,
+// possibly outside them at the clip's ends), where the foot is on the floor, and its step
+// into frame i stays within [lo[i], hi[i]] (metres; FootGoals::LiftRates): the lowest such
+// curve at or above the need where it may be; where it could not leave or reach the floor in
+// time the foot passes lower (it skates rather than pops). A step the bounds force (lo > 0,
+// hi < 0: the swing's own goals would pop the knee) lifts the foot even where it would not
+// skate; forced steps are dropped when they cannot all be met.
 constexpr double kLiftMargin = 0.005;  // metres
 constexpr double kLiftSpreadS = 0.025;  // seconds either way: half a skate step at 20 fps, whatever the clip's rate
 constexpr double kLiftSpeed = 0.5;     // metres per second: a brisk toe-off
 constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (FootGoals::Swing)
-void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe, int from,
-                   int to, std::vector<double>* lift) {
+void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe,
+                   std::vector<double> lo, std::vector<double> hi, int from, int to, std::vector<double>* lift) {
   const int n = static_cast<int>(heel.size()), k = std::max(1, in.skate_step);
   lift->assign(n, 0.0);
   if (!(in.skate_displacement_m > 0.0) || !(in.touch_height_m > 0.0)) return;
@@ -77,24 +83,16 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
     const double low = std::min(heel[i].z(), toe[i].z()) - in.floor_m;
     need[i] = std::max(0.0, in.touch_height_m + kLiftMargin - low);
   }
-  if (std::all_of(need.begin(), need.end(), [](double v) { return v == 0.0; })) return;
   const int r = std::max(1, static_cast<int>(std::lround(kLiftSpreadS * in.fps)));  // frames either way
   std::vector<double> wide(n, 0.0);
+  std::vector<char> pinned(n);
   for (int i = 0; i < n; ++i) {
     for (int j = std::max(0, i - r); j <= std::min(n - 1, i + r); ++j) wide[i] = std::max(wide[i], need[j]);
+    pinned[i] = i <= from || i >= to;
   }
-  const double sigma = 0.5 * r, rise = kLiftSpeed / in.fps;
-  for (int i = 0; i < n; ++i) {
-    double sum = 0.0, weight = 0.0;
-    for (int j = -r; j <= r; ++j) {
-      const double g = std::exp(-0.5 * j * j / (sigma * sigma));
-      sum += g * wide[std::clamp(i + j, 0, n - 1)];
-      weight += g;
-    }
-    // The blur of the widened need is at least the need (every frame within r of a need is
-    // at least it after the max filter).
-    (*lift)[i] = std::max(0.0, std::min(sum / weight, rise * std::min(i - from, to - i)));
-  }
+  if (LowestWithinSteps(wide, pinned, lo, hi, lift)) return;
+  for (int i = 0; i < n; ++i) lo[i] = std::min(lo[i], 0.0), hi[i] = std::max(hi[i], 0.0);
+  LowestWithinSteps(wide, pinned, lo, hi, lift);  // always holds: no step forced, zero fits
 }
 
 // One foot's goal making, carried from segment to segment of its contact states.
@@ -119,12 +117,19 @@ struct FootGoals {
       mapped_points[k].resize(n);
       mapped_frames[k].resize(n);
     }
+    hips.resize(n);
     for (int f = 0; f < n; ++f) {
       Load(f);
       for (int k = 0; k < 2; ++k) {
         const int j = Joint(k) >= 0 ? Joint(k) : Joint(0);
         mapped_points[k][f] = PointOnJoint(*pose, j, Joint(k) >= 0 ? Offset(k) : Offset(0)) + Vector3d(0.0, 0.0, Lowered(f));
         mapped_frames[k][f] = pose->rotations_ms[j];
+      }
+      const Limb& l = in.legs[side];
+      hips[f] = pose->positions_ms[l.upper];
+      if (f == 0) {
+        thigh_m = (pose->positions_ms[l.lower] - hips[f]).norm();
+        shin_m = (pose->positions_ms[l.end] - pose->positions_ms[l.lower]).norm();
       }
     }
   }
@@ -138,6 +143,8 @@ struct FootGoals {
   std::vector<PlannedGoal>* goals;
   std::vector<Vector3d> mapped_points[2];     // [heel | toe][frame], heights as mapped (MappedPoint); no toe bone: the heel's
   std::vector<Quaterniond> mapped_frames[2];  // [foot | toe joint][frame], model space
+  std::vector<Vector3d> hips;  // the mapped thigh joint per frame (model space)
+  double thigh_m = 0.0, shin_m = 0.0;
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
   std::optional<PlannedGoal> prev;  // the last goal of the previous segment of this stance
@@ -196,6 +203,8 @@ struct FootGoals {
   };
   Status CorrectionAt(const PlannedGoal& pg, Correction* out);
   void Swing(int from, const Correction& at_from, int to, const Correction& at_to);
+  void LiftRates(int first, const std::vector<Vector3d>& heel, const std::vector<Quaterniond>& turned,
+                 std::vector<double>* lo, std::vector<double>* hi) const;
   Vector3d Centring(int s, int stance_end);
   Status Stance(int s, int e, const Vector3d& centring);
 };
@@ -280,14 +289,46 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
     toe[i] = heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel);
     wanted[i] = t != f || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
   }
-  std::vector<double> lift;
-  FootClearance(in, heel, toe, from - first, to - first, &lift);
+  std::vector<Quaterniond> turned(n);
+  for (int i = 0; i < n; ++i) turned[i] = (turns[i] * mapped_frames[0][first + i]).normalized();
+  std::vector<double> lo, hi, lift;
+  LiftRates(first, heel, turned, &lo, &hi);
+  FootClearance(in, heel, toe, std::move(lo), std::move(hi), from - first, to - first, &lift);
   for (int f = from + 1; f < to; ++f) {
     const int i = f - first;
     if (!wanted[i] && lift[i] < 1e-5) continue;
     PlannedGoal pg = Goal(f, 0, heel[i] + Vector3d(0.0, 0.0, lift[i]));
     Orient(turns[i], &pg);
     goals->push_back(std::move(pg));
+  }
+}
+
+// The bounds of a swinging foot's lift per step (`lo`, `hi`: metres, the step into each frame)
+// for the swing's heel goals `heel` with the foot's frames `turned` (model space) at frames
+// first..: at most a brisk toe-off's speed (kLiftSpeed) either way, and only what keeps the
+// knee's change over each step within the source's largest knee change per frame. The goals
+// fix the knee's angle (a two-bone leg bends by its hip-to-ankle distance), and raising the
+// ankle by dz bends it by |leg.z| / (|thigh| |shin| sin(angle)) dz more: the lift makes no new
+// pop, and where the goals alone would make one it takes it back (a forced step).
+void FootGoals::LiftRates(int first, const std::vector<Vector3d>& heel, const std::vector<Quaterniond>& turned,
+                          std::vector<double>* lo, std::vector<double>* hi) const {
+  const int n = static_cast<int>(heel.size());
+  const double speed = kLiftSpeed / in.fps;
+  lo->assign(n, -speed);
+  hi->assign(n, speed);
+  if (!(in.knee_jump_max_rad > 0.0) || !(thigh_m > 0.0) || !(shin_m > 0.0)) return;
+  const double lengths = thigh_m * shin_m;
+  std::vector<double> angle(n), gain(n);
+  for (int i = 0; i < n; ++i) {
+    const Vector3d leg = heel[i] - turned[i] * Offset(0) - hips[first + i];
+    const double c = std::clamp((leg.squaredNorm() - thigh_m * thigh_m - shin_m * shin_m) / (2.0 * lengths), -1.0, 1.0);
+    angle[i] = std::acos(c);
+    gain[i] = std::abs(leg.z()) / (lengths * std::max(std::sin(angle[i]), 0.05));
+  }
+  for (int i = 1; i < n; ++i) {
+    const double bend = angle[i] - angle[i - 1], g = std::max(gain[i], gain[i - 1]);
+    (*hi)[i] = std::min(speed, (in.knee_jump_max_rad - bend) / g);
+    (*lo)[i] = std::min((*hi)[i], std::max(-speed, -(in.knee_jump_max_rad + bend) / g));
   }
 }
 
@@ -407,6 +448,7 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   in->skate_displacement_m = settings.skate.displacement_m;
   in->touch_height_m = settings.skate.height_m;
   in->touch_frames = std::max(0, static_cast<int>(std::lround(settings.touch_window_s * fps)));
+  in->knee_jump_max_rad = source_legs.have_knees ? source_legs.knees.max_jump_rad : 0.0;
   bool ok = source_legs.have_soles;
   for (int side = 0; side < 2 && ok; ++side) {
     Result<FootPoints> b = MakeFootPoints(tgt, tmap, side == 0);

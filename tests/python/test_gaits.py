@@ -3,8 +3,9 @@ CLI's exported BVH (tools/feet_measure.py), never from Mimic's own report.
 
 Clips: every walking clip in ../shared/data (CMU 131_01) and generated gaits of every kind
 (tools/gait_clips.py: walks with speed changes, turns, stops, side steps, stairs) from seeds
-100 and 101, which only this test reads (development used seeds 1-20). Each goes onto a child
-of 9 (seed 100 and CMU) or a teenager of 14 (seed 101). For the generated clips the contacts
+100-103, which only this test reads (development used seeds 1-20): seeds 100 and 101 at 120
+fps, 102 at 60 fps, 103 at 30 fps. Each goes onto a child of 9 (seeds 100 and 102, and CMU) or
+a teenager of 14 (seeds 101 and 103). For the generated clips the contacts
 are the generator's truth; for CMU the core's detector on the source.
 
 Per clip: the result's skate ratio at 20 fps and at the clip's rate is at most 2 % and at most
@@ -27,7 +28,7 @@ import gait_clips  # noqa: E402
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 KINDS = ("walk", "turn", "stop", "side", "stairs")
-TEST_SEEDS = {100: "9", 101: "14"}  # seed -> target age
+TEST_SEEDS = {100: (120.0, "9"), 101: (120.0, "14"), 102: (60.0, "9"), 103: (30.0, "14")}  # seed -> (fps, target age)
 CMU_WALKS = ("cmu_131_01_start_walk_stop.bvh",)
 CLIPS = [f"{k}_{s}" for s in TEST_SEEDS for k in KINDS] + [os.path.splitext(c)[0] for c in CMU_WALKS]
 
@@ -45,10 +46,10 @@ def retarget(source, age, out_dir, name):
 def measured(tmp_path_factory):
     d = str(tmp_path_factory.mktemp("gaits"))
     rows = {}
-    for seed, age in TEST_SEEDS.items():
+    for seed, (fps, age) in TEST_SEEDS.items():
         for kind in KINDS:
             name = f"{kind}_{seed}"
-            text, truth = gait_clips.make_gait(kind, seed)
+            text, truth = gait_clips.make_gait(kind, seed, fps)
             source = os.path.join(d, f"{name}.bvh")
             with open(source, "w", encoding="utf-8") as f:
                 f.write(text)

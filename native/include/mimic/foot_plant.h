@@ -10,8 +10,9 @@
 //     target's floor; only the source's own height change is followed). Nothing planted moves
 //     on the floor during a contact: every correction happens in the swing (swing goals
 //     blend the correction at lift-off into the one at touchdown, lift-off and touchdown are
-//     slowed over the floor, a foot that would skate is lifted clear; as footskate cleanup
-//     does it: Kovar, Schreiner and Gleicher 2002). Where
+//     slowed over the floor, a foot that would skate is lifted clear, never faster than keeps
+//     the knee within the source's largest change per frame; as footskate cleanup does it:
+//     Kovar, Schreiner and Gleicher 2002). Where
 //     a planted leg would need more than `max_extension` of its reach (and more than the
 //     mapped pose uses), the root is lowered by a smooth offset. The goals are solved with
 //     the limbs (limb_solve.h);
@@ -104,6 +105,7 @@ struct PlantInput {
   double fps = 0.0;
   double touch_height_m = 0.05;  // the skate measure's height: swinging feet pass above it
   int touch_frames = 0;          // the lift-off and touchdown retiming (FootPlantSettings::touch_window_s)
+  double knee_jump_max_rad = 0.0;  // the source's largest knee change per frame (0: unknown)
 };
 
 // The target's feet and legs, the floors (source: `source_floor_m`, the transfer's; target:
