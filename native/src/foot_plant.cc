@@ -207,6 +207,7 @@ struct FootGoals {
                  std::vector<double>* lo, std::vector<double>* hi) const;
   Vector3d Centring(int s, int stance_end);
   Status Stance(int s, int e, const Vector3d& centring);
+  void ClearFreePoint(int s, int e, size_t first_goal);
 };
 
 // The correction a planted goal makes: solved on its frame's pose.
@@ -332,6 +333,47 @@ void FootGoals::LiftRates(int first, const std::vector<Vector3d>& heel, const st
   }
 }
 
+// A foot held by one point (goals[first_goal..], one per frame s..e): where its other point
+// moves as fast as a skating step below the skate height (a heel swivelling about the held
+// toe), the foot pitches about the held point to lift it clear, as a swing is lifted
+// (FootClearance, within LiftRates' bounds); from nothing where the segment begins, back to
+// nothing where that point comes down next. No toe bone: nothing to do.
+void FootGoals::ClearFreePoint(int s, int e, size_t first_goal) {
+  if (in.feet[side].toe < 0) return;
+  const int held_k = (state[s] & 2) != 0 ? 1 : 0, free_k = 1 - held_k;
+  const bool pin_end = e + 1 < nf() && (state[e + 1] & (1 << free_k)) != 0;
+  const int a = std::max(0, s - 1), b = pin_end ? e + 1 : e, n = b - a + 1;
+  std::vector<Vector3d> free_p(n), heel(n), held_p(n);
+  std::vector<Quaterniond> turned(n);
+  for (int f = a; f <= b; ++f) {
+    const int g = std::clamp(f, s, e), i = f - a;
+    const EffectorGoal& goal = (*goals)[first_goal + static_cast<size_t>(g - s)].goal;
+    const Quaterniond turn = goal.orientation_ms * mapped_frames[held_k][g].conjugate();
+    held_p[i] = goal.location_ms;
+    free_p[i] = goal.location_ms + turn * (MappedPoint(g, free_k) - MappedPoint(g, held_k));
+    heel[i] = free_k == 0 ? free_p[i] : held_p[i];
+    turned[i] = (turn * mapped_frames[0][g]).normalized();
+  }
+  std::vector<double> lo, hi, lift;
+  LiftRates(a, heel, turned, &lo, &hi);
+  FootClearance(in, free_p, free_p, std::move(lo), std::move(hi), s > 0 ? 0 : -1, pin_end ? n - 1 : n, &lift);
+  for (int f = s; f <= e; ++f) {
+    const int i = f - a;
+    if (lift[i] < 1e-5) continue;
+    // Rotating v (held to free point) by phi about the horizontal axis across it raises the
+    // free point to A cos(phi) + B sin(phi), A = v.z, B the across component's height gain.
+    const Vector3d v = free_p[i] - held_p[i];
+    const Vector3d across = Vector3d::UnitZ().cross(v);
+    if (across.norm() < 1e-6) continue;
+    Vector3d axis = across.normalized();
+    if (axis.cross(v).z() < 0.0) axis = -axis;
+    const double A = v.z(), B = axis.cross(v).z(), R = std::hypot(A, B);
+    const double phi = std::atan2(B, A) - std::acos(std::min(A + lift[i], 0.999 * R) / R);
+    EffectorGoal& goal = (*goals)[first_goal + static_cast<size_t>(f - s)].goal;
+    goal.orientation_ms = (Quaterniond(Eigen::AngleAxisd(phi, axis)) * goal.orientation_ms).normalized();
+  }
+}
+
 // Where a stance is planted, relative to the mapped foot at its touchdown (horizontal,
 // metres): the mean over the stance of how far the mapped foot has slid since (the point that
 // is down, the heel while it is), so the stance sits in the middle of the mapped foot's
@@ -384,6 +426,7 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
     p.z() = std::max(p.z(), in.floor_m);
     return p;
   };
+  const size_t first_goal = goals->size();
   for (int f = s; f <= e; ++f) {
     if (st == 3) {
       // Both down: the foot turns (minimally) so that its heel-to-toe line runs from one held
@@ -403,6 +446,7 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
       Push(Goal(f, toe_down ? 1 : 0, held(f, toe_down ? 1 : 0)));
     }
   }
+  if (st != 3) ClearFreePoint(s, e, first_goal);
   prev = goals->back();
   if (heel_down) heel_anchor = held(e, 0);
   if (toe_down) toe_anchor = held(e, 1);

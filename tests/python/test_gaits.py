@@ -1,7 +1,8 @@
 """Planted feet on walks the feet were never tuned on ("Fidelity", part 2), measured from the
 CLI's exported BVH (tools/feet_measure.py), never from Mimic's own report.
 
-Clips: every walking clip in ../shared/data (CMU 131_01) and generated gaits of every kind
+Clips: every walking clip in ../shared/data (CMU 131_01, also with every 2nd and every 4th
+frame: 60 and 30 fps) and generated gaits of every kind
 (tools/gait_clips.py: walks with speed changes, turns, stops, side steps, stairs) from seeds
 100-103, which only this test reads (development used seeds 1-20): seeds 100 and 101 at 120
 fps, 102 at 60 fps, 103 at 30 fps. Each goes onto a child of 9 (seeds 100 and 102, and CMU) or
@@ -29,8 +30,16 @@ import gait_clips  # noqa: E402
 CLI = os.path.join(REPO, "addon", "cli.py")
 KINDS = ("walk", "turn", "stop", "side", "stairs")
 TEST_SEEDS = {100: (120.0, "9"), 101: (120.0, "14"), 102: (60.0, "9"), 103: (30.0, "14")}  # seed -> (fps, target age)
-CMU_WALKS = ("cmu_131_01_start_walk_stop.bvh",)
-CLIPS = [f"{k}_{s}" for s in TEST_SEEDS for k in KINDS] + [os.path.splitext(c)[0] for c in CMU_WALKS]
+CMU_WALK = "cmu_131_01_start_walk_stop"
+CMU_RATES = {CMU_WALK: 1, f"{CMU_WALK}_60fps": 2, f"{CMU_WALK}_30fps": 4}  # name -> every n-th frame of the 120 fps clip
+CLIPS = [f"{k}_{s}" for s in TEST_SEEDS for k in KINDS] + list(CMU_RATES)
+def every_nth_frame(text, n):
+    """A BVH's text with every n-th frame kept (frame time n times as long)."""
+    head, motion = text.split("MOTION", 1)
+    lines = motion.strip().splitlines()
+    frame_time = float(lines[1].split(":", 1)[1])
+    frames = lines[2:][::n]
+    return f"{head}MOTION\nFrames: {len(frames)}\nFrame Time: {frame_time * n:.7f}\n" + "\n".join(frames) + "\n"
 
 
 def retarget(source, age, out_dir, name):
@@ -55,11 +64,15 @@ def measured(tmp_path_factory):
                 f.write(text)
             bvh, report = retarget(source, age, d, name)
             rows[name] = feet_measure.measure(source, bvh, report, feet_measure.truth_contacts(truth))
-    for clip in CMU_WALKS:
-        source = os.path.join(SHARED_DATA, "bvh", clip)
-        if not os.path.exists(source):
-            pytest.fail(f"missing test clip {source}")
-        name = os.path.splitext(clip)[0]
+    clip = os.path.join(SHARED_DATA, "bvh", f"{CMU_WALK}.bvh")
+    if not os.path.exists(clip):
+        pytest.fail(f"missing test clip {clip}")
+    with open(clip, encoding="utf-8") as f:
+        text = f.read()
+    for name, n in CMU_RATES.items():
+        source = os.path.join(d, f"{name}.bvh")
+        with open(source, "w", encoding="utf-8") as f:
+            f.write(every_nth_frame(text, n) if n > 1 else text)
         bvh, report = retarget(source, "9", d, name)
         rows[name] = feet_measure.measure(source, bvh, report)
     print("\n" + feet_measure.TABLE_HEAD)

@@ -7,15 +7,15 @@
 //  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame: the
 //     heel holds while the heel is down, the toe while the toe is down (both down: the foot
 //     turns so both hold), each where the mapped point first touches (never below the
-//     target's floor; only the source's own height change is followed). Nothing planted moves
-//     on the floor during a contact: every correction happens in the swing (swing goals
-//     blend the correction at lift-off into the one at touchdown, lift-off and touchdown are
-//     slowed over the floor, a foot that would skate is lifted clear, never faster than keeps
-//     the knee within the source's largest change per frame; as footskate cleanup does it:
-//     Kovar, Schreiner and Gleicher 2002). Where
-//     a planted leg would need more than `max_extension` of its reach (and more than the
-//     mapped pose uses), the root is lowered by a smooth offset. The goals are solved with
-//     the limbs (limb_solve.h);
+//     target's floor; only the source's own height change is followed; a foot held by one
+//     point pitches about it to lift the other clear where that one would skate). Nothing
+//     planted moves on the floor during a contact: every correction happens in the swing
+//     (swing goals blend the correction at lift-off into the one at touchdown, lift-off and
+//     touchdown are slowed over the floor, a foot that would skate is lifted clear, never
+//     faster than keeps the knee within the source's largest change per frame; as footskate
+//     cleanup does it: Kovar, Schreiner and Gleicher 2002). Where a planted leg would need
+//     more than `max_extension` of its reach (and more than the mapped pose uses), the root
+//     is lowered by a smooth offset. The goals are solved with the limbs (limb_solve.h);
 //  4. MeasureFeet: skate ratios and knee jumps of source, naive copy and result.
 //
 // Spaces: "ms" = the target's model space (Z up, metres). Frames are 0-based clip indices.
