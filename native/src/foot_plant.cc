@@ -342,6 +342,8 @@ void FootGoals::ClearFreePoint(int s, int e, size_t first_goal) {
   if (in.feet[side].toe < 0) return;
   const int held_k = (state[s] & 2) != 0 ? 1 : 0, free_k = 1 - held_k;
   const bool pin_end = e + 1 < nf() && (state[e + 1] & (1 << free_k)) != 0;
+  // The frame before the segment (and the one after it, when the free point comes down there)
+  // is where the lift is pinned to zero; it borrows the segment's nearest goal for its points.
   const int a = std::max(0, s - 1), b = pin_end ? e + 1 : e, n = b - a + 1;
   std::vector<Vector3d> free_p(n), heel(n), held_p(n);
   std::vector<Quaterniond> turned(n);
