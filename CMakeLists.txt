@@ -52,29 +52,9 @@ target_include_directories(mimic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/
 target_link_libraries(mimic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE mimic_warnings)
 
 if(MIMIC_BUILD_PYTHON)
-  # The module must import in the Python Blender embeds (Debian's Blender: Debian's Python):
-  # ask Blender for its prefix and version once, then let FindPython look there first.
-  if(NOT DEFINED Python3_EXECUTABLE AND NOT DEFINED CACHE{MIMIC_BLENDER_PYTHON})
-    find_program(MIMIC_BLENDER blender)
-    set(blender_python "")
-    if(MIMIC_BLENDER)
-      execute_process(
-        COMMAND ${MIMIC_BLENDER} -b --factory-startup --python-expr
-                "import sys; print('MIMIC_PYTHON=%s;%d.%d' % (sys.prefix, *sys.version_info[:2]))"
-        OUTPUT_VARIABLE blender_out ERROR_QUIET TIMEOUT 120)
-      string(REGEX MATCH "MIMIC_PYTHON=([^\n]*)" blender_match "${blender_out}")
-      set(blender_python "${CMAKE_MATCH_1}")
-    endif()
-    set(MIMIC_BLENDER_PYTHON "${blender_python}" CACHE STRING "prefix;version of the Python Blender embeds (empty: no Blender found)")
-  endif()
-  if(MIMIC_BLENDER_PYTHON)
-    list(GET MIMIC_BLENDER_PYTHON 0 blender_prefix)
-    list(GET MIMIC_BLENDER_PYTHON 1 blender_version)
-    set(Python3_ROOT_DIR "${blender_prefix}")
-    find_package(Python3 ${blender_version} EXACT REQUIRED COMPONENTS Interpreter Development.Module)
-  else()
-    find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
-  endif()
+  # The module for the Python given as Python3_EXECUTABLE (tools/setup.sh builds one per
+  # Python of tools/blender_versions.tsv; each loads only the module with its own tag).
+  find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_mimic_native
     native/python/module.cc native/python/conversions.cc native/python/skeleton_bindings.cc
@@ -117,17 +97,26 @@ if(MIMIC_BUILD_TESTS)
     add_test(NAME python_bindings
       COMMAND ${Python3_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
     set_tests_properties(python_bindings PROPERTIES LABELS python)
-    add_test(NAME blender_tests
-      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/run.sh)
-    set_tests_properties(blender_tests PROPERTIES LABELS blender TIMEOUT 2400)
-    # Blender's real window under Xvfb, driven by xdotool (issue 19); screenshots in the build dir.
-    add_test(NAME blender_real_clicks
-      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/gui/real_clicks.py
-              --out ${CMAKE_BINARY_DIR}/real_clicks)
-    set_tests_properties(blender_real_clicks PROPERTIES LABELS blender TIMEOUT 600 RUN_SERIAL TRUE)
-    # dist/mimic-<version>.zip installed into a fresh user-scripts folder, the demo run through it.
-    add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/package_test.sh)
-    set_tests_properties(package PROPERTIES LABELS blender TIMEOUT 300)
+    # The in-Blender tests and the package test in every supported Blender, the real clicks in
+    # the one with a window (Debian's binary).
+    file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/tools/blender_versions.tsv version_rows REGEX "^[^#]")
+    foreach(row ${version_rows})
+      string(REPLACE "\t" ";" fields "${row}")
+      list(GET fields 0 version)
+      list(GET fields 1 kind)
+      add_test(NAME blender_tests_${version}
+        COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/run.sh ${version})
+      set_tests_properties(blender_tests_${version} PROPERTIES LABELS blender TIMEOUT 2400)
+      add_test(NAME package_${version} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/package_test.sh ${version})
+      set_tests_properties(package_${version} PROPERTIES LABELS blender TIMEOUT 300)
+      if(kind STREQUAL "debian")
+        # Blender's real window under Xvfb, driven by xdotool (issue 19); screenshots in the build dir.
+        add_test(NAME blender_real_clicks
+          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/gui/real_clicks.py
+                  --blender ${version} --out ${CMAKE_BINARY_DIR}/real_clicks)
+        set_tests_properties(blender_real_clicks PROPERTIES LABELS blender TIMEOUT 600 RUN_SERIAL TRUE)
+      endif()
+    endforeach()
   endif()
 endif()
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import rig_geometry
+from . import anim, rig_geometry
 from .errors import MimicError
 from .native import call, core
 
@@ -86,13 +86,9 @@ def write_action(obj, action_name, names, keys):
         action = None
     if action is None:
         action = bpy.data.actions.new(action_name)
-    else:
-        action.fcurves.clear()
-    action.id_root = "OBJECT"
-    _write_curves(obj, action, names, keys)
-    if obj.animation_data is None:
-        obj.animation_data_create()
-    obj.animation_data.action = action
+    curves = anim.curves_for_writing(obj, action)
+    curves.clear()
+    _write_curves(obj, curves, names, keys)
     return action
 
 
@@ -418,7 +414,7 @@ def motion_from_action(obj, skeleton, action, frame_start, frame_end, fps, scale
     count = len(frames)
     joints = skeleton.num_joints
     curves = {}
-    for fc in action.fcurves:
+    for fc in anim.fcurves(obj, action):
         curves[(fc.data_path, fc.array_index)] = fc
     motion = _rest_motion(count, joints, fps)  # filled a joint at a time, in place
     for j, name in enumerate(skeleton.names):
@@ -495,7 +491,7 @@ def source_frame_range(context, obj):
     if action is not None and action.use_frame_range:
         return int(round(action.frame_start)), int(round(action.frame_end))
     # The keys' extent (action.frame_range pads a one-key action to two frames).
-    ranges = [fc.range() for fc in action.fcurves if len(fc.keyframe_points)] if action is not None else []
+    ranges = [fc.range() for fc in anim.fcurves(obj, action) if len(fc.keyframe_points)] if action is not None else []
     if not ranges:
         return context.scene.frame_start, context.scene.frame_end
     return int(round(min(r[0] for r in ranges))), int(round(max(r[1] for r in ranges)))
@@ -623,32 +619,33 @@ def world_motion_keys(obj, skeleton_ws, motion, frame_start, key_tolerance=KEY_T
                 rotation_tolerance=key_tolerance, translation_tolerance=key_tolerance, exact_frames=[sorted(exact_frames.get(n, ())) for n in names] if exact_frames else [])
 
 
-def _write_curves(obj, action, names, keys):
-    """Keys for every bone from core.curve_keys: rotation_quaternion always, location for the
-    bones it names (pose bones are switched to quaternion rotation)."""
+def _write_curves(obj, curves, names, keys):
+    """Keys for every bone from core.curve_keys into anim.Curves: rotation_quaternion always,
+    location for the bones it names (pose bones are switched to quaternion rotation)."""
     for j, bone_name in enumerate(names):
         obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
         base = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"]'
-        _write_channel(action, f"{base}.rotation_quaternion", keys["rotation_co"][4 * j:4 * j + 4], bone_name)
+        _write_channel(curves, f"{base}.rotation_quaternion", keys["rotation_co"][4 * j:4 * j + 4], bone_name)
     for k, j in enumerate(keys["translated_joints"]):
         base = f'pose.bones["{bpy.utils.escape_identifier(names[j])}"]'
-        _write_channel(action, f"{base}.location", keys["translation_co"][3 * k:3 * k + 3], names[j])
+        _write_channel(curves, f"{base}.location", keys["translation_co"][3 * k:3 * k + 3], names[j])
 
 
-def write_property_keys(action, properties, frame):
-    """One constant key per (pose bone, custom property, value): a control rig's switches."""
+def write_property_keys(obj, action, properties, frame):
+    """One constant key per (pose bone, custom property, value) in obj's action: a control rig's switches."""
+    curves = anim.curves_for_writing(obj, action)
     for bone, prop, value in properties:
         base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
         co = np.array([frame, value], dtype=np.float32)
-        _write_channel(action, f'{base}["{bpy.utils.escape_identifier(prop)}"]', [co], bone)
+        _write_channel(curves, f'{base}["{bpy.utils.escape_identifier(prop)}"]', [co], bone)
 
 
-def _write_channel(action, data_path, curves, group):
+def _write_channel(target, data_path, curves, group):
     """One linear F-curve per float32 array of (time, value) pairs, written with foreach_set
     (float32 is the keys' own type: a straight copy, no per-item conversion)."""
     linear = np.full(max(len(co) // 2 for co in curves), _LINEAR, dtype=np.int32)
     for index, co in enumerate(curves):
-        fc = action.fcurves.new(data_path, index=index, action_group=group)
+        fc = target.new(data_path, index, group)
         fc.keyframe_points.add(len(co) // 2)
         fc.keyframe_points.foreach_set("co", co)
         fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
@@ -660,15 +657,13 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     obj.parent = None
     obj.rotation_mode = "QUATERNION"
     action = bpy.data.actions.get(action_name) or bpy.data.actions.new(action_name)
-    action.fcurves.clear()
+    target = anim.curves_for_writing(obj, action)
+    target.clear()
     quats = rig_geometry.continuous_quaternions(np.asarray(rotations)[:, None, :])[:, 0, :]
     times = np.arange(len(quats), dtype=np.float32) + frame_start
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
         curves = [np.column_stack([times, column]).astype(np.float32).ravel() for column in values.T]
-        _write_channel(action, prop, curves, "Object Transforms")
-    if obj.animation_data is None:
-        obj.animation_data_create()
-    obj.animation_data.action = action
+        _write_channel(target, prop, curves, "Object Transforms")
     return action
 
 

@@ -361,7 +361,7 @@ def control_keys(rig, skeleton_ws, motion, frame_start, key_tolerance, exact_fra
 def write(rig, action_name, names, keys, frame_start):
     """Bake the control keys and the switch properties (one constant key each) as a new action."""
     action = bridge.write_action(rig.obj, action_name, names, keys)
-    bridge.write_property_keys(action, rig.properties, frame_start)
+    bridge.write_property_keys(rig.obj, action, rig.properties, frame_start)
     return action
 
 

@@ -9,6 +9,9 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
 ASSIMP_BVH = "/usr/share/assimp/models/BVH"
+# The Blender these tests run in, as a command line (tools/blender VERSION; blender_tests/run.sh
+# sets the version): subprocesses run the same Blender.
+BLENDER = [os.path.join(REPO, "tools", "blender"), os.environ.get("MIMIC_BLENDER_VERSION", "")]
 
 
 def _load_addon():

@@ -1,6 +1,10 @@
 #!/usr/bin/env bash
-# Runs the in-Blender tests (CTest entry "blender_tests").
+# Runs the in-Blender tests in one supported Blender (CTest entries "blender_tests_<version>"):
+#   blender_tests/run.sh VERSION [pytest args]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+version="$1"
+shift
+export MIMIC_BLENDER_VERSION="$version"
 "$here/../tools/install_addon.sh" >/dev/null
-exec blender -b --factory-startup --python-exit-code 1 -P "$here/run_pytest.py" -- "$@"
+exec "$here/../tools/blender" "$version" -b --factory-startup --python-exit-code 1 -P "$here/run_pytest.py" -- "$@"

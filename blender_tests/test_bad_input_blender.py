@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import REPO
+from conftest import BLENDER, REPO
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 CORPUS = os.path.join(REPO, "tests", "bad_input")
@@ -43,7 +43,7 @@ def cli_args(case, out_dir):
 
 
 def blender_cli(args):
-    return subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
+    return subprocess.run([*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
                           capture_output=True, text=True, timeout=300)
 
 

@@ -14,7 +14,7 @@ import time
 import bpy
 import psutil
 
-from conftest import REPO
+from conftest import BLENDER, REPO
 
 sys.path.insert(0, os.path.join(REPO, "tools"))
 import bvh_library  # noqa: E402
@@ -27,7 +27,7 @@ MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head"
 
 
 def blender(script, *args):
-    return ["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--", *args]
+    return [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--", *args]
 
 
 def stamps(out):

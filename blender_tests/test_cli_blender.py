@@ -8,7 +8,7 @@ import subprocess
 import bpy
 import numpy as np
 
-from conftest import REPO, SHARED_DATA
+from conftest import BLENDER, REPO, SHARED_DATA
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
@@ -17,7 +17,7 @@ MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head"
 
 
 def blender(*args):
-    return subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
+    return subprocess.run([*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
                           capture_output=True, text=True, timeout=300)
 
 

@@ -1,0 +1,130 @@
+"""The animation API's differences between Blender versions: the one module that checks
+Blender's version (every other module calls these functions).
+
+* Before 4.4 an action holds its F-curves itself (`Action.fcurves`, `Action.groups`).
+* From 4.4 (slotted actions) F-curves live in a channelbag: action -> layer -> keyframe strip ->
+  channelbag of one slot, and an object plays the slot `animation_data.action_slot` names. An
+  action assigned without a slot does not animate, so every write here makes the slot of the
+  object explicit and assigns it. 5.0 removed the legacy `Action.fcurves` / `groups` / `id_root`.
+* Selecting a bone for an operator: `Bone.select` before 5.0, `PoseBone.select` from 5.0.
+"""
+
+import bpy
+
+SLOTTED = bpy.app.version >= (4, 4, 0)  # actions with slots, layers, strips and channelbags
+POSE_BONE_SELECT = bpy.app.version >= (5, 0, 0)  # selection state moved from Bone to PoseBone
+
+
+def _slot_for(action, obj):
+    """The action's slot for obj: the one obj plays, else the one named after it (made if missing)."""
+    ad = obj.animation_data
+    if ad is not None and ad.action == action and ad.action_slot is not None:
+        return ad.action_slot
+    for slot in action.slots:
+        if slot.target_id_type == "OBJECT" and slot.name_display == obj.name:
+            return slot
+    return action.slots.new(id_type="OBJECT", name=obj.name)
+
+
+def _channelbag(action, slot, create):
+    """The channelbag of `slot` in the action's first keyframe strip (made when create)."""
+    if not action.layers:
+        if not create:
+            return None
+        action.layers.new("Layer")
+    layer = action.layers[0]
+    if not layer.strips:
+        if not create:
+            return None
+        layer.strips.new(type="KEYFRAME")
+    return layer.strips[0].channelbag(slot, ensure=create)
+
+
+def play(obj, action):
+    """Assign `action` to obj so that it animates obj (on 4.4+ through obj's own slot)."""
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    ad = obj.animation_data
+    if not SLOTTED:
+        action.id_root = "OBJECT"
+        ad.action = action
+        return
+    slot = _slot_for(action, obj)
+    ad.action = action
+    ad.action_slot = slot
+
+
+class Curves:
+    """Where obj's F-curves of one action are written: new(data_path, index, group) -> FCurve,
+    clear(). Made by curves_for_writing, which also assigns the action to obj."""
+
+    def __init__(self, action, obj):
+        self.action = action
+        if SLOTTED:
+            play(obj, action)
+            self._bag = _channelbag(action, obj.animation_data.action_slot, create=True)
+        else:
+            self._bag = None
+            play(obj, action)
+        self._groups = {}
+
+    def clear(self):
+        container = self._bag if SLOTTED else self.action
+        container.fcurves.clear()
+        for group in list(container.groups):
+            container.groups.remove(group)
+        self._groups.clear()
+
+    def new(self, data_path, index, group):
+        if not SLOTTED:
+            return self.action.fcurves.new(data_path, index=index, action_group=group)
+        fc = self._bag.fcurves.new(data_path, index=index)
+        g = self._groups.get(group)
+        if g is None:
+            g = self._bag.groups.get(group) or self._bag.groups.new(group)
+            self._groups[group] = g
+        fc.group = g
+        return fc
+
+
+def curves_for_writing(obj, action):
+    """Assign action to obj (its own slot on 4.4+) and return the Curves to write its keys in."""
+    return Curves(action, obj)
+
+
+def fcurves(obj, action=None):
+    """The F-curves of `action` (default: the one obj plays) that animate obj: the channelbag of
+    the slot obj plays on 4.4+ (of obj's own slot when obj does not play `action`); empty when
+    there are none."""
+    if action is None:
+        action = obj.animation_data.action if obj.animation_data else None
+    if action is None:
+        return ()
+    if not SLOTTED:
+        return action.fcurves
+    ad = obj.animation_data
+    slot = ad.action_slot if ad is not None and ad.action == action else None
+    if slot is None:
+        slot = next((s for s in action.slots if s.target_id_type == "OBJECT" and s.name_display == obj.name), None)
+    if slot is None:
+        return ()
+    bag = _channelbag(action, slot, create=False)
+    return bag.fcurves if bag is not None else ()
+
+
+def played_action(obj):
+    """The action obj plays, or None (on 4.4+ only when a slot is assigned: without one it does not animate)."""
+    ad = obj.animation_data
+    if ad is None or ad.action is None:
+        return None
+    if SLOTTED and ad.action_slot is None:
+        return None
+    return ad.action
+
+
+def select_bone(obj, name, state=True):
+    """Select (or deselect) a bone for operators that act on selected bones."""
+    if POSE_BONE_SELECT:
+        obj.pose.bones[name].select = state
+    else:
+        obj.data.bones[name].select = state
