@@ -178,16 +178,22 @@ class BvhInfo:
     warnings: list
 
 
-def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True):
+def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True, source_map=None, map_origin=None):
     """Read a BVH with the native reader, build its armature and bake its action.
 
     Returns (armature object, BvhInfo). Raises MimicError naming the file and line on bad input;
-    on error nothing is added to the file.
+    on error nothing is added to the file. source_map (role -> bone overrides, may be empty):
+    the clip must be a source Mimic can read with them, checked before anything is built (a
+    20,000-joint chain would otherwise cost minutes of armature building before the refusal);
+    map_origin: the bone-map file they came from, named in the refusal.
     """
     clip = call(core.read_bvh, filepath, unit_scale)
     info = BvhInfo(clip.motion.num_frames, clip.motion.fps, clip.skeleton.num_joints, clip.units,
                    clip.metres_per_unit, list(clip.warnings))
     base = name or os.path.splitext(os.path.basename(filepath))[0]
+    if source_map is not None:
+        from .pipeline import bone_map
+        bone_map(clip.skeleton, source_map, f"source '{base}'", map_origin)
     obj = None
     try:
         obj = create_armature(context, base, clip.skeleton)

@@ -150,9 +150,11 @@ def run_in_blender(args):
     context = bpy.context
     scene = context.scene
     timing = {}
+    settings = outputs.settings_from_args(args)
     if args.bvh:
         start = time.perf_counter()
-        source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale)
+        source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale, source_map=settings.source_map,
+                                             map_origin=settings.bone_map_file)
         timing["import"] = time.perf_counter() - start
         for warning in clip_in.warnings:
             print(f"mimic: warning: {warning}", file=sys.stderr)  # as without Blender
@@ -173,7 +175,6 @@ def run_in_blender(args):
         name = os.path.splitext(os.path.basename(args.target_bvh))[0] if args.target_bvh else "Child"
         target = bridge.create_armature(context, name, skeleton)
     scene.mimic.target = target
-    settings = outputs.settings_from_args(args)
     clip, abstraction, retargeting, target_skeleton, data = mimic_scene.retarget(context, settings, use_stored=False,
                                                                            keep_mapped=True)
     outputs.write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data)

@@ -13,7 +13,9 @@ Takes the arguments the project uses, with Blender's meaning, in Blender's order
   --version                    print "Blender X.Y.Z"
   -- args...                   left to the scripts, as in Blender
 Anything else is refused with exit 2 and a line naming it. A script's sys.exit(N) ends the run
-with N, as in Blender.
+with N, as in Blender. The process ends with os._exit after flushing stdout and stderr, as the
+binary ends without finalizing Python: the module's own teardown can hang at interpreter exit
+(seen with bpy 4.5 after an add-on was registered).
 """
 
 import os
@@ -99,5 +101,18 @@ def main():
     return 0
 
 
+def _run():
+    try:
+        code = main()
+    except SystemExit as request:
+        code = request.code
+        if code is not None and not isinstance(code, int):
+            print(code, file=sys.stderr)
+            code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code or 0)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    _run()
