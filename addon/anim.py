@@ -7,7 +7,10 @@ Blender's version (every other module calls these functions).
   action assigned without a slot does not animate, so every write here makes the slot of the
   object explicit and assigns it. 5.0 removed the legacy `Action.fcurves` / `groups` / `id_root`.
 * Selecting a bone for an operator: `Bone.select` before 5.0, `PoseBone.select` from 5.0.
+* Blender as a binary or as a Python module (bpy from PyPI): how to start another of the same.
 """
+
+import sys
 
 import bpy
 
@@ -58,14 +61,14 @@ class Curves:
     """Where obj's F-curves of one action are written: new(data_path, index, group) -> FCurve,
     clear(). Made by curves_for_writing, which also assigns the action to obj."""
 
-    def __init__(self, action, obj):
+    def __init__(self, action, obj, assign=True):
         self.action = action
+        if assign:
+            play(obj, action)
+        self._bag = None
         if SLOTTED:
-            play(obj, action)
-            self._bag = _channelbag(action, obj.animation_data.action_slot, create=True)
-        else:
-            self._bag = None
-            play(obj, action)
+            slot = obj.animation_data.action_slot if assign else _slot_for(action, obj)
+            self._bag = _channelbag(action, slot, create=True)
         self._groups = {}
 
     def clear(self):
@@ -87,9 +90,18 @@ class Curves:
         return fc
 
 
-def curves_for_writing(obj, action):
-    """Assign action to obj (its own slot on 4.4+) and return the Curves to write its keys in."""
-    return Curves(action, obj)
+def curves_for_writing(obj, action, assign=True):
+    """Assign action to obj (its own slot on 4.4+) and return the Curves to write its keys in
+    (assign=False: the curves for obj's slot, the action left unassigned)."""
+    return Curves(action, obj, assign)
+
+
+def all_fcurves(action):
+    """Every F-curve of the action, whichever slot it animates (a list)."""
+    if not SLOTTED:
+        return list(action.fcurves)
+    return [fc for layer in action.layers for strip in layer.strips for bag in strip.channelbags
+            for fc in bag.fcurves]
 
 
 def fcurves(obj, action=None):
@@ -128,3 +140,12 @@ def select_bone(obj, name, state=True):
         obj.pose.bones[name].select = state
     else:
         obj.data.bones[name].select = state
+
+
+def blender_command(script):
+    """The command line that runs `script` in a new process of this same Blender, followed by
+    "--" (the script's own arguments go after it): the binary in the background, or this
+    Python with the bpy module (no binary; the script imports bpy itself)."""
+    if bpy.app.binary_path:
+        return [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"]
+    return [sys.executable, script, "--"]

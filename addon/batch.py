@@ -251,8 +251,9 @@ class BlenderWorkers:
     def __init__(self, address, count, log_dir):
         self.log_dir = log_dir  # each worker's Blender output, appended: <out>/.mimic-workers/worker-<n>.log
         os.makedirs(log_dir, exist_ok=True)
-        self.command = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
-                        "-P", os.path.join(HERE, "batch.py"), "--", "--blender-worker", address]
+        from mimic import anim
+        # This same Blender: its binary, or this Python with the bpy module (no Blender start-up).
+        self.command = [*anim.blender_command(os.path.join(HERE, "batch.py")), "--blender-worker", address]
         self.procs = [self._start(i) for i in range(count)]
         self.stopping = False
         self.restarts = 0

@@ -9,18 +9,37 @@ import os
 
 from .errors import MimicError
 
+# Deeper than this is no document of Mimic's: refused the same on every Python (3.11's parser
+# raises RecursionError on a few thousand levels, 3.13's parses them).
+MAX_DEPTH = 64
+_TOO_DEEP = object()
+
+
+def _too_deep(doc):
+    stack = [(doc, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            return True
+        children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+        stack.extend((child, depth + 1) for child in children if isinstance(child, (dict, list)))
+    return False
+
 
 def read(path, what="JSON"):
     """The parsed document at `path`; MimicError "<path>: cannot read (...)" / "not valid <what> (...)"."""
     try:
         with open(path, encoding="utf-8") as f:
-            return json.load(f)
+            doc = json.load(f)
     except OSError as err:
         raise MimicError(f"{path}: cannot read ({err.strerror})") from None
     except ValueError as err:  # JSONDecodeError, UnicodeDecodeError, integers past 4300 digits
         raise MimicError(f"{path}: not valid JSON ({err})") from None
     except RecursionError:
-        raise MimicError(f"{path}: not valid {what} (nested too deeply)") from None
+        doc = _TOO_DEEP
+    if doc is _TOO_DEEP or _too_deep(doc):
+        raise MimicError(f"{path}: not valid {what} (nested too deeply)")
+    return doc
 
 
 def write_atomic(path, data, sort_keys=False):

@@ -85,8 +85,9 @@ def snapshot():
     """Everything a failed (or any) run must not change: every action's keys, every object's
     world matrix, parent and custom properties."""
     actions = {}
+    from mimic import anim
     for a in bpy.data.actions:
-        for fc in a.fcurves:
+        for fc in anim.all_fcurves(a):
             co = np.empty(2 * len(fc.keyframe_points))
             fc.keyframe_points.foreach_get("co", co)
             actions[(a.name, fc.data_path, fc.array_index)] = co
@@ -118,14 +119,14 @@ def assert_unchanged(before, after, allow_new_objects=(), retargeted=None):
 @pytest.fixture
 def base_scene(clean_scene):
     """A source from good.bvh with its tags, a child target holding another action."""
-    from mimic import bridge, pipeline, tag_objects, tags
+    from mimic import anim, bridge, pipeline, tag_objects, tags
     assert bpy.ops.mimic.import_bvh(filepath=os.path.join(CORPUS, "good.bvh")) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(CORPUS, "tags_good.json")), adult)
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
     other = bpy.data.actions.new("Child wave")
-    fc = other.fcurves.new('pose.bones["head"].rotation_quaternion', index=1, action_group="head")
+    fc = anim.curves_for_writing(child, other, assign=False).new('pose.bones["head"].rotation_quaternion', 1, "head")
     fc.keyframe_points.add(3)
     fc.keyframe_points.foreach_set("co", [1, 0.0, 10, 0.2, 20, 0.0])
     other.use_fake_user = True

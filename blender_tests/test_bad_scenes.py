@@ -89,11 +89,12 @@ def test_bone_map_naming_a_missing_bone_is_named(drink):
 def test_zero_rotation_quaternion_in_the_source_action_is_named(drink):
     """An all-zero rotation key (hand-edited curves) cannot be a rotation: refused, naming the
     bone, the armature and the action; nothing is changed."""
+    from mimic import anim
     adult, child = drink
     action = adult.animation_data.action
     path = f'pose.bones["{adult.pose.bones[5].name}"].rotation_quaternion'
     for index in range(4):
-        fc = action.fcurves.find(path, index=index)
+        fc = anim.fcurves(adult).find(path, index=index)
         fc.keyframe_points.insert(10 + bpy.context.scene.frame_start, 0.0)
     before = snapshot()
     assert _error(bpy.ops.mimic.abstract_retarget) == (

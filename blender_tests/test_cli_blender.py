@@ -69,3 +69,33 @@ def test_bad_input_in_blender_exits_2(tmp_path):
     assert not (tmp_path / "r.blend").exists()
     r = blender("--source", "Nobody", "--target-age", "9")
     assert r.returncode == 2 and "--source 'Nobody' is not an armature" in r.stderr
+
+
+def _report_without_timings(path):
+    data = json.loads(path.read_text())
+    data.pop("timing_s")
+    return data
+
+
+def test_both_forms_of_the_cli_give_the_same_outputs(tmp_path):
+    """`tools/blender V -b -P addon/cli.py -- ...` and, in a bpy-module Blender, plain
+    `python addon/cli.py ...` in its environment: the same BVH and report (timings aside)."""
+    import sys
+    if bpy.app.binary_path:
+        import pytest
+        pytest.skip("a Blender binary: its Python has no bpy module to run cli.py with")
+    tags = tmp_path / "tags.json"
+    tags.write_text(json.dumps(MOUTH))
+    outputs = {}
+    for form, command in (("blender -P", [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--"]),
+                          ("python", [sys.executable, CLI])):
+        out = tmp_path / form.replace(" ", "_")
+        out.mkdir()
+        r = subprocess.run([*command, "--bvh", DRINK, "--target-age", "9", "--tags", str(tags),
+                            "--export-bvh", str(out / "child.bvh"), "--report", str(out / "r.json"),
+                            "--out", str(out / "r.blend")], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, form + r.stdout[-2000:] + r.stderr[-2000:]
+        outputs[form] = ((out / "child.bvh").read_bytes(), _report_without_timings(out / "r.json"))
+    (bvh_a, report_a), (bvh_b, report_b) = outputs.values()
+    assert bvh_a == bvh_b
+    assert report_a == report_b

@@ -54,15 +54,16 @@ def test_import_time_of_760_frame_clip(clean_scene):
     start = time.perf_counter()
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     elapsed = time.perf_counter() - start
-    action = bpy.context.scene.mimic.source.animation_data.action
-    counts = [len(fc.keyframe_points) for fc in action.fcurves]
+    from mimic import anim
+    curves = anim.fcurves(bpy.context.scene.mimic.source)
+    counts = [len(fc.keyframe_points) for fc in curves]
     print(f"\nimport of 760 frames x 43 joints: {elapsed:.3f} s ({sum(counts)} keys, "
           f"{counts.count(1)} of {len(counts)} curves constant)")
     # Every rotation component and the root's location. Keys where linear interpolation needs
     # them (bridge.KEY_TOLERANCE), one for a component that never changes; moving curves span
     # the clip. The pose itself is checked every frame, against the file, above.
     assert len(counts) == 43 * 4 + 3
-    for fc in action.fcurves:
+    for fc in curves:
         if len(fc.keyframe_points) > 1:
             assert tuple(fc.range()) == (1.0, 760.0)
     assert counts.count(1) > 0 and sum(counts) < 760 * len(counts) / 2

@@ -261,9 +261,8 @@ def check_floor(source, target, out, target_feet):
 
 
 def only_role_bones_keyed(target, out):
-    action = target.animation_data.action
-    keyed = {fc.data_path.split('"')[1] for fc in action.fcurves}
-    return keyed
+    from mimic import anim
+    return {fc.data_path.split('"')[1] for fc in anim.fcurves(target)}
 
 
 # --- Tests -----------------------------------------------------------------------------------
@@ -370,14 +369,14 @@ def test_rigify_control_rig_keys_controls(clean_scene, placed):
     worst = check_constraints(rig, out, bone=_deforming)
     feet = [f"DEF-{p}.{s}" for p in ("foot", "toe") for s in "LR"]
     off = check_floor(source, rig, out, feet)
-    action = rig.animation_data.action
-    keyed = {fc.data_path.split('"')[1] for fc in action.fcurves}
+    from mimic import anim
+    keyed = {fc.data_path.split('"')[1] for fc in anim.fcurves(rig)}
     assert not any(n.split("-")[0] in ("DEF", "ORG", "MCH") for n in keyed), sorted(keyed)
     for control in ("torso", "hips", "chest", "neck", "head", "upper_arm_fk.L", "forearm_fk.R", "hand_fk.L",
                     "thigh_fk.R", "shin_fk.L", "foot_fk.R", "toe_fk.L", "hand_ik.L", "foot_ik.R",
                     "upper_arm_ik_target.L", "thigh_ik_target.R"):
         assert control in keyed, control
-    ik_fk = {fc.data_path: fc for fc in action.fcurves if fc.data_path.endswith('["IK_FK"]')}
+    ik_fk = {fc.data_path: fc for fc in anim.fcurves(rig) if fc.data_path.endswith('["IK_FK"]')}
     assert len(ik_fk) == 4 and all(fc.evaluate(1) == 1.0 for fc in ik_fk.values())  # FK
     assert not any(w.startswith("Rigify rig") for w in data["warnings"]), data["warnings"]
     assert data["input"]["target_preset"] == "rigify", data["input"]

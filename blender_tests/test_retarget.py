@@ -17,9 +17,10 @@ DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
 CONTACT_TOL_M = 1e-3  # SPEC §7: constraint error <= 1 mm where reachable
 
 
-def _keys(action):
+def _keys(obj):
+    from mimic import anim
     out = {}
-    for fc in action.fcurves:
+    for fc in anim.fcurves(obj):
         co = np.empty(2 * len(fc.keyframe_points))
         fc.keyframe_points.foreach_get("co", co)
         out[(fc.data_path, fc.array_index)] = co
@@ -65,7 +66,7 @@ def _child_hand_and_goal(adult, child, frame, constraint_id):
 
 def test_abstract_finds_the_drink_and_retarget_bakes_it(drink_scene):
     adult, child = drink_scene
-    before = _keys(adult.animation_data.action)
+    before = _keys(adult)
     assert bpy.ops.mimic.abstract() == {"FINISHED"}
     s = bpy.context.scene.mimic
     assert [(c.sensor, c.tag, c.type) for c in s.constraints] == [("lHand", "mouth", "SELF")]
@@ -87,7 +88,7 @@ def test_abstract_finds_the_drink_and_retarget_bakes_it(drink_scene):
     assert worst < CONTACT_TOL_M
     assert c.error_before > 0.01
     # the source is untouched
-    after = _keys(adult.animation_data.action)
+    after = _keys(adult)
     assert before.keys() == after.keys()
     assert all(np.array_equal(before[k], after[k]) for k in before)
 
@@ -187,7 +188,7 @@ WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")
 
 
 def test_plant_feet_switch_changes_only_the_legs(clean_scene):
-    from mimic import bridge, pipeline
+    from mimic import anim, bridge, pipeline
     assert bpy.ops.mimic.import_bvh(filepath=WALK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
@@ -200,12 +201,12 @@ def test_plant_feet_switch_changes_only_the_legs(clean_scene):
     scene = bpy.context.scene
     frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=np.float64)
 
-    def sampled(action):  # every curve at every frame (keys are kept only where needed)
-        return {(fc.data_path, fc.array_index): bridge.curve_samples(fc, frames) for fc in action.fcurves}
-    planted = sampled(child.animation_data.action)
+    def sampled(obj):  # every curve at every frame (keys are kept only where needed)
+        return {(fc.data_path, fc.array_index): bridge.curve_samples(fc, frames) for fc in anim.fcurves(obj)}
+    planted = sampled(child)
     s.plant_feet = False
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
-    free = sampled(child.animation_data.action)
+    free = sampled(child)
     assert planted.keys() == free.keys()
 
     def differs(bone):

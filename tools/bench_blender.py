@@ -1,6 +1,6 @@
 """In-Blender benchmark of Abstract & Retarget, against the constraint-and-bake approach.
 
-    blender -b --factory-startup --python-exit-code 1 -P tools/bench_blender.py -- \
+    tools/blender VERSION -b --factory-startup --python-exit-code 1 -P tools/bench_blender.py -- \
         [--sizes 1000,10000,100000] [--baseline-max 1000] [--out tools/bench_results.md]
 
 Long clips: the three real CMU clips in ../shared/data/bvh that share one 43-joint hierarchy
@@ -111,7 +111,7 @@ def ten_tags():
 
 def baseline_run(context, adult, child, frames):
     """Copy Rotation / Copy Location constraints + visual-keying nla.bake. Returns seconds."""
-    from mimic import bridge
+    from mimic import anim, bridge
     from mimic.native import core
     src_map = core.detect_bone_map(bridge.skeleton_from_armature(adult)[0])["map"]
     tgt_map = core.detect_bone_map(bridge.skeleton_from_armature(child)[0])["map"]
@@ -129,7 +129,7 @@ def baseline_run(context, adult, child, frames):
         if role == "hips":
             loc = pb.constraints.new("COPY_LOCATION")
             loc.target, loc.subtarget = adult, src_map[role]
-        pb.bone.select = True
+        anim.select_bone(child, bone)
     start = time.perf_counter()
     bpy.ops.nla.bake(frame_start=1, frame_end=frames, only_selected=True, visual_keying=True,
                      clear_constraints=True, use_current_action=False, bake_types={"POSE"})
@@ -151,8 +151,9 @@ def rigify_control_rig(context):
     return rig
 
 
-def key_counts(action):
-    return [len(fc.keyframe_points) for fc in action.fcurves]
+def key_counts(obj):
+    from mimic import anim
+    return [len(fc.keyframe_points) for fc in anim.fcurves(obj)]
 
 
 def key_floor(context, counts, name):
@@ -164,19 +165,19 @@ def key_floor(context, counts, name):
         co = np.zeros(2 * n, dtype=np.float32)
         co[0::2] = np.arange(1, n + 1, dtype=np.float32)
         cos.append(co)
+    from mimic import anim
+    obj = bpy.data.objects.new(name, None)
+    context.collection.objects.link(obj)
     start = time.perf_counter()
     action = bpy.data.actions.new(name)
+    curves = anim.curves_for_writing(obj, action)  # the slot and channelbag, as the add-on writes
     for i, co in enumerate(cos):
-        fc = action.fcurves.new(f'["floor_{i}"]', index=0)
+        fc = curves.new(f'["floor_{i}"]', 0, "floor")
         fc.keyframe_points.add(len(co) // 2)
         fc.keyframe_points.foreach_set("co", co)
         fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
         fc.update()
     t_keys = time.perf_counter() - start
-    obj = bpy.data.objects.new(name, None)
-    context.collection.objects.link(obj)
-    obj.animation_data_create()
-    obj.animation_data.action = action
     start = time.perf_counter()
     context.view_layer.update()
     return t_keys, time.perf_counter() - start
@@ -213,7 +214,7 @@ def one_size(frames, baseline, rigify=False):
     assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
     t_run = time.perf_counter() - start
     report = json.loads(context.scene.mimic.last_report)
-    counts = {"source": key_counts(adult.animation_data.action), "target": key_counts(child.animation_data.action)}
+    counts = {"source": key_counts(adult), "target": key_counts(child)}
     keys = sum(counts["target"])
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # import + first run
     start = time.perf_counter()  # again, as when an animator re-runs after editing a constraint
@@ -292,11 +293,13 @@ def main():
     if args.floor_of:
         floor_run(args.floor_of)
         return
+    load_mimic()
+    from mimic import anim
     load_before = os.getloadavg()[0]
     rows = []
     runs = [(int(s), False) for s in args.sizes.split(",") if s] + [(int(s), True) for s in args.rigify_sizes.split(",") if s]
     for frames, rigify in runs:
-        cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", __file__, "--",
+        cmd = [*anim.blender_command(__file__),
                "--one", str(frames)] + (["--baseline"] if frames <= args.baseline_max and not rigify else []) + (
                ["--rigify"] if rigify else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
@@ -308,7 +311,7 @@ def main():
         r = rows[-1]
         with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
             json.dump(r.pop("counts"), f)
-        cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", __file__, "--",
+        cmd = [*anim.blender_command(__file__),
                "--floor-of", f.name]
         done = subprocess.run(cmd, capture_output=True, text=True)
         os.unlink(f.name)

@@ -32,6 +32,8 @@ case "${1:-}" in
   "") echo "usage: tools/debian13.sh --install | --installed | CMD [ARGS]" >&2; exit 2 ;;
 esac
 [ -f "$stamp" ] || { echo "debian13: Debian 13's blender is not installed: run tools/setup.sh" >&2; exit 2; }
+# Already in the root (a test in Debian 13's Blender starting another Blender): run it here.
+[ "${MIMIC_IN_DEBIAN13:-}" = 1 ] && exec "$@"
 # The folder holding the repository (and ../shared beside it), /tmp, $HOME and the current
 # folder are bound at their own paths; then CMD runs in the root from the current folder.
 binds=("$(dirname "$repo")" /tmp "$HOME" "$PWD")
@@ -53,5 +55,6 @@ exec unshare --mount --propagation private -- /bin/bash -c '
   done
   for d in proc sys dev; do mount --rbind "/$d" "$root/$d"; done
   cwd="$PWD"
+  export MIMIC_IN_DEBIAN13=1
   exec chroot "$root" /bin/sh -c "cd \"\$0\" && exec \"\$@\"" "$cwd" "$@"
 ' mimic-debian13 "$root" "${#binds[@]}" "${binds[@]}" "$@"

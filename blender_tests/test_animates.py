@@ -1,0 +1,75 @@
+"""What Blender shows moves: after Import BVH and after Abstract & Retarget, the armatures' bones
+(and the carried mug's copy) move between frames as Blender's own evaluation places them.
+
+On Blender 4.4+ an action assigned without its slot does not animate while every curve and
+report still says it is right; these tests read nothing but the depsgraph."""
+
+import os
+
+import bpy
+import numpy as np
+
+from conftest import REPO, SHARED_DATA
+
+DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
+MOVES_M = 0.01  # a hand moves more than this between the frames compared
+
+
+def evaluated_heads(obj, frame):
+    """World heads of every pose bone at a scene frame, from the evaluated object."""
+    bpy.context.scene.frame_set(frame)
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    world = np.array(evaluated.matrix_world)
+    heads = np.array([tuple(pb.head) for pb in evaluated.pose.bones])
+    return heads @ world[:3, :3].T + world[:3, 3]
+
+
+def evaluated_location(obj, frame):
+    bpy.context.scene.frame_set(frame)
+    return np.array(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).matrix_world.translation)
+
+
+def make_child(adult):
+    from mimic import bridge, pipeline
+    clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
+    child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
+    bpy.context.scene.mimic.source = adult
+    bpy.context.scene.mimic.target = child
+    return child
+
+
+def largest_motion(obj, first, last):
+    return float(np.linalg.norm(evaluated_heads(obj, last) - evaluated_heads(obj, first), axis=1).max())
+
+
+def test_imported_and_retargeted_armatures_move_as_blender_evaluates_them(clean_scene):
+    from mimic import tag_objects, tags
+    assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
+    scene = bpy.context.scene
+    adult = scene.mimic.source
+    first, last = scene.frame_start, scene.frame_start + 200
+    assert largest_motion(adult, first, last) > MOVES_M, "the imported armature does not move"
+    tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(REPO, "assets", "demo_tags.json")), adult)
+    child = make_child(adult)
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    assert largest_motion(child, first, last) > MOVES_M, "the retargeted target does not move"
+    assert largest_motion(adult, first, last) > MOVES_M, "the source stopped moving after the retarget"
+
+
+def test_carried_copies_move_and_follow_again_on_a_rerun(clean_scene):
+    """The mug copy carried by the child moves while carried, on the first run and on a re-run
+    (a re-run replaces the copies' actions)."""
+    from mimic import tag_objects, tags
+    path = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
+    assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
+    scene = bpy.context.scene
+    adult = scene.mimic.source
+    tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(REPO, "assets", "demo_tags.json")), adult)
+    make_child(adult)
+    for run in range(2):
+        assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+        copies = [o for o in bpy.data.collections["Mimic Result"].objects if o.name.endswith(".mimic")]
+        assert copies, "no carried copy"
+        for copy in copies:
+            track = np.array([evaluated_location(copy, f) for f in range(scene.frame_start, scene.frame_end + 1, 10)])
+            assert np.ptp(track, axis=0).max() > MOVES_M, f"run {run + 1}: '{copy.name}' does not move"
