@@ -73,3 +73,39 @@ def test_carried_copies_move_and_follow_again_on_a_rerun(clean_scene):
         for copy in copies:
             track = np.array([evaluated_location(copy, f) for f in range(scene.frame_start, scene.frame_end + 1, 10)])
             assert np.ptp(track, axis=0).max() > MOVES_M, f"run {run + 1}: '{copy.name}' does not move"
+
+
+def test_demo_constraints_hold_as_blender_evaluates_the_baked_action(clean_scene):
+    """The demo's drink clip onto the nine-year-old: every kept constraint within 0.01 mm at its
+    frame and both ends of its hold, the effector's head and the goal read from Blender's
+    evaluated pose of the baked action (not from its curves)."""
+    from mimic import rig_geometry, tag_objects, tags
+    from mimic import scene as mimic_scene
+    path = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
+    assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
+    scene = bpy.context.scene
+    adult = scene.mimic.source
+    tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(REPO, "assets", "demo_tags.json")), adult)
+    child = make_child(adult)
+    _, _, retargeting, _, _ = mimic_scene.retarget(bpy.context, use_stored=False)
+    kept = [c for c in retargeting.constraints if c["error_after"] is not None]
+    assert len(kept) == 3, retargeting.constraints
+    worst = 0.0
+    for c in kept:
+        for f in {c["frame"], *c["hold"]}:
+            scene.frame_set(f + scene.frame_start)
+            evaluated = child.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            world = np.array(evaluated.matrix_world)
+
+            def pose(bone):
+                m = world @ np.array(evaluated.pose.bones[bone].matrix)
+                return m[:3, 3], rig_geometry.matrices_to_quaternions(rig_geometry.unscaled(m)[None, :3, :3])[0]
+            hand, _ = pose(c["effector"])
+            if c["relative_to"] is not None:
+                head, rotation = pose(c["relative_to"])
+                goal = head + rig_geometry.rotate(rotation, c["offset"])
+            else:
+                goal = np.asarray(c["goal_location"])
+            worst = max(worst, float(np.linalg.norm(hand - goal)))
+    print(f"\ndemo drink onto the child: worst constraint error {worst * 1000:.5f} mm (Blender's evaluation)")
+    assert worst < 1e-5
