@@ -73,20 +73,40 @@ class BatchError(Exception):
 # --------------------------------------------------------------------------- worker side
 
 def _load_mimic():
-    """The add-on package as 'mimic' (as cli.py loads it) and its native module, once per process."""
+    """The add-on package and its native module, once per process, found as cli.py finds it: the
+    copy Blender has from this folder (an extension `bl_ext.<repo>.mimic` or the legacy add-on
+    `mimic`), else an add-on `mimic` already loaded, else this folder loaded as `mimic`."""
     global _loaded_at
-    if "mimic" not in sys.modules:
+    package = None
+    here = os.path.realpath(HERE)
+    for module in list(sys.modules.values()):
+        path = getattr(module, "__dict__", {}).get("__path__") or ()
+        if isinstance(path, (list, tuple)) and any(os.path.realpath(p) == here for p in path):
+            package = module
+            break
+    if package is None and "mimic" not in sys.modules:
         if not os.path.isfile(os.path.join(HERE, "__init__.py")):
             raise RuntimeError(f"the Mimic add-on is not in {HERE}: set MIMIC_ADDON=<repo>/addon for the workers")
         spec = importlib.util.spec_from_file_location("mimic", os.path.join(HERE, "__init__.py"),
                                                       submodule_search_locations=[HERE])
         module = importlib.util.module_from_spec(spec)
+        module.__addon_enabled__ = False  # loaded here, not enabled as an add-on (see cli._load_package)
         sys.modules["mimic"] = module
         spec.loader.exec_module(module)
+    package = package or sys.modules["mimic"]
     if _loaded_at is None:
-        import mimic.native  # noqa: F401  (the compiled core: loaded here, kept for every later job)
+        importlib.import_module(f"{package.__name__}.native")  # the compiled core, kept for every later job
         _loaded_at = time.time()
-    return sys.modules["mimic"]
+    return package
+
+
+def _require(name, purpose, instead):
+    """Import the third-party package NAME, or refuse the batch in one line naming it (exit 2)."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        raise BatchError(f"{purpose} needs the Python package '{name}', which this Python ({sys.executable}) "
+                         f"lacks: pip install {name}, or {instead}") from None
 
 
 def dask_setup(worker=None):
@@ -125,8 +145,7 @@ def run_job(spec):
 
     A refusal (MimicError, exit 2) is a result, recorded with its message; anything else raises,
     so Dask retries it and the batch reports an internal error."""
-    _load_mimic()
-    from mimic import cli
+    cli = importlib.import_module(f"{_load_mimic().__name__}.cli")
     start = time.perf_counter()
     job_dir = spec["job_dir"]
     os.makedirs(job_dir, exist_ok=True)
@@ -227,7 +246,7 @@ def blender_worker(address):
     """A Dask worker inside Blender: its event loop on a thread, the jobs on Blender's main thread."""
     import asyncio
 
-    import distributed
+    distributed = _require("distributed", "a Blender worker", "run the batch with --workers 0")
     _load_mimic()
     executor = MainThreadExecutor()
 
@@ -469,7 +488,7 @@ class _Progress:
         self.counts = {"ok": 0, "refused": 0, "error": 0}
         self.bar = None
         if enabled and total:
-            from tqdm import tqdm
+            tqdm = _require("tqdm", "the progress bar", "--no-progress").tqdm
             self.bar = tqdm(total=total, unit="job", file=sys.stderr, dynamic_ncols=True, mininterval=0.5)
 
     def update(self, status):
@@ -488,8 +507,11 @@ def execute(jobs, args, blender, on_row):
     """Run the jobs on Dask; on_row(job, row) as each finishes. Returns cluster facts for the summary."""
     import logging
 
-    import dask
-    import distributed
+    dask = _require("dask", "running the jobs on Dask", "--workers 0 to run them here, one after another")
+    distributed = _require("distributed", "running the jobs on Dask",
+                           "--workers 0 to run them here, one after another")
+    if not args.no_progress:
+        _require("tqdm", "the progress bar", "--no-progress")  # refused before the cluster starts
     dask.config.set({"distributed.scheduler.allowed-failures": args.retries,
                      "distributed.admin.tick.limit": "60s"})
     started = time.perf_counter()
@@ -686,8 +708,7 @@ def main(argv=None, started=None):
 
 
 if __name__ == "__main__":
-    # Run as a script: load the add-on as 'mimic' and run its mimic.batch, so the jobs handed to Dask
-    # are named mimic.batch._task (workers import it; see dask_setup), not __main__'s copy.
-    _load_mimic()
-    import mimic.batch
-    sys.exit(mimic.batch.main(started=_STARTED))
+    # Run as a script: load the add-on (as 'mimic' unless Blender has it) and run its batch module,
+    # so the jobs handed to Dask are named mimic.batch._task (workers import it; see dask_setup),
+    # not __main__'s copy.
+    sys.exit(importlib.import_module(f"{_load_mimic().__name__}.batch").main(started=_STARTED))

@@ -22,17 +22,43 @@ except ImportError:
     bpy = None
 
 
+_package = None  # the add-on package this file belongs to, once found or loaded (see _load_package)
+
+
 def _load_package():
-    """The add-on package as 'mimic': the registered add-on if Blender has it, else this folder."""
-    if "mimic" in sys.modules:
-        return sys.modules["mimic"]
-    here = os.path.dirname(os.path.abspath(__file__))
-    spec = importlib.util.spec_from_file_location(
-        "mimic", os.path.join(here, "__init__.py"), submodule_search_locations=[here])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["mimic"] = module
-    spec.loader.exec_module(module)
-    return module
+    """The add-on package this file belongs to, imported once per process.
+
+    Blender may have it already, from this folder: as an extension (`bl_ext.<repo>.mimic`) or as
+    the legacy add-on `mimic`; that copy is used, so the native module is imported once (pybind11
+    refuses to register its types a second time). Else an add-on `mimic` loaded from another
+    folder is used (a second copy's native module could not load beside its own), else this
+    folder is loaded as `mimic`."""
+    global _package
+    if _package is not None:
+        return _package
+    here = os.path.realpath(os.path.dirname(os.path.abspath(__file__)))
+    for module in list(sys.modules.values()):
+        path = getattr(module, "__dict__", {}).get("__path__") or ()
+        if isinstance(path, (list, tuple)) and any(os.path.realpath(p) == here for p in path):
+            _package = module
+            return module
+    if "mimic" not in sys.modules:
+        spec = importlib.util.spec_from_file_location(
+            "mimic", os.path.join(here, "__init__.py"), submodule_search_locations=[here])
+        module = importlib.util.module_from_spec(spec)
+        # Loaded here, not enabled as an add-on: Blender's add-on check (addon_utils.check, run by
+        # read_factory_settings for every add-on on its path) reads this field and, when a "mimic"
+        # add-on is installed, warns of a name collision without it.
+        module.__addon_enabled__ = False
+        sys.modules["mimic"] = module
+        spec.loader.exec_module(module)
+    _package = sys.modules["mimic"]
+    return _package
+
+
+def _module(name):
+    """The add-on's module NAME: mimic.NAME, or bl_ext.<repo>.mimic.NAME in an extension."""
+    return importlib.import_module(f"{_load_package().__name__}.{name}")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,8 +68,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv):
-    from mimic.pipeline import Settings
-    defaults = Settings()
+    defaults = _module("pipeline").Settings()
     p = _Parser(prog="mimic", description="Abstract and retarget motion capture keeping its spatial constraints.")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
@@ -102,7 +127,7 @@ def parse_args(argv):
 
 
 def _check_outputs(args):
-    from mimic.errors import MimicError
+    MimicError = _module("errors").MimicError
     for path in (args.out, args.export_bvh, args.report):
         if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise MimicError(f"{path}: output directory does not exist")
@@ -113,8 +138,8 @@ def _check_outputs(args):
 
 
 def run_without_blender(args):
-    from mimic import outputs, pipeline, tags
-    from mimic.native import call, core
+    outputs, pipeline, tags, native = (_module(n) for n in ("outputs", "pipeline", "tags", "native"))
+    call, core = native.call, native.core
     timing = {}
     start = time.perf_counter()
     source = call(core.read_bvh, args.bvh, args.bvh_scale)
@@ -139,14 +164,14 @@ def run_in_blender(args):
 
     Inputs are all read and checked before the first output is written.
     """
-    from mimic import bridge, outputs, tag_objects, tags
-    from mimic import scene as mimic_scene
-    from mimic.errors import MimicError
+    bridge, outputs, tag_objects, tags = (_module(n) for n in ("bridge", "outputs", "tag_objects", "tags"))
+    mimic_scene = _module("scene")
+    MimicError = _module("errors").MimicError
     if not bpy.data.filepath:
         # No scene given: start from an empty one rather than the default cube, camera and light.
         bpy.ops.wm.read_factory_settings(use_empty=True)
         if not hasattr(bpy.types.Scene, "mimic"):
-            sys.modules["mimic"].register()
+            _load_package().register()
     context = bpy.context
     scene = context.scene
     timing = {}
@@ -202,7 +227,7 @@ def run(argv):
     if bpy is None:
         return run_without_blender(args)
     if not hasattr(bpy.types.Scene, "mimic"):  # e.g. blender --factory-startup: register for this run
-        sys.modules["mimic"].register()
+        _load_package().register()
     return run_in_blender(args)
 
 
@@ -235,8 +260,7 @@ def run_checked(argv):
 
     Usage errors print their own line on stderr and return (2, None). batch.py runs every clip x
     target through this, so what it writes is what cli.py writes for that clip alone."""
-    _load_package()
-    from mimic.errors import MimicError
+    MimicError = _module("errors").MimicError
     try:
         return run(argv), None
     except MimicError as err:

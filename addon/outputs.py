@@ -4,11 +4,12 @@ bpy-free; used by cli.py with and without Blender.
 """
 
 import os
+import sys
 import time
 
 import numpy as np
 
-from . import bone_map_file, pipeline, plots, report
+from . import bone_map_file, pipeline, report
 from .native import call, core
 
 
@@ -36,7 +37,10 @@ def target_skeleton(args, clip):
 
 def write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data=None):
     """Report, plots and BVH: everything that needs no bpy."""
-    if args.plots:
+    if args.plots and not _have_matplotlib():
+        print("mimic: warning: --plots: matplotlib is not installed in this Python; no figures written",
+              file=sys.stderr)
+    elif args.plots:
         start = time.perf_counter()
         os.makedirs(args.plots, exist_ok=True)
         for path in plots_for(args.plots, clip, abstraction, retargeting, target_skeleton):
@@ -55,8 +59,18 @@ def write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing,
     return data
 
 
+def _have_matplotlib():
+    """The figures' one dependency beyond numpy; official Blender builds do not bundle it."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def plots_for(directory, clip, abstraction, retargeting, target_skeleton):
     """Fig. 2 per tracked sensor with constraints, Fig. 4 per constrained target sensor."""
+    from . import plots  # matplotlib: imported only when figures are asked for
     raw = abstraction.raw
     paths = []
     sites = np.asarray(raw["tag_sites"])
