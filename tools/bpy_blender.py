@@ -16,6 +16,7 @@ Anything else is refused with exit 2 and a line naming it. A script's sys.exit(N
 with N, as in Blender.
 """
 
+import atexit
 import os
 import runpy
 import sys
@@ -69,11 +70,26 @@ def _command(args):
     return bl_pkg.cli_extension(args[1:])
 
 
+_exit_status = 0  # the process's exit status, for _end_before_static_destructors
+
+
+def _end_before_static_destructors():
+    """The last exit handler (registered before bpy's own): ends the process before C++ static
+    destructors run. Once a .blend was saved, bpy 4.5's file-closing thread's GlobalState
+    destructor waits for it forever (pthread_cond_destroy), so the process never ended."""
+    import ctypes
+    sys.stdout.flush()
+    sys.stderr.flush()
+    ctypes.CDLL(None).fflush(None)  # Blender's own printf output too
+    os._exit(_exit_status)
+
+
 def main():
     argv = sys.argv[1:]
     actions, exit_code = _parse(argv)
     # Scripts read Blender's whole command line (cli.py takes what follows "--").
     sys.argv = [os.environ.get("MIMIC_BLENDER_NAME", "blender")] + argv
+    atexit.register(_end_before_static_destructors)  # exit handlers run last-registered first
     import bpy
     for kind, value in actions:
         try:
@@ -100,4 +116,9 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        code = main()
+    except SystemExit as done:
+        code = done.code
+    _exit_status = 0 if code is None else code if isinstance(code, int) else 1  # as Python's own exit
+    sys.exit(code)
