@@ -1,14 +1,15 @@
 """Inside Blender's real window (not -b), for blender_tests/gui/real_clicks.py.
 
-    blender --factory-startup -p 0 0 W H -P blender_tests/gui/probe.py -- OUT_DIR ADULT.bvh CHILD.bvh OTHER.bvh
+    tools/blender VERSION --factory-startup -p 0 0 W H -P blender_tests/gui/probe.py -- OUT_DIR ADULT.bvh CHILD.bvh OTHER.bvh
 
 Sets the scene up as an animator would have it before the clicks start (the adult's clip
 imported as the source, a child rig imported from a BVH, another adult clip, an untagged table
 and mug), then only watches: a bpy.app.timers probe writes OUT_DIR/state.json (window, areas,
 regions, scene and Mimic state, where the table and mug are on screen) every 0.1 s, and runs
-the driver's requests from OUT_DIR/request.json (screenshots). The driver finds buttons with
-F7: over a button, the operator here writes the button's Python command or data path and the
-mouse position to OUT_DIR/hits.jsonl (Blender's own "Copy Python Command" / "Copy Data Path").
+the driver's requests from OUT_DIR/request.json (a redraw before each screenshot, which the
+driver takes from the X server; text widths). The driver finds buttons with F7: over a
+button, the operator here writes the button's Python command or data path and the mouse
+position to OUT_DIR/hits.jsonl (Blender's own "Copy Python Command" / "Copy Data Path").
 Nothing here clicks or changes Mimic's state; the driver's xdotool events do.
 """
 
@@ -221,13 +222,13 @@ def _serve_requests():
     if req.get("n", 0) <= _status["done_requests"]:
         return
     window = bpy.context.window_manager.windows[0]
-    if "screenshot" in req:
-        with bpy.context.temp_override(window=window, screen=window.screen, area=_view3d(window)):
-            bpy.ops.screen.screenshot(filepath=req["screenshot"])
+    if req.get("redraw"):  # before the driver grabs the window from the X server
+        for area in window.screen.areas:
+            area.tag_redraw()
     if "measure" in req:
         import blf
         ui_scale = bpy.context.preferences.view.ui_scale
-        blf.size(0, 11 * ui_scale, 72)  # the widget font: 11 points at 72 dpi times the UI scale
+        blf.size(0, 11 * ui_scale)  # the widget font: 11 points (at 72 dpi, Blender 4.0+) times the UI scale
         _status["measured"] = {text: blf.dimensions(0, text)[0] for text in req["measure"]}
     if req.get("quit"):
         bpy.ops.wm.quit_blender()

@@ -3,14 +3,18 @@
 real mouse clicks and key presses (xdotool), checked step by step from the state that
 probe.py logs inside Blender.
 
-    blender_tests/gui/real_clicks.py [--out DIR] [--keep]     (CTest entry "blender_real_clicks")
+    blender_tests/gui/real_clicks.py --blender VERSION [--out DIR]     (CTest entry "blender_real_clicks")
+
+VERSION is one of tools/blender_versions.tsv with a GUI (the "debian" kind: Debian 13's
+binary, run by tools/blender in its Debian 13 root; the bpy modules have no window).
 
 Buttons are found by looking for them: the pointer sweeps the sidebar and F7 asks Blender
 what is under it (probe.py: the button's Python command or data path), so no pixel position
 is typed here. Screenshots of every step are kept in DIR/screens (default
 $MIMIC_BUILD_DIR/real_clicks). Each defect of issue 19 has its check, named D1..D11 in the
-summary; exit 1 if any check fails. Needs Xvfb, xdotool, Blender and the add-on linked into
-$BLENDER_USER_SCRIPTS (tools/install_addon.sh).
+summary; exit 1 if any check fails. Needs Xvfb, xdotool, Pillow (the screenshots: Debian's
+python3-pil), the Blender and the add-on linked into $BLENDER_USER_SCRIPTS
+(tools/install_addon.sh).
 """
 
 import argparse
@@ -42,8 +46,9 @@ class Failed(Exception):
 
 
 class Session:
-    def __init__(self, out):
+    def __init__(self, out, version):
         self.out = out
+        self.version = version
         self.screens = os.path.join(out, "screens")
         self.results = []  # (id, ok, text)
         self.shots = 0
@@ -69,7 +74,7 @@ class Session:
             time.sleep(0.1)
         print(f"real clicks: Xvfb on :{display}", flush=True)
         log = open(os.path.join(self.out, "blender.log"), "w")
-        blender = subprocess.Popen(["blender", "--factory-startup", "-p", "0", "0", str(WIDTH), str(HEIGHT),
+        blender = subprocess.Popen([os.path.join(REPO, "tools", "blender"), self.version, "--factory-startup", "-p", "0", "0", str(WIDTH), str(HEIGHT),
                                     "-P", os.path.join(HERE, "probe.py"), "--", self.out, adult, child, other],
                                    env=self.env, stdout=log, stderr=subprocess.STDOUT)
         self.procs.append(blender)
@@ -129,11 +134,22 @@ class Session:
         return self.wait(lambda s: s.get("done_requests", 0) >= n, 30, f"request {req}")
 
     def screenshot(self, name):
-        """A screenshot of the window, with the sidebar's place beside it (NN-name.json)."""
+        """A screenshot of the window, with the sidebar's place beside it (NN-name.json). Taken
+        from the X server (what Xvfb shows), not by Blender's screen.screenshot: since 4.x that
+        reads the GL front buffer, which Mesa's software GL under Xvfb leaves black."""
+        from PIL import ImageGrab  # Debian's python3-pil (a dependency of python3-matplotlib)
         time.sleep(0.1)
         self.shots += 1
         path = os.path.join(self.screens, f"{self.shots:02d}-{name}.png")
-        state = self.request(screenshot=path)
+        self.request(redraw=True)
+        state = self.settle()
+        geometry = dict(line.split("=", 1) for line in subprocess.check_output(
+            ["xdotool", "getwindowgeometry", "--shell", self.window], env=self.env, text=True).split())
+        x, y, w, h = (int(geometry[k]) for k in ("X", "Y", "WIDTH", "HEIGHT"))
+        image = ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=self.env["DISPLAY"])
+        image.save(path)
+        if image.convert("L").getextrema()[0] == image.convert("L").getextrema()[1]:
+            print(f"  screenshot {os.path.basename(path)} is one flat colour", flush=True)
         try:
             sidebar = self.sidebar() if state.get("sidebar_shown") else None
         except (StopIteration, KeyError, ValueError):
@@ -590,9 +606,17 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--out", default=os.path.join(os.environ.get("MIMIC_BUILD_DIR", os.path.join(REPO, "build")),
                                                   "real_clicks"))
+    p.add_argument("--blender", required=True, metavar="VERSION",
+                   help="the Blender of tools/blender_versions.tsv to run (one with a GUI, e.g. 4.3)")
     p.add_argument("--no-install", action="store_true",
                    help="use the add-on already linked into $BLENDER_USER_SCRIPTS (e.g. another checkout's)")
     args = p.parse_args()
+    with open(os.path.join(REPO, "tools", "blender_versions.tsv")) as f:
+        kinds = dict(line.split("\t")[:2] for line in f if line.strip() and not line.startswith("#"))
+    if kinds.get(args.blender) != "debian":
+        p.error(f"--blender {args.blender}: the real-click test needs a Blender with a window, one of "
+                f"{[v for v, k in kinds.items() if k == 'debian']} (tools/blender_versions.tsv; the bpy "
+                f"module has no GUI)")
     out = os.path.abspath(args.out)
     if os.path.isdir(out):
         shutil.rmtree(out)
@@ -605,7 +629,7 @@ def main():
     subprocess.run(["/usr/bin/python3", os.path.join(REPO, "addon", "cli.py"), "--bvh",
                     os.path.join(REPO, "assets", "adult_touch_table.bvh"), "--target-age", "9", "--no-gaze",
                     "--export-bvh", child], check=True, stdout=subprocess.DEVNULL)
-    t = Session(out)
+    t = Session(out, args.blender)
     start = time.time()
     try:
         t.start(os.path.join(REPO, "assets", "adult_drink_from_mug.bvh"), child,
