@@ -1,6 +1,8 @@
 """Renders a contact sheet of the source and the retargeted target at the key frames.
 
-    xvfb-run -a blender -b RESULT.blend -P tools/contact_sheet.py -- --report report.json --out sheet.png
+    tools/blender VERSION -b RESULT.blend -P tools/contact_sheet.py -- --report report.json --out sheet.png
+
+(The bpy module renders Workbench headless; Debian's 4.3 binary needs an X server: xvfb-run -a.)
 
 Both armatures get a simple body (a box per bone, skinned to the bone), the scene is lit and
 rendered with Workbench from the side, one row per character (like the paper's Figs. 5 and 6),
