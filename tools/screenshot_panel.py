@@ -1,11 +1,15 @@
 """Screenshot of Blender's real UI with the Mimic tab open (for the README).
 
-    xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate \
-        [scene.blend] -P tools/screenshot_panel.py -- OUT.png
+    xvfb-run -a -s "-screen 0 1600x1000x24" tools/blender 4.3 --factory-startup -p 0 0 1600 1000 \
+        --enable-event-simulate [scene.blend] -P tools/screenshot_panel.py -- OUT.png
 
-Opens the sidebar of the 3D viewport, clicks its "Mimic" tab (Blender 3.4 has no API to pick
-a sidebar tab, so the click is simulated at the tab's place), runs Abstract & Retarget if the
-scene has a source and a target, then saves a screenshot of the whole window and quits.
+Closes the splash (a simulated Escape: without a user preferences file Blender 4.x shows its
+Quick Setup even when a file is opened), opens the sidebar of the 3D viewport, picks its "Mimic"
+tab (Region.active_panel_category, Blender 4.1+; before, a click simulated at the tab's place),
+runs Abstract & Retarget if the scene has a source and a target, then saves a screenshot of the
+whole window and quits. The screenshot is taken from the X server with Pillow when it is there:
+Blender 4.x's screen.screenshot reads the GL front buffer, which Mesa's software GL under Xvfb
+leaves black.
 """
 
 import os
@@ -20,6 +24,10 @@ OUT = sys.argv[sys.argv.index("--") + 1] if "--" in sys.argv else os.path.join(R
 def _setup():
     import addon_utils
     addon_utils.enable("mimic", default_set=False)
+    if bpy.app.use_event_simulate:  # the splash
+        window = bpy.context.window_manager.windows[0]
+        window.event_simulate(type="ESC", value="PRESS")
+        window.event_simulate(type="ESC", value="RELEASE")
     for window in bpy.context.window_manager.windows:
         for area in window.screen.areas:
             if area.type != "VIEW_3D":
@@ -43,18 +51,38 @@ def _setup():
     return None
 
 
+def _redraw():
+    for area in bpy.context.window_manager.windows[0].screen.areas:
+        area.tag_redraw()
+    return None
+
+
 def _shoot():
-    bpy.ops.screen.screenshot(filepath=OUT)
+    window = bpy.context.window_manager.windows[0]
+    try:
+        from PIL import ImageGrab
+    except ImportError:
+        ImageGrab = None
+    if ImageGrab is not None and os.environ.get("DISPLAY"):
+        # The window at the screen's top left (-p 0 0 W H, no window manager under Xvfb).
+        ImageGrab.grab(bbox=(0, 0, window.width, window.height), xdisplay=os.environ["DISPLAY"]).save(OUT)
+    else:
+        bpy.ops.screen.screenshot(filepath=OUT)
     print(f"screenshot: wrote {OUT}")
     bpy.ops.wm.quit_blender()
     return None
 
 
 def _click_mimic_tab():
-    """Click the sidebar's last tab (Mimic is registered after Item, Tool and View)."""
+    """Pick the sidebar's Mimic tab; before 4.1, click the sidebar's last tab (Mimic is
+    registered after Item, Tool and View)."""
     window = bpy.context.window_manager.windows[0]
     area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
     region = next(r for r in area.regions if r.type == "UI")
+    if hasattr(region, "active_panel_category"):
+        region.active_panel_category = "Mimic"
+        region.tag_redraw()
+        return None
     tabs = [c for c in ("Item", "Tool", "View", "Mimic")]
     # Tabs run down the region's right edge, each about 8 px per letter plus padding (UI scale 1).
     top = region.y + region.height
@@ -68,4 +96,5 @@ def _click_mimic_tab():
 
 bpy.app.timers.register(_setup, first_interval=1.0)
 bpy.app.timers.register(_click_mimic_tab, first_interval=3.0)
+bpy.app.timers.register(_redraw, first_interval=4.0)
 bpy.app.timers.register(_shoot, first_interval=4.5)
