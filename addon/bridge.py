@@ -339,7 +339,9 @@ def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
     rest_ms = rig_geometry.matrices_to_quaternions(mats)
     lengths = np.array([b.length for b in bones])
     for b, length in zip(bones, lengths):
-        if length < 1e-6:
+        # Blender 4.x deletes a bone whose tail meets its head when edit mode ends; 5.x keeps it,
+        # its tail nudged about 2e-6 away: shorter than 10 micrometres is no bone to pose.
+        if length < 1e-5:
             raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
     parents = [index[p] if p is not None else -1 for p in parent_names]
     # World rest frames: the object's rotation times the armature-space frames.

@@ -59,18 +59,22 @@ def _run_and_report():
 
 
 def test_zero_length_target_bone_is_named(drink):
-    """Blender deletes a bone whose tail meets its head when edit mode ends, so a zero-length
-    hand becomes a missing hand: refused, naming the target and the roles it lacks."""
+    """A zero-length hand: Blender 4.x deletes a bone whose tail meets its head when edit mode
+    ends, so it becomes a missing hand (refused, naming the target and the roles it lacks);
+    5.x keeps it about 2e-6 long (refused, naming the bone)."""
     adult, child = drink
     bpy.context.view_layer.objects.active = child
     bpy.ops.object.mode_set(mode="EDIT")
     hand = child.data.edit_bones["lHand"]
     hand.tail = hand.head
     bpy.ops.object.mode_set(mode="OBJECT")
-    assert "lHand" not in child.data.bones
     before = snapshot()
     message = _error(bpy.ops.mimic.abstract_retarget)
-    assert message.startswith("target 'Child' armature: cannot find bones for ") and "left_hand" in message, message
+    if "lHand" in child.data.bones:
+        assert child.data.bones["lHand"].length < 1e-5
+        assert message == "bone 'lHand' of 'Child' has zero length", message
+    else:
+        assert message.startswith("target 'Child' armature: cannot find bones for ") and "left_hand" in message, message
     assert_unchanged(before, snapshot())
 
 

@@ -45,7 +45,7 @@ exec unshare --mount --propagation private -- /bin/bash -c '
   bound=()
   for ((i = 0; i < count; i++)); do
     d="$1"; shift
-    case "$d" in /|/usr|/usr/*|/etc|/etc/*|/proc|/sys|/dev) continue ;; esac
+    case "$d" in /|/usr|/usr/bin|/usr/lib|/etc|/etc/*|/proc|/sys|/dev|/bin|/lib|/sbin) continue ;; esac
     inside=0
     for b in "${bound[@]}"; do case "$d/" in "$b"/*) inside=1 ;; esac; done
     [ "$inside" = 1 ] && continue
