@@ -52,18 +52,38 @@ target_include_directories(mimic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/
 target_link_libraries(mimic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE mimic_warnings)
 
 if(MIMIC_BUILD_PYTHON)
-  # The module for the Python given as Python3_EXECUTABLE (tools/setup.sh builds one per
-  # Python of tools/blender_versions.tsv; each loads only the module with its own tag).
+  # The module for Python3_EXECUTABLE (the tests' Python) and for each of MIMIC_EXTRA_PYTHONS
+  # (tools/setup.sh: every other Python of tools/blender_versions.tsv), one core for all. They
+  # sit side by side in addon/ (the "mimic" package); each Python loads the one with its tag.
+  set(MIMIC_EXTRA_PYTHONS "" CACHE STRING "Other Python interpreters to build the native module for")
   find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
-  find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_mimic_native
+  find_package(pybind11 2.12 CONFIG REQUIRED)
+  set(MIMIC_BINDING_SOURCES
     native/python/module.cc native/python/conversions.cc native/python/skeleton_bindings.cc
     native/python/bvh_bindings.cc native/python/abstraction_bindings.cc native/python/mapping_bindings.cc
     native/python/retarget_bindings.cc native/python/control_rig_bindings.cc)
+  pybind11_add_module(_mimic_native ${MIMIC_BINDING_SOURCES})
   target_link_libraries(_mimic_native PRIVATE mimic_core mimic_warnings)
-  # The add-on loads the module from its own folder (addon/ is the "mimic" package).
-  set_target_properties(_mimic_native PROPERTIES
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/addon)
+  set_target_properties(_mimic_native PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/addon)
+  add_custom_target(python_modules DEPENDS _mimic_native)
+  foreach(python ${MIMIC_EXTRA_PYTHONS})
+    execute_process(
+      COMMAND ${python} -c "import sysconfig; print(sysconfig.get_paths()['include'] + ';' + sysconfig.get_config_var('EXT_SUFFIX'))"
+      OUTPUT_VARIABLE python_info OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE python_rc)
+    if(NOT python_rc EQUAL 0)
+      message(FATAL_ERROR "MIMIC_EXTRA_PYTHONS: cannot run ${python}")
+    endif()
+    list(GET python_info 0 python_include)
+    list(GET python_info 1 python_suffix)
+    string(MAKE_C_IDENTIFIER "${python_suffix}" python_tag)
+    add_library(_mimic_native${python_tag} MODULE ${MIMIC_BINDING_SOURCES})
+    target_include_directories(_mimic_native${python_tag} PRIVATE ${python_include})
+    target_link_libraries(_mimic_native${python_tag} PRIVATE mimic_core mimic_warnings pybind11::headers)
+    set_target_properties(_mimic_native${python_tag} PROPERTIES PREFIX "" OUTPUT_NAME _mimic_native
+      SUFFIX "${python_suffix}" CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/addon)
+    add_dependencies(python_modules _mimic_native${python_tag})
+  endforeach()
 endif()
 
 if(MIMIC_BUILD_TESTS)

@@ -189,3 +189,31 @@ def test_operators_report_the_cli_message_and_change_nothing(tmp_path, base_scen
             new_objects += [o.name for o in bpy.data.objects if o.name.endswith((".mimic", ".source"))]
     assert_unchanged(before, snapshot(), allow_new_objects=new_objects, retargeted=s.target.name)
     record("unchanged", case["id"], ok=True)
+
+
+def _chain_bvh(path, joints):
+    """A BVH whose hierarchy is one chain of `joints` joints (no character), two frames."""
+    lines = ["HIERARCHY", "ROOT j0", "{", "OFFSET 0 0 0", "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    for i in range(1, joints):
+        lines += [f"JOINT j{i}", "{", "OFFSET 0 1 0", "CHANNELS 3 Zrotation Xrotation Yrotation"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * joints
+    values = " ".join(["0"] * (6 + 3 * (joints - 1)))
+    lines += ["MOTION", "Frames: 2", "Frame Time: 0.0333333", values, values]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_a_20000_joint_chain_is_refused_before_anything_is_built(tmp_path, clean_scene):
+    """cli.py in Blender refuses a clip that cannot be a character before building its armature
+    (building 20,000 bones took 153 s on Blender 3.4 before the refusal): the refusal names the
+    missing roles, as without Blender, and comes in seconds, not minutes."""
+    import time
+    path = tmp_path / "chain.bvh"
+    _chain_bvh(path, 20000)
+    start = time.perf_counter()
+    r = blender_cli(["--bvh", str(path), "--target-age", "9", "--report", str(tmp_path / "r.json")])
+    elapsed = time.perf_counter() - start
+    print(f"\n20,000-joint chain refused by cli.py in Blender in {elapsed:.1f} s (Blender's start-up included)")
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert "source 'chain' armature: cannot find bones for spine, head" in r.stderr
+    assert not (tmp_path / "r.json").exists()
+    assert elapsed < 30.0  # minutes when the armature is built first

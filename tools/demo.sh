@@ -10,7 +10,7 @@
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 version="${MIMIC_DEMO_BLENDER:-5.2}"
-"$repo/tools/setup.sh" _mimic_native >/dev/null
+"$repo/tools/setup.sh" python_modules >/dev/null
 /usr/bin/python3 "$repo/tools/make_assets.py"
 for action in drink_from_mug touch_table; do
   dir="$repo/out/$action"

@@ -14,7 +14,7 @@ missing() {  # the Pythons of the supported versions whose module is not built, 
   done
 }
 if [ -n "$(missing)" ]; then
-  "$repo/tools/setup.sh" _mimic_native >/dev/null
+  "$repo/tools/setup.sh" python_modules >/dev/null
 fi
 if [ -n "$(missing)" ]; then
   echo "package: no native module built for Python $(missing | paste -sd' ') in $addon" >&2

@@ -2,7 +2,7 @@
 # Installs what Mimic needs (when missing), builds the native core and the Python module for
 # every supported Python, installs every supported Blender (tools/blender_versions.tsv) and links
 # the add-on into each. Safe to run again: a second run installs nothing.
-#   tools/setup.sh [cmake targets...]   (default: everything; the demo builds _mimic_native only)
+#   tools/setup.sh [cmake targets...]   (default: everything; the demo builds python_modules only)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 cache="${MIMIC_CACHE:-$HOME/.cache/mimic}"
@@ -42,42 +42,45 @@ if [ ! -f "$build_venv/.pybind11-2.13.6" ]; then
 fi
 pybind11_dir="$("$build_venv/bin/python" -m pybind11 --cmakedir)"
 
-# Every supported Blender.
-grep -v '^#' "$versions" | while read -r name kind pin python; do
-  case "$kind" in
-    bpy)
-      env="$cache/blender/bpy-$name"
-      stamp="$env/.installed-$pin-$(md5sum <"$repo/tools/bpy_test_requirements.txt" | cut -c1-8)"
-      [ -f "$stamp" ] && continue
-      if [ ! -f "$env/.bpy-$pin" ]; then
-        echo "mimic setup: installing bpy $pin (Blender $name, Python $python)"
-        rm -rf "$env"
-        "$(python_for "$python")" -m venv "$env"
-        "$env/bin/pip" install -q "bpy==$pin" 2>&1 | grep -v "^WARNING: Location" || true
-        touch "$env/.bpy-$pin"
-      fi
-      numpy="$("$env/bin/python" -c 'import numpy; print(numpy.__version__)')"
-      "$env/bin/pip" install -q -r "$repo/tools/bpy_test_requirements.txt" "numpy==$numpy" 2>&1 | grep -v "^WARNING: Location" || true
-      "$env/bin/python" -c "import bpy, pytest, matplotlib" >/dev/null
-      touch "$env/.installed" "$stamp" ;;
-    debian)
-      "$repo/tools/debian13.sh" --install ;;
-  esac
-done
+# Every supported Blender, in the background while the build below compiles (downloads and
+# compiling overlap; the first run on a new machine is the slow one).
+install_blenders() {
+  grep -v '^#' "$versions" | while read -r name kind pin python; do
+    case "$kind" in
+      bpy)
+        env="$cache/blender/bpy-$name"
+        stamp="$env/.installed-$pin-$(md5sum <"$repo/tools/bpy_test_requirements.txt" | cut -c1-8)"
+        [ -f "$stamp" ] && continue
+        if [ ! -f "$env/.bpy-$pin" ]; then
+          echo "mimic setup: installing bpy $pin (Blender $name, Python $python)"
+          rm -rf "$env"
+          "$(python_for "$python")" -m venv "$env"
+          "$env/bin/pip" install -q "bpy==$pin" 2>&1 | grep -v "^WARNING: Location" || true
+          touch "$env/.bpy-$pin"
+        fi
+        numpy="$("$env/bin/python" -c 'import numpy; print(numpy.__version__)')"
+        "$env/bin/pip" install -q -r "$repo/tools/bpy_test_requirements.txt" "numpy==$numpy" 2>&1 | grep -v "^WARNING: Location" || true
+        "$env/bin/python" -c "import bpy, pytest, matplotlib" >/dev/null
+        touch "$env/.installed" "$stamp" ;;
+      debian)
+        "$repo/tools/debian13.sh" --install ;;
+    esac
+  done
+}
+install_blenders &
+blenders=$!
 
-# The native module for every Python the supported Blenders run (side by side in addon/: each
-# Python loads the one with its own tag). The main build (tests, benchmarks) is for 3.11.
+# The core, the tests and the native module for every Python the supported Blenders run
+# (side by side in addon/: each Python loads the one with its own tag); the tests' is 3.11.
 build="${MIMIC_BUILD_DIR:-$repo/build}"
+extra=()
+for python in $(grep -v '^#' "$versions" | cut -f4 | sort -u); do
+  [ "$python" = 3.11 ] || extra+=("$(python_for "$python")")
+done
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -Dpybind11_DIR="$pybind11_dir" \
-  -DPython3_EXECUTABLE="$(python_for 3.11)" >/dev/null
+  -DPython3_EXECUTABLE="$(python_for 3.11)" -DMIMIC_EXTRA_PYTHONS="$(IFS=';'; echo "${extra[*]}")" >/dev/null
 targets=()
 for t in "$@"; do targets+=(--target "$t"); done
 cmake --build "$build" -j"$(nproc)" "${targets[@]}"
-for python in $(grep -v '^#' "$versions" | cut -f4 | sort -u); do
-  [ "$python" = 3.11 ] && continue
-  sub="$build/python$python"
-  cmake -S "$repo" -B "$sub" -DCMAKE_BUILD_TYPE=Release -Dpybind11_DIR="$pybind11_dir" \
-    -DPython3_EXECUTABLE="$(python_for "$python")" -DMIMIC_BUILD_TESTS=OFF -DMIMIC_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build "$sub" -j"$(nproc)" --target _mimic_native
-done
+wait "$blenders" || { echo "mimic setup: installing Blender failed (see above)" >&2; exit 1; }
 "$repo/tools/install_addon.sh"
