@@ -10,6 +10,8 @@ Blender's version (every other module calls these functions).
 * Blender as a binary or as a Python module (bpy from PyPI): how to start another of the same.
 """
 
+import ctypes
+import os
 import sys
 
 import bpy
@@ -149,3 +151,16 @@ def blender_command(script):
     if bpy.app.binary_path:
         return [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"]
     return [sys.executable, script, "--"]
+
+
+def end_process(code):
+    """End a script's process with exit status `code`. In a bpy-module Python (no binary) the
+    process ends before C++ static destructors run, as the binary ends: after a .blend was
+    saved, bpy 4.5's file-closing thread waits in one forever (tools/bpy_blender.py does the
+    same for every script it runs)."""
+    if bpy.app.binary_path:
+        sys.exit(code)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    ctypes.CDLL(None).fflush(None)  # Blender's own printf output too
+    os._exit(code)

@@ -156,7 +156,7 @@ def run_job(spec):
     interrupted = [n for n in os.listdir(job_dir) if n.startswith(".partial-")]
     for name in interrupted + [n for n in os.listdir(job_dir) if n.startswith("plots.old-")]:
         shutil.rmtree(os.path.join(job_dir, name), ignore_errors=True)
-    tmp = tempfile.mkdtemp(prefix=".partial-", dir=job_dir)
+    tmp = tempfile.mkdtemp(prefix=f".partial-{os.getpid()}-", dir=job_dir)  # the worker's pid: who died mid-job
     try:
         argv = list(spec["argv"]) + ["--export-bvh", os.path.join(tmp, "result.bvh"),
                                      "--report", os.path.join(tmp, "report.json")]
@@ -712,4 +712,8 @@ if __name__ == "__main__":
     # Run as a script: load the add-on (as 'mimic' unless Blender has it) and run its batch module,
     # so the jobs handed to Dask are named mimic.batch._task (workers import it; see dask_setup),
     # not __main__'s copy.
-    sys.exit(importlib.import_module(f"{_load_mimic().__name__}.batch").main(started=_STARTED))
+    package = _load_mimic().__name__
+    status = importlib.import_module(f"{package}.batch").main(started=_STARTED)
+    if bpy is not None:  # a bpy-module worker or batch must end, too
+        importlib.import_module(f"{package}.anim").end_process(status)
+    sys.exit(status)

@@ -287,4 +287,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    if bpy is not None:  # `python addon/cli.py` in a bpy-module environment must end, too
+        _module("anim").end_process(status)
+    sys.exit(status)

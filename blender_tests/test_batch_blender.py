@@ -4,6 +4,7 @@ mid-run. Each good clip gets result.blend too; reports and BVHs equal cli.py's f
 (checked here on 5 clips, one per source clip and a second walk, each a Blender start-up;
 tests/python/test_batch.py checks all 20 without Blender)."""
 
+import glob
 import json
 import os
 import signal
@@ -28,6 +29,11 @@ MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head"
 
 def blender(script, *args):
     return [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--", *args]
+
+
+def in_flight(out):
+    """The pids of the workers running a job now (batch.py names a job's .partial-<pid>- folder)."""
+    return {int(os.path.basename(p).split("-")[1]) for p in glob.glob(os.path.join(out, "*", "*", ".partial-*"))}
 
 
 def stamps(out):
@@ -56,10 +62,11 @@ def test_batch_in_blender(tmp_path, mimic):
     killed, deadline = None, time.time() + 300
     while proc.poll() is None and time.time() < deadline:
         if killed is None and out.is_dir() and len(stamps(str(out))) >= 3:
-            workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
+            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
                        if "--blender-worker" in p.cmdline()]
-            if len(workers) == 2:
-                killed = workers[0].pid
+            busy = [pid for pid in in_flight(str(out)) if pid in workers]  # mid-job, by its .partial-<pid>-
+            if len(workers) == 2 and busy:
+                killed = busy[0]
                 os.kill(killed, signal.SIGKILL)
         time.sleep(0.05)
     stdout, stderr = proc.communicate(timeout=300)

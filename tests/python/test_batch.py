@@ -6,6 +6,7 @@ middle), then a rerun, then a rerun after a changed setting.
 """
 
 import csv
+import glob
 import json
 import os
 import signal
@@ -35,6 +36,11 @@ def without_timing(report):
     report = dict(report)
     report.pop("timing_s")  # the report's only timing field: seconds per stage
     return report
+
+
+def in_flight(out):
+    """The pids of the workers running a job now (batch.py names a job's .partial-<pid>- folder)."""
+    return {int(os.path.basename(p).split("-")[1]) for p in glob.glob(os.path.join(out, "*", "*", ".partial-*"))}
 
 
 def stamps(out):
@@ -84,10 +90,11 @@ def first_run(library):
     deadline = time.time() + 120
     while proc.poll() is None and time.time() < deadline:
         if killed is None and os.path.isdir(library["out"]) and len(stamps(library["out"])) >= 3:
-            workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
+            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
                        if "spawn_main" in " ".join(p.cmdline())]
-            if len(workers) >= 2:
-                killed = workers[0].pid
+            busy = [pid for pid in in_flight(library["out"]) if pid in workers]  # mid-job, by its .partial-<pid>-
+            if len(workers) >= 2 and busy:
+                killed = busy[0]
                 os.kill(killed, signal.SIGKILL)
         time.sleep(0.05)
     stdout, stderr = proc.communicate(timeout=180)
