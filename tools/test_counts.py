@@ -1,5 +1,6 @@
 """Prints what each CTest entry ran, from CTest's LastTest.log: the GoogleTest cases passed, and
-per pytest entry (the bindings, the in-Blender suite of each Blender version) pytest's counts.
+per other entry (the bindings' pytest, each Blender version's in-Blender pytest, the package
+tests, the real clicks) pytest's counts or CTest's verdict.
 
     python3 tools/test_counts.py build/Testing/Temporary/LastTest.log
 """
@@ -7,18 +8,22 @@ per pytest entry (the bindings, the in-Blender suite of each Blender version) py
 import re
 import sys
 
+PYTEST_COUNTS = re.compile(r"^=*\s*((?:\d+ (?:passed|failed|skipped|errors?|deselected|xfailed)(?:, )?)+)", re.M)
+
 
 def main(path):
     text = open(path, encoding="utf-8", errors="replace").read()
-    gtest = 0
-    rows = []
-    for name, output, verdict in re.findall(r'^\d+/\d+ Test: (\S+)\n.*?^Output:\n-+\n(.*?)<end of output>.*?^Test (\w+)',
-                                           text, re.M | re.S):
+    gtest, rows = 0, []
+    for block in re.split(r"^\d+/\d+ Test: ", text, flags=re.M)[1:]:
+        name = block.split("\n", 1)[0].strip()
+        output = block.split("<end of output>", 1)[0]
+        verdict = re.search(r"^Test (Passed|Failed|Not Run)", block, re.M)
+        verdict = verdict.group(1).lower() if verdict else "unknown"
         if "[  PASSED  ] 1 test." in output:
             gtest += 1
             continue
-        counts = re.findall(r"^=*\s*((?:\d+ (?:passed|failed|skipped|error|errors|deselected|xfailed)(?:, )?)+)", output, re.M)
-        rows.append(f"{name}: {counts[-1].strip() if counts else verdict.lower()}")
+        counts = PYTEST_COUNTS.findall(output)
+        rows.append(f"{name}: {counts[-1].strip() if counts else verdict}")
     print(f"GoogleTest cases passed: {gtest}")
     for row in rows:
         print(row)
