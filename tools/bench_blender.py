@@ -189,7 +189,8 @@ def floor_run(path):
     context = bpy.context
     src = key_floor(context, counts["source"], "floor_source")
     tgt = key_floor(context, counts["target"], "floor_target")
-    print("FLOOR " + json.dumps({"source": src, "target": tgt}), flush=True)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print("FLOOR " + json.dumps({"source": src, "target": tgt, "peak_mb": peak_mb}), flush=True)
 
 
 def one_size(frames, baseline, rigify=False):
@@ -244,8 +245,9 @@ def table(rows):
              "| file to baked s |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     floor = ["| frames | target | source keys | keys with foreach_set s | depsgraph copy s | target keys "
-             "| keys with foreach_set s | depsgraph copy s | floor s | file to baked s | Mimic's share s |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| keys with foreach_set s | depsgraph copy s | floor s | file to baked s | Mimic's share s "
+             "| file to baked ÷ floor | peak RSS MB, Mimic / floor |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     base_rate = None
     for r in rows:
         t, ta, fl = r["timing"], r["timing_again"], r["floor"]
@@ -268,7 +270,8 @@ def table(rows):
         again.append(f"{name} {r['import_again']:.3f} | {ta['read']:.3f} | {ta['abstract']:.3f} | {ta['map']:.3f} | "
                      f"{ta['bake']:.3f} | {ta['measure']:.3f} | {r['again']:.3f} | {r['import_again'] + r['again']:.3f} |")
         floor.append(f"{name} {r['source_keys']:,} | {fl['source'][0]:.3f} | {fl['source'][1]:.3f} | {r['keys']:,} | "
-                     f"{fl['target'][0]:.3f} | {fl['target'][1]:.3f} | {floor_s:.3f} | {total:.3f} | {total - floor_s:.3f} |")
+                     f"{fl['target'][0]:.3f} | {fl['target'][1]:.3f} | {floor_s:.3f} | {total:.3f} | {total - floor_s:.3f} | "
+                     f"{total / floor_s:.2f} | {r['peak_mb']:,.0f} / {fl['peak_mb']:,.0f} |")
     return ("First run (each size in a fresh Blender):\n\n" + "\n".join(first) +
             "\n\nRun again in the same session (a second Abstract & Retarget, then a second import of the file):\n\n" +
             "\n".join(again) + "\n\nBlender's floor (a fresh Blender: the same curves and key counts made with "
@@ -326,11 +329,13 @@ def main():
               + (f", constraint-and-bake {r['baseline']:.1f} s" if r["baseline"] else ""), flush=True)
     text = table(rows)
     load = f"load average (1 min) {load_before:.2f} at the start, {os.getloadavg()[0]:.2f} at the end"
+    form = "binary" if bpy.app.binary_path else "bpy module"
+    print(f"Blender {bpy.app.version_string} ({form})")
     print(text)
     print(load)
     if args.out:
         with open(args.out, "w") as f:
-            f.write(f"Blender {bpy.app.version_string}, {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
+            f.write(f"Blender {bpy.app.version_string} ({form}), {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
                     f"(43 joints) concatenated to each size; 3 sensors, 10 tags; target: a nine-year-old derived from "
                     f"the source. Made by `tools/bench_blender.py`; each size in its own Blender process; {load}.\n\n"
                     f"{text}\n")
