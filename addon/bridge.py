@@ -519,6 +519,9 @@ def read_source(context, obj):
     action = obj.animation_data.action if obj.animation_data else None
     if action is None and not needs_depsgraph(obj):
         raise MimicError(f"armature '{obj.name}' has no action to read")
+    if action is not None and anim.played_action(obj) is None:
+        raise MimicError(f"armature '{obj.name}' has action '{action.name}' assigned without a slot, so it does not "
+                         f"move: pick the action's slot for it (Action editor or Properties > Animation)")
     if needs_depsgraph(obj):
         motion = motion_from_depsgraph(context, obj, skeleton, start, end, fps)
     else:

@@ -109,3 +109,26 @@ def test_demo_constraints_hold_as_blender_evaluates_the_baked_action(clean_scene
             worst = max(worst, float(np.linalg.norm(hand - goal)))
     print(f"\ndemo drink onto the child: worst constraint error {worst * 1000:.5f} mm (Blender's evaluation)")
     assert worst < 1e-5
+
+
+def test_a_source_action_without_its_slot_is_refused_naming_it(clean_scene):
+    """On Blender 4.4+ an action assigned without a slot does not animate: reading its curves
+    would retarget a motion Blender does not show. Refused, naming the armature and the action."""
+    from mimic import anim
+    assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    if not anim.SLOTTED:
+        import pytest
+        pytest.skip("before 4.4 an action has no slots")
+    action = adult.animation_data.action
+    adult.animation_data.action_slot = None
+    assert largest_motion(adult, 1, 200) == 0.0  # Blender shows it still
+    bpy.ops.object.select_all(action="DESELECT")
+    message = None
+    try:
+        from mimic import bridge
+        bridge.read_source(bpy.context, adult)
+    except Exception as err:  # MimicError
+        message = str(err)
+    assert message is not None and message.startswith(
+        f"armature '{adult.name}' has action '{action.name}' assigned without a slot"), message
