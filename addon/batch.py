@@ -58,10 +58,6 @@ OUTPUTS = ("result.bvh", "report.json", "log.txt")
 BLEND = "result.blend"
 SUMMARY_FIELDS = ("clip", "target", "status", "message", "frames", "constraints", "worst_error_after_m",
                   "skate_ratio", "seconds")
-# cli.py options passed through to every job unchanged: (flag, takes a value)
-PASS_THROUGH = (("--bvh-scale", True), ("--sensors", True), ("--epsilon", True), ("--smoothing", True),
-                ("--mode", True), ("--no-gaze", False), ("--key-tolerance", True), ("--no-plant-feet", False),
-                ("--floor-height", True), ("--no-clearance", False), ("--root-motion", True))
 
 _loaded_at = None  # when this worker process loaded the add-on and its native module (once per process)
 
@@ -98,6 +94,11 @@ def _load_mimic():
         importlib.import_module(f"{package.__name__}.native")  # the compiled core, kept for every later job
         _loaded_at = time.time()
     return package
+
+
+def _schema():
+    """The add-on's settings_schema (bpy-free; imported without loading the core)."""
+    return importlib.import_module(f"{__package__ or _load_mimic().__name__}.settings_schema")
 
 
 def _require(name, purpose, instead):
@@ -328,8 +329,8 @@ def parse_args(argv):
     p.add_argument("--force", action="store_true", help="run every job even if its outputs are up to date")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--blender-worker", help=argparse.SUPPRESS)
-    for flag, takes_value in PASS_THROUGH:
-        p.add_argument(flag, **({} if takes_value else {"action": "store_true"}), help="as in cli.py")
+    p.add_argument("--bvh-scale", help="as in cli.py")
+    _schema().add_arguments(p, pass_through=True)  # cli.py's tuning options, passed to every job as given
     args = p.parse_args(argv)
     if args.blender_worker:
         return args
@@ -427,13 +428,7 @@ def plan(args, blender):
     if not clips:
         raise BatchError(f"no .bvh clips in {' '.join(args.clips)}")
     out = os.path.abspath(args.out)
-    common = []
-    for flag, takes_value in PASS_THROUGH:
-        value = getattr(args, flag[2:].replace("-", "_"))
-        if takes_value and value is not None:
-            common += [flag, str(value)]
-        elif not takes_value and value:
-            common.append(flag)
+    common = (["--bvh-scale", args.bvh_scale] if args.bvh_scale is not None else []) + _schema().pass_through(args)
     bone_map = os.path.abspath(args.bone_map) if args.bone_map else None
     if bone_map:
         common += ["--bone-map", bone_map]

@@ -68,7 +68,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv):
-    defaults = _module("pipeline").Settings()
+    schema = _module("settings_schema")
     p = _Parser(prog="mimic", description="Abstract and retarget motion capture keeping its spatial constraints.")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
@@ -82,25 +82,7 @@ def parse_args(argv):
     p.add_argument("--tags", help="tag sites from JSON (SPEC §6)")
     p.add_argument("--bone-map", help='bone-map JSON: {"mimic_bone_map": 1, "source": {role: bone}, '
                                       '"target": {role: bone}} (either side optional; see addon/bone_map_file.py)')
-    p.add_argument("--sensors", help="comma-separated source bones to track (default: both hands and the head)")
-    p.add_argument("--epsilon", type=float, default=defaults.epsilon, help="default proximity threshold, metres")
-    p.add_argument("--smoothing", type=float, default=defaults.smoothing_s, help="trajectory smoothing width, seconds")
-    p.add_argument("--mode", choices=("warp", "profile"), default=defaults.mode,
-                   help="interpolation between constraints")
-    p.add_argument("--no-gaze", action="store_true", help="do not look for gaze constraints")
-    p.add_argument("--gaze-cone", type=float, default=defaults.gaze_cone, metavar="DEGREES",
-                   help="visual cone: an object within this angle of the head's line of sight counts as looked at "
-                        "(default 12; 0: the line of sight must hit its figure)")
-    p.add_argument("--key-tolerance", type=float, default=defaults.key_tolerance,
-                   help="baked keys stay within this of every frame (quaternion units; metres), constraint frames "
-                        "exactly; 0 = every frame")
-    p.add_argument("--no-plant-feet", action="store_true", help="do not plant the feet on floor contacts")
-    p.add_argument("--floor-height", type=float, default=defaults.floor_height,
-                   help="floor plane height, metres (default: the source's lowest heel/toe point)")
-    p.add_argument("--no-clearance", action="store_true", help="let hands pass through tagged figures")
-    p.add_argument("--root-motion", choices=("scaled", "in-place", "source"), default=defaults.root_motion,
-                   help="the hips' travel: scaled by leg length (default), removed (in-place) or the source's own; "
-                        "the height above the floor is scaled in every mode")
+    schema.add_arguments(p)  # --sensors, --epsilon, ... (settings_schema.FIELDS)
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
     p.add_argument("--report", help="write the report JSON here")
@@ -117,12 +99,7 @@ def parse_args(argv):
         p.error("give --bvh clip.bvh or --source ARMATURE")
     if args.bvh_scale < 0:
         p.error(f"--bvh-scale must be positive, got {args.bvh_scale}")
-    if args.epsilon <= 0:
-        p.error(f"--epsilon must be positive, got {args.epsilon}")
-    if args.smoothing <= 0:
-        p.error(f"--smoothing must be positive, got {args.smoothing}")
-    if not args.key_tolerance >= 0:
-        p.error(f"--key-tolerance must be 0 or more, got {args.key_tolerance}")
+    schema.check_args(args, p.error)
     return args
 
 

@@ -9,19 +9,15 @@ import time
 
 import numpy as np
 
-from . import bone_map_file, pipeline, report
+from . import bone_map_file, pipeline, report, settings_schema
 from .native import call, core
 
 
 def settings_from_args(args):
     """The run's Settings; reads --bone-map (MimicError naming the file and key at fault)."""
     maps = bone_map_file.load(args.bone_map) if args.bone_map else bone_map_file.BoneMapFile()
-    return pipeline.Settings(sensors=args.sensors.split(",") if args.sensors else None, epsilon=args.epsilon,
-                             smoothing_s=args.smoothing, mode=args.mode, find_gaze=not args.no_gaze,
-                             key_tolerance=args.key_tolerance,
-                             plant_feet=not args.no_plant_feet, floor_height=args.floor_height,
-                             clearance=not args.no_clearance, source_map=maps.source, target_map=maps.target,
-                             bone_map_file=args.bone_map, root_motion=args.root_motion, gaze_cone=args.gaze_cone)
+    return pipeline.Settings(**settings_schema.from_args(args), source_map=maps.source, target_map=maps.target,
+                             bone_map_file=args.bone_map)
 
 
 def target_skeleton(args, clip):

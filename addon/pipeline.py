@@ -7,11 +7,11 @@ World space is Blender's (Z up, metres); frames are 0-based indices into the cli
 """
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 
 import numpy as np
 
-from . import rig_geometry
+from . import rig_geometry, settings_schema
 from .errors import MimicError
 from .native import call, core
 
@@ -19,33 +19,15 @@ DEFAULT_SENSOR_ROLES = ("left_hand", "right_hand", "head")
 HAND_ROLES = ("left_hand", "right_hand")
 
 
-@dataclass
-class Settings:
-    """What a run may change. Lengths in metres, times in seconds."""
-
-    sensors: list | None = None       # source bone names; None = both hands and the head
-    epsilon: float = 0.15             # default proximity threshold (tags may set their own)
-    smoothing_s: float = 0.055        # Gaussian width of the trajectory filters
-    mode: str = "warp"                # "warp" (detail-preserving) or "profile" (paper's slerp by s-hat)
-    find_gaze: bool = True
-    # Visual cone, degrees: an object counts as looked at within this angle of the head's line
-    # of sight (people turn the head part of the way, the eyes 10-15 degrees more).
-    gaze_cone: float = 12.0
-    spine_assist: bool = True
-    plant_feet: bool = True           # floor contacts of heels and toes -> planted feet on the target
-    floor_height: float | None = None  # floor plane z, metres; None = the source's lowest sole point
-    clearance: bool = True            # hands keep out of tagged figures' boxes
-    # The hips' horizontal travel: "scaled" by leg length, "in-place" (travel removed, sway kept)
-    # or "source" (unscaled); their height above the floor is scaled in every mode.
-    root_motion: str = "scaled"
-    source_map: dict = field(default_factory=dict)  # role -> bone name overrides
-    target_map: dict = field(default_factory=dict)
-    bone_map_file: str | None = None  # the file source_map / target_map came from (named in errors)
-    # Baked keys stay within this of every frame's value (quaternion components, ~0.01 degrees
-    # per joint at 1e-4; metres); 0 keys every frame. Constraint frames and holds are keyed
-    # exactly. At 1e-4 on the CMU clips every joint stays within 0.46 mm of the solved pose
-    # with 21-54 keys per frame (1e-5: 0.04 mm, 49-79 keys); Blender's "Clean Channels" uses 0.001.
-    key_tolerance: float = 1e-4
+# What a run may change: every field of settings_schema.FIELDS (lengths in metres, times in
+# seconds, angles in degrees), plus what the command line and the panel give otherwise.
+Settings = make_dataclass("Settings", [(f.name, object, field(default=f.default)) for f in settings_schema.FIELDS] + [
+    ("spine_assist", bool, field(default=True)),  # let the spine bend when an arm cannot reach (not a user setting)
+    ("source_map", dict, field(default_factory=dict)),  # role -> bone name overrides
+    ("target_map", dict, field(default_factory=dict)),
+    ("bone_map_file", object, field(default=None)),  # the file source_map / target_map came from (named in errors)
+])
+Settings.__module__, Settings.__doc__ = __name__, "What a run may change (settings_schema.FIELDS and the bone map)."
 
 
 @dataclass
@@ -153,8 +135,7 @@ def abstract(clip, tags, settings):
     if not sensors:
         raise MimicError("no tracking sensors: the source has no hands or head in its bone map")
     native_tags = [_tag_dict(t, settings.epsilon) for t in tags]
-    options = {"smoothing_sigma_s": settings.smoothing_s, "default_epsilon": settings.epsilon,
-               "find_gaze": settings.find_gaze, "gaze_cone_deg": settings.gaze_cone}
+    options = settings_schema.abstract_options(settings)
     raw = call(core.abstract, clip.skeleton, clip.motion, [{"joint": s} for s in sensors], native_tags, options)
     for c in raw["constraints"] + raw["gaze"]:
         c["enabled"] = True
@@ -208,15 +189,11 @@ def native_settings(settings, keep_mapped=True):
     """The core's RetargetSettings (named fields, the core's defaults) for a run's Settings."""
     native = core.RetargetSettings()
     try:  # a mode or root motion the core does not know: its InputError names it
-        native.mode = settings.mode
-        native.root_motion = settings.root_motion
+        settings_schema.set_retarget_settings(native, settings)
     except core.InputError as exc:
         raise MimicError(str(exc)) from None
     native.spine_assist = settings.spine_assist
     native.keep_mapped = keep_mapped
-    native.feet.enabled = settings.plant_feet
-    native.feet.floor_height = settings.floor_height
-    native.clearance.enabled = settings.clearance
     return native
 
 

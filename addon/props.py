@@ -1,14 +1,12 @@
 """Mimic's settings and results, kept per scene under scene.mimic (saved in the .blend).
 
-The run settings' defaults are pipeline.Settings' (one definition, shared with cli.py)."""
-
-import math
+The run settings' properties are made from settings_schema (one definition, shared with cli.py)."""
 
 import bpy
 
-from .pipeline import Settings
+from . import settings_schema
 
-_DEFAULTS = Settings()
+_EPSILON = settings_schema.BY_NAME["epsilon"].default
 
 
 def _is_armature(_self, obj):
@@ -103,7 +101,7 @@ def _set_use_epsilon(self, value):
     obj = self.id_data
     if value and "mimic_epsilon" not in obj.keys():
         scene = bpy.context.scene
-        obj["mimic_epsilon"] = float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _DEFAULTS.epsilon
+        obj["mimic_epsilon"] = float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _EPSILON
     elif not value and "mimic_epsilon" in obj.keys():
         del obj["mimic_epsilon"]
 
@@ -113,7 +111,7 @@ def _get_epsilon(self):
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
     scene = bpy.context.scene
-    return float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _DEFAULTS.epsilon
+    return float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _EPSILON
 
 
 def _set_epsilon(self, value):
@@ -198,45 +196,6 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     target: bpy.props.PointerProperty(
         name="Target", type=bpy.types.Object, poll=_is_armature, update=_target_changed,
         description="Armature to retarget onto (the secondary agent)")
-    sensors: bpy.props.StringProperty(
-        name="Sensors", default="",
-        description="Comma-separated source bones to track; empty = both hands and the head from the bone map")
-    epsilon: bpy.props.FloatProperty(
-        name="Epsilon", default=_DEFAULTS.epsilon, min=0.001, soft_max=0.5, unit="LENGTH",
-        description="Default proximity threshold (a tag's mimic_epsilon overrides it)")
-    smoothing: bpy.props.FloatProperty(
-        name="Smoothing", default=_DEFAULTS.smoothing_s, min=0.001, soft_max=0.3, unit="TIME_ABSOLUTE",
-        description="Gaussian width of the trajectory filters, seconds")
-    mode: bpy.props.EnumProperty(
-        name="Interpolation",
-        items=[("warp", "Warp", "IK corrections as smooth displacement curves on the mapped motion (keeps detail)"),
-               ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")],
-        default=_DEFAULTS.mode)
-    find_gaze: bpy.props.BoolProperty(name="Gaze", default=_DEFAULTS.find_gaze,
-                                      description="Find and keep gaze constraints")
-    gaze_cone: bpy.props.FloatProperty(
-        name="Gaze Cone", default=math.radians(_DEFAULTS.gaze_cone), min=0.0, max=math.radians(89.0),
-        subtype="ANGLE",
-        description="An object within this angle of the head's line of sight counts as looked at (the eyes "
-                    "turn further than the head); 0: the line of sight must hit its figure")
-    key_tolerance: bpy.props.FloatProperty(
-        name="Key Tolerance", default=_DEFAULTS.key_tolerance, min=0.0, soft_max=1e-3, precision=2, unit="LENGTH",
-        description="Baked location keys stay within this distance of every frame's value, rotation keys within "
-                    "the same number in quaternion components (0.1 mm: about 0.01 degrees); a key is kept only "
-                    "where linear interpolation needs it; constraint frames are keyed exactly. 0 keys every frame")
-    plant_feet: bpy.props.BoolProperty(
-        name="Plant Feet", default=_DEFAULTS.plant_feet,
-        description="Heels and toes touching the floor in the source stay planted on the target")
-    clearance: bpy.props.BoolProperty(
-        name="Clearance", default=_DEFAULTS.clearance,
-        description="Reaching hands keep out of tagged figures' boxes (except the one they touch)")
-    root_motion: bpy.props.EnumProperty(
-        name="Root Motion",
-        items=[("scaled", "Scaled", "The hips travel as the source's, scaled by leg length"),
-               ("in-place", "In Place", "The travel is removed; the hips sway about the start"),
-               ("source", "Source", "The source's own travel, unscaled")],
-        default=_DEFAULTS.root_motion,
-        description="How the hips travel (their height above the floor is scaled in every mode)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()
     gaze: bpy.props.CollectionProperty(type=MimicGazeItem)
@@ -251,6 +210,33 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
     tag_index: bpy.props.IntProperty()
     picked_source: bpy.props.StringProperty(description="The source's name when it was picked")
     picked_target: bpy.props.StringProperty(description="The target's name when it was picked")
+
+
+def _setting_property(f):
+    """The panel's property of a settings_schema field."""
+    kwargs = dict(name=f.label, description=f.description, **f.panel)
+    if f.choices:
+        return bpy.props.EnumProperty(items=list(f.choices), default=f.default, **kwargs)
+    if f.type is bool:
+        return bpy.props.BoolProperty(default=f.default, **kwargs)
+    if f.type is list:
+        return bpy.props.StringProperty(default=", ".join(f.default or ()), **kwargs)
+    return bpy.props.FloatProperty(default=settings_schema.prop_value(f, f.default), **kwargs)
+
+
+def _add_settings(cls, after):
+    """The run settings (sensors, epsilon, smoothing, ...) as properties of cls, after its property `after`:
+    one per settings_schema field with a panel property."""
+    own = cls.__annotations__
+    items = list(own.items())
+    at = [k for k, _ in items].index(after) + 1
+    own.clear()
+    own.update(items[:at])
+    own.update((f.prop, _setting_property(f)) for f in settings_schema.FIELDS if f.prop)
+    own.update(items[at:])
+
+
+_add_settings(MimicSceneSettings, after="target")
 
 
 classes = (MimicConstraintItem, MimicGazeItem, MimicBoneMapItem, MimicObjectTag, MimicSceneSettings)

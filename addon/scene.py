@@ -9,13 +9,12 @@ Tags JSON as scene objects and the mouth site: tag_objects.py; the batch CLI: cl
 """
 
 import json
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import bake, bridge, control_rig, pipeline, props, report
+from . import bake, bridge, control_rig, pipeline, props, report, settings_schema
 from .errors import MimicError
 from .native import call, core
 
@@ -27,11 +26,7 @@ def settings_from_scene(scene):
     s = scene.mimic
     overrides_src = {i.role: i.source_bone for i in s.bone_map if i.source_bone}
     overrides_tgt = {i.role: i.target_bone for i in s.bone_map if i.target_bone}
-    sensors = [n.strip() for n in s.sensors.split(",") if n.strip()] or None
-    return pipeline.Settings(sensors=sensors, epsilon=s.epsilon, smoothing_s=s.smoothing, mode=s.mode,
-                             find_gaze=s.find_gaze, gaze_cone=math.degrees(s.gaze_cone), plant_feet=s.plant_feet, clearance=s.clearance,
-                             source_map=overrides_src, target_map=overrides_tgt,
-                             key_tolerance=s.key_tolerance, root_motion=s.root_motion)
+    return pipeline.Settings(**settings_schema.from_panel(s), source_map=overrides_src, target_map=overrides_tgt)
 
 
 def source_clip(context, source):
