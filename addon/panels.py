@@ -7,6 +7,7 @@ gaze and the bone map; lengths and times carry units; frames are scene frames.
 
 import bpy
 
+from . import settings_schema
 from .operators import why_not_ready
 
 
@@ -69,12 +70,14 @@ class MIMIC_PT_settings(_SidebarTab, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.mimic
         col = self.layout.column()
-        for prop in ("sensors", "epsilon", "smoothing", "mode", "gaze_cone", "key_tolerance", "root_motion"):
-            _labelled(col, s, prop)
+        fields = [f for f in settings_schema.FIELDS if f.prop]  # the switches under "Keep", the rest above
+        for f in fields:
+            if f.type is not bool:
+                _labelled(col, s, f.prop)
         col = _split(self.layout.column(heading="Keep"))
-        col.prop(s, "find_gaze")
-        col.prop(s, "plant_feet")
-        col.prop(s, "clearance")
+        for f in fields:
+            if f.type is bool:
+                col.prop(s, f.prop)
 
 
 class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
