@@ -5,8 +5,8 @@ cli.py's options and their range checks, batch.py's pass-through, settings_from_
 (outputs.py), settings_from_scene (scene.py) and what reaches the core (pipeline.py).
 
 A Field's `core` says where its value goes: "abstract:KEY" (a key of core.abstract's options),
-"retarget:PATH" (an attribute of core.RetargetSettings, dotted), "tags:..." or None (used by the
-add-on itself). Where the add-on's default differs from the core's, `why` says why.
+"retarget:PATH" (an attribute of core.RetargetSettings, dotted) or None (used by the add-on
+itself). Where the add-on's default differs from the core's, `why` says why.
 """
 
 import math
