@@ -23,6 +23,7 @@ case "${1:-}" in
       rm -rf "$root.tmp"
       debootstrap --variant=minbase trixie "$root.tmp" http://deb.debian.org/debian >"$cache/debootstrap.log" 2>&1 \
         || { tail -5 "$cache/debootstrap.log" >&2; echo "debian13: debootstrap failed (log: $cache/debootstrap.log)" >&2; exit 1; }
+      rm -rf "$root"  # a root left half-made by an interrupted run
       mv "$root.tmp" "$root"
     fi
     chroot "$root" bash -c "apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
