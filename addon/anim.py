@@ -153,12 +153,14 @@ def blender_command(script):
     return [sys.executable, script, "--"]
 
 
-def end_process(code):
-    """End a script's process with exit status `code`. In a bpy-module Python (no binary) the
-    process ends before C++ static destructors run, as the binary ends: after a .blend was
-    saved, bpy 4.5's file-closing thread waits in one forever (tools/bpy_blender.py does the
-    same for every script it runs)."""
-    if bpy.app.binary_path:
+def end_process(code, script):
+    """End a script's run with exit status `code`. Where `script` is the program this Python was
+    started with (`python addon/cli.py ...` in a bpy-module environment), the process ends before
+    C++ static destructors run, as the binary ends: after a .blend was saved, bpy 4.5's
+    file-closing thread waits in one forever. A script run by another (Blender's -P, runpy)
+    leaves the ending to it (tools/bpy_blender.py ends the same way)."""
+    started = next((a for a in getattr(sys, "orig_argv", [])[1:] if not a.startswith("-")), None)
+    if bpy.app.binary_path or started is None or os.path.realpath(started) != os.path.realpath(script):
         sys.exit(code)
     sys.stdout.flush()
     sys.stderr.flush()

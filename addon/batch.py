@@ -709,6 +709,6 @@ if __name__ == "__main__":
     # not __main__'s copy.
     package = _load_mimic().__name__
     status = importlib.import_module(f"{package}.batch").main(started=_STARTED)
-    if bpy is not None:  # a bpy-module worker or batch must end, too
-        importlib.import_module(f"{package}.anim").end_process(status)
+    if bpy is not None:  # `python batch.py` in a bpy-module environment (a worker) must end, too
+        importlib.import_module(f"{package}.anim").end_process(status, __file__)
     sys.exit(status)

@@ -266,5 +266,5 @@ def main(argv=None):
 if __name__ == "__main__":
     status = main()
     if bpy is not None:  # `python addon/cli.py` in a bpy-module environment must end, too
-        _module("anim").end_process(status)
+        _module("anim").end_process(status, __file__)
     sys.exit(status)
