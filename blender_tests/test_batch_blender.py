@@ -122,11 +122,12 @@ def test_batch_in_blender(tmp_path, mimic):
     start = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     again = time.perf_counter() - start
-    totals = json.loads((out / "summary.json").read_text())["totals"]
+    rerun = json.loads((out / "summary.json").read_text())
+    totals = rerun["totals"]
     print(f"rerun in Blender: {again:.2f} s wall, {totals['seconds']:.2f} s in batch.py "
           f"(first run {first_totals['seconds']:.1f} s in batch.py)")
     assert r.returncode == 2
-    assert totals["ran"] == 0
+    assert totals["ran"] == 0, [(j["clip"], j["status"], j.get("message")) for j in rerun["jobs"] if j.get("ran")]
     assert stamps(str(out)) == before
     # Blender's own start-up and exit (3-4 s on the 2-core CI machine, with or without work) is
     # not the batch's: the 10% bound is on the time batch.py reports, from its first line on.
