@@ -342,3 +342,6 @@ def main():
 
 
 main()
+load_mimic()
+from mimic import anim  # noqa: E402
+anim.end_process(0, __file__)  # a bpy-module run must end, too (bpy 4.5 hangs at exit after a save)
