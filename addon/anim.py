@@ -20,15 +20,17 @@ SLOTTED = bpy.app.version >= (4, 4, 0)  # actions with slots, layers, strips and
 POSE_BONE_SELECT = bpy.app.version >= (5, 0, 0)  # selection state moved from Bone to PoseBone
 
 
-def _slot_for(action, obj):
-    """The action's slot for obj: the one obj plays, else the one named after it (made if missing)."""
+def _played_slot(action, obj):
+    """The action's slot obj plays, else the one named after obj, else None."""
     ad = obj.animation_data
     if ad is not None and ad.action == action and ad.action_slot is not None:
         return ad.action_slot
-    for slot in action.slots:
-        if slot.target_id_type == "OBJECT" and slot.name_display == obj.name:
-            return slot
-    return action.slots.new(id_type="OBJECT", name=obj.name)
+    return next((s for s in action.slots if s.target_id_type == "OBJECT" and s.name_display == obj.name), None)
+
+
+def _slot_for(action, obj):
+    """The action's slot for obj (_played_slot), made when there is none."""
+    return _played_slot(action, obj) or action.slots.new(id_type="OBJECT", name=obj.name)
 
 
 def _channelbag(action, slot, create):
@@ -116,10 +118,7 @@ def fcurves(obj, action=None):
         return ()
     if not SLOTTED:
         return action.fcurves
-    ad = obj.animation_data
-    slot = ad.action_slot if ad is not None and ad.action == action else None
-    if slot is None:
-        slot = next((s for s in action.slots if s.target_id_type == "OBJECT" and s.name_display == obj.name), None)
+    slot = _played_slot(action, obj)
     if slot is None:
         return ()
     bag = _channelbag(action, slot, create=False)
