@@ -1,4 +1,4 @@
-"""Many clips onto many targets on Dask (SPEC §6): every clip x target is one cli.py job.
+"""Many clips onto many targets on Dask (docs/spec.md §6): every clip x target is one cli.py job.
 
     python3 addon/batch.py CLIPS... --out DIR [--target-age 9 12 | --target-stature 1.33 | --target-bvh RIG...]
         [--tags tags.json] [--bone-map map.json] [--workers N | --scheduler tcp://HOST:8786] [--retries K]

@@ -529,7 +529,7 @@ def read_source(context, obj):
     return skeleton, motion, start
 
 
-# --- Tag sites from the scene (SPEC §2) -----------------------------------------------------
+# --- Tag sites from the scene (docs/spec.md §2) -----------------------------------------------------
 
 def _figure_box(obj):
     """World oriented bounding box of an object with geometry: (centre, axes 3x3 columns, size)."""

@@ -1,4 +1,4 @@
-"""Mimic's batch entry point (SPEC §6), with or without Blender.
+"""Mimic's batch entry point (docs/spec.md §6), with or without Blender.
 
     blender -b [scene.blend] --python-exit-code 1 -P addon/cli.py -- \\
         [--source Adult | --bvh clip.bvh] [--target Child | --target-bvh rig.bvh | --target-age 9 |
@@ -79,7 +79,7 @@ def parse_args(argv):
     tgt.add_argument("--target-bvh", help="target rig from a BVH hierarchy")
     tgt.add_argument("--target-age", type=float, help="derive the target from the source for this age (years)")
     tgt.add_argument("--target-stature", type=float, help="derive the target from the source for this stature (m)")
-    p.add_argument("--tags", help="tag sites from JSON (SPEC §6)")
+    p.add_argument("--tags", help="tag sites from JSON (docs/spec.md §6)")
     p.add_argument("--bone-map", help='bone-map JSON: {"mimic_bone_map": 1, "source": {role: bone}, '
                                       '"target": {role: bone}} (either side optional; see addon/bone_map_file.py)')
     schema.add_arguments(p)  # --sensors, --epsilon, ... (settings_schema.FIELDS)

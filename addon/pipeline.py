@@ -198,7 +198,7 @@ def native_settings(settings, keep_mapped=True):
 
 
 def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=True):
-    """Map the clip onto `target` keeping the enabled constraints (paper §5-6, SPEC §4).
+    """Map the clip onto `target` keeping the enabled constraints (paper §5-6, docs/spec.md §4).
 
     keep_mapped=False leaves Retargeting.mapped None (the naive copy is only for plots and
     comparisons; it is as large as the result)."""
@@ -255,7 +255,7 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
 
 
 def report(clip, abstraction, retargeting, timing=None):
-    """SPEC §6's report as plain data."""
+    """docs/spec.md §6's report as plain data."""
     roles = sorted(set(abstraction.source_map) | set(retargeting.target_map if retargeting else {}))
     bone_map_pairs = {r: [abstraction.source_map.get(r), (retargeting.target_map if retargeting else {}).get(r)]
                       for r in roles}

@@ -57,7 +57,7 @@ class MimicBoneMapItem(bpy.types.PropertyGroup):
     target_bone: bpy.props.StringProperty(name="Target Bone", description="The target's bone for this role")
 
 
-# --- A tag's properties as fields: the custom properties of SPEC §2, read and written in place
+# --- A tag's properties as fields: the custom properties of docs/spec.md §2, read and written in place
 
 _TAG_TYPES = [("NONE", "None", "Not a Mimic tag"),
               ("SELF", "Self", "A site on the source's own body (parented to one of its bones)"),

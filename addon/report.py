@@ -1,4 +1,4 @@
-"""The report (SPEC §6): plain JSON-ready data, written atomically; schema in report_schema.json."""
+"""The report (docs/spec.md §6): plain JSON-ready data, written atomically; schema in report_schema.json."""
 
 import json
 import math

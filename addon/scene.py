@@ -2,7 +2,7 @@
 bridge, runs the bpy-free pipeline, stores the editable constraint list and markers, and has
 bake.py write the results. Shared by the operators and by cli.py inside Blender.
 
-Results are non-destructive (SPEC §5): a new action "<source action>.mimic" on the target
+Results are non-destructive (docs/spec.md §5): a new action "<source action>.mimic" on the target
 (replaced on re-run), animated copies of carried objects in the collection "Mimic Result".
 Everything is computed before anything is written, so a refused run changes nothing.
 Tags JSON as scene objects and the mouth site: tag_objects.py; the batch CLI: cli.py.

@@ -44,7 +44,7 @@ FIELDS = (
           core="abstract:default_epsilon",
           why="the core's ConstraintSettings.default_epsilon (0.05) is only a fallback for a tag whose own "
               "epsilon is 0; the add-on never leaves one at 0 (pipeline gives every tag without its own this "
-              "default), so the core's is never used; the add-on's is 0.15 m, as in the README's tags example"),
+              "default), so the core's is never used; the add-on's is 0.15 m, as in the README's tags JSON example"),
     Field("smoothing_s", float, 0.055, "s", "--smoothing", "trajectory smoothing width, seconds",
           prop="smoothing", label="Smoothing", description="Gaussian width of the trajectory filters, seconds",
           panel={"min": 0.001, "soft_max": 0.3, "unit": "TIME_ABSOLUTE"}, check="positive",

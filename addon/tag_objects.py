@@ -1,5 +1,5 @@
 """Tag sites as scene objects: tagged Empties (and figure boxes) from tags JSON, and the SELF
-"mouth" site on the source's head. They hold the same custom properties (SPEC §2) as
+"mouth" site on the source's head. They hold the same custom properties (docs/spec.md §2) as
 hand-made tags.
 """
 

@@ -1,4 +1,4 @@
-"""Tag sites (paper §3.3, SPEC §2) as plain data, from tags JSON or from the Blender scene.
+"""Tag sites (paper §3.3, docs/spec.md §2) as plain data, from tags JSON or from the Blender scene.
 
 bpy-free: the bridge turns tagged objects into TagSpec; the CLI reads JSON into TagSpec.
 World space is Blender's (Z up, metres).
@@ -98,7 +98,7 @@ def validate(tags, bone_names=None):
 
 
 def load_json(path, bone_names=None):
-    """Reads SPEC §6's tags JSON. Raises MimicError naming the file and the tag at fault."""
+    """Reads docs/spec.md §6's tags JSON. Raises MimicError naming the file and the tag at fault."""
     return parse(json_io.read(path, "tags JSON"), path, bone_names)
 
 

@@ -16,7 +16,7 @@ from test_bad_input_blender import assert_unchanged, record, snapshot
 
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
 CORPUS = os.path.join(REPO, "tests", "bad_input")
-CONTACT_TOL_M = 1e-3  # SPEC §7
+CONTACT_TOL_M = 1e-3  # docs/spec.md §7
 
 
 def _error(op):

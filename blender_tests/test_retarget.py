@@ -14,7 +14,7 @@ import pytest
 from conftest import SHARED_DATA
 
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
-CONTACT_TOL_M = 1e-3  # SPEC §7: constraint error <= 1 mm where reachable
+CONTACT_TOL_M = 1e-3  # docs/spec.md §7: constraint error <= 1 mm where reachable
 
 
 def _keys(obj):

@@ -412,8 +412,8 @@ TEST_F(RetargetTest, ModeQualityComparison) {
     lost_detail[k] = std::sqrt(detail / n);
     for (const GoalReport& g : res.goals) EXPECT_LE(g.error_after_m, mapping_fixtures::kMetreTol);
   }
-  // Why warp is the default (RetargetSettings, README): both meet every goal, warp stays closer
-  // to the mapped motion and keeps more of its frame-to-frame detail (README: 8.3 vs 19.6 deg).
+  // Why warp is the default (RetargetSettings, docs/method.md): both meet every goal, warp stays closer
+  // to the mapped motion and keeps more of its frame-to-frame detail (docs/method.md: 8.3 vs 19.6 deg).
   EXPECT_LT(deviation_deg[0], deviation_deg[1]);
   EXPECT_LT(lost_detail[0], lost_detail[1]);
   EXPECT_LT(deviation_deg[0], 0.6 * deviation_deg[1]);

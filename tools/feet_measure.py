@@ -2,7 +2,7 @@
 reader), never Mimic's own report.
 
 For a source clip and the retargeted result:
-* skate ratio (the README's definition): the clip resampled to 20 fps (and at the clip's own
+* skate ratio (docs/method.md's definition): the clip resampled to 20 fps (and at the clip's own
   rate); a step of a sole point is a contact step when the point is below 5 cm above the floor
   at both ends, it skates when it moves more than 2.5 cm horizontally; ratio = skating /
   contact steps over the heel and toe points of both feet;
@@ -128,7 +128,7 @@ def measure(source_bvh, result_bvh, report, contacts=None):
 
 
 def row(name, m):
-    """One line of the README's table."""
+    """One line of docs/measurements.md's gait table."""
     return (f"| {name} | {m['frames']} @ {m['fps']:g} | {100 * m['skate20_source'][0]:.1f} / {100 * m['skate20_result'][0]:.1f} "
             f"| {100 * m['skate_clip_source'][0]:.1f} / {100 * m['skate_clip_result'][0]:.1f} | {m['contacts']} "
             f"| {100 * m['travel_source_max_m']:.1f} / {100 * m['travel_max_m']:.2f} "

@@ -9,7 +9,7 @@ Writes
                             down on the table, return to rest.
   adult_touch_table.bvh     glance at the table, reach and rest the right palm on its top, hold,
                             return.
-  demo_tags.json            the scene both clips share (SPEC §6 tags JSON, Blender world: Z up,
+  demo_tags.json            the scene both clips share (docs/spec.md §6 tags JSON, Blender world: Z up,
                             metres, the character faces -Y): table_top FIXED, mug_handle MOBILE
                             FREE, mouth SELF on "head".
   demo_truth.json           the ground-truth frames of both clips (grasp, holds, put-down, glance).
@@ -559,7 +559,7 @@ def to_blender(v):
 
 
 def tags_doc():
-    """SPEC §6 tags JSON of the scene (Blender world, metres)."""
+    """docs/spec.md §6 tags JSON of the scene (Blender world, metres)."""
     def r(v):
         return [round(float(x), 4) for x in v]
     table_size = np.array([TABLE_SIZE[0], TABLE_SIZE[2], TABLE_SIZE[1]])

@@ -18,7 +18,7 @@ import _mimic_native as core  # noqa: E402
 import make_assets  # noqa: E402
 from addon import tags as tags_json  # noqa: E402
 
-FRAME_TOL = 4          # frames at 120 Hz: SPEC §7's detection window
+FRAME_TOL = 4          # frames at 120 Hz: docs/spec.md §7's detection window
 HOLD_END_TOL = 12      # frames: a hold ends when the hand is slow, a little after it sets off
 CONTACT_TOL_M = 0.010  # the wrist meets the handle / the mouth site within 1 cm
 SENSORS = [{"joint": "lHand"}, {"joint": "rHand"}, {"joint": "head"}]

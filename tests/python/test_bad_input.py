@@ -20,7 +20,7 @@ PREVIOUS = b"previous result\n"
 
 
 def cli_args(case, out_dir):
-    """The manifest's command line for one case (SPEC §6), outputs in out_dir."""
+    """The manifest's command line for one case (docs/spec.md §6), outputs in out_dir."""
     args = ["--bvh", os.path.join(CORPUS, case["bvh"])]
     if case.get("tags"):
         args += ["--tags", os.path.join(CORPUS, case["tags"])]

@@ -12,7 +12,7 @@ are the generator's truth; for CMU the core's detector on the source.
 Per clip: the result's skate ratio at 20 fps and at the clip's rate is at most 2 % and at most
 the source's; every contact's planted point moves at most 1 cm over the floor; the largest
 knee-angle change per frame is at most the source's + 1 degree; no sole point goes below the
-target's floor. Run with -s for the table the README shows."""
+target's floor. Run with -s for the table in docs/measurements.md."""
 
 import json
 import os

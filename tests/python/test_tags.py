@@ -1,4 +1,4 @@
-"""Tags JSON (SPEC §6): good files parse in metres; every bad value is named."""
+"""Tags JSON (docs/spec.md §6): good files parse in metres; every bad value is named."""
 
 import json
 import os

@@ -1,4 +1,4 @@
-// Abstraction of one clip (paper §3, §4, §6; SPEC §3): the single entry the add-on calls.
+// Abstraction of one clip (paper §3, §4, §6; docs/spec.md §3): the single entry the add-on calls.
 //
 //   sensors' trajectories -> stops (zero-crossings) -> proximity to tag sites -> spatial
 //   constraints (hold intervals, grasp/release, SELF locations bone-relative)

@@ -1,4 +1,4 @@
-// Bone map: which joint of a rig plays which humanoid role (SPEC §4.1), and the rig's joint
+// Bone map: which joint of a rig plays which humanoid role (docs/spec.md §4.1), and the rig's joint
 // chains (paper Fig. 3) derived from it.
 //
 // Detection reads bone names, tolerant of the common conventions:

@@ -1,5 +1,5 @@
 // Constraints -> goals: what the target has to meet, from the reviewed constraints of the
-// source (paper §5-6, SPEC §4.3-4.5). The mapping step between abstraction and retarget.h:
+// source (paper §5-6, docs/spec.md §4.3-4.5). The mapping step between abstraction and retarget.h:
 //  * the goal's effector is the target joint of the sensor's role (source map -> target map);
 //  * FIXED / MOBILE constraints keep their world location; SELF ones hang on the target joint
 //    of the site bone's role, the offset carried over by the bone's size ratio

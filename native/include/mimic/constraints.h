@@ -1,4 +1,4 @@
-// Spatial constraint recognition (paper §3.4, §4; SPEC §3.3-3.5).
+// Spatial constraint recognition (paper §3.4, §4; docs/spec.md §3.3-3.5).
 //
 // For each tracked sensor: its trajectory is smoothed (signal.h) and its stops found
 // (zero_crossings.h: speed minima with the span [first, last] of their zero-crossings). At each

@@ -1,4 +1,4 @@
-// Visual attention (paper §6, SPEC §3.6): the line of sight, its zero-crossings (angular speed
+// Visual attention (paper §6, docs/spec.md §3.6): the line of sight, its zero-crossings (angular speed
 // extrema of the gaze direction) and ray casts against the tag figures' oriented boxes.
 //
 // The gaze direction is a unit vector per frame; smoothing and differentiating it as a 3D

@@ -1,4 +1,4 @@
-// Gaze on the target (retarget stage 6, after the spine; paper §6, SPEC §4.4): at each gaze
+// Gaze on the target (retarget stage 6, after the spine; paper §6, docs/spec.md §4.4): at each gaze
 // frame the neck takes a share of the turn (neck_share), the head the rest so its line of
 // sight passes through the point, and mapped eyes aim at it (vergence); the neck-head chain
 // is then interpolated by s_hat (interpolate.h). gaze.h finds gaze constraints on the source;

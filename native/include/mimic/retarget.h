@@ -1,4 +1,4 @@
-// Retarget: the one call the add-on makes per clip (paper §5-6, SPEC §4).
+// Retarget: the one call the add-on makes per clip (paper §5-6, docs/spec.md §4).
 //
 // Retarget() is the list of its stages, in the order it runs them; each stage is a function
 // over explicit inputs and outputs in its own file:

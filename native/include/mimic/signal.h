@@ -1,5 +1,5 @@
 // Gaussian smoothing and derivative-of-Gaussian differentiation of 3D trajectories
-// (paper §3.1: the Marr-Hildreth analogy; SPEC §3.2).
+// (paper §3.1: the Marr-Hildreth analogy; docs/spec.md §3.2).
 //
 // A trajectory is one point per frame at a fixed frame rate, in any one space (world for
 // sensors, unit vectors for lines of sight). Filters are sampled Gaussians of width sigma given

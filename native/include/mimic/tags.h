@@ -1,4 +1,4 @@
-// Tracking sensors and tag objects (paper §3.2-3.3, SPEC §2-3).
+// Tracking sensors and tag objects (paper §3.2-3.3, docs/spec.md §2-3).
 //
 // World space ("ws") is Blender's: Z up, metres; with the armature at the origin it is the
 // model space of kinematics.h, so PoseTrack positions are world positions here.

@@ -1,4 +1,4 @@
-// Rest-pose-aware rotation transfer between two rigs (SPEC §4.2).
+// Rest-pose-aware rotation transfer between two rigs (docs/spec.md §4.2).
 //
 // A source joint's motion is taken as its world-space delta from its own rest frame,
 //   D_s(f) = source_world(f) * source_rest_ws^-1,

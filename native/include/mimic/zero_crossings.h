@@ -1,4 +1,4 @@
-// Zero-crossings of the acceleration along the motion (paper §3.1, SPEC §3.2): the frames where
+// Zero-crossings of the acceleration along the motion (paper §3.1, docs/spec.md §3.2): the frames where
 // d|v|/dt changes sign, i.e. the speed extrema (starting from rest, coming to a stop,
 // reversing, fastest point of a reach).
 //
