@@ -5,7 +5,7 @@ World space is Blender's (Z up, metres).
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from . import json_io
 from .errors import MimicError

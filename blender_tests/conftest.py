@@ -1,7 +1,6 @@
 """pytest inside headless Blender: the add-on is registered once for the session."""
 
 import os
-import sys
 
 import bpy
 import pytest

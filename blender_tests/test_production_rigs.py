@@ -17,7 +17,7 @@ import os
 import bpy
 import numpy as np
 import pytest
-from mathutils import Matrix, Quaternion, Vector
+from mathutils import Matrix, Vector
 
 from conftest import REPO, SHARED_DATA
 

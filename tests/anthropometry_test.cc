@@ -37,7 +37,8 @@ TEST(Anthropometry, StatureTable) {
 
 TEST(Anthropometry, NineYearOldFromAdult) {
   Adult a;
-  if (!LoadAdult(&a)) FAIL() << "missing test clip (CMU DAZ-friendly, ../shared/data)";
+  MIMIC_SKIP_IF_MISSING(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"));
+  ASSERT_TRUE(LoadAdult(&a));
   Result<BodyScaleResult> r = DeriveScaledSkeleton(a.skeleton, a.map, {9.0, -1.0});
   ASSERT_TRUE(r.ok()) << r.status.message;
   const Skeleton& c = r.value.skeleton;
@@ -73,7 +74,8 @@ TEST(Anthropometry, NineYearOldFromAdult) {
 
 TEST(Anthropometry, ByStatureAndRefusals) {
   Adult a;
-  if (!LoadAdult(&a)) FAIL() << "missing test clip (CMU DAZ-friendly, ../shared/data)";
+  MIMIC_SKIP_IF_MISSING(mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh"));
+  ASSERT_TRUE(LoadAdult(&a));
   Result<BodyScaleResult> r = DeriveScaledSkeleton(a.skeleton, a.map, {-1.0, 1.5});
   ASSERT_TRUE(r.ok());
   EXPECT_NEAR(r.value.stature_m, 1.5, 1e-3);

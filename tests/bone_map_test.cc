@@ -37,7 +37,7 @@ TEST(BoneMap, RoleNamesRoundTrip) {
 
 TEST(BoneMap, CmuDazFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> clip = ReadBvhFile(path);
   ASSERT_TRUE(clip.ok());
   const Skeleton& s = clip.value.skeleton;
@@ -58,7 +58,7 @@ TEST(BoneMap, CmuDazFriendly) {
 
 TEST(BoneMap, Cmu3dsMaxFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> clip = ReadBvhFile(path);
   ASSERT_TRUE(clip.ok());
   const Skeleton& s = clip.value.skeleton;

@@ -9,6 +9,7 @@
 #include "mimic/abstraction.h"
 #include "mimic/bvh.h"
 #include "mimic/kinematics.h"
+#include "support/mapping_fixtures.h"
 #include "support/synthetic_motion.h"
 
 namespace mimic {
@@ -360,6 +361,7 @@ std::vector<SpatialConstraint> RealConstraints(const RealClip& rc, const std::ve
 
 TEST(RealClips, DrinkSodaFindsTheOneDrinkWithItsHold) {
   RealClip rc;
+  MIMIC_SKIP_IF_MISSING(std::string(MIMIC_SHARED_DATA) + "/bvh/cmu_14_37_drink_soda.bvh");
   ASSERT_TRUE(LoadReal("cmu_14_37_drink_soda.bvh", &rc));
   const Skeleton& s = rc.clip.skeleton;
   const auto sensors = HandsAndHead(s, "lHand", "rHand", "head");
@@ -377,6 +379,7 @@ TEST(RealClips, DrinkSodaFindsTheOneDrinkWithItsHold) {
 
 TEST(RealClips, HandOnChinIsFound) {
   RealClip rc;
+  MIMIC_SKIP_IF_MISSING(std::string(MIMIC_SHARED_DATA) + "/bvh/cmu_14_30_stepstool_hand_on_chin.bvh");
   ASSERT_TRUE(LoadReal("cmu_14_30_stepstool_hand_on_chin.bvh", &rc));
   const Skeleton& s = rc.clip.skeleton;
   const auto sensors = HandsAndHead(s, "lHand", "rHand", "head");
@@ -393,6 +396,7 @@ TEST(RealClips, HandOnChinIsFound) {
 
 TEST(RealClips, WalkingHasNoMouthContact) {
   RealClip rc;
+  MIMIC_SKIP_IF_MISSING(std::string(MIMIC_SHARED_DATA) + "/bvh/cmu_131_01_start_walk_stop.bvh");
   ASSERT_TRUE(LoadReal("cmu_131_01_start_walk_stop.bvh", &rc));
   const Skeleton& s = rc.clip.skeleton;
   const auto sensors = HandsAndHead(s, "LeftWrist", "RightWrist", "Head");

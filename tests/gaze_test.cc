@@ -10,6 +10,7 @@
 #include "mimic/abstraction.h"
 #include "mimic/bvh.h"
 #include "mimic/kinematics.h"
+#include "support/mapping_fixtures.h"
 #include "support/synthetic_motion.h"
 
 namespace mimic {
@@ -172,6 +173,7 @@ TEST(Gaze, RealRigsLineOfSight) {
   // DAZ rig: eyes under the head; 3dsMax-named rig: no eyes, so Left*/Right* joints give the
   // axis. Both actors face -Y in Blender's world at rest.
   for (const char* name : {"cmu_14_37_drink_soda.bvh", "cmu_131_01_start_walk_stop.bvh"}) {
+    MIMIC_SKIP_IF_MISSING(std::string(MIMIC_SHARED_DATA) + "/bvh/" + name);
     Result<BvhClip> clip = ReadBvhFile(std::string(MIMIC_SHARED_DATA) + "/bvh/" + name);
     ASSERT_TRUE(clip.ok()) << clip.status.message;
     Result<LineOfSight> los = FindLineOfSight(clip.value.skeleton);

@@ -42,7 +42,7 @@ class RetargetTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+    MIMIC_SKIP_IF_MISSING(path);
     Result<BvhClip> c = ReadBvhFile(path);
     ASSERT_TRUE(c.ok());
     clip = c.value;
@@ -424,7 +424,7 @@ TEST_F(RetargetTest, ModeQualityComparison) {
 // floor while seated (leg two-bone), the right hand rests on the chin (relative to the head).
 TEST(RetargetStool, SeatFootAndChinOnAChild) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_30_stepstool_hand_on_chin.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;
@@ -536,7 +536,7 @@ TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
 // (a SELF constraint on another limb).
 TEST(RetargetHands, LeftHandOnRightHandChild) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_04_drink_soda_screw_cap.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;
@@ -610,7 +610,8 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
 TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
   const std::string walk_path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
   const std::string daz_path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!mapping_fixtures::FileExists(walk_path) || !mapping_fixtures::FileExists(daz_path)) FAIL() << "missing test clips";
+  MIMIC_SKIP_IF_MISSING(walk_path);
+  MIMIC_SKIP_IF_MISSING(daz_path);
   Result<BvhClip> walk = ReadBvhFile(walk_path), daz = ReadBvhFile(daz_path);
   ASSERT_TRUE(walk.ok() && daz.ok());
   const BoneMap wmap = DetectBoneMap(walk.value.skeleton).value.map;
@@ -669,7 +670,7 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
 // reach), with the spine helping, all finite.
 TEST(RetargetBars, HandsOnABarPartlyOutOfReach) {
   const std::string path = "/usr/share/assimp/models/BVH/01_03.bvh";
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;

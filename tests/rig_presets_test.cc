@@ -361,7 +361,7 @@ Rig FromBvh(const std::string& path, const Mirror& mirror) {
 
 TEST(RigPresets, Cmu3dsMaxFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   ExpectRig(FromBvh(path, MirrorPrefix), "cmu_3dsmax",
             {{kHips, "Hips"}, {kSpine, "lowerback"}, {kChest, "Chest"}, {kUpper, "Chest2"}, {kNeck, "lowerneck"},
              {kHead, "Head"}, {kClav, "LeftCollar"}, {kArm, "LeftShoulder"}, {kFore, "LeftElbow"},
@@ -396,7 +396,7 @@ TEST(RigPresets, CmuMotionBuilderFriendly) {
 
 TEST(RigPresets, CmuDazFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   ExpectRig(FromBvh(path, MirrorPrefix), "cmu_daz",
             {{kHips, "hip"}, {kSpine, "abdomen"}, {kChest, "chest"}, {kNeck, "neck"}, {kHead, "head"},
              {kEye, "leftEye"}, {kClav, "lCollar"}, {kArm, "lShldr"}, {kFore, "lForeArm"}, {kHand, "lHand"},

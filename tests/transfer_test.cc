@@ -32,7 +32,7 @@ class TransferTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
-    if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+    MIMIC_SKIP_IF_MISSING(path);
     Result<BvhClip> c = ReadBvhFile(path);
     ASSERT_TRUE(c.ok());
     clip = c.value;
@@ -225,7 +225,7 @@ TEST_F(TransferTest, RootBoneAboveTheHipsCarriesTheHipsMotion) {
 // On a walk (CMU 131_01: starts, walks about 4 m, stops).
 TEST(TransferWalkTest, RootMotionModes) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
-  if (!mapping_fixtures::FileExists(path)) FAIL() << "missing test clip " << path;
+  MIMIC_SKIP_IF_MISSING(path);
   Result<BvhClip> c = ReadBvhFile(path);
   ASSERT_TRUE(c.ok());
   const BvhClip& clip = c.value;

@@ -1,5 +1,4 @@
 """Python tests of the mapping bindings (plain python3 + numpy, no bpy)."""
-import math
 import os
 import sys
 

@@ -1,7 +1,6 @@
 """Tags JSON (docs/spec.md §6): good files parse in metres; every bad value is named."""
 
 import json
-import os
 import random
 import sys
 

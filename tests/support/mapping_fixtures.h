@@ -26,6 +26,14 @@ inline std::string SharedData(const std::string& relative) { return std::string(
 #endif
 bool FileExists(const std::string& path);
 
+// Skips the calling test (in its body or SetUp) when a file from outside the repository is
+// missing: the shared CMU clips (../shared/data, or -DMIMIC_SHARED_DATA_DIR) or Debian's
+// assimp-testmodels. The message names the path.
+#define MIMIC_SKIP_IF_MISSING(path)                                                                  \
+  if (!::mimic::mapping_fixtures::FileExists(path))                                                   \
+  GTEST_SKIP() << "missing " << (path)                                                               \
+               << " (the shared clips: ../shared/data or -DMIMIC_SHARED_DATA_DIR; or assimp-testmodels)"
+
 // A skeleton from names and parents only (offsets of 0.1 m along x), for name detection.
 Skeleton NamesOnly(const std::vector<std::pair<std::string, std::string>>& name_parent);
 
