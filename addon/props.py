@@ -59,10 +59,10 @@ class MimicBoneMapItem(bpy.types.PropertyGroup):
 
 # --- A tag's properties as fields: the custom properties of docs/spec.md §2, read and written in place
 
-_TAG_TYPES = [("NONE", "None", "Not a Mimic tag"),
-              ("SELF", "Self", "A site on the source's own body (parented to one of its bones)"),
-              ("FIXED", "Fixed", "An object that does not move (table, floor)"),
-              ("MOBILE", "Mobile", "An object the character picks up and moves (mug)")]
+_TAG_TYPES = [("NONE", "None", "Not a Mimic tag"), *settings_schema.core_choices("tag_type", {
+    "SELF": ("Self", "A site on the source's own body (parented to one of its bones)"),
+    "FIXED": ("Fixed", "An object that does not move (table, floor)"),
+    "MOBILE": ("Mobile", "An object the character picks up and moves (mug)")})]
 _TAG_KEYS = ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon")
 
 
@@ -138,8 +138,9 @@ class MimicObjectTag(bpy.types.PropertyGroup):
                                  description="The tag type (custom property mimic_tag)")
     status: bpy.props.EnumProperty(
         name="Status", get=_get_status, set=_set_status,
-        items=[("FREE", "Free", "Lies free at the first frame"),
-               ("CONSTRAINED", "In Hand", "Already in the nearest hand at the first frame")],
+        items=list(settings_schema.core_choices("mobile_status", {
+            "FREE": ("Free", "Lies free at the first frame"),
+            "CONSTRAINED": ("In Hand", "Already in the nearest hand at the first frame")})),
         description="A mobile object's status at the first frame (mimic_status)")
     use_epsilon: bpy.props.BoolProperty(name="Own Threshold", get=_get_use_epsilon, set=_set_use_epsilon,
                                         description="This tag has its own proximity threshold (mimic_epsilon); "

@@ -12,6 +12,8 @@ itself). Where the add-on's default differs from the core's, `why` says why.
 import math
 from dataclasses import dataclass, field
 
+from .native import core
+
 
 @dataclass(frozen=True)
 class Field:
@@ -25,11 +27,22 @@ class Field:
     label: str = ""            # the panel's name of it
     description: str = ""      # the panel's tooltip
     panel: dict = field(default_factory=dict)  # more bpy.props keywords (min, soft_max, unit, subtype, ...)
-    choices: tuple = ()        # (id, panel name, panel description) of a str field
+    choices: tuple = ()        # (id, panel name, panel description) of a str field: see core_choices
     check: str | None = None   # cli.py refuses a value that is not "positive" / "non_negative"
     metavar: str | None = None
     core: str | None = None
     why: str = ""              # why the add-on's default is not the core's
+
+
+def core_choices(enum, labels):
+    """A str field's choices: the core's names of `enum` (core.ENUM_NAMES, in the core's order),
+    each with its panel name and description from `labels` ({name: (panel name, description)}).
+    The names are the core's alone: a label for a name the core lacks, or a core name without a
+    label, is an error at import (a test imports this module)."""
+    names = core.ENUM_NAMES[enum]
+    if set(names) != set(labels):
+        raise RuntimeError(f"settings_schema: labels for {enum} {sorted(labels)} differ from the core's {names}")
+    return tuple((n, *labels[n]) for n in names)
 
 
 FIELDS = (
@@ -51,8 +64,9 @@ FIELDS = (
           core="abstract:smoothing_sigma_s"),
     Field("mode", str, "warp", "", "--mode", "interpolation between constraints",
           prop="mode", label="Interpolation",
-          choices=(("warp", "Warp", "IK corrections as smooth displacement curves on the mapped motion (keeps detail)"),
-                   ("profile", "Profile", "The paper's joint-space slerp between constraint frames by s-hat")),
+          choices=core_choices("interpolation_mode", {
+              "warp": ("Warp", "IK corrections as smooth displacement curves on the mapped motion (keeps detail)"),
+              "profile": ("Profile", "The paper's joint-space slerp between constraint frames by s-hat")}),
           core="retarget:mode"),
     Field("find_gaze", bool, True, "", "--no-gaze", "do not look for gaze constraints",
           prop="find_gaze", label="Gaze", description="Find and keep gaze constraints", core="abstract:find_gaze"),
@@ -96,9 +110,10 @@ FIELDS = (
           "the height above the floor is scaled in every mode",
           prop="root_motion", label="Root Motion",
           description="How the hips travel (their height above the floor is scaled in every mode)",
-          choices=(("scaled", "Scaled", "The hips travel as the source's, scaled by leg length"),
-                   ("in-place", "In Place", "The travel is removed; the hips sway about the start"),
-                   ("source", "Source", "The source's own travel, unscaled")),
+          choices=core_choices("root_motion", {
+              "scaled": ("Scaled", "The hips travel as the source's, scaled by leg length"),
+              "in-place": ("In Place", "The travel is removed; the hips sway about the start"),
+              "source": ("Source", "The source's own travel, unscaled")}),
           core="retarget:root_motion"),
 )
 

@@ -9,9 +9,10 @@ from dataclasses import dataclass
 
 from . import json_io
 from .errors import MimicError
+from .native import core
 
-TYPES = ("SELF", "FIXED", "MOBILE")
-STATUSES = ("FREE", "CONSTRAINED")
+TYPES = tuple(core.ENUM_NAMES["tag_type"])          # SELF, FIXED, MOBILE
+STATUSES = tuple(core.ENUM_NAMES["mobile_status"])  # FREE, CONSTRAINED
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
 

@@ -1,5 +1,10 @@
 // The _mimic_native extension module: one Bind* per area, each in its own file.
+#include <pybind11/stl.h>
+
 #include "conversions.h"
+#include "mimic/interpolate.h"
+#include "mimic/tags.h"
+#include "mimic/transfer.h"
 
 namespace mimic::py {
 void BindSkeleton(pyb::module_& m);
@@ -20,4 +25,11 @@ PYBIND11_MODULE(_mimic_native, m) {
   mimic::py::BindMapping(m);
   mimic::py::BindRetarget(m);
   mimic::py::BindControlRig(m);
+  // The core's enum names, so Python never re-lists them (settings_schema.py and tags.py read these).
+  pybind11::dict names;
+  names["tag_type"] = mimic::TagTypeNames();
+  names["mobile_status"] = mimic::MobileStatusNames();
+  names["interpolation_mode"] = mimic::InterpolationModeNames();
+  names["root_motion"] = mimic::RootMotionNames();
+  m.attr("ENUM_NAMES") = names;
 }

@@ -14,6 +14,7 @@ using Eigen::Quaterniond;
 constexpr EnumNames<InterpolationMode, 2> kModeNames = {{{InterpolationMode::kWarp, "warp"}, {InterpolationMode::kProfile, "profile"}}};
 
 const char* InterpolationModeName(InterpolationMode mode) { return EnumName(kModeNames, mode); }
+std::vector<std::string> InterpolationModeNames() { return EnumNameList(kModeNames); }
 
 Status ParseInterpolationMode(const std::string& name, InterpolationMode* out) {
   return ParseEnum(kModeNames, name, "mode", out);

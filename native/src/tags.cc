@@ -20,6 +20,8 @@ constexpr EnumNames<TagType, 3> kTagTypeNames = {{{TagType::kSelf, "SELF"}, {Tag
 constexpr EnumNames<MobileStatus, 2> kMobileStatusNames = {{{MobileStatus::kFree, "FREE"}, {MobileStatus::kConstrained, "CONSTRAINED"}}};
 
 const char* TagTypeName(TagType type) { return EnumName(kTagTypeNames, type); }
+std::vector<std::string> TagTypeNames() { return EnumNameList(kTagTypeNames); }
+std::vector<std::string> MobileStatusNames() { return EnumNameList(kMobileStatusNames); }
 
 Status ParseTagType(const std::string& name, TagType* out) { return ParseEnum(kTagTypeNames, name, "type", out); }
 

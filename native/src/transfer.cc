@@ -156,6 +156,7 @@ constexpr EnumNames<RootMotion, 3> kRootMotionNames = {
     {{RootMotion::kScaled, "scaled"}, {RootMotion::kInPlace, "in-place"}, {RootMotion::kSource, "source"}}};
 
 const char* RootMotionName(RootMotion mode) { return EnumName(kRootMotionNames, mode); }
+std::vector<std::string> RootMotionNames() { return EnumNameList(kRootMotionNames); }
 
 Status ParseRootMotion(const std::string& name, RootMotion* out) {
   return ParseEnum(kRootMotionNames, name, "root motion", out);

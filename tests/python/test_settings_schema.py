@@ -130,3 +130,17 @@ def test_cli_refuses_out_of_range(f):
         cli.parse_args(["--bvh", DRINK, f.flag, "-1"])
     words = {"positive": "must be positive", "non_negative": "must be 0 or more"}[f.check]
     assert exit_request.value.code == 2 and err.getvalue() == f"mimic: {f.flag} {words}, got -1.0\n"
+
+
+def test_choices_are_the_cores_names():
+    """Every str field's choices are the core's enum names in the core's order (never re-listed),
+    the core refuses any other, and tags.py's types and statuses are the core's too."""
+    from addon import tags
+    by_field = {"mode": "interpolation_mode", "root_motion": "root_motion"}
+    for f in settings_schema.FIELDS:
+        if f.choices:
+            assert [c[0] for c in f.choices] == core.ENUM_NAMES[by_field[f.name]], f.name
+    assert list(tags.TYPES) == core.ENUM_NAMES["tag_type"] == ["SELF", "FIXED", "MOBILE"]
+    assert list(tags.STATUSES) == core.ENUM_NAMES["mobile_status"] == ["FREE", "CONSTRAINED"]
+    with pytest.raises(RuntimeError, match="differ from the core"):
+        settings_schema.core_choices("root_motion", {"scaled": ("S", ""), "walk": ("W", "")})

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "mimic/status.h"
 
@@ -22,6 +23,14 @@ const char* EnumName(const EnumNames<E, N>& table, E value) {
     if (e == value) return name;
   }
   return "?";
+}
+
+// Every name of `table`, in its order (what the bindings export, so Python never re-lists them).
+template <class E, size_t N>
+std::vector<std::string> EnumNameList(const EnumNames<E, N>& table) {
+  std::vector<std::string> names;
+  for (const auto& entry : table) names.emplace_back(entry.second);
+  return names;
 }
 
 // The value named `name`; refuses any other name: "<what> must be 'a', 'b' or 'c', got 'x'".

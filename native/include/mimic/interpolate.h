@@ -30,6 +30,7 @@ namespace mimic {
 enum class InterpolationMode : int { kProfile = 0, kWarp = 1 };
 const char* InterpolationModeName(InterpolationMode mode);  // "profile", "warp"
 Status ParseInterpolationMode(const std::string& name, InterpolationMode* out);  // refuses others, naming them
+std::vector<std::string> InterpolationModeNames();  // every InterpolationModeName, in order
 
 // s_hat for frames k0..k1 of `source` (0 <= k0 < k1 < frames) into out[0 .. k1-k0]:
 // out[0] = 0, out[k1-k0] = 1, non-decreasing. When the joints do not move over the period

@@ -33,6 +33,8 @@ const char* TagTypeName(TagType type);  // "SELF", "FIXED", "MOBILE"
 Status ParseTagType(const std::string& name, TagType* out);  // refuses others, naming them
 const char* MobileStatusName(MobileStatus status);  // "FREE", "CONSTRAINED"
 Status ParseMobileStatus(const std::string& name, MobileStatus* out);
+std::vector<std::string> TagTypeNames();       // every TagTypeName, in order
+std::vector<std::string> MobileStatusNames();  // every MobileStatusName, in order
 
 // A box: centre, orientation and half sizes, in the frame its owner names.
 struct OrientedBox {

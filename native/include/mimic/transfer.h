@@ -47,6 +47,7 @@ constexpr double kInPlaceSigmaS = 0.5;
 // "scaled", "in-place", "source"; ParseRootMotion refuses anything else (naming it).
 const char* RootMotionName(RootMotion mode);
 Status ParseRootMotion(const std::string& name, RootMotion* out);
+std::vector<std::string> RootMotionNames();  // every RootMotionName, in order
 
 struct TransferOptions {
   // Target / source root-motion scale; <= 0 means the leg-length ratio (thigh + shin + foot
