@@ -5,7 +5,7 @@ import time
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import bone_map_file, bridge, scene, tag_objects
+from . import bake, bone_map_file, bridge, scene, tag_objects, tags
 from .errors import MimicError
 
 
@@ -40,7 +40,15 @@ def _begin_messages():
         wm.mimic_messages = ""
 
 
+RUNNING = {}  # the run in progress (its label), for the panel's status row
+
+
 class _MimicRun:
+    """A run with a word on screen while it works: invoked from a button, it first shows
+    "Running <label>..." (status bar, the panel's status row, a wait cursor), lets Blender
+    draw that, then runs (a blocking call: nothing would be drawn until it ended). Scripts
+    call execute directly."""
+
     bl_options = {"REGISTER", "UNDO"}
     need_target = True
 
@@ -50,6 +58,29 @@ class _MimicRun:
         if why:
             cls.poll_message_set(why)
         return why is None
+
+    def invoke(self, context, _event):
+        if context.window is None:
+            return self.execute(context)
+        RUNNING["label"] = self.bl_label
+        context.workspace.status_text_set(f"Mimic: running {self.bl_label}...")
+        context.window.cursor_modal_set("WAIT")
+        _redraw_sidebars(context)
+        self._timer = context.window_manager.event_timer_add(0.05, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}  # the run starts at the first tick, after the word is drawn
+        context.window_manager.event_timer_remove(self._timer)
+        try:
+            return self.execute(context)
+        finally:
+            RUNNING.clear()
+            context.workspace.status_text_set(None)
+            context.window.cursor_modal_restore()
+            _redraw_sidebars(context)
 
     def execute(self, context):
         wm = context.window_manager
@@ -65,6 +96,12 @@ class _MimicRun:
             wm.progress_end()
         report(self, "INFO", f"{message} ({time.perf_counter() - start:.2f} s)")
         return {"FINISHED"}
+
+
+def _redraw_sidebars(context):
+    for area in context.window.screen.areas:
+        if area.type == "VIEW_3D":
+            area.tag_redraw()
 
 
 class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
@@ -189,7 +226,10 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
             # Not the source: the range still shows all of the source's clip.
             scene.frame_start, scene.frame_end = min(scene.frame_start, keep[0]), max(scene.frame_end, keep[1])
         if self.use_as_source and hasattr(scene, "mimic"):
-            scene.mimic.source = obj
+            kept = scene.frame_start, scene.frame_end
+            scene.mimic.source = obj  # (a pick sets the scene range from the source's action)
+            if not self.set_scene_timing:
+                scene.frame_start, scene.frame_end = kept
         if self.set_scene_timing:
             _frame_timelines(context)
         elapsed = time.perf_counter() - start
@@ -281,6 +321,78 @@ class MIMIC_OT_select_tag(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class MIMIC_OT_demo_props(bpy.types.Operator):
+    """Build the walkthrough's table and mug (assets/demo_tags.json): box meshes with their
+    origins at the contact points, untagged (tag them with Fixed and Mobile)"""
+
+    bl_idname = "mimic.demo_props"
+    bl_label = "Demo Props"
+    bl_options = {"REGISTER", "UNDO"}
+    filepath: bpy.props.StringProperty(
+        name="Tags JSON", subtype="FILE_PATH",
+        description="Tags JSON whose FIXED and MOBILE tags become props (empty: the repository's "
+                    "assets/demo_tags.json)")
+
+    def execute(self, context):
+        _begin_messages()
+        path = self.filepath or tags.demo_tags_path()
+        try:
+            specs = tags.load_json(path)
+            made = tag_objects.add_props(context, specs, context.collection or context.scene.collection)
+        except MimicError as err:
+            report(self, "ERROR", str(err))
+            return {"CANCELLED"}
+        report(self, "INFO", f"Added {', '.join(repr(o.name) for o in made)} from {path}, origins at the contact "
+                             "points: tag them with Fixed / Mobile")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_frame_result(bpy.types.Operator):
+    """Frame the source, the target and the tagged objects in the 3D viewport"""
+
+    bl_idname = "mimic.frame_result"
+    bl_label = "Frame Result"
+
+    @classmethod
+    def poll(cls, context):
+        s = getattr(context.scene, "mimic", None)
+        if s is None or s.source is None or s.target is None:
+            cls.poll_message_set("Pick a source and a target armature")
+            return False
+        return True
+
+    def execute(self, context):
+        s = context.scene.mimic
+        objects = [s.source, s.target] + [o for o in context.scene.objects if "mimic_tag" in o.keys()]
+        result = bpy.data.collections.get(bake.RESULT_COLLECTION)
+        if result is not None:
+            objects += list(result.objects)
+        areas = [a for a in (context.window.screen.areas if context.window else ()) if a.type == "VIEW_3D"]
+        if not areas:
+            report(self, "ERROR", "no 3D viewport to frame the result in")
+            return {"CANCELLED"}
+        selected = list(context.selected_objects)
+        active = context.view_layer.objects.active
+        for obj in selected:
+            obj.select_set(False)
+        shown = [o for o in objects if o.visible_get()]
+        for obj in shown:
+            obj.select_set(True)
+        try:
+            for area in areas:
+                region = next(r for r in area.regions if r.type == "WINDOW")
+                with context.temp_override(area=area, region=region):
+                    bpy.ops.view3d.view_selected()
+        finally:
+            for obj in shown:
+                obj.select_set(False)
+            for obj in selected:
+                obj.select_set(True)
+            context.view_layer.objects.active = active
+        report(self, "INFO", f"Framed {', '.join(repr(o.name) for o in shown)}")
+        return {"FINISHED"}
+
+
 class MIMIC_OT_add_mouth(bpy.types.Operator):
     """Add a SELF tag "mouth" on the source's head bone, placed from the rig's eyes or head"""
 
@@ -369,7 +481,7 @@ def _menu_import(self, _context):
 
 classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_select_tag, MIMIC_OT_abstract, MIMIC_OT_retarget,
            MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth, MIMIC_OT_save_bone_map,
-           MIMIC_OT_load_bone_map)
+           MIMIC_OT_load_bone_map, MIMIC_OT_demo_props, MIMIC_OT_frame_result)
 
 
 def add_menu_entries():

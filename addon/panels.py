@@ -5,10 +5,12 @@ Laid out for the default sidebar width: one setting a row with its label beside 
 gaze and the bone map; lengths and times carry units; frames are scene frames.
 """
 
+import json
+
 import bpy
 
-from . import settings_schema
-from .operators import why_not_ready
+from . import report, settings_schema
+from .operators import RUNNING, why_not_ready
 
 
 class _SidebarTab:
@@ -32,9 +34,12 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.mimic
-        col = _split(layout.column(align=True))
-        col.prop(settings, "source")
-        col.prop(settings, "target")
+        col = layout.column(align=True)
+        # Each name on a row of its own, the label above: the panel's whole width for the name
+        # ("adult_drink_from_mug", "Armature.001" are cut beside a label at the default width).
+        for prop in ("source", "target"):
+            col.label(text=settings.bl_rna.properties[prop].name)
+            col.prop(settings, prop, text="")
         layout.operator("mimic.import_bvh", text="Import BVH", icon="IMPORT")
         col = layout.column(align=True)
         row = col.row(align=True)
@@ -42,14 +47,24 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row.operator("mimic.abstract", icon="VIEWZOOM")
         row.operator("mimic.retarget", icon="ARMATURE_DATA")
         col.operator("mimic.abstract_retarget", icon="PLAY")
-        why = why_not_ready(context, True)
-        if why:
-            layout.label(text=why, icon="INFO")
-        elif any(i.edited for i in settings.constraints) or any(i.edited for i in settings.gaze):
-            col = layout.column(align=True)
-            col.label(text="List edited: Retarget keeps", icon="INFO")
-            col.label(text="edits, Abstract & Retarget", icon="BLANK1")
-            col.label(text="replaces them", icon="BLANK1")
+        col.operator("mimic.frame_result", icon="ZOOM_ALL")
+        # One status row, always drawn: when it came and went, the panels below moved under the
+        # pointer (a click aimed at Fixed landed on Add Mouth Site).
+        layout.label(**status_line(context))
+
+
+def status_line(context):
+    """The main panel's one status row (text and icon): why the buttons are grey, an edited
+    list's note, or ready."""
+    settings = context.scene.mimic
+    if RUNNING:
+        return {"text": f"Running {RUNNING['label']}...", "icon": "SORTTIME"}
+    why = why_not_ready(context, True)
+    if why:
+        return {"text": why, "icon": "INFO"}
+    if any(i.edited for i in settings.constraints) or any(i.edited for i in settings.gaze):
+        return {"text": "List edited: Retarget keeps edits", "icon": "INFO"}
+    return {"text": "Ready", "icon": "CHECKMARK"}
 
 
 def _labelled(layout, data, prop):
@@ -87,6 +102,7 @@ class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
+        layout.operator("mimic.demo_props", icon="MESH_CUBE")
         layout.label(text="Tag Selected Objects")
         col = layout.column(align=True)
         row = col.row(align=True)
@@ -180,6 +196,8 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
         s = context.scene.mimic
         layout = self.layout
         layout.template_list("MIMIC_UL_constraints", "", s, "constraints", s, "constraint_index", rows=3)
+        if not s.constraints:
+            _near_misses(layout, s)
         if 0 <= s.constraint_index < len(s.constraints):
             item = s.constraints[s.constraint_index]
             what, distance = _describe(item)
@@ -192,6 +210,19 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
             col.prop(item, "hold_end", text="End")
             if item.type != "SELF":
                 col.prop(item, "location")
+
+
+def _near_misses(layout, settings):
+    """NEAR MISSES GO HERE (issue 30, item 5): when the last run kept no constraint, the lines of
+    report.near_miss_lines(report) (branch `surfaces`, bpy-free: per sensor and tag the closest
+    approach, its frame and the threshold) under the empty list. Draws nothing until that
+    function exists in report.py."""
+    near_miss_lines = getattr(report, "near_miss_lines", None)
+    if near_miss_lines is None or not settings.last_report:
+        return
+    col = layout.column(align=True)
+    for line in near_miss_lines(json.loads(settings.last_report)):
+        col.label(text=line)
 
 
 class MIMIC_PT_gaze(_SidebarTab, bpy.types.Panel):

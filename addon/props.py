@@ -13,6 +13,11 @@ def _is_armature(_self, obj):
     return obj.type == "ARMATURE"
 
 
+def _is_target(settings, obj):
+    """The Target list: armatures other than the source."""
+    return obj.type == "ARMATURE" and obj != settings.source
+
+
 def _edited(item, _context):
     item.edited = True
 
@@ -157,10 +162,24 @@ def _source_changed(settings, context):
     if name == settings.picked_source:
         return
     settings.picked_source = name
+    if settings.source is not None:
+        _frame_range_from(context, settings.source)
     if settings.abstracted_source and settings.abstracted_source != name:
         forget_constraints(context.scene)
     for item in settings.bone_map:
         item.source_bone = ""
+
+
+def _frame_range_from(context, source):
+    """The scene's range becomes the picked source's action's (an FBX or glTF import leaves
+    1-250); an armature without an action or with one key leaves it as it is."""
+    from .bridge import source_frame_range
+    if source.animation_data is None or source.animation_data.action is None:
+        return
+    scene = context.scene
+    start, end = source_frame_range(context, source)
+    if end > start and (scene.frame_start, scene.frame_end) != (start, end):
+        scene.frame_start, scene.frame_end = start, end
 
 
 def _target_changed(settings, _context):
@@ -194,7 +213,7 @@ class MimicSceneSettings(bpy.types.PropertyGroup):
         name="Source", type=bpy.types.Object, poll=_is_armature, update=_source_changed,
         description="Armature with the captured motion (the primary agent); its action's frame range is read")
     target: bpy.props.PointerProperty(
-        name="Target", type=bpy.types.Object, poll=_is_armature, update=_target_changed,
+        name="Target", type=bpy.types.Object, poll=_is_target, update=_target_changed,
         description="Armature to retarget onto (the secondary agent)")
     constraints: bpy.props.CollectionProperty(type=MimicConstraintItem)
     constraint_index: bpy.props.IntProperty()

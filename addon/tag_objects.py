@@ -6,7 +6,7 @@ hand-made tags.
 import bpy
 import numpy as np
 
-from . import bridge
+from . import bridge, tags
 from .errors import MimicError
 from .native import call, core
 
@@ -61,6 +61,45 @@ def add_tag_objects(context, tag_specs, source):
     return created
 
 
+def add_props(context, tag_specs, collection):
+    """Box meshes for the FIXED and MOBILE tags of a tags JSON (tags.prop_boxes), untagged, each
+    origin at its tag site; an object of the same name is replaced when it is a mesh (a rerun),
+    refused otherwise. Returns the new objects, selected, the last one active."""
+    boxes = tags.prop_boxes(tag_specs)
+    if not boxes:
+        raise MimicError("the tags JSON has no FIXED or MOBILE tag with a figure to build")
+    for box in boxes:
+        old = bpy.data.objects.get(box.name)
+        if old is not None and old.type != "MESH":
+            raise MimicError(f"an object named '{box.name}' exists already and is not a mesh")
+    for other in context.selected_objects:
+        other.select_set(False)
+    created = []
+    for box in boxes:
+        old = bpy.data.objects.get(box.name)
+        if old is not None:
+            bpy.data.objects.remove(old)
+        mesh = bpy.data.meshes.new(box.name)
+        mesh.from_pydata(box.corners, [], tags.BOX_FACES)
+        mesh.update()
+        obj = bpy.data.objects.new(box.name, mesh)
+        obj.location = box.origin
+        collection.objects.link(obj)
+        obj.select_set(True)
+        created.append(obj)
+    context.view_layer.objects.active = created[-1]
+    context.view_layer.update()
+    return created
+
+
+def source_collection(context, source):
+    """Where objects that belong to the source go: its (first) collection, else the scene's."""
+    for coll in source.users_collection:
+        if coll.library is None:
+            return coll
+    return context.scene.collection
+
+
 def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     """A SELF "mouth" Empty on the source's head bone, placed from the rig's line of sight:
     6 cm below and 2 cm in front of the eyes, or 10 cm in front of and 1 cm above the head
@@ -87,7 +126,7 @@ def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     empty = bpy.data.objects.new(name, None)
     empty.empty_display_type = "SPHERE"
     empty.empty_display_size = 0.02
-    context.scene.collection.objects.link(empty)
+    source_collection(context, source).objects.link(empty)
     empty.parent, empty.parent_type, empty.parent_bone = source, "BONE", head
     empty["mimic_tag"] = "SELF"
     empty["mimic_epsilon"] = epsilon

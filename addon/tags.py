@@ -5,6 +5,7 @@ World space is Blender's (Z up, metres).
 """
 
 import math
+import os
 from dataclasses import dataclass, field
 
 from . import json_io
@@ -153,3 +154,45 @@ def parse(doc, path="tags JSON", bone_names=None):
             t.figure_center = _vector(e["figure_center"], "figure_center", where, scale)
         tags.append(t)
     return validate(tags, bone_names)
+
+
+BOX_FACES = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
+
+
+@dataclass
+class PropBox:
+    """A prop to build for a FIXED or MOBILE tag: a box mesh of the tag's figure, its origin the
+    tag site (the contact point), so that tagging the mesh gives the tag back. corners: the
+    box's 8 corners relative to the origin (world axes, metres), the vertices of BOX_FACES."""
+
+    name: str
+    type: str
+    origin: tuple
+    corners: list
+
+
+def prop_boxes(tags):
+    """The props of a tags JSON (Demo Props): one PropBox per FIXED or MOBILE tag with a figure,
+    in the file's order. SELF tags sit on the body and have no prop."""
+    out = []
+    for t in tags:
+        if t.type == "SELF" or t.location is None or t.figure_size is None:
+            continue
+        centre = t.figure_center if t.figure_center is not None else t.location
+        axes = t.figure_axes  # the box's axes in world, one a row
+        corners = []
+        for sx in (-0.5, 0.5):
+            for sy in (-0.5, 0.5):
+                for sz in (-0.5, 0.5):
+                    local = (sx * t.figure_size[0], sy * t.figure_size[1], sz * t.figure_size[2])
+                    corners.append(tuple(centre[i] - t.location[i] + sum(axes[k][i] * local[k] for k in range(3))
+                                         for i in range(3)))
+        out.append(PropBox(t.name, t.type, tuple(t.location), corners))
+    return out
+
+
+def demo_tags_path():
+    """The walkthrough's tags JSON: assets/demo_tags.json of the repository the add-on is linked
+    from (tools/setup.sh links addon/ into Blender's add-ons)."""
+    here = os.path.dirname(os.path.realpath(__file__))
+    return os.path.join(os.path.dirname(here), "assets", "demo_tags.json")
