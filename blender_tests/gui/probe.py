@@ -1,10 +1,11 @@
 """Inside Blender's real window (not -b), for blender_tests/gui/real_clicks.py.
 
     tools/blender VERSION --factory-startup -p 0 0 W H -P blender_tests/gui/probe.py -- OUT_DIR ADULT.bvh CHILD.bvh OTHER.bvh
+    tools/blender VERSION --factory-startup -p 0 0 W H -P blender_tests/gui/probe.py -- OUT_DIR SOURCE.fbx TARGET.glb - fbx
 
 Sets the scene up as an animator would have it before the clicks start (the adult's clip
-imported as the source, a child rig imported from a BVH, another adult clip, an untagged table
-and mug), then only watches: a bpy.app.timers probe writes OUT_DIR/state.json (window, areas,
+imported as the source, a child rig imported from a BVH, another adult clip; or, "fbx": an FBX
+source and a glTF target imported by Blender's importers, nothing picked), then only watches: a bpy.app.timers probe writes OUT_DIR/state.json (window, areas,
 regions, scene and Mimic state, where the table and mug are on screen) every 0.1 s, and runs
 the driver's requests from OUT_DIR/request.json (a redraw before each screenshot, which the
 driver takes from the X server; text widths). The driver finds buttons with F7: over a
@@ -22,6 +23,7 @@ import bpy
 
 ARGS = sys.argv[sys.argv.index("--") + 1:]
 OUT, ADULT, CHILD, OTHER = ARGS[:4]
+MODE = ARGS[4] if len(ARGS) > 4 else "bvh"
 STATE = os.path.join(OUT, "state.json")
 HITS = os.path.join(OUT, "hits.jsonl")
 REQUEST = os.path.join(OUT, "request.json")
@@ -92,25 +94,30 @@ def _setup():
         area = _view3d(window)
         region = next(r for r in area.regions if r.type == "WINDOW")
         with bpy.context.temp_override(window=window, area=area, region=region):
-            # What an animator did before: File > Import > BVH (Mimic) of the adult's clip, of a
-            # child rig (not as the source), and of another clip for later.
-            bpy.ops.mimic.import_bvh(filepath=ADULT)
-            bpy.ops.mimic.import_bvh(filepath=OTHER, use_as_source=False)
-            bpy.ops.mimic.import_bvh(filepath=CHILD, use_as_source=False)
-        by_name = {t["name"]: t for t in TAGS}
-        table, mug = by_name["table_top"], by_name["mug_handle"]
-        _box_object("Table", table["figure_size"], table["figure_center"], table["location"])
-        _box_object("Mug", mug["figure_size"], mug["figure_center"], mug["location"])
-        child = bpy.data.objects["Child"]
+            if MODE == "fbx":  # File > Import > FBX, then glTF: Blender's own importers
+                bpy.ops.import_scene.fbx(filepath=ADULT)
+                bpy.ops.import_scene.gltf(filepath=CHILD)
+            else:
+                # What an animator did before: File > Import > BVH (Mimic) of the adult's clip, of a
+                # child rig (not as the source), and of another clip for later.
+                bpy.ops.mimic.import_bvh(filepath=ADULT)
+                bpy.ops.mimic.import_bvh(filepath=OTHER, use_as_source=False)
+                bpy.ops.mimic.import_bvh(filepath=CHILD, use_as_source=False)
+        last = bpy.context.view_layer.objects.active
         area.spaces.active.shading.type = "SOLID"
         with bpy.context.temp_override(window=window, area=area, region=region):
+            # Looking down on where the walkthrough's table and mug go (Demo Props builds them by a click).
             bpy.ops.view3d.view_axis(type="TOP")
+            tmp = [_box_object(t["name"] + ".view", t["figure_size"], t["figure_center"], t["location"])
+                   for t in TAGS if "figure_size" in t]
             for obj in bpy.context.view_layer.objects:
-                obj.select_set(obj.name in ("Table", "Mug"))
+                obj.select_set(obj in tmp)
             bpy.ops.view3d.view_selected()
             bpy.ops.object.select_all(action="DESELECT")
-        child.select_set(True)  # the last import stays selected, as after File > Import
-        bpy.context.view_layer.objects.active = child
+            for obj in tmp:
+                bpy.data.objects.remove(obj)
+        last.select_set(True)  # the last import stays selected, as after File > Import
+        bpy.context.view_layer.objects.active = last
         bpy.ops.ed.undo_push(message="test set-up")
         _status["ready"] = True
     except Exception:
@@ -134,14 +141,14 @@ def _pick_points(area):
     region = next(r for r in area.regions if r.type == "WINDOW")
     rv3d = area.spaces.active.region_3d
     points = {}
-    for name in ("Table", "Mug"):
+    for name in ("table_top", "mug_handle", "Cube"):
         obj = bpy.data.objects.get(name)
         if obj is None:
             continue
         corners = [obj.matrix_world @ Vector(c) for c in obj.bound_box]
         lo = Vector([min(c[i] for c in corners) for i in range(3)])
         hi = Vector([max(c[i] for c in corners) for i in range(3)])
-        candidates = [(0.5, 0.5)] if name == "Mug" else [(0.85, 0.2), (0.85, 0.8), (0.15, 0.8), (0.5, 0.15)]
+        candidates = [(0.5, 0.5)] if name != "table_top" else [(0.85, 0.2), (0.85, 0.8), (0.15, 0.8), (0.5, 0.15)]
         out = []
         for fx, fy in candidates:
             p = Vector((lo.x + fx * (hi.x - lo.x), lo.y + fy * (hi.y - lo.y), hi.z))
@@ -150,6 +157,28 @@ def _pick_points(area):
                 out.append([region.x + xy.x, region.y + xy.y])
         points[name] = out
     return points
+
+
+def _in_view(area):
+    """For the source, the target and the tagged objects: is its bounding box's centre (as
+    evaluated now) inside the 3D viewport's view? {name: bool}."""
+    from bpy_extras.view3d_utils import location_3d_to_region_2d
+    from mathutils import Vector
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    rv3d = area.spaces.active.region_3d
+    s = bpy.context.scene.mimic
+    objects = [o for o in (s.source, s.target) if o] + [o for o in bpy.context.scene.objects if "mimic_tag" in o.keys()]
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    out = {}
+    for obj in objects:
+        ev = obj.evaluated_get(depsgraph)
+        if obj.type == "ARMATURE":
+            points = [ev.matrix_world @ pb.head for pb in ev.pose.bones]
+        else:
+            points = [ev.matrix_world @ Vector(c) for c in ev.bound_box]
+        xy = [location_3d_to_region_2d(region, rv3d, p) for p in points]
+        out[obj.name] = all(p is not None and 0 <= p.x < region.width and 0 <= p.y < region.height for p in xy)
+    return out
 
 
 def _timeline_view(window):
@@ -184,12 +213,15 @@ def _state():
     state["active"] = active.name if active else None
     state["objects"] = {o.name: {"type": o.type, "parent": o.parent.name if o.parent else None,
                                  "parent_bone": o.parent_bone,
+                                 "location": list(o.matrix_world.translation),
+                                 "collections": [c.name for c in o.users_collection],
                                  "action": (o.animation_data.action.name if o.animation_data and
                                             o.animation_data.action else None),
                                  "props": {k: (v if isinstance(v, (str, int, float)) else str(v))
                                            for k, v in o.items() if k.startswith("mimic_")}}
                         for o in scene.objects}
     state["actions"] = sorted(a.name for a in bpy.data.actions)
+    state["in_view"] = _in_view(area)
     state["markers"] = sorted([[m.name, m.frame] for m in scene.timeline_markers], key=lambda m: m[1])
     s = scene.mimic
     state["mimic"] = {

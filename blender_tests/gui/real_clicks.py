@@ -59,7 +59,7 @@ class Session:
 
     # --- processes --------------------------------------------------------------------
 
-    def start(self, adult, child, other):
+    def start(self, adult, child, other, mode="bvh"):
         read, write = os.pipe()
         xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", f"{WIDTH}x{HEIGHT}x24",
                                  "-nolisten", "tcp"], pass_fds=(write,), stderr=subprocess.DEVNULL)
@@ -75,7 +75,7 @@ class Session:
         print(f"real clicks: Xvfb on :{display}", flush=True)
         log = open(os.path.join(self.out, "blender.log"), "w")
         blender = subprocess.Popen([os.path.join(REPO, "tools", "blender"), self.version, "--factory-startup", "-p", "0", "0", str(WIDTH), str(HEIGHT),
-                                    "-P", os.path.join(HERE, "probe.py"), "--", self.out, adult, child, other],
+                                    "-P", os.path.join(HERE, "probe.py"), "--", self.out, adult, child, other, mode],
                                    env=self.env, stdout=log, stderr=subprocess.STDOUT)
         self.procs.append(blender)
         self.blender = blender
@@ -319,6 +319,203 @@ def constraint_markers(state):
     return [m for m in state["markers"] if m[0].startswith("mimic ") and not m[0].startswith("mimic gaze")]
 
 
+def open_mimic_tab(t, view):
+    """N over the viewport, then the sidebar's Mimic tab (Ctrl+Wheel cycles the tabs)."""
+    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    t.key("n")
+    t.wait(lambda s: s["sidebar_shown"], 10, "the sidebar")
+    for _ in range(8):
+        hits = t.sweep(t.sidebar(), columns=(0.6,))
+        if widgets(hits, lambda k: ".mimic." in k or "bpy.ops.mimic." in k):
+            break
+        rect = t.sidebar()  # over the tab strip at the region's edge, where no field takes the wheel
+        t.move(rect["x"] + rect["width"] - 6, rect["y"] + rect["height"] / 2)
+        t.xdo("keydown", "ctrl", "click", 5, "keyup", "ctrl")
+        t.settle()
+    else:
+        raise Failed("the Mimic tab did not come up")
+
+
+def fresh_find(t, match, what):
+    """A button's place from a new sweep of the sidebar as it is (no scrolling, no cache)."""
+    t.cache = None
+    found = widgets(t.sweep(t.sidebar(), columns=(0.25, 0.5, 0.8)), match)
+    if not found:
+        raise Failed(f"no button for {what} in the sidebar")
+    return found[0]
+
+
+def pick(t, prop, text, expect, tries=3):
+    """Click the Source or Target field, type into its search, Enter; the state's pick. Under
+    load the search popup can open after the typing has started (the keys then go to the
+    viewport): tried again, each from a settled UI."""
+    field = t.find(lambda k: k.endswith(f".mimic.{prop}"), prop.title())
+    state = t.settle()
+    for attempt in range(tries):
+        t.click(field["x"], field["y"])
+        time.sleep(0.4 * (attempt + 1))
+        t.type(text)
+        time.sleep(0.3 * (attempt + 1))
+        t.key("Return")
+        try:
+            return t.wait(lambda s: s["mimic"][prop] == expect, 10, f"the {prop} picked")
+        except Failed:
+            if attempt == tries - 1:
+                raise
+            print(f"  {prop} pick attempt {attempt + 1} did not take; again")
+            t.key("Escape")
+            t.settle()
+    return state
+
+
+def row_extent(t, w):
+    """(x0, x1) of a button's row of answers, swept across the sidebar at 3 px."""
+    rect = t.sidebar()
+    xs = [rect["x"] + 2 + 3 * i for i in range(int((rect["width"] - 4) / 3))]
+    hits_path = os.path.join(t.out, "hits.jsonl")
+    # Rest at the panel's left margin first, so the answers do not start with the button
+    # asked about last; the answers then lag the pointer by a constant few points, which
+    # moves the button's run of answers right but keeps its width.
+    sx, sy = t.to_screen(xs[0], w["y"])
+    t.xdo("mousemove", "--window", t.window, sx, sy, "sleep", 0.3)
+    before = t._hit_lines(hits_path)
+    chain = []
+    for x in xs:
+        sx, sy = t.to_screen(x, w["y"])
+        chain += ["mousemove", "--window", t.window, sx, sy, "sleep", 0.02, "key", "F7"]
+    t.xdo(*chain)
+    end = time.time() + 10
+    while t._hit_lines(hits_path) < before + len(xs) and time.time() < end:
+        time.sleep(0.05)
+    with open(hits_path) as f:
+        row = [json.loads(line) for line in f.readlines()[before:]]
+    runs, run = [], []
+    for h in row:  # the longest run of answers naming this button
+        if (h.get("command") or h.get("path")) == w["key"]:
+            run.append(h["x"])
+        elif run:
+            runs.append(run)
+            run = []
+    runs.append(run)
+    own = max(runs, key=len)
+    return (min(own), max(own) + 3) if own else None
+
+
+def check_name_fits(t, prop, name):
+    """S2: an object field holds the whole name: its width is the name's (blf, the widget font)
+    plus the ID icon, the clear button and the margins (about 50 px)."""
+    try:
+        w = t.find(lambda k: k.endswith(f".mimic.{prop}"), prop.title())
+        extent = row_extent(t, w)
+        text = t.request(measure=[name])["measured"][name]
+        width = extent[1] - extent[0] if extent else 0
+        t.check("S2", width >= text + 50, f"the {prop.title()} field is {width:.0f} px wide for '{name}' "
+                                          f"({text:.0f} px of text, + 50 px of icons and margins)")
+    except Failed as err:
+        t.check("S2", False, str(err))
+
+
+def check_in_view_after_frame_result(t, view, target):
+    """S6: zoomed in on the viewport, Frame Result brings both characters and the tags into view."""
+    t.move(view["x"] + view["width"] * 0.4, view["y"] + view["height"] / 2)
+    t.xdo("click", "--repeat", 10, "--delay", 40, 4)  # wheel up: zoom in
+    state = t.settle()
+    before = state["in_view"]
+    try:
+        button = t.find(lambda k: k.startswith("bpy.ops.mimic.frame_result("), "Frame Result")
+        t.click(button["x"], button["y"])
+        state = t.wait(lambda s: "Framed" in (s["mimic"]["messages"] or ""), 10, "Frame Result")
+        time.sleep(0.5)  # the view's smooth transition
+        state = t.settle()
+        t.check("S6", all(state["in_view"].values()) and target in state["in_view"] and not all(before.values()),
+                f"zoomed in, in view: {before}; after Frame Result: {state['in_view']}")
+    except Failed as err:
+        t.check("S6", False, str(err))
+
+
+def fbx_workflow(t, source_frames):
+    """The second scene: an FBX source and a glTF target (both "Armature", made by the test),
+    imported by Blender's importers; pick both, place a prop by clicks (add a cube, scale it,
+    move it, set its origin, move it onto the contact point), tag it, Abstract & Retarget."""
+    view = t.region("VIEW_3D", "WINDOW")
+    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    t.key("Escape")
+    state = t.settle()
+    t.check("S6", (state["frame"]["start"], state["frame"]["end"]) == (1, 250),
+            f"after the FBX import the scene range is {state['frame']['start']}-{state['frame']['end']}")
+    open_mimic_tab(t, view)
+    state = pick(t, "source", "Armature", "Armature")
+    t.check("S6", state["frame"]["end"] - state["frame"]["start"] + 1 == source_frames,
+            f"picking the FBX source sets the scene range: {state['frame']['start']}-{state['frame']['end']} "
+            f"(its action has {source_frames} frames)")
+    state = pick(t, "target", "Armature.001", "Armature.001")
+    check_name_fits(t, "target", "Armature.001")
+    t.screenshot("fbx-picked")
+
+    # A prop of one's own, by the keyboard over the viewport (docs/sidebar.md): Shift+A > Cube at
+    # the 3D cursor (the world origin), scale it to 30 cm, move it down so that its top face's
+    # centre is at the cursor, Set Origin > Origin to 3D Cursor, then move it onto the contact point.
+    t.move(view["x"] + view["width"] * 0.4, view["y"] + view["height"] / 2)
+    time.sleep(0.2)
+    t.key("shift+a")
+    time.sleep(0.6)
+    t.type("cube")
+    time.sleep(0.6)
+    t.key("Return")
+    state = t.wait(lambda s: "Cube" in s["objects"], 10, "the cube added")
+    for keys in (("s", "0.15"), ("g", "z", "minus", "0.15")):
+        t.key(keys[0])
+        time.sleep(0.3)
+        for k in keys[1:]:
+            if k in ("z", "minus"):
+                t.key(k)
+            else:
+                t.type(k)
+            time.sleep(0.2)
+        t.key("Return")
+        time.sleep(0.4)
+    t.key("F3")
+    time.sleep(0.6)
+    t.type("origin to 3d cursor")
+    time.sleep(0.8)
+    t.key("Return")
+    time.sleep(0.5)
+    t.key("g")
+    time.sleep(0.3)
+    for value in ("-0.04", "-0.34", "0.75"):
+        if value.startswith("-"):
+            t.key("minus")
+            value = value[1:]
+        t.type(value)
+        time.sleep(0.2)
+        if value != "0.75":
+            t.key("Tab")
+            time.sleep(0.2)
+    t.key("Return")
+    state = t.settle()
+    cube = state["objects"]["Cube"]
+    t.check("S1", max(abs(a - b) for a, b in zip(cube["location"], (-0.04, -0.34, 0.75))) < 1e-4,
+            f"the cube's origin, moved by typed values onto the table's contact point: {cube['location']}")
+    t.screenshot("fbx-prop")
+    fixed = t.find(lambda k: "tag_selected(tag_type='FIXED')" in k, "Fixed")
+    t.click(fixed["x"], fixed["y"])
+    state = t.wait(lambda s: s["objects"]["Cube"]["props"].get("mimic_tag") == "FIXED", 10, "the cube tagged")
+    both = t.find(lambda k: k.startswith("bpy.ops.mimic.abstract_retarget("), "Abstract & Retarget")
+    start = time.time()
+    t.click(both["x"], both["y"])
+    state = t.wait(lambda s: "Retargeted" in (s["mimic"]["messages"] or "") or
+                   "ERROR" in (s["mimic"]["messages"] or ""), 120, "Abstract & Retarget")
+    first = time.time() - start
+    action = state["objects"]["Armature.001"]["action"]
+    t.check("S9", "Retargeted" in state["mimic"]["messages"] and action and action.endswith(".mimic")
+            and "Cube" in [c["tag"] for c in state["mimic"]["constraints"]],
+            f"glTF target: action {action!r}, constraints {[(c['tag'], c['frame']) for c in state['mimic']['constraints']]}; "
+            f"{state['mimic']['messages']!r}; the first click took {first:.1f} s to the result")
+    t.screenshot("fbx-retargeted")
+    check_in_view_after_frame_result(t, view, "Armature.001")
+    t.screenshot("fbx-framed")
+
+
 def workflow(t):
     """The animator's session, step by step; each defect's check says what it measures."""
     view = t.region("VIEW_3D", "WINDOW")
@@ -335,41 +532,34 @@ def workflow(t):
             f"timeline shows frames {tl[0]:.0f}-{tl[1]:.0f} after importing the 864-frame clip "
             f"(scene range {state['frame']['start']}-{state['frame']['end']})" if tl else "no timeline")
 
-    # Open the sidebar (N over the viewport), then its Mimic tab (Ctrl+Wheel cycles the tabs).
-    t.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
-    t.key("n")
-    t.wait(lambda s: s["sidebar_shown"], 10, "the sidebar")
-    for _ in range(8):
-        hits = t.sweep(t.sidebar(), columns=(0.6,))
-        if widgets(hits, lambda k: ".mimic." in k or "bpy.ops.mimic." in k):
-            break
-        rect = t.sidebar()  # over the tab strip at the region's edge, where no field takes the wheel
-        t.move(rect["x"] + rect["width"] - 6, rect["y"] + rect["height"] / 2)
-        t.xdo("keydown", "ctrl", "click", 5, "keyup", "ctrl")
-        t.settle()
-    else:
-        raise Failed("the Mimic tab did not come up")
+    open_mimic_tab(t, view)
     t.screenshot("mimic-tab")
 
+    # S2: the names are readable at the default width: the Source field holds "adult_drink_from_mug".
+    check_name_fits(t, "source", "adult_drink_from_mug")
+    # S3: where Fixed is before a target is picked (a fresh sweep; compared after the pick).
+    fixed_before = fresh_find(t, lambda k: "tag_selected(tag_type='FIXED')" in k, "Fixed")
+
     # Pick the target: click the Target field, type the rig's name into its search, Enter.
-    # Under load the search popup can open after the typing has started (the keys then go to
-    # the viewport): the pick is tried again, at most three times, each from a settled UI.
-    target = t.find(lambda k: k.endswith(".mimic.target"), "Target")
-    for attempt in range(3):
-        t.click(target["x"], target["y"])
-        time.sleep(0.4 * (attempt + 1))
-        t.type("Child")
-        time.sleep(0.3 * (attempt + 1))
-        t.key("Return")
-        try:
-            state = t.wait(lambda s: s["mimic"]["target"] == "Child", 10, "the target picked")
-            break
-        except Failed:
-            if attempt == 2:
-                raise
-            print(f"  target pick attempt {attempt + 1} did not take; again")
-            t.key("Escape")
-            t.settle()
+    pick(t, "target", "Child", "Child")
+    # S3: the Tags buttons stay where they were (the hint row used to go and move them up).
+    fixed_after = fresh_find(t, lambda k: "tag_selected(tag_type='FIXED')" in k, "Fixed")
+    t.check("S3", abs(fixed_after["y"] - fixed_before["y"]) <= 3,
+            f"Fixed at y {fixed_before['y']:.0f} before the target was picked, {fixed_after['y']:.0f} after")
+    # S4: the Target list does not offer the source: its name typed into the search picks nothing.
+    field = t.find(lambda k: k.endswith(".mimic.target"), "Target")
+    t.click(field["x"], field["y"])
+    time.sleep(0.5)
+    t.type("adult_drink")
+    time.sleep(0.4)
+    t.key("Return")
+    time.sleep(0.3)
+    state = t.settle()
+    if state["mimic"]["target"] == "Child":
+        t.key("Escape")  # the search, if it is still open with nothing in it
+    state = t.settle()
+    t.check("S4", state["mimic"]["target"] == "Child",
+            f"the source's name typed into the Target search: target {state['mimic']['target']!r}")
     t.screenshot("target-picked")
 
     # D4: with the child armature selected (the last import), press Fixed.
@@ -382,8 +572,21 @@ def workflow(t):
             f"Fixed with the armature selected says: {messages!r}")
     t.screenshot("tag-armature")
 
+    # S1: Demo Props: the walkthrough's table and mug where the tags JSON has them, their origins
+    # at the contact points.
+    demo = t.find(lambda k: k.startswith("bpy.ops.mimic.demo_props("), "Demo Props")
+    t.click(demo["x"], demo["y"])
+    state = t.wait(lambda s: "table_top" in s["objects"] and "mug_handle" in s["objects"], 10, "the demo props")
+    with open(os.path.join(REPO, "assets", "demo_tags.json")) as f:
+        sites = {tag["name"]: tag["location"] for tag in json.load(f)["tags"] if "location" in tag}
+    off = {n: max(abs(a - b) for a, b in zip(state["objects"][n]["location"], sites[n]))
+           for n in ("table_top", "mug_handle")}
+    t.check("S1", max(off.values()) < 1e-6 and all(state["objects"][n]["type"] == "MESH" for n in off),
+            f"Demo Props: origins {off} m from the tags JSON's sites; {state['mimic']['messages']!r}")
+    t.screenshot("demo-props")
+
     # Tag the table and the mug: click them in the viewport, then Fixed / Mobile.
-    for name, kind in (("Table", "FIXED"), ("Mug", "MOBILE")):
+    for name, kind in (("table_top", "FIXED"), ("mug_handle", "MOBILE")):
         for x, y in t.state()["pick"][name]:
             t.click(x, y)
             if t.settle()["selected"] == [name]:
@@ -400,18 +603,18 @@ def workflow(t):
 
     # D9: the mug's own threshold and figure are fields of the Tags panel (the mug is active).
     try:
-        own = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.use_epsilon'), "the mug's Own Threshold")
+        own = t.find(lambda k: k.endswith('objects["mug_handle"].mimic_tag_props.use_epsilon'), "the mug's Own Threshold")
         t.click(own["x"], own["y"])
-        field = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.epsilon'), "the mug's Threshold")
+        field = t.find(lambda k: k.endswith('objects["mug_handle"].mimic_tag_props.epsilon'), "the mug's Threshold")
         t.click(field["x"], field["y"], double=True)
         time.sleep(0.3)
         t.key("ctrl+a", "BackSpace")
         t.type("0.06")
         t.key("Return")
-        state = t.wait(lambda s: abs(s["objects"]["Mug"]["props"].get("mimic_epsilon", 0) - 0.06) < 1e-6, 10,
+        state = t.wait(lambda s: abs(s["objects"]["mug_handle"]["props"].get("mimic_epsilon", 0) - 0.06) < 1e-6, 10,
                        "the mug's threshold")
-        figure = t.find(lambda k: k.endswith('objects["Mug"].mimic_tag_props.figure'), "the mug's Figure")
-        t.check("D9", figure is not None and state["objects"]["Mug"]["props"].get("mimic_status") == "FREE",
+        figure = t.find(lambda k: k.endswith('objects["mug_handle"].mimic_tag_props.figure'), "the mug's Figure")
+        t.check("D9", figure is not None and state["objects"]["mug_handle"]["props"].get("mimic_status") == "FREE",
                 "the mug's threshold typed into its field (6 cm), its status and figure fields are there")
     except Failed as err:
         t.check("D9", False, str(err))
@@ -422,7 +625,11 @@ def workflow(t):
     # Add Mouth Site, Abstract.
     mouth = t.find(lambda k: "bpy.ops.mimic.add_mouth(" in k, "Add Mouth Site")
     t.click(mouth["x"], mouth["y"])
-    t.wait(lambda s: "mouth" in s["objects"], 10, "the mouth site")
+    state = t.wait(lambda s: "mouth" in s["objects"], 10, "the mouth site")
+    # S8: the mouth goes into the source's collection.
+    t.check("S8", state["objects"]["mouth"]["collections"] == state["objects"]["adult_drink_from_mug"]["collections"],
+            f"the mouth in {state['objects']['mouth']['collections']}, the source in "
+            f"{state['objects']['adult_drink_from_mug']['collections']}")
     abstract = t.find(lambda k: k.startswith("bpy.ops.mimic.abstract("), "Abstract")
     t.click(abstract["x"], abstract["y"])
     state = t.wait(lambda s: len(s["mimic"]["constraints"]) > 0 or "ERROR" in (s["mimic"]["messages"] or ""), 60,
@@ -430,7 +637,7 @@ def workflow(t):
     constraints = state["mimic"]["constraints"]
     tags = [c["tag"] for c in constraints]
     # D1: the child's import (552 frames) made the scene range shorter than the source's clip.
-    t.check("D1", {"Mug", "mouth", "Table"} <= set(tags) and max(c["frame"] for c in constraints) > 552,
+    t.check("D1", {"mug_handle", "mouth", "table_top"} <= set(tags) and max(c["frame"] for c in constraints) > 552,
             f"Abstract found {tags} at frames {[c['frame'] for c in constraints]} (the clip has 864 frames; "
             f"scene range {state['frame']['start']}-{state['frame']['end']})")
     # D6: the list's frames are the markers' frames.
@@ -476,6 +683,8 @@ def workflow(t):
             f"{len(filled)} of {len(state['mimic']['bone_map'])} bone-map rows name both bones after Retarget")
     t.screenshot("retargeted")
     t.screenshot_scrolled("retargeted-lists", clicks=20)
+    check_in_view_after_frame_result(t, view, "Child")
+    t.screenshot("framed")
 
     # D2: that the Bone Map's cells are bone pickers (prop_search) is checked headless, in
     # blender_tests/test_sidebar.py: typing into a cell here would send letters to the viewport
@@ -608,6 +817,7 @@ def main():
                                                   "real_clicks"))
     p.add_argument("--blender", required=True, metavar="VERSION",
                    help="the Blender of tools/blender_versions.tsv to run (one with a GUI, e.g. 4.3)")
+    p.add_argument("--only", choices=("bvh", "fbx"), help="run one of the two scenes")
     p.add_argument("--no-install", action="store_true",
                    help="use the add-on already linked into $BLENDER_USER_SCRIPTS (e.g. another checkout's)")
     args = p.parse_args()
@@ -629,28 +839,46 @@ def main():
     subprocess.run(["/usr/bin/python3", os.path.join(REPO, "addon", "cli.py"), "--bvh",
                     os.path.join(REPO, "assets", "adult_touch_table.bvh"), "--target-age", "9", "--no-gaze",
                     "--export-bvh", child], check=True, stdout=subprocess.DEVNULL)
-    t = Session(out, args.blender)
+    # The second scene's files: the touch-table clip as an FBX source, the child as a glTF target.
+    subprocess.run([os.path.join(REPO, "tools", "blender"), args.blender, "-b", "--factory-startup", "-P",
+                    os.path.join(HERE, "make_fbx_scene.py"), "--", out,
+                    os.path.join(REPO, "assets", "adult_touch_table.bvh"), child],
+                   check=True, stdout=subprocess.DEVNULL, env=clean_env())
     start = time.time()
-    try:
-        t.start(os.path.join(REPO, "assets", "adult_drink_from_mug.bvh"), child,
-                os.path.join(REPO, "assets", "adult_touch_table.bvh"))
-        workflow(t)
-    except Failed as err:
-        t.check("workflow", False, str(err))
+    results = []
+    scenes = [("bvh", (os.path.join(REPO, "assets", "adult_drink_from_mug.bvh"), child,
+                       os.path.join(REPO, "assets", "adult_touch_table.bvh")), workflow),
+              ("fbx", (os.path.join(out, "source.fbx"), os.path.join(out, "target.glb"), "-"),
+               lambda t: fbx_workflow(t, touch_frames))]
+    with open(os.path.join(REPO, "assets", "adult_touch_table.bvh")) as f:
+        touch_frames = int(next(line for line in f if line.startswith("Frames:")).split()[1])
+    for mode, files, steps in scenes:
+        if args.only and mode != args.only:
+            continue
+        scene_out = out if mode == "bvh" else os.path.join(out, mode)
+        os.makedirs(os.path.join(scene_out, "screens"), exist_ok=True)
+        t = Session(scene_out, args.blender)
         try:
-            t.screenshot("failure")
-        except Failed:
-            pass
-    finally:
-        try:
-            if t.blender.poll() is None:
-                t.request(quit=True)
-        except (Failed, AttributeError):
-            pass
-        t.stop()
+            t.start(*files, mode=mode)
+            steps(t)
+        except Failed as err:
+            t.check("workflow", False, f"{mode} scene: {err}")
+            try:
+                t.screenshot("failure")
+            except Failed:
+                pass
+        finally:
+            try:
+                if t.blender.poll() is None:
+                    t.request(quit=True)
+            except (Failed, AttributeError):
+                pass
+            t.stop()
+        results += t.results
+    t.results = results
     failed = [r for r in t.results if not r[1]]
     print(f"\nreal clicks: {len(t.results) - len(failed)} checks passed, {len(failed)} failed, "
-          f"{time.time() - start:.0f} s; screenshots in {t.screens}")
+          f"{time.time() - start:.0f} s; screenshots in {out}/screens and {out}/fbx/screens")
     for ident, _, text in failed:
         print(f"  FAIL {ident}: {text}")
     return 1 if failed else 0
