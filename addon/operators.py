@@ -196,13 +196,15 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
         description="Pick the imported armature as Mimic's source")
 
     def draw(self, _context):
+        # Checkboxes with their text beside them over the whole width: in the file browser's
+        # narrow options region a property split cut "Set Frame Rate a..." (issue 30).
         layout = self.layout
-        layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(self, "detect_units")
-        row = layout.row()
-        row.active = not self.detect_units
-        row.prop(self, "unit_scale")
+        col = layout.column()
+        col.active = not self.detect_units
+        col.label(text="Metres per Unit")
+        col.prop(self, "unit_scale", text="")
         layout.prop(self, "set_scene_timing", text="Set Frame Rate and Range")
         layout.prop(self, "use_as_source")
 
@@ -231,14 +233,14 @@ class MIMIC_OT_import_bvh(bpy.types.Operator, ImportHelper):
             if not self.set_scene_timing:
                 scene.frame_start, scene.frame_end = kept
         if self.set_scene_timing:
-            _frame_timelines(context)
+            frame_timelines(context)
         elapsed = time.perf_counter() - start
         report(self, "INFO", f"Imported '{obj.name}': {info.num_frames} frames of {info.num_joints} joints "
                              f"({info.units}) in {elapsed:.2f} s; scene frames {scene.frame_start}-{scene.frame_end}")
         return {"FINISHED"}
 
 
-def _frame_timelines(context):
+def frame_timelines(context):
     """Show the scene's whole frame range in every timeline and dope sheet of the window."""
     screen = context.window.screen if context.window else None
     if screen is None:

@@ -180,6 +180,9 @@ def _frame_range_from(context, source):
     start, end = source_frame_range(context, source)
     if end > start and (scene.frame_start, scene.frame_end) != (start, end):
         scene.frame_start, scene.frame_end = start, end
+        if getattr(context, "window", None) is not None:
+            from .operators import frame_timelines
+            frame_timelines(context)
 
 
 def _target_changed(settings, _context):

@@ -222,6 +222,8 @@ def _state():
                         for o in scene.objects}
     state["actions"] = sorted(a.name for a in bpy.data.actions)
     state["in_view"] = _in_view(area)
+    ops = bpy.context.window_manager.operators
+    state["last_op"] = [ops[-1].bl_idname, ops[-1].as_pointer()] if len(ops) else None
     state["markers"] = sorted([[m.name, m.frame] for m in scene.timeline_markers], key=lambda m: m[1])
     s = scene.mimic
     state["mimic"] = {

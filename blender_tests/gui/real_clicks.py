@@ -445,9 +445,11 @@ def fbx_workflow(t, source_frames):
             f"after the FBX import the scene range is {state['frame']['start']}-{state['frame']['end']}")
     open_mimic_tab(t, view)
     state = pick(t, "source", "Armature", "Armature")
-    t.check("S6", state["frame"]["end"] - state["frame"]["start"] + 1 == source_frames,
+    tl = state["timeline_view"]
+    t.check("S6", state["frame"]["end"] - state["frame"]["start"] + 1 == source_frames
+            and tl[0] <= state["frame"]["start"] and tl[1] >= state["frame"]["end"],
             f"picking the FBX source sets the scene range: {state['frame']['start']}-{state['frame']['end']} "
-            f"(its action has {source_frames} frames)")
+            f"(its action has {source_frames} frames); the timeline shows {tl[0]:.0f}-{tl[1]:.0f}")
     state = pick(t, "target", "Armature.001", "Armature.001")
     check_name_fits(t, "target", "Armature.001")
     t.screenshot("fbx-picked")
@@ -501,19 +503,32 @@ def fbx_workflow(t, source_frames):
     t.click(fixed["x"], fixed["y"])
     state = t.wait(lambda s: s["objects"]["Cube"]["props"].get("mimic_tag") == "FIXED", 10, "the cube tagged")
     both = t.find(lambda k: k.startswith("bpy.ops.mimic.abstract_retarget("), "Abstract & Retarget")
-    start = time.time()
-    t.click(both["x"], both["y"])
-    state = t.wait(lambda s: "Retargeted" in (s["mimic"]["messages"] or "") or
-                   "ERROR" in (s["mimic"]["messages"] or ""), 120, "Abstract & Retarget")
-    first = time.time() - start
+    clicks = []  # seconds from the click to the probe seeing the run's end, the first click and the second
+    for _ in range(2):
+        before = t.settle().get("last_op")
+        start = time.time()
+        t.click(both["x"], both["y"])
+        state = t.wait(lambda s, before=before: s["last_op"] != before and s["last_op"][0] ==
+                       "MIMIC_OT_abstract_retarget", 120, "Abstract & Retarget")
+        clicks.append(time.time() - start)
+    first = clicks[0]
+    print(f"  Abstract & Retarget: click to result {clicks[0]:.2f} s the first time, {clicks[1]:.2f} s the second",
+          flush=True)
     action = state["objects"]["Armature.001"]["action"]
     t.check("S9", "Retargeted" in state["mimic"]["messages"] and action and action.endswith(".mimic")
             and "Cube" in [c["tag"] for c in state["mimic"]["constraints"]],
             f"glTF target: action {action!r}, constraints {[(c['tag'], c['frame']) for c in state['mimic']['constraints']]}; "
-            f"{state['mimic']['messages']!r}; the first click took {first:.1f} s to the result")
+            f"{state['mimic']['messages']!r}; click to result {first:.1f} s the first time, {clicks[1]:.1f} s the second")
     t.screenshot("fbx-retargeted")
     check_in_view_after_frame_result(t, view, "Armature.001")
     t.screenshot("fbx-framed")
+    # The importer's options (its file browser), for the eye: nothing cut at its default width.
+    button = t.find(lambda k: k.startswith("bpy.ops.mimic.import_bvh("), "Import BVH")
+    t.click(button["x"], button["y"])
+    time.sleep(1.5)
+    t.screenshot("import-dialog")
+    t.key("Escape")
+    t.settle()
 
 
 def workflow(t):
