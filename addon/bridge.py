@@ -13,6 +13,7 @@ import numpy as np
 from . import anim, rig_geometry
 from .errors import MimicError
 from .native import call, core
+from .tags import BOX_FACES
 
 FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
 # Imported keys stay within this of every frame's value (quaternion components, ~0.001 degrees
@@ -696,9 +697,8 @@ def box_mesh_object(name, size, collection):
     """A box mesh object of full extents `size` (metres) centred on its origin."""
     hx, hy, hz = (0.5 * float(v) for v in size)
     verts = [(x, y, z) for x in (-hx, hx) for y in (-hy, hy) for z in (-hz, hz)]
-    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
     mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts, [], faces)
+    mesh.from_pydata(verts, [], BOX_FACES)
     mesh.update()
     obj = bpy.data.objects.new(name, mesh)
     collection.objects.link(obj)

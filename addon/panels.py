@@ -141,10 +141,11 @@ def _list_row(layout, item, index, kind, icon, error_text):
     """[x] frame (click: select and jump) | tag | error: one row of the constraint and gaze lists."""
     row = layout.row(align=True)
     row.prop(item, "enabled", text="")
-    split = row.split(factor=0.24, align=True)
+    # frame | tag | error at 20 / 50 / 30 %: the tag column holds "mug_handle" at the default width
+    split = row.split(factor=0.2, align=True)
     op = split.operator("mimic.jump_to_constraint", text=str(item.frame), emboss=False)
     op.frame, op.index, op.list = item.frame, index, kind
-    split = split.split(factor=0.48, align=True)
+    split = split.split(factor=0.62, align=True)
     split.label(text=item.tag)
     split.label(text=error_text)
 

@@ -109,3 +109,29 @@ def test_mutation_fuzz_only_ever_raises_mimic_error():
             outcomes["refused"] += 1
     print(f"\ntags JSON mutation fuzz: {outcomes}")
     assert outcomes["refused"] > 1000
+
+
+def test_prop_boxes_put_the_origin_on_the_site():
+    """Demo Props' boxes (issue 30): the figure around the tag site, the origin at the site; a
+    rotated figure keeps its axes; SELF tags have no prop."""
+    specs = tags.load_json(os.path.join(REPO, "assets", "demo_tags.json"))
+    boxes = {b.name: b for b in tags.prop_boxes(specs)}
+    assert sorted(boxes) == ["mug_handle", "table_top"]
+    for t in specs:
+        if t.name not in boxes:
+            assert t.type == "SELF"
+            continue
+        box = boxes[t.name]
+        assert box.origin == t.location and box.type == t.type and len(box.corners) == 8
+        for i in range(3):
+            lo, hi = min(c[i] for c in box.corners), max(c[i] for c in box.corners)
+            assert hi - lo == pytest.approx(t.figure_size[i])
+            assert (lo + hi) / 2 + t.location[i] == pytest.approx(t.figure_center[i])
+    turned = tags.TagSpec("shelf", "FIXED", location=(1.0, 0.0, 0.0), figure_center=(1.0, 0.0, 0.0),
+                          figure_size=(2.0, 1.0, 1.0), figure_axes=((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
+    (box,) = tags.prop_boxes([turned])
+    assert max(abs(c[1]) for c in box.corners) == pytest.approx(1.0)  # the 2 m side along world Y
+    assert max(abs(c[0]) for c in box.corners) == pytest.approx(0.5)
+    # each face of BOX_FACES is a planar quad: its four corners share one coordinate
+    for face in tags.BOX_FACES:
+        assert any(len({round(box.corners[v][i], 9) for v in face}) == 1 for i in range(3))
