@@ -11,8 +11,12 @@ binary, run by tools/blender in its Debian 13 root; the bpy modules have no wind
 Buttons are found by looking for them: the pointer sweeps the sidebar and F7 asks Blender
 what is under it (probe.py: the button's Python command or data path), so no pixel position
 is typed here. Screenshots of every step are kept in DIR/screens (default
-$MIMIC_BUILD_DIR/real_clicks). Each defect of issue 19 has its check, named D1..D11 in the
-summary; exit 1 if any check fails. Needs Xvfb, xdotool, Pillow (the screenshots: Debian's
+$MIMIC_BUILD_DIR/real_clicks; the second scene's in DIR/fbx/screens). Each defect of issue 19
+has its check, named D1..D11 in the summary, and each of issue 30 S1..S9 (S1 Demo Props and a
+prop placed by keys, S2 names that fit, S3 Tags buttons that stay, S4 no source in the Target
+list, S6 Frame Result and the scene range of a picked source, S8 the mouth's collection, S9 a
+glTF target). Two scenes, one Blender each: the walkthrough (BVH clips), then an FBX source and
+a glTF target that make_fbx_scene.py writes first. Exit 1 if any check fails. Needs Xvfb, xdotool, Pillow (the screenshots: Debian's
 python3-pil), the Blender and the add-on linked into $BLENDER_USER_SCRIPTS
 (tools/install_addon.sh).
 """
