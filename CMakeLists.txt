@@ -130,11 +130,12 @@ if(MIMIC_BUILD_TESTS)
       add_test(NAME package_${version} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/package_test.sh ${version})
       set_tests_properties(package_${version} PROPERTIES LABELS blender TIMEOUT 300)
       if(kind STREQUAL "debian")
-        # Blender's real window under Xvfb, driven by xdotool (issue 19); screenshots in the build dir.
+        # Blender's real window under Xvfb, driven by xdotool (issues 19, 30): the walkthrough, then an FBX
+        # and glTF scene, one Blender each (629 s on two shared cores); screenshots in the build dir.
         add_test(NAME blender_real_clicks
           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/gui/real_clicks.py
                   --blender ${version} --out ${CMAKE_BINARY_DIR}/real_clicks)
-        set_tests_properties(blender_real_clicks PROPERTIES LABELS blender TIMEOUT 600 RUN_SERIAL TRUE)
+        set_tests_properties(blender_real_clicks PROPERTIES LABELS blender TIMEOUT 1500 RUN_SERIAL TRUE)
       endif()
     endforeach()
   endif()
