@@ -373,11 +373,14 @@ class MIMIC_OT_frame_result(bpy.types.Operator):
         if not areas:
             report(self, "ERROR", "no 3D viewport to frame the result in")
             return {"CANCELLED"}
+        shown = [o for o in objects if o.visible_get()]
+        if not shown:
+            report(self, "ERROR", "the source, the target and the tagged objects are all hidden: nothing to frame")
+            return {"CANCELLED"}
         selected = list(context.selected_objects)
         active = context.view_layer.objects.active
         for obj in selected:
             obj.select_set(False)
-        shown = [o for o in objects if o.visible_get()]
         for obj in shown:
             obj.select_set(True)
         try:

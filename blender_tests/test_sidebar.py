@@ -4,6 +4,7 @@ drives the real window): what a click cannot safely check."""
 import os
 
 import bpy
+import pytest
 
 from conftest import REPO
 
@@ -127,3 +128,30 @@ def test_main_panel_keeps_its_rows_when_a_target_is_picked(clean_scene):
     assert [name for name, *_ in before] == [name for name, *_ in after]
     fields = [(args, kwargs) for name, args, kwargs in after if name == "prop"]
     assert [(args[1], kwargs.get("text")) for args, kwargs in fields] == [("source", ""), ("target", "")]
+
+
+def test_frame_result_keeps_the_selection(clean_scene):
+    """Frame Result (issue 30) frames the source, the target and the tags in every 3D viewport
+    (in the real window: blender_tests/gui/real_clicks.py, S6), and leaves the selection and the
+    active object as they were; with all of them hidden it refuses in one line."""
+    assert bpy.ops.mimic.import_bvh(filepath=ADULT) == {"FINISHED"}
+    assert bpy.ops.mimic.import_bvh(filepath=ADULT, use_as_source=False) == {"FINISHED"}
+    scene = bpy.context.scene
+    s = scene.mimic
+    s.target = scene.objects["adult_drink_from_mug.001"]
+    assert bpy.ops.mimic.demo_props() == {"FINISHED"}
+    for obj in bpy.context.selected_objects:
+        obj.select_set(False)
+    scene.objects["table_top"].select_set(True)
+    assert bpy.ops.mimic.tag_selected(tag_type="FIXED") == {"FINISHED"}
+    active = bpy.context.view_layer.objects.active
+    assert bpy.ops.mimic.frame_result() == {"FINISHED"}
+    messages = bpy.context.window_manager.mimic_messages
+    assert all(f"'{n}'" in messages for n in ("adult_drink_from_mug", "adult_drink_from_mug.001", "table_top"))
+    assert "mug_handle" not in messages  # not tagged
+    assert [o.name for o in bpy.context.selected_objects] == ["table_top"]
+    assert bpy.context.view_layer.objects.active == active
+    for obj in (s.source, s.target, scene.objects["table_top"]):
+        obj.hide_set(True)
+    with pytest.raises(RuntimeError, match="all hidden"):
+        bpy.ops.mimic.frame_result()
