@@ -6,6 +6,7 @@ gaze and the bone map; lengths and times carry units; frames are scene frames.
 """
 
 import json
+import textwrap
 
 import bpy
 
@@ -198,7 +199,7 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
         layout = self.layout
         layout.template_list("MIMIC_UL_constraints", "", s, "constraints", s, "constraint_index", rows=3)
         if not s.constraints:
-            _near_misses(layout, s)
+            _near_misses(context, layout, s)
         if 0 <= s.constraint_index < len(s.constraints):
             item = s.constraints[s.constraint_index]
             what, distance = _describe(item)
@@ -213,17 +214,26 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
                 col.prop(item, "location")
 
 
-def _near_misses(layout, settings):
+def _near_misses(context, layout, settings):
     """NEAR MISSES GO HERE (issue 30, item 5): when the last run kept no constraint, the lines of
     report.near_miss_lines(report) (branch `surfaces`, bpy-free: per sensor and tag the closest
-    approach, its frame and the threshold) under the empty list. Draws nothing until that
-    function exists in report.py."""
+    approach, its frame and the threshold) under the empty list, each wrapped to the sidebar's
+    width. Draws nothing until that function exists in report.py."""
     near_miss_lines = getattr(report, "near_miss_lines", None)
     if near_miss_lines is None or not settings.last_report:
         return
     col = layout.column(align=True)
     for line in near_miss_lines(json.loads(settings.last_report)):
-        col.label(text=line)
+        _wrapped(context, col, line, "INFO")
+
+
+def _wrapped(context, layout, text, icon):
+    """A long text as label rows that fit the region (about 6.5 px a character of the widget font
+    at UI scale 1, less the icon and the margins): the first row with the icon, the rest indented."""
+    width = context.region.width if context.region else 300
+    chars = max(20, int((width - 60) / (6.5 * context.preferences.view.ui_scale)))
+    for i, row in enumerate(textwrap.wrap(text, chars)):
+        layout.label(text=row, icon=icon if i == 0 else "BLANK1")
 
 
 class MIMIC_PT_gaze(_SidebarTab, bpy.types.Panel):

@@ -155,3 +155,15 @@ def test_frame_result_keeps_the_selection(clean_scene):
         obj.hide_set(True)
     with pytest.raises(RuntimeError, match="all hidden"):
         bpy.ops.mimic.frame_result()
+
+
+def test_near_misses_have_their_place_under_an_empty_list(clean_scene, monkeypatch):
+    """The place for near misses (issue 30, item 5; the lines come from report.near_miss_lines of
+    branch `surfaces`): under an empty constraint list, each line wrapped to label rows."""
+    from mimic import panels, report
+    line = "rHand \u2192 Cube: 23.4 cm at frame 203 (epsilon 15 cm): raise the Cube's epsilon above 23.4 cm or move it"
+    monkeypatch.setattr(report, "near_miss_lines", lambda data: [line] if data == {"near_misses": 1} else [],
+                        raising=False)
+    bpy.context.scene.mimic.last_report = '{"near_misses": 1}'
+    labels = [kwargs["text"] for name, _, kwargs in _draw(panels.MIMIC_PT_constraints) if name == "label"]
+    assert len(labels) >= 2 and " ".join(labels) == line and max(map(len, labels)) < len(line)
