@@ -131,7 +131,7 @@ if(MIMIC_BUILD_TESTS)
       set_tests_properties(package_${version} PROPERTIES LABELS blender TIMEOUT 300)
       if(kind STREQUAL "debian")
         # Blender's real window under Xvfb, driven by xdotool (issues 19, 30): the walkthrough, then an FBX
-        # and glTF scene, one Blender each (629 s on two shared cores); screenshots in the build dir.
+        # and glTF scene, one Blender each (629-672 s on two shared cores); screenshots in the build dir.
         add_test(NAME blender_real_clicks
           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender_tests/gui/real_clicks.py
                   --blender ${version} --out ${CMAKE_BINARY_DIR}/real_clicks)
