@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "mimic/abstraction.h"
 #include "mimic/bvh.h"
@@ -204,6 +206,126 @@ TEST(Constraints, MobileStartingConstrainedIsCarriedFromFrameZero) {
 }
 
 // --- validity: break each required input in turn -------------------------------------------
+
+// Surfaces: a hand resting on a table 44 cm from its site and on a wall is a contact with the
+// figure's surface; a hand stopping 10 cm above the table (epsilon 5 cm) is none; a tag nothing
+// touches is a near miss at the hand's closest stop. Off, the same clip has no contact at all.
+struct SurfaceScene {
+  testing::SyntheticClip clip;
+  Eigen::Vector3d on_table, on_wall, hover;
+  int table_frame = 0, wall_frame = 0, hover_frame = 0;
+};
+SurfaceScene MakeSurfaceScene(double noise_m, uint32_t seed) {
+  SurfaceScene sc;
+  const double fps = 120.0;
+  const Eigen::Vector3d home(-0.25, -0.15, 0.95);
+  sc.on_table = Eigen::Vector3d(-0.30, -0.60, 0.76);  // 1 cm above the top
+  sc.hover = Eigen::Vector3d(0.0, -0.60, 0.85);       // 10 cm above it
+  sc.on_wall = Eigen::Vector3d(-0.69, -0.30, 1.20);   // 1 cm off the wall at x = -0.70
+  struct Leg { Eigen::Vector3d at; double hold; int* frame; };
+  const std::vector<Leg> legs = {{sc.on_table, 0.8, &sc.table_frame}, {sc.hover, 0.6, &sc.hover_frame},
+                                 {sc.on_wall, 0.8, &sc.wall_frame}};
+  std::vector<std::pair<double, Eigen::Vector3d>> keys = {{0.0, home}, {0.5, home}};
+  double t = 0.5;
+  for (const Leg& l : legs) {
+    t += 0.8;
+    *l.frame = static_cast<int>(std::lround(t * fps));
+    keys.push_back({t, l.at});
+    t += l.hold;
+    keys.push_back({t, l.at});
+    t += 0.8;
+    keys.push_back({t, home});
+    t += 0.4;
+    keys.push_back({t, home});
+  }
+  const int frames = static_cast<int>(std::ceil((t + 0.5) * fps));
+  sc.clip = testing::MakeRestingClip(fps, frames / fps, noise_m, seed);
+  testing::SyntheticClip& c = sc.clip;
+  std::mt19937 rng(seed * 31u + 7u);
+  std::normal_distribution<double> noise(0.0, noise_m);
+  const int nj = c.skeleton.num_joints();
+  const Eigen::Vector3d rest(-0.2, 0, 1.0);  // the right hand's rest head
+  for (int f = 0; f < frames; ++f) {
+    const double tf = f / fps;
+    Eigen::Vector3d p = keys.back().second;
+    for (size_t k = 1; k < keys.size(); ++k) {
+      if (tf <= keys[k].first) {
+        const double u = (tf - keys[k - 1].first) / (keys[k].first - keys[k - 1].first);
+        p = keys[k - 1].second + testing::MinimumJerk(u) * (keys[k].second - keys[k - 1].second);
+        break;
+      }
+    }
+    c.motion.translations[static_cast<size_t>(f) * nj + c.right_hand] =
+        p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) - rest;
+  }
+  TagSite table;
+  table.name = "table";
+  table.type = TagType::kFixed;
+  table.location_ws = Eigen::Vector3d(0.40, -0.35, 0.75);  // a corner of the top: far from where the hand rests
+  table.figure_ss.center = Eigen::Vector3d(0.0, -0.60, 0.375) - table.location_ws;
+  table.figure_ss.half_extents = Eigen::Vector3d(0.6, 0.3, 0.375);
+  table.epsilon = 0.05;
+  TagSite wall;
+  wall.name = "wall";
+  wall.type = TagType::kFixed;
+  wall.location_ws = Eigen::Vector3d(-0.70, -1.0, 0.0);
+  wall.figure_ss.center = Eigen::Vector3d(0.0, 0.5, 1.25);
+  wall.figure_ss.half_extents = Eigen::Vector3d(0.0, 2.0, 1.25);  // a plane
+  wall.epsilon = 0.05;
+  TagSite shelf;  // nothing touches it
+  shelf.name = "shelf";
+  shelf.type = TagType::kFixed;
+  shelf.location_ws = Eigen::Vector3d(0.5, -0.5, 1.6);
+  shelf.figure_ss.half_extents = Eigen::Vector3d(0.2, 0.15, 0.01);
+  shelf.epsilon = 0.05;
+  c.tags = {table, wall, shelf};
+  return sc;
+}
+
+TEST(Constraints, SurfaceContactsAnywhereOnTheFigure) {
+  for (uint32_t seed = 101; seed <= 105; ++seed) {
+    const SurfaceScene sc = MakeSurfaceScene(0.002, seed);
+    ConstraintResult r;
+    ASSERT_TRUE(Detect(sc.clip, ConstraintSettings(), &r).ok());
+    ASSERT_EQ(r.constraints.size(), 2u) << "seed " << seed;
+    const SpatialConstraint& table = r.constraints[0];
+    const SpatialConstraint& wall = r.constraints[1];
+    EXPECT_EQ(table.tag, 0);
+    EXPECT_EQ(wall.tag, 1);
+    for (const SpatialConstraint* c : {&table, &wall}) {
+      EXPECT_TRUE(c->on_surface);
+      EXPECT_EQ(c->sensor, 0);
+      EXPECT_LT(c->distance, 0.05);
+    }
+    EXPECT_LE(std::abs(table.frame - sc.table_frame), 4) << table.frame << " vs " << sc.table_frame;
+    EXPECT_LE(std::abs(wall.frame - sc.wall_frame), 4) << wall.frame << " vs " << sc.wall_frame;
+    EXPECT_LE((table.location - sc.on_table).norm(), 0.005);
+    EXPECT_LE((table.surface_point - Eigen::Vector3d(sc.on_table.x(), sc.on_table.y(), 0.75)).norm(), 0.005);
+    EXPECT_LE((table.surface_normal - Eigen::Vector3d::UnitZ()).norm(), 1e-9);
+    EXPECT_LE((wall.location - sc.on_wall).norm(), 0.005);
+    EXPECT_NEAR(wall.surface_point.x(), -0.70, 1e-9);
+    // The untouched shelf: each hand's closest stop, closest first, against its epsilon.
+    ASSERT_EQ(r.near_misses.size(), 2u);
+    EXPECT_LE(r.near_misses[0].distance, r.near_misses[1].distance);
+    const NearMiss& m = r.near_misses[0].sensor == 0 ? r.near_misses[0] : r.near_misses[1];
+    EXPECT_EQ(m.tag, 2);
+    EXPECT_EQ(m.sensor, 0);
+    EXPECT_TRUE(m.stopped);
+    EXPECT_DOUBLE_EQ(m.threshold, 0.05);
+    // Where the hand stops nearest the shelf: the hover above the table (0.5 m from it, at x 0.3).
+    const Eigen::Vector3d shelf_near(0.3, -0.6, 1.59);
+    EXPECT_NEAR(m.distance, (sc.hover - shelf_near).norm(), 0.01);
+    EXPECT_LE(std::abs(m.frame - sc.hover_frame), static_cast<int>(0.6 * 120) + 10);
+  }
+  // The site rule alone finds none of these (each is 0.4 m or more from its site).
+  const SurfaceScene sc = MakeSurfaceScene(0.002, 101);
+  ConstraintSettings sites_only;
+  sites_only.surface_contacts = false;
+  ConstraintResult r;
+  ASSERT_TRUE(Detect(sc.clip, sites_only, &r).ok());
+  EXPECT_TRUE(r.constraints.empty());
+  EXPECT_EQ(r.near_misses.size(), 6u);  // every tag, both hands
+}
 
 class ConstraintValidity : public ::testing::Test {
  protected:

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 #include "mimic/kinematics.h"
 
 namespace mimic {
@@ -94,6 +97,68 @@ TEST(Tags, TrackMovesSelfRigidlyFixedStaysMobileFollowsCarrier) {
   }
   for (int f = 7; f < 10; ++f) EXPECT_NEAR((tt.site(f, 2) - tt.site(6, 2)).norm(), 0.0, kTol);
   EXPECT_GT((tt.site(6, 2) - tags[2].location_ws).norm(), 0.1);  // it really moved
+}
+
+// The nearest surface point of an oriented box, against a brute-force search over a dense
+// grid of its six faces: outside (faces, edges, corners), inside (nearest face) and a flat box.
+TEST(Tags, NearestSurfacePointOfBoxMatchesBruteForce) {
+  OrientedBox box;
+  box.center = Eigen::Vector3d(0.3, -0.4, 0.7);
+  box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 2, 3).normalized()));
+  box.half_extents = Eigen::Vector3d(0.6, 0.35, 0.02);  // a table top
+  auto brute = [&](const Eigen::Vector3d& p, Eigen::Vector3d* best_point) {
+    const int n = 120;
+    double best = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+      for (double side : {-1.0, 1.0}) {
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        for (int i = 0; i <= n; ++i) {
+          for (int j = 0; j <= n; ++j) {
+            Eigen::Vector3d q;
+            q[a] = side * box.half_extents[a];
+            q[b] = box.half_extents[b] * (2.0 * i / n - 1.0);
+            q[c] = box.half_extents[c] * (2.0 * j / n - 1.0);
+            const Eigen::Vector3d w = box.center + box.rotation * q;
+            const double d = (w - p).norm();
+            if (d < best) { best = d; *best_point = w; }
+          }
+        }
+      }
+    }
+    return best;
+  };
+  const double grid = 2.0 * 0.6 / 120;  // the brute force's cell, metres
+  const std::vector<Eigen::Vector3d> local = {
+      {0.1, 0.1, 0.3},    // above the top face
+      {0.9, 0.0, 0.0},    // beside a side face
+      {0.8, 0.5, 0.0},    // off an edge
+      {0.7, -0.5, -0.2},  // off a corner
+      {0.2, -0.1, 0.005}, // inside, nearest the top face
+      {0.59, 0.0, 0.0},   // inside, nearest a side face
+  };
+  for (const Eigen::Vector3d& l : local) {
+    const Eigen::Vector3d p = box.center + box.rotation * l;
+    Eigen::Vector3d want;
+    const double d = brute(p, &want);
+    const SurfacePoint sp = NearestSurfacePoint(box, p);
+    EXPECT_NEAR((sp.point - p).norm(), d, 1e-9 + grid) << l.transpose();
+    EXPECT_LE((sp.point - want).norm(), 2.0 * grid) << l.transpose();
+    EXPECT_NEAR(std::abs(sp.signed_distance), (sp.point - p).norm(), kTol);
+    const bool inside = (l.cwiseAbs().array() < box.half_extents.array()).all();
+    EXPECT_EQ(sp.signed_distance < 0.0, inside) << l.transpose();
+    EXPECT_NEAR(sp.normal.norm(), 1.0, kTol);
+    // p = point + signed_distance * normal, outside and inside.
+    EXPECT_LE((sp.point + sp.signed_distance * sp.normal - p).norm(), 1e-12) << l.transpose();
+  }
+  // A flat box (a wall of zero thickness): distance is the plain distance to the rectangle.
+  OrientedBox wall;
+  wall.half_extents = Eigen::Vector3d(0.0, 1.0, 1.2);
+  const SurfacePoint w = NearestSurfacePoint(wall, Eigen::Vector3d(-0.04, 0.5, 0.3));
+  EXPECT_NEAR(w.signed_distance, 0.04, kTol);
+  EXPECT_LE((w.point - Eigen::Vector3d(0, 0.5, 0.3)).norm(), kTol);
+  EXPECT_LE((w.normal - Eigen::Vector3d(-1, 0, 0)).norm(), kTol);
+  const SurfacePoint w2 = NearestSurfacePoint(wall, Eigen::Vector3d(0.0, 1.5, 0.0));  // off its edge, in plane
+  EXPECT_NEAR(w2.signed_distance, 0.5, kTol);
 }
 
 TEST(Tags, ValidationNamesTheTag) {

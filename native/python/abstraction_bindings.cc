@@ -96,7 +96,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   pyb::dict d = pyb::cast<pyb::dict>(obj);
   CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "offset_fraction",
                 "gaze_offset_fraction", "default_epsilon",
-                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "find_gaze", "gaze_smoothing_sigma_s",
+                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "surface_contacts", "find_gaze", "gaze_smoothing_sigma_s",
                 "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
                 "gaze_max_distance", "gaze_cone_deg", "head", "eye_origin", "gaze_forward"},
             "settings");
@@ -117,6 +117,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("max_contact_speed", &c.max_contact_speed);
   get("hold_max_speed", &c.hold_max_speed);
   if (d.contains("contacts_at_speed_maxima")) c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
+  if (d.contains("surface_contacts")) c.surface_contacts = pyb::cast<bool>(d["surface_contacts"]);
   if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
   GazeSettings& g = a.gaze;
   get_detector("gaze_", &g.smoothing_sigma_s, &g.zero_crossings);
@@ -201,6 +202,9 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["location"] = FromVec(c.location);
     d["bone"] = c.bone >= 0 ? pyb::cast(skel.names[c.bone]) : pyb::none();
     d["distance"] = c.distance;
+    d["on_surface"] = c.on_surface;
+    d["surface_point"] = c.on_surface ? pyb::object(FromVec(c.surface_point)) : pyb::none();
+    d["surface_normal"] = c.on_surface ? pyb::object(FromVec(c.surface_normal)) : pyb::none();
     constraints.append(d);
   }
   pyb::list gaze;
@@ -228,6 +232,19 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["grasp_rotation"] = FromQ(c.grasp_rotation_ls);
     carries.append(d);
   }
+  pyb::list near_misses;
+  for (const NearMiss& m : r.near_misses) {
+    pyb::dict d;
+    d["sensor"] = sensors[m.sensor].name;
+    d["sensor_index"] = m.sensor;
+    d["tag"] = tags[m.tag].name;
+    d["tag_index"] = m.tag;
+    d["distance"] = m.distance;
+    d["frame"] = m.frame;
+    d["threshold"] = m.threshold;
+    d["stopped"] = m.stopped;
+    near_misses.append(d);
+  }
   const pyb::ssize_t nf = r.tags.num_frames, nt = r.tags.num_tags, ns = static_cast<pyb::ssize_t>(r.sensors.size());
   Array sites = NewArray({nf, nt, 3}), rots = NewArray({nf, nt, 4});
   FromVec3(r.tags.sites_ws, sites.mutable_data());
@@ -249,6 +266,7 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
   out["constraints"] = constraints;
   out["gaze"] = gaze;
   out["carries"] = carries;
+  out["near_misses"] = near_misses;
   out["tag_sites"] = sites;
   out["tag_rotations"] = rots;
   out["tag_carrier"] = carrier;
@@ -274,13 +292,17 @@ tags: list of dicts {"name": str, "type": "SELF" | "FIXED" | "MOBILE",
   MOBILE: "status": "FREE" | "CONSTRAINED", "carrier": sensor index (-1 nearest)}.
 settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still_band, rest_speed (m/s),
   offset_fraction (of the neighbouring peak speed),
-  default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, find_gaze, gaze_smoothing_sigma_s,
+  default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, surface_contacts (a tag's
+  figure is touched anywhere on it; default True), find_gaze, gaze_smoothing_sigma_s,
   gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_offset_fraction,
   gaze_max_distance (m), gaze_cone_deg (visual cone, degrees; 0: the line of sight must hit the figure),
   head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
 Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (start, end), event_frame, sensor,
   sensor_index, tag, tag_index, type, action 'CONTACT'|'GRASP'|'RELEASE', released_tag, location_ws (3,),
-  location (3,) [SELF: bone frame of `bone`; else world], bone, distance), gaze (list of dicts: id, kind 'GAZE',
+  location (3,) [SELF: bone frame of `bone`; else world], bone, distance, on_surface, surface_point (3,) and
+  surface_normal (3,) [None unless on_surface]), near_misses (list of dicts, closest first, for tags no constraint
+  names: sensor, sensor_index, tag, tag_index, distance (m), frame, threshold (the tag's epsilon, m), stopped
+  (False: the sensor never stops, the closest over every frame)), gaze (list of dicts: id, kind 'GAZE',
   frame, event_frame, tag, tag_index, point (3,), distance), carries (list of dicts: tag, sensor, start, end,
   grasp_offset (3,), grasp_rotation (4,) w,x,y,z), tag_sites (F, T, 3), tag_rotations (F, T, 4) w,x,y,z,
   tag_carrier (F, T) int (-1 = not carried), sensor_positions (S, F, 3) smoothed, sensor_speed (S, F) m/s,

@@ -45,6 +45,7 @@ Status Abstract(const Skeleton& skeleton, const PoseTrack& track, double fps, co
   // Swap rather than copy: the context keeps the old buffers for the next clip.
   std::swap(out->constraints, cr.constraints);
   std::swap(out->carries, cr.carries);
+  std::swap(out->near_misses, cr.near_misses);
   std::swap(out->sensors, cr.sensors);
   std::swap(out->tags, cr.tags);
   return Status::Ok();

@@ -201,13 +201,20 @@ struct SiteDistance {
   const TagState& state;
   const std::vector<CarryInterval>& carries;
   const std::vector<Eigen::Vector3d>& points;
+  bool surface = false;  // to the tag's figure (0 inside) instead of its site
   double operator()(int f) const {
     Eigen::Vector3d site;
     Eigen::Quaterniond site_rot;
     SitePose(track, sensors, tag, state, carries, f, &site, &site_rot);
+    if (surface) return std::max(0.0, NearestSurfacePoint(FigureAt(tag, site, site_rot), points[f]).signed_distance);
     return (points[f] - site).norm();
   }
 };
+
+// A tag whose figure a sensor not carrying anything can touch anywhere: FIXED, or MOBILE at rest.
+bool SurfaceTag(const TagSite& tag, const TagState& st) {
+  return !tag.figure_ss.empty() && tag.type != TagType::kSelf && st.carrier < 0;
+}
 
 // A contact at stop `e`: its first frame within eps (the stop's own moment for a touch) and the
 // hold around it. hit < 0: no contact.
@@ -259,6 +266,22 @@ void AverageLocation(const PoseTrack& track, const TagSite& tag, const std::vect
   }
 }
 
+// A surface contact's location: the held point (averaged as above), on the figure's surface
+// if it was inside the figure; the figure is at rest during the hold (not carried).
+void SurfaceLocation(const PoseTrack& track, const std::vector<Sensor>& sensors, const TagSite& tag, const TagState& st,
+                     const std::vector<CarryInterval>& carries, const std::vector<Eigen::Vector3d>& p, int hit,
+                     int hold_end, SpatialConstraint* c) {
+  AverageLocation(track, tag, p, hit, hold_end, c);
+  Eigen::Vector3d site;
+  Eigen::Quaterniond site_rot;
+  SitePose(track, sensors, tag, st, carries, hit, &site, &site_rot);
+  const SurfacePoint sp = NearestSurfacePoint(FigureAt(tag, site, site_rot), c->location_ws);
+  c->on_surface = true;
+  c->surface_point = sp.point;
+  c->surface_normal = sp.normal;
+  c->location = sp.point + std::max(sp.signed_distance, 0.0) * sp.normal;
+}
+
 // What the contact of sensor s with tag t does to carried objects: a FIXED tag puts down what
 // s carries (returns the tag released), a free MOBILE tag is grasped. Returns -1 otherwise.
 int PutDownOrGrasp(const PoseTrack& track, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags, int s,
@@ -306,6 +329,60 @@ int PutDownOrGrasp(const PoseTrack& track, const std::vector<Sensor>& sensors, c
   return -1;
 }
 
+// Near misses (see constraints.h): for each tag no constraint names, each sensor's closest
+// approach, on the frames of its stops (every frame when it has none), by the distance the rule
+// measures there: to the figure where a surface contact could be found, else to the site.
+void FindNearMisses(const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+                    const ConstraintSettings& settings, const ConstraintContext& ctx, ConstraintResult* out) {
+  out->near_misses.clear();
+  const int nt = static_cast<int>(tags.size()), ns = static_cast<int>(sensors.size());
+  const int nf = out->tags.num_frames;
+  std::vector<char> touched(nt, 0);
+  for (const SpatialConstraint& c : out->constraints) {
+    touched[c.tag] = 1;
+    if (c.released_tag >= 0) touched[c.released_tag] = 1;
+  }
+  std::vector<char> in_stop;
+  for (int s = 0; s < ns; ++s) {
+    in_stop.assign(nf, 0);
+    bool stops = false;
+    for (const ConstraintContext::Stop& stop : ctx.stops) {
+      if (stop.sensor != s) continue;
+      const SpeedExtremum& e = out->sensors[s].extrema[stop.index];
+      for (int f = std::max(0, e.first_frame); f <= std::min(nf - 1, e.last_frame); ++f) in_stop[f] = 1;
+      stops = true;
+    }
+    const std::vector<Eigen::Vector3d>& p = out->sensors[s].filtered.position;
+    for (int t = 0; t < nt; ++t) {
+      const TagSite& tag = tags[t];
+      if (touched[t] || (tag.type == TagType::kSelf && tag.bone == sensors[s].joint)) continue;
+      NearMiss m;
+      m.sensor = s;
+      m.tag = t;
+      m.distance = INFINITY;
+      m.threshold = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
+      m.stopped = stops;
+      for (int f = 0; f < nf; ++f) {
+        const int carrier = out->tags.carrier[static_cast<size_t>(f) * nt + t];
+        if ((stops && !in_stop[f]) || carrier == s) continue;
+        double d;
+        if (settings.surface_contacts && !tag.figure_ss.empty() && tag.type != TagType::kSelf && carrier < 0) {
+          d = std::max(0.0, NearestSurfacePoint(WorldFigure(tag, out->tags, f, t), p[f]).signed_distance);
+        } else {
+          d = (p[f] - out->tags.site(f, t)).norm();
+        }
+        if (d < m.distance) {
+          m.distance = d;
+          m.frame = f;
+        }
+      }
+      if (std::isfinite(m.distance)) out->near_misses.push_back(m);
+    }
+  }
+  std::stable_sort(out->near_misses.begin(), out->near_misses.end(),
+                   [](const NearMiss& a, const NearMiss& b) { return a.distance < b.distance; });
+}
+
 }  // namespace
 
 Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps,
@@ -335,27 +412,21 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     const SpeedExtremum& e = out->sensors[s].extrema[stop.index];
     const std::vector<Eigen::Vector3d>& p = out->sensors[s].filtered.position;
     int released_here = -1;
-    for (int t : order) {
+    // The contact with tag t found at this stop (hold h, distance as measured by `distance`):
+    // extends the previous constraint with t when the sensor never left since (for a surface,
+    // never left the held place either), else a new constraint.
+    auto add = [&](int t, const Hold& h, const SiteDistance& distance, double eps, bool surface) {
       const TagSite& tag = tags[t];
-      // Its own carried object is always at the grasp offset; one just put down at this stop is
-      // the same event as the release.
-      if (state[t].carrier == s || t == released_here) continue;
-      // A site on the sensor's own bone keeps a constant distance to it: never a contact.
-      if (tag.type == TagType::kSelf && tag.bone == sensors[s].joint) continue;
-      const double eps = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
-      const SiteDistance distance{track, sensors, tag, state[t], out->carries, p};
-      const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
-      if (h.hit < 0) continue;
-      // One lasting contact: the sensor never left epsilon since the previous constraint with
-      // this tag, so this stop only extends its hold.
       const int k = last_constraint[static_cast<size_t>(s) * nt + t];
       if (k >= 0) {
         SpatialConstraint& prev = out->constraints[k];
         bool stayed = true;
-        for (int f = prev.hold_end + 1; f < h.start && stayed; ++f) stayed = distance(f) < eps;
+        for (int f = prev.hold_end + 1; f < h.start && stayed; ++f) {
+          stayed = distance(f) < eps && (!surface || (p[f] - prev.location_ws).norm() < eps);
+        }
         if (stayed) {
           prev.hold_end = std::max(prev.hold_end, h.end);
-          continue;
+          return;
         }
       }
       SpatialConstraint c;
@@ -367,11 +438,48 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       c.tag = t;
       c.type = tag.type;
       c.distance = h.distance;
-      AverageLocation(track, tag, p, h.hit, h.end, &c);
+      if (surface) {
+        SurfaceLocation(track, sensors, tag, state[t], out->carries, p, h.hit, h.end, &c);
+      } else {
+        AverageLocation(track, tag, p, h.hit, h.end, &c);
+      }
       const int released = PutDownOrGrasp(track, sensors, tags, s, t, h.hit, h.end, released_here, &state, &carrying, &c, out);
       if (released >= 0) released_here = released;
       last_constraint[static_cast<size_t>(s) * nt + t] = static_cast<int>(out->constraints.size());
       out->constraints.push_back(c);
+    };
+    bool site_contact = false;
+    for (int t : order) {
+      const TagSite& tag = tags[t];
+      // Its own carried object is always at the grasp offset; one just put down at this stop is
+      // the same event as the release.
+      if (state[t].carrier == s || t == released_here) continue;
+      // A site on the sensor's own bone keeps a constant distance to it: never a contact.
+      if (tag.type == TagType::kSelf && tag.bone == sensors[s].joint) continue;
+      const double eps = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
+      const SiteDistance distance{track, sensors, tag, state[t], out->carries, p};
+      const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
+      if (h.hit < 0) continue;
+      site_contact = true;
+      add(t, h, distance, eps, false);
+    }
+    // No site touched here: the nearest figure within its epsilon, touched anywhere.
+    if (site_contact || !settings.surface_contacts || carrying[s] >= 0) continue;
+    int best = -1;
+    Hold best_hold;
+    for (int t : order) {
+      if (!SurfaceTag(tags[t], state[t])) continue;
+      const double eps = tags[t].epsilon > 0.0 ? tags[t].epsilon : settings.default_epsilon;
+      const SiteDistance distance{track, sensors, tags[t], state[t], out->carries, p, true};
+      const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
+      if (h.hit >= 0 && (best < 0 || h.distance < best_hold.distance)) {
+        best = t;
+        best_hold = h;
+      }
+    }
+    if (best >= 0) {
+      const double eps = tags[best].epsilon > 0.0 ? tags[best].epsilon : settings.default_epsilon;
+      add(best, best_hold, SiteDistance{track, sensors, tags[best], state[best], out->carries, p, true}, eps, true);
     }
   }
 
@@ -380,6 +488,7 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
   for (size_t i = 0; i < out->constraints.size(); ++i) out->constraints[i].id = static_cast<int>(i);
   // BuildTagTrack wants each tag's carries in start order; they were opened chronologically.
   BuildTagTrack(track, sensors, tags, out->carries, &out->tags);
+  FindNearMisses(sensors, tags, settings, *ctx, out);
   return Status::Ok();
 }
 

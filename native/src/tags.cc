@@ -156,13 +156,45 @@ void BuildTagTrack(const PoseTrack& track, const std::vector<Sensor>& sensors, c
 }
 
 OrientedBox WorldFigure(const TagSite& tag, const TagTrack& track, int frame, int tag_index) {
+  return FigureAt(tag, track.site(frame, tag_index), track.rotation(frame, tag_index));
+}
+
+OrientedBox FigureAt(const TagSite& tag, const Eigen::Vector3d& site_ws, const Eigen::Quaterniond& rot_ws) {
   OrientedBox b;
   if (tag.figure_ss.empty()) return b;
-  const Eigen::Quaterniond& r = track.rotation(frame, tag_index);
-  b.center = track.site(frame, tag_index) + r * tag.figure_ss.center;
-  b.rotation = (r * tag.figure_ss.rotation).normalized();
+  b.center = site_ws + rot_ws * tag.figure_ss.center;
+  b.rotation = (rot_ws * tag.figure_ss.rotation).normalized();
   b.half_extents = tag.figure_ss.half_extents;
   return b;
+}
+
+SurfacePoint NearestSurfacePoint(const OrientedBox& box, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d q = box.rotation.conjugate() * (p - box.center);  // box axes
+  const Eigen::Vector3d& h = box.half_extents;
+  const Eigen::Vector3d clamped = q.cwiseMax(-h).cwiseMin(h);
+  SurfacePoint out;
+  const Eigen::Vector3d out_ls = q - clamped;
+  const double outside = out_ls.norm();
+  if (outside > 0.0) {
+    out.point = box.center + box.rotation * clamped;
+    out.normal = box.rotation * (out_ls / outside);
+    out.signed_distance = outside;
+    return out;
+  }
+  // Inside or on the surface: up to the nearest face (the first axis on a tie).
+  int axis = 0;
+  double depth = h[0] - std::abs(q[0]);
+  for (int a = 1; a < 3; ++a) {
+    const double d = h[a] - std::abs(q[a]);
+    if (d < depth) { depth = d; axis = a; }
+  }
+  const double side = q[axis] < 0.0 ? -1.0 : 1.0;
+  Eigen::Vector3d on = q;
+  on[axis] = side * h[axis];
+  out.point = box.center + box.rotation * on;
+  out.normal = box.rotation * (side * Eigen::Vector3d::Unit(axis));
+  out.signed_distance = -depth;
+  return out;
 }
 
 }  // namespace mimic

@@ -30,6 +30,7 @@ struct AbstractionResult {
   std::vector<SpatialConstraint> constraints;
   std::vector<GazeConstraint> gaze;
   std::vector<CarryInterval> carries;
+  std::vector<NearMiss> near_misses;    // tags with no constraint: each sensor's closest approach
   std::vector<SensorAnalysis> sensors;  // per sensor: filtered trajectory and speed extrema
   GazeResult gaze_analysis;             // filtered direction and angular speed extrema
   TagTrack tags;                        // per-frame tag site poses, carries applied

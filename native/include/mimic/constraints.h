@@ -13,6 +13,18 @@
 // would turn every tag the hand sweeps past into a contact (decoys), while real contacts are
 // where a hand starts, stops or reverses.
 //
+// Surfaces (beyond the paper; docs/surfaces.md): a tag with a figure (FIXED, or MOBILE while
+// no one carries it) is touched anywhere on it, not only at its site. At a stop where the
+// sensor touches no site (the site rule above finds nothing for it), the sensor's distance to
+// each such figure's box (0 inside) is tested against the tag's epsilon the same way, and the
+// nearest figure within it makes ONE contact: its location is the held point, moved out to the
+// figure's surface if it was inside; `surface_point` is the point of the surface touched. A
+// sensor carrying an object keeps the site rule (the object, not the hand, meets the table).
+//
+// Near misses: for every tag that got no constraint, and every sensor that could touch it, the
+// closest approach the rule saw (distance over the frames of the sensor's stops; over every
+// frame, `stopped` false, when the sensor never stops) against the tag's epsilon.
+//
 // Mobile objects (§3.3): a contact with a FREE MOBILE tag grasps it (CONSTRAINED to that
 // sensor, grasp offset = site pose in the sensor frame); the same sensor's next FIXED contact
 // puts it down there (FREE). While carried, its site moves with the sensor and is not a contact
@@ -49,6 +61,8 @@ struct ConstraintSettings {
   double hold_max_speed = 0.06;
   // Also test speed maxima (the paper's literal rule); off by default, see above.
   bool contacts_at_speed_maxima = false;
+  // Contacts anywhere on a tag's figure (see above); off: every tag by its site only.
+  bool surface_contacts = true;
 };
 
 Status ValidateConstraintSettings(const ConstraintSettings& settings);
@@ -83,7 +97,24 @@ struct SpatialConstraint {
   // FIXED / MOBILE: equal to location_ws (absolute).
   Eigen::Vector3d location = Eigen::Vector3d::Zero();
   int bone = -1;          // SELF: the joint `location` is relative to; else -1
-  double distance = 0.0;  // sensor-site distance at `frame`, metres (< epsilon)
+  double distance = 0.0;  // sensor-site (on_surface: sensor-figure) distance at `frame`, metres (< epsilon)
+  // A contact with the tag's figure away from its site: `surface_point` is the point of the
+  // figure's surface nearest the held point and `surface_normal` the outward normal there
+  // (world); `location` = surface_point + max(standoff, 0) * surface_normal, where standoff is
+  // the held point's signed distance to the figure.
+  bool on_surface = false;
+  Eigen::Vector3d surface_point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d surface_normal = Eigen::Vector3d::UnitZ();
+};
+
+// The closest a sensor came to a tag that got no constraint (see the top of this file).
+struct NearMiss {
+  int sensor = -1;        // index into the sensors
+  int tag = -1;           // index into the tags
+  double distance = 0.0;  // metres: to the site, or to the figure for a tag with one (surface contacts on)
+  int frame = 0;
+  double threshold = 0.0;  // the tag's epsilon, metres
+  bool stopped = true;     // the frame is in one of the sensor's stops (else: it never stops)
 };
 
 // Per-sensor signals and stops, kept for plots and reports.
@@ -106,6 +137,7 @@ struct ConstraintResult {
   std::vector<CarryInterval> carries;          // grasp order
   std::vector<SensorAnalysis> sensors;         // one per sensor
   TagTrack tags;                               // every tag's site per frame, carries applied
+  std::vector<NearMiss> near_misses;           // closest first
 };
 
 // `track` holds every frame's joint transforms (ForwardKinematics) of a clip at `fps`.

@@ -136,4 +136,19 @@ void BuildTagTrack(const PoseTrack& track, const std::vector<Sensor>& sensors, c
 // The tag's figure at `frame` in world space (empty box if the tag has no figure).
 OrientedBox WorldFigure(const TagSite& tag, const TagTrack& track, int frame, int tag_index);
 
+// The tag's figure in world space with its site at `site_ws` / `rot_ws` (empty if it has none).
+OrientedBox FigureAt(const TagSite& tag, const Eigen::Vector3d& site_ws, const Eigen::Quaterniond& rot_ws);
+
+// The point of a box's surface nearest `p` (on a face, an edge or a corner), the outward normal
+// there (outside: towards `p`, so p = point + signed_distance * normal; inside, or on the
+// surface: the nearest face's normal) and p's signed distance to the box (metres; negative
+// inside: minus the depth below the nearest face). The box must have a figure (not empty);
+// a zero half extent is a flat box (a wall, a plank).
+struct SurfacePoint {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double signed_distance = 0.0;
+};
+SurfacePoint NearestSurfacePoint(const OrientedBox& box, const Eigen::Vector3d& p);
+
 }  // namespace mimic
