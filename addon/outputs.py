@@ -123,5 +123,10 @@ def print_summary(data, target_description):
     if clear:
         print(f"clearance: hand frames inside tagged figures {clear['frames_inside_before']} before, "
               f"{clear['frames_inside_after']} after ({clear['waypoints']} waypoints)")
+    misses = report.near_miss_lines(data)
+    if misses:
+        print("near misses (tags with no constraint: the closest approach of each sensor):")
+        for line in misses:
+            print(f"  {line}")
     for w in data["warnings"]:
         print(f"mimic: warning: {w}")

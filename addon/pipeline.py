@@ -275,6 +275,8 @@ def report(clip, abstraction, retargeting, timing=None):
             # Inside Blender error_after is measured on the baked action; this is the core's FK.
             "error_after_native": float(r.get("error_after_native", r["error_after"])) if r else None,
             "reached": bool(r["reached"]) if r else None,
+            "on_surface": bool(c.get("on_surface", False)),
+            "surface_point": list(map(float, c["surface_point"])) if c.get("surface_point") is not None else None,
         })
     gaze_by_id = {g["id"]: g for g in (retargeting.gaze if retargeting else [])}
     gaze = []
@@ -296,7 +298,10 @@ def report(clip, abstraction, retargeting, timing=None):
                       "target_preset": retargeting.target_preset if retargeting else None,
                       "missing_roles": {"source": list(abstraction.source_missing),
                                         "target": list(retargeting.target_missing) if retargeting else []}},
-            "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s}
+            "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s,
+            "near_misses": [{"sensor": m["sensor"], "tag": m["tag"], "distance_m": float(m["distance"]),
+                             "frame": int(m["frame"]), "threshold_m": float(m["threshold"]),
+                             "stopped": bool(m["stopped"])} for m in abstraction.raw.get("near_misses", [])]}
     if retargeting and retargeting.feet.get("measured"):
         data["feet"] = feet_report(retargeting.feet)
     if retargeting and retargeting.clearance.get("checked"):

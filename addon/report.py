@@ -30,3 +30,21 @@ def write_json(path, data):
 def load_schema():
     with open(SCHEMA_PATH, encoding="utf-8") as f:
         return json.load(f)
+
+
+def near_miss_lines(report):
+    """Short lines for the report's near misses (tags that got no constraint), closest first: who
+    came how close to what, when, against which threshold, and what to change. bpy-free: the
+    CLI prints them and the sidebar shows them."""
+    lines = []
+    for m in report.get("near_misses") or []:
+        d, eps = 100.0 * m["distance_m"], 100.0 * m["threshold_m"]
+        head = f"{m['sensor']} \u2192 {m['tag']}: {d:.1f} cm at frame {m['frame']} (epsilon {eps:g} cm)"
+        if not m.get("stopped", True):
+            fix = f"{m['sensor']} never stops in this clip, so no epsilon makes a contact"
+        elif m["distance_m"] >= m["threshold_m"]:
+            fix = f"raise the {m['tag']}'s epsilon above {d:.1f} cm or move it"
+        else:
+            fix = f"within epsilon, but at that stop {m['sensor']} touched another tag or was carrying one"
+        lines.append(f"{head}: {fix}")
+    return lines

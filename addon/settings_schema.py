@@ -45,6 +45,13 @@ FIELDS = (
           why="the core's ConstraintSettings.default_epsilon (0.05) is only a fallback for a tag whose own "
               "epsilon is 0; the add-on never leaves one at 0 (pipeline gives every tag without its own this "
               "default), so the core's is never used; the add-on's is 0.15 m, as in the README's tags example"),
+    # docs/surfaces.md: on, the generated surface scenes go from recall 0 to 1 and the demo keeps its results.
+    Field("surface_contacts", bool, True, "", "--no-surface-contacts",
+          "only a tag's site makes a contact, not its figure's surface",
+          prop="surface_contacts", label="Surfaces",
+          description="A hand stopping anywhere on a tagged object's figure (a table, a wall, a rail) is a contact "
+                      "there, not only at the tag's site",
+          core="abstract:surface_contacts"),
     Field("smoothing_s", float, 0.055, "s", "--smoothing", "trajectory smoothing width, seconds",
           prop="smoothing", label="Smoothing", description="Gaussian width of the trajectory filters, seconds",
           panel={"min": 0.001, "soft_max": 0.3, "unit": "TIME_ABSOLUTE"}, check="positive",
