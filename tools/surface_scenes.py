@@ -212,8 +212,10 @@ def make_scene(kind, seed):
         t0 = t_events[e]
         lo, hi = frame(t0), frame(t0 + reach + holds[e] + back)
         gaps = [nearest_on_box(fig[1], fig[2], pos[f, end])[1] for f in range(lo, hi)]
+        stop = [frame(t0 + reach), frame(t0 + reach + holds[e])]
         negatives.append({"kind": e, "sensor": sensor, "tag": tag_of_contact, "closest_m": float(min(gaps)),
-                          "frame": lo + int(np.argmin(gaps))})
+                          "frame": lo + int(np.argmin(gaps)), "stop": stop,
+                          "stop_point": ma.to_blender(pos[(stop[0] + stop[1]) // 2, end]).tolist()})
         if e == "pass" and not 0.0 < min(gaps) < 0.7 * epsilon:
             raise RuntimeError(f"{kind} seed {seed}: the pass comes {min(gaps) * 100:.1f} cm from the {tag_of_contact}")
     tags = {"units": "m", "tags": [
@@ -248,6 +250,7 @@ def write_scene(scene, out_dir):
     return {"bvh": stem + ".bvh", "tags": stem + ".tags.json", "truth": stem + ".truth.json"}
 
 
+MIN_PRECISION = MIN_RECALL = 0.95  # issue 26's bar
 MATCH_FRAMES = 12  # 0.1 s at 120 Hz: the arrival within epsilon leads the stop by a few frames
 
 
@@ -270,13 +273,25 @@ def score(constraints, truth):
     return tp, len(constraints) - tp, len(truth) - tp, matches
 
 
+def load(scene):
+    """The scene's clip as the CLI reads it: its BVH (centimetres, Y up) read back into Blender's
+    world (Z up, metres), where the tags are."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "clip.bvh")
+        ma.write(path, scene["skeleton"], scene["motion"])
+        return core.read_bvh(path, 0.0)
+
+
 def detect(scene, surface_contacts=True):
-    """The core's constraints for a scene (pipeline's tags path, no Blender)."""
+    """The core's constraints for a scene (cli.py's path without Blender)."""
     sys.path.insert(0, ma.REPO)
+    sys.modules.setdefault("addon._mimic_native", core)  # one module object, not a second load of the .so
     from addon import pipeline, tags as tags_mod
-    names = list(scene["skeleton"].names)
-    specs = tags_mod.parse(scene["tags"], "tags", set(names))
-    clip = pipeline.Clip(scene["skeleton"], scene["motion"], f"{scene['kind']}_{scene['seed']}", "m")
+    source = load(scene)
+    specs = tags_mod.parse(scene["tags"], "tags", set(source.skeleton.names))
+    clip = pipeline.Clip(source.skeleton, source.motion, f"{scene['kind']}_{scene['seed']}", source.units,
+                         source.metres_per_unit, source.channels)
     settings = pipeline.Settings(sensors=scene["sensors"], find_gaze=False, surface_contacts=surface_contacts)
     return pipeline.abstract(clip, specs, settings)
 
