@@ -128,7 +128,8 @@ def _segments_path(t, start, segments):
 
 def make_scene(kind, seed):
     """One scene: dict of skeleton, motion (noisy, as captured), clean motion, tags (SPEC §6 tags
-    JSON, Blender world), sensors, truth (contacts) and negatives."""
+    JSON, Blender world), sensors, truth (contacts), negatives and the moving sensor's stops (where
+it rests: the contact, home, the hover and the pass's end; Blender world)."""
     rng = np.random.default_rng([seed, KINDS.index(kind)])
     limb, lean_amount, p, n, hover, near, far = _plan(kind, rng)
     standoff = WRIST_ABOVE_PALM if limb == "arm" else ANKLE_HEIGHT
@@ -224,7 +225,9 @@ def make_scene(kind, seed):
          "epsilon": epsilon}
         for name, center, half, site in figures]}
     noisy, root_n = ma.add_noise(local, root, np.random.default_rng([seed, 99]))
-    return {"kind": kind, "seed": seed, "skeleton": ma.skeleton(), "motion": ma.to_motion(noisy, root_n),
+    stops = [ma.to_blender(pos[(arrive + depart) // 2, end]).tolist(), ma.to_blender(home.mean(axis=0)).tolist()]
+    stops += [n["stop_point"] for n in negatives]
+    return {"kind": kind, "seed": seed, "skeleton": ma.skeleton(), "stops": stops, "motion": ma.to_motion(noisy, root_n),
             "clean": ma.to_motion(local, root), "tags": tags, "sensors": SENSORS, "truth": truth,
             "negatives": negatives, "fps": FPS}
 

@@ -17,6 +17,7 @@ sys.path.insert(0, os.path.join(REPO, "tools"))
 sys.path.insert(0, REPO)
 import surface_scenes as ss  # noqa: E402
 from addon import report  # noqa: E402
+import _mimic_native as core  # noqa: E402  (from addon/, as the binding tests load it)
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 MIN_PRECISION = MIN_RECALL = 0.95
@@ -66,13 +67,25 @@ def test_near_miss_lines_say_who_how_close_when_and_what_to_change():
     assert report.near_miss_lines({}) == []
 
 
+def _smoothed_speed(points, fps, sigma_s=0.055):
+    """Gaussian-smoothed speed (m/s) of (F, 3) points: the tests' own, not the core's filter."""
+    radius = int(4 * sigma_s * fps)
+    x = np.arange(-radius, radius + 1) / fps
+    kernel = np.exp(-0.5 * (x / sigma_s) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(points, ((radius, radius), (0, 0)), mode="edge")
+    smooth = np.stack([np.convolve(padded[:, k], kernel, mode="valid") for k in range(3)], -1)
+    return np.linalg.norm(np.gradient(smooth, 1.0 / fps, axis=0), axis=-1)
+
+
 def test_a_tag_nothing_touches_gets_a_near_miss_at_the_closest_stop(tmp_path):
     scene = ss.make_scene("wall", ss.TEST_SEEDS[0])
     hover = next(n for n in scene["negatives"] if n["kind"] == "hover")
-    # A shelf 20 cm above where the hand hovers (a stop, 15 cm off the wall): its closest approach.
-    above = np.asarray(hover["stop_point"]) + [0.0, 0.0, 0.20]
-    scene["tags"]["tags"].append({"name": "shelf", "type": "FIXED", "location": above.tolist(),
-                                  "figure_size": [0.3, 0.3, 0.02], "figure_center": above.tolist(), "epsilon": 0.05})
+    # A small shelf 20 cm above where the hand hovers (a stop 15 cm off the wall).
+    shelf = np.asarray(hover["stop_point"]) + [0.0, 0.0, 0.2]
+    half = 0.01
+    scene["tags"]["tags"].append({"name": "shelf", "type": "FIXED", "location": shelf.tolist(),
+                                  "figure_size": [2 * half] * 3, "figure_center": shelf.tolist(), "epsilon": 0.05})
     paths = ss.write_scene(scene, str(tmp_path))
     out = tmp_path / "report.json"
     r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", paths["bvh"], "--tags", paths["tags"], "--target-age", "9",
@@ -81,14 +94,23 @@ def test_a_tag_nothing_touches_gets_a_near_miss_at_the_closest_stop(tmp_path):
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     jsonschema.validate(data, report.load_schema())
-    misses = [m for m in data["near_misses"] if m["tag"] == "shelf"]
     assert [m["distance_m"] for m in data["near_misses"]] == sorted(m["distance_m"] for m in data["near_misses"])
-    hand = next(m for m in misses if m["sensor"] == "rHand")
-    print(f"\nshelf near miss: {hand}; hover stop {hover['stop']}")
-    assert hover["stop"][0] - ss.MATCH_FRAMES <= hand["frame"] <= hover["stop"][1] + ss.MATCH_FRAMES
-    assert abs(hand["distance_m"] - 0.19) < 0.005  # to its underside and hand["threshold_m"] == 0.05 and hand["stopped"]
+    hand = next(m for m in data["near_misses"] if m["tag"] == "shelf" and m["sensor"] == "rHand")
+    # The truth, from the clip itself: the hand's distance to the shelf's box on every frame it
+    # is still (slower than the core's max contact speed, 0.15 m/s); the closest of those.
+    clip = core.read_bvh(paths["bvh"], 0.0)
+    pos, _ = core.forward_kinematics(clip.skeleton, clip.motion)
+    points = pos[:, clip.skeleton.find("rHand")]
+    gaps = np.array([ss.nearest_on_box(shelf, [half] * 3, p)[1] for p in points])
+    still = _smoothed_speed(points, clip.motion.fps) < 0.15
+    want = int(np.flatnonzero(still)[np.argmin(gaps[still])])
+    print(f"\nshelf near miss: {hand}; the clip's closest still frame {want} at {gaps[want] * 100:.1f} cm")
+    assert hand["stopped"] and hand["threshold_m"] == 0.05
+    assert abs(hand["distance_m"] - gaps[want]) < 0.005
+    assert abs(gaps[hand["frame"]] - gaps[want]) < 0.005  # that frame is as close (ties: a still hand)
     line = next(line for line in report.near_miss_lines(data) if line.startswith("rHand \u2192 shelf"))
     assert line in r.stdout
-    assert f"at frame {hand['frame']}" in line and "raise the shelf's epsilon above" in line
+    assert f"{hand['distance_m'] * 100:.1f} cm at frame {hand['frame']} (epsilon 5 cm)" in line
+    assert "raise the shelf's epsilon above" in line
     # The wall got its contact: no near miss for it.
     assert not [m for m in data["near_misses"] if m["tag"] == "wall"]
