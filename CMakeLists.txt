@@ -43,7 +43,7 @@ set(MIMIC_CORE_SOURCES
   # mapping (§5): bone maps, transfer, IK, interpolation, the retarget and its stages
   native/src/bone_map.cc native/src/rig_presets.cc native/src/transfer.cc native/src/anthropometry.cc native/src/ik.cc
   native/src/interpolate.cc native/src/constraint_goals.cc native/src/goal_plan.cc native/src/root_goals.cc native/src/foot_contacts.cc
-  native/src/bounded_steps.cc native/src/foot_plant.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc
+  native/src/bounded_steps.cc native/src/foot_plant.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc native/src/surface_goals.cc
   native/src/retarget_report.cc native/src/retarget.cc
   # writing keys; control rigs' controls from the mapped bones
   native/src/curves.cc native/src/control_rig.cc)

@@ -109,6 +109,9 @@ def print_summary(data, target_description):
         hold = f"{c['hold'][0]}-{c['hold'][1]}"
         print(f"{c['id']:>3} {c['frame']:>6} {hold:>11} {c['sensor']:>10} {c['tag']:>14} {c['type']:>6} "
               f"{before:>10} {after:>9}")
+        if c.get("surface_moved_m"):
+            print(f"{'':>3} out of reach at the source's point of {c['tag']}: kept {c['surface_moved_m'] * 100:.1f} cm "
+                  f"away on its surface, at the nearest point the target reaches")
     for g in data["gaze"]:
         before = "-" if g["error_before_deg"] is None else f"{g['error_before_deg']:.1f}"
         after = "-" if g["error_after_deg"] is None else f"{g['error_after_deg']:.2f}"

@@ -240,6 +240,8 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
             j = target.find(goal["relative_to"])
             i = row[goal["frame"]]
             location = target_pos[i, j] + rig_geometry.rotate(target_rot[i, j], goal["offset"])
+        elif rep.get("surface_moved_m", 0.0) > 0.0:  # out of reach: moved on the figure's surface
+            location = rep["surface_location"]
         else:
             location = goal["location"]
         entry = dict(c, goal_location=np.asarray(location), effector=goal["effector"],
@@ -277,6 +279,7 @@ def report(clip, abstraction, retargeting, timing=None):
             "reached": bool(r["reached"]) if r else None,
             "on_surface": bool(c.get("on_surface", False)),
             "surface_point": list(map(float, c["surface_point"])) if c.get("surface_point") is not None else None,
+            "surface_moved_m": float(r.get("surface_moved_m", 0.0)) if r else None,
         })
     gaze_by_id = {g["id"]: g for g in (retargeting.gaze if retargeting else [])}
     gaze = []
@@ -301,7 +304,8 @@ def report(clip, abstraction, retargeting, timing=None):
             "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s,
             "near_misses": [{"sensor": m["sensor"], "tag": m["tag"], "distance_m": float(m["distance"]),
                              "frame": int(m["frame"]), "threshold_m": float(m["threshold"]),
-                             "stopped": bool(m["stopped"])} for m in abstraction.raw.get("near_misses", [])]}
+                             "stopped": bool(m["stopped"]), "to_surface": bool(m["to_surface"])}
+                            for m in abstraction.raw.get("near_misses", [])]}
     if retargeting and retargeting.feet.get("measured"):
         data["feet"] = feet_report(retargeting.feet)
     if retargeting and retargeting.clearance.get("checked"):

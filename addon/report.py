@@ -39,12 +39,16 @@ def near_miss_lines(report):
     lines = []
     for m in report.get("near_misses") or []:
         d, eps = 100.0 * m["distance_m"], 100.0 * m["threshold_m"]
-        head = f"{m['sensor']} \u2192 {m['tag']}: {d:.1f} cm at frame {m['frame']} (epsilon {eps:g} cm)"
+        surface = m.get("to_surface", False)
+        # A surface's threshold is the smaller of the run's surface gap and the tag's epsilon.
+        where, limit = (" from its surface", "surface gap") if surface else ("", "epsilon")
+        knob = f"the surface gap and the {m['tag']}'s epsilon" if surface else f"the {m['tag']}'s epsilon"
+        head = f"{m['sensor']} \u2192 {m['tag']}: {d:.1f} cm{where} at frame {m['frame']} ({limit} {eps:g} cm)"
         if not m.get("stopped", True):
-            fix = f"{m['sensor']} never stops in this clip, so no epsilon makes a contact"
+            fix = f"{m['sensor']} never stops in this clip, so no threshold makes a contact"
         elif m["distance_m"] >= m["threshold_m"]:
-            fix = f"raise the {m['tag']}'s epsilon above {d:.1f} cm or move it"
+            fix = f"raise {knob} above {d:.1f} cm or move it"
         else:
-            fix = f"within epsilon, but at that stop {m['sensor']} touched another tag or was carrying one"
+            fix = f"within it, but at that stop {m['sensor']} touched another tag or was carrying one"
         lines.append(f"{head}: {fix}")
     return lines

@@ -52,6 +52,13 @@ FIELDS = (
           description="A hand stopping anywhere on a tagged object's figure (a table, a wall, a rail) is a contact "
                       "there, not only at the tag's site",
           core="abstract:surface_contacts"),
+    Field("surface_gap", float, 0.07, "m", "--surface-gap",
+          "a sensor stopping within this of a tagged figure's surface rests on it (at most the tag's epsilon), metres",
+          prop="surface_gap", label="Surface Gap",
+          description="How far a resting sensor is from the surface it rests on (a wrist above its palm, an ankle "
+                      "above its sole); a tag's own epsilon caps it",
+          panel={"min": 0.001, "soft_max": 0.2, "unit": "LENGTH"}, check="positive",
+          core="abstract:surface_epsilon"),
     Field("smoothing_s", float, 0.055, "s", "--smoothing", "trajectory smoothing width, seconds",
           prop="smoothing", label="Smoothing", description="Gaussian width of the trajectory filters, seconds",
           panel={"min": 0.001, "soft_max": 0.3, "unit": "TIME_ABSOLUTE"}, check="positive",

@@ -96,7 +96,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   pyb::dict d = pyb::cast<pyb::dict>(obj);
   CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "offset_fraction",
                 "gaze_offset_fraction", "default_epsilon",
-                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "surface_contacts", "find_gaze", "gaze_smoothing_sigma_s",
+                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "surface_contacts", "surface_epsilon", "find_gaze", "gaze_smoothing_sigma_s",
                 "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
                 "gaze_max_distance", "gaze_cone_deg", "head", "eye_origin", "gaze_forward"},
             "settings");
@@ -116,6 +116,7 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("default_epsilon", &c.default_epsilon);
   get("max_contact_speed", &c.max_contact_speed);
   get("hold_max_speed", &c.hold_max_speed);
+  get("surface_epsilon", &c.surface_epsilon);
   if (d.contains("contacts_at_speed_maxima")) c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
   if (d.contains("surface_contacts")) c.surface_contacts = pyb::cast<bool>(d["surface_contacts"]);
   if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
@@ -205,6 +206,16 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["on_surface"] = c.on_surface;
     d["surface_point"] = c.on_surface ? pyb::object(FromVec(c.surface_point)) : pyb::none();
     d["surface_normal"] = c.on_surface ? pyb::object(FromVec(c.surface_normal)) : pyb::none();
+    if (c.on_surface) {  // the figure where it was touched (at rest: FIXED, or MOBILE not carried)
+      const OrientedBox b = WorldFigure(tags[c.tag], r.tags, c.frame, c.tag);
+      pyb::dict box;
+      box["center"] = FromVec(b.center);
+      box["size"] = FromVec(Eigen::Vector3d(2.0 * b.half_extents));
+      box["rotation"] = FromQ(b.rotation);
+      d["surface"] = box;
+    } else {
+      d["surface"] = pyb::none();
+    }
     constraints.append(d);
   }
   pyb::list gaze;
@@ -243,6 +254,7 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
     d["frame"] = m.frame;
     d["threshold"] = m.threshold;
     d["stopped"] = m.stopped;
+    d["to_surface"] = m.to_surface;
     near_misses.append(d);
   }
   const pyb::ssize_t nf = r.tags.num_frames, nt = r.tags.num_tags, ns = static_cast<pyb::ssize_t>(r.sensors.size());
@@ -293,7 +305,8 @@ tags: list of dicts {"name": str, "type": "SELF" | "FIXED" | "MOBILE",
 settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still_band, rest_speed (m/s),
   offset_fraction (of the neighbouring peak speed),
   default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, surface_contacts (a tag's
-  figure is touched anywhere on it; default True), find_gaze, gaze_smoothing_sigma_s,
+  figure is touched anywhere on it; default True), surface_epsilon (m: the gap a sensor resting on a figure leaves,
+  at most the tag's epsilon; default 0.07), find_gaze, gaze_smoothing_sigma_s,
   gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_offset_fraction,
   gaze_max_distance (m), gaze_cone_deg (visual cone, degrees; 0: the line of sight must hit the figure),
   head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
@@ -302,7 +315,8 @@ Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (sta
   location (3,) [SELF: bone frame of `bone`; else world], bone, distance, on_surface, surface_point (3,) and
   surface_normal (3,) [None unless on_surface]), near_misses (list of dicts, closest first, for tags no constraint
   names: sensor, sensor_index, tag, tag_index, distance (m), frame, threshold (the tag's epsilon, m), stopped
-  (False: the sensor never stops, the closest over every frame)), gaze (list of dicts: id, kind 'GAZE',
+  (False: the sensor never stops, the closest over every frame), to_surface (distance to the figure, else to the
+  site)), gaze (list of dicts: id, kind 'GAZE',
   frame, event_frame, tag, tag_index, point (3,), distance), carries (list of dicts: tag, sensor, start, end,
   grasp_offset (3,), grasp_rotation (4,) w,x,y,z), tag_sites (F, T, 3), tag_rotations (F, T, 4) w,x,y,z,
   tag_carrier (F, T) int (-1 = not carried), sensor_positions (S, F, 3) smoothed, sensor_speed (S, F) m/s,

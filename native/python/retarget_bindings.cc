@@ -13,10 +13,35 @@
 namespace mimic::py {
 namespace {
 
+// A box dict {"center": (3,), "size": (3,) full sizes, "rotation": (4,) w, x, y, z}, model space.
+OrientedBox ToBox(const pyb::dict& d, const std::string& who) {
+  CheckKeys(d, {"center", "size", "rotation"}, who);
+  if (!d.contains("center") || !d.contains("size")) throw pyb::value_error(who + ": needs 'center' and 'size'");
+  OrientedBox b;
+  b.center = Vec3(d["center"], (who + " center of shape (3,)").c_str());
+  b.half_extents = 0.5 * Vec3(d["size"], (who + " size of shape (3,)").c_str());
+  if (!(b.half_extents.array() >= 0.0).all()) throw pyb::value_error(who + ": size must be >= 0");
+  if (d.contains("rotation") && !d["rotation"].is_none()) b.rotation = Quat(d["rotation"], (who + " rotation of shape (4,) as (w, x, y, z)").c_str());
+  return b;
+}
+
+pyb::dict FromBox(const OrientedBox& b) {
+  pyb::dict d;
+  Array c = NewArray({3}), s = NewArray({3}), q = NewArray({4});
+  FromVec3({b.center}, c.mutable_data());
+  FromVec3({Eigen::Vector3d(2.0 * b.half_extents)}, s.mutable_data());
+  FromQuat({b.rotation}, q.mutable_data());
+  d["center"] = c;
+  d["size"] = s;
+  d["rotation"] = q;
+  return d;
+}
+
 EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
   const std::string who = "goal " + std::to_string(index);
   EffectorGoal g;
-  CheckKeys(d, {"effector", "frame", "hold", "effector_offset", "relative_to", "offset", "location", "orientation", "obstacle"}, who);
+  CheckKeys(d, {"effector", "frame", "hold", "effector_offset", "relative_to", "offset", "location", "orientation", "obstacle",
+                "surface"}, who);
   if (!d.contains("effector") || !d.contains("frame")) throw pyb::value_error(who + ": needs 'effector' and 'frame'");
   g.effector = JointIndex(target, d["effector"], who);
   g.frame = d["frame"].cast<int>();
@@ -39,6 +64,7 @@ EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
     g.orientation_ms = Quat(d["orientation"], "orientation of shape (4,) as (w, x, y, z)");
   }
   if (d.contains("obstacle") && !d["obstacle"].is_none()) g.obstacle = d["obstacle"].cast<int>();
+  if (d.contains("surface") && !d["surface"].is_none()) g.surface_ms = ToBox(d["surface"].cast<pyb::dict>(), who + " surface");
   return g;
 }
 
@@ -177,6 +203,9 @@ ReviewedConstraint ToReviewed(const Skeleton& source, const pyb::dict& d, const 
   const std::string action = d.contains("action") && !d["action"].is_none() ? d["action"].cast<std::string>() : "CONTACT";
   if (Status st = ParseConstraintAction(action, &c.action); !st.ok()) Raise(Status::Invalid(who + ": " + st.message));
   if (!c.tag.empty() && obstacles.contains(c.tag)) c.obstacle = obstacles[pyb::str(c.tag)].cast<int>();
+  if (c.type != TagType::kSelf && d.contains("surface") && !d["surface"].is_none()) {
+    c.surface_ms = ToBox(d["surface"].cast<pyb::dict>(), who + " surface");
+  }
   return c;
 }
 
@@ -201,6 +230,7 @@ pyb::dict FromGoal(const Skeleton& target, const EffectorGoal& g) {
   d["frame"] = g.frame;
   d["hold"] = pyb::make_tuple(g.first(), g.last());
   if (g.obstacle >= 0) d["obstacle"] = g.obstacle;
+  if (!g.surface_ms.empty()) d["surface"] = FromBox(g.surface_ms);
   Array v = NewArray({3});
   if (g.kind == GoalLocationKind::kRelative) {
     d["relative_to"] = target.names[g.relative_joint];
@@ -321,6 +351,12 @@ void BindRetarget(pyb::module_& m) {
           d["remaining"] = g.remaining_m;
           d["reached"] = g.reached;
           d["spine_used"] = g.spine_used;
+          d["surface_moved_m"] = g.surface_moved_m;
+          if (g.surface_moved_m > 0.0) {
+            Array v = NewArray({3});
+            FromVec3({g.surface_location_ms}, v.mutable_data());
+            d["surface_location"] = v;
+          }
           gl.append(d);
         }
         out["goals"] = gl;

@@ -87,6 +87,7 @@ Status MapConstraintsToGoals(const Skeleton& source, const Motion& source_motion
       g.relative_offset_ls = offset.value;
     } else {
       g.location_ms = c.location;
+      g.surface_ms = c.surface_ms;
     }
     if (row >= 0) {
       // The same world rotation from rest as the source hand's: W A_s^-1 A_t.

@@ -57,6 +57,9 @@ Status ValidateConstraintSettings(const ConstraintSettings& s) {
   if (!(std::isfinite(s.default_epsilon) && s.default_epsilon > 0.0)) {
     return Status::Invalid("constraints: default_epsilon must be > 0 metres, got " + std::to_string(s.default_epsilon));
   }
+  if (!(std::isfinite(s.surface_epsilon) && s.surface_epsilon > 0.0)) {
+    return Status::Invalid("constraints: surface_epsilon must be > 0 metres, got " + std::to_string(s.surface_epsilon));
+  }
   if (!(std::isfinite(s.hold_max_speed) && s.hold_max_speed >= 0.0)) {
     return Status::Invalid("constraints: hold_max_speed must be >= 0 m/s, got " + std::to_string(s.hold_max_speed));
   }
@@ -280,6 +283,7 @@ void SurfaceLocation(const PoseTrack& track, const std::vector<Sensor>& sensors,
   c->surface_point = sp.point;
   c->surface_normal = sp.normal;
   c->location = sp.point + std::max(sp.signed_distance, 0.0) * sp.normal;
+  c->location_ws = c->location;  // what the goal keeps (constraint_goals.h reads location_ws)
 }
 
 // What the contact of sensor s with tag t does to carried objects: a FIXED tag puts down what
@@ -360,26 +364,36 @@ void FindNearMisses(const std::vector<Sensor>& sensors, const std::vector<TagSit
       m.sensor = s;
       m.tag = t;
       m.distance = INFINITY;
-      m.threshold = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
+      const double eps = tag.epsilon > 0.0 ? tag.epsilon : settings.default_epsilon;
+      m.threshold = eps;
       m.stopped = stops;
       for (int f = 0; f < nf; ++f) {
         const int carrier = out->tags.carrier[static_cast<size_t>(f) * nt + t];
         if ((stops && !in_stop[f]) || carrier == s) continue;
-        double d;
+        // The margin left to each rule's threshold says which one came closest.
+        const double site = (p[f] - out->tags.site(f, t)).norm();
+        double d = site, threshold = eps;
+        bool to_surface = false;
         if (settings.surface_contacts && !tag.figure_ss.empty() && tag.type != TagType::kSelf && carrier < 0) {
-          d = std::max(0.0, NearestSurfacePoint(WorldFigure(tag, out->tags, f, t), p[f]).signed_distance);
-        } else {
-          d = (p[f] - out->tags.site(f, t)).norm();
+          const double gap = std::max(0.0, NearestSurfacePoint(WorldFigure(tag, out->tags, f, t), p[f]).signed_distance);
+          const double surface_eps = std::min(eps, settings.surface_epsilon);
+          if (gap - surface_eps < site - eps) {
+            d = gap;
+            threshold = surface_eps;
+            to_surface = true;
+          }
         }
-        if (d < m.distance) {
+        if (d - threshold < m.distance - m.threshold) {
           m.distance = d;
+          m.threshold = threshold;
+          m.to_surface = to_surface;
           m.frame = f;
         }
       }
       if (std::isfinite(m.distance)) out->near_misses.push_back(m);
     }
   }
-  std::stable_sort(out->near_misses.begin(), out->near_misses.end(),
+  std::stable_sort(out->near_misses.begin(), out->near_misses.end(),  // closest first, by distance as asked
                    [](const NearMiss& a, const NearMiss& b) { return a.distance < b.distance; });
 }
 
@@ -469,7 +483,7 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     Hold best_hold;
     for (int t : order) {
       if (!SurfaceTag(tags[t], state[t])) continue;
-      const double eps = tags[t].epsilon > 0.0 ? tags[t].epsilon : settings.default_epsilon;
+      const double eps = std::min(tags[t].epsilon > 0.0 ? tags[t].epsilon : settings.default_epsilon, settings.surface_epsilon);
       const SiteDistance distance{track, sensors, tags[t], state[t], out->carries, p, true};
       const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
       if (h.hit >= 0 && (best < 0 || h.distance < best_hold.distance)) {
@@ -478,7 +492,8 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       }
     }
     if (best >= 0) {
-      const double eps = tags[best].epsilon > 0.0 ? tags[best].epsilon : settings.default_epsilon;
+      const double eps = std::min(tags[best].epsilon > 0.0 ? tags[best].epsilon : settings.default_epsilon,
+                                  settings.surface_epsilon);
       add(best, best_hold, SiteDistance{track, sensors, tags[best], state[best], out->carries, p, true}, eps, true);
     }
   }

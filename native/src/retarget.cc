@@ -1,5 +1,9 @@
 #include "mimic/retarget.h"
 
+#include "mimic/surface_goals.h"
+
+#include <algorithm>
+
 #include <cmath>
 #include <string>
 
@@ -223,10 +227,33 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     anchors[static_cast<int>(ChainKind::kNeckHead)] = keys.frames;
   }
 
-  // 7. Limbs.
+  // 7. Limbs; 7b. surface goals out of reach move on their surface, and the limbs are solved
+  // again from the same start (the copy only where a goal has a surface).
   AssignPasses(tgt, out.chains, &plan);
+  const bool surfaces = std::any_of(plan.begin(), plan.end(), [](const PlannedGoal& pg) { return !pg.goal.surface_ms.empty(); });
+  Motion before_limbs;
+  ChainAnchors anchors_before_limbs;
+  if (surfaces) {
+    before_limbs = out.motion;
+    anchors_before_limbs = anchors;
+  }
   if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &out.warnings); !st.ok()) {
     return st;
+  }
+  if (surfaces) {
+    bool moved = false;
+    if (Status st = SlideOnSurfaces(tgt, out.motion, settings.reach_tolerance_m, &plan, &moved, &out.warnings); !st.ok()) {
+      return st;
+    }
+    if (moved) {
+      out.motion = std::move(before_limbs);
+      anchors = std::move(anchors_before_limbs);
+      for (PlannedGoal& pg : plan) pg.report.remaining_m = 0.0;
+      std::vector<std::string> again;  // the first solve's warnings already said it
+      if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &again); !st.ok()) {
+        return st;
+      }
+    }
   }
 
   // 8. Clearance.

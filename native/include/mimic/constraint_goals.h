@@ -41,6 +41,7 @@ struct ReviewedConstraint {
   Eigen::Vector3d location = Eigen::Vector3d::Zero();
   ConstraintAction action = ConstraintAction::kContact;
   int obstacle = -1;      // index of the tag's figure among the obstacles; -1 = none
+  OrientedBox surface_ms;  // a contact with the tag's figure's surface: that box (world); empty = none
 };
 
 // A carried object of the source (the abstraction's CarryInterval with a source joint).

@@ -16,14 +16,15 @@
 // Surfaces (beyond the paper; docs/surfaces.md): a tag with a figure (FIXED, or MOBILE while
 // no one carries it) is touched anywhere on it, not only at its site. At a stop where the
 // sensor touches no site (the site rule above finds nothing for it), the sensor's distance to
-// each such figure's box (0 inside) is tested against the tag's epsilon the same way, and the
-// nearest figure within it makes ONE contact: its location is the held point, moved out to the
+// each such figure's box (0 inside) is tested the same way against the smaller of the tag's
+// epsilon (sized for its site) and `surface_epsilon`, and the nearest figure within it makes ONE contact: its location is the held point, moved out to the
 // figure's surface if it was inside; `surface_point` is the point of the surface touched. A
 // sensor carrying an object keeps the site rule (the object, not the hand, meets the table).
 //
 // Near misses: for every tag that got no constraint, and every sensor that could touch it, the
 // closest approach the rule saw (distance over the frames of the sensor's stops; over every
-// frame, `stopped` false, when the sensor never stops) against the tag's epsilon.
+// frame, `stopped` false, when the sensor never stops) against the threshold of the rule that
+// came closest (the site's epsilon, or the surface's).
 //
 // Mobile objects (§3.3): a contact with a FREE MOBILE tag grasps it (CONSTRAINED to that
 // sensor, grasp offset = site pose in the sensor frame); the same sensor's next FIXED contact
@@ -63,6 +64,10 @@ struct ConstraintSettings {
   bool contacts_at_speed_maxima = false;
   // Contacts anywhere on a tag's figure (see above); off: every tag by its site only.
   bool surface_contacts = true;
+  // The gap (metres, > 0) a sensor resting on a figure's surface leaves: at most a tag's
+  // epsilon. 0.07 m: a wrist above its palm on a table 3.3 cm, an ankle above its sole 6 cm,
+  // while a hand hanging beside the demo's table stops 7.3-8 cm from it (docs/surfaces.md).
+  double surface_epsilon = 0.07;
 };
 
 Status ValidateConstraintSettings(const ConstraintSettings& settings);
@@ -100,8 +105,9 @@ struct SpatialConstraint {
   double distance = 0.0;  // sensor-site (on_surface: sensor-figure) distance at `frame`, metres (< epsilon)
   // A contact with the tag's figure away from its site: `surface_point` is the point of the
   // figure's surface nearest the held point and `surface_normal` the outward normal there
-  // (world); `location` = surface_point + max(standoff, 0) * surface_normal, where standoff is
-  // the held point's signed distance to the figure.
+  // (world); `location` and `location_ws` = surface_point + max(standoff, 0) * surface_normal,
+  // where standoff is the held point's signed distance to the figure (the held point itself
+  // unless it was inside the figure).
   bool on_surface = false;
   Eigen::Vector3d surface_point = Eigen::Vector3d::Zero();
   Eigen::Vector3d surface_normal = Eigen::Vector3d::UnitZ();
@@ -113,8 +119,9 @@ struct NearMiss {
   int tag = -1;           // index into the tags
   double distance = 0.0;  // metres: to the site, or to the figure for a tag with one (surface contacts on)
   int frame = 0;
-  double threshold = 0.0;  // the tag's epsilon, metres
-  bool stopped = true;     // the frame is in one of the sensor's stops (else: it never stops)
+  double threshold = 0.0;   // the rule's: the tag's epsilon (to_surface: at most surface_epsilon), metres
+  bool stopped = true;      // the frame is in one of the sensor's stops (else: it never stops)
+  bool to_surface = false;  // distance to the tag's figure (else to its site)
 };
 
 // Per-sensor signals and stops, kept for plots and reports.

@@ -19,6 +19,7 @@
 #include "mimic/bone_map.h"
 #include "mimic/ik.h"
 #include "mimic/skeleton.h"
+#include "mimic/tags.h"
 
 namespace mimic {
 
@@ -43,6 +44,10 @@ struct EffectorGoal {
   // Index into RetargetRequest::obstacles of the figure this goal touches (its tag's figure),
   // which is then no obstacle for this limb during the hold; -1 = none.
   int obstacle = -1;
+  // A contact with a figure's surface (constraints.h): the figure's box, model space; empty =
+  // none. kAbsolute goals only: where the limb cannot reach the location, it moves on this
+  // surface (surface_goals.h).
+  OrientedBox surface_ms;
 
   int first() const { return hold_start < 0 ? frame : hold_start; }
   int last() const { return hold_end < 0 ? frame : hold_end; }
@@ -59,6 +64,10 @@ struct GoalReport {
   double remaining_m = 0.0;     // what the solver could not close (unreachable), max over interval
   bool reached = false;         // error_after_m <= reach_tolerance_m
   bool spine_used = false;
+  // Surface goals (surface_goals.h): how far the goal moved on its surface to be reachable
+  // (0: kept at its point) and where it went (model space, metres).
+  double surface_moved_m = 0.0;
+  Eigen::Vector3d surface_location_ms = Eigen::Vector3d::Zero();
 };
 
 // The limb a goal's effector belongs to: the nearest hand / foot role at or above it.
