@@ -16,8 +16,14 @@ import pytest
 
 from conftest import REPO
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import surface_scenes as ss  # noqa: E402
+def _scenes():
+    """tools/surface_scenes.py, on the add-on's own core module (one load of the .so)."""
+    from mimic import native
+    sys.modules.setdefault("_mimic_native", native.core)
+    sys.modules.setdefault("addon._mimic_native", native.core)
+    sys.path.insert(0, os.path.join(REPO, "tools"))
+    import surface_scenes
+    return surface_scenes
 
 KEPT_M = 1e-3
 ON_SURFACE_M = 0.005
@@ -31,7 +37,7 @@ def _evaluated_head(obj, bone, frame):
     return m[:3, 3]
 
 
-def _run(kind, seed, tmp_path, target):
+def _run(ss, kind, seed, tmp_path, target):
     from mimic import bridge, pipeline, tag_objects, tags
     from mimic import scene as mimic_scene
     data = ss.make_scene(kind, seed)
@@ -56,13 +62,14 @@ def _run(kind, seed, tmp_path, target):
 
 @pytest.mark.parametrize("target", ["child", "taller"])
 def test_surface_contacts_found_and_kept_as_blender_evaluates_them(clean_scene, tmp_path, target):
+    ss = _scenes()
     tp = fp = fn = 0
     worst, moved = 0.0, []
     for kind in ss.KINDS:
         for seed in ss.TEST_SEEDS:
             for obj in list(bpy.data.objects):
                 bpy.data.objects.remove(obj)
-            data, rig, retargeting = _run(kind, seed, tmp_path / f"{kind}_{seed}", target)
+            data, rig, retargeting = _run(ss, kind, seed, tmp_path / f"{kind}_{seed}", target)
             t, f, n, matches = ss.score(retargeting.constraints, data["truth"])
             tp, fp, fn = tp + t, fp + f, fn + n
             for truth, c in matches:
