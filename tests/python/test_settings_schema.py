@@ -22,7 +22,7 @@ from addon.native import call, core  # noqa: E402
 FIELDS = settings_schema.FIELDS
 DRINK = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
 OTHER = {"sensors": ["lHand", "head"], "epsilon": 0.08, "smoothing_s": 0.07, "gaze_cone": 20.0,
-         "key_tolerance": 2e-4, "floor_height": 0.02}
+         "key_tolerance": 2e-4, "floor_height": 0.02, "surface_gap": 0.05}
 
 
 def given(f):
