@@ -83,11 +83,14 @@ def test_surface_contacts_found_and_kept_as_blender_evaluates_them(clean_scene, 
                 center = ss.ma.to_blender(fig[1])
                 half = np.abs(ss.ma.to_blender(fig[2]))
                 _, gap = ss.nearest_on_box(center, half, goal)
+                # On the surface at the source's gap from it: at the source's point, or, out of
+                # reach, moved along the surface by what the report says.
+                assert abs(gap - truth["standoff"]) < ON_SURFACE_M, (kind, seed, gap, truth["standoff"])
                 shift = c.get("surface_moved_m") or 0.0
+                assert abs(np.linalg.norm(goal - np.asarray(c["location_ws"])) - shift) < 1e-6, (kind, seed, shift)
                 if shift > 0.0:
-                    moved.append((kind, seed, shift))
-                else:
-                    assert abs(gap - truth["standoff"]) < ON_SURFACE_M, (kind, seed, gap, truth["standoff"])
+                    moved.append((kind, seed, round(shift, 4)))
+                    assert any("moved" in w and "nearest point of the surface" in w for w in retargeting.warnings)
     precision, recall = tp / max(tp + fp, 1), tp / max(tp + fn, 1)
     print(f"\nsurface contacts onto the {target}: precision {precision:.3f} recall {recall:.3f} ({tp} found, {fp} false, "
           f"{fn} missed); worst error {worst * 1000:.4f} mm (Blender's evaluation); moved on the surface: {moved}")
