@@ -104,6 +104,7 @@ if(MIMIC_BUILD_TESTS)
     bone_map_test rig_presets_test transfer_test anthropometry_test ik_test interpolate_test constraint_goals_test
     goal_plan_test
     root_goals_test foot_contacts_test bounded_steps_test foot_plant_test limb_solve_test gaze_solve_test clearance_test
+    surface_goals_test
     retarget_report_test retarget_test
     curves_test control_rig_test parallel_test)
   foreach(name ${MIMIC_TESTS})
