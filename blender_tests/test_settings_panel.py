@@ -12,7 +12,7 @@ from mimic.scene import settings_from_scene
 
 PANEL_FIELDS = [f for f in settings_schema.FIELDS if f.prop]
 OTHER = {"sensors": ("lHand, head", ["lHand", "head"]), "epsilon": (0.08, 0.08), "smoothing_s": (0.07, 0.07),
-         "gaze_cone": (math.radians(20.0), 20.0), "key_tolerance": (2e-4, 2e-4)}
+         "gaze_cone": (math.radians(20.0), 20.0), "key_tolerance": (2e-4, 2e-4), "surface_gap": (0.05, 0.05)}
 
 
 def given(f):
