@@ -41,7 +41,7 @@ def near_miss_lines(report):
         d, eps = 100.0 * m["distance_m"], 100.0 * m["threshold_m"]
         surface = m.get("to_surface", False)
         # A surface's threshold is the smaller of the run's surface gap and the tag's epsilon.
-        where, limit = (" from its surface", "surface gap") if surface else ("", "epsilon")
+        where, limit = (" from its surface", "surface threshold") if surface else ("", "epsilon")
         knob = f"the surface gap and the {m['tag']}'s epsilon" if surface else f"the {m['tag']}'s epsilon"
         head = f"{m['sensor']} \u2192 {m['tag']}: {d:.1f} cm{where} at frame {m['frame']} ({limit} {eps:g} cm)"
         if not m.get("stopped", True):

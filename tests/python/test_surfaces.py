@@ -66,7 +66,7 @@ def test_near_miss_lines_say_who_how_close_when_and_what_to_change():
     assert lines[1].startswith("lHand \u2192 shelf: 31.0 cm at frame 7 (epsilon 5 cm): lHand never stops")
     surface = dict(data["near_misses"][0], to_surface=True)
     assert report.near_miss_lines({"near_misses": [surface]}) == [
-        "rHand \u2192 table: 6.2 cm from its surface at frame 140 (surface gap 5 cm): raise the surface gap and the "
+        "rHand \u2192 table: 6.2 cm from its surface at frame 140 (surface threshold 5 cm): raise the surface gap and the "
         "table's epsilon above 6.2 cm or move it"]
     assert report.near_miss_lines({}) == []
 
@@ -115,7 +115,7 @@ def test_a_tag_nothing_touches_gets_a_near_miss_at_the_closest_stop(tmp_path):
     line = next(line for line in report.near_miss_lines(data) if line.startswith("rHand \u2192 shelf"))
     assert line in r.stdout
     assert hand["to_surface"]  # the shelf has a figure: its gap, against min(surface gap 7 cm, epsilon 5 cm)
-    assert f"{hand['distance_m'] * 100:.1f} cm from its surface at frame {hand['frame']} (surface gap 5 cm)" in line
+    assert f"{hand['distance_m'] * 100:.1f} cm from its surface at frame {hand['frame']} (surface threshold 5 cm)" in line
     assert "raise the surface gap and the shelf's epsilon above" in line
     # The wall got its contact: no near miss for it.
     assert not [m for m in data["near_misses"] if m["tag"] == "wall"]
