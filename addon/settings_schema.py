@@ -58,6 +58,20 @@ FIELDS = (
           why="the core's ConstraintSettings.default_epsilon (0.05) is only a fallback for a tag whose own "
               "epsilon is 0; the add-on never leaves one at 0 (pipeline gives every tag without its own this "
               "default), so the core's is never used; the add-on's is 0.15 m, as in the README's tags JSON example"),
+    # docs/surfaces.md: on, the generated surface scenes go from recall 0 to 1 and the demo keeps its results.
+    Field("surface_contacts", bool, True, "", "--no-surface-contacts",
+          "only a tag's site makes a contact, not its figure's surface",
+          prop="surface_contacts", label="Surfaces",
+          description="A hand stopping anywhere on a tagged object's figure (a table, a wall, a rail) is a contact "
+                      "there, not only at the tag's site",
+          core="abstract:surface_contacts"),
+    Field("surface_gap", float, 0.07, "m", "--surface-gap",
+          "a sensor stopping within this of a tagged figure's surface rests on it (at most the tag's epsilon), metres",
+          prop="surface_gap", label="Surface Gap",
+          description="How far a resting sensor is from the surface it rests on (a wrist above its palm, an ankle "
+                      "above its sole); a tag's own epsilon caps it",
+          panel={"min": 0.001, "soft_max": 0.2, "unit": "LENGTH"}, check="positive",
+          core="abstract:surface_epsilon"),
     Field("smoothing_s", float, 0.055, "s", "--smoothing", "trajectory smoothing width, seconds",
           prop="smoothing", label="Smoothing", description="Gaussian width of the trajectory filters, seconds",
           panel={"min": 0.001, "soft_max": 0.3, "unit": "TIME_ABSOLUTE"}, check="positive",
