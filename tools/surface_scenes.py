@@ -304,7 +304,7 @@ def main():
     parser.add_argument("--seeds", choices=("dev", "test"), default="dev")
     args = parser.parse_args()
     seeds = DEV_SEEDS if args.seeds == "dev" else TEST_SEEDS
-    print(f"| rule | seeds | contacts | found | false | precision | recall | location vs truth, max mm |")
+    print("| rule | seeds | contacts | found | false | precision | recall | location vs truth, max mm |")
     print("|---|---|---|---|---|---|---|---|")
     for surface in (False, True):
         tp = fp = fn = 0

@@ -9,7 +9,6 @@ import sys
 
 import jsonschema
 import numpy as np
-import pytest
 
 from conftest import REPO
 
