@@ -43,7 +43,7 @@ set(MIMIC_CORE_SOURCES
   # mapping (§5): bone maps, transfer, IK, interpolation, the retarget and its stages
   native/src/bone_map.cc native/src/rig_presets.cc native/src/transfer.cc native/src/anthropometry.cc native/src/ik.cc
   native/src/interpolate.cc native/src/constraint_goals.cc native/src/goal_plan.cc native/src/root_goals.cc native/src/foot_contacts.cc
-  native/src/bounded_steps.cc native/src/foot_plant.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc
+  native/src/bounded_steps.cc native/src/foot_plant.cc native/src/body_holds.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc
   native/src/retarget_report.cc native/src/retarget.cc
   # writing keys; control rigs' controls from the mapped bones
   native/src/curves.cc native/src/control_rig.cc)
@@ -103,7 +103,7 @@ if(MIMIC_BUILD_TESTS)
     signal_test zero_crossings_test tags_test constraints_test gaze_test gaze_glances_test abstraction_test
     bone_map_test rig_presets_test transfer_test anthropometry_test ik_test interpolate_test constraint_goals_test
     goal_plan_test
-    root_goals_test foot_contacts_test bounded_steps_test foot_plant_test limb_solve_test gaze_solve_test clearance_test
+    root_goals_test foot_contacts_test bounded_steps_test foot_plant_test body_holds_test limb_solve_test gaze_solve_test clearance_test
     retarget_report_test retarget_test
     curves_test control_rig_test parallel_test)
   foreach(name ${MIMIC_TESTS})

@@ -68,6 +68,7 @@ class Retargeting:
     warnings: list
     seconds: float = 0.0
     feet: dict = field(default_factory=dict)       # the core's foot report (skate ratios, knee jumps)
+    body: dict = field(default_factory=dict)       # the core's hands-and-knees report and whole-body shift
     clearance: dict = field(default_factory=dict)  # frames inside obstacles before / after
     target_preset: str = "generic"
     target_missing: list = field(default_factory=list)
@@ -250,7 +251,8 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
         meta.update(positions=track["positions"], rotations=track["rotations"])
     return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
                        gaze=gaze_results, carried=carried_meta, warnings=warnings,
-                       seconds=time.perf_counter() - start, feet=out["feet"], clearance=out["clearance"],
+                       seconds=time.perf_counter() - start, feet=out["feet"], body=out.get("body", {}),
+                       clearance=out["clearance"],
                        target_preset=target_rig.preset, target_missing=target_rig.missing)
 
 
@@ -299,11 +301,28 @@ def report(clip, abstraction, retargeting, timing=None):
             "constraints": constraints, "gaze": gaze, "warnings": warnings, "timing_s": timing_s}
     if retargeting and retargeting.feet.get("measured"):
         data["feet"] = feet_report(retargeting.feet)
+    if retargeting and retargeting.body:
+        data["body"] = body_report(retargeting.body)
     if retargeting and retargeting.clearance.get("checked"):
         c = retargeting.clearance
         data["clearance"] = {k: c[k] for k in ("frames_inside_before", "frames_inside_after", "depth_before",
                                                "depth_after", "waypoints")}
     return data
+
+
+def body_report(body):
+    """The report's `body` section (native/include/mimic/body_holds.h): per hand and knee the
+    source's floor contacts and, on the result, the largest miss of their goals, the height error
+    against the source's (scaled) and the travel within a contact; the whole-body root shift."""
+    limbs = {}
+    for name, l in body["limbs"].items():
+        limbs[name] = {"contacts": [[int(a), int(b)] for a, b in l["contacts"]], "error": float(l["error"]),
+                       "height_error": float(l["height_error"]), "travel": float(l["travel"]),
+                       "source_travel": float(l["source_travel"])}
+    return {"floor_contacts": bool(body["measured"]), "goals": int(body["goals"]),
+            "foot_goals_dropped": int(body["foot_goals_dropped"]), "limbs": limbs,
+            "root_shift": float(body["root_shift"]), "shifted_frames": int(body["shifted_frames"]),
+            "unreachable_frames": int(body["unreachable_frames"])}
 
 
 def feet_report(feet):

@@ -100,6 +100,30 @@ pyb::dict FromFeet(const FootReport& f) {
   return d;
 }
 
+pyb::dict FromBody(const BodyContactReport& b) {
+  pyb::dict d;
+  d["measured"] = b.measured;
+  d["goals"] = b.goals;
+  d["foot_goals_dropped"] = b.foot_goals_dropped;
+  pyb::dict limbs;
+  for (int k = 0; k < kBodyPointCount; ++k) {
+    pyb::dict l;
+    pyb::list contacts;
+    for (const ContactInterval& c : b.contacts[k]) contacts.append(pyb::make_tuple(c.start, c.end));
+    l["contacts"] = contacts;
+    l["error"] = b.error_m[k];
+    l["height_error"] = b.height_error_m[k];
+    l["travel"] = b.travel_m[k];
+    l["source_travel"] = b.source_travel_m[k];
+    limbs[BodyPointName(k)] = l;
+  }
+  d["limbs"] = limbs;
+  d["root_shift"] = b.root_shift_m;
+  d["shifted_frames"] = b.shifted_frames;
+  d["unreachable_frames"] = b.unreachable_frames;
+  return d;
+}
+
 // Settings structs as classes with named fields (defaults from the core); enums as the
 // core's names.
 void BindRetargetSettings(pyb::module_& m) {
@@ -121,6 +145,15 @@ void BindRetargetSettings(pyb::module_& m) {
       .def_readwrite("release_s", &FootPlantSettings::release_s)
       .def_readwrite("touch_window_s", &FootPlantSettings::touch_window_s)
       .def_readwrite("swing_blend_s", &FootPlantSettings::swing_blend_s);
+  pyb::class_<BodyHoldSettings>(m, "BodyHoldSettings",
+                                 "Hands and knees on the floor, holds kept by the whole body (body_holds.h); m, s.")
+      .def(pyb::init<>())
+      .def_readwrite("floor_contacts", &BodyHoldSettings::floor_contacts, "with feet.enabled: hands and knees kept on the floor")
+      .def_readwrite("whole_body", &BodyHoldSettings::whole_body, "the root shifts where a limb alone cannot keep a hold")
+      .def_readwrite("max_extension", &BodyHoldSettings::max_extension)
+      .def_readwrite("ease_s", &BodyHoldSettings::ease_s)
+      .def_readwrite("max_shift_m", &BodyHoldSettings::max_shift_m)
+      .def_readwrite("knee_tolerance_m", &BodyHoldSettings::knee_tolerance_m);
   pyb::class_<ClearanceSettings>(m, "ClearanceSettings", "Hands out of the obstacle boxes (clearance.h).")
       .def(pyb::init<>())
       .def_readwrite("enabled", &ClearanceSettings::enabled)
@@ -145,6 +178,7 @@ void BindRetargetSettings(pyb::module_& m) {
       .def_property("align_rest", [](const RetargetSettings& r) { return r.transfer.align_rest_directions; },
                     [](RetargetSettings& r, bool v) { r.transfer.align_rest_directions = v; })
       .def_readwrite("feet", &RetargetSettings::feet)
+      .def_readwrite("body", &RetargetSettings::body)
       .def_readwrite("clearance", &RetargetSettings::clearance);
 }
 
@@ -346,6 +380,7 @@ void BindRetarget(pyb::module_& m) {
         out["carried"] = cl;
         out["warnings"] = res.warnings;
         out["feet"] = FromFeet(res.feet);
+        out["body"] = FromBody(res.body);
         pyb::dict cd;
         cd["checked"] = res.clearance.checked;
         cd["frames_inside_before"] = res.clearance.frames_inside_before;
@@ -377,7 +412,9 @@ void BindRetarget(pyb::module_& m) {
       "'target_floor' (m), 'contacts': {'left_heel'|'left_toe'|'right_heel'|'right_toe': [(start, end)]} (source), "
       "'plant_goals', 'plant_error' (m), 'skate_source'|'skate_naive'|'skate_result' (at 20 fps) and the same with "
       "'_clip_fps': {'ratio', 'contact_steps', 'skating_steps', 'fps'}, 'knee_jump_source_rad'|'_naive_rad'|"
-      "'_result_rad', 'root_drop' (m)}, 'clearance': {'checked', 'frames_inside_before', 'frames_inside_after', "
+      "'_result_rad', 'root_drop' (m)}, 'body': {'measured', 'goals', 'foot_goals_dropped', 'limbs': {'left_hand'|"
+      "'right_hand'|'left_knee'|'right_knee': {'contacts': [(start, end)] (source), 'error', 'height_error', 'travel', "
+      "'source_travel' (m)}}, 'root_shift' (m), 'shifted_frames', 'unreachable_frames'}, 'clearance': {'checked', 'frames_inside_before', 'frames_inside_after', "
       "'depth_before', 'depth_after' (m), 'waypoints', 'iterations'}}.");
 }
 

@@ -1,6 +1,7 @@
 #include "mimic/retarget.h"
 
 #include <cmath>
+#include <iterator>
 #include <string>
 
 #include "mimic/rotation.h"
@@ -93,6 +94,7 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
   if (settings.feet.enabled) {
     if (Status st = ValidateFootPlantSettings(settings.feet); !st.ok()) return st;
   }
+  if (Status st = ValidateBodyHoldSettings(settings.body); !st.ok()) return st;
   if (settings.clearance.enabled) {
     if (Status st = ValidateClearanceSettings(settings.clearance); !st.ok()) return st;
   }
@@ -166,6 +168,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   RetargetResult& out = *result;
   out.warnings.clear();
   out.feet = FootReport();
+  out.body = BodyContactReport();
   out.clearance = ClearanceReport();
   ctx.pose.Resize(tgt.num_joints());
 
@@ -192,6 +195,26 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   if (settings.feet.enabled && out.feet.measured) {
     if (Status st = PlantFeet(plant, settings.feet, forward, &out.motion, &ctx.pose, &plan, &out.feet); !st.ok()) return st;
+  }
+  // 4b. Hands and knees on the floor (with the feet planted: their floor), then the root
+  // shift that keeps every hold.
+  BodyContactInput body;
+  size_t body_first = plan.size();  // the contact goals, last in the plan
+  if (settings.feet.enabled && settings.body.floor_contacts && out.feet.measured) {
+    if (Status st = PrepareBodyContacts(*request.source, request.source_map, src_motion, tgt, tmap, out.feet.source_floor_m,
+                                        out.feet.target_floor_m, ctx.setup.root_scale, settings.body, &body, &out.body);
+        !st.ok()) {
+      return st;
+    }
+    if (Status st = MakeBodyContactGoals(tgt, tmap, out.chains, body, out.motion, static_cast<int>(request.goals.size()),
+                                         &ctx.pose, &plan, &out.body); !st.ok()) {
+      return st;
+    }
+    out.feet.plant_goals -= out.body.foot_goals_dropped;
+    body_first = plan.size() - static_cast<size_t>(out.body.goals);
+  }
+  if (settings.body.whole_body) {
+    if (Status st = HoldWithBody(tgt, tmap, plan, settings.body, &out.motion, &ctx.pose, &out.body); !st.ok()) return st;
   }
   GoalFrames limb_frames;
   IndexGoalFrames(plan, &limb_frames, nullptr);
@@ -237,7 +260,10 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     }
   }
 
-  // 9. Report.
+  // 9. Report (the contact goals measured per limb, not as goals).
+  std::vector<PlannedGoal> body_goals(std::make_move_iterator(plan.begin() + static_cast<std::ptrdiff_t>(body_first)),
+                                      std::make_move_iterator(plan.end()));
+  plan.resize(body_first);
   MeasureGoals(tgt, ctx.setup, src_motion, out.motion, settings.reach_tolerance_m, &plan, &ctx.pose, &ctx.transfer,
                &out.feet.plant_error_m, &out.warnings);
   out.goals.clear();
@@ -248,6 +274,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       return st;
     }
   }
+  if (Status st = MeasureBodyContacts(tgt, body, body_goals, out.motion, &out.body); !st.ok()) return st;
   MeasureGaze(tgt, ctx.setup, src_motion, out.motion, gaze_rig, request.gaze, &ctx.pose, &ctx.transfer, &out.gaze);
   return TrackCarried(tgt, out.motion, request.carried, &out.carried);
 }

@@ -11,6 +11,9 @@
 //  4. feet (foot_plant.h, beyond the paper): the source's floor contacts become planted-foot
 //     goals on the target, appended to the plan; the root lowered where a planted leg would
 //     overstretch;
+//  4b. body (body_holds.h, beyond the paper): hands and knees the source rests on the floor
+//     become held goals (with the feet planted); where a limb alone cannot keep a hold (a
+//     caller's hand or foot goal, a planted foot, a hand or knee on the floor) the root shifts;
 //  5. spine assist (limb_solve.h): where an arm cannot reach even straight, the spine bends;
 //  6. gaze (gaze_solve.h): neck, head and eyes look at the gaze points;
 //  7. limbs (limb_solve.h): every goal's limb solved at its frames, each chain interpolated
@@ -31,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "mimic/body_holds.h"
 #include "mimic/bone_map.h"
 #include "mimic/clearance.h"
 #include "mimic/foot_plant.h"
@@ -64,6 +68,7 @@ struct RetargetSettings {
   double neck_share = 0.25;           // fraction of the gaze turn taken by the neck
   bool keep_mapped = true;            // false: RetargetResult::mapped stays empty (saves a clip-sized copy)
   FootPlantSettings feet;
+  BodyHoldSettings body;
   ClearanceSettings clearance;
 };
 
@@ -90,6 +95,7 @@ struct RetargetResult {
   std::vector<std::string> warnings;
   ChainDecomposition chains;  // of the target
   FootReport feet;
+  BodyContactReport body;  // hands and knees on the floor, the whole-body shift
   ClearanceReport clearance;
 };
 
