@@ -70,7 +70,7 @@ TEST_F(BodyHoldsTest, TheWalksKneelIsFoundAndKeptOnTheFloor) {
   ASSERT_EQ(out.body.contacts[2].size(), 1u);
   EXPECT_LE(out.body.contacts[2][0].start, 390);
   EXPECT_GE(out.body.contacts[2][0].end, 390);
-  EXPECT_EQ(out.body.goals, 1);
+  EXPECT_EQ(out.body.goals, out.body.contacts[2][0].end - out.body.contacts[2][0].start + 1);  // one per frame
   EXPECT_LE(out.body.height_error_m[2], 0.01);
   EXPECT_LE(out.body.travel_m[2], 0.01);
   EXPECT_LE(out.body.error_m[2], settings.body.knee_tolerance_m + 1e-3);

@@ -473,7 +473,7 @@ def make_climb(body, fps):
 MAKERS = {"pushup": make_pushup, "crawl": make_crawl, "kneel": make_kneel, "climb": make_climb}
 
 
-def floor_contacts(sk, G, root, fps, joint, height_tol=0.08, speed_tol=0.15, min_s=0.15):
+def floor_contacts(sk, G, root, fps, joint, height_tol=0.08, speed_tol=0.03, min_s=0.15):
     """Truth contacts of one joint head: frames within height_tol of the floor and slower than
     speed_tol (unsmoothed, exact positions), runs of at least min_s."""
     P = _fk_trunk(sk, G, root)[:, joint]

@@ -176,18 +176,11 @@ Status MakeBodyContactGoals(const Skeleton& tgt, const BoneMap& tmap, const Chai
     const int joint = in.point_joint[k];
     const std::vector<int> reads = JointsWithAncestors(tgt, {joint});
     for (const ContactInterval& c : report->contacts[k]) {
-      PlannedGoal pg;
-      EffectorGoal& g = pg.goal;
-      g.effector = joint;
-      g.frame = c.start;
-      g.hold_start = c.start;
-      g.hold_end = c.end;
-      double height = 0.0;
-      for (int f = c.start; f <= c.end; ++f) height += in.source_tracks[k][f].z() - in.source_floor_m;
-      height /= (c.end - c.start + 1);
+      // Where the mapped point first touches, horizontally; the source's height above its floor
+      // per frame (its own change followed, scaled).
       LoadFrameJoints(motion, c.start, pose, tgt, reads);
-      g.location_ms = pose->positions_ms[joint];
-      g.location_ms.z() = in.target_floor_m + in.scale * height;
+      const Vector3d touch = pose->positions_ms[joint];
+      PlannedGoal pg;
       if (IsKnee(k)) {
         pg.chain_dls = KneeDls(tgt, chains, joint);
         if (pg.chain_dls.empty()) continue;
@@ -202,10 +195,17 @@ Status MakeBodyContactGoals(const Skeleton& tgt, const BoneMap& tmap, const Chai
       bool taken = false;
       for (int i = 0; i < caller_goals && !taken; ++i) {
         const PlannedGoal& o = (*plan)[i];
-        taken = o.limb.chain == pg.limb.chain && o.solver != GoalSolver::kNone && o.goal.first() <= g.last() &&
-                g.first() <= o.goal.last();
+        taken = o.limb.chain == pg.limb.chain && o.solver != GoalSolver::kNone && o.goal.first() <= c.end &&
+                c.start <= o.goal.last();
       }
-      if (!taken) added.push_back(std::move(pg));
+      if (taken) continue;
+      pg.goal.effector = joint;
+      for (int f = c.start; f <= c.end; ++f) {
+        pg.goal.frame = pg.goal.hold_start = pg.goal.hold_end = f;
+        pg.goal.location_ms = touch;
+        pg.goal.location_ms.z() = in.target_floor_m + in.scale * (in.source_tracks[k][f].z() - in.source_floor_m);
+        added.push_back(pg);
+      }
     }
   }
   // Planted-foot goals give way on a leg while its knee is held.
@@ -336,15 +336,11 @@ Status MeasureBodyContacts(const Skeleton& tgt, const BodyContactInput& in, cons
       }
     }
   }
-  for (const PlannedGoal& pg : plan) {
+  for (const PlannedGoal& pg : plan) {  // the contact goals (one per frame)
     for (int k = 0; k < kBodyPointCount; ++k) {
-      if (pg.planted || pg.goal.effector != in.point_joint[k]) continue;
-      for (const ContactInterval& c : report->contacts[k]) {
-        if (c.start != pg.goal.hold_start || c.end != pg.goal.hold_end) continue;
-        for (int f = c.start; f <= c.end; ++f) {
-          report->error_m[k] = std::max(report->error_m[k], (track.position(f, in.point_joint[k]) - pg.goal.location_ms).norm());
-        }
-      }
+      if (pg.goal.effector != in.point_joint[k]) continue;
+      const int f = pg.goal.frame;
+      report->error_m[k] = std::max(report->error_m[k], (track.position(f, in.point_joint[k]) - pg.goal.location_ms).norm());
     }
   }
   return Status::Ok();

@@ -4,9 +4,9 @@
 //     and their floor contacts, found as the feet's are (foot_contacts.h DetectFloorContacts:
 //     near the source's floor and still; a raised support is no floor here: hands on a rung
 //     are a tag's constraint);
-//  2. MakeBodyContactGoals: each contact becomes one held goal on the target: the point stays
-//     where the mapped point first touches (horizontally) at the source's height above its
-//     floor times the transfer's scale, over the whole contact. A hand's goal is solved by its
+//  2. MakeBodyContactGoals: each contact becomes goals on the target, one per frame: the point
+//     stays where the mapped point first touches (horizontally) at the source's height above
+//     its floor times the transfer's scale (its own change followed). A hand's goal is solved by its
 //     arm (two-bone), a knee's by the thigh (DLS over the leg chain above the knee; the foot's
 //     planted goals on that leg give way while its knee is down). A caller's goal on the limb
 //     wins over a contact there;
@@ -63,7 +63,7 @@ Status ValidateBodyHoldSettings(const BodyHoldSettings& settings);
 struct BodyContactReport {
   bool measured = false;  // both rigs map the hands and shins (floor contacts looked for)
   std::vector<ContactInterval> contacts[kBodyPointCount];  // the source's
-  int goals = 0;                    // contact goals added
+  int goals = 0;                    // contact goals added (one per contact frame)
   int foot_goals_dropped = 0;       // planted-foot goals a knee contact replaced
   double error_m[kBodyPointCount] = {0, 0, 0, 0};         // largest miss of a contact goal, result FK
   double height_error_m[kBodyPointCount] = {0, 0, 0, 0};  // |target height - scale * source height|, contact frames

@@ -1,0 +1,72 @@
+"""Hands and knees on the floor (native/include/mimic/body_holds.h) on clips the stage was never
+tuned on, measured from the CLI's exported BVH (tools/holds_measure.py), never from Mimic's
+own report (only its floor heights are read).
+
+Clips: generated push-ups, crawls and kneeling (tools/floor_clips.py) from seeds 100 and 101,
+which only this test reads (development used seeds 1-20), at 60 fps; the generator's truth gives
+each hand's and knee's floor contacts. Each goes onto a child of 9 (derived from the clip:
+shorter limbs, a larger head) and onto a rig 15 % taller than the clip's body.
+
+Per clip and limb, on the source's contact frames: the result's hand or knee within 1 cm of the
+floor height the source's has (scaled by the legs' ratio), and travelling at most 1 cm. Run
+with -s for the table docs/holds.md shows."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+
+sys.path.insert(0, os.path.join(REPO, "tools"))
+import floor_clips  # noqa: E402
+import holds_measure  # noqa: E402
+
+CLI = os.path.join(REPO, "addon", "cli.py")
+KINDS = ("pushup", "crawl", "kneel")
+TEST_SEEDS = (100, 101)
+TARGETS = ("age9", "taller15")
+CLIPS = [(k, s, t) for s in TEST_SEEDS for k in KINDS for t in TARGETS]
+FLOOR_TOL_M = 0.01
+TRAVEL_TOL_M = 0.01
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    d = str(tmp_path_factory.mktemp("holds"))
+    rows = {}
+    for kind, seed, target in CLIPS:
+        name = f"{kind}_{seed}_{target}"
+        text, truth = floor_clips.make_clip(kind, seed, 60.0)
+        source = os.path.join(d, f"{kind}_{seed}.bvh")
+        with open(source, "w", encoding="utf-8") as f:
+            f.write(text)
+        who = ["--target-age", "9"] if target == "age9" else ["--target-stature", f"{1.15 * truth['body_height_m']:.4f}"]
+        bvh, rep = os.path.join(d, f"{name}.out.bvh"), os.path.join(d, f"{name}.report.json")
+        r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", source, *who, "--export-bvh", bvh, "--report", rep],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, f"{name}: {r.stderr}"
+        with open(rep, encoding="utf-8") as f:
+            report = json.load(f)
+        rows[name] = holds_measure.measure(source, bvh, report, holds_measure.truth_contacts(truth))
+    print("\n" + holds_measure.TABLE_HEAD)
+    for name, m in rows.items():
+        print(holds_measure.row(name, m))
+    return rows
+
+
+@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=[f"{k}_{s}_{t}" for k, s, t in CLIPS])
+def test_hands_and_knees_rest_on_the_floor(measured, kind, seed, target):
+    m = measured[f"{kind}_{seed}_{target}"]
+    assert sum(r["contacts"] for r in m["limbs"].values()) > 0, "the truth lists no contact"
+    for limb, r in m["limbs"].items():
+        assert r["height_m"] <= FLOOR_TOL_M, (limb, r)
+
+
+@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=[f"{k}_{s}_{t}" for k, s, t in CLIPS])
+def test_hands_and_knees_do_not_slide(measured, kind, seed, target):
+    m = measured[f"{kind}_{seed}_{target}"]
+    for limb, r in m["limbs"].items():
+        assert r["travel_m"] <= TRAVEL_TOL_M, (limb, r)
