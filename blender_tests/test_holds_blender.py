@@ -7,8 +7,9 @@ Clips: a generated climb (tools/floor_clips.py, test seed 100 only; development 
 whose hand holds the generator lists, and CMU 01_03 (climb, hang and swing on bars; assimp's
 test models), held out: never run while developing the stage. No dataset records where the
 rungs or bars were: a FIXED tag is placed at the source's hand, as Blender evaluates it, over
-each hold (the generator's holds; for 01_03 every stretch of at least 0.3 s where a hand is
-slower than 0.1 m/s and above the hips' lowest height).
+each hold (the generator's holds; for 01_03 every stretch of at least 0.3 s where a hand, its
+path smoothed, is slower than 0.15 m/s and at least 1.3 m above the floor: on a bar overhead;
+chosen by looking at the source's hands only).
 """
 
 import json
@@ -35,35 +36,54 @@ def _hand_heads(source, frames):
     return heads
 
 
-def _tags_at_holds(source, holds, path):
-    """FIXED tags at the source's hand over each (side, first, last) hold, as Blender evaluates it."""
+def _tags_at_holds(source, holds, path, epsilon=0.08):
+    """FIXED tags at the source's hand over each (side, first, last) hold, as Blender evaluates
+    it; holds whose places lie within 2 epsilon of each other are one rung (one tag, at their
+    mean), so no hand is ever within epsilon of two tags."""
     start = bpy.context.scene.frame_start
     names = {b.name.lower(): b.name for b in source.data.bones}
-    tags = []
-    for i, (side, first, last) in enumerate(holds):
+    places = []
+    for side, first, last in holds:
         bone = next(names[n] for n in names if n in (f"{side}hand", f"{side[0]}hand"))
         heads, _, _ = rigs._evaluated(source, [start + f for f in range(first, last + 1)], [bone])
-        tags.append({"name": f"rung_{i}_{side}", "type": "FIXED", "location": heads[bone].mean(axis=0).tolist(),
-                     "epsilon": 0.08})
+        places.append(heads[bone].mean(axis=0))
+    groups = []
+    for p in places:
+        for g in groups:
+            if np.linalg.norm(np.mean(g, axis=0) - p) < 2 * epsilon:
+                g.append(p)
+                break
+        else:
+            groups.append([p])
+    tags = [{"name": f"rung_{i}", "type": "FIXED", "location": np.mean(g, axis=0).tolist(), "epsilon": epsilon}
+            for i, g in enumerate(groups)]
     with open(path, "w", encoding="utf-8") as f:
         json.dump({"units": "m", "tags": tags}, f)
     return path
 
 
-def _still_stretches(source, min_s=0.3, speed=0.1):
-    """(side, first, last) where a hand is slower than `speed` for at least min_s, above the hips' lowest."""
+def _still_stretches(source, min_s=0.3, speed=0.15, overhead_m=1.3):
+    """(side, first, last) where a hand, its path smoothed (Gaussian, sigma 1/15 s), is slower
+    than `speed` for at least min_s, at least overhead_m above the lowest foot point: a hand on a
+    bar overhead."""
     scene = bpy.context.scene
     n = int(scene.frame_end - scene.frame_start + 1)
     fps = scene.render.fps / scene.render.fps_base
+    frames = [scene.frame_start + f for f in range(n)]
     names = {b.name.lower(): b.name for b in source.data.bones}
-    hips = rigs._evaluated(source, [scene.frame_start + f for f in range(n)], [source.data.bones[0].name])[0]
-    low = float(hips[source.data.bones[0].name][:, 2].min())
+    feet = [b.name for b in source.data.bones if any(k in b.name.lower() for k in ("foot", "toe"))]
+    floor = rigs.lowest_sole(source, feet, frames[::4])
+    sigma = fps / 15.0
+    r = int(3 * sigma)
+    kernel = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
     out = []
     for side in ("left", "right"):
         bone = names[f"{side}hand"]
-        p = rigs._evaluated(source, [scene.frame_start + f for f in range(n)], [bone])[0][bone]
+        p = rigs._evaluated(source, frames, [bone])[0][bone]
+        p = np.stack([np.convolve(np.pad(p[:, i], r, mode="edge"), kernel, "valid") for i in range(3)], 1)
         v = np.r_[0.0, np.linalg.norm(np.diff(p, axis=0), axis=1) * fps]
-        on = (v < speed) & (p[:, 2] > low)
+        on = (v < speed) & (p[:, 2] > floor + overhead_m)
         f = 0
         while f < n:
             if not on[f]:
@@ -130,6 +150,7 @@ def test_cmu_bars_holds_held_out(clean_scene, tmp_path, target_name):
     bpy.data.objects.remove(source)
     _, out = rigs.run(CMU_CLIMB, target, tags_json=tags)
     worst, unreached, body, n = _check_holds(target, out, 1)
+    print("\nunreached", unreached[:8])
     print(f"\n| CMU 01_03 bars → {target_name} | {n} | {len(unreached)} | {worst * 1000:.3f} | "
           f"{body.get('root_shift', 0) * 100:.1f} | {body.get('unreachable_frames', 0)} |")
     # Out of reach only where no root shift keeps every hold of that moment.
