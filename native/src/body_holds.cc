@@ -208,19 +208,9 @@ Status MakeBodyContactGoals(const Skeleton& tgt, const BoneMap& tmap, const Chai
       }
     }
   }
-  // Planted-foot goals give way on a leg while its knee is held.
-  const size_t before = plan->size();
-  plan->erase(std::remove_if(plan->begin() + caller_goals, plan->end(), [&](const PlannedGoal& p) {
-    if (!p.planted) return false;
-    for (const PlannedGoal& a : added) {
-      if (a.solver == GoalSolver::kChain && a.limb.chain == p.limb.chain && a.goal.first() <= p.goal.last() &&
-          p.goal.first() <= a.goal.last()) {
-        return true;
-      }
-    }
-    return false;
-  }), plan->end());
-  report->foot_goals_dropped = static_cast<int>(before - plan->size());
+  // Planted-foot goals on a leg whose knee is held stay: the knee's goal is solved first at a
+  // frame (retarget.cc orders it so), the foot's two-bone solve then keeps the knee's swivel.
+  report->foot_goals_dropped = 0;
   report->goals = static_cast<int>(added.size());
   for (PlannedGoal& a : added) plan->push_back(std::move(a));
   return Status::Ok();

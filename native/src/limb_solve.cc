@@ -44,6 +44,7 @@ Status SolveFrame(const LimbRig& rig, const LimbSolveSettings& settings, int f, 
                   std::vector<PlannedGoal>* plan, LimbScratch* scratch, std::array<bool, kChainCount>* touched,
                   std::vector<std::string>* warnings) {
   FramePose* pose = scratch->pose;
+  std::array<bool, kChainCount> by_chain_goal{};  // a chain goal (a held knee) set the limb up for a limb goal
   for (int gi : active) {
     PlannedGoal& pg = (*plan)[gi];
     if (pg.pass != pass) continue;
@@ -56,13 +57,14 @@ Status SolveFrame(const LimbRig& rig, const LimbSolveSettings& settings, int f, 
       t.position_ms = GoalLocation(pg.goal, pose->positions_ms.data(), pose->rotations_ms.data());
       if (Status s = SolveDls(*rig.target, pg.chain_dls, t, DlsOptions(), pose, &rep, scratch->dls); !s.ok()) return s;
     } else {
-      if ((*touched)[c]) {
+      if ((*touched)[c] && !by_chain_goal[c]) {
         warnings->push_back("goal " + std::to_string(gi) + ": another goal drives the same limb at frame " + std::to_string(f) +
                             "; the later one wins");
       }
       if (Status s = SolveLimbGoal(rig, settings, pg, pose, scratch->dls, &rep); !s.ok()) return s;
     }
     (*touched)[c] = true;
+    by_chain_goal[c] = pg.solver == GoalSolver::kChain;
     pg.report.remaining_m = std::max(pg.report.remaining_m, rep.remaining_m);
   }
   return Status::Ok();

@@ -1,5 +1,6 @@
 #include "mimic/retarget.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <string>
@@ -218,6 +219,13 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   GoalFrames limb_frames;
   IndexGoalFrames(plan, &limb_frames, nullptr);
+  // A held knee before its leg's planted foot at a frame: the thigh turns the knee onto the
+  // floor, then the foot's two-bone solve keeps that swivel.
+  for (auto& [f, active] : limb_frames) {
+    std::stable_partition(active.begin(), active.end(), [&](int gi) {
+      return static_cast<size_t>(gi) >= body_first && plan[gi].solver == GoalSolver::kChain;
+    });
+  }
 
   // 5. Spine assist.
   const LimbRig rig{&tgt, &tmap, &out.chains, &ctx.setup.source_of_target, &src_motion, forward};
