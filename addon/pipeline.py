@@ -319,8 +319,7 @@ def body_report(body):
         limbs[name] = {"contacts": [[int(a), int(b)] for a, b in l["contacts"]], "error": float(l["error"]),
                        "height_error": float(l["height_error"]), "travel": float(l["travel"]),
                        "source_travel": float(l["source_travel"])}
-    return {"floor_contacts": bool(body["measured"]), "goals": int(body["goals"]),
-            "foot_goals_dropped": int(body["foot_goals_dropped"]), "limbs": limbs,
+    return {"floor_contacts": bool(body["measured"]), "goals": int(body["goals"]), "limbs": limbs,
             "root_shift": float(body["root_shift"]), "shifted_frames": int(body["shifted_frames"]),
             "unreachable_frames": int(body["unreachable_frames"])}
 
