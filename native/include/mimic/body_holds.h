@@ -7,9 +7,9 @@
 //  2. MakeBodyContactGoals: each contact becomes goals on the target, one per frame: the point
 //     stays where the mapped point first touches (horizontally) at the source's height above
 //     its floor times the transfer's scale (its own change followed). A hand's goal is solved by its
-//     arm (two-bone), a knee's by the thigh (DLS over the leg chain above the knee; the foot's
-//     planted goals on that leg give way while its knee is down). A caller's goal on the limb
-//     wins over a contact there;
+//     arm (two-bone), a knee's by the thigh (DLS over the leg chain above the knee), before its
+//     leg's planted foot at a frame (retarget.cc orders them; the foot's two-bone solve keeps
+//     the knee's swivel). A caller's goal on the limb wins over a contact there;
 //  3. HoldWithBody: where a limb alone cannot keep a hold (a caller's absolute hand or foot
 //     goal, a planted foot, a hand or knee contact), the root translates: per frame the
 //     smallest shift that puts every active hold within its limb's reach (max_extension of the
@@ -64,7 +64,7 @@ struct BodyContactReport {
   bool measured = false;  // both rigs map the hands and shins (floor contacts looked for)
   std::vector<ContactInterval> contacts[kBodyPointCount];  // the source's
   int goals = 0;                    // contact goals added (one per contact frame)
-  int foot_goals_dropped = 0;       // planted-foot goals a knee contact replaced
+  int foot_goals_dropped = 0;       // none since a kneeling leg keeps its planted foot (to remove)
   double error_m[kBodyPointCount] = {0, 0, 0, 0};         // largest miss of a contact goal, result FK
   double height_error_m[kBodyPointCount] = {0, 0, 0, 0};  // |target height - scale * source height|, contact frames
   double travel_m[kBodyPointCount] = {0, 0, 0, 0};        // largest horizontal travel within a contact, result
@@ -88,8 +88,7 @@ Status PrepareBodyContacts(const Skeleton& source, const BoneMap& source_map, co
                            const Skeleton& target, const BoneMap& target_map, double source_floor_m, double target_floor_m,
                            double scale, const BodyHoldSettings& settings, BodyContactInput* in, BodyContactReport* report);
 
-// Contact goals on `motion` appended to `plan` (a caller's limb goal overlapping one wins);
-// planted-foot goals on a leg whose knee is held at their frames are removed.
+// Contact goals on `motion` appended to `plan` (a caller's limb goal overlapping one wins).
 Status MakeBodyContactGoals(const Skeleton& target, const BoneMap& target_map, const ChainDecomposition& chains,
                             const BodyContactInput& in, const Motion& motion, int caller_goals, FramePose* pose,
                             std::vector<PlannedGoal>* plan, BodyContactReport* report);
