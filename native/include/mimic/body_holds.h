@@ -42,13 +42,20 @@ namespace mimic {
 constexpr int kBodyPointCount = 4;  // 0 left hand, 1 right hand, 2 left knee, 3 right knee
 const char* BodyPointName(int k);   // "left_hand", "right_hand", "left_knee", "right_knee"
 
+// The feet's contact rule with the floor only (no raised supports).
+inline FloorContactOptions FloorOnlyContacts() {
+  FloorContactOptions o;
+  o.raised_supports = false;
+  return o;
+}
+
 struct BodyHoldSettings {
   // With feet planting on (FootPlantSettings::enabled, whose floor they share): hands and
   // knees the source rests on the floor are kept there.
   bool floor_contacts = true;
   // The root shifts where a limb alone cannot keep a hold.
   bool whole_body = true;
-  FloorContactOptions contact{0.10, 0.30, 0.025, 0.08, 0.15, 0.015, false};
+  FloorContactOptions contact = FloorOnlyContacts();
   double max_extension = 0.97;  // a held limb uses at most this of its straight length, (0.5, 1]
   double ease_s = 0.25;         // the shift spreads over about this either side, seconds, >= 0
   double max_shift_m = 0.5;     // the largest root shift, metres, >= 0
