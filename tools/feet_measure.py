@@ -68,6 +68,93 @@ def knee_jump(skeleton, motion):
     return best
 
 
+def _tip_joint(skeleton, toe):
+    """The end of the toe chain from joint `toe`: (joint, offset in its frame) of the toe tip,
+    its end site or the head of the chain's last joint (a Toe_End bone)."""
+    parents = list(skeleton.parents)
+    j = toe
+    while True:
+        kids = [c for c, p in enumerate(parents) if p == j]
+        if len(kids) != 1:
+            break
+        j = kids[0]
+    if skeleton.has_end_site[j]:
+        return j, np.asarray(skeleton.end_sites[j], dtype=float)
+    return j, np.zeros(3)
+
+
+def foot_points(skeleton, motion):
+    """{"left_heel", "left_ball", "left_tip", "right_...": (F, 3) metres}: the heel and ball are
+    the core's sole points (core.sole_tracks; a rig without toes has no ball), the tip the end
+    of the toe chain (the foot's end site without toes)."""
+    soles = core.sole_tracks(skeleton, motion)
+    m = core.detect_bone_map(skeleton, {})["map"]
+    pos, rot = core.forward_kinematics(skeleton, motion)
+    out = {}
+    for i, side in enumerate(("left", "right")):
+        out[f"{side}_heel"] = soles[2 * i]
+        if not np.isnan(soles[2 * i + 1]).any():
+            out[f"{side}_ball"] = soles[2 * i + 1]
+        toe = m.get(f"{side}_toes")
+        j, off = _tip_joint(skeleton, skeleton.find(toe) if toe else skeleton.find(m[f"{side}_foot"]))
+        if toe or skeleton.has_end_site[j]:
+            q = rot[:, j]
+            w, v = q[:, :1], q[:, 1:]
+            t = 2.0 * np.cross(v, off)
+            out[f"{side}_tip"] = pos[:, j] + off + w * t + np.cross(v, t)
+    return out
+
+
+def rest_motion(skeleton, frames=1, fps=30.0):
+    return core.Motion.rest(frames, skeleton.num_joints, fps)
+
+
+def rest_heights(skeleton):
+    """Each foot point's height above the lowest of them in the rig's rest pose (flat feet)."""
+    pts = foot_points(skeleton, rest_motion(skeleton, 2))
+    low = min(float(p[0, 2]) for p in pts.values())
+    return {k: float(p[0, 2]) - low for k, p in pts.items()}
+
+
+CONTACT_HEIGHT_M = 0.02   # a source point on the floor: within this of its rest height above the floor ...
+CONTACT_SPEED_MPS = 0.25  # ... and slower than this (horizontally)
+
+
+def point_contacts(track, rest, floor, fps):
+    """The frames a point is on the floor by the measure: within CONTACT_HEIGHT_M of its rest
+    height above `floor` and horizontally slower than CONTACT_SPEED_MPS (central differences),
+    each run's first and last frame left off (its interior). Boolean (F,)."""
+    h = track[:, 2] - floor - rest
+    v = np.zeros(len(track))
+    v[1:-1] = np.linalg.norm(track[2:, :2] - track[:-2, :2], axis=1) * fps / 2.0
+    v[0], v[-1] = v[1], v[-2]
+    on = (h <= CONTACT_HEIGHT_M) & (v < CONTACT_SPEED_MPS)
+    inner = on.copy()
+    inner[1:] &= on[:-1]
+    inner[:-1] &= on[1:]
+    return inner
+
+
+def foot_floor(source, result, src_floor, res_floor, fps):
+    """Per foot point (heel, ball, tip of each foot): the result's lowest height above its floor
+    over the clip, and on the source's contact frames (point_contacts) the result's height above
+    its floor minus the source's, each relative to its own rig's rest height of that point
+    (the source's taken as at least its floor: a point the source puts through its floor is
+    held on it). {point: (lowest m, error min m, error max m, contact frames)}."""
+    rs, rr = rest_heights(source.skeleton), rest_heights(result.skeleton)
+    ps, pr = foot_points(source.skeleton, source.motion), foot_points(result.skeleton, result.motion)
+    out = {}
+    for k in ps:
+        if k not in pr:
+            continue
+        hs = ps[k][:, 2] - src_floor - rs[k]
+        hr = pr[k][:, 2] - res_floor - rr[k]
+        on = point_contacts(ps[k], rs[k], src_floor, fps)
+        err = hr[on] - np.maximum(hs[on], 0.0)
+        out[k] = (float(hr.min()), float(err.min()) if on.any() else 0.0, float(err.max()) if on.any() else 0.0, int(on.sum()))
+    return out
+
+
 def detected_contacts(tracks, fps, floor):
     """The core's floor contacts of sole tracks (core.sole_tracks): {point: [[start, end], ...]}."""
     return {name: [list(c) for c in core.detect_floor_contacts(tracks[i], fps, floor)]
@@ -112,6 +199,7 @@ def measure(source_bvh, result_bvh, report, contacts=None):
     src_travel = planted_travel(src_tracks, contacts)
     jump_src, jump_res = knee_jump(source.skeleton, source.motion), knee_jump(result.skeleton, result.motion)
     lowest = min(float(np.nanmin(t[:, 2])) for t in res_tracks if not np.isnan(t).all())
+    points = foot_floor(source, result, src_floor, res_floor, fps)
     worst = max(travel, key=lambda r: r[3]) if travel else ("", 0, 0, 0.0)
     return {
         "frames": source.motion.num_frames, "fps": fps,
@@ -124,6 +212,9 @@ def measure(source_bvh, result_bvh, report, contacts=None):
         "knee_jump_source_deg": float(np.degrees(jump_src[0])), "knee_jump_result_deg": float(np.degrees(jump_res[0])),
         "knee_jump_result_at": jump_res[1:],
         "below_floor_m": max(0.0, res_floor - lowest),
+        "points": points,
+        "lowest_point_m": min(v[0] for v in points.values()),
+        "contact_error_m": (min(v[1] for v in points.values()), max(v[2] for v in points.values())),
     }
 
 
@@ -133,6 +224,25 @@ def row(name, m):
             f"| {100 * m['skate_clip_source'][0]:.1f} / {100 * m['skate_clip_result'][0]:.1f} | {m['contacts']} "
             f"| {100 * m['travel_source_max_m']:.1f} / {100 * m['travel_max_m']:.2f} "
             f"| {m['knee_jump_source_deg']:.1f} / {m['knee_jump_result_deg']:.1f} | {100 * m['below_floor_m']:.2f} |")
+
+
+def points_row(name, m):
+    """One line of docs/feet.md's table: per foot point (both feet together) the lowest height
+    above the floor and the contact-frame error range, cm; travel, skate, knee jump."""
+    per = {}
+    for k, (lowest, lo, hi, n) in m["points"].items():
+        p = k.split("_", 1)[1]
+        a = per.setdefault(p, [lowest, lo, hi, n])
+        a[0], a[1], a[2], a[3] = min(a[0], lowest), min(a[1], lo), max(a[2], hi), a[3] + (n if a is not per[p] else 0)
+    cells = " | ".join(f"{100 * per[p][0]:+.2f} / {100 * per[p][1]:+.2f} … {100 * per[p][2]:+.2f}" if p in per else "–"
+                       for p in ("heel", "ball", "tip"))
+    return (f"| {name} | {m['frames']} @ {m['fps']:g} | {cells} | {100 * m['travel_source_max_m']:.1f} / {100 * m['travel_max_m']:.2f} "
+            f"| {100 * m['skate20_source'][0]:.1f} / {100 * m['skate20_result'][0]:.1f} "
+            f"| {m['knee_jump_source_deg']:.1f} / {m['knee_jump_result_deg']:.1f} |")
+
+
+POINTS_HEAD = ("| clip → target | frames @ fps | heel: lowest / contact error cm | ball | tip | planted travel cm, source / result "
+               "| skate % at 20 fps, source / result | knee jump deg, source / result |\n|---|---|---|---|---|---|---|---|")
 
 
 TABLE_HEAD = ("| clip | frames @ fps | skate % at 20 fps, source / result | skate % at clip rate, source / result "

@@ -1321,6 +1321,78 @@ def check(bvh_text, truth):
 
 
 # ----------------------------------------------------------------------------------------------
+# A Mixamo-named target rig
+
+_MIXAMO_PARTS = [("hips", None, (0.0, 0.0, 1.00)), ("spine", "hips", (0.0, 0.01, 1.10)), ("chest", "spine", (0.0, 0.01, 1.24)),
+    ("upper_chest", "chest", (0.0, 0.0, 1.36)), ("neck", "upper_chest", (0.0, 0.0, 1.52)),
+    ("head", "neck", (0.0, -0.01, 1.62)), ("head_end", "head", (0.0, -0.01, 1.80)),
+    ("clavicle_l", "upper_chest", (0.05, 0.0, 1.47)), ("upper_arm_l", "clavicle_l", (0.17, 0.0, 1.46)),
+    ("forearm_l", "upper_arm_l", (0.45, 0.01, 1.46)), ("hand_l", "forearm_l", (0.71, 0.0, 1.46)),
+    ("hand_end_l", "hand_l", (0.80, 0.0, 1.46)),
+    ("thigh_l", "hips", (0.09, 0.0, 0.96)), ("shin_l", "thigh_l", (0.09, -0.01, 0.53)),
+    ("foot_l", "shin_l", (0.09, 0.02, 0.09)), ("toes_l", "foot_l", (0.09, -0.11, 0.025)),
+    ("toes_end_l", "toes_l", (0.09, -0.19, 0.025))]
+
+_MIXAMO_NAMES = {"hips": "Hips", "spine": "Spine", "chest": "Spine1", "upper_chest": "Spine2", "neck": "Neck",
+     "head": "Head", "head_end": "HeadTop_End", "clavicle": "{S}Shoulder", "upper_arm": "{S}Arm",
+     "forearm": "{S}ForeArm", "hand": "{S}Hand", "hand_end": "{S}HandMiddle1", "thigh": "{S}UpLeg",
+     "shin": "{S}Leg", "foot": "{S}Foot", "toes": "{S}ToeBase", "toes_end": "{S}Toe_End"}
+def _mixamo_joints(no_toe_end=False, no_toes=False):
+    out = []
+    for part, parent, head in _MIXAMO_PARTS:
+        sides = ((part[:-2], "Left", 1.0), (part[:-2], "Right", -1.0)) if part.endswith("_l") else ((part, "", 1.0),)
+        for base, S, sg in sides:
+            if no_toe_end and base == "toes_end": continue
+            if no_toes and base in ("toes", "toes_end"): continue
+            pb = None if parent is None else (parent[:-2] if parent.endswith("_l") else parent)
+            out.append(("mixamorig:" + _MIXAMO_NAMES[base].format(S=S), None if pb is None else "mixamorig:" + _MIXAMO_NAMES[pb].format(S=S),
+                        np.array([sg * head[0], head[1], head[2]])))
+    return out
+def _rig_bvh(js, scale):
+    # BVH Y up: (x, y, z)_blender -> (x, z, -y)
+    pos = {n: p for n, _, p in js}
+    kids = {}
+    for n, par, _ in js: kids.setdefault(par, []).append(n)
+    yup = lambda v: np.array([v[0], v[2], -v[1]]) * scale
+    lines = []
+    def emit(n, d):
+        par = [p for m, p, _ in js if m == n][0]
+        off = yup(pos[n] - (pos[par] if par else np.zeros(3))) if par else yup(pos[n])
+        t = "  " * d
+        lines.append(f"{t}{'ROOT' if par is None else 'JOINT'} {n}\n{t}{{\n{t}  OFFSET {off[0]:.5f} {off[1]:.5f} {off[2]:.5f}")
+        lines.append(f"{t}  CHANNELS {'6 Xposition Yposition Zposition ' if par is None else '3 '}Zrotation Xrotation Yrotation")
+        ch = kids.get(n, [])
+        if not ch:
+            # leaves: 3 cm on along the bone's way (a head up, toes forward); a leaf foot or
+            # toe ends where the toe tip is (Toe_End's head)
+            tip = np.array(_MIXAMO_PARTS[-1][2]) * np.array([np.sign(pos[n][0]) or 1.0, 1.0, 1.0])
+            if n.endswith("Foot") or n.endswith("ToeBase"):
+                site = yup(tip - pos[n])
+            elif "Head" in n:
+                site = yup(np.array([0.0, 0.0, 0.03]))
+            elif "Toe_End" in n:
+                site = yup(np.array([0.0, -0.03, 0.0]))
+            else:
+                site = yup(np.array([0.03 * np.sign(pos[n][0]), 0.0, 0.0]))
+            lines.append(f"{t}  End Site\n{t}  {{\n{t}    OFFSET {site[0]:.5f} {site[1]:.5f} {site[2]:.5f}\n{t}  }}")
+        for c in ch: emit(c, d + 1)
+        lines.append(f"{t}}}")
+    emit(kids[None][0], 0)
+    nch = 6 + 3 * (len(js) - 1)
+    root = yup(pos[kids[None][0]])
+    frame = " ".join(f"{v:.5f}" for v in root) + " " + " ".join(["0"] * (nch - 3))
+    return "HIERARCHY\n" + "\n".join(lines) + f"\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n{frame}\n"
+
+
+def mixamo_rig_bvh(scale=1.0, toes="end"):
+    """A Mixamo-named target rig (mixamorig: names, T-pose, facing -Y in Blender's axes, the
+    humanoid of blender_tests/test_production_rigs.py: ankle 9 cm up, ToeBase 2.5 cm up 13 cm
+    ahead) as one-frame BVH text, `scale` times 1.94 m tall. toes: "end" (ToeBase + Toe_End),
+    "tip" (ToeBase only, its tip the end site), "none" (no toe bones: the foot's end site)."""
+    return _rig_bvh(_mixamo_joints(toes == "tip", toes == "none"), scale)
+
+
+# ----------------------------------------------------------------------------------------------
 # CLI
 
 def parse_seeds(text):

@@ -38,13 +38,47 @@ Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, 
   }
   // Sole below the foot head only: a rig whose toe sits above the ankle keeps the ankle.
   sole_z = std::min(sole_z, heads[p.foot].z());
+  // The toe tip: the end of the chain from the toe (the foot without one).
+  int end = p.tip_joint();
+  for (;;) {
+    int only = -1, count = 0;
+    for (int c = end + 1; c < skeleton.num_joints(); ++c) {
+      if (skeleton.parents[c] == end) only = c, ++count;
+    }
+    if (count != 1) break;
+    end = only;
+  }
+  const bool site = end < static_cast<int>(skeleton.has_end_site.size()) && skeleton.has_end_site[end];
+  if (site || end != p.tip_joint()) {
+    const Vector3d tip = site ? Vector3d(heads[end] + rest[end] * skeleton.end_sites_ls[end]) : heads[end];
+    p.has_tip = true;
+    p.tip_ls = rest[p.tip_joint()].conjugate() * (tip - heads[p.tip_joint()]);
+    p.tip_rest_m = tip.z() - sole_z;
+  }
   p.heel_offset_ls = rest[p.foot].conjugate() * Vector3d(0.0, 0.0, sole_z - heads[p.foot].z());
   if (p.toe >= 0) {
     p.toe_offset_ls = rest[p.toe].conjugate() * Vector3d(0.0, 0.0, sole_z - heads[p.toe].z());
     const Vector3d toe_point = heads[p.toe] + rest[p.toe] * p.toe_offset_ls;
     p.toe_in_foot_ls = rest[p.foot].conjugate() * (toe_point - heads[p.foot]);
   }
+  p.foot_rest_ms = rest[p.foot];
+  Vector3d ahead = p.toe >= 0 ? Vector3d(rest[p.foot] * p.toe_in_foot_ls - rest[p.foot] * p.heel_offset_ls)
+                   : p.has_tip ? Vector3d(rest[p.foot] * p.tip_ls - rest[p.foot] * p.heel_offset_ls)
+                               : Vector3d(rest[p.foot] * Vector3d::UnitY());
+  ahead.z() = 0.0;
+  if (ahead.norm() > 1e-9) p.forward_rest_ms = ahead.normalized();
   return p;
+}
+
+Vector3d FootTilt(const FootPoints& feet, const Quaterniond& foot_ms) {
+  const Quaterniond delta = foot_ms * feet.foot_rest_ms.conjugate();
+  const Vector3d up = delta * Vector3d::UnitZ();
+  Vector3d ahead = delta * feet.forward_rest_ms;
+  ahead.z() = 0.0;
+  if (ahead.norm() < 1e-9) ahead = Vector3d::UnitY();  // standing on its tip: any heading
+  ahead.normalize();
+  const Vector3d left = Vector3d::UnitZ().cross(ahead);
+  return Vector3d(up.dot(ahead), up.dot(left), up.z());
 }
 
 Status ValidateFloorContactOptions(const FloorContactOptions& o) {
@@ -132,12 +166,20 @@ void SolesFromTrack(const PoseTrack& track, const FootPoints feet[2], SoleTracks
   for (int s = 0; s < 2; ++s) {
     std::vector<Vector3d>& heel = out->tracks[2 * s];
     std::vector<Vector3d>& toe = out->tracks[2 * s + 1];
+    std::vector<Vector3d>& tip = out->tips[s];
     heel.resize(nf);
     toe.clear();
+    tip.clear();
     if (feet[s].toe >= 0) toe.resize(nf);
+    if (feet[s].has_tip) tip.resize(nf);
+    out->tip_rest_m[s] = feet[s].tip_rest_m;
+    out->tilts[s].resize(nf);
+    const int tj = feet[s].tip_joint();
     for (int f = 0; f < nf; ++f) {
       heel[f] = track.position(f, feet[s].foot) + track.rotation(f, feet[s].foot) * feet[s].heel_offset_ls;
       if (feet[s].toe >= 0) toe[f] = track.position(f, feet[s].toe) + track.rotation(f, feet[s].toe) * feet[s].toe_offset_ls;
+      if (feet[s].has_tip) tip[f] = track.position(f, tj) + track.rotation(f, tj) * feet[s].tip_ls;
+      out->tilts[s][f] = FootTilt(feet[s], track.rotation(f, feet[s].foot));
     }
   }
 }

@@ -125,6 +125,7 @@ struct FootGoals {
         mapped_points[k][f] = PointOnJoint(*pose, j, Joint(k) >= 0 ? Offset(k) : Offset(0)) + Vector3d(0.0, 0.0, Lowered(f));
         mapped_frames[k][f] = pose->rotations_ms[j];
       }
+      FloorTrue(f);
       const Limb& l = in.legs[side];
       hips[f] = pose->positions_ms[l.upper];
       if (f == 0) {
@@ -151,6 +152,27 @@ struct FootGoals {
   Quaterniond turn_exit = Quaterniond::Identity();  // the foot's turn when its two-point hold ended
   int turn_frames_left = 0;                          // frames of that turn's easing still to come
 
+  // The mapped foot's lean on the floor made the source's (FootTilt, relative to each rig's
+  // flat-footed rest): the foot and toe turn (minimally, about the heel point) from where the
+  // mapping put them to where their "up" leans as the source's does in the foot's own heading.
+  // A mapping that aligns bone directions pitches a foot of another shape (a higher ankle, a
+  // longer toe) by the difference of their rest slopes: its ball or tip would stand up or dig
+  // in while the source's is flat on the floor.
+  void FloorTrue(int f) {
+    const std::vector<Vector3d>& tilts = in.source->tilts[side];
+    if (static_cast<int>(tilts.size()) != motion.num_frames) return;
+    const FootPoints& fp = in.feet[side];
+    const Quaterniond delta = mapped_frames[0][f] * fp.foot_rest_ms.conjugate();
+    Vector3d ahead = delta * fp.forward_rest_ms;
+    ahead.z() = 0.0;
+    if (ahead.norm() < 1e-9) return;
+    ahead.normalize();
+    const Vector3d& s = tilts[f];
+    const Vector3d want = s.x() * ahead + s.y() * Vector3d::UnitZ().cross(ahead) + s.z() * Vector3d::UnitZ();
+    const Quaterniond c = Quaterniond::FromTwoVectors(delta * Vector3d::UnitZ(), want);
+    for (int k = 0; k < 2; ++k) mapped_frames[k][f] = (c * mapped_frames[k][f]).normalized();
+    mapped_points[1][f] = mapped_points[0][f] + c * (mapped_points[1][f] - mapped_points[0][f]);
+  }
   int nf() const { return motion.num_frames; }
   int Joint(int k) const { return k == 1 ? in.feet[side].toe : in.feet[side].foot; }
   const Vector3d& Offset(int k) const { return k == 1 ? in.feet[side].toe_offset_ls : in.feet[side].heel_offset_ls; }
@@ -405,16 +427,23 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   const bool first = !prev.has_value();
   const Vector3d heel_p = PointOnJoint(*pose, fp.foot, fp.heel_offset_ls);
   const Vector3d toe_p = fp.toe >= 0 ? PointOnJoint(*pose, fp.toe, fp.toe_offset_ls) : heel_p;
-  // A stance starts where the mapped foot touches, never below the target's floor.
-  auto on_floor = [&](const Vector3d& p) {
-    return first ? Vector3d(Vector3d(p.x(), p.y(), std::max(p.z() + Lowered(s), in.floor_m)) + centring) : p;
+  // A point comes down at the height above the target's floor that the source's point has
+  // above its own (scaled; each sole point's rest height is the sole's on both rigs), where
+  // the mapped foot touches when the stance starts, else where the previous segment's solve
+  // left it (nothing jumps along the floor). The height is the source's, not the pose's: a
+  // foot coming down about its heel has its ball one frame's turn up in the frame before,
+  // a third of a centimetre at 120 fps but 1-2 cm at 30 fps, and the ball would be held there.
+  auto on_floor = [&](const Vector3d& p, int k) {
+    const std::vector<Vector3d>& src = in.source->tracks[2 * side + (k == 1 && fp.toe >= 0 ? 1 : 0)];
+    const Vector3d q(p.x(), p.y(), in.floor_m + in.scale * std::max(0.0, src[s].z() - in.source_floor_m));
+    return first ? Vector3d(q + centring) : q;
   };
   // An anchor lasts while its point stays down: a heel that lifts while the foot pivots on
   // the toe lands again where the pivot put it, not where it first stood.
   if (!heel_down) heel_set = false;
   if (!toe_down) toe_set = false;
-  if (heel_down && !heel_set) heel_anchor = on_floor(heel_p);
-  if (toe_down && !toe_set) toe_anchor = on_floor(toe_p);
+  if (heel_down && !heel_set) heel_anchor = on_floor(heel_p, 0);
+  if (toe_down && !toe_set) toe_anchor = on_floor(toe_p, 1);
   heel_set = heel_down;
   toe_set = toe_down;
   // The held points follow only the source's own height change since the segment began,
@@ -519,6 +548,7 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   report->source_floor_m = source_floor_m;
   report->target_floor_m = std::isfinite(settings.floor_height_m) ? settings.floor_height_m : LowestSoleHeight(naive_legs.soles);
   in->floor_m = report->target_floor_m;
+  in->source_floor_m = report->source_floor_m;
   for (int k = 0; k < 4; ++k) {
     if (source_legs.soles.tracks[k].empty()) continue;
     if (Status st = DetectFloorContacts(source_legs.soles.tracks[k].data(), nf, fps, report->source_floor_m, settings.contact,
@@ -650,11 +680,95 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
       report->root_drop_m = std::max(report->root_drop_m, total_drop[f]);
     }
   }
+  BendToes(in, motion, pose, &planted);
   plan->reserve(plan->size() + planted.size());
   for (PlannedGoal& p : planted) plan->push_back(std::move(p));
   report->planted = true;
   report->plant_goals = static_cast<int>(plan->size() - caller_goals);
   return Status::Ok();
+}
+
+namespace {
+
+// BendToes' turn of a toe tip `tip` about the horizontal axis across it through `pivot` (model
+// space) at frame f: the source's tip height above its floor (less its rest height), scaled,
+// while that is at most half `band`, blending back to where the tip is by `band`, and never
+// below the target's floor (plus the tip's rest height). The tip's height after a turn phi is
+// A cos(phi) + B sin(phi) above the pivot (ClearFreePoint's rule); the smaller turn wins.
+// False: nothing to turn.
+bool TipTurn(const PlantInput& in, const FootPoints& fp, int side, int f, double band, const Vector3d& pivot,
+             const Vector3d& tip, double* phi, Vector3d* axis) {
+  const double src_h = in.source->tips[side][f].z() - in.source_floor_m - in.source->tip_rest_m[side];
+  const double w = src_h <= 0.5 * band ? 1.0 : src_h >= band ? 0.0 : Smooth((band - src_h) / (0.5 * band));
+  const double rest_z = in.floor_m + fp.tip_rest_m;
+  const double want = std::max(rest_z, tip.z() + w * (rest_z + in.scale * std::max(0.0, src_h) - tip.z()));
+  if (std::abs(want - tip.z()) < 1e-5) return false;
+  const Vector3d v = tip - pivot;
+  const Vector3d across = Vector3d::UnitZ().cross(v);
+  if (across.norm() < 1e-6) return false;
+  *axis = across.normalized();
+  const double A = v.z(), B = axis->cross(v).z(), R = std::hypot(A, B);
+  if (!(R > 1e-6)) return false;
+  const double base = std::atan2(B, A), d = std::acos(std::clamp((want - pivot.z()) / R, -0.999, 0.999));
+  auto wrap = [](double a) { return std::remainder(a, 2.0 * M_PI); };
+  *phi = std::abs(wrap(base + d)) < std::abs(wrap(base - d)) ? wrap(base + d) : wrap(base - d);
+  return true;
+}
+
+}  // namespace
+
+void BendToes(const PlantInput& in, Motion* motion, FramePose* pose, std::vector<PlannedGoal>* goals) {
+  const Skeleton& tgt = *in.target;
+  const int nt = tgt.num_joints(), nf = motion->num_frames;
+  const double band = in.touch_height_m;  // the source's tip at most half this above its rest height: followed fully
+  std::vector<char> done(2 * static_cast<size_t>(nf), 0);
+  for (PlannedGoal& pg : *goals) {
+    const int side = pg.side, f = pg.goal.frame;
+    const FootPoints& fp = in.feet[side];
+    const std::vector<Vector3d>& src_tip = in.source->tips[side];
+    if (!pg.planted || side < 0 || side > 1 || f < 0 || f >= nf || !fp.has_tip || (fp.toe >= 0 && tgt.parents[fp.toe] != fp.foot) ||
+        static_cast<int>(src_tip.size()) != nf || !pg.goal.keep_orientation || !(band > 0.0)) {
+      continue;
+    }
+    char& once = done[2 * static_cast<size_t>(f) + side];
+    if (once) continue;
+    once = 1;
+    if (fp.toe < 0) {
+      // No toe bone: the rigid foot turns about its held heel point.
+      const Quaterniond& foot_ms = pg.goal.orientation_ms;
+      const Vector3d tip = pg.goal.location_ms - foot_ms * pg.goal.effector_offset_ls + foot_ms * fp.tip_ls;
+      double phi = 0.0;
+      Vector3d axis;
+      if (!TipTurn(in, fp, side, f, band, pg.goal.location_ms, tip, &phi, &axis)) continue;
+      pg.goal.orientation_ms = (Quaterniond(Eigen::AngleAxisd(phi, axis)) * foot_ms).normalized();
+      continue;
+    }
+    LoadFrameJoints(*motion, f, pose, tgt, in.leg_joints[side]);
+    // The foot's and toe's frames as the goal has them, the toe's local rotation as mapped.
+    const Quaterniond rel = pose->rotations_ms[fp.foot].conjugate() * pose->rotations_ms[fp.toe];
+    const Vector3d toe_in_foot = pose->rotations_ms[fp.foot].conjugate() * (pose->positions_ms[fp.toe] - pose->positions_ms[fp.foot]);
+    const bool on_toe = pg.goal.effector == fp.toe;
+    Quaterniond foot_ms, toe_ms;
+    Vector3d pivot;
+    if (on_toe) {
+      toe_ms = pg.goal.orientation_ms;
+      foot_ms = toe_ms * rel.conjugate();
+      pivot = pg.goal.location_ms;  // the held ball point stays where it is held
+    } else {
+      foot_ms = pg.goal.orientation_ms;
+      toe_ms = foot_ms * rel;
+      pivot = pg.goal.location_ms - foot_ms * pg.goal.effector_offset_ls + foot_ms * toe_in_foot;  // the toe joint
+    }
+    const Vector3d head = on_toe ? Vector3d(pivot - toe_ms * fp.toe_offset_ls) : pivot;
+    const Vector3d tip = head + toe_ms * fp.tip_ls;
+    double phi = 0.0;
+    Vector3d axis;
+    if (!TipTurn(in, fp, side, f, band, pivot, tip, &phi, &axis)) continue;
+    const Quaterniond bent = (Quaterniond(Eigen::AngleAxisd(phi, axis)) * toe_ms).normalized();
+    motion->rotations[static_cast<size_t>(f) * nt + fp.toe] =
+        (tgt.rest_rotations_ls[fp.toe].conjugate() * foot_ms.conjugate() * bent).normalized();
+    if (on_toe) pg.goal.orientation_ms = bent;
+  }
 }
 
 Status MeasureFeet(const Skeleton& tgt, const BoneMap& tmap, const PlantInput& in, const Motion& result,

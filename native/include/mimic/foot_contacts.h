@@ -40,7 +40,26 @@ struct FootPoints {
   Eigen::Vector3d toe_offset_ls = Eigen::Vector3d::Zero();   // toe's frame, metres
   // Rest-pose toe point in the foot's frame (metres): where the toe point sits on a rigid foot.
   Eigen::Vector3d toe_in_foot_ls = Eigen::Vector3d::Zero();
+  // The toe tip: the end of the toe chain (from the toe joint along single children to its
+  // end site, else the last joint's head: a Toe_End bone), in the toe joint's frame; without
+  // a toe bone the foot's end site in the foot's frame. tip_rest_m: its rest height above the
+  // sole (>= 0 where the sole is the tip's). has_tip false: neither exists.
+  bool has_tip = false;
+  Eigen::Vector3d tip_ls = Eigen::Vector3d::Zero();
+  double tip_rest_m = 0.0;
+  int tip_joint() const { return toe >= 0 ? toe : foot; }
+  // The foot joint's rest frame (model space) and the foot's rest forward: the horizontal
+  // direction from the heel point to the toe point (the tip without a toe bone; the foot's
+  // own axis without either), unit.
+  Eigen::Quaterniond foot_rest_ms = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d forward_rest_ms = Eigen::Vector3d::UnitY();
 };
+
+// The foot's tilt in a frame `foot_ms` of its joint: where the foot's rest "up" (model Z) has
+// turned to since the rest pose (flat on the floor), in the foot's own heading: (along its
+// forward, along its left, up), unit. Both rigs' feet stand flat at rest, so equal tilts are the
+// same lean on the floor whatever their bones' rest directions.
+Eigen::Vector3d FootTilt(const FootPoints& feet, const Eigen::Quaterniond& foot_ms);
 
 // Sole points of the left (left = true) or right foot from the bone map. Refuses a map without
 // the foot role. Without a toe role the sole height is the foot's end site (its toe tip), and
@@ -80,12 +99,16 @@ Status DetectFloorContacts(const Eigen::Vector3d* points_ms, int num_frames, dou
 // the toe track is empty when the rig has no toe bone. FK of the given motion.
 struct SoleTracks {
   std::vector<Eigen::Vector3d> tracks[4];
+  std::vector<Eigen::Vector3d> tips[2];  // the toe tips (FootPoints::tip_ls) per side; empty without one
+  double tip_rest_m[2] = {0.0, 0.0};     // their FootPoints::tip_rest_m
+  std::vector<Eigen::Vector3d> tilts[2];  // FootTilt of each foot per frame
 };
 // inputs_checked: the caller validated skeleton and motion (retarget): skip the whole-clip checks.
 Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,
                          bool inputs_checked = false);
 
-// Lowest height (metres, model space z) of any sole point over the clip: the default floor.
+// Lowest height (metres, model space z) of any heel or toe sole point over the clip (not the
+// tips): the default floor.
 double LowestSoleHeight(const SoleTracks& tracks);
 
 struct FootSkateOptions {

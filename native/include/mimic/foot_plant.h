@@ -95,6 +95,7 @@ struct PlantInput {
   Limb legs[2];
   std::vector<int> leg_joints[2];  // what reading a leg's points needs in FK (LoadFrameJoints)
   double floor_m = 0.0;            // the target's floor
+  double source_floor_m = 0.0;     // the source's floor (FootReport::source_floor_m)
   const SoleTracks* source = nullptr;  // the source's sole points, model space
   double scale = 1.0;    // the transfer's root scale (target / source leg length unless the caller set one)
   int min_segment = 1;   // frames
@@ -137,6 +138,17 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
 // report->planted, plant_goals and root_drop_m. Needs report->measured.
 Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const Eigen::Vector3d& forward_ms,
                  Motion* motion, FramePose* pose, std::vector<PlannedGoal>* plan, FootReport* report);
+
+// The toes bend rather than dig in: on every frame of `goals` (planted goals, as PlantFeet
+// makes them) where the foot's toe tip is known, the toe joint turns about the foot's
+// crosswise axis (through the ball point where the toe's own point is held, else through the
+// toe joint) so that its tip stands at the source's tip height above the floor (relative to
+// each rig's rest height of the tip, scaled like every planted height) while the source's
+// tip is on the floor, blending back to the mapped toe as the source's tip rises to the skate
+// height, and never below the target's floor. The toe's local rotation in `motion` and a
+// toe-point goal's orientation change together, so the foot's frame and every held point
+// stay as the goals have them.
+void BendToes(const PlantInput& in, Motion* motion, FramePose* pose, std::vector<PlannedGoal>* goals);
 
 // Skate ratios (at the skate rate and at the clip's) and knee jumps of source, naive copy and
 // `result` into `report` (report->measured). Refuses a result whose sole points cannot be
