@@ -110,10 +110,12 @@ def rest_motion(skeleton, frames=1, fps=30.0):
 
 
 def rest_heights(skeleton):
-    """Each foot point's height above the lowest of them in the rig's rest pose (flat feet)."""
+    """Each foot point's height above the lowest point of its own foot in the rig's rest pose
+    (the foot standing flat: a rig whose left sole sits 2 mm above its right at rest has both
+    on the floor there)."""
     pts = foot_points(skeleton, rest_motion(skeleton, 2))
-    low = min(float(p[0, 2]) for p in pts.values())
-    return {k: float(p[0, 2]) - low for k, p in pts.items()}
+    low = {side: min(float(p[0, 2]) for k, p in pts.items() if k.startswith(side)) for side in ("left", "right")}
+    return {k: float(p[0, 2]) - low[k.split("_")[0]] for k, p in pts.items()}
 
 
 CONTACT_HEIGHT_M = 0.02   # a source point on the floor: within this of its rest height above the floor ...

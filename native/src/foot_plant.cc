@@ -148,6 +148,7 @@ struct FootGoals {
   double thigh_m = 0.0, shin_m = 0.0;
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
+  int heel_since = 0, toe_since = 0;  // the frames the anchors were set: their heights follow the source's since
   std::optional<PlannedGoal> prev;  // the last goal of the previous segment of this stance
   Quaterniond turn_exit = Quaterniond::Identity();  // the foot's turn when its two-point hold ended
   int turn_frames_left = 0;                          // frames of that turn's easing still to come
@@ -442,18 +443,21 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   // the toe lands again where the pivot put it, not where it first stood.
   if (!heel_down) heel_set = false;
   if (!toe_down) toe_set = false;
-  if (heel_down && !heel_set) heel_anchor = on_floor(heel_p, 0);
-  if (toe_down && !toe_set) toe_anchor = on_floor(toe_p, 1);
+  if (heel_down && !heel_set) heel_anchor = on_floor(heel_p, 0), heel_since = s;
+  if (toe_down && !toe_set) toe_anchor = on_floor(toe_p, 1), toe_since = s;
   heel_set = heel_down;
   toe_set = toe_down;
-  // The held points follow only the source's own height change since the segment began,
-  // scaled to the target (a heel rising inside the contact rises on the target too).
+  // The held points follow only the source's own height change since each came down, scaled
+  // to the target (a heel rising inside the contact rises on the target too); counted from the
+  // segment's start instead, a point would keep the source's last frame's step before it
+  // (1.3 cm at 30 fps, a heel settling as the ball comes down).
   // Following the source's horizontal residual too (tried) copies its skating.
   const std::vector<Vector3d>& heel_src = in.source->tracks[2 * side];
   const std::vector<Vector3d>& toe_src = in.source->tracks[2 * side + 1];
   auto held = [&](int f, int k) {
     const std::vector<Vector3d>& src = k == 1 ? toe_src : heel_src;
-    Vector3d p = (k == 1 ? toe_anchor : heel_anchor) + in.scale * Vector3d(0.0, 0.0, src[f].z() - src[s].z());
+    const int since = k == 1 ? toe_since : heel_since;
+    Vector3d p = (k == 1 ? toe_anchor : heel_anchor) + in.scale * Vector3d(0.0, 0.0, src[f].z() - src[since].z());
     p.z() = std::max(p.z(), in.floor_m);
     return p;
   };
@@ -479,8 +483,6 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   }
   if (st != 3) ClearFreePoint(s, e, first_goal);
   prev = goals->back();
-  if (heel_down) heel_anchor = held(e, 0);
-  if (toe_down) toe_anchor = held(e, 1);
   return Status::Ok();
 }
 
