@@ -146,6 +146,67 @@ TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
   EXPECT_DOUBLE_EQ(off.feet.skate_result.ratio, off.feet.skate_naive.ratio);
 }
 
+// The toe tip is the end of the toe chain (CMU: the toe's end site), in the toe's frame, at its
+// rest height above the sole; the foot's lean at rest is upright, and a foot pitched toes-down
+// by 20 degrees about its crosswise axis leans forward by sin(20 deg) in its own heading.
+TEST_F(WalkTest, FootPointsHaveTheToeTipAndTheFootsLean) {
+  std::vector<Vector3d> heads;
+  std::vector<Eigen::Quaterniond> rest;
+  RestPose(clip.skeleton, &heads, &rest);
+  for (int side = 0; side < 2; ++side) {
+    Result<FootPoints> p = MakeFootPoints(clip.skeleton, map, side == 0);
+    ASSERT_TRUE(p.ok());
+    const FootPoints& fp = p.value;
+    ASSERT_GE(fp.toe, 0);
+    ASSERT_TRUE(fp.has_tip);
+    ASSERT_TRUE(clip.skeleton.has_end_site[fp.toe]);
+    const Vector3d tip = heads[fp.toe] + rest[fp.toe] * clip.skeleton.end_sites_ls[fp.toe];
+    EXPECT_LT((heads[fp.toe] + rest[fp.toe] * fp.tip_ls - tip).norm(), 1e-9);
+    EXPECT_GE(fp.tip_rest_m, -1e-9);
+    const Vector3d sole = heads[fp.foot] + rest[fp.foot] * fp.heel_offset_ls;
+    EXPECT_NEAR(fp.tip_rest_m, tip.z() - sole.z(), 1e-9);
+    EXPECT_LT((FootTilt(fp, rest[fp.foot]) - Vector3d::UnitZ()).norm(), 1e-9);
+    const Vector3d across = Vector3d::UnitZ().cross(fp.forward_rest_ms).normalized();
+    const Eigen::Quaterniond down(Eigen::AngleAxisd(20.0 * M_PI / 180.0, across));
+    const Vector3d lean = FootTilt(fp, down * rest[fp.foot]);
+    EXPECT_NEAR(std::abs(lean.x()), std::sin(20.0 * M_PI / 180.0), 1e-9);
+    EXPECT_NEAR(lean.y(), 0.0, 1e-9);
+    EXPECT_NEAR(lean.z(), std::cos(20.0 * M_PI / 180.0), 1e-9);
+  }
+  // Without a toe role the tip is still the end of the chain below the foot (here the unmapped
+  // toe's end site), carried rigidly by the foot.
+  BoneMap no_toes = map;
+  const int toe = no_toes[Role::kLeftToes];
+  no_toes[Role::kLeftToes] = -1;
+  Result<FootPoints> p = MakeFootPoints(clip.skeleton, no_toes, true);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p.value.toe, -1);
+  ASSERT_TRUE(p.value.has_tip);
+  const Vector3d tip = heads[toe] + rest[toe] * clip.skeleton.end_sites_ls[toe];
+  EXPECT_LT((heads[p.value.foot] + rest[p.value.foot] * p.value.tip_ls - tip).norm(), 1e-9);
+}
+
+// The planted result's toe tips (the core's own FK of them, SoleTracks::tips) never go below the
+// target's floor (plus their rest height) on a frame with a planted goal; CMU's source toe tips
+// go 2.3 cm through its own floor.
+TEST_F(WalkTest, PlantedToeTipsStayOnTheFloor) {
+  RetargetSettings s;
+  s.feet.enabled = true;
+  RetargetResult r;
+  ASSERT_TRUE(Retarget(Request(), s, &r).ok());
+  FootPoints feet[2];
+  for (int side = 0; side < 2; ++side) feet[side] = MakeFootPoints(child, cmap, side == 0).value;
+  SoleTracks tracks;
+  ASSERT_TRUE(ComputeSoleTracks(child, r.motion, feet, &tracks).ok());
+  double lowest = 1.0;
+  for (int side = 0; side < 2; ++side) {
+    ASSERT_EQ(static_cast<int>(tracks.tips[side].size()), r.motion.num_frames);
+    for (const Vector3d& tip : tracks.tips[side]) lowest = std::min(lowest, tip.z() - r.feet.target_floor_m - feet[side].tip_rest_m);
+  }
+  std::printf("lowest toe tip above the floor: %.4f m\n", lowest);
+  EXPECT_GE(lowest, -kMetreTol);
+}
+
 // Touchdown and lift-off: over the floor a swing leaves and lands slowly (its way retimed).
 // Cross-check against the same retarget without it: no more skating steps, the knee within a
 // degree of the source's largest jump, goals still met; bad settings are refused.
