@@ -323,7 +323,16 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     """
     bones = humanoid_bones(obj, keep, whole, keyed)
     parents = [b.parent.name if b.parent else None for b in bones]
-    return skeleton_of_bones(obj, bones, parents, [len(b.children) == 0 for b in bones], world)
+    has_end = [len(b.children) == 0 for b in bones]
+    skeleton, scale = skeleton_of_bones(obj, bones, parents, has_end, world)
+    # A toe bone whose children were left out (Mixamo's Toe_End) still ends at its tail: the toe
+    # tip the planted feet keep on the floor (foot_contacts.h).
+    kept = {b.name for b in bones}
+    toes = {call(core.detect_bone_map, skeleton, {})["map"].get(f"{side}_toes") for side in ("left", "right")}
+    ends = [e or (b.name in toes and not any(c.name in kept for c in b.children)) for b, e in zip(bones, has_end)]
+    if ends != has_end:
+        skeleton, scale = skeleton_of_bones(obj, bones, parents, ends, world)
+    return skeleton, scale
 
 
 def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
