@@ -232,10 +232,10 @@ def points_row(name, m):
     """One line of docs/feet.md's table: per foot point (both feet together) the lowest height
     above the floor and the contact-frame error range, cm; travel, skate, knee jump."""
     per = {}
-    for k, (lowest, lo, hi, n) in m["points"].items():
+    for k, (lowest, lo, hi, _) in m["points"].items():
         p = k.split("_", 1)[1]
-        a = per.setdefault(p, [lowest, lo, hi, n])
-        a[0], a[1], a[2], a[3] = min(a[0], lowest), min(a[1], lo), max(a[2], hi), a[3] + (n if a is not per[p] else 0)
+        a = per.setdefault(p, [lowest, lo, hi])
+        a[0], a[1], a[2] = min(a[0], lowest), min(a[1], lo), max(a[2], hi)
     cells = " | ".join(f"{100 * per[p][0]:+.2f} / {100 * per[p][1]:+.2f} … {100 * per[p][2]:+.2f}" if p in per else "–"
                        for p in ("heel", "ball", "tip"))
     return (f"| {name} | {m['frames']} @ {m['fps']:g} | {cells} | {100 * m['travel_source_max_m']:.1f} / {100 * m['travel_max_m']:.2f} "

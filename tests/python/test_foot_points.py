@@ -84,6 +84,7 @@ def clips(tmp_path_factory):
         cmu = f.read()
     for n, fps in ((1, 120), (2, 60), (4, 30)):
         out[f"cmu_{fps}"] = (every_nth_frame(cmu, n) if n > 1 else cmu, None)
+    print("\n" + feet_measure.POINTS_HEAD)
     return d, out
 
 
