@@ -6,9 +6,12 @@
 //     contacts (foot_contacts.h) into FootReport; nothing planted when the rigs lack legs;
 //  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame: the
 //     heel holds while the heel is down, the toe while the toe is down (both down: the foot
-//     turns so both hold), each where the mapped point first touches (never below the
-//     target's floor; only the source's own height change is followed; a foot held by one
-//     point pitches about it to lift the other clear where that one would skate). Nothing
+//     turns so both hold), each where the mapped point first touches, at the height above
+//     the target's floor the source's point has above its own (scaled; never below the floor;
+//     then only the source's own height change since it came down is followed; the foot leans
+//     on the floor as the source's does, relative to each rig's flat rest; a foot held by one
+//     point pitches about it to lift the other clear where that one would skate; the toes
+//     bend so their tips stand where the source's do: BendToes). Nothing
 //     planted moves on the floor during a contact: every correction happens in the swing
 //     (swing goals blend the correction at lift-off into the one at touchdown, lift-off and
 //     touchdown are slowed over the floor, a foot that would skate is lifted clear, never
