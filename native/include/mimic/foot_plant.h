@@ -6,9 +6,12 @@
 //     contacts (foot_contacts.h) into FootReport; nothing planted when the rigs lack legs;
 //  3. PlantFeet: each contact becomes planted-foot goals on the target, one per frame: the
 //     heel holds while the heel is down, the toe while the toe is down (both down: the foot
-//     turns so both hold), each where the mapped point first touches (never below the
-//     target's floor; only the source's own height change is followed; a foot held by one
-//     point pitches about it to lift the other clear where that one would skate). Nothing
+//     turns so both hold), each where the mapped point first touches, at the height above
+//     the target's floor the source's point has above its own (scaled; never below the floor;
+//     then only the source's own height change since it came down is followed; the foot leans
+//     on the floor as the source's does, relative to each rig's flat rest; a foot held by one
+//     point pitches about it to lift the other clear where that one would skate; the toes
+//     bend so their tips stand where the source's do: BendToes). Nothing
 //     planted moves on the floor during a contact: every correction happens in the swing
 //     (swing goals blend the correction at lift-off into the one at touchdown, lift-off and
 //     touchdown are slowed over the floor, a foot that would skate is lifted clear, never
@@ -95,6 +98,7 @@ struct PlantInput {
   Limb legs[2];
   std::vector<int> leg_joints[2];  // what reading a leg's points needs in FK (LoadFrameJoints)
   double floor_m = 0.0;            // the target's floor
+  double source_floor_m = 0.0;     // the source's floor (FootReport::source_floor_m)
   const SoleTracks* source = nullptr;  // the source's sole points, model space
   double scale = 1.0;    // the transfer's root scale (target / source leg length unless the caller set one)
   int min_segment = 1;   // frames
@@ -137,6 +141,17 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
 // report->planted, plant_goals and root_drop_m. Needs report->measured.
 Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const Eigen::Vector3d& forward_ms,
                  Motion* motion, FramePose* pose, std::vector<PlannedGoal>* plan, FootReport* report);
+
+// The toes bend rather than dig in: on every frame of `goals` (planted goals, as PlantFeet
+// makes them) where the foot's toe tip is known, the toe joint turns about the foot's
+// crosswise axis (through the ball point where the toe's own point is held, else through the
+// toe joint) so that its tip stands at the source's tip height above the floor (relative to
+// each rig's rest height of the tip, scaled like every planted height) while the source's
+// tip is on the floor, blending back to the mapped toe as the source's tip rises to the skate
+// height, and never below the target's floor. The toe's local rotation in `motion` and a
+// toe-point goal's orientation change together, so the foot's frame and every held point
+// stay as the goals have them.
+void BendToes(const PlantInput& in, Motion* motion, FramePose* pose, std::vector<PlannedGoal>* goals);
 
 // Skate ratios (at the skate rate and at the clip's) and knee jumps of source, naive copy and
 // `result` into `report` (report->measured). Refuses a result whose sole points cannot be
