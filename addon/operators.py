@@ -6,6 +6,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from . import bake, bone_map_file, bridge, scene, tag_objects, tags
+from . import report as mimic_report
 from .errors import MimicError
 
 
@@ -150,7 +151,11 @@ def _report_warnings(operator, warnings):
 def _summary(data):
     kept = [c for c in data["constraints"] if c["error_after"] is not None]
     worst = max((c["error_after"] for c in kept), default=0.0)
-    return f"Retargeted with {len(kept)} constraints, worst error {worst * 1000:.2f} mm"
+    text = f"Retargeted with {len(kept)} constraints, worst error {worst * 1000:.2f} mm"
+    misses = mimic_report.near_miss_lines(data)
+    if not kept and misses:  # why nothing was found: the closest approach (all of them in the panel)
+        text += f"; closest: {misses[0]}"
+    return text
 
 
 class MIMIC_OT_jump_to_constraint(bpy.types.Operator):

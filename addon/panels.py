@@ -215,15 +215,13 @@ class MIMIC_PT_constraints(_SidebarTab, bpy.types.Panel):
 
 
 def _near_misses(context, layout, settings):
-    """NEAR MISSES GO HERE (issue 30, item 5): when the last run kept no constraint, the lines of
-    report.near_miss_lines(report) (branch `surfaces`, bpy-free: per sensor and tag the closest
-    approach, its frame and the threshold) under the empty list, each wrapped to the sidebar's
-    width. Draws nothing until that function exists in report.py."""
-    near_miss_lines = getattr(report, "near_miss_lines", None)
-    if near_miss_lines is None or not settings.last_report:
+    """When the last run kept no constraint: report.near_miss_lines (per sensor and tag the
+    closest approach, its frame and the threshold, bpy-free) under the empty list, each line
+    wrapped to the sidebar's width."""
+    if not settings.last_report:
         return
     col = layout.column(align=True)
-    for line in near_miss_lines(json.loads(settings.last_report)):
+    for line in report.near_miss_lines(json.loads(settings.last_report)):
         _wrapped(context, col, line, "INFO")
 
 

@@ -157,13 +157,15 @@ def test_frame_result_keeps_the_selection(clean_scene):
         bpy.ops.mimic.frame_result()
 
 
-def test_near_misses_have_their_place_under_an_empty_list(clean_scene, monkeypatch):
-    """The place for near misses (issue 30, item 5; the lines come from report.near_miss_lines of
-    branch `surfaces`): under an empty constraint list, each line wrapped to label rows."""
+def test_near_misses_have_their_place_under_an_empty_list(clean_scene):
+    """Near misses (issue 30, item 5): under an empty constraint list, report.near_miss_lines of
+    the last run's report, each line wrapped to label rows."""
+    import json
     from mimic import panels, report
-    line = "rHand \u2192 Cube: 23.4 cm at frame 203 (epsilon 15 cm): raise the Cube's epsilon above 23.4 cm or move it"
-    monkeypatch.setattr(report, "near_miss_lines", lambda data: [line] if data == {"near_misses": 1} else [],
-                        raising=False)
-    bpy.context.scene.mimic.last_report = '{"near_misses": 1}'
+    data = {"near_misses": [{"sensor": "rHand", "tag": "Cube", "distance_m": 0.234, "frame": 203,
+                             "threshold_m": 0.15, "to_surface": False, "stopped": True}]}
+    line, = report.near_miss_lines(data)
+    assert line.startswith("rHand \u2192 Cube: 23.4 cm at frame 203 (epsilon 15 cm)")
+    bpy.context.scene.mimic.last_report = json.dumps(data)
     labels = [kwargs["text"] for name, _, kwargs in _draw(panels.MIMIC_PT_constraints) if name == "label"]
     assert len(labels) >= 2 and " ".join(labels) == line and max(map(len, labels)) < len(line)
