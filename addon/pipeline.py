@@ -88,6 +88,8 @@ def bone_map(skeleton, overrides, who, origin=None):
         det = call(core.detect_bone_map, skeleton, dict(overrides or {}))
     except MimicError as err:  # an override naming a bone the armature lacks
         raise MimicError(f"{where}{who} armature: {err}") from None
+    if det["missing_required"] and det.get("notes"):  # the rig says why: e.g. feet not below the legs
+        raise MimicError(f"{where}{who} armature: {'; '.join(det['notes'])}")
     if det["missing_required"]:
         raise MimicError(f"{where}{who} armature: cannot find bones for {', '.join(det['missing_required'])} "
                          f"(set them in the bone map)")
@@ -290,7 +292,7 @@ def report(clip, abstraction, retargeting, timing=None):
         timing_s["map"] = retargeting.seconds
     timing_s.update(timing or {})
     warnings = list(retargeting.warnings if retargeting else abstraction.raw.get("warnings", []))
-    data = {"input": {"frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
+    data = {"input": {"clip": clip.name, "frames": int(clip.motion.num_frames), "fps": float(clip.motion.fps), "units": clip.units,
                       "bone_map": bone_map_pairs, "sensors": abstraction.sensors,
                       "source_preset": abstraction.source_preset,
                       "target_preset": retargeting.target_preset if retargeting else None,

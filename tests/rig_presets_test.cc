@@ -459,6 +459,132 @@ TEST(RigPresets, CharacterCreator) {
              {F(0, 0), "CC_Base_L_Thumb1"}, {F(2, 1), "CC_Base_L_Mid2"}, {F(4, 2), "CC_Base_L_Pinky3"}});
 }
 
+// ---------------------------------------------------------------------------------- Unity / Godot / VRM humanoids
+
+// Unity's humanoid avatar names (Mecanim); `godot` adds Godot's Root and thumb metacarpal.
+Rig Humanoid(bool godot, bool upper_chest) {
+  NameParent centre = {{"Hips", godot ? "Root" : ""}};
+  if (godot) centre.insert(centre.begin(), {"Root", ""});
+  std::vector<std::string> trunk = {"Spine", "Chest"};
+  if (upper_chest) trunk.push_back("UpperChest");
+  const std::string top = trunk.back();
+  trunk.insert(trunk.end(), {"Neck", "Head"});
+  Append(&centre, Chain(trunk, "Hips"));
+  centre.push_back({"Jaw", "Head"});
+  NameParent left = {{"LeftEye", "Head"}};
+  Append(&left, Chain({"LeftShoulder", "LeftUpperArm", "LeftLowerArm", "LeftHand"}, top));
+  if (godot) {
+    Append(&left, Chain({"LeftThumbMetacarpal", "LeftThumbProximal", "LeftThumbDistal"}, "LeftHand"));
+  } else {
+    Append(&left, Chain({"LeftThumbProximal", "LeftThumbIntermediate", "LeftThumbDistal"}, "LeftHand"));
+  }
+  for (const char* f : {"Index", "Middle", "Ring", "Little"}) {
+    const std::string b = std::string("Left") + f;
+    Append(&left, Chain({b + "Proximal", b + "Intermediate", b + "Distal"}, "LeftHand"));
+  }
+  Append(&left, Chain({"LeftUpperLeg", "LeftLowerLeg", "LeftFoot", "LeftToes"}, "Hips"));
+  return BuildRig(centre, left, [](const std::string& n) { return Replace(n, "Left", "Right"); });
+}
+
+const RoleBones kHumanoidLimbs = {{kHips, "Hips"}, {kSpine, "Spine"}, {kNeck, "Neck"}, {kHead, "Head"},
+                                  {kEye, "LeftEye"}, {kClav, "LeftShoulder"}, {kArm, "LeftUpperArm"},
+                                  {kFore, "LeftLowerArm"}, {kHand, "LeftHand"}, {kThigh, "LeftUpperLeg"},
+                                  {kShin, "LeftLowerLeg"}, {kFoot, "LeftFoot"}, {kToes, "LeftToes"},
+                                  {F(1, 0), "LeftIndexProximal"}, {F(2, 1), "LeftMiddleIntermediate"},
+                                  {F(4, 2), "LeftLittleDistal"}};
+
+TEST(RigPresets, UnityHumanoid) {
+  ExpectRig(Humanoid(false, true), "unity_humanoid",
+            With({{kChest, "Chest"}, {kUpper, "UpperChest"}, {F(0, 0), "LeftThumbProximal"},
+                  {F(0, 1), "LeftThumbIntermediate"}, {F(0, 2), "LeftThumbDistal"}}, kHumanoidLimbs));
+  // UpperChest is optional in Unity's avatar.
+  ExpectRig(Humanoid(false, false), "unity_humanoid", With({{kChest, "Chest"}}, kHumanoidLimbs));
+}
+
+TEST(RigPresets, GodotHumanoid) {
+  // The thumb's first bone is its metacarpal (Mixamo's Thumb1), which names alone would skip.
+  ExpectRig(Humanoid(true, true), "godot_humanoid",
+            With({{kChest, "Chest"}, {kUpper, "UpperChest"}, {F(0, 0), "LeftThumbMetacarpal"},
+                  {F(0, 1), "LeftThumbProximal"}, {F(0, 2), "LeftThumbDistal"}}, kHumanoidLimbs));
+}
+
+TEST(RigPresets, VroidVrm) {
+  NameParent centre = {{"Root", ""}, {"J_Bip_C_Hips", "Root"}};
+  Append(&centre, Chain({"J_Bip_C_Spine", "J_Bip_C_Chest", "J_Bip_C_UpperChest", "J_Bip_C_Neck", "J_Bip_C_Head"},
+                        "J_Bip_C_Hips"));
+  Append(&centre, {{"J_Sec_Hair1_01", "J_Bip_C_Head"}, {"J_Sec_Hair2_01", "J_Sec_Hair1_01"}});
+  NameParent left = {{"J_Adj_L_FaceEye", "J_Bip_C_Head"}, {"J_Sec_L_Bust1", "J_Bip_C_UpperChest"},
+                     {"J_Sec_L_Bust2", "J_Sec_L_Bust1"}};
+  Append(&left, Chain({"J_Bip_L_Shoulder", "J_Bip_L_UpperArm", "J_Bip_L_LowerArm", "J_Bip_L_Hand"},
+                      "J_Bip_C_UpperChest"));
+  for (const char* f : {"Thumb", "Index", "Middle", "Ring", "Little"}) {
+    const std::string b = std::string("J_Bip_L_") + f;
+    Append(&left, Chain({b + "1", b + "2", b + "3"}, "J_Bip_L_Hand"));
+  }
+  Append(&left, Chain({"J_Bip_L_UpperLeg", "J_Bip_L_LowerLeg", "J_Bip_L_Foot", "J_Bip_L_ToeBase"}, "J_Bip_C_Hips"));
+  left.push_back({"J_Sec_L_SkirtBack0_01", "J_Bip_C_Hips"});
+  ExpectRig(BuildRig(centre, left, [](const std::string& n) { return Replace(n, "_L_", "_R_"); }), "vrm",
+            {{kHips, "J_Bip_C_Hips"}, {kSpine, "J_Bip_C_Spine"}, {kChest, "J_Bip_C_Chest"},
+             {kUpper, "J_Bip_C_UpperChest"}, {kNeck, "J_Bip_C_Neck"}, {kHead, "J_Bip_C_Head"},
+             {kEye, "J_Adj_L_FaceEye"}, {kClav, "J_Bip_L_Shoulder"}, {kArm, "J_Bip_L_UpperArm"},
+             {kFore, "J_Bip_L_LowerArm"}, {kHand, "J_Bip_L_Hand"}, {kThigh, "J_Bip_L_UpperLeg"},
+             {kShin, "J_Bip_L_LowerLeg"}, {kFoot, "J_Bip_L_Foot"}, {kToes, "J_Bip_L_ToeBase"},
+             {F(0, 0), "J_Bip_L_Thumb1"}, {F(2, 1), "J_Bip_L_Middle2"}, {F(4, 2), "J_Bip_L_Little3"}});
+}
+
+// A game character's names (UpperArm.L, LowerArm.L, a Palm or a Hand, UpperLeg.L, LowerLeg.L):
+// no preset, the names and the hierarchy are enough.
+NameParent GameTrunk() {
+  NameParent centre = {{"Root", ""}, {"Hips", "Root"}};
+  Append(&centre, Chain({"Abdomen", "Torso", "Neck", "Head"}, "Hips"));
+  return centre;
+}
+
+TEST(RigPresets, GameRigWithPalmOrHand) {
+  for (const char* wrist : {"Palm2.L", "Hand.L"}) {
+    SCOPED_TRACE(wrist);
+    NameParent left = Chain({"Shoulder.L", "UpperArm.L", "LowerArm.L", wrist}, "Torso");
+    if (std::string(wrist) == "Palm2.L") {  // the robot's other palms hang beside it
+      Append(&left, {{"Palm1.L", "LowerArm.L"}, {"Palm3.L", "LowerArm.L"}});
+    }
+    Append(&left, Chain({"Middle1.L", "Middle2.L"}, wrist));
+    Append(&left, Chain({"UpperLeg.L", "LowerLeg.L", "Foot.L"}, "Hips"));
+    const Rig rig = BuildRig(GameTrunk(), left, MirrorDotL);
+    Result<BoneMapDetection> d = DetectBoneMap(rig.skeleton);
+    ASSERT_TRUE(d.ok()) << d.status.message;
+    EXPECT_EQ(d.value.preset, kGenericPresetId);
+    for (Role r : d.value.missing_required) ADD_FAILURE() << "required role missing: " << RoleName(r);
+    EXPECT_TRUE(d.value.notes.empty());
+    const Skeleton& s = rig.skeleton;
+    for (const auto& [role, name] : RoleBones{{kHips, "Hips"}, {kHead, "Head"}, {kClav, "Shoulder.L"},
+                                              {kArm, "UpperArm.L"}, {kFore, "LowerArm.L"}, {kHand, wrist},
+                                              {kThigh, "UpperLeg.L"}, {kShin, "LowerLeg.L"}, {kFoot, "Foot.L"},
+                                              {F(2, 0), "Middle1.L"}}) {
+      EXPECT_EQ(d.value.map[role] < 0 ? "(none)" : s.names[d.value.map[role]], name) << RoleName(role);
+      if (IsLeftRole(role)) {
+        EXPECT_EQ(d.value.map[RightOf(role)] < 0 ? "(none)" : s.names[d.value.map[RightOf(role)]], MirrorDotL(name));
+      }
+    }
+  }
+}
+
+TEST(RigPresets, FeetNotBelowTheLegsAreNamed) {
+  // The robot's feet hang from the root (IK feet), its legs from the hips.
+  NameParent left = Chain({"Shoulder.L", "UpperArm.L", "LowerArm.L", "Palm2.L"}, "Torso");
+  Append(&left, Chain({"UpperLeg.L", "LowerLeg.L"}, "Hips"));
+  left.push_back({"Foot.L", "Root"});
+  const Rig rig = BuildRig(GameTrunk(), left, MirrorDotL);
+  Result<BoneMapDetection> d = DetectBoneMap(rig.skeleton);
+  ASSERT_TRUE(d.ok()) << d.status.message;
+  std::set<std::string> missing;
+  for (Role r : d.value.missing_required) missing.insert(RoleName(r));
+  EXPECT_EQ(missing, (std::set<std::string>{"left_thigh", "left_shin", "right_thigh", "right_shin"}));
+  ASSERT_EQ(d.value.notes.size(), 2u);
+  EXPECT_EQ(d.value.notes[0], "left foot 'Foot.L' is not below the leg: its parent is 'Root', not the leg's "
+                              "'LowerLeg.L' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted)");
+  EXPECT_NE(d.value.notes[1].find("right foot 'Foot.R'"), std::string::npos) << d.value.notes[1];
+}
+
 // ---------------------------------------------------------------------------------- matching
 
 TEST(RigPresets, GenericAndSignatures) {

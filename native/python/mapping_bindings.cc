@@ -80,11 +80,13 @@ void BindMapping(pyb::module_& m) {
         out["missing_required"] = Roles(d.value.missing_required);
         out["preset"] = d.value.preset;
         out["preset_label"] = d.value.preset_label;
+        out["notes"] = d.value.notes;
         return out;
       }, pyb::arg("skeleton"), pyb::arg("overrides") = RoleDict(),
       "Roles from bone names (CMU, Mixamo, Rigify/DEF-, Unreal, MakeHuman/Rokoko, DAZ, Character Creator). "
       "overrides: {role: joint name}, '' forces a role unmapped. Returns {'map': {role: joint}, 'unmapped': [role], "
-      "'missing_required': [role], 'preset': id ('generic' when no known rig matches), 'preset_label': str}.");
+      "'missing_required': [role], 'preset': id ('generic' when no known rig matches), 'preset_label': str, "
+      "'notes': [why required roles are missing, e.g. a foot not below its leg]}.");
 
   m.def("match_rig_preset", [](const std::vector<std::string>& names) {
         const RigPreset* p = MatchRigPreset(names);

@@ -41,7 +41,7 @@ ParsedName Parse(const std::string& raw, bool def_only, bool org_only) {
   // A skeleton of a generated Rigify rig's original bones alone (what Mimic maps a control rig
   // onto): they are the metarig's bones, renamed.
   if (org_only) s = s.substr(4);
-  for (const char* skip : {"ORG-", "MCH-", "WGT-", "VIS_", "CTRL_", "ctrl_"}) {
+  for (const char* skip : {"ORG-", "MCH-", "WGT-", "VIS_", "CTRL_", "ctrl_", "J_Sec_"}) {
     if (StartsWith(s, skip)) p.excluded = true;
   }
   if (StartsWith(s, "DEF-")) {
@@ -49,9 +49,10 @@ ParsedName Parse(const std::string& raw, bool def_only, bool org_only) {
   } else if (def_only) {
     p.excluded = true;  // a generated Rigify rig: only deform bones carry the animation
   }
-  for (const char* strip : {"CC_Base_", "Bip01 ", "Bip001 ", "Bip01_", "Bip001_"}) {
+  for (const char* strip : {"CC_Base_", "Bip01 ", "Bip001 ", "Bip01_", "Bip001_", "J_Bip_", "J_Adj_"}) {
     if (StartsWith(s, strip)) s = s.substr(std::strlen(strip));
   }
+  if (StartsWith(s, "C_")) s = s.substr(2);  // VRoid's centre bones: J_Bip_C_Spine
   // Blender's duplicate suffix after a side (upper_arm.L.001): a segment of the same bone.
   {
     size_t k = s.size();
@@ -124,6 +125,7 @@ bool IsTwist(const ParsedName& p) {
 struct Detector {
   const Skeleton& s;
   std::vector<ParsedName> names;
+  std::vector<std::string>* notes;  // BoneMapDetection::notes
 
   bool IsAncestor(int a, int j) const { return a != j && s.IsAncestorOrSelf(a, j); }  // a is a proper ancestor of j
 
@@ -285,7 +287,12 @@ void MapLimbs(const Detector& d, int side, BoneMap* out) {
   const bool left = side == 0;
   const Role arm[3] = {left ? Role::kLeftHand : Role::kRightHand, left ? Role::kLeftForearm : Role::kRightForearm,
                        left ? Role::kLeftUpperArm : Role::kRightUpperArm};
-  const int upper = MapLimbChain(d, side, {"hand", "wrist"}, arm, out).second;
+  int upper = -1;
+  if (d.TopMost([&](int j) { return P[j].side == side && !IsTwist(P[j]) && In(P[j].word, {"hand", "wrist"}); }) >= 0) {
+    upper = MapLimbChain(d, side, {"hand", "wrist"}, arm, out).second;
+  } else {  // game rigs without a hand bone: the palm (Palm2.L) is the wrist
+    upper = MapLimbChain(d, side, {"palm"}, arm, out).second;
+  }
   if (upper >= 0) {
     int clav = -1;
     for (int p = skeleton.parents[upper]; p >= 0 && P[p].side == side; p = skeleton.parents[p]) {
@@ -298,6 +305,32 @@ void MapLimbs(const Detector& d, int side, BoneMap* out) {
   const Role leg[3] = {left ? Role::kLeftFoot : Role::kRightFoot, left ? Role::kLeftShin : Role::kRightShin,
                        left ? Role::kLeftThigh : Role::kRightThigh};
   const int foot = MapLimbChain(d, side, {"foot", "ankle"}, leg, out).first;
+  if (foot >= 0 && map[leg[2]] < 0) {
+    // The foot's chain does not reach a thigh: is there a leg elsewhere, beside the foot?
+    const int leg_bone = d.TopMost([&](int j) {
+      return P[j].side == side && !IsTwist(P[j]) && !d.IsAncestor(j, foot) &&
+             In(P[j].word, {"lowerleg", "shin", "calf", "knee", "leg", "upperleg", "thigh", "upleg"});
+    });
+    if (leg_bone >= 0) {
+      int lowest = leg_bone;  // the leg's last bone, where the foot should hang
+      for (bool more = true; more;) {
+        more = false;
+        for (int j = lowest + 1; j < skeleton.num_joints(); ++j) {
+          if (skeleton.parents[j] == lowest && P[j].side == side && !P[j].excluded && !IsTwist(P[j])) {
+            lowest = j;
+            more = true;
+            break;
+          }
+        }
+      }
+      const int parent = skeleton.parents[foot];
+      d.notes->push_back(std::string(left ? "left" : "right") + " foot '" + skeleton.names[foot] +
+                         "' is not below the leg: its parent is " +
+                         (parent >= 0 ? "'" + skeleton.names[parent] + "'" : std::string("none (a root)")) +
+                         ", not the leg's '" + skeleton.names[lowest] +
+                         "' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted)");
+    }
+  }
   if (foot >= 0) {
     const int toes = d.TopMost([&](int j) {
       return d.IsAncestor(foot, j) && In(P[j].word, {"toe", "toes", "toebase", "ball"});
@@ -457,7 +490,8 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
     def_only |= StartsWith(name, "DEF-");
     org_only &= StartsWith(name, "ORG-");
   }
-  Detector d{skeleton, {}};
+  std::vector<std::string> notes;
+  Detector d{skeleton, {}, &notes};
   d.names.reserve(n);
   for (const std::string& name : skeleton.names) d.names.push_back(Parse(name, def_only, org_only));
   BoneMap map;
@@ -471,6 +505,7 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
 
   BoneMapDetection out;
   out.map = map;
+  out.notes = std::move(notes);
   out.preset = preset != nullptr ? preset->id : kGenericPresetId;
   out.preset_label = preset != nullptr ? preset->label : kGenericPresetLabel;
   for (int r = 0; r < kRoleCount; ++r) {

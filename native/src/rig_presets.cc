@@ -64,6 +64,29 @@ const std::vector<RigPreset>& RigPresets() {
         "CC_Base_L_Clavicle", "CC_Base_L_Upperarm", "CC_Base_L_Forearm", "CC_Base_L_Hand", "CC_Base_L_Thigh",
         "CC_Base_L_Calf", "CC_Base_L_Foot"},
        {}},
+      // Unity's humanoid avatar (Mecanim) names; VRM's humanoid bones are the same words.
+      {"unity_humanoid", "Unity humanoid",
+       {"Hips", "Spine", "Chest", "Neck", "Head", "LeftShoulder", "LeftUpperArm", "LeftLowerArm", "LeftHand",
+        "LeftUpperLeg", "LeftLowerLeg", "LeftFoot"},
+       {}},
+      // Godot's SkeletonProfileHumanoid: Unity's words, a Root, and a thumb that starts at its
+      // metacarpal (Unity's thumb starts at its proximal). Told apart from Unity by that bone.
+      {"godot_humanoid", "Godot humanoid (SkeletonProfileHumanoid)",
+       {"Root", "Hips", "Spine", "Chest", "Neck", "Head", "LeftShoulder", "LeftUpperArm", "LeftLowerArm",
+        "LeftHand", "LeftThumbMetacarpal", "LeftUpperLeg", "LeftLowerLeg", "LeftFoot"},
+       {{FingerRole(true, 0, 0), "LeftThumbMetacarpal"},
+        {FingerRole(true, 0, 1), "LeftThumbProximal"},
+        {FingerRole(true, 0, 2), "LeftThumbDistal"},
+        {FingerRole(false, 0, 0), "RightThumbMetacarpal"},
+        {FingerRole(false, 0, 1), "RightThumbProximal"},
+        {FingerRole(false, 0, 2), "RightThumbDistal"}}},
+      // VRoid Studio's VRM exports: J_Bip_C_ (centre), J_Bip_L_ / J_Bip_R_ bones; the eyes are
+      // adjusters (J_Adj_L_FaceEye); J_Sec_ bones are secondary motion (hair, clothes).
+      {"vrm", "VRM (VRoid)",
+       {"J_Bip_C_Hips", "J_Bip_C_Spine", "J_Bip_C_Chest", "J_Bip_C_Neck", "J_Bip_C_Head", "J_Bip_L_Shoulder",
+        "J_Bip_L_UpperArm", "J_Bip_L_LowerArm", "J_Bip_L_Hand", "J_Bip_L_UpperLeg", "J_Bip_L_LowerLeg",
+        "J_Bip_L_Foot"},
+       {{Role::kLeftEye, "J_Adj_L_FaceEye"}, {Role::kRightEye, "J_Adj_R_FaceEye"}}},
   };
   return presets;
 }

@@ -13,7 +13,9 @@
 //   generated DEF- bones (twist segments .001 are skipped), Unreal mannequin (pelvis,
 //   spine_01.., clavicle_l, upperarm_l, lowerarm_l, hand_l, thigh_l, calf_l, foot_l, ball_l),
 //   DAZ Genesis (lShldrBend, lForearmBend, lThighBend; Twist bones skipped), Character
-//   Creator (CC_Base_L_Upperarm ...). rig_presets.h names these conventions and settles, per
+//   Creator (CC_Base_L_Upperarm ...), Unity / Godot / VRM humanoid (LeftUpperArm, LeftLowerArm,
+//   LeftUpperLeg, LeftLowerLeg, LeftToes, Chest, UpperChest), VRoid (J_Bip_L_UpperArm,
+//   J_Bip_C_Spine), game rigs (UpperArm.L, LowerArm.L with a Palm.L or Hand.L). rig_presets.h names these conventions and settles, per
 //   rig, the roles these rules get wrong.
 // Names give a side (l/L/left prefix, .L/_l suffix ...) and a word; the hierarchy settles what
 // words cannot: "LeftShoulder" is the clavicle in Mixamo but the upper arm under a
@@ -95,6 +97,10 @@ struct BoneMapDetection {
   std::string preset_label;            // its label, "Generic" when none matches
   std::vector<Role> unmapped;          // every role with no joint (optional ones included)
   std::vector<Role> missing_required;  // the subset of `unmapped` that IsRequiredRole
+  // Why required roles are missing where the rig says more than their names: e.g. "left foot
+  // 'Foot.L' is not below the leg: its parent is 'Root', not 'LowerLeg.L'" (a foot that hangs
+  // from the root, as game rigs with IK feet have, cannot be reached by a leg chain).
+  std::vector<std::string> notes;
 };
 
 // Explicit choices, applied after detection: role name -> joint name; an empty joint name

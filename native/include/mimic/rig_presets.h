@@ -1,6 +1,6 @@
 // Rig presets: the naming conventions of the rigs Mimic meets most (Mixamo, Rigify, Unreal
-// mannequins, MakeHuman/MPFB, CMU BVH releases, DAZ Genesis, Character Creator), recognised
-// from bone names alone.
+// mannequins, MakeHuman/MPFB, CMU BVH releases, DAZ Genesis, Character Creator, Unity and Godot
+// humanoids, VRoid's VRM), recognised from bone names alone.
 //
 // A preset is a label, the bone names that identify it (its signature), and an explicit
 // role -> bone table for the roles its names and hierarchy cannot settle (see bone_map.h for
