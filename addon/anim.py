@@ -61,6 +61,22 @@ def play(obj, action):
     ad.action_slot = slot
 
 
+def play_imported(obj, action):
+    """Assign an action an importer made so that it animates obj: on 4.4+ through the action's slot
+    for obj (named after obj, else its only object slot: FBX's importer names a take's slot after
+    the take), made when there is neither."""
+    if SLOTTED:
+        slots = [s for s in action.slots if s.target_id_type in ("OBJECT", "UNSPECIFIED")]
+        own = next((s for s in slots if s.name_display == obj.name), None) or (slots[0] if len(slots) == 1 else None)
+        if own is not None:
+            if obj.animation_data is None:
+                obj.animation_data_create()
+            obj.animation_data.action = action
+            obj.animation_data.action_slot = own
+            return
+    play(obj, action)
+
+
 class Curves:
     """Where obj's F-curves of one action are written: new(data_path, index, group) -> FCurve,
     clear(). Made by curves_for_writing, which also assigns the action to obj."""

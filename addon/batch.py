@@ -1,11 +1,16 @@
 """Many clips onto many targets on Dask (SPEC §6): every clip x target is one cli.py job.
 
-    python3 addon/batch.py CLIPS... --out DIR [--target-age 9 12 | --target-stature 1.33 | --target-bvh RIG...]
+    python3 addon/batch.py CLIPS... --out DIR [--target-age 9 12 | --target-stature 1.33 | --target-bvh RIG...
+        | --target-file hero.blend:Hero robot.glb (Blender)] [--export-fbx] [--export-glb] (Blender)
         [--tags tags.json] [--bone-map map.json] [--workers N | --scheduler tcp://HOST:8786] [--retries K]
     blender -b --python-exit-code 1 -P addon/batch.py -- CLIPS... --out DIR ...     (also writes result.blend)
 
-CLIPS are files, folders (every *.bvh below them) or globs. Per clip and target:
-DIR/<clip>/<target>/{result.bvh, report.json, plots/, log.txt} (+ result.blend in Blender), exactly
+CLIPS are files, folders (every .bvh, .fbx, .glb, .gltf below them) or globs; an FBX or glTF file
+(inside Blender) is one clip per animation, DIR/<file>/<animation>/. Targets: --target-age,
+--target-stature, --target-bvh, --target-file hero.blend[:Object] / .fbx / .glb (inside Blender),
+each several times. Per clip and target:
+DIR/<clip>/<target>/{result.bvh, report.json, plots/, log.txt} (+ result.blend in Blender, + result.fbx,
+result.glb with --export-fbx, --export-glb), exactly
 what `cli.py --bvh CLIP --export-bvh ... --report ... --plots ...` writes for that clip alone: each
 job runs cli.run_checked() in a worker process that loaded the add-on and its native module once.
 A `<clip>.tags.json` beside a clip is that clip's tags file instead of --tags.
@@ -56,6 +61,9 @@ STAMP = ".mimic-job.json"
 FORMAT = 1
 OUTPUTS = ("result.bvh", "report.json", "log.txt")
 BLEND = "result.blend"
+EXPORTS = {"fbx": "result.fbx", "glb": "result.glb"}  # --export-fbx / --export-glb: the target for engines
+CLIP_EXTENSIONS = (".bvh", ".fbx", ".glb", ".gltf")
+ANIMATIONS = ".mimic-animations.json"  # in --out: the animations of each FBX / glTF clip, by the file's hash
 SUMMARY_FIELDS = ("clip", "target", "status", "message", "frames", "constraints", "worst_error_after_m",
                   "skate_ratio", "seconds")
 
@@ -165,6 +173,9 @@ def run_job(spec):
             argv += ["--plots", os.path.join(tmp, "plots")]
         if spec["blender"]:
             argv += ["--out", os.path.join(tmp, BLEND)]
+        exports = [EXPORTS[fmt] for fmt in spec.get("exports", ())]
+        for name in exports:
+            argv += [f"--export-{name.split('.')[1]}", os.path.join(tmp, name)]
         out, err = io.StringIO(), io.StringIO()
         with redirect_stdout(out), redirect_stderr(err):
             code, message = cli.run_checked(argv)
@@ -177,7 +188,7 @@ def run_job(spec):
         if code == 0:
             with open(os.path.join(tmp, "report.json"), encoding="utf-8") as f:
                 row.update(_row_from_report(json.load(f)))
-            names = ["result.bvh", "report.json"] + ([BLEND] if spec["blender"] else [])
+            names = ["result.bvh", "report.json"] + ([BLEND] if spec["blender"] else []) + exports
             for name in names:
                 os.replace(os.path.join(tmp, name), os.path.join(job_dir, name))
             if spec["plots"] and os.path.isdir(os.path.join(tmp, "plots")):
@@ -192,7 +203,7 @@ def run_job(spec):
             text = message or (lines[-1] if lines else "refused")
             row.update(status="refused", message=text[len("mimic: "):] if text.startswith("mimic: ") else text,
                        figures=[])
-            for name in ("result.bvh", "report.json", BLEND):  # a stale result would contradict the summary
+            for name in ("result.bvh", "report.json", BLEND, *EXPORTS.values()):  # a stale result would contradict the summary
                 if os.path.exists(os.path.join(job_dir, name)):
                     os.remove(os.path.join(job_dir, name))
             shutil.rmtree(os.path.join(job_dir, "plots"), ignore_errors=True)
@@ -312,12 +323,18 @@ class _Parser(argparse.ArgumentParser):
 
 def parse_args(argv):
     p = _Parser(prog="mimic-batch", description="Retarget many clips onto many targets on Dask.")
-    p.add_argument("clips", nargs="*", help="BVH files, folders (every *.bvh below) or globs")
+    p.add_argument("clips", nargs="*", help="clip files (.bvh; .fbx, .glb, .gltf inside Blender: one clip per "
+                                            "animation), folders (every clip file below) or globs")
     p.add_argument("--out", help="output folder")
     p.add_argument("--target-age", type=float, nargs="+", action="extend", default=[], help="derived targets, years")
     p.add_argument("--target-stature", type=float, nargs="+", action="extend", default=[],
                    help="derived targets, metres")
     p.add_argument("--target-bvh", nargs="+", action="extend", default=[], help="target rigs from BVH hierarchies")
+    p.add_argument("--target-file", nargs="+", action="extend", default=[],
+                   help="target characters from files: hero.blend[:Object], .fbx, .glb, .gltf (inside Blender)")
+    p.add_argument("--export-fbx", action="store_true", help="also write result.fbx per job: the target with the "
+                                                             "retargeted action (inside Blender)")
+    p.add_argument("--export-glb", action="store_true", help="also write result.glb per job (inside Blender)")
     p.add_argument("--tags", help="tags JSON for every clip (a <clip>.tags.json beside a clip wins)")
     p.add_argument("--bone-map", help="bone-map JSON (see cli.py)")
     p.add_argument("--no-plots", action="store_true", help="no figures (faster; index.html shows numbers only)")
@@ -348,12 +365,13 @@ def parse_args(argv):
 
 
 def find_clips(patterns):
-    """Absolute paths of the clips: files, folders (*.bvh below, sorted) and globs; in order, no repeats."""
+    """Absolute paths of the clips: files, folders (every .bvh, .fbx, .glb, .gltf below, sorted) and
+    globs; in order, no repeats."""
     found = []
     for pattern in patterns:
         if os.path.isdir(pattern):
-            hits = sorted(glob.glob(os.path.join(pattern, "**", "*.bvh"), recursive=True)
-                          + glob.glob(os.path.join(pattern, "**", "*.BVH"), recursive=True))
+            hits = sorted(h for h in glob.glob(os.path.join(pattern, "**", "*"), recursive=True)
+                          if os.path.isfile(h) and os.path.splitext(h)[1].lower() in CLIP_EXTENSIONS)
         elif os.path.isfile(pattern):
             hits = [pattern]
         else:
@@ -413,6 +431,13 @@ def targets_of(args):
     rigs = [os.path.abspath(r) for r in args.target_bvh]
     for path, name in zip(rigs, clip_names(rigs)):
         targets.append((f"rig-{name}", ["--target-bvh", path], [path]))
+    if args.target_file:
+        from .scene_files import split_object
+        specs = [split_object(t) for t in args.target_file]
+        paths = [os.path.abspath(p) for p, _ in specs]
+        for (path, obj), name in zip(zip(paths, [o for _, o in specs]), clip_names(paths)):
+            folder = f"file-{name}" + (f"-{_safe(obj)}" if obj else "")
+            targets.append((folder, ["--target-file", path + (f":{obj}" if obj else "")], [path]))
     if not targets:
         targets = [("age-9", ["--target-age", "9.0"], [])]
     names = [t[0] for t in targets]
@@ -422,36 +447,97 @@ def targets_of(args):
     return targets
 
 
+def _safe(name):
+    """A file or folder name for an animation or object name (path separators and dots replaced)."""
+    out = "".join(c if c.isalnum() or c in "-_ " else "_" for c in name).strip()
+    return out or "_"
+
+
+def clip_animations(paths, out, blender):
+    """[(path, folder name, animation or None)] for every clip: a BVH is one clip; an FBX or glTF
+    file one per animation (folder "<file>/<animation>"). FBX takes are seen by importing the file
+    (in this Blender) once: they are kept in --out by the file's hash, so a rerun imports nothing."""
+    cache_path = os.path.join(out, ANIMATIONS)
+    try:
+        with open(cache_path, encoding="utf-8") as f:
+            cache = json.load(f)
+    except (OSError, ValueError):
+        cache = {}
+    listed = []
+    changed = False
+    for path, name in zip(paths, clip_names(paths)):
+        ext = os.path.splitext(path)[1].lower()
+        if ext == ".bvh":
+            listed.append((path, name, None))
+            continue
+        if not blender:
+            raise BatchError(f"{path}: {ext} clips are read by Blender's importer: run the batch inside Blender "
+                             f"(blender -b -P addon/batch.py -- ..., or a bpy-module Python)")
+        digest = sha256(path)
+        if digest not in cache:
+            mimic = _load_mimic()
+            scene_files = importlib.import_module(f"{mimic.__name__}.scene_files")
+            errors = importlib.import_module(f"{mimic.__name__}.errors")
+            try:
+                cache[digest] = [a for a, _ in scene_files.animations(bpy.context, path)]
+            except errors.MimicError as err:
+                cache[digest] = {"refused": str(err)}
+            changed = True
+        found = cache[digest]
+        if isinstance(found, dict) or not found:  # the job says why (cli.py refuses the file in one line)
+            listed.append((path, name, None))
+            continue
+        listed += [(path, f"{name}/{_safe(a)}", a) for a in found]
+    if changed:
+        _write_text_atomic(cache_path, json.dumps(cache, indent=1) + "\n")
+    return listed
+
+
 def plan(args, blender):
     """Every clip x target job with its key (a hash of every input and setting)."""
     clips = find_clips(args.clips)
     if not clips:
-        raise BatchError(f"no .bvh clips in {' '.join(args.clips)}")
+        raise BatchError(f"no clips (.bvh, .fbx, .glb, .gltf) in {' '.join(args.clips)}")
+    if not blender:
+        for flag, value in (("--target-file", args.target_file), ("--export-fbx", args.export_fbx),
+                            ("--export-glb", args.export_glb)):
+            if value:
+                raise BatchError(f"{flag} needs Blender: blender -b -P addon/batch.py -- ... (or a bpy-module Python)")
     out = os.path.abspath(args.out)
     common = (["--bvh-scale", args.bvh_scale] if args.bvh_scale is not None else []) + _schema().pass_through(args)
     bone_map = os.path.abspath(args.bone_map) if args.bone_map else None
     if bone_map:
         common += ["--bone-map", bone_map]
     code = code_fingerprint()
+    exports = [fmt for fmt in EXPORTS if getattr(args, f"export_{fmt}")]
     jobs = []
-    for path, name in zip(clips, clip_names(clips)):
+    for path, name, animation in clip_animations(clips, out, blender):
         sidecar = os.path.splitext(path)[0] + ".tags.json"
         tags = sidecar if os.path.isfile(sidecar) else (os.path.abspath(args.tags) if args.tags else None)
+        if os.path.splitext(path)[1].lower() == ".bvh":
+            clip_args = ["--bvh", path]
+        else:
+            clip_args = ["--clip", path] + (["--animation", animation] if animation is not None else [])
         for target, target_args, target_inputs in targets_of(args):
-            argv = ["--bvh", path] + target_args + (["--tags", tags] if tags else []) + common
+            argv = clip_args + target_args + (["--tags", tags] if tags else []) + common
             inputs = {"clip": [path, sha256(path)], "tags": [tags, sha256(tags)],
                       "bone_map": [bone_map, sha256(bone_map)]}
-            inputs.update({"target_bvh": [p, sha256(p)] for p in target_inputs})
+            inputs.update({"target_file" if "--target-file" in target_args else "target_bvh": [p, sha256(p)]
+                           for p in target_inputs})
             # Files enter the key by their hash (inputs), not their path: a moved library is still done.
-            settings = {"target": ["--target-bvh"] if target_inputs else target_args,
+            settings = {"target": [target_args[0]] + target_args[1].split(":")[1:] if target_inputs else target_args,
                         "options": [a for a in common if a != bone_map], "plots": not args.no_plots,
                         "blender": blender}
+            if animation is not None:
+                settings["animation"] = animation
+            if exports:
+                settings["exports"] = exports
             keyed = {"format": FORMAT, "code": code, "settings": settings,
                      "inputs": {k: v[1] for k, v in inputs.items()}}
             key = hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()
             jobs.append({"clip": name, "target": target, "clip_path": path, "argv": argv, "key": key,
                          "job_dir": os.path.join(out, name, target), "plots": not args.no_plots,
-                         "blender": blender, "inputs": inputs, "settings": settings})
+                         "blender": blender, "exports": exports, "inputs": inputs, "settings": settings})
     return jobs
 
 

@@ -323,7 +323,19 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     """
     bones = humanoid_bones(obj, keep, whole, keyed)
     parents = [b.parent.name if b.parent else None for b in bones]
-    return skeleton_of_bones(obj, bones, parents, [len(b.children) == 0 for b in bones], world)
+    return skeleton_of_bones(obj, bones, parents, [has_end_site(b) for b in bones], world)
+
+
+# The tails Blender's exporters write as bones (FBX add_leaf_bones: "<bone>_end", glTF
+# export_leaf_bone: "<bone>_leaf"): a BVH's end sites after an FBX or glTF round trip.
+_LEAF_SUFFIXES = ("_end", "_leaf")
+
+
+def has_end_site(bone):
+    """Whether the bone's tail is an end site: a leaf, or a bone whose only children are the leaf
+    bones an exporter wrote for its tail (the importers put the tail on that child's head)."""
+    return not bone.children or all(
+        not c.children and c.name.lower() in {bone.name.lower() + s for s in _LEAF_SUFFIXES} for c in bone.children)
 
 
 def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):

@@ -1,9 +1,11 @@
 """Mimic's batch entry point (SPEC §6), with or without Blender.
 
     blender -b [scene.blend] --python-exit-code 1 -P addon/cli.py -- \\
-        [--source Adult | --bvh clip.bvh] [--target Child | --target-bvh rig.bvh | --target-age 9 |
-        --target-stature 1.33] [--tags tags.json] [--bone-map map.json] [--out result.blend] [--export-bvh result.bvh]
-        [--report report.json] [--plots DIR]
+        [--source Adult | --bvh clip.bvh | --clip clip.{bvh,fbx,glb,gltf} [--animation NAME]]
+        [--target Child | --target-bvh rig.bvh | --target-file hero.{blend[:Object],fbx,glb,gltf} |
+        --target-age 9 | --target-stature 1.33] [--tags tags.json] [--bone-map map.json] [--out result.blend]
+        [--export-bvh result.bvh] [--export-fbx result.fbx] [--export-glb result.glb] [--report report.json]
+        [--plots DIR]
     python3 addon/cli.py --bvh clip.bvh --target-age 9 --tags tags.json --export-bvh out.bvh --report r.json
 
 Exit codes: 0 success, 2 bad input (one line on stderr naming the culprit), 1 internal error.
@@ -73,10 +75,14 @@ def parse_args(argv):
     src = p.add_mutually_exclusive_group()
     src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
     src.add_argument("--bvh", help="BVH clip to import as the source")
+    src.add_argument("--clip", help="clip file: .bvh, or .fbx / .glb / .gltf (those need Blender)")
+    p.add_argument("--animation", help="the animation of a --clip file that holds several (FBX takes, glTF animations)")
     p.add_argument("--bvh-scale", type=float, default=0.0, help="metres per BVH unit (default: detect)")
     tgt = p.add_mutually_exclusive_group()
     tgt.add_argument("--target", help="target armature in the opened .blend (needs Blender)")
     tgt.add_argument("--target-bvh", help="target rig from a BVH hierarchy")
+    tgt.add_argument("--target-file", help="target armature from a file: hero.blend[:Object], .fbx, .glb, .gltf "
+                                           "(needs Blender; the object named when the file has several)")
     tgt.add_argument("--target-age", type=float, help="derive the target from the source for this age (years)")
     tgt.add_argument("--target-stature", type=float, help="derive the target from the source for this stature (m)")
     p.add_argument("--tags", help="tag sites from JSON (SPEC §6)")
@@ -85,18 +91,26 @@ def parse_args(argv):
     schema.add_arguments(p)  # --sensors, --epsilon, ... (settings_schema.FIELDS)
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")
+    p.add_argument("--export-fbx", help="write the target with the retargeted action as FBX (needs Blender)")
+    p.add_argument("--export-glb", help="write the target with the retargeted action as GLB (needs Blender)")
     p.add_argument("--report", help="write the report JSON here")
     p.add_argument("--plots", help="write the report's PNG plots into this directory")
     args = p.parse_args(argv)
+    if args.clip and os.path.splitext(args.clip)[1].lower() == ".bvh":
+        args.bvh, args.clip = args.clip, None  # a BVH clip is read alike with or without Blender
     in_blender = bpy is not None
     if not in_blender:
-        for flag, value in (("--source", args.source), ("--target", args.target), ("--out", args.out)):
+        for flag, value in (("--source", args.source), ("--target", args.target), ("--out", args.out),
+                            ("--clip", args.clip), ("--target-file", args.target_file),
+                            ("--export-fbx", args.export_fbx), ("--export-glb", args.export_glb)):
             if value:
-                p.error(f"{flag} needs Blender: blender -b scene.blend -P addon/cli.py -- ...")
+                p.error(f"{flag} {value} needs Blender: blender -b -P addon/cli.py -- ... (or a bpy-module Python)")
         if not args.bvh:
             p.error("--bvh is required without Blender")
-    if not (args.bvh or args.source):
-        p.error("give --bvh clip.bvh or --source ARMATURE")
+    if not (args.bvh or args.source or args.clip):
+        p.error("give --clip FILE (.bvh, .fbx, .glb, .gltf), --bvh clip.bvh or --source ARMATURE")
+    if args.animation and not args.clip:
+        p.error("--animation picks an animation of a --clip .fbx / .glb / .gltf file")
     if args.bvh_scale < 0:
         p.error(f"--bvh-scale must be positive, got {args.bvh_scale}")
     schema.check_args(args, p.error)
@@ -105,11 +119,14 @@ def parse_args(argv):
 
 def _check_outputs(args):
     MimicError = _module("errors").MimicError
-    for path in (args.out, args.export_bvh, args.report):
+    for path in (args.out, args.export_bvh, args.export_fbx, args.export_glb, args.report):
         if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise MimicError(f"{path}: output directory does not exist")
         if path and os.path.isdir(path):
             raise MimicError(f"{path}: is a directory, expected a file name")
+    for flag, path, ext in (("--export-fbx", args.export_fbx, ".fbx"), ("--export-glb", args.export_glb, ".glb")):
+        if path and os.path.splitext(path)[1].lower() != ext:
+            raise MimicError(f"{flag} {path}: the file name must end in {ext}")
     if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
         raise MimicError(f"--plots {args.plots}: exists and is not a directory")
 
@@ -153,7 +170,12 @@ def run_in_blender(args):
     scene = context.scene
     timing = {}
     settings = outputs.settings_from_args(args)
-    if args.bvh:
+    scene_files = _module("scene_files")
+    if args.clip:
+        start = time.perf_counter()
+        source, _, _ = scene_files.import_clip(context, os.path.abspath(args.clip), args.animation)
+        timing["import"] = time.perf_counter() - start
+    elif args.bvh:
         start = time.perf_counter()
         source, clip_in = bridge.import_bvh(context, args.bvh, args.bvh_scale, source_map=settings.source_map,
                                              map_origin=settings.bone_map_file)
@@ -167,7 +189,10 @@ def run_in_blender(args):
     scene.mimic.source = source
     if args.tags:
         tag_objects.add_tag_objects(context, tags.load_json(args.tags, {b.name for b in source.data.bones}), source)
-    if args.target:
+    if args.target_file:
+        target = scene_files.import_target(context, args.target_file)
+        description = f"armature '{target.name}' of {os.path.basename(args.target_file)}"
+    elif args.target:
         target = scene.objects.get(args.target)
         if target is None or target.type != "ARMATURE":
             raise MimicError(f"--target '{args.target}' is not an armature in {bpy.data.filepath or 'the scene'}")
@@ -180,6 +205,12 @@ def run_in_blender(args):
     clip, abstraction, retargeting, target_skeleton, data = mimic_scene.retarget(context, settings, use_stored=False,
                                                                            keep_mapped=True)
     outputs.write_outputs(args, clip, abstraction, retargeting, target_skeleton, timing, data)
+    for fmt, path in (("fbx", args.export_fbx), ("glb", args.export_glb)):
+        if path:
+            start = time.perf_counter()
+            scene_files.export_target(context, target, path, fmt)
+            timing[f"export_{fmt}"] = time.perf_counter() - start
+            print(f"mimic: wrote {path}")
     if args.out:
         _save_blend(args.out)
         print(f"mimic: wrote {args.out}")

@@ -1,0 +1,335 @@
+"""Clips and characters as animators have them, made here in code and written by Blender's own
+exporters: a GLB with three animations keyed at 24, 30 and 60 fps, an FBX with two takes at 30 fps
+(CMU 14_37 and 14_04, subsampled from 120 fps), a Mixamo-style character as GLB and as FBX (in
+centimetres, Y up, as Mixamo's come), a Rigify-generated control rig in a .blend. cli.py reads
+them (--clip, --target-file) and writes the target back (--export-fbx, --export-glb); each export
+is read again by Blender's importer and measured by Blender's evaluation: every constraint within
+1 mm, the feet on the source's floor. Bad files: one line, exit 2, nothing written."""
+
+import json
+import math
+import os
+import subprocess
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix, Vector
+
+from conftest import BLENDER, REPO, SHARED_DATA, _load_addon
+import test_production_rigs as rigs
+
+CLI = os.path.join(REPO, "addon", "cli.py")
+DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
+SCREW = os.path.join(SHARED_DATA, "bvh", "cmu_14_04_drink_soda_screw_cap.bvh")
+MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head", "offset": [0, -0.10, 0.01],
+                                 "epsilon": 0.15}]}
+CONTACT_TOL_M = rigs.CONTACT_TOL_M  # 1 mm, as Blender evaluates the re-imported bones
+FLOOR_TOL_M = rigs.FLOOR_TOL_M
+GLB_RATES = {"drink_24fps": 5, "drink_30fps": 4, "drink_60fps": 2}  # animation -> every n-th frame of 120 fps
+
+
+def cli(*args):
+    return subprocess.run([*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", CLI, "--", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def subsample_bvh(src, dst, every):
+    """A BVH with every n-th frame of src (its frame time n times longer): the same motion at a lower rate."""
+    lines = open(src).read().splitlines()
+    k = next(i for i, x in enumerate(lines) if x.strip().startswith("Frame Time"))
+    frames = [x for x in lines[k + 1:] if x.strip()][::every]
+    dt = float(lines[k].split(":")[1]) * every
+    head = lines[:k - 1] + [f"Frames: {len(frames)}", f"Frame Time: {dt:.8f}"]
+    with open(dst, "w") as f:
+        f.write("\n".join(head + frames) + "\n")
+
+
+def _select_only(objs):
+    for o in bpy.context.scene.objects:
+        o.select_set(o in objs)
+    bpy.context.view_layer.objects.active = objs[0]
+
+
+def _thinned_action(obj, action, every, name):
+    """A copy of obj's action keyed on every n-th frame (first key at frame 0), every channel on
+    the same frames (glTF's exporter keeps keys as they are only then): keys every n/120 s."""
+    from mimic import anim
+    new = bpy.data.actions.new(name)
+    curves = anim.curves_for_writing(obj, new, assign=False)
+    first, last = (int(round(x)) for x in action.frame_range)
+    frames = np.arange(first, last + 1, every)
+    for fc in anim.fcurves(obj, action):
+        co = np.empty((len(frames), 2))
+        co[:, 0] = frames - first
+        co[:, 1] = [fc.evaluate(float(f)) for f in frames]
+        out = curves.new(fc.data_path, fc.array_index, fc.group.name if fc.group else "")
+        out.keyframe_points.add(len(frames))
+        out.keyframe_points.foreach_set("co", co.ravel())
+        out.keyframe_points.foreach_set("interpolation", [1] * len(frames))  # LINEAR
+        out.update()
+    new.use_fake_user = True
+    return new
+
+
+def _skin(arm, bone):
+    """A small mesh the armature deforms (a character is skin on bones)."""
+    mesh = bpy.data.meshes.new(f"{arm.name}_body")
+    mesh.from_pydata([(x, y, z) for x in (-0.1, 0.1) for y in (-0.1, 0.1) for z in (0.9, 1.1)], [],
+                     [(0, 1, 3, 2), (4, 6, 7, 5), (0, 2, 6, 4), (1, 5, 7, 3), (0, 4, 5, 1), (2, 3, 7, 6)])
+    body = bpy.data.objects.new(mesh.name, mesh)
+    bpy.context.collection.objects.link(body)
+    group = body.vertex_groups.new(name=bone)
+    group.add(list(range(8)), 1.0, "REPLACE")
+    body.parent = arm
+    body.modifiers.new("Armature", "ARMATURE").object = arm
+    return body
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, mimic):
+    """Every file the tests read, written once: {name: path}."""
+    from mimic import bridge
+    d = tmp_path_factory.mktemp("files")
+    out = {}
+    ctx = bpy.context
+    # The GLB: 14_37 at 120 fps, three animations keyed at 24, 30 and 60 fps, sampled by nobody.
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    performer, _ = bridge.import_bvh(ctx, DRINK, name="Performer")
+    full = performer.animation_data.action
+    for name, every in GLB_RATES.items():
+        _thinned_action(performer, full, every, name)
+    performer.animation_data.action = None
+    bpy.data.actions.remove(full)
+    ctx.scene.render.fps, ctx.scene.render.fps_base = 120, 1.0
+    _select_only([performer])
+    out["moves.glb"] = str(d / "moves.glb")
+    bpy.ops.export_scene.gltf(filepath=out["moves.glb"], use_selection=True, export_format="GLB",
+                              export_animation_mode="ACTIONS", export_force_sampling=False, export_leaf_bone=True)
+    # The FBX: two takes at 30 fps on one armature.
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    for src, name in ((DRINK, "drink"), (SCREW, "screw_cap")):
+        subsample_bvh(src, str(d / f"{name}.bvh"), 4)
+    performer, _ = bridge.import_bvh(ctx, str(d / "drink.bvh"), name="Performer")
+    other, _ = bridge.import_bvh(ctx, str(d / "screw_cap.bvh"), name="Other")
+    performer.animation_data.action.name = "drink"
+    screw = other.animation_data.action
+    screw.name, screw.use_fake_user = "screw_cap", True
+    performer.animation_data.action.use_fake_user = True
+    bpy.data.objects.remove(other)
+    _select_only([performer])
+    out["takes.fbx"] = str(d / "takes.fbx")
+    # Leaf bones hold the BVH's end sites (toe tips: the floor), as Mixamo's *_End bones do.
+    bpy.ops.export_scene.fbx(filepath=out["takes.fbx"], use_selection=True, object_types={"ARMATURE"},
+                             add_leaf_bones=True, bake_anim_use_all_actions=True, bake_anim_use_nla_strips=False)
+    # Characters: Mixamo-style as GLB (metres) and FBX (centimetres, Y up), Rigify in a .blend.
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    hero = rigs.build_rig("Hero", rigs.MIXAMO, prefix="mixamorig:")
+    body = _skin(hero, "mixamorig:Hips")
+    _select_only([hero, body])
+    out["hero.glb"] = str(d / "hero.glb")
+    bpy.ops.export_scene.gltf(filepath=out["hero.glb"], use_selection=True, export_format="GLB")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    hero = rigs.build_rig("Hero", rigs.MIXAMO, prefix="mixamorig:",
+                          space=Matrix.Rotation(-math.pi / 2, 4, "X") @ Matrix.Scale(100.0, 4))
+    hero.rotation_euler, hero.scale = (math.pi / 2, 0.0, 0.0), (0.01, 0.01, 0.01)
+    _select_only([hero])
+    out["hero.fbx"] = str(d / "hero.fbx")
+    bpy.ops.export_scene.fbx(filepath=out["hero.fbx"], use_selection=True, object_types={"ARMATURE"},
+                             add_leaf_bones=False)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    rig = rigs.rigify_control_rig()
+    rig.name = "rig"
+    out["rigify.blend"] = str(d / "rigify.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=out["rigify.blend"], copy=True)
+    tags = d / "mouth.json"
+    tags.write_text(json.dumps(MOUTH))
+    out["tags"] = str(tags)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _load_addon()
+    return out
+
+
+def test_a_glb_with_three_animations_gives_three_clips_at_their_own_rates(files, clean_scene):
+    from mimic import gltf_info, scene_files
+    listed = scene_files.animations(bpy.context, files["moves.glb"])
+    assert sorted(listed) == sorted((n, 120.0 / e) for n, e in GLB_RATES.items()), listed
+    assert gltf_info.animations(files["moves.glb"]) == listed
+    for name, every in GLB_RATES.items():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        bpy.context.scene.render.fps = 25  # never the scene's rate by accident
+        arm, clip, fps = scene_files.import_clip(bpy.context, files["moves.glb"], name)
+        assert (clip, fps) == (f"moves/{name}", 120.0 / every)
+        from mimic import scene
+        c = scene.source_clip(bpy.context, arm)
+        assert c.motion.fps == 120.0 / every and c.name == f"moves/{name}" and not c.warnings, c.warnings
+        assert c.motion.num_frames == (504 - 1) // every + 1, c.motion.num_frames
+        # Every key on a frame: the importer ran at the clip's rate.
+        from mimic import anim
+        frames = {k.co.x for fc in anim.fcurves(arm) for k in fc.keyframe_points}
+        assert all(abs(f - round(f)) < 1e-3 for f in frames)
+    listed = scene_files.animations(bpy.context, files["takes.fbx"])
+    assert sorted(listed) == [("drink", 30.0), ("screw_cap", 30.0)], listed
+    print(f"\nclips: moves.glb {gltf_info.animations(files['moves.glb'])}, takes.fbx {listed}")
+
+
+def _target_bones(data, role):
+    return data["input"]["bone_map"][role][1]
+
+
+def _check_export(path, data, deform, fmt, result):
+    """Re-import an export; every constraint within 1 mm by Blender's evaluation of the re-imported
+    armature, and every mapped bone within 1 mm of where the result in Blender had it (`result`:
+    heads by bone; its feet are on the floor). Returns (worst error, drift), metres."""
+    from mimic import scene_files
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    arm, _, fps = scene_files.import_clip(bpy.context, path)
+    assert fps == data["input"]["fps"], (fps, data["input"]["fps"])
+    start = bpy.context.scene.frame_start
+    assert bpy.context.scene.frame_end - start + 1 == data["input"]["frames"]
+    sensors = {v[0]: v[1] for v in data["input"]["bone_map"].values() if v[0] and v[1]}
+    worst = 0.0
+    for c in data["constraints"]:
+        if c["error_after"] is None or c["error_after"] > CONTACT_TOL_M:
+            continue  # not reached (the report says so); the reached ones are checked
+        effector = deform(sensors[c["sensor"]])
+        frames = sorted({c["frame"], *range(c["hold"][0], c["hold"][1] + 1)})
+        names = [effector]
+        relative = None
+        if c["type"] == "SELF":
+            relative = deform(_target_bones(data, "head"))
+            names.append(relative)
+        heads, _, rots = rigs._evaluated(arm, [start + f for f in frames], names)
+        goal = np.asarray(c["location"])
+        i0 = frames.index(c["frame"])
+        if relative:  # the site rides on the head: its offset in the head's frame at the constraint's frame
+            offset = rots[relative][i0].inverted() @ Vector(goal - heads[relative][i0])
+        errors = []
+        for i in range(len(frames)):
+            g = heads[relative][i] + np.array(rots[relative][i] @ offset) if relative else goal
+            errors.append(float(np.linalg.norm(heads[effector][i] - g)))
+        assert max(errors) <= CONTACT_TOL_M, (fmt, c["tag"], max(errors))
+        worst = max(worst, max(errors))
+    assert worst > 0.0, "no reached constraint to check"
+    frames = list(range(0, data["input"]["frames"], 3))
+    # Every bone Mimic keyed where the result in Blender had it, frame for frame.
+    bones = sorted({deform(v[1]) for v in data["input"]["bone_map"].values() if v[1]} & set(arm.pose.bones.keys()))
+    got, _, _ = rigs._evaluated(arm, [start + f for f in frames], bones)
+    drift = max(float(np.linalg.norm(got[n] - result[n], axis=1).max()) for n in bones)
+    assert drift <= CONTACT_TOL_M, (fmt, drift)
+    return worst, drift
+
+
+def _result_heads(path, data, deform, floor):
+    """The mapped bones' heads in the result .blend cli.py saved, every third clip frame; its feet
+    (the lowest head or tail of the foot and toe bones) on the source's floor within 3 cm."""
+    bpy.ops.wm.open_mainfile(filepath=path)
+    from mimic import anim
+    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE" and anim.played_action(o) is not None
+               and anim.played_action(o).name.endswith(".mimic"))
+    start = int(round(anim.played_action(arm).frame_range[0]))
+    frames = [start + f for f in range(0, data["input"]["frames"], 3)]
+    bones = sorted({deform(v[1]) for v in data["input"]["bone_map"].values() if v[1]} & set(arm.pose.bones.keys()))
+    heads, _, _ = rigs._evaluated(arm, frames, bones)
+    feet = [deform(_target_bones(data, r)) for r in ("left_foot", "right_foot", "left_toes", "right_toes")]
+    low = rigs.lowest_sole(arm, feet, frames)
+    assert abs(low - floor) <= FLOOR_TOL_M, (low, floor)
+    return heads, low - floor
+
+
+def _source_floor():
+    """The floor of the clips' motion: the lowest head or tail (BVH end sites) of the foot and toe
+    bones of CMU 14_37 as Mimic's BVH import builds it (the clip files were made from it)."""
+    from mimic import bridge
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    arm, info = bridge.import_bvh(bpy.context, DRINK)
+    feet = [b.name for b in arm.data.bones if any(k in b.name.lower() for k in ("foot", "toe"))]
+    start = bpy.context.scene.frame_start
+    return rigs.lowest_sole(arm, feet, list(range(start, start + info.num_frames, 3)))
+
+
+@pytest.mark.parametrize("clip,animation,target,deform", [
+    ("takes.fbx", "drink", "hero.glb", None),
+    ("moves.glb", "drink_60fps", "hero.fbx", None),
+    ("moves.glb", "drink_24fps", "rigify.blend:rig", "rigify"),
+], ids=["fbx_onto_mixamo_glb", "glb_onto_mixamo_fbx", "glb_onto_rigify_blend"])
+def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, animation, target, deform):
+    path, name = (target.split(":") + [None])[:2]
+    target_arg = files[path] + (f":{name}" if name else "")
+    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in ("fbx", "glb")}
+    r = cli("--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"],
+            "--export-fbx", outs["fbx"], "--export-glb", outs["glb"], "--report", str(tmp_path / "r.json"),
+            "--out", str(tmp_path / "r.blend"))
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    data = json.loads((tmp_path / "r.json").read_text())
+    stem = os.path.splitext(os.path.basename(files[clip]))[0]
+    assert data["input"]["clip"] == f"{stem}/{animation}", data["input"]
+    floor = _source_floor()
+    bone = rigs._deforming if deform else (lambda n: n)
+    result, off = _result_heads(str(tmp_path / "r.blend"), data, bone, floor)
+    for fmt, out in outs.items():
+        worst, drift = _check_export(out, data, bone, fmt, result)
+        print(f"\n{clip}/{animation} -> {target} -> {fmt}: worst constraint {worst * 1000:.4f} mm after re-import, "
+              f"feet {off * 100:+.2f} cm from the source's floor, bones {drift * 1000:.4f} mm from the "
+              f"result in Blender, {data['input']['frames']} frames @ {data['input']['fps']:g} fps")
+
+
+@pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
+                                  "unknown_object", "feet_apart"])
+def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path, case):
+    ctx = bpy.context
+    bad = str(tmp_path / "bad.glb")
+    args = ["--clip", files["takes.fbx"], "--animation", "drink", "--target-file", files["hero.glb"]]
+    if case == "missing":
+        args[1] = str(tmp_path / "nowhere.fbx")
+        expect = "nowhere.fbx: no such file"
+    elif case == "no_armature":
+        bpy.ops.mesh.primitive_cube_add()
+        bpy.ops.export_scene.gltf(filepath=bad, export_format="GLB")
+        args[-1] = bad
+        expect = "bad.glb: no armature in it"
+    elif case == "two_armatures":
+        a = rigs.build_rig("A", rigs.MIXAMO)
+        b = rigs.build_rig("B", rigs.MIXAMO)
+        _select_only([a, b])
+        bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "bad.blend"), copy=True)
+        args[-1] = str(tmp_path / "bad.blend")
+        expect = "bad.blend: 2 armatures (A, B): name the target as bad.blend:NAME"
+    elif case == "no_animation":
+        args[1] = files["hero.glb"]
+        args[3] = "Idle"
+        expect = "hero.glb: no animation in it"
+    elif case == "which_animation":
+        args = ["--clip", files["moves.glb"], "--target-file", files["hero.glb"]]
+        expect = "moves.glb: 3 animations ("
+    elif case == "unknown_object":
+        args[-1] = files["rigify.blend"] + ":Hero"
+        expect = "rigify.blend: no armature 'Hero' in it (armatures: rig)"
+    else:  # a game robot: feet hang from the root, not from the legs
+        arm = rigs.build_rig("Robot", {**rigs.MIXAMO, "hips": "Hips", "thigh": "UpperLeg.{s}", "shin": "LowerLeg.{s}",
+                                        "foot": "Foot.{s}", "toes": None, "toes_end": None, "upper_arm": "UpperArm.{s}",
+                                        "forearm": "LowerArm.{s}", "hand": "Palm2.{s}", "hand_end": None,
+                                        "clavicle": "Shoulder.{s}"}, root_bone=True)
+        bpy.context.view_layer.objects.active = arm
+        bpy.ops.object.mode_set(mode="EDIT")
+        for s in "LR":
+            arm.data.edit_bones[f"Foot.{s}"].parent = arm.data.edit_bones["root"]
+        bpy.ops.object.mode_set(mode="OBJECT")
+        _select_only([arm])
+        bpy.ops.export_scene.gltf(filepath=bad, use_selection=True, export_format="GLB")
+        args[-1] = bad
+        expect = "left foot 'Foot.L' is not below the leg: its parent is 'root', not the leg's 'LowerLeg.L'"
+    outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
+    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], "--export-glb", outs[1], "--report", outs[2],
+            "--export-bvh", outs[3])
+    lines = [x for x in r.stderr.splitlines() if x.startswith("mimic:")]
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert len(lines) == 1 and expect in lines[0], r.stderr[-2000:]
+    assert not any(os.path.exists(p) for p in outs)
+    assert not [n for n in os.listdir(tmp_path) if ".tmp-" in n]
+    print(f"\n{case}: {lines[0]}")
