@@ -288,6 +288,9 @@ def humanoid_bones(obj, keep=(), whole=False, keyed=False):
     detection = call(core.Skeleton, names, parents, np.zeros((count, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (count, 1)),
                      np.zeros((count, 3)), [False] * count)
     found = call(core.detect_bone_map, detection, {})
+    if found["missing_required"] and found.get("notes") and not keep:
+        # Bones left out below would hide why: e.g. a foot that is not below its leg.
+        raise MimicError(f"armature '{obj.name}': {'; '.join(found['notes'])}")
     wanted = set(found["map"].values()) | {k for k in keep if k in index}
     if not wanted:
         if len(roots) == 1:

@@ -318,12 +318,14 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
         bpy.context.view_layer.objects.active = arm
         bpy.ops.object.mode_set(mode="EDIT")
         for s in "LR":
-            arm.data.edit_bones[f"Foot.{s}"].parent = arm.data.edit_bones["root"]
+            arm.data.edit_bones[f"Foot.{s.lower()}"].parent = arm.data.edit_bones["root"]
         bpy.ops.object.mode_set(mode="OBJECT")
         _select_only([arm])
         bpy.ops.export_scene.gltf(filepath=bad, use_selection=True, export_format="GLB")
         args[-1] = bad
-        expect = "left foot 'Foot.L' is not below the leg: its parent is 'root', not the leg's 'LowerLeg.L'"
+        expect = ("armature 'Robot': left foot 'Foot.l' is not below the leg: its parent is 'root', not the "
+                  "leg's 'LowerLeg.l' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted); "
+                  "right foot 'Foot.r'")
     outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
     r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], "--export-glb", outs[1], "--report", outs[2],
             "--export-bvh", outs[3])
@@ -333,3 +335,91 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
     assert not any(os.path.exists(p) for p in outs)
     assert not [n for n in os.listdir(tmp_path) if ".tmp-" in n]
     print(f"\n{case}: {lines[0]}")
+
+
+def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, clean_scene, tmp_path):
+    """The batch in Blender on a mixed library (2 BVH clips, an FBX with 2 takes, a GLB with 3
+    animations) onto a .blend character and a GLB character, FBX and GLB outputs too; one Blender
+    worker killed by PID mid-job; nothing lost, and a rerun does no work."""
+    import glob
+    import shutil
+    import signal
+    import sys
+    import time
+
+    import psutil
+    sys.path.insert(0, os.path.join(REPO, "tools"))
+    import bvh_library
+    library = tmp_path / "library"
+    bvh_library.make_library(str(library), 2, 120, bvh_library.SOURCES[:3])
+    for name in ("takes.fbx", "moves.glb"):
+        shutil.copy(files[name], library / name)
+    hero = rigs.build_rig("Hero", rigs.MIXAMO, prefix="mixamorig:")
+    _skin(hero, "mixamorig:Hips")
+    blend = str(tmp_path / "hero.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True)
+    out = tmp_path / "out"
+    cmd = [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", os.path.join(REPO, "addon", "batch.py"),
+           "--", str(library), "--out", str(out), "--target-file", f"{blend}:Hero", files["hero.glb"],
+           "--tags", files["tags"], "--export-fbx", "--export-glb", "--workers", "2", "--no-plots"]
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    killed, deadline = None, time.time() + 900
+    while proc.poll() is None and time.time() < deadline:
+        if killed is None and out.is_dir():
+            done = {k for k in stamps_deep(str(out))}
+            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
+                       if "--blender-worker" in p.cmdline()]
+            busy = [pid for pid in in_flight_deep(str(out)) if pid in workers]
+            if len(done) >= 2 and len(workers) == 2 and busy:
+                killed = busy[0]
+                os.kill(killed, signal.SIGKILL)
+        time.sleep(0.05)
+    stdout, stderr = proc.communicate(timeout=300)
+    first = time.perf_counter() - start
+    assert proc.returncode == 0, stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    rows = summary["jobs"]
+    clips = sorted({r["clip"] for r in rows})
+    assert clips == sorted([os.path.splitext(os.path.basename(p))[0] for p in glob.glob(str(library / "*.bvh"))]
+                           + ["moves/drink_24fps", "moves/drink_30fps", "moves/drink_60fps",
+                              "takes/drink", "takes/screw_cap"]), clips
+    assert sorted({r["target"] for r in rows}) == ["file-hero", "file-hero-Hero"]
+    assert len(rows) == 14 and all(r["status"] == "ok" for r in rows), [(r["clip"], r["message"]) for r in rows]
+    assert killed is not None and summary["cluster"]["blender_worker_restarts"] >= 1
+    assert sum(r.get("interrupted_attempts", 0) for r in rows) >= 1
+    fps = {}
+    for r in rows:
+        job = out / r["clip"] / r["target"]
+        for name in ("result.bvh", "report.json", "result.blend", "result.fbx", "result.glb"):
+            assert (job / name).is_file(), (job, name)
+        data = json.loads((job / "report.json").read_text())
+        fps[r["clip"]] = data["input"]["fps"]
+        assert data["input"]["clip"] == r["clip"]
+    assert {k: v for k, v in fps.items() if "/" in k} == {
+        "moves/drink_24fps": 24.0, "moves/drink_30fps": 30.0, "moves/drink_60fps": 60.0,
+        "takes/drink": 30.0, "takes/screw_cap": 30.0}
+    print(f"\nbatch of {len(rows)} jobs (BVH, FBX takes, GLB animations x .blend and GLB characters): {first:.1f} s, "
+          f"worker {killed} killed, {sum(r.get('interrupted_attempts', 0) for r in rows)} job(s) re-run")
+    # A rerun does no work.
+    before = stamps_deep(str(out))
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    rerun = json.loads((out / "summary.json").read_text())
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert rerun["totals"]["ran"] == 0 and stamps_deep(str(out)) == before
+    print(f"rerun: {rerun['totals']['seconds']:.2f} s in batch.py, nothing run")
+
+
+def stamps_deep(out):
+    """Every job's stamp time, jobs at any depth (<clip>/<target> or <file>/<animation>/<target>)."""
+    return {os.path.relpath(os.path.dirname(p), out): os.stat(p).st_mtime_ns
+            for p in glob_all(out, ".mimic-job.json")}
+
+
+def in_flight_deep(out):
+    return {int(os.path.basename(p).split("-")[1]) for p in glob_all(out, ".partial-*")}
+
+
+def glob_all(out, pattern):
+    import glob
+    return glob.glob(os.path.join(out, "*", "*", pattern)) + glob.glob(os.path.join(out, "*", "*", "*", pattern))
