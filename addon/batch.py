@@ -435,7 +435,10 @@ def targets_of(args):
         from .scene_files import split_object
         specs = [split_object(t) for t in args.target_file]
         paths = [os.path.abspath(p) for p, _ in specs]
-        for (path, obj), name in zip(zip(paths, [o for _, o in specs]), clip_names(paths)):
+        # Folder names keep the extension (hero.blend and hero.glb are two characters).
+        names = [os.path.basename(p) if [os.path.basename(q) for q in paths].count(os.path.basename(p)) == 1
+                 else f"{os.path.basename(os.path.dirname(p))}_{os.path.basename(p)}" for p in paths]
+        for (path, obj), name in zip(specs and zip(paths, [o for _, o in specs]), names):
             folder = f"file-{name}" + (f"-{_safe(obj)}" if obj else "")
             targets.append((folder, ["--target-file", path + (f":{obj}" if obj else "")], [path]))
     if not targets:

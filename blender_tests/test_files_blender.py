@@ -384,7 +384,7 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     assert clips == sorted([os.path.splitext(os.path.basename(p))[0] for p in glob.glob(str(library / "*.bvh"))]
                            + ["moves/drink_24fps", "moves/drink_30fps", "moves/drink_60fps",
                               "takes/drink", "takes/screw_cap"]), clips
-    assert sorted({r["target"] for r in rows}) == ["file-hero", "file-hero-Hero"]
+    assert sorted({r["target"] for r in rows}) == ["file-hero.blend-Hero", "file-hero.glb"]
     assert len(rows) == 14 and all(r["status"] == "ok" for r in rows), [(r["clip"], r["message"]) for r in rows]
     assert killed is not None and summary["cluster"]["blender_worker_restarts"] >= 1
     assert sum(r.get("interrupted_attempts", 0) for r in rows) >= 1
