@@ -104,7 +104,7 @@ def parse_args(argv):
                             ("--clip", args.clip), ("--target-file", args.target_file),
                             ("--export-fbx", args.export_fbx), ("--export-glb", args.export_glb)):
             if value:
-                p.error(f"{flag} {value} needs Blender: blender -b -P addon/cli.py -- ... (or a bpy-module Python)")
+                p.error(f"{flag} needs Blender: blender -b -P addon/cli.py -- ... (or a bpy-module Python)")
         if not args.bvh:
             p.error("--bvh is required without Blender")
     if not (args.bvh or args.source or args.clip):
