@@ -165,9 +165,12 @@ def import_clip(context, path, animation=None, source_map=None, map_origin=None)
             chosen = _choose(path, list(by_name), animation)
             fps = scene.render.fps / scene.render.fps_base  # the importer set the file's rate
         else:
-            by_name = {}
+            wanted = {n: anim.gltf_action_name(n, re.sub(r"\.\d{3}$", "", arm.name)) for n in names}
+            found = {}
             for a in new_actions:  # an action of that name in the scene already: the new one's has ".001"
-                by_name.setdefault(a.name if a.name in names else re.sub(r"\.\d{3}$", "", a.name), a)
+                found.setdefault(a.name, a)
+                found.setdefault(re.sub(r"\.\d{3}$", "", a.name), a)
+            by_name = {n: found[w] for n, w in wanted.items() if w in found}
             if chosen not in by_name:
                 raise MimicError(f"{path}: Blender's importer made no action for animation '{chosen}'")
         action = by_name[chosen]
@@ -272,7 +275,9 @@ def export_target(context, arm, path, fmt):
                 filepath=tmp, use_selection=True, export_format="GLB", export_animations=True,
                 export_animation_mode="ACTIVE_ACTIONS", export_force_sampling=True, export_frame_step=1,
                 export_optimize_animation_size=False, export_def_bones=True, export_anim_slide_to_zero=False,
-                export_frame_range=False, export_nla_strips_merged_animation_name=action.name)
+                export_frame_range=False, export_nla_strips_merged_animation_name=action.name,
+                # On 4.3 the reset (between actions; there is one) puts the rest pose in the sampled keys.
+                export_reset_pose_bones=False)
         os.replace(tmp, path)
     finally:
         scene.name = scene_name

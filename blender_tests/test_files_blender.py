@@ -55,11 +55,12 @@ def _thinned_action(obj, action, every, name):
     """A copy of obj's action keyed on every n-th frame (first key at frame 0), every channel on
     the same frames (glTF's exporter keeps keys as they are only then): keys every n/120 s."""
     from mimic import anim
-    new = bpy.data.actions.new(name)
-    curves = anim.curves_for_writing(obj, new, assign=False)
+    sources = list(anim.fcurves(obj, action))
     first, last = (int(round(x)) for x in action.frame_range)
+    new = bpy.data.actions.new(name)
+    curves = anim.curves_for_writing(obj, new)  # played, so the exporter sees it is obj's
     frames = np.arange(first, last + 1, every)
-    for fc in anim.fcurves(obj, action):
+    for fc in sources:
         co = np.empty((len(frames), 2))
         co[:, 0] = frames - first
         co[:, 1] = [fc.evaluate(float(f)) for f in frames]
@@ -261,10 +262,15 @@ def _source_floor():
 def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, animation, target, deform):
     path, name = (target.split(":") + [None])[:2]
     target_arg = files[path] + (f":{name}" if name else "")
-    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in ("fbx", "glb")}
-    r = cli("--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"],
-            "--export-fbx", outs["fbx"], "--export-glb", outs["glb"], "--report", str(tmp_path / "r.json"),
-            "--out", str(tmp_path / "r.blend"))
+    from mimic import anim
+    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in (("fbx", "glb") if anim.GLB_EXPORT else ("fbx",))}
+    args = ["--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"]]
+    if not anim.GLB_EXPORT:  # refused in one line, nothing written
+        r = cli(*args, "--export-fbx", outs["fbx"], "--export-glb", str(tmp_path / "result.glb"))
+        assert r.returncode == 2 and "--export-glb needs Blender 4.4 or later" in r.stderr, r.stderr[-2000:]
+        assert not os.listdir(tmp_path)
+    r = cli(*args, *[a for fmt, out in outs.items() for a in (f"--export-{fmt}", out)],
+            "--report", str(tmp_path / "r.json"), "--out", str(tmp_path / "r.blend"))
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     data = json.loads((tmp_path / "r.json").read_text())
     stem = os.path.splitext(os.path.basename(files[clip]))[0]
@@ -327,8 +333,9 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
                   "leg's 'LowerLeg.l' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted); "
                   "right foot 'Foot.r'")
     outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
-    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], "--export-glb", outs[1], "--report", outs[2],
-            "--export-bvh", outs[3])
+    from mimic import anim
+    glb = ["--export-glb", outs[1]] if anim.GLB_EXPORT else []
+    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], *glb, "--report", outs[2], "--export-bvh", outs[3])
     lines = [x for x in r.stderr.splitlines() if x.startswith("mimic:")]
     assert r.returncode == 2, r.stderr[-2000:]
     assert len(lines) == 1 and expect in lines[0], r.stderr[-2000:]
@@ -361,7 +368,11 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     out = tmp_path / "out"
     cmd = [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", os.path.join(REPO, "addon", "batch.py"),
            "--", str(library), "--out", str(out), "--target-file", f"{blend}:Hero", files["hero.glb"],
-           "--tags", files["tags"], "--export-fbx", "--export-glb", "--workers", "2", "--no-plots"]
+           "--tags", files["tags"], "--export-fbx", "--workers", "2", "--no-plots"]
+    from mimic import anim
+    exports = ["result.fbx"] + (["result.glb"] if anim.GLB_EXPORT else [])
+    if anim.GLB_EXPORT:
+        cmd.append("--export-glb")
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     killed, deadline = None, time.time() + 900
@@ -391,7 +402,7 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     fps = {}
     for r in rows:
         job = out / r["clip"] / r["target"]
-        for name in ("result.bvh", "report.json", "result.blend", "result.fbx", "result.glb"):
+        for name in ["result.bvh", "report.json", "result.blend"] + exports:
             assert (job / name).is_file(), (job, name)
         data = json.loads((job / "report.json").read_text())
         fps[r["clip"]] = data["input"]["fps"]
