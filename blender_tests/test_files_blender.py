@@ -288,7 +288,6 @@ def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, anim
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
                                   "unknown_object", "feet_apart"])
 def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path, case):
-    ctx = bpy.context
     bad = str(tmp_path / "bad.glb")
     args = ["--clip", files["takes.fbx"], "--animation", "drink", "--target-file", files["hero.glb"]]
     if case == "missing":
