@@ -289,6 +289,9 @@ def humanoid_bones(obj, keep=(), whole=False, keyed=False):
     detection = call(core.Skeleton, names, parents, np.zeros((count, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (count, 1)),
                      np.zeros((count, 3)), [False] * count)
     found = call(core.detect_bone_map, detection, {})
+    if found["missing_required"] and found.get("notes") and not keep:
+        # Bones left out below would hide why: e.g. a foot that is not below its leg.
+        raise MimicError(f"armature '{obj.name}': {'; '.join(found['notes'])}")
     wanted = set(found["map"].values()) | {k for k in keep if k in index}
     if not wanted:
         if len(roots) == 1:
@@ -324,7 +327,7 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     """
     bones = humanoid_bones(obj, keep, whole, keyed)
     parents = [b.parent.name if b.parent else None for b in bones]
-    has_end = [len(b.children) == 0 for b in bones]
+    has_end = [has_end_site(b) for b in bones]
     skeleton, scale = skeleton_of_bones(obj, bones, parents, has_end, world)
     # A toe bone whose children were left out (Mixamo's Toe_End) still ends at its tail: the toe
     # tip the planted feet keep on the floor (foot_contacts.h).
@@ -334,6 +337,18 @@ def skeleton_from_armature(obj, world=True, keep=(), whole=False, keyed=False):
     if ends != has_end:
         skeleton, scale = skeleton_of_bones(obj, bones, parents, ends, world)
     return skeleton, scale
+
+
+# The tails Blender's exporters write as bones (FBX add_leaf_bones: "<bone>_end", glTF
+# export_leaf_bone: "<bone>_leaf"): a BVH's end sites after an FBX or glTF round trip.
+_LEAF_SUFFIXES = ("_end", "_leaf")
+
+
+def has_end_site(bone):
+    """Whether the bone's tail is an end site: a leaf, or a bone whose only children are the leaf
+    bones an exporter wrote for its tail (the importers put the tail on that child's head)."""
+    return not bone.children or all(
+        not c.children and c.name.lower() in {bone.name.lower() + s for s in _LEAF_SUFFIXES} for c in bone.children)
 
 
 def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
