@@ -97,7 +97,6 @@ class Body:
         return self.j[(role, side)]
 
     def trunk(self, G, R_pelvis, R_chest, R_head, noise):
-        sk = self.sk
         G[:, 0] = R_pelvis @ noise[0]
         spine = [self.jn(r) for r in ("spine0", "spine1", "spine2") if self.jn(r) >= 0]
         for k, j in enumerate(spine):
@@ -235,7 +234,6 @@ def make_crawl(body, fps):
            ("knee", "left"): hip_z0, ("knee", "right"): hip_z0}
     tracks = {k: np.zeros(n) for k in pos}
     lift = {k: np.zeros(n) for k in pos}
-    contacts = {k: [] for k in pos}
     swing = 0.42 * cycle
     events = []
     for i in range(steps):
@@ -349,7 +347,6 @@ def make_kneel(body, fps):
         _direct_leg(G, sk, th, sh, ft, P[:, th], knee, ankle)
         G[:, ft] = gc.rot_axis("x", np.full(n, math.radians(160)))
         G[:, toe] = G[:, ft]
-    rest_hand = {s: gc.rot_axis("x", np.full(n, 0.0)) for s in ("left", "right")}
     flat = _flat_hand()
     Rh = {}
     for s in ("left", "right"):
@@ -372,7 +369,6 @@ def make_climb(body, fps):
     arm = d["uparm"] + d["forearm"]
     # start: feet on rung 0, hands on the rungs near shoulder height and one above
     foot_k = {"left": 1, "right": 0}
-    sh_y0 = rung_y(0) + d["shoulder_y"] - 0.05
     low = int(round((rung_y(0) + 1.12 * body.height / 1.75) / RUNG_SPACING)) - 1
     hand_k = {"left": low, "right": low + 1}
     order = []
@@ -413,8 +409,6 @@ def make_climb(body, fps):
     G = np.tile(np.eye(3), (n, len(sk.names), 1, 1))
     noise = _noise(body, n, fps)
     # the body rises with the feet: hips above the mean foot rung
-    feet_y = RUNG_SPACING * (0.5 * (rung_at[("foot", "left")] + rung_at[("foot", "right")]) + 1)
-    hands_y = RUNG_SPACING * (0.5 * (rung_at[("hand", "left")] + rung_at[("hand", "right")]) + 1)
     low_foot = RUNG_SPACING * (np.minimum(rung_at[("foot", "left")], rung_at[("foot", "right")]) + 1)
     low_hand = RUNG_SPACING * (np.minimum(rung_at[("hand", "left")], rung_at[("hand", "right")]) + 1)
     from_feet = low_foot + 0.80 * (d["thigh"] + d["shin"]) + d["ankle_h"]
@@ -431,7 +425,6 @@ def make_climb(body, fps):
     root = np.stack([sway, hip_y, np.full(n, hip_z)], 1) - np.einsum("nij,j->ni", R_pelvis, np.array([0.0, hip_off[1], 0.0]))
     P = _fk_trunk(sk, G.copy(), root)
     grip = 0.025 * body.height / 1.75  # hand joint above and before the rung's axis
-    rung_pts = {}
     for s in ("left", "right"):
         sx = 1 if s == "left" else -1
         u, fa, h = body.jn("uparm", s), body.jn("forearm", s), body.jn("hand", s)
