@@ -52,11 +52,16 @@ TEST(Anthropometry, NineYearOldFromAdult) {
   const BoneMap& m = a.map;
   auto rel = [&](double child, double adult) { return (child / r.value.stature_m) / (adult / adult_stature); };
   const double head = rel(Dist(hc, m[Role::kHead], m[Role::kLeftEye]), Dist(ha, m[Role::kHead], m[Role::kLeftEye]));
-  const double upper_arm = rel(Dist(hc, m[Role::kLeftUpperArm], m[Role::kLeftForearm]), Dist(ha, m[Role::kLeftUpperArm], m[Role::kLeftForearm]));
-  const double forearm = rel(Dist(hc, m[Role::kLeftForearm], m[Role::kLeftHand]), Dist(ha, m[Role::kLeftForearm], m[Role::kLeftHand]));
-  const double shin = rel(Dist(hc, m[Role::kLeftShin], m[Role::kLeftFoot]), Dist(ha, m[Role::kLeftShin], m[Role::kLeftFoot]));
-  std::printf("adult stature %.3f m -> child %.3f m (age %.1f); relative to stature: head x%.3f, upper arm x%.3f, "
-              "forearm x%.3f, shin x%.3f\n", adult_stature, r.value.stature_m, r.value.age_years, head, upper_arm, forearm, shin);
+  const double upper_arm = rel(Dist(hc, m[Role::kLeftUpperArm], m[Role::kLeftForearm]),
+                               Dist(ha, m[Role::kLeftUpperArm], m[Role::kLeftForearm]));
+  const double forearm =
+      rel(Dist(hc, m[Role::kLeftForearm], m[Role::kLeftHand]), Dist(ha, m[Role::kLeftForearm], m[Role::kLeftHand]));
+  const double shin =
+      rel(Dist(hc, m[Role::kLeftShin], m[Role::kLeftFoot]), Dist(ha, m[Role::kLeftShin], m[Role::kLeftFoot]));
+  std::printf(
+      "adult stature %.3f m -> child %.3f m (age %.1f); relative to stature: head x%.3f, upper arm x%.3f, "
+      "forearm x%.3f, shin x%.3f\n",
+      adult_stature, r.value.stature_m, r.value.age_years, head, upper_arm, forearm, shin);
   EXPECT_GT(head, 1.1);
   EXPECT_LT(upper_arm, 1.0);
   EXPECT_LT(forearm, 1.0);

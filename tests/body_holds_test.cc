@@ -1,8 +1,8 @@
 // Hands and knees on the floor and holds kept by the whole body (body_holds.h), through the
 // one retarget call, on CMU 131_01 (start, walk, stop; it kneels on the left knee for a
-// moment) mapped onto a nine-year-old: the knee found and kept on the floor; a hand hold the arm alone cannot keep while the body
-// walks on is kept by the root's shift, the planted feet with it; one no body pose can keep
-// is reported as such.
+// moment) mapped onto a nine-year-old: the knee found and kept on the floor; a hand hold the arm alone cannot keep
+// while the body walks on is kept by the root's shift, the planted feet with it; one no body pose can keep is reported
+// as such.
 #include "mimic/body_holds.h"
 
 #include <gtest/gtest.h>
@@ -99,7 +99,8 @@ TEST_F(BodyHoldsTest, TheBodyKeepsAHoldTheArmAloneCannot) {
   const int nt = c.child.num_joints(), ns = c.clip.skeleton.num_joints();
   for (int f = 1; f < after.motion.num_frames; ++f) {
     res_step = std::max(res_step, (after.motion.translations[f * nt] - after.motion.translations[(f - 1) * nt]).norm());
-    src_step = std::max(src_step, (c.clip.motion.translations[f * ns] - c.clip.motion.translations[(f - 1) * ns]).norm());
+    src_step =
+        std::max(src_step, (c.clip.motion.translations[f * ns] - c.clip.motion.translations[(f - 1) * ns]).norm());
   }
   EXPECT_LE(res_step, src_step + 0.005);
 }

@@ -116,12 +116,14 @@ TEST(Bvh, WriterFoldsRestRotationsIntoMotion) {
   // reads back to the same model-space positions.
   Skeleton s;
   s.AddJoint("root", -1, {0, 0, 1}, Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())));
-  s.AddJoint("arm", 0, {0.2, 0.1, 0.3}, Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 1, 0).normalized())));
+  s.AddJoint("arm", 0, {0.2, 0.1, 0.3},
+             Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 1, 0).normalized())));
   s.AddJoint("hand", 1, {0, 0.3, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitZ())));
   Motion m = Motion::Rest(30, 3, 120);
   for (int f = 0; f < 30; ++f) {
     for (int j = 0; j < 3; ++j) {
-      m.rotations[f * 3 + j] = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * f + j, Eigen::Vector3d(j, 1, 2).normalized()));
+      m.rotations[f * 3 + j] =
+          Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * f + j, Eigen::Vector3d(j, 1, 2).normalized()));
     }
     m.translations[f * 3] = {0.01 * f, 0, 0};
   }
@@ -134,7 +136,8 @@ TEST(Bvh, WriterFoldsRestRotationsIntoMotion) {
   PoseTrack a, b;
   ASSERT_TRUE(ForwardKinematics(s, m, &a).ok());
   ASSERT_TRUE(ForwardKinematics(back.value.skeleton, back.value.motion, &b).ok());
-  for (size_t i = 0; i < a.positions_ms.size(); ++i) EXPECT_LT((a.positions_ms[i] - b.positions_ms[i]).norm(), kRoundTripTol);
+  for (size_t i = 0; i < a.positions_ms.size(); ++i)
+    EXPECT_LT((a.positions_ms[i] - b.positions_ms[i]).norm(), kRoundTripTol);
 }
 
 struct BadCase {
@@ -162,24 +165,33 @@ TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
       {"bad offset", Replace(good, "OFFSET 10 -45 0", "OFFSET 10 abc 0"), "line 8: OFFSET needs three finite numbers"},
       {"nan value", Replace(good, "5 90 -3 90", "5 nan -3 90"), "line 34: bad value 'nan' in frame 2"},
       {"inf value", Replace(good, "5 90 -3 90", "5 inf -3 90"), "line 34: bad value 'inf'"},
-      {"short frame", Replace(good, "0 0 45\r\n", "0 0\r\n"), "line 34: frame 2 has 17 values, the hierarchy declares 18"},
+      {"short frame", Replace(good, "0 0 45\r\n", "0 0\r\n"),
+       "line 34: frame 2 has 17 values, the hierarchy declares 18"},
       {"truncated data", good.substr(0, good.size() - 10), "frame 2 has"},
       {"no frames", good.substr(0, good.find("0 90 0 0 0 0")), "MOTION holds no frames"},
-      {"bad frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: -1"), "Frame Time: needs a positive number"},
-      {"zero frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: 0"), "Frame Time: needs a positive number"},
+      {"bad frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: -1"),
+       "Frame Time: needs a positive number"},
+      {"zero frame time", Replace(good, "Frame Time: 0.0333333", "Frame Time: 0"),
+       "Frame Time: needs a positive number"},
       {"bad frames", Replace(good, "Frames: 2", "Frames: two"), "Frames: needs a whole number"},
       {"unclosed", Replace(good, "}\r\nMOTION", "MOTION"), "MOTION inside an open joint block"},
       {"too many channels", Replace(good, "CHANNELS 3 Yrotation Zrotation", "CHANNELS 9 Yrotation Zrotation"),
        "CHANNELS needs a count from 0 to 6"},
       {"second root", Replace(good, "MOTION", "ROOT Other\n{\nOFFSET 0 0 0\n}\nMOTION"), "a second ROOT"},
-      {"short channel list", Replace(good, "CHANNELS 3 Yrotation Zrotation Xrotation", "CHANNELS 3 Yrotation Zrotation"),
+      {"short channel list",
+       Replace(good, "CHANNELS 3 Yrotation Zrotation Xrotation", "CHANNELS 3 Yrotation Zrotation"),
        "CHANNELS 3 lists only 2 channel names"},
       {"frames past the limit", Replace(good, "Frames: 2", "Frames: 99999999999"),
        "Frames: 99999999999 is more than 2000000000 frames"},
       // Bytes outside printable ASCII are quoted as \xNN, so the message stays readable text.
       {"binary without NUL", "\xff\xfe\x80garbage\n", "line 1: expected HIERARCHY, found '\\xff\\xfe\\x80garbage'"},
-      {"latin-1 joint name", Replace(good, "JOINT Head", "JOINT H\xe9" "ad"), "joint name 'H\\xe9ad' is not UTF-8 text"},
-      {"surrogate in joint name", Replace(good, "JOINT Head", "JOINT H\xed\xa0\x80"), "joint name 'H\\xed\\xa0\\x80' is not UTF-8"},
+      {"latin-1 joint name",
+       Replace(good, "JOINT Head",
+               "JOINT H\xe9"
+               "ad"),
+       "joint name 'H\\xe9ad' is not UTF-8 text"},
+      {"surrogate in joint name", Replace(good, "JOINT Head", "JOINT H\xed\xa0\x80"),
+       "joint name 'H\\xed\\xa0\\x80' is not UTF-8"},
       {"overlong joint name", Replace(good, "JOINT Head", "JOINT H\xc0\xaf"), "joint name 'H\\xc0\\xaf' is not UTF-8"},
   };
   for (const BadCase& c : cases) {
@@ -205,7 +217,8 @@ TEST(Bvh, AbsurdFrameCountAndDeepHierarchyAreSafe) {
   // 20,000 nested joints: the parser and writer do not recurse.
   std::string deep = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
   const int depth = 20000;
-  for (int i = 0; i < depth; ++i) deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0.01 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
+  for (int i = 0; i < depth; ++i)
+    deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0.01 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
   for (int i = 0; i <= depth; ++i) deep += "}\n";
   deep += "MOTION\nFrames: 1\nFrame Time: 0.01\n";
   for (int i = 0; i <= depth; ++i) deep += "0 0 0 ";
@@ -277,13 +290,16 @@ TEST(Bvh, RealClipsReadWithPlausibleUnitsAndRoundTrip) {
     PoseTrack t2;
     ASSERT_TRUE(ForwardKinematics(back.value.skeleton, back.value.motion, &t2).ok());
     double worst = 0;
-    for (size_t i = 0; i < t.positions_ms.size(); ++i) worst = std::max(worst, (t.positions_ms[i] - t2.positions_ms[i]).norm());
+    for (size_t i = 0; i < t.positions_ms.size(); ++i)
+      worst = std::max(worst, (t.positions_ms[i] - t2.positions_ms[i]).norm());
     EXPECT_LT(worst, kRoundTripTol) << path;
     std::printf("[ clip ] %s: %d joints, %d frames @ %.1f fps, units %s, round-trip max error %.2e m\n",
                 path.substr(path.rfind('/') + 1).c_str(), t.num_joints, t.num_frames, r.value.motion.fps,
                 r.value.units.name.c_str(), worst);
   }
-  if (!missing.empty()) GTEST_SKIP() << "missing " << missing.front() << " and " << missing.size() - 1 << " more (../shared/data or assimp-testmodels)";
+  if (!missing.empty())
+    GTEST_SKIP() << "missing " << missing.front() << " and " << missing.size() - 1
+                 << " more (../shared/data or assimp-testmodels)";
   EXPECT_EQ(read, static_cast<int>(clips.size()));
 }
 

@@ -46,13 +46,38 @@ TEST(ClearanceRefusals, BadObstaclesAndSettingsWithTheirMessages) {
     EXPECT_FALSE(st.ok()) << what;
     EXPECT_EQ(st.message, message) << what;
   };
-  { Obstacle o = good; o.box_ms.center.x() = std::nan(""); refused(o, box_message, "NaN centre"); }
-  { Obstacle o = good; o.box_ms.rotation = Quaterniond(0, 0, 0, 0); refused(o, box_message, "zero rotation"); }
-  { Obstacle o = good; o.box_ms.half_extents.z() = 0.0; refused(o, box_message, "flat box"); }
-  { Obstacle o = good; o.box_ms.half_extents.y() = INFINITY; refused(o, box_message, "infinite box"); }
+  {
+    Obstacle o = good;
+    o.box_ms.center.x() = std::nan("");
+    refused(o, box_message, "NaN centre");
+  }
+  {
+    Obstacle o = good;
+    o.box_ms.rotation = Quaterniond(0, 0, 0, 0);
+    refused(o, box_message, "zero rotation");
+  }
+  {
+    Obstacle o = good;
+    o.box_ms.half_extents.z() = 0.0;
+    refused(o, box_message, "flat box");
+  }
+  {
+    Obstacle o = good;
+    o.box_ms.half_extents.y() = INFINITY;
+    refused(o, box_message, "infinite box");
+  }
   const std::string frames_message = "obstacle 3: frame range must be ordered, from frame 0 on";
-  { Obstacle o = good; o.first_frame = -1; refused(o, frames_message, "negative first frame"); }
-  { Obstacle o = good; o.first_frame = 10; o.last_frame = 5; refused(o, frames_message, "unordered"); }
+  {
+    Obstacle o = good;
+    o.first_frame = -1;
+    refused(o, frames_message, "negative first frame");
+  }
+  {
+    Obstacle o = good;
+    o.first_frame = 10;
+    o.last_frame = 5;
+    refused(o, frames_message, "unordered");
+  }
   EXPECT_TRUE(ValidateClearanceSettings(ClearanceSettings()).ok());
   const std::string settings_message = "clearance settings out of range (margin >= 0, iterations >= 0)";
   ClearanceSettings s;
@@ -87,7 +112,8 @@ TEST(ClearanceStage, KeepsTheHandOutOfABoxOnItsPath) {
   work.pose = &pose;
   work.dls = &dls;
   work.interpolate = &interpolate;
-  const LimbRig rig{&c.child, &c.child_map, &c.chains, &c.setup.source_of_target, &c.clip.motion, Vector3d(0.0, -1.0, 0.0)};
+  const LimbRig rig{
+      &c.child, &c.child_map, &c.chains, &c.setup.source_of_target, &c.clip.motion, Vector3d(0.0, -1.0, 0.0)};
   ClearanceSettings settings;
   settings.enabled = true;
   Motion m = mapped;

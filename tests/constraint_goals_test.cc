@@ -21,8 +21,10 @@ class ConstraintGoalsTest : public mapping_fixtures::DrinkOnChildTest {
     if (HasFatalFailure()) return;
     ASSERT_TRUE(ForwardKinematics(c.clip.skeleton, c.clip.motion, &src).ok());
   }
-  Status Map(const std::vector<ReviewedConstraint>& constraints, const std::vector<SourceCarry>& carries, MappedGoals* out) {
-    return MapConstraintsToGoals(c.clip.skeleton, c.clip.motion, c.map, c.child, c.child_map, constraints, carries, out);
+  Status Map(const std::vector<ReviewedConstraint>& constraints, const std::vector<SourceCarry>& carries,
+             MappedGoals* out) {
+    return MapConstraintsToGoals(c.clip.skeleton, c.clip.motion, c.map, c.child, c.child_map, constraints, carries,
+                                 out);
   }
   PoseTrack src;
 };
@@ -92,12 +94,12 @@ TEST_F(ConstraintGoalsTest, SensorsWithoutATargetBoneAreSkippedAndNamed) {
   touch.sensor = c.map[Role::kRightHand];
   touch.location = Vector3d(0.3, -0.2, 0.9);
   MappedGoals out;
-  const Status st =
-      MapConstraintsToGoals(c.clip.skeleton, c.clip.motion, c.map, c.child, no_right, {touch}, {}, &out);
+  const Status st = MapConstraintsToGoals(c.clip.skeleton, c.clip.motion, c.map, c.child, no_right, {touch}, {}, &out);
   ASSERT_TRUE(st.ok()) << st.message;
   EXPECT_TRUE(out.goals.empty());
   ASSERT_EQ(out.warnings.size(), 1u);
-  EXPECT_EQ(out.warnings[0], "constraint 7: sensor '" + c.clip.skeleton.names[touch.sensor] + "' has no target bone; skipped");
+  EXPECT_EQ(out.warnings[0],
+            "constraint 7: sensor '" + c.clip.skeleton.names[touch.sensor] + "' has no target bone; skipped");
 }
 
 TEST_F(ConstraintGoalsTest, CarriedObjectsTakeTheGraspOffsetIntoTheTargetHandsFrame) {
@@ -122,7 +124,8 @@ TEST_F(ConstraintGoalsTest, CarriedObjectsTakeTheGraspOffsetIntoTheTargetHandsFr
   std::vector<Quaterniond> rs, rt;
   RestPose(c.clip.skeleton, &hs, &rs);
   RestPose(c.child, &ht, &rt);
-  EXPECT_LT((rt[out.carried[0].effector] * out.carried[0].offset_position_ls - rs[k.sensor] * k.grasp_offset_ls).norm(), 1e-12);
+  EXPECT_LT((rt[out.carried[0].effector] * out.carried[0].offset_position_ls - rs[k.sensor] * k.grasp_offset_ls).norm(),
+            1e-12);
 }
 
 TEST_F(ConstraintGoalsTest, RefusesJointsAndFramesOutsideTheRigsAndClip) {

@@ -68,10 +68,11 @@ TEST_P(SyntheticDetection, PrecisionRecallTimingLocation) {
   }
   const double precision = double(total.true_positives) / (total.true_positives + total.false_positives);
   const double recall = double(total.true_positives) / (total.true_positives + total.false_negatives);
-  std::printf("%3.0f Hz, %.0f mm noise, %u clips x 8 contacts + 4 decoys: precision %.3f recall %.3f, max frame error %.1f ms "
-              "(%.1f frames at 120 Hz), max location error %.2f mm, max hold-end error %.0f ms\n",
-              v.fps, v.noise_m * 1000, kSeeds, precision, recall, 1000 * max_frame_err_s, max_frame_err_s * 120.0,
-              1000 * max_loc, 1000 * max_hold_s);
+  std::printf(
+      "%3.0f Hz, %.0f mm noise, %u clips x 8 contacts + 4 decoys: precision %.3f recall %.3f, max frame error %.1f ms "
+      "(%.1f frames at 120 Hz), max location error %.2f mm, max hold-end error %.0f ms\n",
+      v.fps, v.noise_m * 1000, kSeeds, precision, recall, 1000 * max_frame_err_s, max_frame_err_s * 120.0,
+      1000 * max_loc, 1000 * max_hold_s);
   std::printf("      within 1 s instead: %d of %d contacts found, %d false (decoys included)\n", loose_tp,
               total.true_positives + total.false_negatives, loose_fp);
   EXPECT_GE(precision, kMinPrecision);
@@ -132,9 +133,9 @@ TEST(Constraints, GraspCarryReleaseOfMobileTag) {
   ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &track).ok());
   ConstraintContext ctx;
   ConstraintResult r;
-  ASSERT_TRUE(FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx,
-                                     &r)
-                  .ok());
+  ASSERT_TRUE(
+      FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx, &r)
+          .ok());
   for (const SpatialConstraint& c : r.constraints) {
     std::printf("carry clip: constraint %d tag %s action %d frame %d hold [%d, %d] distance %.3f\n", c.id,
                 clip.tags[c.tag].name.c_str(), static_cast<int>(c.action), c.frame, c.hold_start, c.hold_end,
@@ -193,9 +194,9 @@ TEST(Constraints, MobileStartingConstrainedIsCarriedFromFrameZero) {
   clip.tags[0].initial_status = MobileStatus::kConstrained;
   ConstraintContext ctx;
   ConstraintResult r;
-  ASSERT_TRUE(FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx,
-                                     &r)
-                  .ok());
+  ASSERT_TRUE(
+      FindSpatialConstraints(clip.skeleton, track, 120.0, clip.sensors, clip.tags, ConstraintSettings(), &ctx, &r)
+          .ok());
   ASSERT_FALSE(r.carries.empty());
   EXPECT_EQ(r.carries[0].start, 0);
   EXPECT_EQ(r.carries[0].sensor, 0);  // nearest sensor
@@ -223,9 +224,13 @@ SurfaceScene MakeSurfaceScene(double noise_m, uint32_t seed) {
   sc.on_table = Eigen::Vector3d(-0.30, -0.60, 0.76);  // 1 cm above the top
   sc.hover = Eigen::Vector3d(0.0, -0.60, 0.85);       // 10 cm above it
   sc.on_wall = Eigen::Vector3d(-0.69, -0.30, 1.20);   // 1 cm off the wall at x = -0.70
-  struct Leg { Eigen::Vector3d at; double hold; int* frame; };
-  const std::vector<Leg> legs = {{sc.on_table, 0.8, &sc.table_frame}, {sc.hover, 0.6, &sc.hover_frame},
-                                 {sc.on_wall, 0.8, &sc.wall_frame}};
+  struct Leg {
+    Eigen::Vector3d at;
+    double hold;
+    int* frame;
+  };
+  const std::vector<Leg> legs = {
+      {sc.on_table, 0.8, &sc.table_frame}, {sc.hover, 0.6, &sc.hover_frame}, {sc.on_wall, 0.8, &sc.wall_frame}};
   std::vector<std::pair<double, Eigen::Vector3d>> keys = {{0.0, home}, {0.5, home}};
   double t = 0.5;
   for (const Leg& l : legs) {
@@ -472,11 +477,12 @@ std::vector<SpatialConstraint> RealConstraints(const RealClip& rc, const std::ve
                                           ConstraintSettings(), &ctx, &r);
   EXPECT_TRUE(s.ok()) << s.message;
   for (const SpatialConstraint& c : r.constraints) {
-    std::printf("  %s -> %s at frame %d (%.2f s), hold [%d, %d] (%.2f s), distance %.3f m, location in head "
-                "frame (%.3f, %.3f, %.3f)\n",
-                sensors[c.sensor].name.c_str(), tags[c.tag].name.c_str(), c.frame, c.frame / rc.clip.motion.fps,
-                c.hold_start, c.hold_end, (c.hold_end - c.hold_start) / rc.clip.motion.fps, c.distance,
-                c.location.x(), c.location.y(), c.location.z());
+    std::printf(
+        "  %s -> %s at frame %d (%.2f s), hold [%d, %d] (%.2f s), distance %.3f m, location in head "
+        "frame (%.3f, %.3f, %.3f)\n",
+        sensors[c.sensor].name.c_str(), tags[c.tag].name.c_str(), c.frame, c.frame / rc.clip.motion.fps, c.hold_start,
+        c.hold_end, (c.hold_end - c.hold_start) / rc.clip.motion.fps, c.distance, c.location.x(), c.location.y(),
+        c.location.z());
   }
   return r.constraints;
 }

@@ -51,9 +51,7 @@ Arm MakeArm(int frames) {
 
 RigidFrame JointAt(const Arm& a, int f, int j) { return {a.track.rotation(f, j), a.track.position(f, j)}; }
 
-RigidFrame Basis(const Motion& bases, int f, int k) {
-  return {bases.rotation(f, k), bases.translation(f, k)};
-}
+RigidFrame Basis(const Motion& bases, int f, int k) { return {bases.rotation(f, k), bases.translation(f, k)}; }
 
 TEST(ControlRig, FollowersLandOnTheirJointsThroughTheirParents) {
   const Arm arm = MakeArm(20);
@@ -153,7 +151,7 @@ TEST(ControlRig, RoundOffLocationsAreNotKeyed) {
   Motion bases;
   ASSERT_TRUE(SolveControls(arm.skeleton, arm.motion, {}, {upper, lower, rest}, &bases).ok());
   for (int f = 0; f < 4; ++f) {
-    EXPECT_GT(bases.translation(f, 0).norm(), 0.1);  // moved: kept
+    EXPECT_GT(bases.translation(f, 0).norm(), 0.1);               // moved: kept
     EXPECT_EQ(bases.translation(f, 1), Eigen::Vector3d::Zero());  // round-off: dropped
     EXPECT_EQ(bases.rotation(f, 2).coeffs(), Eigen::Quaterniond::Identity().coeffs());
   }

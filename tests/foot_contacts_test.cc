@@ -43,7 +43,8 @@ TEST(FootContacts, FindsSyntheticStepsWithinFourFrames) {
   ASSERT_TRUE(DetectFloorContacts(p.data(), static_cast<int>(p.size()), kFps, 0.02, o, &found).ok());
   ASSERT_EQ(found.size(), truth.size());
   for (size_t i = 0; i < truth.size(); ++i) {
-    std::printf("contact %zu: found [%d, %d], truth [%d, %d]\n", i, found[i].start, found[i].end, truth[i].start, truth[i].end);
+    std::printf("contact %zu: found [%d, %d], truth [%d, %d]\n", i, found[i].start, found[i].end, truth[i].start,
+                truth[i].end);
     // The clip's first contact starts at frame 0; the smoothed speed blurs the ends a little.
     EXPECT_NEAR(found[i].start, truth[i].start, 4);
     EXPECT_NEAR(found[i].end, truth[i].end, 4);
@@ -88,9 +89,9 @@ TEST(FootContacts, SkateRatioCountsSlidesBelowFiveCentimetres) {
   SoleTracks t;
   const int nf = 121;
   for (int f = 0; f < nf; ++f) {
-    t.tracks[0].emplace_back(0.0, 0.0, 0.01);                    // planted
-    t.tracks[2].emplace_back(f * 1.0 / kFps, 0.0, 0.01);          // slides 1 m/s: 5 cm per 20-fps step
-    t.tracks[3].emplace_back(f * 1.0 / kFps, 0.0, 0.30);          // moving but high: not a contact
+    t.tracks[0].emplace_back(0.0, 0.0, 0.01);             // planted
+    t.tracks[2].emplace_back(f * 1.0 / kFps, 0.0, 0.01);  // slides 1 m/s: 5 cm per 20-fps step
+    t.tracks[3].emplace_back(f * 1.0 / kFps, 0.0, 0.30);  // moving but high: not a contact
   }
   FootSkate at20 = FootSkateRatio(t, nf, kFps, 0.0, {});
   EXPECT_DOUBLE_EQ(at20.eval_fps, 20.0);
@@ -105,8 +106,8 @@ TEST(FootContacts, SkateRatioCountsSlidesBelowFiveCentimetres) {
 class WalkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string error =
-        mapping_fixtures::LoadClipOnChild(mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &walk);
+    const std::string error = mapping_fixtures::LoadClipOnChild(
+        mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh"), 9.0, &walk);
     ASSERT_TRUE(error.empty()) << error;
   }
   RetargetRequest Request() const { return mapping_fixtures::BareRequest(walk); }
@@ -124,11 +125,12 @@ TEST_F(WalkTest, PlantedFeetMeetTheirGoalsAndReportSkating) {
   ASSERT_TRUE(Retarget(Request(), s, &r).ok());
   const FootReport& f = r.feet;
   ASSERT_TRUE(f.measured && f.planted);
-  std::printf("walk -> child: %d planted goals, plant error %.3g m, root drop %.3f m\n", f.plant_goals, f.plant_error_m, f.root_drop_m);
-  std::printf("skate ratio @%.0f fps: source %.4f (%d/%d) naive %.4f (%d/%d) result %.4f (%d/%d)\n", f.skate_source.eval_fps,
-              f.skate_source.ratio, f.skate_source.skating_steps, f.skate_source.contact_steps, f.skate_naive.ratio,
-              f.skate_naive.skating_steps, f.skate_naive.contact_steps, f.skate_result.ratio, f.skate_result.skating_steps,
-              f.skate_result.contact_steps);
+  std::printf("walk -> child: %d planted goals, plant error %.3g m, root drop %.3f m\n", f.plant_goals, f.plant_error_m,
+              f.root_drop_m);
+  std::printf("skate ratio @%.0f fps: source %.4f (%d/%d) naive %.4f (%d/%d) result %.4f (%d/%d)\n",
+              f.skate_source.eval_fps, f.skate_source.ratio, f.skate_source.skating_steps, f.skate_source.contact_steps,
+              f.skate_naive.ratio, f.skate_naive.skating_steps, f.skate_naive.contact_steps, f.skate_result.ratio,
+              f.skate_result.skating_steps, f.skate_result.contact_steps);
   std::printf("skate ratio @clip %.0f fps: source %.4f naive %.4f result %.4f\n", f.skate_source_clip.eval_fps,
               f.skate_source_clip.ratio, f.skate_naive_clip.ratio, f.skate_result_clip.ratio);
   std::printf("largest knee jump (rad/frame): source %.4f naive %.4f result %.4f\n", f.knee_jump_source_rad,
@@ -201,7 +203,8 @@ TEST_F(WalkTest, PlantedToeTipsStayOnTheFloor) {
   double lowest = 1.0;
   for (int side = 0; side < 2; ++side) {
     ASSERT_EQ(static_cast<int>(tracks.tips[side].size()), r.motion.num_frames);
-    for (const Vector3d& tip : tracks.tips[side]) lowest = std::min(lowest, tip.z() - r.feet.target_floor_m - feet[side].tip_rest_m);
+    for (const Vector3d& tip : tracks.tips[side])
+      lowest = std::min(lowest, tip.z() - r.feet.target_floor_m - feet[side].tip_rest_m);
   }
   std::printf("lowest toe tip above the floor: %.4f m\n", lowest);
   EXPECT_GE(lowest, -kMetreTol);
@@ -218,9 +221,9 @@ TEST_F(WalkTest, TouchdownAndLiftOffAreRetimedOverTheFloor) {
   s.feet.touch_window_s = 0.0;
   ASSERT_TRUE(Retarget(Request(), s, &off).ok());
   std::printf("skating steps @20 fps: retimed %d/%d, not %d/%d; knee jump retimed %.5f not %.5f source %.5f rad\n",
-              on.feet.skate_result.skating_steps, on.feet.skate_result.contact_steps, off.feet.skate_result.skating_steps,
-              off.feet.skate_result.contact_steps, on.feet.knee_jump_result_rad, off.feet.knee_jump_result_rad,
-              on.feet.knee_jump_source_rad);
+              on.feet.skate_result.skating_steps, on.feet.skate_result.contact_steps,
+              off.feet.skate_result.skating_steps, off.feet.skate_result.contact_steps, on.feet.knee_jump_result_rad,
+              off.feet.knee_jump_result_rad, on.feet.knee_jump_source_rad);
   EXPECT_LE(on.feet.skate_result.skating_steps, off.feet.skate_result.skating_steps);
   EXPECT_LE(on.feet.skate_result.ratio, 0.02);
   EXPECT_LE(on.feet.skate_result.ratio, on.feet.skate_source.ratio);

@@ -40,8 +40,8 @@ class FootPlantTest : public ::testing::Test {
     settings.enabled = true;
   }
   Status Prepare(std::vector<std::string>* warnings) {
-    return PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, setup.root_scale, scratch.floor_m,
-                            settings, &in, &report, warnings);
+    return PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, setup.root_scale,
+                            scratch.floor_m, settings, &in, &report, warnings);
   }
   mapping_fixtures::ClipOnChild c;
   LegTracks source_legs, naive_legs;
@@ -65,8 +65,9 @@ TEST_F(FootPlantTest, PreparesFloorsContactsAndTheTransfersScale) {
   for (int k = 0; k < 4; ++k) EXPECT_FALSE(report.contacts[k].empty()) << k;
   // The plant's stride scale is the transfer's root scale, a user-set one included.
   EXPECT_DOUBLE_EQ(in.scale, setup.root_scale);
-  ASSERT_TRUE(PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, 0.5, scratch.floor_m, settings,
-                               &in, &report, &warnings).ok());
+  ASSERT_TRUE(PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, 0.5, scratch.floor_m,
+                               settings, &in, &report, &warnings)
+                  .ok());
   EXPECT_DOUBLE_EQ(in.scale, 0.5);
   // A given floor is the target's floor too.
   settings.floor_height_m = 0.01;
@@ -123,7 +124,9 @@ TEST_F(FootPlantTest, HeldPointsStayPutThroughEachContact) {
       for (const ContactInterval& contact : report.contacts[2 * side + k]) {
         std::optional<Vector3d> first;
         for (const PlannedGoal& pg : goals) {
-          if (pg.side != side || pg.goal.effector != joint || pg.goal.frame < contact.start || pg.goal.frame > contact.end) continue;
+          if (pg.side != side || pg.goal.effector != joint || pg.goal.frame < contact.start ||
+              pg.goal.frame > contact.end)
+            continue;
           if (!first) first = pg.goal.location_ms;
           worst = std::max(worst, (pg.goal.location_ms - *first).head<2>().norm());
           ++checked;
@@ -170,14 +173,16 @@ TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals
     EXPECT_LT(d.head<2>().norm(), 1e-12);
     EXPECT_LE(d.z(), 1e-12);
     EXPECT_GE(d.z(), -settings.max_root_drop_m - 1e-12);
-    EXPECT_EQ(m.rotations[static_cast<size_t>(f) * m.num_joints + 3], mapped.rotations[static_cast<size_t>(f) * m.num_joints + 3]);
+    EXPECT_EQ(m.rotations[static_cast<size_t>(f) * m.num_joints + 3],
+              mapped.rotations[static_cast<size_t>(f) * m.num_joints + 3]);
   }
 }
 
 TEST_F(FootPlantTest, MeasuresTheResult) {
   std::vector<std::string> warnings;
   ASSERT_TRUE(Prepare(&warnings).ok());
-  ASSERT_TRUE(MeasureFeet(c.child, c.child_map, in, mapped, c.clip.motion, source_legs, naive_legs, settings, &report).ok());
+  ASSERT_TRUE(
+      MeasureFeet(c.child, c.child_map, in, mapped, c.clip.motion, source_legs, naive_legs, settings, &report).ok());
   // The mapped motion measured as the result is the naive copy.
   EXPECT_EQ(report.skate_result.skating_steps, report.skate_naive.skating_steps);
   EXPECT_EQ(report.skate_result.contact_steps, report.skate_naive.contact_steps);
@@ -186,8 +191,9 @@ TEST_F(FootPlantTest, MeasuresTheResult) {
 }
 
 TEST(FootPlantSettingsTest, RefusesOutOfRangeWithTheRanges) {
-  const std::string ranges = "foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
-                             "touch window in [0, 1] s, swing blend > 0 s)";
+  const std::string ranges =
+      "foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
+      "touch window in [0, 1] s, swing blend > 0 s)";
   EXPECT_TRUE(ValidateFootPlantSettings(FootPlantSettings()).ok());
   auto refused = [&](void (*change)(FootPlantSettings*), const char* what) {
     FootPlantSettings s;

@@ -31,8 +31,9 @@ void ScoreScene(const testing::GlanceScene& scene, const GazeSettings& settings,
   ASSERT_TRUE(sight.ok()) << sight.status.message;
   GazeContext ctx;
   GazeResult out;
-  ASSERT_TRUE(FindGazeConstraints(scene.skeleton, track, scene.motion.fps, sight.value, scene.tags, tags, settings,
-                                  &ctx, &out).ok());
+  ASSERT_TRUE(
+      FindGazeConstraints(scene.skeleton, track, scene.motion.fps, sight.value, scene.tags, tags, settings, &ctx, &out)
+          .ok());
   std::vector<char> used(out.constraints.size(), 0);
   const int early = static_cast<int>(kEarlyS * scene.motion.fps);
   for (const testing::Glance& truth : scene.glances) {

@@ -60,13 +60,15 @@ TEST_F(GazeSolveTest, OneFrameLooksAtThePointAndTheNeckTakesItsShare) {
 }
 
 TEST_F(GazeSolveTest, StageKeysTheNeckHeadChainAndWarnsOnASecondPointAtOneFrame) {
-  const std::vector<GazeGoal> gaze = {{300, PointAside(300)}, {100, PointAside(100)}, {300, PointAside(300) + Vector3d(0, 0, 0.3)}};
+  const std::vector<GazeGoal> gaze = {
+      {300, PointAside(300)}, {100, PointAside(100)}, {300, PointAside(300) + Vector3d(0, 0, 0.3)}};
   ChainKeys keys = ChainKeysFor(chains.joints[static_cast<int>(ChainKind::kNeckHead)], setup.source_of_target);
   Motion m = mapped;
   InterpolateScratch scratch;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveGazeGoals(c.child, rig, gaze, 0.25, c.clip.motion, InterpolationMode::kWarp, &m, &keys, &pose, &scratch,
-                             &warnings).ok());
+  ASSERT_TRUE(SolveGazeGoals(c.child, rig, gaze, 0.25, c.clip.motion, InterpolationMode::kWarp, &m, &keys, &pose,
+                             &scratch, &warnings)
+                  .ok());
   EXPECT_EQ(keys.frames, (std::vector<int>{100, 300}));
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_EQ(warnings[0], "gaze 2: a second gaze point at the same frame wins");

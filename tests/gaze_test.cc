@@ -16,7 +16,7 @@
 namespace mimic {
 namespace {
 
-constexpr double kOnBoxTol = 1e-6;     // metres: a hit point lies on the box surface
+constexpr double kOnBoxTol = 1e-6;  // metres: a hit point lies on the box surface
 constexpr double kDirTol = 1e-9;
 constexpr double kFixationTolS = 4.0 / 120.0;
 
@@ -37,9 +37,9 @@ TEST(Gaze, RayBoxDistance) {
   b.half_extents = Eigen::Vector3d(0.5, 0.25, 0.5);
   const Eigen::Vector3d o(0, 0, 1);
   EXPECT_NEAR(RayBoxDistance(o, Eigen::Vector3d(0, -1, 0), b), 1.75, kDirTol);
-  EXPECT_EQ(RayBoxDistance(o, Eigen::Vector3d(0, 1, 0), b), -1.0);              // behind
-  EXPECT_EQ(RayBoxDistance(o, Eigen::Vector3d(1, 0, 0), b), -1.0);              // beside
-  EXPECT_EQ(RayBoxDistance(b.center, Eigen::Vector3d(0, -1, 0), b), -1.0);      // from inside
+  EXPECT_EQ(RayBoxDistance(o, Eigen::Vector3d(0, 1, 0), b), -1.0);          // behind
+  EXPECT_EQ(RayBoxDistance(o, Eigen::Vector3d(1, 0, 0), b), -1.0);          // beside
+  EXPECT_EQ(RayBoxDistance(b.center, Eigen::Vector3d(0, -1, 0), b), -1.0);  // from inside
   // Rotated 45 degrees about Z: the ray now enters through a slanted face.
   b.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()));
   const double t = RayBoxDistance(o, Eigen::Vector3d(0, -1, 0), b);
@@ -65,15 +65,15 @@ TEST(Gaze, LineOfSightFromLeftRightWhenNoEyes) {
   Skeleton s;
   const int hips = s.AddJoint("Hips", -1, Eigen::Vector3d(0, 0, 1));
   const int chest = s.AddJoint("Chest", hips, Eigen::Vector3d(0, 0, 0.4));
-  s.AddJoint("Head", chest, Eigen::Vector3d(0, 0, 0.2), Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())));
+  s.AddJoint("Head", chest, Eigen::Vector3d(0, 0, 0.2),
+             Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())));
   s.AddJoint("LeftShoulder", chest, Eigen::Vector3d(0.18, 0, 0));
   s.AddJoint("RightShoulder", chest, Eigen::Vector3d(-0.18, 0, 0));
   Result<LineOfSight> los = FindLineOfSight(s);
   ASSERT_TRUE(los.ok()) << los.status.message;
   // Forward is -Y in the world (left x up = X x Z); the head's rest frame is pitched, so in the
   // head frame it is that rotated back.
-  const Eigen::Vector3d expected =
-      Eigen::AngleAxisd(-0.5, Eigen::Vector3d::UnitX()) * Eigen::Vector3d(0, -1, 0);
+  const Eigen::Vector3d expected = Eigen::AngleAxisd(-0.5, Eigen::Vector3d::UnitX()) * Eigen::Vector3d(0, -1, 0);
   EXPECT_NEAR((los.value.forward_ls - expected).norm(), 0.0, kDirTol);
   EXPECT_TRUE(los.value.eyes.empty());
 }

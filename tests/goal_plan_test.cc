@@ -115,7 +115,8 @@ TEST_F(GoalPlanTest, LimbTargetReachAndPole) {
   std::vector<Quaterniond> rests;
   RestPose(c.child, &heads, &rests);
   const double reach = LimbReach(pg.limb, heads);
-  EXPECT_NEAR(reach, (heads[pg.limb.lower] - heads[pg.limb.upper]).norm() + (heads[pg.limb.end] - heads[pg.limb.lower]).norm(),
+  EXPECT_NEAR(reach,
+              (heads[pg.limb.lower] - heads[pg.limb.upper]).norm() + (heads[pg.limb.end] - heads[pg.limb.lower]).norm(),
               1e-12);
   EXPECT_GT(reach, 0.3);
   const Vector3d forward(0.0, -1.0, 0.0);

@@ -89,7 +89,8 @@ TEST(TwoBoneIk, OffsetOrientationAndUnreachable) {
   ot.offset_ls = Vector3d(0.06, -0.03, 0.02);
   ot.position_ms = po.positions_ms[3] + Vector3d(0.2, -0.3, -0.15);
   ASSERT_TRUE(SolveTwoBone(s, {3, 4, 5}, ot, {}, &po, &rep).ok());
-  std::printf("two-bone with a point offset: FK error %.3g m after %d passes\n", (Fk(s, po, 5, ot.offset_ls) - ot.position_ms).norm(), rep.iterations);
+  std::printf("two-bone with a point offset: FK error %.3g m after %d passes\n",
+              (Fk(s, po, 5, ot.offset_ls) - ot.position_ms).norm(), rep.iterations);
   EXPECT_LT((Fk(s, po, 5, ot.offset_ls) - ot.position_ms).norm(), 1e-6);
 
   FramePose far = Bent(s);

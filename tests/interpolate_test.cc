@@ -71,7 +71,8 @@ TEST(Interpolate, ProfileProgressEqualsSHat) {
   keys.source_joints = {0, 1};
   keys.frames = {10, 60, 110};
   const Quaterniond k0a(Eigen::AngleAxisd(0.1, Vector3d::UnitX())), k0b(Eigen::AngleAxisd(-0.3, Vector3d::UnitY()));
-  const Quaterniond k1a(Eigen::AngleAxisd(1.4, Vector3d(0, 1, 1).normalized())), k1b(Eigen::AngleAxisd(0.8, Vector3d::UnitZ()));
+  const Quaterniond k1a(Eigen::AngleAxisd(1.4, Vector3d(0, 1, 1).normalized())),
+      k1b(Eigen::AngleAxisd(0.8, Vector3d::UnitZ()));
   const Quaterniond k2a(Eigen::AngleAxisd(0.5, Vector3d::UnitZ())), k2b(Eigen::AngleAxisd(0.2, Vector3d::UnitX()));
   keys.rotations = {k0a, k0b, k1a, k1b, k2a, k2b};
   InterpolateScratch scratch;
@@ -92,7 +93,8 @@ TEST(Interpolate, ProfileProgressEqualsSHat) {
   }
   std::printf("profile mode: max |progress - s_hat| = %.2e\n", worst);
   EXPECT_LT(worst, 1e-3);
-  for (int k = 0; k < 3; ++k) EXPECT_LT(target.rotation(keys.frames[k], 0).angularDistance(keys.rotations[k * 2]), 1e-12);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_LT(target.rotation(keys.frames[k], 0).angularDistance(keys.rotations[k * 2]), 1e-12);
   EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(target));
 }
 
@@ -100,7 +102,9 @@ TEST(Interpolate, WarpHitsKeysAndKeepsDetail) {
   const Motion source = Source(121);
   Motion mapped = Source(121);
   // Add detail (a wobble) the keys do not have.
-  for (int f = 0; f < 121; ++f) mapped.rotations[f * 2] = mapped.rotations[f * 2] * Quaterniond(Eigen::AngleAxisd(0.05 * std::sin(f * 0.7), Vector3d::UnitX()));
+  for (int f = 0; f < 121; ++f)
+    mapped.rotations[f * 2] =
+        mapped.rotations[f * 2] * Quaterniond(Eigen::AngleAxisd(0.05 * std::sin(f * 0.7), Vector3d::UnitX()));
   Motion target = mapped;
   ChainKeys keys;
   keys.joints = {0};
@@ -112,7 +116,8 @@ TEST(Interpolate, WarpHitsKeysAndKeepsDetail) {
   ASSERT_TRUE(InterpolateChain(keys, source, InterpolationMode::kWarp, &target, &scratch).ok());
   // Same correction at both keys: between them it is applied exactly, detail intact.
   double worst = 0.0;
-  for (int f = 30; f <= 90; ++f) worst = std::max(worst, target.rotation(f, 0).angularDistance(mapped.rotation(f, 0) * c));
+  for (int f = 30; f <= 90; ++f)
+    worst = std::max(worst, target.rotation(f, 0).angularDistance(mapped.rotation(f, 0) * c));
   EXPECT_LT(worst, 1e-9);
   // The clip's ends keep the mapped pose; the correction fades in and out without a jump.
   EXPECT_LT(target.rotation(0, 0).angularDistance(mapped.rotation(0, 0)), 1e-12);

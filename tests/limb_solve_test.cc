@@ -36,7 +36,9 @@ class LimbSolveTest : public mapping_fixtures::DrinkOnChildTest {
   }
   double ErrorAt(const Motion& m, const EffectorGoal& g, int f) {
     LoadFrame(m, f, &pose, c.child);
-    return (PointOnJoint(pose, g.effector, g.effector_offset_ls) - GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data())).norm();
+    return (PointOnJoint(pose, g.effector, g.effector_offset_ls) -
+            GoalLocation(g, pose.positions_ms.data(), pose.rotations_ms.data()))
+        .norm();
   }
   Status Plan(const std::vector<EffectorGoal>& goals, std::vector<PlannedGoal>* plan, GoalFrames* frames) {
     std::vector<std::string> warnings;
@@ -68,7 +70,8 @@ TEST_F(LimbSolveTest, HeldGoalsAreMetAndOtherChainsKeepTheMappedAngles) {
   EXPECT_EQ(arm.size(), 11u);
   EXPECT_TRUE(anchors[static_cast<int>(ChainKind::kRightArm)].empty());
   const int other = c.child_map[Role::kRightForearm];
-  for (int f = 0; f < m.num_frames; f += 13) EXPECT_EQ(m.rotation(f, other).coeffs(), mapped.rotation(f, other).coeffs());
+  for (int f = 0; f < m.num_frames; f += 13)
+    EXPECT_EQ(m.rotation(f, other).coeffs(), mapped.rotation(f, other).coeffs());
 }
 
 TEST_F(LimbSolveTest, ARelativeGoalOnTheOtherConstrainedHandIsSolvedOnItsFinalMotion) {
@@ -94,8 +97,10 @@ TEST_F(LimbSolveTest, ARelativeGoalOnTheOtherConstrainedHandIsSolvedOnItsFinalMo
 TEST_F(LimbSolveTest, TwoGoalsOnOneLimbAtAFrameWarn) {
   std::vector<PlannedGoal> plan;
   GoalFrames frames;
-  ASSERT_TRUE(Plan({HandGoal(Role::kLeftHand, 200, Vector3d(0.02, 0, 0)), HandGoal(Role::kLeftHand, 205, Vector3d(0, 0.02, 0))},
-                   &plan, &frames).ok());
+  ASSERT_TRUE(
+      Plan({HandGoal(Role::kLeftHand, 200, Vector3d(0.02, 0, 0)), HandGoal(Role::kLeftHand, 205, Vector3d(0, 0.02, 0))},
+           &plan, &frames)
+          .ok());
   Motion m = mapped;
   ChainAnchors anchors;
   std::vector<std::string> warnings;

@@ -63,7 +63,8 @@ TEST_F(RetargetReportTest, GoalErrorsAreMeasuredThroughForwardKinematics) {
   EXPECT_NEAR(plant_error, 0.02, 1e-9);
   EXPECT_EQ(plan[2].report.error_before_m, 0.0);
   ASSERT_EQ(warnings.size(), 1u);  // the unreached caller's goal; planted goals are not warned
-  EXPECT_EQ(warnings[0].rfind("goal 1 ('" + c.child.names[hand] + "' at frame 200): out of reach, ", 0), 0u) << warnings[0];
+  EXPECT_EQ(warnings[0].rfind("goal 1 ('" + c.child.names[hand] + "' at frame 200): out of reach, ", 0), 0u)
+      << warnings[0];
 }
 
 TEST_F(RetargetReportTest, CarriedObjectsWaitFollowAndStay) {
@@ -82,12 +83,16 @@ TEST_F(RetargetReportTest, CarriedObjectsWaitFollowAndStay) {
   const int nf = mapped.num_frames;
   ASSERT_EQ(static_cast<int>(out[0].positions_ms.size()), nf);
   for (int f = 50; f <= 150; f += 10) {
-    EXPECT_LT((out[0].positions_ms[f] - (track.position(f, hand) + track.rotation(f, hand) * o.offset_position_ls)).norm(), 1e-12);
+    EXPECT_LT(
+        (out[0].positions_ms[f] - (track.position(f, hand) + track.rotation(f, hand) * o.offset_position_ls)).norm(),
+        1e-12);
     EXPECT_LT(out[0].rotations_ms[f].angularDistance(track.rotation(f, hand) * o.offset_rotation_ls), 1e-9);
   }
   EXPECT_EQ(out[0].positions_ms[0], out[0].positions_ms[50]);
   EXPECT_EQ(out[0].positions_ms[nf - 1], out[0].positions_ms[150]);
-  EXPECT_LT((out[1].positions_ms[nf - 1] - (track.position(nf - 1, hand) + track.rotation(nf - 1, hand) * o.offset_position_ls)).norm(),
+  EXPECT_LT((out[1].positions_ms[nf - 1] -
+             (track.position(nf - 1, hand) + track.rotation(nf - 1, hand) * o.offset_position_ls))
+                .norm(),
             1e-12);
   ASSERT_TRUE(TrackCarried(c.child, mapped, {}, &out).ok());
   EXPECT_TRUE(out.empty());

@@ -20,17 +20,22 @@ using Eigen::Vector3d;
 
 // Gaze error by FK with the project's line of sight (gaze.h, not the mapping's code): the
 // head's ray from the eye midpoint, and each eye's ray along the same rest forward.
-double SightErrorDeg(const Skeleton& s, const PoseTrack& t, int f, const Vector3d& point, const std::vector<int>& eyes) {
+double SightErrorDeg(const Skeleton& s, const PoseTrack& t, int f, const Vector3d& point,
+                     const std::vector<int>& eyes) {
   Result<LineOfSight> los = FindLineOfSight(s);
   EXPECT_TRUE(los.ok());
   std::vector<Vector3d> hr;
   std::vector<Quaterniond> qr;
   RestPose(s, &hr, &qr);
   const int h = los.value.head;
-  auto angle = [](const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI; };
-  double worst = angle(t.rotation(f, h) * los.value.forward_ls, point - (t.position(f, h) + t.rotation(f, h) * los.value.origin_ls));
+  auto angle = [](const Vector3d& a, const Vector3d& b) {
+    return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+  };
+  double worst = angle(t.rotation(f, h) * los.value.forward_ls,
+                       point - (t.position(f, h) + t.rotation(f, h) * los.value.origin_ls));
   const Vector3d forward_rest = qr[h] * los.value.forward_ls;
-  for (int e : eyes) worst = std::max(worst, angle(t.rotation(f, e) * (qr[e].conjugate() * forward_rest), point - t.position(f, e)));
+  for (int e : eyes)
+    worst = std::max(worst, angle(t.rotation(f, e) * (qr[e].conjugate() * forward_rest), point - t.position(f, e)));
   return worst;
 }
 
@@ -107,9 +112,10 @@ class RetargetTest : public ::testing::Test {
   // Goal location and effector point of the result, by FK (not trusting the report).
   double ErrorAt(const Skeleton& target, const PoseTrack& t, const EffectorGoal& g, int f) {
     const Vector3d p = t.position(f, g.effector) + t.rotation(f, g.effector) * g.effector_offset_ls;
-    const Vector3d want = g.kind == GoalLocationKind::kAbsolute
-                              ? g.location_ms
-                              : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+    const Vector3d want =
+        g.kind == GoalLocationKind::kAbsolute
+            ? g.location_ms
+            : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
     (void)target;
     return (p - want).norm();
   }
@@ -132,12 +138,14 @@ class RetargetTest : public ::testing::Test {
       bool reachable = true;
       for (int f = g.first(); f <= g.last(); ++f) {
         worst = std::max(worst, ErrorAt(target, t, g, f));
-        const Vector3d want = g.kind == GoalLocationKind::kAbsolute ? g.location_ms
-                                  : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+        const Vector3d want =
+            g.kind == GoalLocationKind::kAbsolute
+                ? g.location_ms
+                : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
         reachable &= (want - mapped.position(f, sh)).norm() < reach;
       }
-      std::printf("%s %s goal %zu (%s, frames %d..%d): error before %.1f mm, after (FK) %.2e mm, report %.2e mm%s\n", label,
-                  mode == InterpolationMode::kProfile ? "profile" : "warp", i,
+      std::printf("%s %s goal %zu (%s, frames %d..%d): error before %.1f mm, after (FK) %.2e mm, report %.2e mm%s\n",
+                  label, mode == InterpolationMode::kProfile ? "profile" : "warp", i,
                   g.kind == GoalLocationKind::kAbsolute ? "absolute" : "relative hold", g.first(), g.last(),
                   res.goals[i].error_before_m * 1e3, worst * 1e3, res.goals[i].error_after_m * 1e3,
                   reachable ? "" : " (not reachable from the mapped shoulder)");
@@ -149,7 +157,8 @@ class RetargetTest : public ::testing::Test {
     }
     // Gaze, measured by FK with the project's line of sight (head ray and both eyes).
     for (size_t i = 0; i < req.gaze.size(); ++i) {
-      const double worst = SightErrorDeg(target, t, req.gaze[i].frame, req.gaze[i].point_ms, {tmap[Role::kLeftEye], tmap[Role::kRightEye]});
+      const double worst = SightErrorDeg(target, t, req.gaze[i].frame, req.gaze[i].point_ms,
+                                         {tmap[Role::kLeftEye], tmap[Role::kRightEye]});
       std::printf("%s gaze %zu at frame %d: before %.2f deg, after %.2e deg\n", label, i, req.gaze[i].frame,
                   res.gaze[i].error_before_deg, worst);
       EXPECT_LE(worst, mapping_fixtures::kDegTol);
@@ -159,21 +168,28 @@ class RetargetTest : public ::testing::Test {
     std::vector<int> all(target.num_joints()), src_all(clip.skeleton.num_joints());
     for (int j = 0; j < target.num_joints(); ++j) all[j] = j;
     for (int j = 0; j < clip.skeleton.num_joints(); ++j) src_all[j] = j;
-    const double src_max = mapping_fixtures::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_all);
+    const double src_max =
+        mapping_fixtures::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_all);
     double res_max = 0.0;
     for (const EffectorGoal& g : req.goals) {
-      res_max = std::max(res_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, all));
+      res_max =
+          std::max(res_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, all));
     }
-    std::printf("%s angular acceleration around constraint frames: max %.0f rad/s^2 (source's max %.0f)\n", label, res_max, src_max);
+    std::printf("%s angular acceleration around constraint frames: max %.0f rad/s^2 (source's max %.0f)\n", label,
+                res_max, src_max);
     EXPECT_LE(res_max, src_max);
     // The same for the constrained arm alone, against the source's arm (informative).
-    const std::vector<int> arm = {tmap[Role::kLeftClavicle], tmap[Role::kLeftUpperArm], tmap[Role::kLeftForearm], tmap[Role::kLeftHand]};
-    const std::vector<int> src_arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
+    const std::vector<int> arm = {tmap[Role::kLeftClavicle], tmap[Role::kLeftUpperArm], tmap[Role::kLeftForearm],
+                                  tmap[Role::kLeftHand]};
+    const std::vector<int> src_arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm],
+                                      map[Role::kLeftHand]};
     double arm_max = 0.0;
     for (const EffectorGoal& g : req.goals) {
-      arm_max = std::max(arm_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, arm));
+      arm_max =
+          std::max(arm_max, mapping_fixtures::MaxAngularAcceleration(res.motion, g.first() - 15, g.last() + 15, arm));
     }
-    std::printf("%s   left arm only: max %.0f rad/s^2 around constraints (source's left arm max %.0f over the clip)\n", label, arm_max,
+    std::printf("%s   left arm only: max %.0f rad/s^2 around constraints (source's left arm max %.0f over the clip)\n",
+                label, arm_max,
                 mapping_fixtures::MaxAngularAcceleration(clip.motion, 0, clip.motion.num_frames - 1, src_arm));
     EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));
     EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(res.motion));
@@ -191,10 +207,12 @@ class RetargetTest : public ::testing::Test {
   }
 
   // Each interpolated arm joint's normalised progress equals s_hat of the source's arm chain.
-  void CheckProfile(const RetargetResult& res, const Skeleton& target, const BoneMap& tmap, const RetargetRequest& req) {
+  void CheckProfile(const RetargetResult& res, const Skeleton& target, const BoneMap& tmap,
+                    const RetargetRequest& req) {
     const std::vector<int>& arm = res.chains.joints[static_cast<int>(ChainKind::kLeftArm)];
     std::vector<int> src_arm;
-    for (int j : arm) src_arm.push_back(map[Role::kLeftClavicle] + (j - tmap[Role::kLeftClavicle]));  // same joint order
+    for (int j : arm)
+      src_arm.push_back(map[Role::kLeftClavicle] + (j - tmap[Role::kLeftClavicle]));  // same joint order
     const int periods[2][2] = {{req.goals[0].frame, req.goals[1].first()}, {req.goals[1].last(), req.goals[2].frame}};
     double worst = 0.0;
     for (const auto& pr : periods) {
@@ -227,7 +245,8 @@ class RetargetTest : public ::testing::Test {
     std::vector<Vector3d> h;
     std::vector<Quaterniond> q;
     RestPose(s, &h, &q);
-    return (h[m[Role::kLeftForearm]] - h[m[Role::kLeftUpperArm]]).norm() + (h[m[Role::kLeftHand]] - h[m[Role::kLeftForearm]]).norm();
+    return (h[m[Role::kLeftForearm]] - h[m[Role::kLeftUpperArm]]).norm() +
+           (h[m[Role::kLeftHand]] - h[m[Role::kLeftForearm]]).norm();
   }
 
   BvhClip clip;
@@ -258,9 +277,11 @@ TEST_F(RetargetTest, UnreachableIsClosestFiniteAndReported) {
   ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
   ASSERT_TRUE(ForwardKinematics(child, res.mapped, &m).ok());
   const double err = ErrorAt(child, t, req.goals[0], grasp);
-  const double straight = (req.goals[0].location_ms - m.position(grasp, map[Role::kLeftUpperArm])).norm() - child_reach(child, map);
-  std::printf("unreachable: remaining %.1f mm (arm alone from the mapped shoulder: %.1f mm; naive %.1f mm), reached=%d\n",
-              err * 1e3, straight * 1e3, res.goals[0].error_before_m * 1e3, res.goals[0].reached);
+  const double straight =
+      (req.goals[0].location_ms - m.position(grasp, map[Role::kLeftUpperArm])).norm() - child_reach(child, map);
+  std::printf(
+      "unreachable: remaining %.1f mm (arm alone from the mapped shoulder: %.1f mm; naive %.1f mm), reached=%d\n",
+      err * 1e3, straight * 1e3, res.goals[0].error_before_m * 1e3, res.goals[0].reached);
   EXPECT_FALSE(res.goals[0].reached);
   EXPECT_LE(err, straight + 1e-6);
   EXPECT_NEAR(err, res.goals[0].error_after_m, 1e-9);
@@ -310,7 +331,8 @@ TEST_F(RetargetTest, KeepsHandOrientationAtAGrasp) {
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
   const double deg = t.rotation(grasp, map[Role::kLeftHand]).angularDistance(src.rotation(grasp, hand)) * 180.0 / M_PI;
-  std::printf("grasp with orientation: position error %.4f mm, orientation error %.2e deg\n", res.goals[0].error_after_m * 1e3, deg);
+  std::printf("grasp with orientation: position error %.4f mm, orientation error %.2e deg\n",
+              res.goals[0].error_after_m * 1e3, deg);
   EXPECT_LE(res.goals[0].error_after_m, mapping_fixtures::kMetreTol);
   EXPECT_LT(deg, 1e-3);
 }
@@ -331,8 +353,11 @@ TEST_F(RetargetTest, FingerSensorWithOffset) {
   ASSERT_TRUE(Retarget(req, {}, &res).ok());
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(child, res.motion, &t).ok());
-  const double err = (t.position(grasp, finger) + t.rotation(grasp, finger) * Vector3d(0.02, 0.0, 0.0) - req.goals[0].location_ms).norm();
-  std::printf("finger sensor with offset: error before %.1f mm, after (FK) %.2e mm\n", res.goals[0].error_before_m * 1e3, err * 1e3);
+  const double err =
+      (t.position(grasp, finger) + t.rotation(grasp, finger) * Vector3d(0.02, 0.0, 0.0) - req.goals[0].location_ms)
+          .norm();
+  std::printf("finger sensor with offset: error before %.1f mm, after (FK) %.2e mm\n",
+              res.goals[0].error_before_m * 1e3, err * 1e3);
   EXPECT_LE(err, mapping_fixtures::kMetreTol);
   EXPECT_LT(res.motion.rotation(grasp, finger).angularDistance(res.mapped.rotation(grasp, finger)), 1e-12);
 }
@@ -346,32 +371,121 @@ TEST_F(RetargetTest, RefusesBrokenInputs) {
   };
   const RetargetRequest good = Request(child, map);
   ASSERT_TRUE(Retarget(good, {}, &res).ok());
-  { RetargetRequest r = good; r.source = nullptr; expect_refused(r, {}, "no source"); }
-  { RetargetRequest r = good; r.target = nullptr; expect_refused(r, {}, "no target"); }
-  { RetargetRequest r = good; r.source_motion = nullptr; expect_refused(r, {}, "no motion"); }
+  {
+    RetargetRequest r = good;
+    r.source = nullptr;
+    expect_refused(r, {}, "no source");
+  }
+  {
+    RetargetRequest r = good;
+    r.target = nullptr;
+    expect_refused(r, {}, "no target");
+  }
+  {
+    RetargetRequest r = good;
+    r.source_motion = nullptr;
+    expect_refused(r, {}, "no motion");
+  }
   Motion nan_motion = clip.motion;
   nan_motion.rotations[5] = Quaterniond(std::nan(""), 0, 0, 0);
-  { RetargetRequest r = good; r.source_motion = &nan_motion; expect_refused(r, {}, "NaN motion"); }
+  {
+    RetargetRequest r = good;
+    r.source_motion = &nan_motion;
+    expect_refused(r, {}, "NaN motion");
+  }
   Skeleton bad_skel = child;
   bad_skel.parents[3] = 7;
-  { RetargetRequest r = good; r.target = &bad_skel; expect_refused(r, {}, "bad target skeleton"); }
-  { RetargetRequest r = good; r.source_map[Role::kHead] = 1000; expect_refused(r, {}, "bad source map"); }
-  { RetargetRequest r = good; r.target_map[Role::kHead] = r.target_map[Role::kNeck]; expect_refused(r, {}, "bad target map"); }
-  { RetargetRequest r = good; r.goals[0].effector = -1; expect_refused(r, {}, "effector"); }
-  { RetargetRequest r = good; r.goals[0].frame = 100000; expect_refused(r, {}, "frame"); }
-  { RetargetRequest r = good; r.goals[1].hold_start = 250; expect_refused(r, {}, "hold without frame"); }
-  { RetargetRequest r = good; r.goals[1].hold_end = -1; expect_refused(r, {}, "half hold"); }
-  { RetargetRequest r = good; r.goals[0].location_ms.x() = std::nan(""); expect_refused(r, {}, "NaN location"); }
-  { RetargetRequest r = good; r.goals[1].relative_joint = 999; expect_refused(r, {}, "relative joint"); }
-  { RetargetRequest r = good; r.goals[1].relative_joint = r.goals[1].effector; expect_refused(r, {}, "relative to itself"); }
-  { RetargetRequest r = good; r.goals[0].keep_orientation = true; r.goals[0].orientation_ms = Quaterniond(0, 0, 0, 0); expect_refused(r, {}, "orientation"); }
-  { RetargetRequest r = good; r.gaze[0].frame = -3; expect_refused(r, {}, "gaze frame"); }
-  { RetargetRequest r = good; r.gaze[0].point_ms.z() = INFINITY; expect_refused(r, {}, "gaze point"); }
-  { RetargetRequest r = good; r.carried[0].effector = 500; expect_refused(r, {}, "carried effector"); }
-  { RetargetRequest r = good; r.carried[0].release_frame = r.carried[0].grasp_frame - 1; expect_refused(r, {}, "release before grasp"); }
-  { RetargetSettings s; s.reach_tolerance_m = 0.0; expect_refused(good, s, "tolerance"); }
-  { RetargetSettings s; s.neck_share = 2.0; expect_refused(good, s, "neck share"); }
-  const Status st = [&] { RetargetRequest r = good; r.goals[0].frame = 100000; return Retarget(r, {}, &res); }();
+  {
+    RetargetRequest r = good;
+    r.target = &bad_skel;
+    expect_refused(r, {}, "bad target skeleton");
+  }
+  {
+    RetargetRequest r = good;
+    r.source_map[Role::kHead] = 1000;
+    expect_refused(r, {}, "bad source map");
+  }
+  {
+    RetargetRequest r = good;
+    r.target_map[Role::kHead] = r.target_map[Role::kNeck];
+    expect_refused(r, {}, "bad target map");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[0].effector = -1;
+    expect_refused(r, {}, "effector");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[0].frame = 100000;
+    expect_refused(r, {}, "frame");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[1].hold_start = 250;
+    expect_refused(r, {}, "hold without frame");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[1].hold_end = -1;
+    expect_refused(r, {}, "half hold");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[0].location_ms.x() = std::nan("");
+    expect_refused(r, {}, "NaN location");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[1].relative_joint = 999;
+    expect_refused(r, {}, "relative joint");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[1].relative_joint = r.goals[1].effector;
+    expect_refused(r, {}, "relative to itself");
+  }
+  {
+    RetargetRequest r = good;
+    r.goals[0].keep_orientation = true;
+    r.goals[0].orientation_ms = Quaterniond(0, 0, 0, 0);
+    expect_refused(r, {}, "orientation");
+  }
+  {
+    RetargetRequest r = good;
+    r.gaze[0].frame = -3;
+    expect_refused(r, {}, "gaze frame");
+  }
+  {
+    RetargetRequest r = good;
+    r.gaze[0].point_ms.z() = INFINITY;
+    expect_refused(r, {}, "gaze point");
+  }
+  {
+    RetargetRequest r = good;
+    r.carried[0].effector = 500;
+    expect_refused(r, {}, "carried effector");
+  }
+  {
+    RetargetRequest r = good;
+    r.carried[0].release_frame = r.carried[0].grasp_frame - 1;
+    expect_refused(r, {}, "release before grasp");
+  }
+  {
+    RetargetSettings s;
+    s.reach_tolerance_m = 0.0;
+    expect_refused(good, s, "tolerance");
+  }
+  {
+    RetargetSettings s;
+    s.neck_share = 2.0;
+    expect_refused(good, s, "neck share");
+  }
+  const Status st = [&] {
+    RetargetRequest r = good;
+    r.goals[0].frame = 100000;
+    return Retarget(r, {}, &res);
+  }();
   EXPECT_NE(st.message.find("goal 0"), std::string::npos) << st.message;
 }
 
@@ -379,7 +493,8 @@ TEST_F(RetargetTest, RefusesBrokenInputs) {
 // strays from the mapped (source-detailed) motion and how hard it accelerates.
 TEST_F(RetargetTest, ModeQualityComparison) {
   const RetargetRequest req = Request(child, map);
-  std::vector<int> arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm], map[Role::kLeftHand]};
+  std::vector<int> arm = {map[Role::kLeftClavicle], map[Role::kLeftUpperArm], map[Role::kLeftForearm],
+                          map[Role::kLeftHand]};
   double deviation_deg[2] = {0.0, 0.0}, lost_detail[2] = {0.0, 0.0};  // [warp, profile]
   for (InterpolationMode mode : {InterpolationMode::kWarp, InterpolationMode::kProfile}) {
     RetargetSettings s;
@@ -394,8 +509,10 @@ TEST_F(RetargetTest, ModeQualityComparison) {
       for (int j : arm) {
         dev += res.motion.rotation(f, j).angularDistance(res.mapped.rotation(f, j));
         auto second = [&](const Motion& m) {
-          const Eigen::AngleAxisd a(SameHemisphere(m.rotation(f - 1, j).conjugate() * m.rotation(f, j), Quaterniond::Identity()));
-          const Eigen::AngleAxisd b(SameHemisphere(m.rotation(f, j).conjugate() * m.rotation(f + 1, j), Quaterniond::Identity()));
+          const Eigen::AngleAxisd a(
+              SameHemisphere(m.rotation(f - 1, j).conjugate() * m.rotation(f, j), Quaterniond::Identity()));
+          const Eigen::AngleAxisd b(
+              SameHemisphere(m.rotation(f, j).conjugate() * m.rotation(f + 1, j), Quaterniond::Identity()));
           return Vector3d(m.rotation(f, j) * (b.axis() * b.angle() - a.axis() * a.angle()));
         };
         detail += (second(res.motion) - second(res.mapped)).squaredNorm();
@@ -404,9 +521,10 @@ TEST_F(RetargetTest, ModeQualityComparison) {
     }
     std::vector<int> all(child.num_joints());
     for (int j = 0; j < child.num_joints(); ++j) all[j] = j;
-    std::printf("%s: mean arm deviation from mapped %.2f deg, RMS lost detail %.2e rad/frame^2, max accel %.0f rad/s^2\n",
-                mode == InterpolationMode::kWarp ? "warp" : "profile", dev / n * 180.0 / M_PI, std::sqrt(detail / n),
-                mapping_fixtures::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
+    std::printf(
+        "%s: mean arm deviation from mapped %.2f deg, RMS lost detail %.2e rad/frame^2, max accel %.0f rad/s^2\n",
+        mode == InterpolationMode::kWarp ? "warp" : "profile", dev / n * 180.0 / M_PI, std::sqrt(detail / n),
+        mapping_fixtures::MaxAngularAcceleration(res.motion, 0, res.motion.num_frames - 1, all));
     const int k = mode == InterpolationMode::kWarp ? 0 : 1;
     deviation_deg[k] = dev / n * 180.0 / M_PI;
     lost_detail[k] = std::sqrt(detail / n);
@@ -462,7 +580,8 @@ TEST(RetargetStool, SeatFootAndChinOnAChild) {
   chin.hold_end = 2300;
   chin.kind = GoalLocationKind::kRelative;
   chin.relative_joint = head;
-  chin.relative_offset_ls = head_ratio * (src.rotation(2250, head).conjugate() * (src.position(2250, hand) - src.position(2250, head)));
+  chin.relative_offset_ls =
+      head_ratio * (src.rotation(2250, head).conjugate() * (src.position(2250, hand) - src.position(2250, head)));
   req.goals.push_back(chin);
   for (InterpolationMode mode : {InterpolationMode::kWarp, InterpolationMode::kProfile}) {
     RetargetSettings settings;
@@ -477,9 +596,10 @@ TEST(RetargetStool, SeatFootAndChinOnAChild) {
       const EffectorGoal& g = req.goals[i];
       double worst = 0.0;
       for (int f = g.first(); f <= g.last(); ++f) {
-        const Vector3d want = g.kind == GoalLocationKind::kAbsolute
-                                  ? g.location_ms
-                                  : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
+        const Vector3d want =
+            g.kind == GoalLocationKind::kAbsolute
+                ? g.location_ms
+                : Vector3d(t.position(f, g.relative_joint) + t.rotation(f, g.relative_joint) * g.relative_offset_ls);
         worst = std::max(worst, (t.position(f, g.effector) - want).norm());
       }
       std::printf("stool %s %s hold [%d, %d]: error before %.1f mm, after (FK, worst frame) %.2e mm\n",
@@ -508,7 +628,8 @@ TEST_F(RetargetTest, HeadGoalKeepsGazeAndHeadOnlyGaze) {
   g.frame = 150;
   // Reachable by the neck alone: the head's point turned 6 degrees about the neck joint.
   const int neck = map[Role::kNeck];
-  g.location_ms = m.position(150, neck) + Eigen::AngleAxisd(0.1, Vector3d::UnitX()) * (m.position(150, head) - m.position(150, neck));
+  g.location_ms = m.position(150, neck) +
+                  Eigen::AngleAxisd(0.1, Vector3d::UnitX()) * (m.position(150, head) - m.position(150, neck));
   req.goals.push_back(g);
   RetargetResult res;
   ASSERT_TRUE(Retarget(req, {}, &res).ok());
@@ -550,7 +671,10 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
   // Late in the clip (frame 0 is CMU's calibration T-pose, hands 1.2 m apart).
   for (int f = 400; f + 30 < clip.motion.num_frames; ++f) {
     const double d = (src.position(f, lh) - src.position(f, rh)).norm();
-    if (d < closest) { closest = d; meet = f; }
+    if (d < closest) {
+      closest = d;
+      meet = f;
+    }
   }
   RetargetRequest req;
   req.source = &clip.skeleton;
@@ -576,8 +700,8 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
     const Vector3d want = t.position(f, rh) + t.rotation(f, rh) * g.relative_offset_ls;
     worst = std::max(worst, (t.position(f, lh) - want).norm());
   }
-  std::printf("hands meet at frame %d (source gap %.1f mm): hold [%d, %d] error before %.1f mm, after (FK) %.2e mm\n", meet,
-              closest * 1e3, g.first(), g.last(), res.goals[0].error_before_m * 1e3, worst * 1e3);
+  std::printf("hands meet at frame %d (source gap %.1f mm): hold [%d, %d] error before %.1f mm, after (FK) %.2e mm\n",
+              meet, closest * 1e3, g.first(), g.last(), res.goals[0].error_before_m * 1e3, worst * 1e3);
   EXPECT_LE(worst, mapping_fixtures::kMetreTol);
 
   // The right hand itself constrained just outside the hold (so it is interpolated during
@@ -598,8 +722,8 @@ TEST(RetargetHands, LeftHandOnRightHandChild) {
     const Vector3d want = t.position(f, rh) + t.rotation(f, rh) * g.relative_offset_ls;
     worst = std::max(worst, (t.position(f, lh) - want).norm());
   }
-  std::printf("  with the right hand moved by its own goals: left hold error %.2e mm, right goals %.2e / %.2e mm\n", worst * 1e3,
-              res.goals[1].error_after_m * 1e3, res.goals[2].error_after_m * 1e3);
+  std::printf("  with the right hand moved by its own goals: left hold error %.2e mm, right goals %.2e / %.2e mm\n",
+              worst * 1e3, res.goals[1].error_after_m * 1e3, res.goals[2].error_after_m * 1e3);
   EXPECT_LE(worst, mapping_fixtures::kMetreTol);
   EXPECT_LE(res.goals[1].error_after_m, mapping_fixtures::kMetreTol);
   EXPECT_LE(res.goals[2].error_after_m, mapping_fixtures::kMetreTol);
@@ -630,10 +754,14 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
   ASSERT_TRUE(Retarget(req, {}, &plain).ok());
   PoseTrack mapped;
   ASSERT_TRUE(ForwardKinematics(child, plain.mapped, &mapped).ok());
-  const std::pair<Role, Role> segments[] = {{Role::kLeftUpperArm, Role::kLeftForearm}, {Role::kLeftForearm, Role::kLeftHand},
-                                            {Role::kRightUpperArm, Role::kRightForearm}, {Role::kRightForearm, Role::kRightHand},
-                                            {Role::kLeftThigh, Role::kLeftShin}, {Role::kLeftShin, Role::kLeftFoot},
-                                            {Role::kRightThigh, Role::kRightShin}, {Role::kRightShin, Role::kRightFoot},
+  const std::pair<Role, Role> segments[] = {{Role::kLeftUpperArm, Role::kLeftForearm},
+                                            {Role::kLeftForearm, Role::kLeftHand},
+                                            {Role::kRightUpperArm, Role::kRightForearm},
+                                            {Role::kRightForearm, Role::kRightHand},
+                                            {Role::kLeftThigh, Role::kLeftShin},
+                                            {Role::kLeftShin, Role::kLeftFoot},
+                                            {Role::kRightThigh, Role::kRightShin},
+                                            {Role::kRightShin, Role::kRightFoot},
                                             {Role::kNeck, Role::kHead}};
   double worst = 0.0;
   for (int f = 0; f < src.num_frames; ++f) {
@@ -643,7 +771,8 @@ TEST(RetargetCrossRig, WalkOntoDazChildKeepsLimbDirections) {
       worst = std::max(worst, std::atan2(ds.cross(dt).norm(), ds.dot(dt)) * 180.0 / M_PI);
     }
   }
-  std::printf("3dsMax walk -> DAZ child: max limb/neck bone direction error %.2e deg over %d frames\n", worst, src.num_frames);
+  std::printf("3dsMax walk -> DAZ child: max limb/neck bone direction error %.2e deg over %d frames\n", worst,
+              src.num_frames);
   EXPECT_LT(worst, mapping_fixtures::kDegTol);
   for (Role foot : {Role::kLeftFoot, Role::kRightFoot}) {
     for (int lo = 100; lo + 120 < src.num_frames; lo += 300) {
@@ -707,7 +836,8 @@ TEST(RetargetBars, HandsOnABarPartlyOutOfReach) {
   for (size_t i = 0; i < req.goals.size(); ++i) {
     const EffectorGoal& g = req.goals[i];
     const bool left = i == 0;
-    const int up = map[left ? Role::kLeftUpperArm : Role::kRightUpperArm], lo = map[left ? Role::kLeftForearm : Role::kRightForearm];
+    const int up = map[left ? Role::kLeftUpperArm : Role::kRightUpperArm],
+              lo = map[left ? Role::kLeftForearm : Role::kRightForearm];
     const double reach = (h[lo] - h[up]).norm() + (h[g.effector] - h[lo]).norm();
     for (int f = g.first(); f <= g.last(); ++f) {
       const double err = (t.position(f, g.effector) - g.location_ms).norm();
@@ -724,9 +854,10 @@ TEST(RetargetBars, HandsOnABarPartlyOutOfReach) {
   }
   int spine = 0;
   for (const GoalReport& g : res.goals) spine += g.spine_used;
-  std::printf("bar holds: %d reachable frames (worst %.2e mm), %d out of reach (up to %.1f mm short; |error - arm "
-              "shortfall| <= %.2e mm); spine used for %d of 2 goals\n", reachable, worst_reached * 1e3, unreachable,
-              worst_short * 1e3, worst_closest * 1e3, spine);
+  std::printf(
+      "bar holds: %d reachable frames (worst %.2e mm), %d out of reach (up to %.1f mm short; |error - arm "
+      "shortfall| <= %.2e mm); spine used for %d of 2 goals\n",
+      reachable, worst_reached * 1e3, unreachable, worst_short * 1e3, worst_closest * 1e3, spine);
   EXPECT_LE(worst_reached, mapping_fixtures::kMetreTol);
   EXPECT_LE(worst_closest, 1e-6);
   EXPECT_TRUE(mapping_fixtures::AllFinite(res.motion));

@@ -161,11 +161,24 @@ Rig Mixamo(const std::string& ns) {
 }
 
 TEST(RigPresets, MixamoWithEachPrefix) {
-  const RoleBones want = {{kHips, "Hips"}, {kSpine, "Spine"}, {kChest, "Spine1"}, {kUpper, "Spine2"},
-                          {kNeck, "Neck"}, {kHead, "Head"}, {kEye, "LeftEye"}, {kClav, "LeftShoulder"},
-                          {kArm, "LeftArm"}, {kFore, "LeftForeArm"}, {kHand, "LeftHand"}, {kThigh, "LeftUpLeg"},
-                          {kShin, "LeftLeg"}, {kFoot, "LeftFoot"}, {kToes, "LeftToeBase"},
-                          {F(0, 0), "LeftHandThumb1"}, {F(1, 2), "LeftHandIndex3"}, {F(4, 0), "LeftHandPinky1"}};
+  const RoleBones want = {{kHips, "Hips"},
+                          {kSpine, "Spine"},
+                          {kChest, "Spine1"},
+                          {kUpper, "Spine2"},
+                          {kNeck, "Neck"},
+                          {kHead, "Head"},
+                          {kEye, "LeftEye"},
+                          {kClav, "LeftShoulder"},
+                          {kArm, "LeftArm"},
+                          {kFore, "LeftForeArm"},
+                          {kHand, "LeftHand"},
+                          {kThigh, "LeftUpLeg"},
+                          {kShin, "LeftLeg"},
+                          {kFoot, "LeftFoot"},
+                          {kToes, "LeftToeBase"},
+                          {F(0, 0), "LeftHandThumb1"},
+                          {F(1, 2), "LeftHandIndex3"},
+                          {F(4, 0), "LeftHandPinky1"}};
   for (const std::string ns : {"mixamorig:", "mixamorig1:", ""}) {
     SCOPED_TRACE("namespace '" + ns + "'");
     ExpectRig(Mixamo(ns), "mixamo", want, ns);
@@ -177,9 +190,17 @@ TEST(RigPresets, MixamoWithEachPrefix) {
 std::string MirrorDotL(const std::string& n) { return Replace(n, ".L", ".R"); }
 
 TEST(RigPresets, RigifyMetarig) {
-  NameParent centre = Chain({"spine", "spine.001", "spine.002", "spine.003", "spine.004", "spine.005", "spine.006"}, "");
-  Append(&centre, {{"face", "spine.006"}, {"nose", "face"}, {"nose.001", "nose"}, {"jaw", "face"}, {"chin", "jaw"},
-                   {"teeth.T", "face"}, {"teeth.B", "face"}, {"tongue", "face"}, {"tongue.001", "tongue"}});
+  NameParent centre =
+      Chain({"spine", "spine.001", "spine.002", "spine.003", "spine.004", "spine.005", "spine.006"}, "");
+  Append(&centre, {{"face", "spine.006"},
+                   {"nose", "face"},
+                   {"nose.001", "nose"},
+                   {"jaw", "face"},
+                   {"chin", "jaw"},
+                   {"teeth.T", "face"},
+                   {"teeth.B", "face"},
+                   {"tongue", "face"},
+                   {"tongue.001", "tongue"}});
   NameParent left = Chain({"shoulder.L", "upper_arm.L", "forearm.L", "hand.L"}, "spine.003");
   Append(&left, {{"breast.L", "spine.003"}, {"pelvis.L", "spine"}});
   const char* palms[] = {"palm.01.L", "palm.02.L", "palm.03.L", "palm.04.L"};
@@ -187,54 +208,98 @@ TEST(RigPresets, RigifyMetarig) {
   for (int i = 0; i < 4; ++i) {
     left.push_back({palms[i], "hand.L"});
     Append(&left, Chain({std::string(fingers[i]) + ".01.L", std::string(fingers[i]) + ".02.L",
-                         std::string(fingers[i]) + ".03.L"}, palms[i]));
+                         std::string(fingers[i]) + ".03.L"},
+                        palms[i]));
   }
   Append(&left, Chain({"thumb.01.L", "thumb.02.L", "thumb.03.L"}, "palm.01.L"));
   Append(&left, Chain({"thigh.L", "shin.L", "foot.L", "toe.L"}, "spine"));
-  Append(&left, {{"heel.02.L", "foot.L"}, {"eye.L", "face"}, {"ear.L", "face"}, {"lid.T.L", "face"},
-                 {"brow.B.L", "face"}, {"forehead.L", "face"}, {"temple.L", "face"}, {"cheek.T.L", "face"},
+  Append(&left, {{"heel.02.L", "foot.L"},
+                 {"eye.L", "face"},
+                 {"ear.L", "face"},
+                 {"lid.T.L", "face"},
+                 {"brow.B.L", "face"},
+                 {"forehead.L", "face"},
+                 {"temple.L", "face"},
+                 {"cheek.T.L", "face"},
                  {"lip.T.L", "face"}});
   const Rig rig = BuildRig(centre, left, MirrorDotL);
   ExpectRig(rig, "rigify_metarig",
-            {{kHips, "spine"}, {kSpine, "spine.001"}, {kChest, "spine.002"}, {kUpper, "spine.003"},
-             {kNeck, "spine.004"}, {kHead, "spine.006"}, {kEye, "eye.L"}, {kClav, "shoulder.L"},
-             {kArm, "upper_arm.L"}, {kFore, "forearm.L"}, {kHand, "hand.L"}, {kThigh, "thigh.L"},
-             {kShin, "shin.L"}, {kFoot, "foot.L"}, {kToes, "toe.L"}, {F(0, 0), "thumb.01.L"},
-             {F(1, 1), "f_index.02.L"}, {F(2, 2), "f_middle.03.L"}, {F(4, 0), "f_pinky.01.L"}});
+            {{kHips, "spine"},
+             {kSpine, "spine.001"},
+             {kChest, "spine.002"},
+             {kUpper, "spine.003"},
+             {kNeck, "spine.004"},
+             {kHead, "spine.006"},
+             {kEye, "eye.L"},
+             {kClav, "shoulder.L"},
+             {kArm, "upper_arm.L"},
+             {kFore, "forearm.L"},
+             {kHand, "hand.L"},
+             {kThigh, "thigh.L"},
+             {kShin, "shin.L"},
+             {kFoot, "foot.L"},
+             {kToes, "toe.L"},
+             {F(0, 0), "thumb.01.L"},
+             {F(1, 1), "f_index.02.L"},
+             {F(2, 2), "f_middle.03.L"},
+             {F(4, 0), "f_pinky.01.L"}});
 }
 
 TEST(RigPresets, RigifyGeneratedRig) {
-  NameParent centre = {{"root", ""}, {"MCH-torso.parent", "root"}, {"torso", "MCH-torso.parent"},
-                       {"hips", "torso"}, {"chest", "torso"}, {"neck", "chest"}, {"head", "neck"},
-                       {"tweak_spine", "hips"}, {"tweak_spine.001", "torso"}};
+  NameParent centre = {{"root", ""},      {"MCH-torso.parent", "root"}, {"torso", "MCH-torso.parent"},
+                       {"hips", "torso"}, {"chest", "torso"},           {"neck", "chest"},
+                       {"head", "neck"},  {"tweak_spine", "hips"},      {"tweak_spine.001", "torso"}};
   Append(&centre, Chain({"ORG-spine", "ORG-spine.001", "ORG-spine.002", "ORG-spine.003", "ORG-spine.004",
-                         "ORG-spine.005", "ORG-spine.006"}, "tweak_spine"));
+                         "ORG-spine.005", "ORG-spine.006"},
+                        "tweak_spine"));
   Append(&centre, Chain({"DEF-spine", "DEF-spine.001", "DEF-spine.002", "DEF-spine.003", "DEF-spine.004",
-                         "DEF-spine.005", "DEF-spine.006"}, "root"));
+                         "DEF-spine.005", "DEF-spine.006"},
+                        "root"));
   Append(&centre, {{"ORG-face", "ORG-spine.006"}, {"eyes", "head"}, {"jaw_master", "head"}});
   NameParent left = {{"DEF-pelvis.L", "DEF-spine"}, {"DEF-breast.L", "DEF-spine.003"}};
-  Append(&left, Chain({"DEF-shoulder.L", "DEF-upper_arm.L", "DEF-upper_arm.L.001", "DEF-forearm.L",
-                       "DEF-forearm.L.001", "DEF-hand.L"}, "DEF-spine.003"));
+  Append(&left, Chain({"DEF-shoulder.L", "DEF-upper_arm.L", "DEF-upper_arm.L.001", "DEF-forearm.L", "DEF-forearm.L.001",
+                       "DEF-hand.L"},
+                      "DEF-spine.003"));
   Append(&left, Chain({"DEF-palm.01.L", "DEF-f_index.01.L", "DEF-f_index.02.L", "DEF-f_index.03.L"}, "DEF-hand.L"));
   Append(&left, Chain({"DEF-thumb.01.L", "DEF-thumb.02.L", "DEF-thumb.03.L"}, "DEF-palm.01.L"));
-  Append(&left, Chain({"DEF-thigh.L", "DEF-thigh.L.001", "DEF-shin.L", "DEF-shin.L.001", "DEF-foot.L",
-                       "DEF-toe.L"}, "DEF-spine"));
+  Append(&left, Chain({"DEF-thigh.L", "DEF-thigh.L.001", "DEF-shin.L", "DEF-shin.L.001", "DEF-foot.L", "DEF-toe.L"},
+                      "DEF-spine"));
   Append(&left, Chain({"ORG-shoulder.L", "ORG-upper_arm.L", "ORG-forearm.L", "ORG-hand.L"}, "ORG-spine.003"));
   Append(&left, Chain({"ORG-thigh.L", "ORG-shin.L", "ORG-foot.L", "ORG-toe.L"}, "ORG-spine"));
-  Append(&left, {{"ORG-heel.02.L", "ORG-foot.L"}, {"ORG-eye.L", "ORG-face"}, {"MCH-eye.L", "ORG-face"},
-                 {"eye.L", "eyes"}, {"shoulder.L", "chest"}, {"MCH-upper_arm_parent.L", "root"}});
+  Append(&left, {{"ORG-heel.02.L", "ORG-foot.L"},
+                 {"ORG-eye.L", "ORG-face"},
+                 {"MCH-eye.L", "ORG-face"},
+                 {"eye.L", "eyes"},
+                 {"shoulder.L", "chest"},
+                 {"MCH-upper_arm_parent.L", "root"}});
   Append(&left, Chain({"upper_arm_fk.L", "forearm_fk.L", "hand_fk.L"}, "MCH-upper_arm_parent.L"));
-  Append(&left, {{"upper_arm_ik.L", "MCH-upper_arm_parent.L"}, {"MCH-forearm_ik.L", "upper_arm_ik.L"},
-                 {"hand_ik.L", "root"}, {"upper_arm_tweak.L", "ORG-shoulder.L"}, {"MCH-thigh_parent.L", "root"}});
+  Append(&left, {{"upper_arm_ik.L", "MCH-upper_arm_parent.L"},
+                 {"MCH-forearm_ik.L", "upper_arm_ik.L"},
+                 {"hand_ik.L", "root"},
+                 {"upper_arm_tweak.L", "ORG-shoulder.L"},
+                 {"MCH-thigh_parent.L", "root"}});
   Append(&left, Chain({"thigh_fk.L", "shin_fk.L", "foot_fk.L"}, "MCH-thigh_parent.L"));
-  Append(&left, {{"foot_ik.L", "root"}, {"foot_heel_ik.L", "foot_ik.L"}, {"toe.L", "foot_heel_ik.L"},
+  Append(&left, {{"foot_ik.L", "root"},
+                 {"foot_heel_ik.L", "foot_ik.L"},
+                 {"toe.L", "foot_heel_ik.L"},
                  {"thigh_ik.L", "MCH-thigh_parent.L"}});
   const Rig rig = BuildRig(centre, left, MirrorDotL);
   ExpectRig(rig, "rigify",
-            {{kHips, "DEF-spine"}, {kSpine, "DEF-spine.001"}, {kChest, "DEF-spine.002"}, {kUpper, "DEF-spine.003"},
-             {kNeck, "DEF-spine.004"}, {kHead, "DEF-spine.006"}, {kClav, "DEF-shoulder.L"},
-             {kArm, "DEF-upper_arm.L"}, {kFore, "DEF-forearm.L"}, {kHand, "DEF-hand.L"}, {kThigh, "DEF-thigh.L"},
-             {kShin, "DEF-shin.L"}, {kFoot, "DEF-foot.L"}, {kToes, "DEF-toe.L"}, {F(1, 0), "DEF-f_index.01.L"},
+            {{kHips, "DEF-spine"},
+             {kSpine, "DEF-spine.001"},
+             {kChest, "DEF-spine.002"},
+             {kUpper, "DEF-spine.003"},
+             {kNeck, "DEF-spine.004"},
+             {kHead, "DEF-spine.006"},
+             {kClav, "DEF-shoulder.L"},
+             {kArm, "DEF-upper_arm.L"},
+             {kFore, "DEF-forearm.L"},
+             {kHand, "DEF-hand.L"},
+             {kThigh, "DEF-thigh.L"},
+             {kShin, "DEF-shin.L"},
+             {kFoot, "DEF-foot.L"},
+             {kToes, "DEF-toe.L"},
+             {F(1, 0), "DEF-f_index.01.L"},
              {F(0, 2), "DEF-thumb.03.L"}});
 }
 
@@ -257,10 +322,11 @@ NameParent UnrealFingers(bool metacarpals) {
   return out;
 }
 
-const RoleBones kUnrealLimbs = {{kHead, "head"}, {kClav, "clavicle_l"}, {kArm, "upperarm_l"},
-                                {kFore, "lowerarm_l"}, {kHand, "hand_l"}, {kThigh, "thigh_l"}, {kShin, "calf_l"},
-                                {kFoot, "foot_l"}, {kToes, "ball_l"}, {F(0, 0), "thumb_01_l"},
-                                {F(1, 0), "index_01_l"}, {F(2, 2), "middle_03_l"}, {F(4, 1), "pinky_02_l"}};
+const RoleBones kUnrealLimbs = {{kHead, "head"},         {kClav, "clavicle_l"},   {kArm, "upperarm_l"},
+                                {kFore, "lowerarm_l"},   {kHand, "hand_l"},       {kThigh, "thigh_l"},
+                                {kShin, "calf_l"},       {kFoot, "foot_l"},       {kToes, "ball_l"},
+                                {F(0, 0), "thumb_01_l"}, {F(1, 0), "index_01_l"}, {F(2, 2), "middle_03_l"},
+                                {F(4, 1), "pinky_02_l"}};
 
 RoleBones With(RoleBones a, const RoleBones& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -274,48 +340,71 @@ TEST(RigPresets, UnrealMannequinUe4) {
   Append(&left, UnrealFingers(false));
   Append(&left, {{"lowerarm_twist_01_l", "lowerarm_l"}, {"upperarm_twist_01_l", "upperarm_l"}});
   Append(&left, Chain({"thigh_l", "calf_l", "foot_l", "ball_l"}, "pelvis"));
-  Append(&left, {{"calf_twist_01_l", "calf_l"}, {"thigh_twist_01_l", "thigh_l"}, {"ik_foot_l", "ik_foot_root"},
+  Append(&left, {{"calf_twist_01_l", "calf_l"},
+                 {"thigh_twist_01_l", "thigh_l"},
+                 {"ik_foot_l", "ik_foot_root"},
                  {"ik_hand_l", "ik_hand_gun"}});
-  ExpectRig(BuildRig(centre, left, MirrorSuffixL), "unreal_ue4",
-            With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_02"}, {kUpper, "spine_03"},
-                  {kNeck, "neck_01"}}, kUnrealLimbs));
+  ExpectRig(
+      BuildRig(centre, left, MirrorSuffixL), "unreal_ue4",
+      With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_02"}, {kUpper, "spine_03"}, {kNeck, "neck_01"}},
+           kUnrealLimbs));
 }
 
 TEST(RigPresets, UnrealMannequinUe5) {
-  NameParent centre = Chain({"root", "pelvis", "spine_01", "spine_02", "spine_03", "spine_04", "spine_05",
-                             "neck_01", "neck_02", "head"}, "");
-  Append(&centre, {{"ik_foot_root", "root"}, {"ik_hand_root", "root"}, {"ik_hand_gun", "ik_hand_root"},
-                   {"interaction", "root"}, {"center_of_mass", "root"}});
+  NameParent centre = Chain(
+      {"root", "pelvis", "spine_01", "spine_02", "spine_03", "spine_04", "spine_05", "neck_01", "neck_02", "head"}, "");
+  Append(&centre, {{"ik_foot_root", "root"},
+                   {"ik_hand_root", "root"},
+                   {"ik_hand_gun", "ik_hand_root"},
+                   {"interaction", "root"},
+                   {"center_of_mass", "root"}});
   NameParent left = Chain({"clavicle_l", "upperarm_l", "lowerarm_l", "hand_l"}, "spine_05");
   Append(&left, UnrealFingers(true));
-  Append(&left, {{"weapon_l", "hand_l"}, {"lowerarm_twist_01_l", "lowerarm_l"}, {"lowerarm_twist_02_l", "lowerarm_l"},
-                 {"upperarm_twist_01_l", "upperarm_l"}, {"upperarm_twist_02_l", "upperarm_l"},
-                 {"clavicle_out_l", "clavicle_l"}, {"clavicle_scap_l", "clavicle_l"}, {"clavicle_pec_l", "spine_05"},
-                 {"upperarm_correctiveRoot_l", "upperarm_l"}, {"upperarm_bck_l", "upperarm_correctiveRoot_l"},
-                 {"upperarm_fwd_l", "upperarm_correctiveRoot_l"}, {"lowerarm_correctiveRoot_l", "lowerarm_l"},
-                 {"lowerarm_in_l", "lowerarm_correctiveRoot_l"}, {"wrist_inner_l", "lowerarm_correctiveRoot_l"},
+  Append(&left, {{"weapon_l", "hand_l"},
+                 {"lowerarm_twist_01_l", "lowerarm_l"},
+                 {"lowerarm_twist_02_l", "lowerarm_l"},
+                 {"upperarm_twist_01_l", "upperarm_l"},
+                 {"upperarm_twist_02_l", "upperarm_l"},
+                 {"clavicle_out_l", "clavicle_l"},
+                 {"clavicle_scap_l", "clavicle_l"},
+                 {"clavicle_pec_l", "spine_05"},
+                 {"upperarm_correctiveRoot_l", "upperarm_l"},
+                 {"upperarm_bck_l", "upperarm_correctiveRoot_l"},
+                 {"upperarm_fwd_l", "upperarm_correctiveRoot_l"},
+                 {"lowerarm_correctiveRoot_l", "lowerarm_l"},
+                 {"lowerarm_in_l", "lowerarm_correctiveRoot_l"},
+                 {"wrist_inner_l", "lowerarm_correctiveRoot_l"},
                  {"wrist_outer_l", "lowerarm_correctiveRoot_l"}});
   Append(&left, Chain({"thigh_l", "calf_l", "foot_l", "ball_l"}, "pelvis"));
-  Append(&left, {{"calf_twist_01_l", "calf_l"}, {"calf_twist_02_l", "calf_l"}, {"thigh_twist_01_l", "thigh_l"},
-                 {"thigh_twist_02_l", "thigh_l"}, {"thigh_correctiveRoot_l", "thigh_l"},
-                 {"thigh_bck_l", "thigh_correctiveRoot_l"}, {"calf_correctiveRoot_l", "calf_l"},
-                 {"calf_knee_l", "calf_correctiveRoot_l"}, {"ankle_bck_l", "foot_l"}, {"ankle_fwd_l", "foot_l"},
-                 {"ik_foot_l", "ik_foot_root"}, {"ik_hand_l", "ik_hand_gun"}});
+  Append(&left, {{"calf_twist_01_l", "calf_l"},
+                 {"calf_twist_02_l", "calf_l"},
+                 {"thigh_twist_01_l", "thigh_l"},
+                 {"thigh_twist_02_l", "thigh_l"},
+                 {"thigh_correctiveRoot_l", "thigh_l"},
+                 {"thigh_bck_l", "thigh_correctiveRoot_l"},
+                 {"calf_correctiveRoot_l", "calf_l"},
+                 {"calf_knee_l", "calf_correctiveRoot_l"},
+                 {"ankle_bck_l", "foot_l"},
+                 {"ankle_fwd_l", "foot_l"},
+                 {"ik_foot_l", "ik_foot_root"},
+                 {"ik_hand_l", "ik_hand_gun"}});
   // Five spine bones onto three roles: bottom, middle, and the one the clavicles hang from.
-  ExpectRig(BuildRig(centre, left, MirrorSuffixL), "unreal_ue5",
-            With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_03"}, {kUpper, "spine_05"},
-                  {kNeck, "neck_01"}}, kUnrealLimbs));
+  ExpectRig(
+      BuildRig(centre, left, MirrorSuffixL), "unreal_ue5",
+      With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_03"}, {kUpper, "spine_05"}, {kNeck, "neck_01"}},
+           kUnrealLimbs));
 }
 
 // ---------------------------------------------------------------------------------- MakeHuman / MPFB
 
 TEST(RigPresets, MakeHumanDefault) {
-  NameParent centre = Chain({"root", "spine05", "spine04", "spine03", "spine02", "spine01", "neck01", "neck02",
-                             "neck03", "head"}, "");
+  NameParent centre =
+      Chain({"root", "spine05", "spine04", "spine03", "spine02", "spine01", "neck01", "neck02", "neck03", "head"}, "");
   Append(&centre, {{"jaw", "head"}, {"tongue00", "jaw"}, {"special04", "head"}});
   NameParent left = {{"eye.L", "head"}, {"breast.L", "spine02"}};
-  Append(&left, Chain({"clavicle.L", "shoulder01.L", "upperarm01.L", "upperarm02.L", "lowerarm01.L",
-                       "lowerarm02.L", "wrist.L"}, "spine03"));
+  Append(&left, Chain({"clavicle.L", "shoulder01.L", "upperarm01.L", "upperarm02.L", "lowerarm01.L", "lowerarm02.L",
+                       "wrist.L"},
+                      "spine03"));
   Append(&left, Chain({"finger1-1.L", "finger1-2.L", "finger1-3.L"}, "wrist.L"));
   for (int f = 2; f <= 5; ++f) {
     const std::string meta = "metacarpal" + std::to_string(f - 1) + ".L";
@@ -329,10 +418,23 @@ TEST(RigPresets, MakeHumanDefault) {
     Append(&left, Chain({k + "1.L", k + "2.L"}, "foot.L"));
   }
   ExpectRig(BuildRig(centre, left, MirrorDotL), "makehuman",
-            {{kHips, "root"}, {kSpine, "spine05"}, {kChest, "spine03"}, {kUpper, "spine01"}, {kNeck, "neck01"},
-             {kHead, "head"}, {kEye, "eye.L"}, {kClav, "clavicle.L"}, {kArm, "upperarm01.L"},
-             {kFore, "lowerarm01.L"}, {kHand, "wrist.L"}, {kThigh, "upperleg01.L"}, {kShin, "lowerleg01.L"},
-             {kFoot, "foot.L"}, {kToes, "toe1-1.L"}, {F(0, 0), "finger1-1.L"}, {F(1, 1), "finger2-2.L"},
+            {{kHips, "root"},
+             {kSpine, "spine05"},
+             {kChest, "spine03"},
+             {kUpper, "spine01"},
+             {kNeck, "neck01"},
+             {kHead, "head"},
+             {kEye, "eye.L"},
+             {kClav, "clavicle.L"},
+             {kArm, "upperarm01.L"},
+             {kFore, "lowerarm01.L"},
+             {kHand, "wrist.L"},
+             {kThigh, "upperleg01.L"},
+             {kShin, "lowerleg01.L"},
+             {kFoot, "foot.L"},
+             {kToes, "toe1-1.L"},
+             {F(0, 0), "finger1-1.L"},
+             {F(1, 1), "finger2-2.L"},
              {F(4, 2), "finger5-3.L"}});
 }
 
@@ -343,9 +445,10 @@ TEST(RigPresets, MakeHumanGameEngine) {
   Append(&left, {{"lowerarm_twist_01_l", "lowerarm_l"}, {"upperarm_twist_01_l", "upperarm_l"}});
   Append(&left, Chain({"thigh_l", "calf_l", "foot_l", "ball_l"}, "pelvis"));
   Append(&left, {{"calf_twist_01_l", "calf_l"}, {"thigh_twist_01_l", "thigh_l"}});
-  ExpectRig(BuildRig(centre, left, MirrorSuffixL), "makehuman_game_engine",
-            With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_02"}, {kUpper, "spine_03"},
-                  {kNeck, "neck_01"}}, kUnrealLimbs));
+  ExpectRig(
+      BuildRig(centre, left, MirrorSuffixL), "makehuman_game_engine",
+      With({{kHips, "pelvis"}, {kSpine, "spine_01"}, {kChest, "spine_02"}, {kUpper, "spine_03"}, {kNeck, "neck_01"}},
+           kUnrealLimbs));
 }
 
 // ---------------------------------------------------------------------------------- CMU BVH
@@ -363,19 +466,40 @@ TEST(RigPresets, Cmu3dsMaxFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_131_01_start_walk_stop.bvh");
   MIMIC_SKIP_IF_MISSING(path);
   ExpectRig(FromBvh(path, MirrorPrefix), "cmu_3dsmax",
-            {{kHips, "Hips"}, {kSpine, "lowerback"}, {kChest, "Chest"}, {kUpper, "Chest2"}, {kNeck, "lowerneck"},
-             {kHead, "Head"}, {kClav, "LeftCollar"}, {kArm, "LeftShoulder"}, {kFore, "LeftElbow"},
-             {kHand, "LeftWrist"}, {kThigh, "LeftHip"}, {kShin, "LeftKnee"}, {kFoot, "LeftAnkle"},
-             {kToes, "LeftToe"}, {F(0, 0), "LThumb"}});
+            {{kHips, "Hips"},
+             {kSpine, "lowerback"},
+             {kChest, "Chest"},
+             {kUpper, "Chest2"},
+             {kNeck, "lowerneck"},
+             {kHead, "Head"},
+             {kClav, "LeftCollar"},
+             {kArm, "LeftShoulder"},
+             {kFore, "LeftElbow"},
+             {kHand, "LeftWrist"},
+             {kThigh, "LeftHip"},
+             {kShin, "LeftKnee"},
+             {kFoot, "LeftAnkle"},
+             {kToes, "LeftToe"},
+             {F(0, 0), "LThumb"}});
   // The same release's leg names with MotionBuilder-style trunk and arms (as some converters write).
   NameParent centre = {{"Hips", ""}};
   Append(&centre, Chain({"LowerBack", "Spine", "Spine1", "Neck", "Neck1", "Head"}, "Hips"));
   NameParent left = Chain({"LHipJoint", "LeftHip", "LeftKnee", "LeftAnkle", "LeftToe"}, "Hips");
   Append(&left, Chain({"LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"}, "Spine1"));
   ExpectRig(BuildRig(centre, left, MirrorPrefix), "cmu_3dsmax",
-            {{kHips, "Hips"}, {kSpine, "LowerBack"}, {kChest, "Spine"}, {kUpper, "Spine1"}, {kNeck, "Neck"},
-             {kHead, "Head"}, {kClav, "LeftShoulder"}, {kArm, "LeftArm"}, {kFore, "LeftForeArm"},
-             {kHand, "LeftHand"}, {kThigh, "LeftHip"}, {kShin, "LeftKnee"}, {kFoot, "LeftAnkle"},
+            {{kHips, "Hips"},
+             {kSpine, "LowerBack"},
+             {kChest, "Spine"},
+             {kUpper, "Spine1"},
+             {kNeck, "Neck"},
+             {kHead, "Head"},
+             {kClav, "LeftShoulder"},
+             {kArm, "LeftArm"},
+             {kFore, "LeftForeArm"},
+             {kHand, "LeftHand"},
+             {kThigh, "LeftHip"},
+             {kShin, "LeftKnee"},
+             {kFoot, "LeftAnkle"},
              {kToes, "LeftToe"}});
 }
 
@@ -385,10 +509,10 @@ TEST(RigPresets, CmuMotionBuilderFriendly) {
   NameParent left = Chain({"LHipJoint", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"}, "Hips");
   Append(&left, Chain({"LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase", "LFingers"}, "Spine1"));
   left.push_back({"LThumb", "LeftHand"});
-  const RoleBones want = {{kHips, "Hips"}, {kSpine, "LowerBack"}, {kChest, "Spine"}, {kUpper, "Spine1"},
-                          {kNeck, "Neck"}, {kHead, "Head"}, {kClav, "LeftShoulder"}, {kArm, "LeftArm"},
-                          {kFore, "LeftForeArm"}, {kHand, "LeftHand"}, {kThigh, "LeftUpLeg"}, {kShin, "LeftLeg"},
-                          {kFoot, "LeftFoot"}, {kToes, "LeftToeBase"}, {F(0, 0), "LThumb"}};
+  const RoleBones want = {{kHips, "Hips"},        {kSpine, "LowerBack"},  {kChest, "Spine"},       {kUpper, "Spine1"},
+                          {kNeck, "Neck"},        {kHead, "Head"},        {kClav, "LeftShoulder"}, {kArm, "LeftArm"},
+                          {kFore, "LeftForeArm"}, {kHand, "LeftHand"},    {kThigh, "LeftUpLeg"},   {kShin, "LeftLeg"},
+                          {kFoot, "LeftFoot"},    {kToes, "LeftToeBase"}, {F(0, 0), "LThumb"}};
   ExpectRig(BuildRig(centre, left, MirrorPrefix), "cmu_motionbuilder", want);
   const std::string path = "/usr/share/assimp/models/BVH/01_01.bvh";  // the real release, when installed
   if (mapping_fixtures::FileExists(path)) ExpectRig(FromBvh(path, MirrorPrefix), "cmu_motionbuilder", want);
@@ -398,22 +522,42 @@ TEST(RigPresets, CmuDazFriendly) {
   const std::string path = mapping_fixtures::SharedData("bvh/cmu_14_37_drink_soda.bvh");
   MIMIC_SKIP_IF_MISSING(path);
   ExpectRig(FromBvh(path, MirrorPrefix), "cmu_daz",
-            {{kHips, "hip"}, {kSpine, "abdomen"}, {kChest, "chest"}, {kNeck, "neck"}, {kHead, "head"},
-             {kEye, "leftEye"}, {kClav, "lCollar"}, {kArm, "lShldr"}, {kFore, "lForeArm"}, {kHand, "lHand"},
-             {kThigh, "lThigh"}, {kShin, "lShin"}, {kFoot, "lFoot"}, {F(0, 1), "lThumb2"}, {F(2, 0), "lMid1"}});
+            {{kHips, "hip"},
+             {kSpine, "abdomen"},
+             {kChest, "chest"},
+             {kNeck, "neck"},
+             {kHead, "head"},
+             {kEye, "leftEye"},
+             {kClav, "lCollar"},
+             {kArm, "lShldr"},
+             {kFore, "lForeArm"},
+             {kHand, "lHand"},
+             {kThigh, "lThigh"},
+             {kShin, "lShin"},
+             {kFoot, "lFoot"},
+             {F(0, 1), "lThumb2"},
+             {F(2, 0), "lMid1"}});
 }
 
 // ---------------------------------------------------------------------------------- DAZ, Character Creator
 
 TEST(RigPresets, DazGenesis) {
   NameParent centre = Chain({"hip", "pelvis"}, "");
-  Append(&centre, Chain({"abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower", "neckUpper",
-                         "head"}, "hip"));
-  Append(&centre, {{"upperFaceRig", "head"}, {"lowerFaceRig", "head"}, {"lowerJaw", "lowerFaceRig"},
-                   {"tongue01", "lowerJaw"}, {"CenterBrow", "upperFaceRig"}});
-  NameParent left = {{"lEye", "head"}, {"lEar", "head"}, {"lBrowInner", "upperFaceRig"},
-                     {"lEyelidUpper", "upperFaceRig"}, {"lLipCorner", "lowerFaceRig"}, {"lPectoral", "chestUpper"}};
-  Append(&left, Chain({"lCollar", "lShldrBend", "lShldrTwist", "lForearmBend", "lForearmTwist", "lHand"}, "chestUpper"));
+  Append(&centre,
+         Chain({"abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower", "neckUpper", "head"}, "hip"));
+  Append(&centre, {{"upperFaceRig", "head"},
+                   {"lowerFaceRig", "head"},
+                   {"lowerJaw", "lowerFaceRig"},
+                   {"tongue01", "lowerJaw"},
+                   {"CenterBrow", "upperFaceRig"}});
+  NameParent left = {{"lEye", "head"},
+                     {"lEar", "head"},
+                     {"lBrowInner", "upperFaceRig"},
+                     {"lEyelidUpper", "upperFaceRig"},
+                     {"lLipCorner", "lowerFaceRig"},
+                     {"lPectoral", "chestUpper"}};
+  Append(&left,
+         Chain({"lCollar", "lShldrBend", "lShldrTwist", "lForearmBend", "lForearmTwist", "lHand"}, "chestUpper"));
   Append(&left, Chain({"lThumb1", "lThumb2", "lThumb3"}, "lHand"));
   const char* fingers[] = {"lIndex", "lMid", "lRing", "lPinky"};
   for (int i = 0; i < 4; ++i) {
@@ -422,41 +566,74 @@ TEST(RigPresets, DazGenesis) {
     Append(&left, Chain({f + "1", f + "2", f + "3"}, carpal));
   }
   Append(&left, Chain({"lThighBend", "lThighTwist", "lShin", "lFoot", "lMetatarsals", "lToe"}, "pelvis"));
-  Append(&left, {{"lBigToe", "lToe"}, {"lBigToe_2", "lBigToe"}, {"lSmallToe1", "lToe"}, {"lSmallToe1_2", "lSmallToe1"}});
+  Append(&left,
+         {{"lBigToe", "lToe"}, {"lBigToe_2", "lBigToe"}, {"lSmallToe1", "lToe"}, {"lSmallToe1_2", "lSmallToe1"}});
   ExpectRig(BuildRig(centre, left, MirrorPrefix), "daz_genesis",
-            {{kHips, "hip"}, {kSpine, "abdomenLower"}, {kChest, "chestLower"}, {kUpper, "chestUpper"},
-             {kNeck, "neckLower"}, {kHead, "head"}, {kEye, "lEye"}, {kClav, "lCollar"}, {kArm, "lShldrBend"},
-             {kFore, "lForearmBend"}, {kHand, "lHand"}, {kThigh, "lThighBend"}, {kShin, "lShin"}, {kFoot, "lFoot"},
-             {kToes, "lToe"}, {F(0, 0), "lThumb1"}, {F(1, 2), "lIndex3"}, {F(2, 0), "lMid1"}, {F(4, 1), "lPinky2"}});
+            {{kHips, "hip"},
+             {kSpine, "abdomenLower"},
+             {kChest, "chestLower"},
+             {kUpper, "chestUpper"},
+             {kNeck, "neckLower"},
+             {kHead, "head"},
+             {kEye, "lEye"},
+             {kClav, "lCollar"},
+             {kArm, "lShldrBend"},
+             {kFore, "lForearmBend"},
+             {kHand, "lHand"},
+             {kThigh, "lThighBend"},
+             {kShin, "lShin"},
+             {kFoot, "lFoot"},
+             {kToes, "lToe"},
+             {F(0, 0), "lThumb1"},
+             {F(1, 2), "lIndex3"},
+             {F(2, 0), "lMid1"},
+             {F(4, 1), "lPinky2"}});
 }
 
 TEST(RigPresets, CharacterCreator) {
   NameParent centre = Chain({"CC_Base_BoneRoot", "CC_Base_Hip", "CC_Base_Pelvis"}, "");
   Append(&centre, Chain({"CC_Base_Waist", "CC_Base_Spine01", "CC_Base_Spine02", "CC_Base_NeckTwist01",
-                         "CC_Base_NeckTwist02", "CC_Base_Head", "CC_Base_FacialBone"}, "CC_Base_Hip"));
+                         "CC_Base_NeckTwist02", "CC_Base_Head", "CC_Base_FacialBone"},
+                        "CC_Base_Hip"));
   Append(&centre, {{"CC_Base_JawRoot", "CC_Base_FacialBone"}, {"CC_Base_UpperJaw", "CC_Base_FacialBone"}});
-  NameParent left = {{"CC_Base_L_Eye", "CC_Base_FacialBone"}, {"CC_Base_L_RibsTwist", "CC_Base_Spine02"},
+  NameParent left = {{"CC_Base_L_Eye", "CC_Base_FacialBone"},
+                     {"CC_Base_L_RibsTwist", "CC_Base_Spine02"},
                      {"CC_Base_L_Breast", "CC_Base_L_RibsTwist"}};
-  Append(&left, Chain({"CC_Base_L_Clavicle", "CC_Base_L_Upperarm", "CC_Base_L_Forearm", "CC_Base_L_Hand"},
-                      "CC_Base_Spine02"));
+  Append(&left,
+         Chain({"CC_Base_L_Clavicle", "CC_Base_L_Upperarm", "CC_Base_L_Forearm", "CC_Base_L_Hand"}, "CC_Base_Spine02"));
   for (const char* f : {"Thumb", "Index", "Mid", "Ring", "Pinky"}) {
     const std::string b = std::string("CC_Base_L_") + f;
     Append(&left, Chain({b + "1", b + "2", b + "3"}, "CC_Base_L_Hand"));
   }
-  Append(&left, {{"CC_Base_L_UpperarmTwist01", "CC_Base_L_Upperarm"}, {"CC_Base_L_UpperarmTwist02", "CC_Base_L_Upperarm"},
-                 {"CC_Base_L_ForearmTwist01", "CC_Base_L_Forearm"}, {"CC_Base_L_ForearmTwist02", "CC_Base_L_Forearm"},
+  Append(&left, {{"CC_Base_L_UpperarmTwist01", "CC_Base_L_Upperarm"},
+                 {"CC_Base_L_UpperarmTwist02", "CC_Base_L_Upperarm"},
+                 {"CC_Base_L_ForearmTwist01", "CC_Base_L_Forearm"},
+                 {"CC_Base_L_ForearmTwist02", "CC_Base_L_Forearm"},
                  {"CC_Base_L_ElbowShareBone", "CC_Base_L_Forearm"}});
   Append(&left, Chain({"CC_Base_L_Thigh", "CC_Base_L_Calf", "CC_Base_L_Foot", "CC_Base_L_ToeBase"}, "CC_Base_Pelvis"));
-  Append(&left, {{"CC_Base_L_BigToe1", "CC_Base_L_ToeBase"}, {"CC_Base_L_CalfTwist01", "CC_Base_L_Calf"},
-                 {"CC_Base_L_KneeShareBone", "CC_Base_L_Calf"}, {"CC_Base_L_ThighTwist01", "CC_Base_L_Thigh"}});
-  ExpectRig(BuildRig(centre, left, [](const std::string& n) { return Replace(n, "_L_", "_R_"); }),
-            "character_creator",
-            {{kHips, "CC_Base_Hip"}, {kSpine, "CC_Base_Waist"}, {kChest, "CC_Base_Spine01"},
-             {kUpper, "CC_Base_Spine02"}, {kNeck, "CC_Base_NeckTwist01"}, {kHead, "CC_Base_Head"},
-             {kEye, "CC_Base_L_Eye"}, {kClav, "CC_Base_L_Clavicle"}, {kArm, "CC_Base_L_Upperarm"},
-             {kFore, "CC_Base_L_Forearm"}, {kHand, "CC_Base_L_Hand"}, {kThigh, "CC_Base_L_Thigh"},
-             {kShin, "CC_Base_L_Calf"}, {kFoot, "CC_Base_L_Foot"}, {kToes, "CC_Base_L_ToeBase"},
-             {F(0, 0), "CC_Base_L_Thumb1"}, {F(2, 1), "CC_Base_L_Mid2"}, {F(4, 2), "CC_Base_L_Pinky3"}});
+  Append(&left, {{"CC_Base_L_BigToe1", "CC_Base_L_ToeBase"},
+                 {"CC_Base_L_CalfTwist01", "CC_Base_L_Calf"},
+                 {"CC_Base_L_KneeShareBone", "CC_Base_L_Calf"},
+                 {"CC_Base_L_ThighTwist01", "CC_Base_L_Thigh"}});
+  ExpectRig(BuildRig(centre, left, [](const std::string& n) { return Replace(n, "_L_", "_R_"); }), "character_creator",
+            {{kHips, "CC_Base_Hip"},
+             {kSpine, "CC_Base_Waist"},
+             {kChest, "CC_Base_Spine01"},
+             {kUpper, "CC_Base_Spine02"},
+             {kNeck, "CC_Base_NeckTwist01"},
+             {kHead, "CC_Base_Head"},
+             {kEye, "CC_Base_L_Eye"},
+             {kClav, "CC_Base_L_Clavicle"},
+             {kArm, "CC_Base_L_Upperarm"},
+             {kFore, "CC_Base_L_Forearm"},
+             {kHand, "CC_Base_L_Hand"},
+             {kThigh, "CC_Base_L_Thigh"},
+             {kShin, "CC_Base_L_Calf"},
+             {kFoot, "CC_Base_L_Foot"},
+             {kToes, "CC_Base_L_ToeBase"},
+             {F(0, 0), "CC_Base_L_Thumb1"},
+             {F(2, 1), "CC_Base_L_Mid2"},
+             {F(4, 2), "CC_Base_L_Pinky3"}});
 }
 
 // ---------------------------------------------------------------------------------- Unity / Godot / VRM humanoids
@@ -486,17 +663,31 @@ Rig Humanoid(bool godot, bool upper_chest) {
   return BuildRig(centre, left, [](const std::string& n) { return Replace(n, "Left", "Right"); });
 }
 
-const RoleBones kHumanoidLimbs = {{kHips, "Hips"}, {kSpine, "Spine"}, {kNeck, "Neck"}, {kHead, "Head"},
-                                  {kEye, "LeftEye"}, {kClav, "LeftShoulder"}, {kArm, "LeftUpperArm"},
-                                  {kFore, "LeftLowerArm"}, {kHand, "LeftHand"}, {kThigh, "LeftUpperLeg"},
-                                  {kShin, "LeftLowerLeg"}, {kFoot, "LeftFoot"}, {kToes, "LeftToes"},
-                                  {F(1, 0), "LeftIndexProximal"}, {F(2, 1), "LeftMiddleIntermediate"},
+const RoleBones kHumanoidLimbs = {{kHips, "Hips"},
+                                  {kSpine, "Spine"},
+                                  {kNeck, "Neck"},
+                                  {kHead, "Head"},
+                                  {kEye, "LeftEye"},
+                                  {kClav, "LeftShoulder"},
+                                  {kArm, "LeftUpperArm"},
+                                  {kFore, "LeftLowerArm"},
+                                  {kHand, "LeftHand"},
+                                  {kThigh, "LeftUpperLeg"},
+                                  {kShin, "LeftLowerLeg"},
+                                  {kFoot, "LeftFoot"},
+                                  {kToes, "LeftToes"},
+                                  {F(1, 0), "LeftIndexProximal"},
+                                  {F(2, 1), "LeftMiddleIntermediate"},
                                   {F(4, 2), "LeftLittleDistal"}};
 
 TEST(RigPresets, UnityHumanoid) {
   ExpectRig(Humanoid(false, true), "unity_humanoid",
-            With({{kChest, "Chest"}, {kUpper, "UpperChest"}, {F(0, 0), "LeftThumbProximal"},
-                  {F(0, 1), "LeftThumbIntermediate"}, {F(0, 2), "LeftThumbDistal"}}, kHumanoidLimbs));
+            With({{kChest, "Chest"},
+                  {kUpper, "UpperChest"},
+                  {F(0, 0), "LeftThumbProximal"},
+                  {F(0, 1), "LeftThumbIntermediate"},
+                  {F(0, 2), "LeftThumbDistal"}},
+                 kHumanoidLimbs));
   // UpperChest is optional in Unity's avatar.
   ExpectRig(Humanoid(false, false), "unity_humanoid", With({{kChest, "Chest"}}, kHumanoidLimbs));
 }
@@ -504,8 +695,12 @@ TEST(RigPresets, UnityHumanoid) {
 TEST(RigPresets, GodotHumanoid) {
   // The thumb's first bone is its metacarpal (Mixamo's Thumb1), which names alone would skip.
   ExpectRig(Humanoid(true, true), "godot_humanoid",
-            With({{kChest, "Chest"}, {kUpper, "UpperChest"}, {F(0, 0), "LeftThumbMetacarpal"},
-                  {F(0, 1), "LeftThumbProximal"}, {F(0, 2), "LeftThumbDistal"}}, kHumanoidLimbs));
+            With({{kChest, "Chest"},
+                  {kUpper, "UpperChest"},
+                  {F(0, 0), "LeftThumbMetacarpal"},
+                  {F(0, 1), "LeftThumbProximal"},
+                  {F(0, 2), "LeftThumbDistal"}},
+                 kHumanoidLimbs));
 }
 
 TEST(RigPresets, VroidVrm) {
@@ -513,10 +708,10 @@ TEST(RigPresets, VroidVrm) {
   Append(&centre, Chain({"J_Bip_C_Spine", "J_Bip_C_Chest", "J_Bip_C_UpperChest", "J_Bip_C_Neck", "J_Bip_C_Head"},
                         "J_Bip_C_Hips"));
   Append(&centre, {{"J_Sec_Hair1_01", "J_Bip_C_Head"}, {"J_Sec_Hair2_01", "J_Sec_Hair1_01"}});
-  NameParent left = {{"J_Adj_L_FaceEye", "J_Bip_C_Head"}, {"J_Sec_L_Bust1", "J_Bip_C_UpperChest"},
-                     {"J_Sec_L_Bust2", "J_Sec_L_Bust1"}};
-  Append(&left, Chain({"J_Bip_L_Shoulder", "J_Bip_L_UpperArm", "J_Bip_L_LowerArm", "J_Bip_L_Hand"},
-                      "J_Bip_C_UpperChest"));
+  NameParent left = {
+      {"J_Adj_L_FaceEye", "J_Bip_C_Head"}, {"J_Sec_L_Bust1", "J_Bip_C_UpperChest"}, {"J_Sec_L_Bust2", "J_Sec_L_Bust1"}};
+  Append(&left,
+         Chain({"J_Bip_L_Shoulder", "J_Bip_L_UpperArm", "J_Bip_L_LowerArm", "J_Bip_L_Hand"}, "J_Bip_C_UpperChest"));
   for (const char* f : {"Thumb", "Index", "Middle", "Ring", "Little"}) {
     const std::string b = std::string("J_Bip_L_") + f;
     Append(&left, Chain({b + "1", b + "2", b + "3"}, "J_Bip_L_Hand"));
@@ -524,12 +719,24 @@ TEST(RigPresets, VroidVrm) {
   Append(&left, Chain({"J_Bip_L_UpperLeg", "J_Bip_L_LowerLeg", "J_Bip_L_Foot", "J_Bip_L_ToeBase"}, "J_Bip_C_Hips"));
   left.push_back({"J_Sec_L_SkirtBack0_01", "J_Bip_C_Hips"});
   ExpectRig(BuildRig(centre, left, [](const std::string& n) { return Replace(n, "_L_", "_R_"); }), "vrm",
-            {{kHips, "J_Bip_C_Hips"}, {kSpine, "J_Bip_C_Spine"}, {kChest, "J_Bip_C_Chest"},
-             {kUpper, "J_Bip_C_UpperChest"}, {kNeck, "J_Bip_C_Neck"}, {kHead, "J_Bip_C_Head"},
-             {kEye, "J_Adj_L_FaceEye"}, {kClav, "J_Bip_L_Shoulder"}, {kArm, "J_Bip_L_UpperArm"},
-             {kFore, "J_Bip_L_LowerArm"}, {kHand, "J_Bip_L_Hand"}, {kThigh, "J_Bip_L_UpperLeg"},
-             {kShin, "J_Bip_L_LowerLeg"}, {kFoot, "J_Bip_L_Foot"}, {kToes, "J_Bip_L_ToeBase"},
-             {F(0, 0), "J_Bip_L_Thumb1"}, {F(2, 1), "J_Bip_L_Middle2"}, {F(4, 2), "J_Bip_L_Little3"}});
+            {{kHips, "J_Bip_C_Hips"},
+             {kSpine, "J_Bip_C_Spine"},
+             {kChest, "J_Bip_C_Chest"},
+             {kUpper, "J_Bip_C_UpperChest"},
+             {kNeck, "J_Bip_C_Neck"},
+             {kHead, "J_Bip_C_Head"},
+             {kEye, "J_Adj_L_FaceEye"},
+             {kClav, "J_Bip_L_Shoulder"},
+             {kArm, "J_Bip_L_UpperArm"},
+             {kFore, "J_Bip_L_LowerArm"},
+             {kHand, "J_Bip_L_Hand"},
+             {kThigh, "J_Bip_L_UpperLeg"},
+             {kShin, "J_Bip_L_LowerLeg"},
+             {kFoot, "J_Bip_L_Foot"},
+             {kToes, "J_Bip_L_ToeBase"},
+             {F(0, 0), "J_Bip_L_Thumb1"},
+             {F(2, 1), "J_Bip_L_Middle2"},
+             {F(4, 2), "J_Bip_L_Little3"}});
 }
 
 // A game character's names (UpperArm.L, LowerArm.L, a Palm or a Hand, UpperLeg.L, LowerLeg.L):
@@ -556,9 +763,15 @@ TEST(RigPresets, GameRigWithPalmOrHand) {
     for (Role r : d.value.missing_required) ADD_FAILURE() << "required role missing: " << RoleName(r);
     EXPECT_TRUE(d.value.notes.empty());
     const Skeleton& s = rig.skeleton;
-    for (const auto& [role, name] : RoleBones{{kHips, "Hips"}, {kHead, "Head"}, {kClav, "Shoulder.L"},
-                                              {kArm, "UpperArm.L"}, {kFore, "LowerArm.L"}, {kHand, wrist},
-                                              {kThigh, "UpperLeg.L"}, {kShin, "LowerLeg.L"}, {kFoot, "Foot.L"},
+    for (const auto& [role, name] : RoleBones{{kHips, "Hips"},
+                                              {kHead, "Head"},
+                                              {kClav, "Shoulder.L"},
+                                              {kArm, "UpperArm.L"},
+                                              {kFore, "LowerArm.L"},
+                                              {kHand, wrist},
+                                              {kThigh, "UpperLeg.L"},
+                                              {kShin, "LowerLeg.L"},
+                                              {kFoot, "Foot.L"},
                                               {F(2, 0), "Middle1.L"}}) {
       EXPECT_EQ(d.value.map[role] < 0 ? "(none)" : s.names[d.value.map[role]], name) << RoleName(role);
       if (IsLeftRole(role)) {
@@ -580,8 +793,9 @@ TEST(RigPresets, FeetNotBelowTheLegsAreNamed) {
   for (Role r : d.value.missing_required) missing.insert(RoleName(r));
   EXPECT_EQ(missing, (std::set<std::string>{"left_thigh", "left_shin", "right_thigh", "right_shin"}));
   ASSERT_EQ(d.value.notes.size(), 2u);
-  EXPECT_EQ(d.value.notes[0], "left foot 'Foot.L' is not below the leg: its parent is 'Root', not the leg's "
-                              "'LowerLeg.L' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted)");
+  EXPECT_EQ(d.value.notes[0],
+            "left foot 'Foot.L' is not below the leg: its parent is 'Root', not the leg's "
+            "'LowerLeg.L' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted)");
   EXPECT_NE(d.value.notes[1].find("right foot 'Foot.R'"), std::string::npos) << d.value.notes[1];
 }
 

@@ -35,7 +35,8 @@ TEST_F(RootGoalsTest, MeetsKeysBlendsAndEasesOut) {
   const double fps = c.clip.motion.fps;
   const int a = 200, b = 300;
   ASSERT_LT(b + static_cast<int>(fps) + 1, c.clip.motion.num_frames);
-  const std::vector<PlannedGoal> plan = {RootGoal(a, Vector3d(0.0, 0.0, -0.08)), RootGoal(b, Vector3d(0.1, 0.0, -0.04))};
+  const std::vector<PlannedGoal> plan = {RootGoal(a, Vector3d(0.0, 0.0, -0.08)),
+                                         RootGoal(b, Vector3d(0.1, 0.0, -0.04))};
   GoalFrames frames;
   IndexGoalFrames(plan, nullptr, &frames);
   ASSERT_EQ(frames.size(), 2u);
@@ -45,7 +46,8 @@ TEST_F(RootGoalsTest, MeetsKeysBlendsAndEasesOut) {
   EXPECT_TRUE(warnings.empty());
   for (const PlannedGoal& pg : plan) {
     LoadFrame(m, pg.goal.frame, &pose, c.child);
-    EXPECT_LE((PointOnJoint(pose, 0, pg.goal.effector_offset_ls) - pg.goal.location_ms).norm(), kMetreTol) << pg.goal.frame;
+    EXPECT_LE((PointOnJoint(pose, 0, pg.goal.effector_offset_ls) - pg.goal.location_ms).norm(), kMetreTol)
+        << pg.goal.frame;
   }
   // Between the keys the offset is a blend of theirs; a second beyond them nothing is left.
   const Vector3d mid = RootAt(m, (a + b) / 2) - RootAt(mapped, (a + b) / 2);
@@ -62,7 +64,8 @@ TEST_F(RootGoalsTest, MeetsKeysBlendsAndEasesOut) {
 }
 
 TEST_F(RootGoalsTest, SeveralAtOneFrameTheLastWins) {
-  const std::vector<PlannedGoal> plan = {RootGoal(250, Vector3d(0.0, 0.0, -0.1)), RootGoal(250, Vector3d(0.0, 0.0, -0.02))};
+  const std::vector<PlannedGoal> plan = {RootGoal(250, Vector3d(0.0, 0.0, -0.1)),
+                                         RootGoal(250, Vector3d(0.0, 0.0, -0.02))};
   GoalFrames frames;
   IndexGoalFrames(plan, nullptr, &frames);
   Motion m = mapped;

@@ -11,9 +11,7 @@ namespace {
 constexpr double kAngleTol = 1e-9;
 constexpr double kPi = 3.14159265358979323846;
 
-double RotationDistance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
-  return a.angularDistance(b);
-}
+double RotationDistance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) { return a.angularDistance(b); }
 
 TEST(EulerOrder, ParsesAllBvhOrders) {
   for (const char* name : {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}) {

@@ -21,7 +21,8 @@ struct Fixture {
   Fixture() {
     s.AddJoint("root", -1, Eigen::Vector3d(0, 0, 1));
     // Head bone with a rest rotation, so bone frame != world axes.
-    s.AddJoint("head", 0, Eigen::Vector3d(0, 0, 0.5), Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())));
+    s.AddJoint("head", 0, Eigen::Vector3d(0, 0, 0.5),
+               Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())));
     s.AddJoint("hand", 0, Eigen::Vector3d(0.3, 0, 0));
     m = Motion::Rest(10, 3, 30.0);
     for (int f = 0; f < 10; ++f) {
@@ -120,7 +121,10 @@ TEST(Tags, NearestSurfacePointOfBoxMatchesBruteForce) {
             q[c] = box.half_extents[c] * (2.0 * j / n - 1.0);
             const Eigen::Vector3d w = box.center + box.rotation * q;
             const double d = (w - p).norm();
-            if (d < best) { best = d; *best_point = w; }
+            if (d < best) {
+              best = d;
+              *best_point = w;
+            }
           }
         }
       }
@@ -129,12 +133,12 @@ TEST(Tags, NearestSurfacePointOfBoxMatchesBruteForce) {
   };
   const double grid = 2.0 * 0.6 / 120;  // the brute force's cell, metres
   const std::vector<Eigen::Vector3d> local = {
-      {0.1, 0.1, 0.3},    // above the top face
-      {0.9, 0.0, 0.0},    // beside a side face
-      {0.8, 0.5, 0.0},    // off an edge
-      {0.7, -0.5, -0.2},  // off a corner
-      {0.2, -0.1, 0.005}, // inside, nearest the top face
-      {0.59, 0.0, 0.0},   // inside, nearest a side face
+      {0.1, 0.1, 0.3},     // above the top face
+      {0.9, 0.0, 0.0},     // beside a side face
+      {0.8, 0.5, 0.0},     // off an edge
+      {0.7, -0.5, -0.2},   // off a corner
+      {0.2, -0.1, 0.005},  // inside, nearest the top face
+      {0.59, 0.0, 0.0},    // inside, nearest a side face
   };
   for (const Eigen::Vector3d& l : local) {
     const Eigen::Vector3d p = box.center + box.rotation * l;

@@ -60,7 +60,8 @@ TEST_F(TransferTest, SameRigIsExact) {
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(clip.skeleton, out, &t).ok());
   double worst = 0.0;
-  for (size_t i = 0; i < t.positions_ms.size(); ++i) worst = std::max(worst, (t.positions_ms[i] - source_track.positions_ms[i]).norm());
+  for (size_t i = 0; i < t.positions_ms.size(); ++i)
+    worst = std::max(worst, (t.positions_ms[i] - source_track.positions_ms[i]).norm());
   std::printf("same rig: max joint position difference %.3g m\n", worst);
   EXPECT_LT(worst, 1e-9);
   EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(out));
@@ -77,18 +78,23 @@ TEST_F(TransferTest, APoseRolledRigKeepsWorldBoneDirections) {
   ASSERT_TRUE(TransferMotion(setup, clip.skeleton, clip.motion, target, &out, &scratch).ok());
   PoseTrack t;
   ASSERT_TRUE(ForwardKinematics(target, out, &t).ok());
-  const double err = mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, t, Identity(target.num_joints()));
+  const double err =
+      mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, t, Identity(target.num_joints()));
   // The naive copy of local rotations, for contrast.
   Motion naive = out;
   for (int f = 0; f < naive.num_frames; ++f) {
-    NaiveCopyFrame(setup, clip.motion, target, &scratch, f, &naive.rotations[static_cast<size_t>(f) * target.num_joints()],
+    NaiveCopyFrame(setup, clip.motion, target, &scratch, f,
+                   &naive.rotations[static_cast<size_t>(f) * target.num_joints()],
                    &naive.translations[static_cast<size_t>(f) * target.num_joints()]);
   }
   PoseTrack tn;
   ASSERT_TRUE(ForwardKinematics(target, naive, &tn).ok());
-  const double naive_err = mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, tn, Identity(target.num_joints()));
-  std::printf("A-pose + rolled bones: max bone direction error %.2e deg (naive local copy: %.1f deg) over %d frames x %d bones\n",
-              err, naive_err, t.num_frames, target.num_joints() - 1);
+  const double naive_err = mapping_fixtures::MaxBoneDirectionErrorDeg(clip.skeleton, source_track, target, tn,
+                                                                      Identity(target.num_joints()));
+  std::printf(
+      "A-pose + rolled bones: max bone direction error %.2e deg (naive local copy: %.1f deg) over %d frames x %d "
+      "bones\n",
+      err, naive_err, t.num_frames, target.num_joints() - 1);
   EXPECT_LT(err, mapping_fixtures::kDegTol);
   EXPECT_GT(naive_err, 10.0);
   EXPECT_TRUE(mapping_fixtures::NoHemisphereFlips(out));
@@ -182,14 +188,16 @@ TEST_F(TransferTest, RootRestPlacementAndRestFramesDoNotMoveTheResult) {
   std::vector<Eigen::Quaterniond> turned(target.num_joints());
   for (int j = 0; j < target.num_joints(); ++j) {
     turned[j] = (Eigen::AngleAxisd(0.3 + 0.1 * j, Eigen::Vector3d(1, 2, 3).normalized()) *
-                 Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())).normalized();
+                 Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()))
+                    .normalized();
   }
   Skeleton reoriented;
   Motion unused;
   ASSERT_TRUE(ReorientRest(raised, Motion::Rest(1, raised.num_joints(), 30.0), turned, &reoriented, &unused).ok());
   const PoseTrack got = MapAndPose(clip.skeleton, map, clip.motion, reoriented, map);
   double worst = 0.0;
-  for (size_t i = 0; i < got.positions_ms.size(); ++i) worst = std::max(worst, (got.positions_ms[i] - expected.positions_ms[i]).norm());
+  for (size_t i = 0; i < got.positions_ms.size(); ++i)
+    worst = std::max(worst, (got.positions_ms[i] - expected.positions_ms[i]).norm());
   std::printf("root rest head moved 1 m and rest frames turned: joints move %.2e m\n", worst);
   EXPECT_LT(worst, 1e-9);
 }
@@ -215,7 +223,8 @@ TEST_F(TransferTest, RootBoneAboveTheHipsCarriesTheHipsMotion) {
   const PoseTrack got = MapAndPose(clip.skeleton, map, clip.motion, rooted, rooted_map, {}, &out);
   double worst = 0.0;
   for (int f = 0; f < got.num_frames; ++f) {
-    for (int j = 0; j < target.num_joints(); ++j) worst = std::max(worst, (got.position(f, j + 1) - expected.position(f, j)).norm());
+    for (int j = 0; j < target.num_joints(); ++j)
+      worst = std::max(worst, (got.position(f, j + 1) - expected.position(f, j)).norm());
     EXPECT_TRUE(out.rotation(f, 0).isApprox(Eigen::Quaterniond::Identity(), 1e-12));
   }
   std::printf("root bone above the hips: joints differ by %.2e m\n", worst);

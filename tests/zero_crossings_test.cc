@@ -27,9 +27,9 @@ Analysed Analyse(const std::vector<Eigen::Vector3d>& pts, double fps, const Zero
   EXPECT_TRUE(MakeGaussianKernels(kSigmaS, fps, &k).ok());
   SignalScratch scratch;
   EXPECT_TRUE(FilterTrajectory(pts.data(), static_cast<int>(pts.size()), k, &scratch, &a.f).ok());
-  EXPECT_TRUE(FindSpeedExtrema(a.f.speed.data(), a.f.tangential_acceleration.data(), static_cast<int>(pts.size()), z,
-                               &a.ex)
-                  .ok());
+  EXPECT_TRUE(
+      FindSpeedExtrema(a.f.speed.data(), a.f.tangential_acceleration.data(), static_cast<int>(pts.size()), z, &a.ex)
+          .ok());
   return a;
 }
 
@@ -50,8 +50,8 @@ TEST(ZeroCrossings, RestingNoisyHandIsOneStop) {
       RawZeroCrossings(a.f.tangential_acceleration.data(), 1200, &raw, &dir);
       int minima = 0, maxima = 0;
       for (const auto& e : a.ex) (e.kind == ExtremumKind::kMinimum ? minima : maxima)++;
-      std::printf("rest 10 s, %.0f mm noise, seed %u: %zu raw zero-crossings -> %d minima, %d maxima\n",
-                  noise * 1000, seed, raw.size(), minima, maxima);
+      std::printf("rest 10 s, %.0f mm noise, seed %u: %zu raw zero-crossings -> %d minima, %d maxima\n", noise * 1000,
+                  seed, raw.size(), minima, maxima);
       EXPECT_GT(raw.size(), 20u);  // the noise really is there
       EXPECT_EQ(minima, 1);
       EXPECT_EQ(maxima, 0);
@@ -76,8 +76,8 @@ TEST(ZeroCrossings, ReachClassifiesStartPeakStop) {
   EXPECT_EQ(a.ex[2].kind, ExtremumKind::kMinimum);
   const int onset = static_cast<int>(t0 * fps), peak = static_cast<int>((t0 + dur / 2) * fps),
             arrival = static_cast<int>((t0 + dur) * fps);
-  std::printf("reach: start stop ends %d (truth %d), peak %d (truth %d), arrival %d (truth %d)\n",
-              a.ex[0].last_frame, onset, a.ex[1].frame, peak, a.ex[2].first_frame, arrival);
+  std::printf("reach: start stop ends %d (truth %d), peak %d (truth %d), arrival %d (truth %d)\n", a.ex[0].last_frame,
+              onset, a.ex[1].frame, peak, a.ex[2].first_frame, arrival);
   EXPECT_NEAR(a.ex[1].frame, peak, 1);
   EXPECT_NEAR(a.ex[0].last_frame, onset, 4);
   EXPECT_NEAR(a.ex[2].first_frame, arrival, 4);

@@ -9,7 +9,7 @@ venv="${MIMIC_CACHE:-$HOME/.cache/mimic}/build-venv"
 ruff_pin=0.17.8
 if ! command -v clang-format >/dev/null; then
   sudo_=""; [ "$(id -u)" = 0 ] || sudo_=sudo
-  $sudo_ apt-get install -y -q clang-format >/dev/null
+  $sudo_ apt-get update -qq && DEBIAN_FRONTEND=noninteractive $sudo_ apt-get install -y -qq --no-install-recommends clang-format >/dev/null
 fi
 if [ ! -x "$venv/bin/ruff" ] || [ "$("$venv/bin/ruff" --version)" != "ruff $ruff_pin" ]; then
   [ -x "$venv/bin/pip" ] || /usr/bin/python3 -m venv "$venv"

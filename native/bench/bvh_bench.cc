@@ -72,7 +72,8 @@ void BM_ForwardKinematics(benchmark::State& state) {
   }
   const int joints = r.value.skeleton.num_joints();
   state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["joints/s"] = benchmark::Counter(double(frames) * joints, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["joints/s"] =
+      benchmark::Counter(double(frames) * joints, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // Real time: the parser splits long clips between the cores (rates are per wall-clock second).

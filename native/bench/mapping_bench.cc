@@ -88,8 +88,8 @@ void BM_Retarget10kFrames20Constraints(benchmark::State& state) {
   }
   int reached = 0;
   for (const GoalReport& g : result.goals) reached += g.reached;
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(s.long_motion.num_frames) * state.iterations(),
-                                                      benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(s.long_motion.num_frames) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["goals_reached"] = reached;
   state.counters["target_joints"] = s.child.num_joints();
   state.SetLabel(settings.mode == InterpolationMode::kWarp ? "warp" : "profile");
@@ -112,8 +112,8 @@ void BM_Retarget10kFramesNoConstraints(benchmark::State& state) {
     Retarget(r, {}, &result, &ctx);
     benchmark::DoNotOptimize(result.motion.rotations.data());
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(s.long_motion.num_frames) * state.iterations(),
-                                                      benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(s.long_motion.num_frames) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Retarget10kFramesNoConstraints)->Unit(benchmark::kMillisecond);
 
@@ -131,8 +131,8 @@ void BM_TransferOnly10kFrames(benchmark::State& state) {
     TransferMotion(setup, s.clip.skeleton, s.long_motion, s.child, &out, &scratch);
     benchmark::DoNotOptimize(out.rotations.data());
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(s.long_motion.num_frames) * state.iterations(),
-                                                      benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(s.long_motion.num_frames) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TransferOnly10kFrames)->Unit(benchmark::kMillisecond);
 

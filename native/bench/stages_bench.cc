@@ -236,8 +236,7 @@ void BM_FilterAndZeroCrossings(benchmark::State& state) {
       for (int f = 0; f < n; ++f) points[f] = SensorPoint(s->track, s->sensors[i], f);
       st = FilterTrajectory(points.data(), n, kernels, &scratch, &filtered[i]);
       if (st.ok()) {
-        st = FindSpeedExtrema(filtered[i].speed.data(), filtered[i].tangential_acceleration.data(), n, zc,
-                              &extrema[i]);
+        st = FindSpeedExtrema(filtered[i].speed.data(), filtered[i].tangential_acceleration.data(), n, zc, &extrema[i]);
       }
     }
     if (!st.ok()) {
@@ -341,7 +340,8 @@ void BM_Interpolation(benchmark::State& state) {
   const Eigen::Quaterniond nudge(Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 3).normalized()));
   for (int f = kKeyEvery; f < n - 1; f += kKeyEvery) {
     keys.frames.push_back(f);
-    for (int j : keys.joints) keys.rotations.push_back((mapped.rotations[static_cast<size_t>(f) * nj + j] * nudge).normalized());
+    for (int j : keys.joints)
+      keys.rotations.push_back((mapped.rotations[static_cast<size_t>(f) * nj + j] * nudge).normalized());
   }
   Motion work = mapped;
   InterpolateScratch scratch;
@@ -357,7 +357,8 @@ void BM_Interpolation(benchmark::State& state) {
     benchmark::DoNotOptimize(work.rotations.data());
   }
   SetFrameRate(state, *s);
-  state.counters["joints/s"] = benchmark::Counter(double(n) * keys.joints.size(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["joints/s"] =
+      benchmark::Counter(double(n) * keys.joints.size(), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["keys"] = static_cast<double>(keys.frames.size());
 }
 
@@ -378,8 +379,8 @@ void BM_Retarget(benchmark::State& state) {
   int reached = 0;
   for (const GoalReport& g : result.goals) reached += g.reached;
   SetFrameRate(state, *s);
-  state.counters["joints/s"] = benchmark::Counter(double(s->frames()) * s->child.num_joints(),
-                                                  benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["joints/s"] =
+      benchmark::Counter(double(s->frames()) * s->child.num_joints(), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["goals"] = static_cast<double>(s->request.goals.size());
   state.counters["goals_reached"] = reached;
   state.counters["gaze_goals"] = static_cast<double>(s->request.gaze.size());

@@ -43,8 +43,10 @@ std::vector<Sensor> ToSensors(const Skeleton& s, const pyb::list& sensors) {
     Sensor sn;
     sn.joint = JointIndex(s, d["joint"], what);
     if (d.contains("offset")) sn.offset_ls = Vec3(d["offset"], "sensor offset of shape (3,)");
-    if (d.contains("name")) sn.name = pyb::cast<std::string>(d["name"]);
-    else if (sn.joint >= 0 && sn.joint < s.num_joints()) sn.name = s.names[sn.joint];
+    if (d.contains("name"))
+      sn.name = pyb::cast<std::string>(d["name"]);
+    else if (sn.joint >= 0 && sn.joint < s.num_joints())
+      sn.name = s.names[sn.joint];
     out.push_back(sn);
   }
   return out;
@@ -55,8 +57,9 @@ std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
   for (size_t i = 0; i < tags.size(); ++i) {
     pyb::dict d = pyb::cast<pyb::dict>(tags[i]);
     const std::string what = "tag " + std::to_string(i);
-    CheckKeys(d, {"name", "type", "bone", "offset", "offset_rest", "location", "rotation", "figure_center",
-                  "figure_half_extents", "figure_size", "figure_rotation", "epsilon", "status", "carrier"},
+    CheckKeys(d,
+              {"name", "type", "bone", "offset", "offset_rest", "location", "rotation", "figure_center",
+               "figure_half_extents", "figure_size", "figure_rotation", "epsilon", "status", "carrier"},
               what);
     TagSite t;
     if (d.contains("name")) t.name = pyb::cast<std::string>(d["name"]);
@@ -82,7 +85,8 @@ std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
     if (d.contains("epsilon")) t.epsilon = pyb::cast<double>(d["epsilon"]);
     if (d.contains("status")) {
       const std::string status = pyb::cast<std::string>(d["status"]);
-      if (Status st = ParseMobileStatus(status, &t.initial_status); !st.ok()) throw pyb::value_error(who + ": " + st.message);
+      if (Status st = ParseMobileStatus(status, &t.initial_status); !st.ok())
+        throw pyb::value_error(who + ": " + st.message);
     }
     if (d.contains("carrier")) t.initial_carrier = pyb::cast<int>(d["carrier"]);
     out.push_back(t);
@@ -94,11 +98,30 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   AbstractionSettings a;
   if (obj.is_none()) return a;
   pyb::dict d = pyb::cast<pyb::dict>(obj);
-  CheckKeys(d, {"smoothing_sigma_s", "min_prominence", "still_band", "rest_speed", "offset_fraction",
-                "gaze_offset_fraction", "default_epsilon",
-                "max_contact_speed", "hold_max_speed", "contacts_at_speed_maxima", "surface_contacts", "surface_epsilon", "find_gaze", "gaze_smoothing_sigma_s",
-                "gaze_min_prominence", "gaze_still_band", "gaze_rest_speed", "gaze_max_fixation_speed",
-                "gaze_max_distance", "gaze_cone_deg", "head", "eye_origin", "gaze_forward"},
+  CheckKeys(d,
+            {"smoothing_sigma_s",
+             "min_prominence",
+             "still_band",
+             "rest_speed",
+             "offset_fraction",
+             "gaze_offset_fraction",
+             "default_epsilon",
+             "max_contact_speed",
+             "hold_max_speed",
+             "contacts_at_speed_maxima",
+             "surface_contacts",
+             "surface_epsilon",
+             "find_gaze",
+             "gaze_smoothing_sigma_s",
+             "gaze_min_prominence",
+             "gaze_still_band",
+             "gaze_rest_speed",
+             "gaze_max_fixation_speed",
+             "gaze_max_distance",
+             "gaze_cone_deg",
+             "head",
+             "eye_origin",
+             "gaze_forward"},
             "settings");
   auto get = [&](const char* k, double* v) {
     if (d.contains(k)) *v = pyb::cast<double>(d[k]);
@@ -117,7 +140,8 @@ AbstractionSettings ToSettings(const pyb::object& obj) {
   get("max_contact_speed", &c.max_contact_speed);
   get("hold_max_speed", &c.hold_max_speed);
   get("surface_epsilon", &c.surface_epsilon);
-  if (d.contains("contacts_at_speed_maxima")) c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
+  if (d.contains("contacts_at_speed_maxima"))
+    c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
   if (d.contains("surface_contacts")) c.surface_contacts = pyb::cast<bool>(d["surface_contacts"]);
   if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
   GazeSettings& g = a.gaze;
@@ -327,7 +351,8 @@ Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (sta
 // One abstraction call from Python: sensors, tags and settings converted under the GIL, the
 // run (`run(sensors, tags, settings, &context, &result)`) without it, the result as a dict.
 template <typename Run>
-pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings, Run run) {
+pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings,
+                       Run run) {
   const std::vector<Sensor> sn = ToSensors(s, sensors);
   const std::vector<TagSite> tg = ToTags(s, tags);
   const AbstractionSettings st = ToSettings(settings);
@@ -345,7 +370,9 @@ pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::l
 }  // namespace
 
 void BindAbstraction(pyb::module_& m) {
-  m.def("filter_trajectory", [](const Array& points, double fps, double sigma_s) {
+  m.def(
+      "filter_trajectory",
+      [](const Array& points, double fps, double sigma_s) {
         const size_t n = Rows(points, 2, 3, "points of shape (F, 3)");
         GaussianKernels k;
         Check(MakeGaussianKernels(sigma_s, fps, &k));
@@ -354,33 +381,42 @@ void BindAbstraction(pyb::module_& m) {
         FilteredTrajectory f;
         Check(FilterTrajectory(p.data(), static_cast<int>(n), k, &scratch, &f));
         return FilteredDict(f);
-      }, pyb::arg("points"), pyb::arg("fps"), pyb::arg("sigma_s"),
+      },
+      pyb::arg("points"), pyb::arg("fps"), pyb::arg("sigma_s"),
       "Gaussian smoothing and derivatives of a (F, 3) trajectory at fps, width sigma_s seconds. Returns a dict: "
       "position, velocity (units/s), acceleration (units/s^2) each (F, 3); speed and tangential_acceleration (F,).");
 
-  m.def("speed_extrema", [](const Array& speed, const Array& tangential_acceleration, double min_prominence,
-                            double still_band, double rest_speed, double offset_fraction) {
+  m.def(
+      "speed_extrema",
+      [](const Array& speed, const Array& tangential_acceleration, double min_prominence, double still_band,
+         double rest_speed, double offset_fraction) {
         CheckShape(speed, {-1}, "speed of shape (F,)");
         CheckShape(tangential_acceleration, {speed.shape(0)}, "tangential_acceleration of shape (F,) like speed");
         ZeroCrossingSettings z{min_prominence, still_band, rest_speed, offset_fraction};
         std::vector<SpeedExtremum> ex;
         Check(FindSpeedExtrema(speed.data(), tangential_acceleration.data(), static_cast<int>(speed.shape(0)), z, &ex));
         return ExtremaDict(ex);
-      }, pyb::arg("speed"), pyb::arg("tangential_acceleration"), pyb::arg("min_prominence") = 0.05,
+      },
+      pyb::arg("speed"), pyb::arg("tangential_acceleration"), pyb::arg("min_prominence") = 0.05,
       pyb::arg("still_band") = 0.03, pyb::arg("rest_speed") = 0.01, pyb::arg("offset_fraction") = 0.03,
       "Zero-crossings with hysteresis: dict of arrays frame, kind (0 minimum, 1 maximum), speed, first_frame, "
       "last_frame (the stop's span for minima), one entry per kept extremum in frame order.");
 
-  m.def("find_line_of_sight", [](const Skeleton& s) {
+  m.def(
+      "find_line_of_sight",
+      [](const Skeleton& s) {
         Result<LineOfSight> r = FindLineOfSight(s);
         Check(r.status);
         return SightDict(s, r.value);
-      }, pyb::arg("skeleton"),
+      },
+      pyb::arg("skeleton"),
       "Line of sight derived from the rest pose: dict head (index), head_name, eyes (indices), origin (3,) and "
       "forward (3,) unit, both in the head joint's frame.");
 
-  m.def("ray_box_distance", [](const Array& origin, const Array& direction, const Array& center,
-                               const Array& rotation, const Array& half_extents) {
+  m.def(
+      "ray_box_distance",
+      [](const Array& origin, const Array& direction, const Array& center, const Array& rotation,
+         const Array& half_extents) {
         CheckShape(origin, {3}, "origin of shape (3,)");
         CheckShape(direction, {3}, "direction of shape (3,)");
         CheckShape(center, {3}, "center of shape (3,)");
@@ -393,32 +429,44 @@ void BindAbstraction(pyb::module_& m) {
         Eigen::Vector3d d = ToVec3(direction)[0];
         if (!(d.norm() > 0.0)) throw pyb::value_error("direction must be non-zero");
         return RayBoxDistance(ToVec3(origin)[0], d.normalized(), b);
-      }, pyb::arg("origin"), pyb::arg("direction"), pyb::arg("center"), pyb::arg("rotation"), pyb::arg("half_extents"),
+      },
+      pyb::arg("origin"), pyb::arg("direction"), pyb::arg("center"), pyb::arg("rotation"), pyb::arg("half_extents"),
       "Distance along the ray (direction normalised) to an oriented box's surface, or -1 if it misses or starts "
       "inside. rotation is (w, x, y, z).");
 
-  m.def("self_offset_from_rest_axes", [](const Skeleton& s, int bone, const Array& offset) {
+  m.def(
+      "self_offset_from_rest_axes",
+      [](const Skeleton& s, int bone, const Array& offset) {
         CheckShape(offset, {3}, "offset of shape (3,)");
         if (bone < 0 || bone >= s.num_joints()) throw pyb::value_error("bone index out of range");
         return FromVec(SelfOffsetFromRestAxes(s, bone, ToVec3(offset)[0]));
-      }, pyb::arg("skeleton"), pyb::arg("bone"), pyb::arg("offset"),
+      },
+      pyb::arg("skeleton"), pyb::arg("bone"), pyb::arg("offset"),
       "SELF offset in world axes at the rest pose -> offset in the bone's frame (3,), metres.");
 
-  m.def("abstract", [](const Skeleton& s, const Motion& mo, const pyb::list& sensors, const pyb::list& tags,
-                       const pyb::object& settings) {
-        return AbstractWith(s, sensors, tags, settings, [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg,
-                                                            const AbstractionSettings& st, AbstractionContext* ctx,
-                                                            AbstractionResult* r) { return Abstract(s, mo, sn, tg, st, ctx, r); });
-      }, pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("sensors"), pyb::arg("tags"),
+  m.def(
+      "abstract",
+      [](const Skeleton& s, const Motion& mo, const pyb::list& sensors, const pyb::list& tags,
+         const pyb::object& settings) {
+        return AbstractWith(
+            s, sensors, tags, settings,
+            [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg, const AbstractionSettings& st,
+                AbstractionContext* ctx, AbstractionResult* r) { return Abstract(s, mo, sn, tg, st, ctx, r); });
+      },
+      pyb::arg("skeleton"), pyb::arg("motion"), pyb::arg("sensors"), pyb::arg("tags"),
       pyb::arg("settings") = pyb::none(), kAbstractDoc);
 
-  m.def("abstract_track", [](const Skeleton& s, const Array& positions, const Array& rotations, double fps,
-                             const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings) {
+  m.def(
+      "abstract_track",
+      [](const Skeleton& s, const Array& positions, const Array& rotations, double fps, const pyb::list& sensors,
+         const pyb::list& tags, const pyb::object& settings) {
         const PoseTrack track = ToPoseTrack(s, positions, rotations);
-        return AbstractWith(s, sensors, tags, settings, [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg,
-                                                            const AbstractionSettings& st, AbstractionContext* ctx,
-                                                            AbstractionResult* r) { return Abstract(s, track, fps, sn, tg, st, ctx, r); });
-      }, pyb::arg("skeleton"), pyb::arg("positions"), pyb::arg("rotations"), pyb::arg("fps"), pyb::arg("sensors"),
+        return AbstractWith(
+            s, sensors, tags, settings,
+            [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg, const AbstractionSettings& st,
+                AbstractionContext* ctx, AbstractionResult* r) { return Abstract(s, track, fps, sn, tg, st, ctx, r); });
+      },
+      pyb::arg("skeleton"), pyb::arg("positions"), pyb::arg("rotations"), pyb::arg("fps"), pyb::arg("sensors"),
       pyb::arg("tags"), pyb::arg("settings") = pyb::none(),
       "abstract() over precomputed world joint transforms (forward_kinematics output): positions (F, J, 3) metres, "
       "rotations (F, J, 4) (w, x, y, z). Same arguments and result otherwise.");

@@ -17,8 +17,9 @@ int Index(const pyb::dict& d, const char* key) { return d.contains(key) ? pyb::c
 ControlTarget ToControl(const pyb::handle& h, size_t k) {
   const std::string what = "control " + std::to_string(k);
   const pyb::dict d = pyb::cast<pyb::dict>(h);
-  CheckKeys(d, {"kind", "joint", "aim_joint", "upper", "lower", "end", "distance", "rest_rotation", "offset_rotation",
-                "offset_translation", "above", "parent_rotation", "parent_translation", "location_axes", "key_location"},
+  CheckKeys(d,
+            {"kind", "joint", "aim_joint", "upper", "lower", "end", "distance", "rest_rotation", "offset_rotation",
+             "offset_translation", "above", "parent_rotation", "parent_translation", "location_axes", "key_location"},
             what);
   ControlTarget c;
   if (d.contains("kind")) Check(ParseControlKind(pyb::cast<std::string>(d["kind"]), &c.kind));
@@ -40,9 +41,10 @@ ControlTarget ToControl(const pyb::handle& h, size_t k) {
 }  // namespace
 
 void BindControlRig(pyb::module_& m) {
-  m.def("solve_controls", [](const Skeleton& skeleton, const Motion& mapped, double world_scale,
-                             const pyb::object& world_rotation, const pyb::object& world_translation,
-                             const pyb::list& controls) {
+  m.def(
+      "solve_controls",
+      [](const Skeleton& skeleton, const Motion& mapped, double world_scale, const pyb::object& world_rotation,
+         const pyb::object& world_translation, const pyb::list& controls) {
         Similarity world{world_scale, Quat(world_rotation, "world_rotation (4,)"),
                          Vec3(world_translation, "world_translation (3,)")};
         std::vector<ControlTarget> targets;
@@ -55,7 +57,8 @@ void BindControlRig(pyb::module_& m) {
         }
         Check(st);
         return bases;
-      }, pyb::arg("skeleton"), pyb::arg("mapped"), pyb::arg("world_scale"), pyb::arg("world_rotation"),
+      },
+      pyb::arg("skeleton"), pyb::arg("mapped"), pyb::arg("world_scale"), pyb::arg("world_rotation"),
       pyb::arg("world_translation"), pyb::arg("controls"),
       "Pose-basis values of a control rig's controls for every frame of `mapped` (a Motion of `skeleton`): a "
       "Motion with one joint per control (rotations (w, x, y, z); translations in armature units, in each "

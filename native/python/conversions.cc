@@ -15,8 +15,8 @@ void RegisterErrors(pyb::module_& m) {
 
 void Raise(const Status& status) {
   // Decoded leniently: a message quoting a non-UTF-8 file must still reach Python intact.
-  PyObject* message = PyUnicode_DecodeUTF8(status.message.data(), static_cast<Py_ssize_t>(status.message.size()),
-                                           "backslashreplace");
+  PyObject* message =
+      PyUnicode_DecodeUTF8(status.message.data(), static_cast<Py_ssize_t>(status.message.size()), "backslashreplace");
   if (message == nullptr) {
     PyErr_Clear();
     PyErr_SetString(g_input_error->ptr(), "(the native error message could not be decoded)");

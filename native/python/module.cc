@@ -16,8 +16,9 @@ void BindControlRig(pyb::module_& m);
 }  // namespace mimic::py
 
 PYBIND11_MODULE(_mimic_native, m) {
-  m.doc() = "Mimic native core: BVH I/O, kinematics, abstraction and mapping. "
-            "Quaternions are (w, x, y, z) as in Blender; lengths in metres; world is Z up.";
+  m.doc() =
+      "Mimic native core: BVH I/O, kinematics, abstraction and mapping. "
+      "Quaternions are (w, x, y, z) as in Blender; lengths in metres; world is Z up.";
   mimic::py::RegisterErrors(m);
   mimic::py::BindSkeleton(m);
   mimic::py::BindBvh(m);

@@ -21,7 +21,8 @@ OrientedBox ToBox(const pyb::dict& d, const std::string& who) {
   b.center = Vec3(d["center"], (who + " center of shape (3,)").c_str());
   b.half_extents = 0.5 * Vec3(d["size"], (who + " size of shape (3,)").c_str());
   if (!(b.half_extents.array() >= 0.0).all()) throw pyb::value_error(who + ": size must be >= 0");
-  if (d.contains("rotation") && !d["rotation"].is_none()) b.rotation = Quat(d["rotation"], (who + " rotation of shape (4,) as (w, x, y, z)").c_str());
+  if (d.contains("rotation") && !d["rotation"].is_none())
+    b.rotation = Quat(d["rotation"], (who + " rotation of shape (4,) as (w, x, y, z)").c_str());
   return b;
 }
 
@@ -40,8 +41,10 @@ pyb::dict FromBox(const OrientedBox& b) {
 EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
   const std::string who = "goal " + std::to_string(index);
   EffectorGoal g;
-  CheckKeys(d, {"effector", "frame", "hold", "effector_offset", "relative_to", "offset", "location", "orientation", "obstacle",
-                "surface"}, who);
+  CheckKeys(d,
+            {"effector", "frame", "hold", "effector_offset", "relative_to", "offset", "location", "orientation",
+             "obstacle", "surface"},
+            who);
   if (!d.contains("effector") || !d.contains("frame")) throw pyb::value_error(who + ": needs 'effector' and 'frame'");
   g.effector = JointIndex(target, d["effector"], who);
   g.frame = d["frame"].cast<int>();
@@ -56,7 +59,8 @@ EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
     g.relative_joint = JointIndex(target, d["relative_to"], who);
     if (d.contains("offset")) g.relative_offset_ls = Vec3(d["offset"], "offset of shape (3,)");
   } else {
-    if (!d.contains("location")) throw pyb::value_error(who + ": needs 'location' (absolute) or 'relative_to' + 'offset'");
+    if (!d.contains("location"))
+      throw pyb::value_error(who + ": needs 'location' (absolute) or 'relative_to' + 'offset'");
     g.location_ms = Vec3(d["location"], "location of shape (3,)");
   }
   if (d.contains("orientation") && !d["orientation"].is_none()) {
@@ -64,7 +68,8 @@ EffectorGoal ToGoal(const Skeleton& target, const pyb::dict& d, size_t index) {
     g.orientation_ms = Quat(d["orientation"], "orientation of shape (4,) as (w, x, y, z)");
   }
   if (d.contains("obstacle") && !d["obstacle"].is_none()) g.obstacle = d["obstacle"].cast<int>();
-  if (d.contains("surface") && !d["surface"].is_none()) g.surface_ms = ToBox(d["surface"].cast<pyb::dict>(), who + " surface");
+  if (d.contains("surface") && !d["surface"].is_none())
+    g.surface_ms = ToBox(d["surface"].cast<pyb::dict>(), who + " surface");
   return g;
 }
 
@@ -75,7 +80,8 @@ Obstacle ToObstacle(const pyb::dict& d, size_t index) {
   Obstacle o;
   o.box_ms.center = Vec3(d["center"], "obstacle center of shape (3,)");
   o.box_ms.half_extents = 0.5 * Vec3(d["size"], "obstacle size of shape (3,)");
-  if (d.contains("rotation") && !d["rotation"].is_none()) o.box_ms.rotation = Quat(d["rotation"], "obstacle rotation of shape (4,) as (w, x, y, z)");
+  if (d.contains("rotation") && !d["rotation"].is_none())
+    o.box_ms.rotation = Quat(d["rotation"], "obstacle rotation of shape (4,) as (w, x, y, z)");
   if (d.contains("first_frame") && !d["first_frame"].is_none()) o.first_frame = d["first_frame"].cast<int>();
   if (d.contains("last_frame") && !d["last_frame"].is_none()) o.last_frame = d["last_frame"].cast<int>();
   return o;
@@ -156,7 +162,8 @@ void BindRetargetSettings(pyb::module_& m) {
   pyb::class_<FootPlantSettings>(m, "FootPlantSettings", "Planted feet (foot_plant.h); lengths m, times s, speeds m/s.")
       .def(pyb::init<>())
       .def_readwrite("enabled", &FootPlantSettings::enabled)
-      .def_property("floor_height",
+      .def_property(
+          "floor_height",
           [](const FootPlantSettings& f) -> pyb::object {
             return std::isnan(f.floor_height_m) ? pyb::none() : pyb::cast(f.floor_height_m);
           },
@@ -172,10 +179,12 @@ void BindRetargetSettings(pyb::module_& m) {
       .def_readwrite("touch_window_s", &FootPlantSettings::touch_window_s)
       .def_readwrite("swing_blend_s", &FootPlantSettings::swing_blend_s);
   pyb::class_<BodyHoldSettings>(m, "BodyHoldSettings",
-                                 "Hands and knees on the floor, holds kept by the whole body (body_holds.h); m, s.")
+                                "Hands and knees on the floor, holds kept by the whole body (body_holds.h); m, s.")
       .def(pyb::init<>())
-      .def_readwrite("floor_contacts", &BodyHoldSettings::floor_contacts, "with feet.enabled: hands and knees kept on the floor")
-      .def_readwrite("whole_body", &BodyHoldSettings::whole_body, "the root shifts where a limb alone cannot keep a hold")
+      .def_readwrite("floor_contacts", &BodyHoldSettings::floor_contacts,
+                     "with feet.enabled: hands and knees kept on the floor")
+      .def_readwrite("whole_body", &BodyHoldSettings::whole_body,
+                     "the root shifts where a limb alone cannot keep a hold")
       .def_readwrite("max_extension", &BodyHoldSettings::max_extension)
       .def_readwrite("ease_s", &BodyHoldSettings::ease_s)
       .def_readwrite("max_shift_m", &BodyHoldSettings::max_shift_m)
@@ -187,22 +196,26 @@ void BindRetargetSettings(pyb::module_& m) {
       .def_readwrite("max_iterations", &ClearanceSettings::max_iterations);
   pyb::class_<RetargetSettings>(m, "RetargetSettings", "What a retarget may change (retarget.h); every field by name.")
       .def(pyb::init<>())
-      .def_property("mode", [](const RetargetSettings& r) { return std::string(InterpolationModeName(r.mode)); },
-                    [](RetargetSettings& r, const std::string& v) { Check(ParseInterpolationMode(v, &r.mode)); },
-                    "'warp' (default) or 'profile'")
+      .def_property(
+          "mode", [](const RetargetSettings& r) { return std::string(InterpolationModeName(r.mode)); },
+          [](RetargetSettings& r, const std::string& v) { Check(ParseInterpolationMode(v, &r.mode)); },
+          "'warp' (default) or 'profile'")
       .def_readwrite("spine_assist", &RetargetSettings::spine_assist)
       .def_readwrite("spine_limit_rad", &RetargetSettings::spine_limit_rad)
       .def_readwrite("clavicle_limit_rad", &RetargetSettings::clavicle_limit_rad)
       .def_readwrite("reach_tolerance_m", &RetargetSettings::reach_tolerance_m)
       .def_readwrite("neck_share", &RetargetSettings::neck_share)
       .def_readwrite("keep_mapped", &RetargetSettings::keep_mapped, "False: the result's 'mapped' is None")
-      .def_property("root_scale", [](const RetargetSettings& r) { return r.transfer.root_scale; },
-                    [](RetargetSettings& r, double v) { r.transfer.root_scale = v; }, "<= 0: the leg-length ratio")
-      .def_property("root_motion", [](const RetargetSettings& r) { return std::string(RootMotionName(r.transfer.root_motion)); },
-                    [](RetargetSettings& r, const std::string& v) { Check(ParseRootMotion(v, &r.transfer.root_motion)); },
-                    "'scaled' (default), 'in-place' or 'source' (see transfer_motion)")
-      .def_property("align_rest", [](const RetargetSettings& r) { return r.transfer.align_rest_directions; },
-                    [](RetargetSettings& r, bool v) { r.transfer.align_rest_directions = v; })
+      .def_property(
+          "root_scale", [](const RetargetSettings& r) { return r.transfer.root_scale; },
+          [](RetargetSettings& r, double v) { r.transfer.root_scale = v; }, "<= 0: the leg-length ratio")
+      .def_property(
+          "root_motion", [](const RetargetSettings& r) { return std::string(RootMotionName(r.transfer.root_motion)); },
+          [](RetargetSettings& r, const std::string& v) { Check(ParseRootMotion(v, &r.transfer.root_motion)); },
+          "'scaled' (default), 'in-place' or 'source' (see transfer_motion)")
+      .def_property(
+          "align_rest", [](const RetargetSettings& r) { return r.transfer.align_rest_directions; },
+          [](RetargetSettings& r, bool v) { r.transfer.align_rest_directions = v; })
       .def_readwrite("feet", &RetargetSettings::feet)
       .def_readwrite("body", &RetargetSettings::body)
       .def_readwrite("clearance", &RetargetSettings::clearance);
@@ -224,17 +237,20 @@ ReviewedConstraint ToReviewed(const Skeleton& source, const pyb::dict& d, const 
     c.hold_end = hold.second;
   }
   c.sensor = JointIndex(source, d["sensor"], who);
-  if (Status st = ParseTagType(d["type"].cast<std::string>(), &c.type); !st.ok()) Raise(Status::Invalid(who + ": " + st.message));
+  if (Status st = ParseTagType(d["type"].cast<std::string>(), &c.type); !st.ok())
+    Raise(Status::Invalid(who + ": " + st.message));
   if (d.contains("tag") && !d["tag"].is_none()) c.tag = d["tag"].cast<std::string>();
   if (c.type == TagType::kSelf) {
-    if (!d.contains("bone") || !d.contains("location")) throw pyb::value_error(who + ": a SELF constraint needs 'bone' and 'location'");
+    if (!d.contains("bone") || !d.contains("location"))
+      throw pyb::value_error(who + ": a SELF constraint needs 'bone' and 'location'");
     c.bone = JointIndex(source, d["bone"], who);
     c.location = Vec3(d["location"], "constraint location (site bone frame) of shape (3,)");
   } else {
     if (!d.contains("location_ws")) throw pyb::value_error(who + ": needs 'location_ws'");
     c.location = Vec3(d["location_ws"], "constraint location_ws of shape (3,)");
   }
-  const std::string action = d.contains("action") && !d["action"].is_none() ? d["action"].cast<std::string>() : "CONTACT";
+  const std::string action =
+      d.contains("action") && !d["action"].is_none() ? d["action"].cast<std::string>() : "CONTACT";
   if (Status st = ParseConstraintAction(action, &c.action); !st.ok()) Raise(Status::Invalid(who + ": " + st.message));
   if (!c.tag.empty() && obstacles.contains(c.tag)) c.obstacle = obstacles[pyb::str(c.tag)].cast<int>();
   if (c.type != TagType::kSelf && d.contains("surface") && !d["surface"].is_none()) {
@@ -285,14 +301,18 @@ pyb::dict FromGoal(const Skeleton& target, const EffectorGoal& g) {
 }  // namespace
 
 void BindRetarget(pyb::module_& m) {
-  m.def("constraint_goals", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
-                               const pyb::object& tgt_map, const pyb::list& constraints, const pyb::list& carries,
-                               const pyb::dict& obstacles) {
+  m.def(
+      "constraint_goals",
+      [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
+         const pyb::object& tgt_map, const pyb::list& constraints, const pyb::list& carries,
+         const pyb::dict& obstacles) {
         const BoneMap sm = MapOrDetect(src, src_map, "source"), tm = MapOrDetect(tgt, tgt_map, "target");
         std::vector<ReviewedConstraint> reviewed;
-        for (size_t i = 0; i < constraints.size(); ++i) reviewed.push_back(ToReviewed(src, constraints[i].cast<pyb::dict>(), obstacles, i));
+        for (size_t i = 0; i < constraints.size(); ++i)
+          reviewed.push_back(ToReviewed(src, constraints[i].cast<pyb::dict>(), obstacles, i));
         std::vector<SourceCarry> source_carries;
-        for (size_t i = 0; i < carries.size(); ++i) source_carries.push_back(ToSourceCarry(src, carries[i].cast<pyb::dict>(), i));
+        for (size_t i = 0; i < carries.size(); ++i)
+          source_carries.push_back(ToSourceCarry(src, carries[i].cast<pyb::dict>(), i));
         MappedGoals mapped;
         Check(MapConstraintsToGoals(src, motion, sm, tgt, tm, reviewed, source_carries, &mapped));
         pyb::list goals, carried;
@@ -316,20 +336,27 @@ void BindRetarget(pyb::module_& m) {
         out["carry_of"] = mapped.carry_of;
         out["warnings"] = mapped.warnings;
         return out;
-      }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::kw_only(), pyb::arg("source_map") = pyb::none(),
-      pyb::arg("target_map") = pyb::none(), pyb::arg("constraints") = pyb::list(), pyb::arg("carries") = pyb::list(),
-      pyb::arg("obstacles") = pyb::dict(),
-      "The reviewed constraints and carries of abstract() as retarget()'s goals and carried objects (constraint_goals.h): "
-      "constraints [{'id', 'frame', 'hold', 'sensor', 'tag', 'type', 'action', 'location_ws' | SELF 'bone' + 'location'}], "
-      "carries [{'sensor', 'start', 'end', 'grasp_offset', 'grasp_rotation'}], obstacles {tag name: index into retarget's "
+      },
+      pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::kw_only(),
+      pyb::arg("source_map") = pyb::none(), pyb::arg("target_map") = pyb::none(), pyb::arg("constraints") = pyb::list(),
+      pyb::arg("carries") = pyb::list(), pyb::arg("obstacles") = pyb::dict(),
+      "The reviewed constraints and carries of abstract() as retarget()'s goals and carried objects "
+      "(constraint_goals.h): "
+      "constraints [{'id', 'frame', 'hold', 'sensor', 'tag', 'type', 'action', 'location_ws' | SELF 'bone' + "
+      "'location'}], "
+      "carries [{'sensor', 'start', 'end', 'grasp_offset', 'grasp_rotation'}], obstacles {tag name: index into "
+      "retarget's "
       "obstacles}. Returns {'goals': [goal dicts], 'constraint_of_goal': [index into constraints], 'carried': [carried "
-      "dicts], 'carry_of': [index into carries], 'warnings': [str]} (constraints without a target bone skipped, warned).");
+      "dicts], 'carry_of': [index into carries], 'warnings': [str]} (constraints without a target bone skipped, "
+      "warned).");
 
   BindRetargetSettings(m);
 
-  m.def("retarget", [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
-                       const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
-                       const pyb::list& obstacles, const pyb::object& line_of_sight, const pyb::object& settings_arg) {
+  m.def(
+      "retarget",
+      [](const Skeleton& src, const Motion& motion, const Skeleton& tgt, const pyb::object& src_map,
+         const pyb::object& tgt_map, const pyb::list& goals, const pyb::list& gaze, const pyb::list& carried,
+         const pyb::list& obstacles, const pyb::object& line_of_sight, const pyb::object& settings_arg) {
         RetargetRequest req;
         req.source = &src;
         req.source_motion = &motion;
@@ -340,32 +367,42 @@ void BindRetarget(pyb::module_& m) {
         for (size_t i = 0; i < gaze.size(); ++i) {
           const pyb::dict d = gaze[i].cast<pyb::dict>();
           CheckKeys(d, {"frame", "point"}, "gaze " + std::to_string(i));
-          if (!d.contains("frame") || !d.contains("point")) throw pyb::value_error("gaze " + std::to_string(i) + ": needs 'frame' and 'point'");
+          if (!d.contains("frame") || !d.contains("point"))
+            throw pyb::value_error("gaze " + std::to_string(i) + ": needs 'frame' and 'point'");
           req.gaze.push_back({d["frame"].cast<int>(), Vec3(d["point"], "gaze point of shape (3,)")});
         }
         for (size_t i = 0; i < carried.size(); ++i) {
           const pyb::dict d = carried[i].cast<pyb::dict>();
           const std::string who = "carried object " + std::to_string(i);
           CheckKeys(d, {"effector", "grasp_frame", "release_frame", "offset_position", "offset_rotation"}, who);
-          if (!d.contains("effector") || !d.contains("grasp_frame")) throw pyb::value_error(who + ": needs 'effector' and 'grasp_frame'");
+          if (!d.contains("effector") || !d.contains("grasp_frame"))
+            throw pyb::value_error(who + ": needs 'effector' and 'grasp_frame'");
           CarriedObject c;
           c.effector = JointIndex(tgt, d["effector"], who);
           c.grasp_frame = d["grasp_frame"].cast<int>();
-          if (d.contains("release_frame") && !d["release_frame"].is_none()) c.release_frame = d["release_frame"].cast<int>();
-          if (d.contains("offset_position")) c.offset_position_ls = Vec3(d["offset_position"], "offset_position of shape (3,)");
-          if (d.contains("offset_rotation")) c.offset_rotation_ls = Quat(d["offset_rotation"], "offset_rotation of shape (4,) as (w, x, y, z)");
+          if (d.contains("release_frame") && !d["release_frame"].is_none())
+            c.release_frame = d["release_frame"].cast<int>();
+          if (d.contains("offset_position"))
+            c.offset_position_ls = Vec3(d["offset_position"], "offset_position of shape (3,)");
+          if (d.contains("offset_rotation"))
+            c.offset_rotation_ls = Quat(d["offset_rotation"], "offset_rotation of shape (4,) as (w, x, y, z)");
           req.carried.push_back(c);
         }
-        for (size_t i = 0; i < obstacles.size(); ++i) req.obstacles.push_back(ToObstacle(obstacles[i].cast<pyb::dict>(), i));
+        for (size_t i = 0; i < obstacles.size(); ++i)
+          req.obstacles.push_back(ToObstacle(obstacles[i].cast<pyb::dict>(), i));
         if (!line_of_sight.is_none()) {
           const pyb::dict d = line_of_sight.cast<pyb::dict>();
           CheckKeys(d, {"head", "origin", "forward"}, "line_of_sight");
-          if (!d.contains("head")) throw pyb::value_error("line_of_sight: needs 'head' (and optional 'origin', 'forward')");
+          if (!d.contains("head"))
+            throw pyb::value_error("line_of_sight: needs 'head' (and optional 'origin', 'forward')");
           req.line_of_sight.head = JointIndex(tgt, d["head"], "line_of_sight");
-          if (d.contains("origin")) req.line_of_sight.origin_ls = Vec3(d["origin"], "line_of_sight origin of shape (3,)");
-          if (d.contains("forward")) req.line_of_sight.forward_ls = Vec3(d["forward"], "line_of_sight forward of shape (3,)");
+          if (d.contains("origin"))
+            req.line_of_sight.origin_ls = Vec3(d["origin"], "line_of_sight origin of shape (3,)");
+          if (d.contains("forward"))
+            req.line_of_sight.forward_ls = Vec3(d["forward"], "line_of_sight forward of shape (3,)");
         }
-        const RetargetSettings settings = settings_arg.is_none() ? RetargetSettings() : settings_arg.cast<RetargetSettings>();
+        const RetargetSettings settings =
+            settings_arg.is_none() ? RetargetSettings() : settings_arg.cast<RetargetSettings>();
         const bool keep_mapped = settings.keep_mapped;
         RetargetResult res;
         Status st;
@@ -427,22 +464,26 @@ void BindRetarget(pyb::module_& m) {
         cd["iterations"] = res.clearance.iterations;
         out["clearance"] = cd;
         return out;
-      }, pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::kw_only(), pyb::arg("source_map") = pyb::none(),
-      pyb::arg("target_map") = pyb::none(), pyb::arg("goals") = pyb::list(), pyb::arg("gaze") = pyb::list(),
-      pyb::arg("carried") = pyb::list(), pyb::arg("obstacles") = pyb::list(), pyb::arg("line_of_sight") = pyb::none(),
-      pyb::arg("settings") = pyb::none(),
-      "Map a clip onto the target keeping constraints; everything after target by keyword. settings: a RetargetSettings "
+      },
+      pyb::arg("source"), pyb::arg("source_motion"), pyb::arg("target"), pyb::kw_only(),
+      pyb::arg("source_map") = pyb::none(), pyb::arg("target_map") = pyb::none(), pyb::arg("goals") = pyb::list(),
+      pyb::arg("gaze") = pyb::list(), pyb::arg("carried") = pyb::list(), pyb::arg("obstacles") = pyb::list(),
+      pyb::arg("line_of_sight") = pyb::none(), pyb::arg("settings") = pyb::none(),
+      "Map a clip onto the target keeping constraints; everything after target by keyword. settings: a "
+      "RetargetSettings "
       "(None = its defaults: warp, spine assist, no planting, no clearance). Maps: {role: joint} or None (detect). "
       "goals: [{'effector': name|index, 'frame': int, 'hold': (start, end) optional, 'location': (3,) model space m "
       "| 'relative_to': joint, 'offset': (3,) in that joint's frame, 'effector_offset': (3,) optional, "
-      "'orientation': (4,) w,x,y,z optional, 'obstacle': index into obstacles of the figure it touches, optional}]; gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "
+      "'orientation': (4,) w,x,y,z optional, 'obstacle': index into obstacles of the figure it touches, optional}]; "
+      "gaze: [{'frame', 'point': (3,)}]; carried: [{'effector', 'grasp_frame', "
       "'release_frame' (None = end), 'offset_position': (3,), 'offset_rotation': (4,) w,x,y,z}]. "
       "line_of_sight: None (derived as in abstraction) or {'head': joint, 'origin': (3,) m and 'forward': (3,) in the "
       "head's frame}. With settings.feet.enabled the floor contacts of the source's heels and toes become planted "
       "feet on the target; with settings.clearance.enabled the hands keep out of "
       "obstacles [{'center': (3,), 'size': (3,) full extents m, 'rotation': (4,) w,x,y,z, 'first_frame', 'last_frame' "
       "(None = to the end)}]. "
-      "Returns {'motion': Motion, 'mapped': Motion (None unless keep_mapped), 'goals': [{'error_before', 'error_after', 'remaining' (m), 'reached', "
+      "Returns {'motion': Motion, 'mapped': Motion (None unless keep_mapped), 'goals': [{'error_before', "
+      "'error_after', 'remaining' (m), 'reached', "
       "'spine_used'}], 'gaze': [{'error_before_deg', 'error_after_deg'}], 'carried': [{'positions': (F, 3), "
       "'rotations': (F, 4) w,x,y,z}], 'warnings': [str], 'feet': {'measured', 'planted', 'source_floor', "
       "'target_floor' (m), 'contacts': {'left_heel'|'left_toe'|'right_heel'|'right_toe': [(start, end)]} (source), "
@@ -450,7 +491,8 @@ void BindRetarget(pyb::module_& m) {
       "'_clip_fps': {'ratio', 'contact_steps', 'skating_steps', 'fps'}, 'knee_jump_source_rad'|'_naive_rad'|"
       "'_result_rad', 'root_drop' (m)}, 'body': {'measured', 'goals', 'foot_goals_dropped', 'limbs': {'left_hand'|"
       "'right_hand'|'left_knee'|'right_knee': {'contacts': [(start, end)] (source), 'error', 'height_error', 'travel', "
-      "'source_travel' (m)}}, 'root_shift' (m), 'shifted_frames', 'unreachable_frames'}, 'clearance': {'checked', 'frames_inside_before', 'frames_inside_after', "
+      "'source_travel' (m)}}, 'root_shift' (m), 'shifted_frames', 'unreachable_frames'}, 'clearance': {'checked', "
+      "'frames_inside_before', 'frames_inside_after', "
       "'depth_before', 'depth_after' (m), 'waypoints', 'iterations'}}.");
 }
 

@@ -11,8 +11,8 @@ Status Abstract(const Skeleton& skeleton, const PoseTrack& track, double fps, co
     if (Status s = ValidateGazeSettings(settings.gaze); !s.ok()) return s;
   }
   ConstraintResult& cr = ctx->scratch_result;
-  if (Status s = FindSpatialConstraints(skeleton, track, fps, sensors, tags, settings.constraints, &ctx->constraints,
-                                        &cr);
+  if (Status s =
+          FindSpatialConstraints(skeleton, track, fps, sensors, tags, settings.constraints, &ctx->constraints, &cr);
       !s.ok()) {
     return s;
   }

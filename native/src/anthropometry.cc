@@ -21,7 +21,8 @@ constexpr double kYouth[kGroups] = {0.036, -0.107, 0.355, -0.053, -0.036, -0.071
 Group GroupOfRole(Role r) {
   if (r == Role::kNeck) return kNeck;
   if (r == Role::kHead || r == Role::kLeftEye || r == Role::kRightEye) return kHead;
-  if (r == Role::kLeftUpperArm || r == Role::kLeftForearm || r == Role::kRightUpperArm || r == Role::kRightForearm) return kArm;
+  if (r == Role::kLeftUpperArm || r == Role::kLeftForearm || r == Role::kRightUpperArm || r == Role::kRightForearm)
+    return kArm;
   if (r == Role::kLeftHand || r == Role::kRightHand || r >= Role::kLeftThumb1) return kHand;
   if (r == Role::kLeftThigh || r == Role::kLeftShin || r == Role::kRightThigh || r == Role::kRightShin) return kLeg;
   if (r == Role::kLeftFoot || r == Role::kLeftToes || r == Role::kRightFoot || r == Role::kRightToes) return kFoot;
@@ -54,11 +55,19 @@ double EstimateStature(const Skeleton& skeleton, const BoneMap& map) {
   bool top_is_end = false;
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     lo = std::min(lo, heads[j].z());
-    if (heads[j].z() > hi) { hi = heads[j].z(); top = j; top_is_end = false; }
+    if (heads[j].z() > hi) {
+      hi = heads[j].z();
+      top = j;
+      top_is_end = false;
+    }
     if (skeleton.has_end_site[j]) {
       const Eigen::Vector3d e = heads[j] + rots[j] * skeleton.end_sites_ls[j];
       lo = std::min(lo, e.z());
-      if (e.z() > hi) { hi = e.z(); top = j; top_is_end = true; }
+      if (e.z() > hi) {
+        hi = e.z();
+        top = j;
+        top_is_end = true;
+      }
     }
   }
   const double extent = hi - lo;
@@ -93,7 +102,8 @@ Result<BodyScaleResult> DeriveScaledSkeleton(const Skeleton& adult, const BoneMa
   for (int r = 0; r < kRoleCount; ++r) {
     if (map.joints[r] >= 0) role_group[map.joints[r]] = GroupOfRole(static_cast<Role>(r));
   }
-  for (int j = 0; j < n; ++j) group[j] = role_group[j] >= 0 ? role_group[j] : (j == 0 ? kTrunk : group[adult.parents[j]]);
+  for (int j = 0; j < n; ++j)
+    group[j] = role_group[j] >= 0 ? role_group[j] : (j == 0 ? kTrunk : group[adult.parents[j]]);
 
   Skeleton s = adult;
   for (int j = 0; j < n; ++j) {

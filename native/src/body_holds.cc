@@ -47,8 +47,10 @@ double SmallestShift(const std::vector<HoldSet>& sets, Vector3d* x) {
     active.clear();
     for (int i = 0; i < n; ++i) {
       const double len = (*x - sets[i].center).norm();
-      if (len >= sets[i].radius - 1e-9) active.push_back({i, true});
-      else if (len <= sets[i].inner + 1e-9) active.push_back({i, false});
+      if (len >= sets[i].radius - 1e-9)
+        active.push_back({i, true});
+      else if (len <= sets[i].inner + 1e-9)
+        active.push_back({i, false});
     }
     if (active.empty()) break;
     Vector3d y = Vector3d::Zero();
@@ -132,15 +134,17 @@ Status ValidateBodyHoldSettings(const BodyHoldSettings& s) {
   if (Status st = ValidateFloorContactOptions(s.contact); !st.ok()) return st;
   if (!(s.max_extension > 0.5 && s.max_extension <= 1.0) || !(s.ease_s >= 0.0) || !(s.max_shift_m >= 0.0) ||
       !(s.knee_tolerance_m > 0.0) || !std::isfinite(s.ease_s + s.max_shift_m + s.knee_tolerance_m)) {
-    return Status::Invalid("body hold settings out of range (max_extension in (0.5, 1], ease >= 0 s, max shift >= 0 m, "
-                           "knee tolerance > 0 m)");
+    return Status::Invalid(
+        "body hold settings out of range (max_extension in (0.5, 1], ease >= 0 s, max shift >= 0 m, "
+        "knee tolerance > 0 m)");
   }
   return Status::Ok();
 }
 
-Status PrepareBodyContacts(const Skeleton& src, const BoneMap& smap, const Motion& src_motion, const Skeleton& /*target*/,
-                           const BoneMap& tmap, double source_floor_m, double target_floor_m, double scale,
-                           const BodyHoldSettings& settings, BodyContactInput* in, BodyContactReport* report) {
+Status PrepareBodyContacts(const Skeleton& src, const BoneMap& smap, const Motion& src_motion,
+                           const Skeleton& /*target*/, const BoneMap& tmap, double source_floor_m,
+                           double target_floor_m, double scale, const BodyHoldSettings& settings, BodyContactInput* in,
+                           BodyContactReport* report) {
   *in = BodyContactInput();
   in->source_floor_m = source_floor_m;
   in->target_floor_m = target_floor_m;
@@ -158,8 +162,9 @@ Status PrepareBodyContacts(const Skeleton& src, const BoneMap& smap, const Motio
   for (int k = 0; k < kBodyPointCount; ++k) {
     in->source_tracks[k].resize(nf);
     for (int f = 0; f < nf; ++f) in->source_tracks[k][f] = track.position(f, in->source_joint[k]);
-    if (Status st = DetectFloorContacts(in->source_tracks[k].data(), nf, src_motion.fps, source_floor_m, settings.contact,
-                                        &report->contacts[k]); !st.ok()) {
+    if (Status st = DetectFloorContacts(in->source_tracks[k].data(), nf, src_motion.fps, source_floor_m,
+                                        settings.contact, &report->contacts[k]);
+        !st.ok()) {
       return st;
     }
   }
@@ -229,7 +234,8 @@ Status HoldWithBody(const Skeleton& tgt, const BoneMap& tmap, const std::vector<
   for (size_t i = 0; i < plan.size(); ++i) {
     const PlannedGoal& pg = plan[i];
     if (pg.goal.kind != GoalLocationKind::kAbsolute) continue;
-    const bool knee = pg.solver == GoalSolver::kChain && (pg.goal.effector == knees[0] || pg.goal.effector == knees[1]) &&
+    const bool knee = pg.solver == GoalSolver::kChain &&
+                      (pg.goal.effector == knees[0] || pg.goal.effector == knees[1]) &&
                       tgt.parents[pg.goal.effector] >= 0;
     if (pg.solver != GoalSolver::kLimb && !knee) continue;
     for (int f = pg.goal.first(); f <= pg.goal.last(); ++f) at[f].push_back(static_cast<int>(i));
@@ -259,7 +265,8 @@ Status HoldWithBody(const Skeleton& tgt, const BoneMap& tmap, const std::vector<
         if (pg.solver == GoalSolver::kLimb) {
           const Limb& l = pg.limb;
           const IkTarget t = LimbTarget(pg, *pose);
-          const Vector3d end = t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;
+          const Vector3d end =
+              t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;
           const double full = LimbReach(l, heads);
           const double mapped = (pose->positions_ms[l.end] - pose->positions_ms[l.upper]).norm();
           s.radius = std::min(std::max(settings.max_extension * full, mapped), 0.999 * full);
@@ -319,8 +326,8 @@ Status MeasureBodyContacts(const Skeleton& tgt, const BodyContactInput& in, cons
       for (int f = c.start; f <= c.end; ++f) {
         const Vector3d t = track.position(f, in.point_joint[k]);
         const Vector3d& s = in.source_tracks[k][f];
-        report->height_error_m[k] = std::max(report->height_error_m[k], std::abs((t.z() - in.target_floor_m) -
-                                                                                 in.scale * (s.z() - in.source_floor_m)));
+        report->height_error_m[k] = std::max(
+            report->height_error_m[k], std::abs((t.z() - in.target_floor_m) - in.scale * (s.z() - in.source_floor_m)));
         report->travel_m[k] = std::max(report->travel_m[k], (t - t0).head<2>().norm());
         report->source_travel_m[k] = std::max(report->source_travel_m[k], (s - s0).head<2>().norm());
       }
@@ -330,7 +337,8 @@ Status MeasureBodyContacts(const Skeleton& tgt, const BodyContactInput& in, cons
     for (int k = 0; k < kBodyPointCount; ++k) {
       if (pg.goal.effector != in.point_joint[k]) continue;
       const int f = pg.goal.frame;
-      report->error_m[k] = std::max(report->error_m[k], (track.position(f, in.point_joint[k]) - pg.goal.location_ms).norm());
+      report->error_m[k] =
+          std::max(report->error_m[k], (track.position(f, in.point_joint[k]) - pg.goal.location_ms).norm());
     }
   }
   return Status::Ok();

@@ -1,10 +1,10 @@
 #include "mimic/bone_map.h"
 
 #include <algorithm>
-#include <utility>
 #include <cctype>
 #include <cstring>
 #include <set>
+#include <utility>
 
 #include "mimic/rig_presets.h"
 
@@ -15,11 +15,11 @@ const char* const kFingerNames[5] = {"thumb", "index", "middle", "ring", "little
 
 // One bone name taken apart: side, the word it is made of, and flags that rule it out.
 struct ParsedName {
-  int side = -1;         // 0 left, 1 right, -1 none
-  std::string full;      // lowercase letters and digits, side and prefixes removed
-  std::string word;      // `full` without trailing digits
-  bool segment = false;  // a Blender ".001" segment after the side (Rigify DEF twist parts)
-  bool excluded = false; // control / mechanism bones (ORG-, MCH-, ...)
+  int side = -1;          // 0 left, 1 right, -1 none
+  std::string full;       // lowercase letters and digits, side and prefixes removed
+  std::string word;       // `full` without trailing digits
+  bool segment = false;   // a Blender ".001" segment after the side (Rigify DEF twist parts)
+  bool excluded = false;  // control / mechanism bones (ORG-, MCH-, ...)
 };
 
 std::string Lower(const std::string& s) {
@@ -28,9 +28,7 @@ std::string Lower(const std::string& s) {
   return out;
 }
 
-bool StartsWith(const std::string& s, const char* prefix) {
-  return s.compare(0, std::strlen(prefix), prefix) == 0;
-}
+bool StartsWith(const std::string& s, const char* prefix) { return s.compare(0, std::strlen(prefix), prefix) == 0; }
 
 bool IsSep(char c) { return c == '.' || c == '_' || c == '-' || c == ' '; }
 
@@ -66,11 +64,10 @@ ParsedName Parse(const std::string& raw, bool def_only, bool org_only) {
   // Side as a suffix: ".L", "_l", " Left", "_right" ...
   {
     const std::string low = Lower(s);
-    for (const auto& suffix : {std::make_pair("left", 0), std::make_pair("right", 1),
-                               std::make_pair("l", 0), std::make_pair("r", 1)}) {
+    for (const auto& suffix :
+         {std::make_pair("left", 0), std::make_pair("right", 1), std::make_pair("l", 0), std::make_pair("r", 1)}) {
       const size_t n = std::strlen(suffix.first);
-      if (low.size() > n + 1 && IsSep(low[low.size() - n - 1]) &&
-          low.compare(low.size() - n, n, suffix.first) == 0) {
+      if (low.size() > n + 1 && IsSep(low[low.size() - n - 1]) && low.compare(low.size() - n, n, suffix.first) == 0) {
         p.side = suffix.second;
         s = s.substr(0, s.size() - n - 1);
         break;
@@ -91,8 +88,8 @@ ParsedName Parse(const std::string& raw, bool def_only, bool org_only) {
       const bool sep_follows = IsSep(s[1]);
       const std::string rest = low.substr(1);
       // Lower-case run-ons like CMU's "lhand", "rhand": only for known limb words.
-      static const std::set<std::string> kRunOn = {"hand", "foot", "shin", "thigh", "collar",
-                                                   "shldr", "forearm", "eye", "toe"};
+      static const std::set<std::string> kRunOn = {"hand",  "foot",    "shin", "thigh", "collar",
+                                                   "shldr", "forearm", "eye",  "toe"};
       if (caps_follow || sep_follows || kRunOn.count(rest)) {
         p.side = low[0] == 'l' ? 0 : 1;
         s = s.substr(sep_follows ? 2 : 1);
@@ -118,8 +115,7 @@ bool In(const std::string& w, std::initializer_list<const char*> words) {
 }
 
 bool IsTwist(const ParsedName& p) {
-  return p.segment || p.full.find("twist") != std::string::npos ||
-         p.full.find("roll") != std::string::npos;
+  return p.segment || p.full.find("twist") != std::string::npos || p.full.find("roll") != std::string::npos;
 }
 
 struct Detector {
@@ -170,8 +166,7 @@ int FingerOf(const ParsedName& p, const std::string& raw_lower) {
   }
   // MakeHuman: finger1-1.L (finger1 = thumb).
   const size_t f = raw_lower.find("finger");
-  if (f != std::string::npos && f + 6 < raw_lower.size() &&
-      raw_lower[f + 6] >= '1' && raw_lower[f + 6] <= '5') {
+  if (f != std::string::npos && f + 6 < raw_lower.size() && raw_lower[f + 6] >= '1' && raw_lower[f + 6] <= '5') {
     return raw_lower[f + 6] - '1';
   }
   const std::string& w = p.word;
@@ -190,11 +185,10 @@ int FingerOf(const ParsedName& p, const std::string& raw_lower) {
 
 const char* RoleName(Role role) {
   static const char* const kNames[] = {
-      "hips", "spine", "chest", "upper_chest", "neck", "head", "left_eye", "right_eye",
-      "left_clavicle", "left_upper_arm", "left_forearm", "left_hand",
-      "right_clavicle", "right_upper_arm", "right_forearm", "right_hand",
-      "left_thigh", "left_shin", "left_foot", "left_toes",
-      "right_thigh", "right_shin", "right_foot", "right_toes"};
+      "hips",           "spine",           "chest",         "upper_chest",    "neck",         "head",
+      "left_eye",       "right_eye",       "left_clavicle", "left_upper_arm", "left_forearm", "left_hand",
+      "right_clavicle", "right_upper_arm", "right_forearm", "right_hand",     "left_thigh",   "left_shin",
+      "left_foot",      "left_toes",       "right_thigh",   "right_shin",     "right_foot",   "right_toes"};
   // Built once, thread-safely (function-local static initialisation).
   static const std::vector<std::string> fingers = [] {
     std::vector<std::string> v;
@@ -228,11 +222,21 @@ Role FingerRole(bool left, int finger, int phalanx) {
 
 bool IsRequiredRole(Role role) {
   switch (role) {
-    case Role::kHips: case Role::kSpine: case Role::kHead:
-    case Role::kLeftUpperArm: case Role::kLeftForearm: case Role::kLeftHand:
-    case Role::kRightUpperArm: case Role::kRightForearm: case Role::kRightHand:
-    case Role::kLeftThigh: case Role::kLeftShin: case Role::kLeftFoot:
-    case Role::kRightThigh: case Role::kRightShin: case Role::kRightFoot:
+    case Role::kHips:
+    case Role::kSpine:
+    case Role::kHead:
+    case Role::kLeftUpperArm:
+    case Role::kLeftForearm:
+    case Role::kLeftHand:
+    case Role::kRightUpperArm:
+    case Role::kRightForearm:
+    case Role::kRightHand:
+    case Role::kLeftThigh:
+    case Role::kLeftShin:
+    case Role::kLeftFoot:
+    case Role::kRightThigh:
+    case Role::kRightShin:
+    case Role::kRightFoot:
       return true;
     default:
       return false;
@@ -244,14 +248,13 @@ Status BoneMap::Validate(const Skeleton& skeleton) const {
   for (int r = 0; r < kRoleCount; ++r) {
     const int j = joints[r];
     if (j < -1 || j >= skeleton.num_joints()) {
-      return Status::Invalid(std::string("bone map role '") + RoleName(static_cast<Role>(r)) +
-                             "' points at joint " + std::to_string(j) + ", outside the skeleton");
+      return Status::Invalid(std::string("bone map role '") + RoleName(static_cast<Role>(r)) + "' points at joint " +
+                             std::to_string(j) + ", outside the skeleton");
     }
     if (j < 0) continue;
     if (used[j] >= 0) {
       return Status::Invalid("bone map gives joint '" + skeleton.names[j] + "' two roles ('" +
-                             RoleName(static_cast<Role>(used[j])) + "', '" +
-                             RoleName(static_cast<Role>(r)) + "')");
+                             RoleName(static_cast<Role>(used[j])) + "', '" + RoleName(static_cast<Role>(r)) + "')");
     }
     used[j] = r;
   }
@@ -379,9 +382,8 @@ void MapTrunk(const Detector& d, BoneMap* out) {
   if (head >= 0 && head != hips) {
     map[Role::kHead] = head;
     for (int side = 0; side < 2; ++side) {
-      const int eye = d.TopMost([&](int j) {
-        return P[j].side == side && P[j].word == "eye" && d.IsAncestor(head, j);
-      });
+      const int eye =
+          d.TopMost([&](int j) { return P[j].side == side && P[j].word == "eye" && d.IsAncestor(head, j); });
       if (eye >= 0) map[side == 0 ? Role::kLeftEye : Role::kRightEye] = eye;
     }
   }
@@ -443,7 +445,8 @@ void MapFingers(const Detector& d, BoneMap* out) {
 
 // A known rig's table, then explicit choices, win over the names; a joint moved to a new role
 // leaves its old one. Returns the preset matched (or null).
-Result<const RigPreset*> ApplyPresetAndOverrides(const Skeleton& skeleton, const BoneMapOverrides& overrides, BoneMap* out) {
+Result<const RigPreset*> ApplyPresetAndOverrides(const Skeleton& skeleton, const BoneMapOverrides& overrides,
+                                                 BoneMap* out) {
   const int n = skeleton.num_joints();
   BoneMap& map = *out;
   const RigPreset* preset = MatchRigPreset(skeleton.names);
@@ -461,7 +464,8 @@ Result<const RigPreset*> ApplyPresetAndOverrides(const Skeleton& skeleton, const
   }
   for (const auto& [role_name, joint_name] : overrides) {
     Role role;
-    if (!ParseRole(role_name, &role)) return Status::NotFound("bone map override names unknown role '" + role_name + "'");
+    if (!ParseRole(role_name, &role))
+      return Status::NotFound("bone map override names unknown role '" + role_name + "'");
     if (joint_name.empty()) {
       map[role] = -1;
       continue;
@@ -516,8 +520,8 @@ Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOv
   return out;
 }
 
-Result<std::vector<int>> PairJoints(const Skeleton& source, const BoneMap& source_map,
-                                    const Skeleton& target, const BoneMap& target_map) {
+Result<std::vector<int>> PairJoints(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
+                                    const BoneMap& target_map) {
   if (Status st = source.Validate(); !st.ok()) return st;
   if (Status st = target.Validate(); !st.ok()) return st;
   if (Status st = source_map.Validate(source); !st.ok()) return Status::Invalid("source " + st.message);
@@ -545,7 +549,7 @@ Result<std::vector<int>> PairJoints(const Skeleton& source, const BoneMap& sourc
 }
 
 const char* ChainName(ChainKind kind) {
-  static const char* const kNames[] = {"root", "spine", "neck_head", "left_arm", "right_arm",
+  static const char* const kNames[] = {"root",     "spine",     "neck_head",    "left_arm",     "right_arm",
                                        "left_leg", "right_leg", "left_fingers", "right_fingers"};
   const int k = static_cast<int>(kind);
   return k >= 0 && k < kChainCount ? kNames[k] : "";
@@ -561,15 +565,24 @@ Result<ChainDecomposition> DecomposeChains(const Skeleton& skeleton, const BoneM
     if (j < 0) continue;
     ChainKind k;
     const Role role = static_cast<Role>(r);
-    if (role == Role::kHips) k = ChainKind::kRoot;
-    else if (role <= Role::kUpperChest) k = ChainKind::kSpine;
-    else if (role <= Role::kRightEye) k = ChainKind::kNeckHead;
-    else if (role <= Role::kLeftHand) k = ChainKind::kLeftArm;
-    else if (role <= Role::kRightHand) k = ChainKind::kRightArm;
-    else if (role <= Role::kLeftToes) k = ChainKind::kLeftLeg;
-    else if (role <= Role::kRightToes) k = ChainKind::kRightLeg;
-    else if (role < Role::kRightThumb1) k = ChainKind::kLeftFingers;
-    else k = ChainKind::kRightFingers;
+    if (role == Role::kHips)
+      k = ChainKind::kRoot;
+    else if (role <= Role::kUpperChest)
+      k = ChainKind::kSpine;
+    else if (role <= Role::kRightEye)
+      k = ChainKind::kNeckHead;
+    else if (role <= Role::kLeftHand)
+      k = ChainKind::kLeftArm;
+    else if (role <= Role::kRightHand)
+      k = ChainKind::kRightArm;
+    else if (role <= Role::kLeftToes)
+      k = ChainKind::kLeftLeg;
+    else if (role <= Role::kRightToes)
+      k = ChainKind::kRightLeg;
+    else if (role < Role::kRightThumb1)
+      k = ChainKind::kLeftFingers;
+    else
+      k = ChainKind::kRightFingers;
     role_chain[j] = static_cast<int>(k);
   }
   ChainDecomposition out;

@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -13,7 +14,6 @@
 #include <sstream>
 #include <string_view>
 #include <thread>
-#include <unistd.h>
 #include <unordered_set>
 
 #include "mimic/kinematics.h"
@@ -35,7 +35,10 @@ class Scanner {
 
   int line() const { return line_; }
   size_t remaining() const { return text_.size() - pos_; }
-  bool at_end() { SkipSpace(); return pos_ >= text_.size(); }
+  bool at_end() {
+    SkipSpace();
+    return pos_ >= text_.size();
+  }
 
   // Next whitespace-separated token; braces are tokens of their own.
   std::string_view Token() {
@@ -150,8 +153,7 @@ Status LineError(int line, const std::string& what) {
 bool ParseChannel(std::string_view tok, BvhChannel* out) {
   std::string t(tok);
   std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
-  static const char* kNames[] = {"xposition", "yposition", "zposition",
-                                 "xrotation", "yrotation", "zrotation"};
+  static const char* kNames[] = {"xposition", "yposition", "zposition", "xrotation", "yrotation", "zrotation"};
   for (int i = 0; i < 6; ++i) {
     if (t == kNames[i]) {
       *out = static_cast<BvhChannel>(i);
@@ -162,8 +164,7 @@ bool ParseChannel(std::string_view tok, BvhChannel* out) {
 }
 
 const char* ChannelName(BvhChannel c) {
-  static const char* kNames[] = {"Xposition", "Yposition", "Zposition",
-                                 "Xrotation", "Yrotation", "Zrotation"};
+  static const char* kNames[] = {"Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"};
   return kNames[static_cast<int>(c)];
 }
 
@@ -180,8 +181,8 @@ struct RawHierarchy {
 Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
   std::string_view tok = sc.Token();
   if (tok != "HIERARCHY") {
-    return LineError(sc.token_line(), tok.empty() ? "empty file, expected HIERARCHY"
-                                                  : "expected HIERARCHY, found '" + Quote(tok) + "'");
+    return LineError(sc.token_line(),
+                     tok.empty() ? "empty file, expected HIERARCHY" : "expected HIERARCHY, found '" + Quote(tok) + "'");
   }
   Skeleton& skel = out->skeleton;
   std::unordered_set<std::string> names;
@@ -202,7 +203,8 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       if (is_root && !stack.empty()) return LineError(line, "ROOT inside another joint");
       if (!is_root && stack.empty()) return LineError(line, "JOINT outside the ROOT block");
       if (!stack.empty() && stack.back() == kEndSite) return LineError(line, "JOINT inside an End Site");
-      if (is_root && skel.num_joints() > 0) return LineError(line, "a second ROOT (only one skeleton per file is supported)");
+      if (is_root && skel.num_joints() > 0)
+        return LineError(line, "a second ROOT (only one skeleton per file is supported)");
       std::string name(sc.RestOfLine());
       if (name.empty()) return LineError(line, std::string(is_root ? "ROOT" : "JOINT") + " without a name");
       if (!IsUtf8(name)) return LineError(line, "joint name '" + Quote(name) + "' is not UTF-8 text");
@@ -214,8 +216,8 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
           unique = name + suffix;
           if (names.insert(unique).second) break;
         }
-        out->warnings.push_back("line " + std::to_string(line) + ": duplicate joint name '" + name +
-                                "' renamed '" + unique + "'");
+        out->warnings.push_back("line " + std::to_string(line) + ": duplicate joint name '" + name + "' renamed '" +
+                                unique + "'");
         name = unique;
       }
       if (Status s = expect_brace(is_root ? "ROOT" : "JOINT"); !s.ok()) return s;
@@ -263,7 +265,8 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       for (int i = 0; i < static_cast<int>(count_d); ++i) {
         const std::string_view ch = sc.Token();
         BvhChannel c;
-        if (ch == "JOINT" || ch == "End" || ch == "}" || ch == "{" || ch == "OFFSET" || ch == "CHANNELS" || ch.empty()) {
+        if (ch == "JOINT" || ch == "End" || ch == "}" || ch == "{" || ch == "OFFSET" || ch == "CHANNELS" ||
+            ch.empty()) {
           return LineError(line, "CHANNELS " + std::to_string(static_cast<int>(count_d)) + " lists only " +
                                      std::to_string(i) + " channel names");
         }
@@ -279,7 +282,8 @@ Status ParseHierarchy(Scanner& sc, RawHierarchy* out) {
       stack.pop_back();
       if (stack.empty()) root_done = true;
     } else if (tok == "MOTION") {
-      return LineError(line, stack.empty() ? "MOTION before any ROOT" : "MOTION inside an open joint block (missing '}')");
+      return LineError(line,
+                       stack.empty() ? "MOTION before any ROOT" : "MOTION inside an open joint block (missing '}')");
     } else {
       return LineError(line, "unexpected '" + Quote(tok) + "' in HIERARCHY");
     }
@@ -299,11 +303,14 @@ Status ParseMotionHeader(Scanner& sc, MotionHeader* out) {
   std::string_view tok = sc.Token();
   if (tok == "ROOT") return LineError(sc.token_line(), "a second ROOT (only one skeleton per file is supported)");
   if (tok != "MOTION") {
-    return LineError(sc.token_line(), tok.empty() ? "file ends before MOTION" : "expected MOTION, found '" + Quote(tok) + "'");
+    return LineError(sc.token_line(),
+                     tok.empty() ? "file ends before MOTION" : "expected MOTION, found '" + Quote(tok) + "'");
   }
   tok = sc.Token();
-  if (tok == "Frames") { if (sc.Token() != ":") return LineError(sc.token_line(), "expected 'Frames:'"); }
-  else if (tok != "Frames:") return LineError(sc.token_line(), "expected 'Frames:' after MOTION");
+  if (tok == "Frames") {
+    if (sc.Token() != ":") return LineError(sc.token_line(), "expected 'Frames:'");
+  } else if (tok != "Frames:")
+    return LineError(sc.token_line(), "expected 'Frames:' after MOTION");
   tok = sc.Token();
   double frames_d;
   if (!ParseNumber(tok, &frames_d) || frames_d < 0 || frames_d != std::floor(frames_d)) {
@@ -313,8 +320,10 @@ Status ParseMotionHeader(Scanner& sc, MotionHeader* out) {
   out->header_frames = static_cast<int>(frames_d);
   if (sc.Token() != "Frame") return LineError(sc.token_line(), "expected 'Frame Time:'");
   tok = sc.Token();
-  if (tok == "Time") { if (sc.Token() != ":") return LineError(sc.token_line(), "expected 'Frame Time:'"); }
-  else if (tok != "Time:") return LineError(sc.token_line(), "expected 'Frame Time:'");
+  if (tok == "Time") {
+    if (sc.Token() != ":") return LineError(sc.token_line(), "expected 'Frame Time:'");
+  } else if (tok != "Time:")
+    return LineError(sc.token_line(), "expected 'Frame Time:'");
   tok = sc.Token();
   if (!ParseNumber(tok, &out->frame_time) || out->frame_time <= 0.0) {
     return LineError(sc.token_line(), "Frame Time: needs a positive number, found '" + Quote(tok) + "'");
@@ -385,7 +394,8 @@ Status ParseDataChunk(const DataChunk& chunk, int total_channels, const Convert&
       while (tok_end < end && !IsBlank(*tok_end)) ++tok_end;
       double v;
       if (!ParseNumber(std::string_view(p, tok_end - p), &v)) {
-        return LineError(line, "bad value '" + Quote(std::string_view(p, tok_end - p)) + "' in frame " + std::to_string(frame + 1));
+        return LineError(
+            line, "bad value '" + Quote(std::string_view(p, tok_end - p)) + "' in frame " + std::to_string(frame + 1));
       }
       if (count < total_channels) row[count] = v;
       ++count;
@@ -429,9 +439,11 @@ double RestExtent(const Skeleton& raw) {
 }  // namespace
 
 BvhUnits DetectBvhUnits(double body_extent) {
-  struct Candidate { double metres; const char* name; };
-  static const Candidate kUnits[] = {
-      {1.0, "m"}, {0.01, "cm"}, {0.001, "mm"}, {0.0254, "inch"}, {0.0254 / 0.45, "cmu"}};
+  struct Candidate {
+    double metres;
+    const char* name;
+  };
+  static const Candidate kUnits[] = {{1.0, "m"}, {0.01, "cm"}, {0.001, "mm"}, {0.0254, "inch"}, {0.0254 / 0.45, "cmu"}};
   BvhUnits best{1.0, "m"};
   if (!(body_extent > 0.0) || !std::isfinite(body_extent)) return best;
   double best_err = 1e300;
@@ -651,8 +663,8 @@ std::vector<BvhChannel> WritableLayout(const std::vector<std::vector<BvhChannel>
 }  // namespace
 
 Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<std::vector<BvhChannel>>& channels,
-                    const BvhWriteOptions& options, std::string* out) {
+                    const std::vector<std::vector<BvhChannel>>& channels, const BvhWriteOptions& options,
+                    std::string* out) {
   if (!(options.metres_per_unit > 0.0)) return Status::Invalid("BVH unit must be positive");
   if (options.decimals < 1 || options.decimals > 12) return Status::Invalid("BVH decimals must be 1..12");
   const int nj = skeleton.num_joints();
@@ -665,7 +677,8 @@ Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
     return s;
   }
   const double inv = 1.0 / options.metres_per_unit;
-  const Eigen::Matrix3d axes = options.from_z_up ? Eigen::Matrix3d(YUpToZUp().transpose()) : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d axes =
+      options.from_z_up ? Eigen::Matrix3d(YUpToZUp().transpose()) : Eigen::Matrix3d::Identity();
   auto to_file_q = [&](const Eigen::Quaterniond& q) { return options.from_z_up ? ZUpToYUp(q) : q; };
 
   std::vector<char> animated(nj, 0);
@@ -689,7 +702,10 @@ Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
     }
   };
   // Depth-first with an explicit stack, so depth is unbounded.
-  struct Item { int joint; bool close; };
+  struct Item {
+    int joint;
+    bool close;
+  };
   std::vector<Item> stack{{0, false}};
   std::vector<int> depth(nj, 0);
   while (!stack.empty()) {
@@ -733,7 +749,8 @@ Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
       for (BvhChannel c : layout[j]) {
         if (IsRotation(c)) order.axes[order.count++] = AxisOf(c);
       }
-      const Eigen::Vector3d e = QuatToEulerNear(to_file_q(m.rotations[idx]), order, previous[j] * kDegToRad) / kDegToRad;
+      const Eigen::Vector3d e =
+          QuatToEulerNear(to_file_q(m.rotations[idx]), order, previous[j] * kDegToRad) / kDegToRad;
       previous[j] = e;
       int r = 0;
       for (BvhChannel c : layout[j]) {
@@ -767,8 +784,7 @@ Status WriteFileAtomic(const std::string& path, const std::string& contents) {
 }
 
 Status WriteBvhFile(const std::string& path, const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<std::vector<BvhChannel>>& channels,
-                    const BvhWriteOptions& options) {
+                    const std::vector<std::vector<BvhChannel>>& channels, const BvhWriteOptions& options) {
   std::string text;
   if (Status s = WriteBvhText(skeleton, motion, channels, options, &text); !s.ok()) return s;
   return WriteFileAtomic(path, text);

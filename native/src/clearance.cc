@@ -29,15 +29,17 @@ struct Run {
 bool Excused(const std::vector<PlannedGoal>& plan, const Hand& h, int o, int f) {
   for (const PlannedGoal& pg : plan) {
     if (pg.planted) break;  // planted goals come after the caller's and touch no figure
-    if (pg.goal.obstacle == o && pg.limb.chain == h.limb.chain && f >= pg.goal.first() && f <= pg.goal.last()) return true;
+    if (pg.goal.obstacle == o && pg.limb.chain == h.limb.chain && f >= pg.goal.first() && f <= pg.goal.last())
+      return true;
   }
   return false;
 }
 
 // FK of the hands; the runs inside each box, their count and the deepest point.
-Status Scan(const Skeleton& tgt, const Motion& motion, const std::vector<Hand>& hands, const std::vector<int>& hand_joints,
-            const std::vector<Obstacle>& obstacles, const std::vector<PlannedGoal>& plan, PoseTrack* track,
-            std::vector<Run>* runs, int* frames_inside, double* deepest) {
+Status Scan(const Skeleton& tgt, const Motion& motion, const std::vector<Hand>& hands,
+            const std::vector<int>& hand_joints, const std::vector<Obstacle>& obstacles,
+            const std::vector<PlannedGoal>& plan, PoseTrack* track, std::vector<Run>* runs, int* frames_inside,
+            double* deepest) {
   // Only the hands are read: FK of their chains, a subset track.
   if (Status st = ForwardKinematicsSubsetUnchecked(tgt, motion, hand_joints, track); !st.ok()) return st;
   const int nf = motion.num_frames;
@@ -110,7 +112,8 @@ Status AddWaypoints(const LimbRig& rig, const LimbSolveSettings& limb_settings, 
   // The current motion is the base: existing keys carry no new correction, so the constraint
   // frames stay exactly where they were.
   MergeKeys(*anchors, *motion, &keys);
-  if (Status st = InterpolateChain(keys, *rig.source, limb_settings.mode, motion, scratch->interpolate); !st.ok()) return st;
+  if (Status st = InterpolateChain(keys, *rig.source, limb_settings.mode, motion, scratch->interpolate); !st.ok())
+    return st;
   *anchors = keys.frames;
   return Status::Ok();
 }
@@ -143,8 +146,14 @@ double BoxDepth(const OrientedBox& o, const Vector3d& p, Vector3d* normal_ms) {
   Vector3d n_ls = Vector3d::UnitZ();
   for (int a = 0; a < 3; ++a) {
     const double to_pos = o.half_extents[a] - q[a], to_neg = o.half_extents[a] + q[a];
-    if (to_pos < depth) { depth = to_pos; n_ls = Vector3d::Unit(a); }
-    if (to_neg < depth) { depth = to_neg; n_ls = -Vector3d::Unit(a); }
+    if (to_pos < depth) {
+      depth = to_pos;
+      n_ls = Vector3d::Unit(a);
+    }
+    if (to_neg < depth) {
+      depth = to_neg;
+      n_ls = -Vector3d::Unit(a);
+    }
   }
   if (normal_ms) *normal_ms = o.rotation * n_ls;
   return depth;
@@ -168,7 +177,8 @@ Status KeepClear(const LimbRig& rig, const LimbSolveSettings& limb_settings, con
   PoseTrack track;
   std::vector<Run> runs;
   if (Status st = Scan(tgt, *motion, hands, hand_joints, obstacles, plan, &track, &runs, &cr->frames_inside_before,
-                       &cr->depth_before_m); !st.ok()) {
+                       &cr->depth_before_m);
+      !st.ok()) {
     return st;
   }
   cr->frames_inside_after = cr->frames_inside_before;
@@ -177,19 +187,22 @@ Status KeepClear(const LimbRig& rig, const LimbSolveSettings& limb_settings, con
     cr->iterations = it + 1;
     for (size_t h = 0; h < hands.size(); ++h) {
       std::vector<int>* arm_anchors = &(*anchors)[static_cast<int>(hands[h].limb.chain)];
-      if (Status st = AddWaypoints(rig, limb_settings, settings, runs, static_cast<int>(h), hands[h], motion, arm_anchors,
-                                   scratch, &cr->waypoints); !st.ok()) {
+      if (Status st = AddWaypoints(rig, limb_settings, settings, runs, static_cast<int>(h), hands[h], motion,
+                                   arm_anchors, scratch, &cr->waypoints);
+          !st.ok()) {
         return st;
       }
     }
     if (Status st = Scan(tgt, *motion, hands, hand_joints, obstacles, plan, &track, &runs, &cr->frames_inside_after,
-                         &cr->depth_after_m); !st.ok()) {
+                         &cr->depth_after_m);
+        !st.ok()) {
       return st;
     }
   }
   if (cr->frames_inside_after > 0) {
-    warnings->push_back("clearance: a hand is still inside a tagged figure on " + std::to_string(cr->frames_inside_after) +
-                        " frames (deepest " + std::to_string(cr->depth_after_m) + " m)");
+    warnings->push_back("clearance: a hand is still inside a tagged figure on " +
+                        std::to_string(cr->frames_inside_after) + " frames (deepest " +
+                        std::to_string(cr->depth_after_m) + " m)");
   }
   return Status::Ok();
 }

@@ -25,12 +25,14 @@ Status Check(const Skeleton& source, const Motion& motion, const std::vector<Rev
   for (const ReviewedConstraint& c : constraints) {
     const std::string who = "constraint " + std::to_string(c.id);
     if (!joint(c.sensor)) return Status::Invalid(who + ": sensor is not a source joint");
-    if (c.type == TagType::kSelf && !joint(c.bone)) return Status::Invalid(who + ": the SELF site's bone is not a source joint");
+    if (c.type == TagType::kSelf && !joint(c.bone))
+      return Status::Invalid(who + ": the SELF site's bone is not a source joint");
     if (!frame(c.frame)) return Status::Invalid(who + ": frame " + std::to_string(c.frame) + " is outside the clip");
     if (!c.location.allFinite()) return Status::Invalid(who + ": non-finite location");
   }
   for (size_t i = 0; i < carries.size(); ++i) {
-    if (!joint(carries[i].sensor)) return Status::Invalid("carry " + std::to_string(i) + ": sensor is not a source joint");
+    if (!joint(carries[i].sensor))
+      return Status::Invalid("carry " + std::to_string(i) + ": sensor is not a source joint");
   }
   return Status::Ok();
 }
@@ -39,8 +41,8 @@ Status Check(const Skeleton& source, const Motion& motion, const std::vector<Rev
 
 Status MapConstraintsToGoals(const Skeleton& source, const Motion& source_motion, const BoneMap& source_map,
                              const Skeleton& target, const BoneMap& target_map,
-                             const std::vector<ReviewedConstraint>& constraints, const std::vector<SourceCarry>& carries,
-                             MappedGoals* out) {
+                             const std::vector<ReviewedConstraint>& constraints,
+                             const std::vector<SourceCarry>& carries, MappedGoals* out) {
   if (Status st = source_map.Validate(source); !st.ok()) return Status::Invalid("source " + st.message);
   if (Status st = target_map.Validate(target); !st.ok()) return Status::Invalid("target " + st.message);
   if (Status st = source_motion.Validate(source); !st.ok()) return Status::Invalid("source motion: " + st.message);
@@ -79,7 +81,8 @@ Status MapConstraintsToGoals(const Skeleton& source, const Motion& source_motion
       g.kind = GoalLocationKind::kRelative;
       g.relative_joint = TargetOf(source_map, target_map, c.bone);
       if (g.relative_joint < 0) {
-        out->warnings.push_back(who + ": bone '" + source.names[c.bone] + "' of tag '" + c.tag + "' has no target bone; skipped");
+        out->warnings.push_back(who + ": bone '" + source.names[c.bone] + "' of tag '" + c.tag +
+                                "' has no target bone; skipped");
         continue;
       }
       Result<Vector3d> offset = MapOffsetToTarget(setup, g.relative_joint, c.location);

@@ -40,8 +40,9 @@ void SitePose(const PoseTrack& track, const std::vector<Sensor>& sensors, const 
 
 }  // namespace
 
-constexpr EnumNames<ConstraintAction, 3> kActionNames = {
-    {{ConstraintAction::kContact, "CONTACT"}, {ConstraintAction::kGrasp, "GRASP"}, {ConstraintAction::kRelease, "RELEASE"}}};
+constexpr EnumNames<ConstraintAction, 3> kActionNames = {{{ConstraintAction::kContact, "CONTACT"},
+                                                          {ConstraintAction::kGrasp, "GRASP"},
+                                                          {ConstraintAction::kRelease, "RELEASE"}}};
 
 const char* ConstraintActionName(ConstraintAction a) { return EnumName(kActionNames, a); }
 
@@ -92,8 +93,8 @@ Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fp
   const size_t n = static_cast<size_t>(track.num_frames) * columns;
   if (track.positions_ms.size() != n || track.rotations_ms.size() != n) {
     return Status::Invalid("pose track arrays hold " + std::to_string(track.positions_ms.size()) + " positions and " +
-                           std::to_string(track.rotations_ms.size()) + " rotations, expected frames*joints = " +
-                           std::to_string(n));
+                           std::to_string(track.rotations_ms.size()) +
+                           " rotations, expected frames*joints = " + std::to_string(n));
   }
   for (size_t i = 0; i < n; ++i) {
     if (!track.positions_ms[i].allFinite() || !track.rotations_ms[i].coeffs().allFinite()) {
@@ -113,7 +114,8 @@ Status CheckInputs(const Skeleton& skeleton, const PoseTrack& track, double fps,
   if (Status s = ValidateTags(skeleton, tags, static_cast<int>(sensors.size())); !s.ok()) return s;
   if (Status s = ValidateConstraintSettings(settings); !s.ok()) return s;
   for (const Sensor& s : sensors) {
-    if (!track.has(s.joint)) return Status::Invalid("sensor '" + skeleton.names[s.joint] + "' is not in the pose track");
+    if (!track.has(s.joint))
+      return Status::Invalid("sensor '" + skeleton.names[s.joint] + "' is not in the pose track");
   }
   for (const TagSite& t : tags) {
     if (t.type == TagType::kSelf && !track.has(t.bone)) {
@@ -160,10 +162,10 @@ void CollectStops(const ConstraintSettings& settings, const ConstraintResult& ou
       ctx->stops.push_back({s, i});
     }
   }
-  std::stable_sort(ctx->stops.begin(), ctx->stops.end(), [&](const ConstraintContext::Stop& a,
-                                                              const ConstraintContext::Stop& b) {
-    return out.sensors[a.sensor].extrema[a.index].first_frame < out.sensors[b.sensor].extrema[b.index].first_frame;
-  });
+  std::stable_sort(
+      ctx->stops.begin(), ctx->stops.end(), [&](const ConstraintContext::Stop& a, const ConstraintContext::Stop& b) {
+        return out.sensors[a.sensor].extrema[a.index].first_frame < out.sensors[b.sensor].extrema[b.index].first_frame;
+      });
 }
 
 // MOBILE tags CONSTRAINED from the start: carried from frame 0 by their carrier (else the
@@ -180,7 +182,10 @@ void StartCarries(const PoseTrack& track, const std::vector<Sensor>& sensors, co
       double best = INFINITY;
       for (int s = 0; s < ns; ++s) {
         const double d = (SensorPoint(track, sensors[s], 0) - tags[t].location_ws).norm();
-        if (d < best) { best = d; c = s; }
+        if (d < best) {
+          best = d;
+          c = s;
+        }
       }
     }
     CarryInterval carry;
@@ -235,7 +240,11 @@ Hold FindHold(const SpeedExtremum& e, const std::vector<double>& speed, int nf, 
   }
   for (int f = e.first_frame; f <= e.last_frame && h.hit < 0; ++f) {
     const double d = distance(f);
-    if (d < eps) { h.hit = f; h.distance = d; break; }
+    if (d < eps) {
+      h.hit = f;
+      h.distance = d;
+      break;
+    }
   }
   if (h.hit < 0) return h;
   h.end = h.hit;
@@ -252,12 +261,13 @@ Hold FindHold(const SpeedExtremum& e, const std::vector<double>& speed, int nf, 
 // The constraint's location, averaged over the hold from arrival on: the smoothed point at
 // arrival still leans a few millimetres back along the approach, and the hold's samples
 // average the noise away.
-void AverageLocation(const PoseTrack& track, const TagSite& tag, const std::vector<Eigen::Vector3d>& p, int hit, int hold_end,
-                     SpatialConstraint* c) {
+void AverageLocation(const PoseTrack& track, const TagSite& tag, const std::vector<Eigen::Vector3d>& p, int hit,
+                     int hold_end, SpatialConstraint* c) {
   Eigen::Vector3d sum_ws = Eigen::Vector3d::Zero(), sum_ls = Eigen::Vector3d::Zero();
   for (int f = hit; f <= hold_end; ++f) {
     sum_ws += p[f];
-    if (tag.type == TagType::kSelf) sum_ls += track.rotation(f, tag.bone).conjugate() * (p[f] - track.position(f, tag.bone));
+    if (tag.type == TagType::kSelf)
+      sum_ls += track.rotation(f, tag.bone).conjugate() * (p[f] - track.position(f, tag.bone));
   }
   const double count = hold_end - hit + 1;
   c->location_ws = sum_ws / count;
@@ -375,7 +385,8 @@ void FindNearMisses(const std::vector<Sensor>& sensors, const std::vector<TagSit
         double d = site, threshold = eps;
         bool to_surface = false;
         if (settings.surface_contacts && !tag.figure_ss.empty() && tag.type != TagType::kSelf && carrier < 0) {
-          const double gap = std::max(0.0, NearestSurfacePoint(WorldFigure(tag, out->tags, f, t), p[f]).signed_distance);
+          const double gap =
+              std::max(0.0, NearestSurfacePoint(WorldFigure(tag, out->tags, f, t), p[f]).signed_distance);
           const double surface_eps = std::min(eps, settings.surface_epsilon);
           if (gap - surface_eps < site - eps) {
             d = gap;
@@ -457,7 +468,8 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       } else {
         AverageLocation(track, tag, p, h.hit, h.end, &c);
       }
-      const int released = PutDownOrGrasp(track, sensors, tags, s, t, h.hit, h.end, released_here, &state, &carrying, &c, out);
+      const int released =
+          PutDownOrGrasp(track, sensors, tags, s, t, h.hit, h.end, released_here, &state, &carrying, &c, out);
       if (released >= 0) released_here = released;
       last_constraint[static_cast<size_t>(s) * nt + t] = static_cast<int>(out->constraints.size());
       out->constraints.push_back(c);
@@ -483,7 +495,8 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
     Hold best_hold;
     for (int t : order) {
       if (!SurfaceTag(tags[t], state[t])) continue;
-      const double eps = std::min(tags[t].epsilon > 0.0 ? tags[t].epsilon : settings.default_epsilon, settings.surface_epsilon);
+      const double eps =
+          std::min(tags[t].epsilon > 0.0 ? tags[t].epsilon : settings.default_epsilon, settings.surface_epsilon);
       const SiteDistance distance{track, sensors, tags[t], state[t], out->carries, p, true};
       const Hold h = FindHold(e, out->sensors[s].filtered.speed, nf, eps, touch_span, settings, distance);
       if (h.hit >= 0 && (best < 0 || h.distance < best_hold.distance)) {
@@ -492,8 +505,8 @@ Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, 
       }
     }
     if (best >= 0) {
-      const double eps = std::min(tags[best].epsilon > 0.0 ? tags[best].epsilon : settings.default_epsilon,
-                                  settings.surface_epsilon);
+      const double eps =
+          std::min(tags[best].epsilon > 0.0 ? tags[best].epsilon : settings.default_epsilon, settings.surface_epsilon);
       add(best, best_hold, SiteDistance{track, sensors, tags[best], state[best], out->carries, p, true}, eps, true);
     }
   }

@@ -30,7 +30,8 @@ RigidFrame Aimed(const RigidFrame& frame, const Eigen::Vector3d& target) {
 Status Check(const ControlTarget& c, int index, int joints, bool rest_above) {
   const std::string name = "control " + std::to_string(index);
   auto joint_ok = [&](int j) { return j >= 0 && j < joints; };
-  if (c.above >= index || c.above < -1) return Status::Invalid(name + ": 'above' must name an earlier control or be -1");
+  if (c.above >= index || c.above < -1)
+    return Status::Invalid(name + ": 'above' must name an earlier control or be -1");
   if (c.above >= 0 && rest_above) return Status::Invalid(name + ": 'above' names a control keyed at rest");
   if (c.kind == ControlKind::kFollow && (!joint_ok(c.joint) || (c.aim_joint != -1 && !joint_ok(c.aim_joint)))) {
     return Status::Invalid(name + ": joint index out of range");
@@ -66,7 +67,8 @@ Status SolveControls(const Skeleton& skeleton, const Motion& mapped, const Simil
   std::vector<int> joints;
   for (size_t k = 0; k < controls.size(); ++k) {
     const ControlTarget& c = controls[k];
-    const bool rest_above = c.above >= 0 && c.above < static_cast<int>(k) && controls[c.above].kind == ControlKind::kRest;
+    const bool rest_above =
+        c.above >= 0 && c.above < static_cast<int>(k) && controls[c.above].kind == ControlKind::kRest;
     if (Status st = Check(c, static_cast<int>(k), skeleton.num_joints(), rest_above); !st.ok()) return st;
     for (int j : {c.joint, c.aim_joint, c.upper, c.lower, c.end}) {
       if (j >= 0) joints.push_back(j);
@@ -84,7 +86,7 @@ Status SolveControls(const Skeleton& skeleton, const Motion& mapped, const Simil
     return RigidFrame{(to_as * track.rotation(f, j)).normalized(),
                       inv_scale * (to_as * (track.position(f, j) - world_from_armature.translation))};
   };
-  std::vector<RigidFrame> solved(count);      // this frame's armature-space frame of each control
+  std::vector<RigidFrame> solved(count);  // this frame's armature-space frame of each control
   std::vector<double> largest_move(count, 0.0);
   for (int f = 0; f < frames; ++f) {
     for (int k = 0; k < count; ++k) {

@@ -103,7 +103,8 @@ Status ValidateCurveKeySettings(const Motion& motion, const CurveKeySettings& se
   for (const std::vector<int>& frames : exact) {
     for (size_t i = 0; i < frames.size(); ++i) {
       if (frames[i] < 0 || frames[i] >= motion.num_frames || (i > 0 && frames[i] <= frames[i - 1])) {
-        return Status::Invalid("exact_frames must be increasing frames inside the clip (0-" + std::to_string(motion.num_frames - 1) + ")");
+        return Status::Invalid("exact_frames must be increasing frames inside the clip (0-" +
+                               std::to_string(motion.num_frames - 1) + ")");
       }
     }
   }
@@ -118,7 +119,9 @@ Status MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Cur
   out->rotation_co.assign(static_cast<size_t>(nj) * 4, {});
   const bool change = !settings.frame_change.empty();
   auto changed = [&](int j, const Eigen::Quaterniond& r) {
-    return change ? Eigen::Quaterniond((settings.frame_change[j] * r * settings.frame_change[j].conjugate()).normalized()) : r;
+    return change
+               ? Eigen::Quaterniond((settings.frame_change[j] * r * settings.frame_change[j].conjugate()).normalized())
+               : r;
   };
   // Joints are independent: on long clips they are split between the cores.
   ParallelRanges(nj, nf >= kFramesForThreads ? 1 : nj, [&](int begin, int end) {
@@ -155,11 +158,12 @@ Status MakeCurveKeys(const Motion& motion, const CurveKeySettings& settings, Cur
     const int j = out->translated_joints[k];
     for (int c = 0; c < 3; ++c) {
       for (int f = 0; f < nf; ++f) {
-        const Eigen::Vector3d t = change ? Eigen::Vector3d(settings.frame_change[j] * motion.translation(f, j))
-                                         : motion.translation(f, j);
+        const Eigen::Vector3d t =
+            change ? Eigen::Vector3d(settings.frame_change[j] * motion.translation(f, j)) : motion.translation(f, j);
         values[f] = t[c] * settings.translation_scale;
       }
-      AppendCurve(values, tolerance, ExactFrames(settings, j), settings.frame_start, &kept, &out->translation_co[k * 3 + c]);
+      AppendCurve(values, tolerance, ExactFrames(settings, j), settings.frame_start, &kept,
+                  &out->translation_co[k * 3 + c]);
     }
   }
   return Status::Ok();

@@ -18,7 +18,8 @@ Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, 
   FootPoints p;
   p.foot = map[left ? Role::kLeftFoot : Role::kRightFoot];
   p.toe = map[left ? Role::kLeftToes : Role::kRightToes];
-  if (p.foot < 0) return Status::Invalid(std::string("feet: the ") + (left ? "left" : "right") + "_foot role is not mapped");
+  if (p.foot < 0)
+    return Status::Invalid(std::string("feet: the ") + (left ? "left" : "right") + "_foot role is not mapped");
   if (p.toe >= 0 && skeleton.parents[p.toe] < 0) p.toe = -1;
   std::vector<Vector3d> heads;
   std::vector<Quaterniond> rest;
@@ -62,7 +63,7 @@ Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, 
     p.toe_in_foot_ls = rest[p.foot].conjugate() * (toe_point - heads[p.foot]);
   }
   p.foot_rest_ms = rest[p.foot];
-  Vector3d ahead = p.toe >= 0 ? Vector3d(rest[p.foot] * p.toe_in_foot_ls - rest[p.foot] * p.heel_offset_ls)
+  Vector3d ahead = p.toe >= 0  ? Vector3d(rest[p.foot] * p.toe_in_foot_ls - rest[p.foot] * p.heel_offset_ls)
                    : p.has_tip ? Vector3d(rest[p.foot] * p.tip_ls - rest[p.foot] * p.heel_offset_ls)
                                : Vector3d(rest[p.foot] * Vector3d::UnitY());
   ahead.z() = 0.0;
@@ -84,9 +85,10 @@ Vector3d FootTilt(const FootPoints& feet, const Quaterniond& foot_ms) {
 Status ValidateFloorContactOptions(const FloorContactOptions& o) {
   if (!(o.height_tolerance_m > 0.0) || !(o.speed_tolerance_mps > 0.0) || !(o.smoothing_sigma_s > 0.0) ||
       !(o.min_duration_s >= 0.0) || !(o.max_gap_s >= 0.0) || !(o.level_tolerance_m > 0.0) ||
-      !std::isfinite(o.height_tolerance_m + o.speed_tolerance_mps + o.smoothing_sigma_s + o.min_duration_s + o.max_gap_s +
-                     o.level_tolerance_m)) {
-    return Status::Invalid("floor contact options: tolerances (height, speed, level) and smoothing must be > 0, durations >= 0");
+      !std::isfinite(o.height_tolerance_m + o.speed_tolerance_mps + o.smoothing_sigma_s + o.min_duration_s +
+                     o.max_gap_s + o.level_tolerance_m)) {
+    return Status::Invalid(
+        "floor contact options: tolerances (height, speed, level) and smoothing must be > 0, durations >= 0");
   }
   return Status::Ok();
 }
@@ -96,12 +98,14 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   out->clear();
   if (Status st = ValidateFloorContactOptions(options); !st.ok()) return st;
   if (!points_ms || num_frames < 2) return Status::Invalid("floor contacts need at least 2 frames");
-  if (!(fps > 0.0) || !std::isfinite(fps) || !std::isfinite(floor_height_m)) return Status::Invalid("floor contacts: fps must be > 0 and the floor finite");
+  if (!(fps > 0.0) || !std::isfinite(fps) || !std::isfinite(floor_height_m))
+    return Status::Invalid("floor contacts: fps must be > 0 and the floor finite");
   GaussianKernels kernels;
   if (Status st = MakeGaussianKernels(options.smoothing_sigma_s, fps, &kernels); !st.ok()) return st;
   SignalScratch scratch;
   FilteredTrajectory filtered;
-  if (Status st = FilterTrajectory(points_ms, num_frames, kernels, &scratch, &filtered); !st.ok()) return Status::Invalid("floor contacts: " + st.message);
+  if (Status st = FilterTrajectory(points_ms, num_frames, kernels, &scratch, &filtered); !st.ok())
+    return Status::Invalid("floor contacts: " + st.message);
   std::vector<char> on(num_frames, 0);
   for (int f = 0; f < num_frames; ++f) {
     const double height = filtered.position[f].z() - floor_height_m;
@@ -114,7 +118,10 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   const int min_len = std::max(1, static_cast<int>(std::ceil(options.min_duration_s * fps - 1e-9)));
   std::vector<ContactInterval> runs;
   for (int f = 0; f < num_frames;) {
-    if (!on[f]) { ++f; continue; }
+    if (!on[f]) {
+      ++f;
+      continue;
+    }
     int e = f;
     while (e + 1 < num_frames && on[e + 1]) ++e;
     if (!runs.empty() && f - runs.back().end - 1 <= max_gap) {
@@ -142,7 +149,8 @@ const Role kLegRoles[2][3] = {{Role::kLeftThigh, Role::kLeftShin, Role::kLeftFoo
 
 Status SoleJoints(const Skeleton& skeleton, const FootPoints feet[2], std::vector<int>* joints) {
   for (int s = 0; s < 2; ++s) {
-    if (feet[s].foot < 0 || feet[s].foot >= skeleton.num_joints()) return Status::Invalid("sole tracks: foot joint is not in the skeleton");
+    if (feet[s].foot < 0 || feet[s].foot >= skeleton.num_joints())
+      return Status::Invalid("sole tracks: foot joint is not in the skeleton");
     if (feet[s].toe >= skeleton.num_joints()) return Status::Invalid("sole tracks: toe joint is not in the skeleton");
     joints->push_back(feet[s].foot);
     if (feet[s].toe >= 0) joints->push_back(feet[s].toe);
@@ -177,7 +185,8 @@ void SolesFromTrack(const PoseTrack& track, const FootPoints feet[2], SoleTracks
     const int tj = feet[s].tip_joint();
     for (int f = 0; f < nf; ++f) {
       heel[f] = track.position(f, feet[s].foot) + track.rotation(f, feet[s].foot) * feet[s].heel_offset_ls;
-      if (feet[s].toe >= 0) toe[f] = track.position(f, feet[s].toe) + track.rotation(f, feet[s].toe) * feet[s].toe_offset_ls;
+      if (feet[s].toe >= 0)
+        toe[f] = track.position(f, feet[s].toe) + track.rotation(f, feet[s].toe) * feet[s].toe_offset_ls;
       if (feet[s].has_tip) tip[f] = track.position(f, tj) + track.rotation(f, tj) * feet[s].tip_ls;
       out->tilts[s][f] = FootTilt(feet[s], track.rotation(f, feet[s].foot));
     }
@@ -214,7 +223,9 @@ double LowestSoleHeight(const SoleTracks& tracks) {
 }
 
 int SkateStep(double fps, const FootSkateOptions& options) {
-  return options.eval_fps > 0.0 && fps > options.eval_fps ? std::max(1, static_cast<int>(std::lround(fps / options.eval_fps))) : 1;
+  return options.eval_fps > 0.0 && fps > options.eval_fps
+             ? std::max(1, static_cast<int>(std::lround(fps / options.eval_fps)))
+             : 1;
 }
 
 FootSkate FootSkateRatio(const SoleTracks& tracks, int num_frames, double fps, double floor_height_m,
@@ -252,7 +263,7 @@ Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Moti
   }
   PoseTrack track;
   if (Status st = inputs_checked ? ForwardKinematicsSubsetUnchecked(skeleton, motion, joints, &track)
-                                : ForwardKinematicsSubset(skeleton, motion, joints, &track);
+                                 : ForwardKinematicsSubset(skeleton, motion, joints, &track);
       !st.ok()) {
     return st;
   }

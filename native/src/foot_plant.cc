@@ -64,10 +64,10 @@ Status SolvePlant(const PlantInput& in, const PlannedGoal& pg, const Vector3d& p
 // time the foot passes lower (it skates rather than pops). A step the bounds force (lo > 0,
 // hi < 0: the swing's own goals would pop the knee) lifts the foot even where it would not
 // skate; forced steps are dropped when they cannot all be met.
-constexpr double kLiftMargin = 0.005;  // metres
+constexpr double kLiftMargin = 0.005;   // metres
 constexpr double kLiftSpreadS = 0.025;  // seconds either way: half a skate step at 20 fps, whatever the clip's rate
-constexpr double kLiftSpeed = 0.5;     // metres per second: a brisk toe-off
-constexpr double kEaseShare = 0.7;     // a swing's horizontal slowing at lift-off and touchdown (FootGoals::Swing)
+constexpr double kLiftSpeed = 0.5;      // metres per second: a brisk toe-off
+constexpr double kEaseShare = 0.7;      // a swing's horizontal slowing at lift-off and touchdown (FootGoals::Swing)
 void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe,
                    std::vector<double> lo, std::vector<double> hi, int from, int to, std::vector<double>* lift) {
   const int n = static_cast<int>(heel.size()), k = std::max(1, in.skate_step);
@@ -78,7 +78,8 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
   for (int i = 0; i < n; ++i) {
     const int a = std::max(0, i - half), b = std::min(n - 1, i - half + k);
     if (b <= a) continue;
-    const double moved = std::max((heel[b] - heel[a]).head<2>().norm(), (toe[b] - toe[a]).head<2>().norm()) * k / (b - a);
+    const double moved =
+        std::max((heel[b] - heel[a]).head<2>().norm(), (toe[b] - toe[a]).head<2>().norm()) * k / (b - a);
     if (moved <= 0.8 * in.skate_displacement_m) continue;
     const double low = std::min(heel[i].z(), toe[i].z()) - in.floor_m;
     need[i] = std::max(0.0, in.touch_height_m + kLiftMargin - low);
@@ -107,8 +108,9 @@ void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, cons
 // Gleicher 2002). After a two-point hold the foot's turn eases back onto the mapped foot's
 // over `release_frames`, pivoting on the point still down.
 struct FootGoals {
-  FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering, const std::vector<int>& states,
-            int foot, const Vector3d& knee_pole, FramePose* scratch, std::vector<PlannedGoal>* out)
+  FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering,
+            const std::vector<int>& states, int foot, const Vector3d& knee_pole, FramePose* scratch,
+            std::vector<PlannedGoal>* out)
       : in(plant), motion(m), lowered(lowering), state(states), side(foot), pole(knee_pole), pose(scratch), goals(out) {
     // The mapped foot, read once per frame (one FK pass over the leg): its sole points and the
     // model-space frames of the foot and toe joints.
@@ -122,7 +124,8 @@ struct FootGoals {
       Load(f);
       for (int k = 0; k < 2; ++k) {
         const int j = Joint(k) >= 0 ? Joint(k) : Joint(0);
-        mapped_points[k][f] = PointOnJoint(*pose, j, Joint(k) >= 0 ? Offset(k) : Offset(0)) + Vector3d(0.0, 0.0, Lowered(f));
+        mapped_points[k][f] =
+            PointOnJoint(*pose, j, Joint(k) >= 0 ? Offset(k) : Offset(0)) + Vector3d(0.0, 0.0, Lowered(f));
         mapped_frames[k][f] = pose->rotations_ms[j];
       }
       FloorTrue(f);
@@ -142,16 +145,17 @@ struct FootGoals {
   Vector3d pole;
   FramePose* pose;
   std::vector<PlannedGoal>* goals;
-  std::vector<Vector3d> mapped_points[2];     // [heel | toe][frame], heights as mapped (MappedPoint); no toe bone: the heel's
+  std::vector<Vector3d>
+      mapped_points[2];  // [heel | toe][frame], heights as mapped (MappedPoint); no toe bone: the heel's
   std::vector<Quaterniond> mapped_frames[2];  // [foot | toe joint][frame], model space
-  std::vector<Vector3d> hips;  // the mapped thigh joint per frame (model space)
+  std::vector<Vector3d> hips;                 // the mapped thigh joint per frame (model space)
   double thigh_m = 0.0, shin_m = 0.0;
   bool heel_set = false, toe_set = false;
   Vector3d heel_anchor = Vector3d::Zero(), toe_anchor = Vector3d::Zero();
   int heel_since = 0, toe_since = 0;  // the frames the anchors were set: their heights follow the source's since
-  std::optional<PlannedGoal> prev;  // the last goal of the previous segment of this stance
+  std::optional<PlannedGoal> prev;    // the last goal of the previous segment of this stance
   Quaterniond turn_exit = Quaterniond::Identity();  // the foot's turn when its two-point hold ended
-  int turn_frames_left = 0;                          // frames of that turn's easing still to come
+  int turn_frames_left = 0;                         // frames of that turn's easing still to come
 
   // The mapped foot's lean on the floor made the source's (FootTilt, relative to each rig's
   // flat-footed rest): the foot and toe turn (minimally, about the heel point) from where the
@@ -204,7 +208,8 @@ struct FootGoals {
   // local rotation kept) would dig its toe in wherever the knee bends more than mapped.
   void Orient(const Quaterniond& turn, PlannedGoal* pg) {
     pg->goal.keep_orientation = true;
-    pg->goal.orientation_ms = (turn * mapped_frames[pg->goal.effector == Joint(0) ? 0 : 1][pg->goal.frame]).normalized();
+    pg->goal.orientation_ms =
+        (turn * mapped_frames[pg->goal.effector == Joint(0) ? 0 : 1][pg->goal.frame]).normalized();
   }
   // Pushes a goal outside a two-point hold, with the mapped foot's turn; what is left of a
   // two-point hold's turn eases out.
@@ -267,8 +272,7 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
   // Each window ends where the foot leaves the floor's reach (its lowest sole point above twice
   // the skate height: a kick is not retimed, only its way off and back onto the floor).
   auto near_floor = [&](int f) {
-    return std::min(MappedPoint(f, 0).z(), MappedPoint(f, 1).z()) - in.floor_m <
-           2.0 * in.touch_height_m;
+    return std::min(MappedPoint(f, 0).z(), MappedPoint(f, 1).z()) - in.floor_m < 2.0 * in.touch_height_m;
   };
   int leave = 0, land = 0;
   while (from >= 0 && leave < std::min(in.touch_frames, span / 2) && near_floor(from + leave + 1)) ++leave;
@@ -311,7 +315,8 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
       heel[i].head<2>() = along.head<2>() + offset.head<2>();
     }
     toe[i] = heel[i] + turns[i] * (MappedPoint(f, 1) - mapped_heel);
-    wanted[i] = t != f || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 || Lowered(f) >= 1e-5;
+    wanted[i] = t != f || offset.norm() >= 1e-5 || turns[i].angularDistance(Quaterniond::Identity()) >= 1e-5 ||
+                Lowered(f) >= 1e-5;
   }
   std::vector<Quaterniond> turned(n);
   for (int i = 0; i < n; ++i) turned[i] = (turns[i] * mapped_frames[0][first + i]).normalized();
@@ -490,11 +495,12 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
 
 Status ValidateFootPlantSettings(const FootPlantSettings& feet) {
   if (Status st = ValidateFloorContactOptions(feet.contact); !st.ok()) return st;
-  if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) || !(feet.max_root_drop_m >= 0.0) ||
-      !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) ||
+  if (!(feet.max_extension > 0.5 && feet.max_extension <= 1.0) || !(feet.root_ease_s >= 0.0) ||
+      !(feet.max_root_drop_m >= 0.0) || !(feet.touch_window_s >= 0.0 && feet.touch_window_s <= 1.0) ||
       !(feet.swing_blend_s > 0.0 && std::isfinite(feet.swing_blend_s))) {
-    return Status::Invalid("foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
-                           "touch window in [0, 1] s, swing blend > 0 s)");
+    return Status::Invalid(
+        "foot planting settings out of range (max_extension in (0.5, 1], ease, drop >= 0, "
+        "touch window in [0, 1] s, swing blend > 0 s)");
   }
   return Status::Ok();
 }
@@ -509,9 +515,9 @@ void ComputeLegs(const Skeleton& s, const BoneMap& map, const Motion& m, const F
   out->have_knees = ComputeKneeAngles(s, map, m, &out->knees, true).ok();
 }
 
-Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& src_motion, const LegTracks& source_legs,
-                        const LegTracks& naive_legs, double root_scale, double source_floor_m,
-                        const FootPlantSettings& settings, PlantInput* in, FootReport* report,
+Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& src_motion,
+                        const LegTracks& source_legs, const LegTracks& naive_legs, double root_scale,
+                        double source_floor_m, const FootPlantSettings& settings, PlantInput* in, FootReport* report,
                         std::vector<std::string>* warnings) {
   const double fps = src_motion.fps;
   const int nf = src_motion.num_frames;
@@ -541,28 +547,32 @@ Status PrepareFootPlant(const Skeleton& tgt, const BoneMap& tmap, const Motion& 
   in->scale = root_scale;
   if (ok) ok = naive_legs.have_soles;
   if (!ok) {
-    if (settings.enabled) warnings->push_back("feet: the rigs do not map thighs, shins and feet on both sides; feet are not planted");
+    if (settings.enabled)
+      warnings->push_back("feet: the rigs do not map thighs, shins and feet on both sides; feet are not planted");
     return Status::Ok();
   }
   report->measured = true;
   // The mapped hips stand above the source's floor; the target's floor is the given plane,
   // else the same definition on the naive copy.
   report->source_floor_m = source_floor_m;
-  report->target_floor_m = std::isfinite(settings.floor_height_m) ? settings.floor_height_m : LowestSoleHeight(naive_legs.soles);
+  report->target_floor_m =
+      std::isfinite(settings.floor_height_m) ? settings.floor_height_m : LowestSoleHeight(naive_legs.soles);
   in->floor_m = report->target_floor_m;
   in->source_floor_m = report->source_floor_m;
   for (int k = 0; k < 4; ++k) {
     if (source_legs.soles.tracks[k].empty()) continue;
-    if (Status st = DetectFloorContacts(source_legs.soles.tracks[k].data(), nf, fps, report->source_floor_m, settings.contact,
-                                        &report->contacts[k]); !st.ok()) {
+    if (Status st = DetectFloorContacts(source_legs.soles.tracks[k].data(), nf, fps, report->source_floor_m,
+                                        settings.contact, &report->contacts[k]);
+        !st.ok()) {
       return st;
     }
   }
   return Status::Ok();
 }
 
-Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const std::vector<double>& lowered,
-                      const Vector3d& pole, FramePose* pose, std::vector<PlannedGoal>* goals) {
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion,
+                      const std::vector<double>& lowered, const Vector3d& pole, FramePose* pose,
+                      std::vector<PlannedGoal>* goals) {
   const int nf = motion.num_frames;
   for (int side = 0; side < 2; ++side) {
     const std::vector<int> state = ContactStates(in, report, side, nf);
@@ -621,7 +631,8 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
     for (int f = g.first(); f <= g.last(); ++f) {
       LoadFrameJoints(motion, f, pose, tgt, in.leg_joints[pg.side]);
       const IkTarget t = LimbTarget(pg, *pose);  // the ankle's target: the end's frame, not the effector's
-      const Vector3d ankle = t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;
+      const Vector3d ankle =
+          t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;
       const Vector3d d = ankle - pose->positions_ms[l.upper];
       // A leg the mapped pose already holds this straight (standing) may stay so.
       const double mapped = (pose->positions_ms[l.end] - pose->positions_ms[l.upper]).norm();
@@ -666,14 +677,18 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
     planted.clear();
     if (Status st = MakePlantGoals(in, *report, *motion, total_drop, forward_ms, pose, &planted); !st.ok()) return st;
     // A caller's goal on a leg wins over planting there (the others kept in order).
-    planted.erase(std::remove_if(planted.begin(), planted.end(), [&](const PlannedGoal& p) {
-      for (size_t i = 0; i < caller_goals; ++i) {
-        const PlannedGoal& c = (*plan)[i];
-        if (c.limb.chain != in.legs[p.side].chain || c.solver != GoalSolver::kLimb) continue;
-        if (c.goal.first() <= p.goal.last() && p.goal.first() <= c.goal.last()) return true;
-      }
-      return false;
-    }), planted.end());
+    planted.erase(std::remove_if(planted.begin(), planted.end(),
+                                 [&](const PlannedGoal& p) {
+                                   for (size_t i = 0; i < caller_goals; ++i) {
+                                     const PlannedGoal& c = (*plan)[i];
+                                     if (c.limb.chain != in.legs[p.side].chain || c.solver != GoalSolver::kLimb)
+                                       continue;
+                                     if (c.goal.first() <= p.goal.last() && p.goal.first() <= c.goal.last())
+                                       return true;
+                                   }
+                                   return false;
+                                 }),
+                  planted.end());
     PlantRootDrop(in, planted, *motion, settings, pose, &drop);
     for (int f = 0; f < nf; ++f) {
       const double applied = std::min(drop[f], std::max(0.0, settings.max_root_drop_m - total_drop[f]));
@@ -728,8 +743,9 @@ void BendToes(const PlantInput& in, Motion* motion, FramePose* pose, std::vector
     const int side = pg.side, f = pg.goal.frame;
     const FootPoints& fp = in.feet[side];
     const std::vector<Vector3d>& src_tip = in.source->tips[side];
-    if (!pg.planted || side < 0 || side > 1 || f < 0 || f >= nf || !fp.has_tip || (fp.toe >= 0 && tgt.parents[fp.toe] != fp.foot) ||
-        static_cast<int>(src_tip.size()) != nf || !pg.goal.keep_orientation || !(band > 0.0)) {
+    if (!pg.planted || side < 0 || side > 1 || f < 0 || f >= nf || !fp.has_tip ||
+        (fp.toe >= 0 && tgt.parents[fp.toe] != fp.foot) || static_cast<int>(src_tip.size()) != nf ||
+        !pg.goal.keep_orientation || !(band > 0.0)) {
       continue;
     }
     char& once = done[2 * static_cast<size_t>(f) + side];
@@ -748,7 +764,8 @@ void BendToes(const PlantInput& in, Motion* motion, FramePose* pose, std::vector
     LoadFrameJoints(*motion, f, pose, tgt, in.leg_joints[side]);
     // The foot's and toe's frames as the goal has them, the toe's local rotation as mapped.
     const Quaterniond rel = pose->rotations_ms[fp.foot].conjugate() * pose->rotations_ms[fp.toe];
-    const Vector3d toe_in_foot = pose->rotations_ms[fp.foot].conjugate() * (pose->positions_ms[fp.toe] - pose->positions_ms[fp.foot]);
+    const Vector3d toe_in_foot =
+        pose->rotations_ms[fp.foot].conjugate() * (pose->positions_ms[fp.toe] - pose->positions_ms[fp.foot]);
     const bool on_toe = pg.goal.effector == fp.toe;
     Quaterniond foot_ms, toe_ms;
     Vector3d pivot;

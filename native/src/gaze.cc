@@ -10,15 +10,15 @@ namespace {
 
 constexpr double kMinAxisLength = 1e-6;  // metres: shorter rest vectors give no direction
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kParallelTol = 1e-12;   // ray direction component treated as parallel to a slab
+constexpr double kParallelTol = 1e-12;  // ray direction component treated as parallel to a slab
 // Head top above the head joint as a fraction of the head joint's height over the lowest joint
 // (an adult's 0.11 of stature, the joint at 0.89 of it); an extent below kShortHeadOfHeight
 // of that height is a stub, not the skull.
 constexpr double kHeadOfHeight = 0.12;
 constexpr double kShortHeadOfHeight = 0.06;
-constexpr double kNearestTieRad = 1e-3;  // angular offsets this close are a tie: the nearer wins
+constexpr double kNearestTieRad = 1e-3;    // angular offsets this close are a tie: the nearer wins
 constexpr double kMinLookDistance = 0.05;  // metres: the line of sight starts this far from the eyes
-constexpr int kSearchSteps = 80;         // ternary-search steps along the line of sight
+constexpr int kSearchSteps = 80;           // ternary-search steps along the line of sight
 
 std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -92,7 +92,10 @@ Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
         for (int j = 0; j < n; ++j) {
           if (lower[j] != other) continue;
           const Eigen::Vector3d d = heads[i] - heads[j];
-          if (d.norm() > widest) { widest = d.norm(); left = d; }
+          if (d.norm() > widest) {
+            widest = d.norm();
+            left = d;
+          }
         }
       }
     }
@@ -103,8 +106,9 @@ Result<LineOfSight> FindLineOfSight(const Skeleton& skeleton) {
     }
   }
   if (forward.norm() <= kMinAxisLength) {
-    return Status::Invalid("line of sight: no eye joints and no left/right joint pair to find the head's forward axis; "
-                           "give forward explicitly");
+    return Status::Invalid(
+        "line of sight: no eye joints and no left/right joint pair to find the head's forward axis; "
+        "give forward explicitly");
   }
   los.forward_ls = (to_head * forward.normalized()).normalized();
   return los;
@@ -185,7 +189,10 @@ template <class F>
 double TernaryMin(double lo, double hi, const F& f) {
   for (int i = 0; i < kSearchSteps; ++i) {
     const double a = lo + (hi - lo) / 3.0, b = hi - (hi - lo) / 3.0;
-    if (f(a) <= f(b)) hi = b; else lo = a;
+    if (f(a) <= f(b))
+      hi = b;
+    else
+      lo = a;
   }
   return 0.5 * (lo + hi);
 }
@@ -215,7 +222,7 @@ namespace {
 // its centre. The search over the ray costs ~300 box distances; this bound costs one.
 bool OutsideCone(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, const OrientedBox& box,
                  double cone_rad) {
-  constexpr double kMarginRad = 1e-9;  // rounding of the bound itself
+  constexpr double kMarginRad = 1e-9;         // rounding of the bound itself
   if (!(cone_rad < 0.5 * kPi)) return false;  // offsets are at most 90 degrees
   const Eigen::Vector3d to_centre = box.center - origin;
   const double centre_distance = to_centre.norm();
@@ -279,15 +286,16 @@ Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, dou
   if (sight.head < 0 || sight.head >= skeleton.num_joints()) {
     return Status::Invalid("gaze: head joint index " + std::to_string(sight.head) + " is not a joint");
   }
-  if (!track.has(sight.head)) return Status::Invalid("gaze: head '" + skeleton.names[sight.head] + "' is not in the pose track");
+  if (!track.has(sight.head))
+    return Status::Invalid("gaze: head '" + skeleton.names[sight.head] + "' is not in the pose track");
   if (!sight.origin_ls.allFinite() || !sight.forward_ls.allFinite() || sight.forward_ls.norm() <= kMinAxisLength) {
     return Status::Invalid("gaze: line of sight origin/forward must be finite with a non-zero forward");
   }
   if (tag_track.num_frames != track.num_frames || tag_track.num_tags != static_cast<int>(tags.size()) ||
       tag_track.sites_ws.size() != static_cast<size_t>(track.num_frames) * tags.size()) {
     return Status::Invalid("gaze: tag track covers " + std::to_string(tag_track.num_frames) + " frames x " +
-                           std::to_string(tag_track.num_tags) + " tags, expected " +
-                           std::to_string(track.num_frames) + " x " + std::to_string(tags.size()));
+                           std::to_string(tag_track.num_tags) + " tags, expected " + std::to_string(track.num_frames) +
+                           " x " + std::to_string(tags.size()));
   }
   const int nf = track.num_frames;
   if (ctx->kernels.sigma_s != settings.smoothing_sigma_s || ctx->kernels.fps != fps) {
@@ -324,7 +332,8 @@ Status FindGazeConstraints(const Skeleton& skeleton, const PoseTrack& track, dou
     if (!out->constraints.empty() && out->constraints.back().tag == tag) {
       // Still looking at the same figure since the previous fixation: the same gaze.
       bool stayed = true;
-      for (int f = out->constraints.back().frame + 1; f < frame && stayed; ++f) stayed = fixated(f, nullptr, nullptr) == tag;
+      for (int f = out->constraints.back().frame + 1; f < frame && stayed; ++f)
+        stayed = fixated(f, nullptr, nullptr) == tag;
       if (stayed) continue;
     }
     fixated(frame, &offset, &along);

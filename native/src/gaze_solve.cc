@@ -40,17 +40,23 @@ Status LineOfSightFromRoles(const Skeleton& skeleton, const BoneMap& map, const 
   const int head = map[Role::kHead];
   if (head < 0) return Status::Invalid("gaze needs the 'head' role mapped on the target (or a line of sight)");
   Vector3d lateral = Vector3d::Zero();
-  for (auto pr : {std::make_pair(Role::kLeftUpperArm, Role::kRightUpperArm), std::make_pair(Role::kLeftThigh, Role::kRightThigh)}) {
-    if (lateral.norm() < 1e-6 && map[pr.first] >= 0 && map[pr.second] >= 0) lateral = heads[map[pr.first]] - heads[map[pr.second]];
+  for (auto pr : {std::make_pair(Role::kLeftUpperArm, Role::kRightUpperArm),
+                  std::make_pair(Role::kLeftThigh, Role::kRightThigh)}) {
+    if (lateral.norm() < 1e-6 && map[pr.first] >= 0 && map[pr.second] >= 0)
+      lateral = heads[map[pr.first]] - heads[map[pr.second]];
   }
   lateral.z() = 0.0;
-  if (lateral.norm() < 1e-6) return Status::Invalid("gaze: cannot find the target's forward axis; give a line of sight");
+  if (lateral.norm() < 1e-6)
+    return Status::Invalid("gaze: cannot find the target's forward axis; give a line of sight");
   rig->line_of_sight.head = head;
   rig->line_of_sight.eyes.clear();
   Vector3d origin = Vector3d::Zero();
   int n = 0;
   for (int e : rig->eyes) {
-    if (e >= 0) { origin += heads[e]; ++n; }
+    if (e >= 0) {
+      origin += heads[e];
+      ++n;
+    }
   }
   const Vector3d forward_ms = lateral.normalized().cross(Vector3d::UnitZ());
   rig->line_of_sight.origin_ls = n > 0 ? Vector3d(rest[head].conjugate() * (origin / n - heads[head]))
@@ -99,7 +105,8 @@ double GazeErrorDeg(const GazeRig& rig, const FramePose& pose, const Vector3d& p
   double worst = angle(SightDirection(rig, pose), point_ms - SightOrigin(rig, pose));
   for (int k = 0; k < 2; ++k) {
     const int e = rig.eyes[k];
-    if (e >= 0) worst = std::max(worst, angle(pose.rotations_ms[e] * rig.eye_forward_ls[k], point_ms - pose.positions_ms[e]));
+    if (e >= 0)
+      worst = std::max(worst, angle(pose.rotations_ms[e] * rig.eye_forward_ls[k], point_ms - pose.positions_ms[e]));
   }
   return worst;
 }
@@ -127,7 +134,8 @@ Status SolveGazeGoals(const Skeleton& tgt, const GazeRig& rig, const std::vector
                       InterpolateScratch* scratch, std::vector<std::string>* warnings) {
   std::map<int, Vector3d> gaze_at;
   for (size_t i = 0; i < gaze.size(); ++i) {
-    if (gaze_at.count(gaze[i].frame)) warnings->push_back("gaze " + std::to_string(i) + ": a second gaze point at the same frame wins");
+    if (gaze_at.count(gaze[i].frame))
+      warnings->push_back("gaze " + std::to_string(i) + ": a second gaze point at the same frame wins");
     gaze_at[gaze[i].frame] = gaze[i].point_ms;
   }
   for (const auto& [f, point] : gaze_at) {

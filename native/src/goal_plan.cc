@@ -23,10 +23,28 @@ Limb LimbOf(const Skeleton& s, const BoneMap& map, int effector) {
     Limb l;
     l.arm = k < 2;
     l.end = e;
-    if (k == 0) { l.upper = map[Role::kLeftUpperArm]; l.lower = map[Role::kLeftForearm]; l.clavicle = map[Role::kLeftClavicle]; l.chain = ChainKind::kLeftArm; }
-    if (k == 1) { l.upper = map[Role::kRightUpperArm]; l.lower = map[Role::kRightForearm]; l.clavicle = map[Role::kRightClavicle]; l.chain = ChainKind::kRightArm; }
-    if (k == 2) { l.upper = map[Role::kLeftThigh]; l.lower = map[Role::kLeftShin]; l.chain = ChainKind::kLeftLeg; }
-    if (k == 3) { l.upper = map[Role::kRightThigh]; l.lower = map[Role::kRightShin]; l.chain = ChainKind::kRightLeg; }
+    if (k == 0) {
+      l.upper = map[Role::kLeftUpperArm];
+      l.lower = map[Role::kLeftForearm];
+      l.clavicle = map[Role::kLeftClavicle];
+      l.chain = ChainKind::kLeftArm;
+    }
+    if (k == 1) {
+      l.upper = map[Role::kRightUpperArm];
+      l.lower = map[Role::kRightForearm];
+      l.clavicle = map[Role::kRightClavicle];
+      l.chain = ChainKind::kRightArm;
+    }
+    if (k == 2) {
+      l.upper = map[Role::kLeftThigh];
+      l.lower = map[Role::kLeftShin];
+      l.chain = ChainKind::kLeftLeg;
+    }
+    if (k == 3) {
+      l.upper = map[Role::kRightThigh];
+      l.lower = map[Role::kRightShin];
+      l.chain = ChainKind::kRightLeg;
+    }
     if (l.upper >= 0 && l.lower >= 0) return l;
   }
   return Limb{};
@@ -56,7 +74,8 @@ void PlanGoals(const Skeleton& tgt, const BoneMap& tmap, const ChainDecompositio
     }
     const std::string who = "goal " + std::to_string(i);
     if (pg.solver == GoalSolver::kNone) {
-      warnings->push_back(who + ": effector '" + tgt.names[g.effector] + "' has no joint above it to move; left as mapped");
+      warnings->push_back(who + ": effector '" + tgt.names[g.effector] +
+                          "' has no joint above it to move; left as mapped");
       continue;
     }
     if (g.keep_orientation && pg.solver != GoalSolver::kLimb) {
@@ -84,7 +103,8 @@ void IndexGoalFrames(const std::vector<PlannedGoal>& plan, GoalFrames* limb_fram
 void AssignPasses(const Skeleton& tgt, const ChainDecomposition& chains, std::vector<PlannedGoal>* plan) {
   std::array<bool, kChainCount> driven{};
   for (const PlannedGoal& pg : *plan) {
-    if (pg.solver == GoalSolver::kLimb || pg.solver == GoalSolver::kChain) driven[static_cast<int>(pg.limb.chain)] = true;
+    if (pg.solver == GoalSolver::kLimb || pg.solver == GoalSolver::kChain)
+      driven[static_cast<int>(pg.limb.chain)] = true;
   }
   for (PlannedGoal& pg : *plan) {
     pg.pass = 0;
@@ -118,7 +138,8 @@ IkTarget LimbTarget(const PlannedGoal& pg, const FramePose& p) {
   t.position_ms = GoalLocation(g, p.positions_ms.data(), p.rotations_ms.data());
   if (g.keep_orientation) {
     t.has_orientation = true;
-    t.orientation_ms = (g.orientation_ms.normalized() * (p.rotations_ms[g.effector].conjugate() * p.rotations_ms[l.end])).normalized();
+    t.orientation_ms =
+        (g.orientation_ms.normalized() * (p.rotations_ms[g.effector].conjugate() * p.rotations_ms[l.end])).normalized();
   }
   return t;
 }

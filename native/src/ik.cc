@@ -50,8 +50,7 @@ void FramePose::Resize(int joints) {
 }
 
 void FramePose::Update(const Skeleton& skeleton) {
-  ForwardKinematicsFrame(skeleton, rotations.data(), translations.data(), positions_ms.data(),
-                         rotations_ms.data());
+  ForwardKinematicsFrame(skeleton, rotations.data(), translations.data(), positions_ms.data(), rotations_ms.data());
 }
 
 void FramePose::UpdateSubtree(const Skeleton& skeleton, int joint) {
@@ -73,8 +72,8 @@ void FramePose::UpdateJoints(const Skeleton& skeleton, const std::vector<int>& j
 
 void RotateJointMs(const Skeleton& skeleton, int joint, const Quaterniond& delta_ms, FramePose* pose) {
   const int p = skeleton.parents[joint];
-  const Quaterniond frame = p < 0 ? skeleton.rest_rotations_ls[joint]
-                                  : pose->rotations_ms[p] * skeleton.rest_rotations_ls[joint];
+  const Quaterniond frame =
+      p < 0 ? skeleton.rest_rotations_ls[joint] : pose->rotations_ms[p] * skeleton.rest_rotations_ls[joint];
   // new world = delta * world = frame * q'  =>  q' = frame^-1 * delta * frame * q
   const Quaterniond q = (frame.conjugate() * delta_ms * pose->rotations_ms[joint]).normalized();
   pose->rotations[joint] = SameHemisphere(q, pose->rotations[joint]);
@@ -105,9 +104,11 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
                     const TwoBoneOptions& options, FramePose* pose, IkReport* report) {
   const int n = skeleton.num_joints();
   for (int j : {chain.upper, chain.lower, chain.effector_joint}) {
-    if (j < 0 || j >= n) return Status::Invalid("two-bone chain joint " + std::to_string(j) + " is not in the skeleton");
+    if (j < 0 || j >= n)
+      return Status::Invalid("two-bone chain joint " + std::to_string(j) + " is not in the skeleton");
   }
-  if (target.effector != chain.effector_joint) return Status::Invalid("two-bone target effector is not the chain's end joint");
+  if (target.effector != chain.effector_joint)
+    return Status::Invalid("two-bone target effector is not the chain's end joint");
   if (chain.upper == chain.lower || chain.lower == chain.effector_joint ||
       !skeleton.IsAncestorOrSelf(chain.upper, chain.lower) ||
       !skeleton.IsAncestorOrSelf(chain.lower, chain.effector_joint)) {
@@ -128,8 +129,8 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
     // local rotation), so the "lower bone" ends at the point itself and one pass is exact.
     // With one, the wrist must go where the held hand puts the point.
     const Vector3d c = target.has_orientation ? pose->positions_ms[chain.effector_joint] : EffectorPoint(*pose, target);
-    const Vector3d wrist = target.has_orientation ? Vector3d(target.position_ms - orientation * target.offset_ls)
-                                                  : target.position_ms;
+    const Vector3d wrist =
+        target.has_orientation ? Vector3d(target.position_ms - orientation * target.offset_ls) : target.position_ms;
     const double l1 = (b - a).norm(), l2 = (c - b).norm();
     if (l1 < 1e-9 || l2 < 1e-9) return Status::Invalid("two-bone chain has a zero-length bone");
     Vector3d to = wrist - a;
@@ -150,11 +151,12 @@ Status SolveTwoBone(const Skeleton& skeleton, const TwoBoneChain& chain, const I
     const Vector3d elbow = a + l1 * (cos_a * u + sin_a * v);
     RotateJointMs(skeleton, chain.upper, Arc(b - a, elbow - a, v.cross(u)), pose);
     const Vector3d b2 = pose->positions_ms[chain.lower];
-    const Vector3d c2 = target.has_orientation ? pose->positions_ms[chain.effector_joint] : EffectorPoint(*pose, target);
+    const Vector3d c2 =
+        target.has_orientation ? pose->positions_ms[chain.effector_joint] : EffectorPoint(*pose, target);
     RotateJointMs(skeleton, chain.lower, Arc(c2 - b2, (a + dc * u) - b2, v.cross(u)), pose);
     if (target.has_orientation) {
-      RotateJointMs(skeleton, chain.effector_joint,
-                    orientation * pose->rotations_ms[chain.effector_joint].conjugate(), pose);
+      RotateJointMs(skeleton, chain.effector_joint, orientation * pose->rotations_ms[chain.effector_joint].conjugate(),
+                    pose);
     }
     const double err = (EffectorPoint(*pose, target) - target.position_ms).norm();
     if (err <= options.tolerance_m * 0.01 || !target.has_orientation) {
@@ -184,14 +186,17 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
   if (target.effector < 0 || target.effector >= n) return Status::Invalid("DLS effector is not in the skeleton");
   if (chain.empty()) return Status::Invalid("DLS chain is empty");
   for (const DlsJoint& dj : chain) {
-    if (dj.joint < 0 || dj.joint >= n) return Status::Invalid("DLS chain joint " + std::to_string(dj.joint) + " is not in the skeleton");
+    if (dj.joint < 0 || dj.joint >= n)
+      return Status::Invalid("DLS chain joint " + std::to_string(dj.joint) + " is not in the skeleton");
     if (!skeleton.IsAncestorOrSelf(dj.joint, target.effector)) {
       return Status::Invalid("DLS chain joint '" + skeleton.names[dj.joint] + "' does not move effector '" +
                              skeleton.names[target.effector] + "'");
     }
-    if (!(dj.stiffness > 0.0) || !(dj.max_deviation_rad >= 0.0)) return Status::Invalid("DLS joint limits must be >= 0 and stiffness > 0");
+    if (!(dj.stiffness > 0.0) || !(dj.max_deviation_rad >= 0.0))
+      return Status::Invalid("DLS joint limits must be >= 0 and stiffness > 0");
   }
-  if (!target.position_ms.allFinite() || !target.offset_ls.allFinite()) return Status::Invalid("DLS target has non-finite values");
+  if (!target.position_ms.allFinite() || !target.offset_ls.allFinite())
+    return Status::Invalid("DLS target has non-finite values");
   if (static_cast<int>(pose->rotations.size()) != n) return Status::Invalid("pose does not match the skeleton");
   const int m = static_cast<int>(chain.size());
   DlsScratch& s = *scratch;
@@ -220,7 +225,8 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
     for (int i = 0; i < m; ++i) {
       const int j = chain[i].joint;
       const int p = skeleton.parents[j];
-      const Quaterniond frame = p < 0 ? skeleton.rest_rotations_ls[j] : pose->rotations_ms[p] * skeleton.rest_rotations_ls[j];
+      const Quaterniond frame =
+          p < 0 ? skeleton.rest_rotations_ls[j] : pose->rotations_ms[p] * skeleton.rest_rotations_ls[j];
       // Bias in model-space axes: the turn that would bring joint j back to its start.
       const Vector3d back = frame * Log(s.start[i] * pose->rotations[j].conjugate());
       const double k = chain[i].stiffness;
@@ -238,7 +244,8 @@ Status SolveDls(const Skeleton& skeleton, const std::vector<DlsJoint>& chain, co
       const double a = w.norm();
       if (a > options.max_step_rad) w *= options.max_step_rad / a;
       const int p = skeleton.parents[j];
-      const Quaterniond frame = p < 0 ? skeleton.rest_rotations_ls[j] : pose->rotations_ms[p] * skeleton.rest_rotations_ls[j];
+      const Quaterniond frame =
+          p < 0 ? skeleton.rest_rotations_ls[j] : pose->rotations_ms[p] * skeleton.rest_rotations_ls[j];
       Quaterniond q = (frame.conjugate() * Exp(w) * frame * pose->rotations[j]).normalized();
       // Limit: deviation from the starting pose.
       Vector3d dev = Log(s.start[i].conjugate() * q);

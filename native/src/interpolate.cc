@@ -11,7 +11,8 @@ namespace mimic {
 
 using Eigen::Quaterniond;
 
-constexpr EnumNames<InterpolationMode, 2> kModeNames = {{{InterpolationMode::kWarp, "warp"}, {InterpolationMode::kProfile, "profile"}}};
+constexpr EnumNames<InterpolationMode, 2> kModeNames = {
+    {{InterpolationMode::kWarp, "warp"}, {InterpolationMode::kProfile, "profile"}}};
 
 const char* InterpolationModeName(InterpolationMode mode) { return EnumName(kModeNames, mode); }
 std::vector<std::string> InterpolationModeNames() { return EnumNameList(kModeNames); }
@@ -46,7 +47,8 @@ void MergeKeys(const std::vector<int>& anchors, const Motion& motion, ChainKeys*
     if (take_key) {
       if (a < anchors.size() && anchors[a] == keys->frames[b]) ++a;
       merged.frames.push_back(keys->frames[b]);
-      merged.rotations.insert(merged.rotations.end(), keys->rotations.begin() + b * nj, keys->rotations.begin() + (b + 1) * nj);
+      merged.rotations.insert(merged.rotations.end(), keys->rotations.begin() + b * nj,
+                              keys->rotations.begin() + (b + 1) * nj);
       ++b;
     } else {
       AddKey(&merged, anchors[a], &motion.rotations[static_cast<size_t>(anchors[a]) * motion.num_joints]);
@@ -61,14 +63,14 @@ double AngleBetween(const Quaterniond& a, const Quaterniond& b) {
   return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
-Status ComputeProgress(const Motion& source, const std::vector<int>& source_joints, int k0, int k1,
-                       double* out) {
+Status ComputeProgress(const Motion& source, const std::vector<int>& source_joints, int k0, int k1, double* out) {
   if (k0 < 0 || k1 >= source.num_frames || k0 >= k1) {
     return Status::Invalid("progress period [" + std::to_string(k0) + ", " + std::to_string(k1) +
                            "] is not inside the source clip of " + std::to_string(source.num_frames) + " frames");
   }
   for (int j : source_joints) {
-    if (j < 0 || j >= source.num_joints) return Status::Invalid("progress joint " + std::to_string(j) + " is not in the source");
+    if (j < 0 || j >= source.num_joints)
+      return Status::Invalid("progress joint " + std::to_string(j) + " is not in the source");
   }
   out[0] = 0.0;
   for (int f = k0; f < k1; ++f) {
@@ -91,15 +93,18 @@ Status InterpolateChain(const ChainKeys& keys, const Motion& source, Interpolati
   const int nk = static_cast<int>(keys.frames.size());
   const int nj = static_cast<int>(keys.joints.size());
   if (nk == 0 || nj == 0) return Status::Ok();
-  if (motion->num_frames != source.num_frames) return Status::Invalid("target and source motions differ in frame count");
-  if (static_cast<int>(keys.rotations.size()) != nk * nj) return Status::Invalid("chain keys need frames x joints rotations");
+  if (motion->num_frames != source.num_frames)
+    return Status::Invalid("target and source motions differ in frame count");
+  if (static_cast<int>(keys.rotations.size()) != nk * nj)
+    return Status::Invalid("chain keys need frames x joints rotations");
   for (int i = 0; i < nk; ++i) {
     if (keys.frames[i] < 0 || keys.frames[i] >= motion->num_frames || (i > 0 && keys.frames[i] <= keys.frames[i - 1])) {
       return Status::Invalid("chain key frames must be increasing and inside the clip");
     }
   }
   for (int j : keys.joints) {
-    if (j < 0 || j >= motion->num_joints) return Status::Invalid("chain joint " + std::to_string(j) + " is not in the target");
+    if (j < 0 || j >= motion->num_joints)
+      return Status::Invalid("chain joint " + std::to_string(j) + " is not in the target");
   }
   const int nt = motion->num_joints;
   auto at = [&](int f, int j) -> Quaterniond& { return motion->rotations[static_cast<size_t>(f) * nt + j]; };
@@ -143,7 +148,8 @@ Status InterpolateChain(const ChainKeys& keys, const Motion& source, Interpolati
     if (mode == InterpolationMode::kWarp && uncorrected(k) && uncorrected(k + 1)) continue;
     if (k1 - k0 >= 2) {
       scratch->progress.resize(k1 - k0 + 1);
-      if (Status st = ComputeProgress(source, keys.source_joints, k0, k1, scratch->progress.data()); !st.ok()) return st;
+      if (Status st = ComputeProgress(source, keys.source_joints, k0, k1, scratch->progress.data()); !st.ok())
+        return st;
       const double* s_hat = scratch->progress.data();
       for (int i = 0; i < nj; ++i) {
         const int j = keys.joints[i];

@@ -34,8 +34,8 @@ Status ForwardKinematics(const Skeleton& skeleton, const Motion& motion, PoseTra
   ParallelRanges(motion.num_frames, kFramesPerThread, [&](int begin, int end) {
     for (int f = begin; f < end; ++f) {
       const size_t base = static_cast<size_t>(f) * nj;
-      ForwardKinematicsFrame(skeleton, &motion.rotations[base], &motion.translations[base],
-                             &out->positions_ms[base], &out->rotations_ms[base]);
+      ForwardKinematicsFrame(skeleton, &motion.rotations[base], &motion.translations[base], &out->positions_ms[base],
+                             &out->rotations_ms[base]);
     }
   });
   return Status::Ok();
@@ -129,8 +129,7 @@ void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_
   std::vector<Eigen::Vector3d> zero(n, Eigen::Vector3d::Zero());
   positions_ms->resize(n);
   rotations_ms->resize(n);
-  ForwardKinematicsFrame(skeleton, identity.data(), zero.data(), positions_ms->data(),
-                         rotations_ms->data());
+  ForwardKinematicsFrame(skeleton, identity.data(), zero.data(), positions_ms->data(), rotations_ms->data());
 }
 
 namespace {
@@ -175,8 +174,8 @@ Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quater
 }
 
 Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
-                    Skeleton* out_skeleton, Motion* out_motion) {
+                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms, Skeleton* out_skeleton,
+                    Motion* out_motion) {
   if (Status s = skeleton.Validate(); !s.ok()) return s;
   if (Status s = motion.Validate(skeleton); !s.ok()) return s;
   const int nj = skeleton.num_joints();
@@ -230,7 +229,8 @@ Status LocalPoseFromModel(const Skeleton& skeleton, const PoseTrack& track, doub
       return Status::Invalid("pose track has a bad value at frame " + std::to_string(i / nj) + ", joint '" +
                              skeleton.names[j] + "'");
     }
-    const Eigen::Quaterniond parent_ms = p < 0 ? Eigen::Quaterniond::Identity() : track.rotations_ms[i - j + p].normalized();
+    const Eigen::Quaterniond parent_ms =
+        p < 0 ? Eigen::Quaterniond::Identity() : track.rotations_ms[i - j + p].normalized();
     const Eigen::Vector3d parent_head = p < 0 ? Eigen::Vector3d::Zero() : track.positions_ms[i - j + p];
     const Eigen::Quaterniond& rest = skeleton.rest_rotations_ls[j];
     m.rotations[i] = (rest.conjugate() * parent_ms.conjugate() * w.normalized()).normalized();

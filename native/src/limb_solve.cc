@@ -33,16 +33,17 @@ Status SolveLimbGoal(const LimbRig& rig, const LimbSolveSettings& settings, cons
   if (Status s = SolveTwoBone(tgt, {l.upper, l.lower, l.end}, LimbTarget(pg, *pose), tb, pose, rep); !s.ok()) return s;
   if (rep->reached || !l.arm || l.clavicle < 0) return Status::Ok();
   // Out of reach: let the clavicle help (limited), then finish analytically.
-  const std::vector<DlsJoint> dls = {{l.clavicle, settings.clavicle_limit_rad, 2.0}, {l.upper, 3.2, 1.0}, {l.lower, 3.2, 1.0}};
+  const std::vector<DlsJoint> dls = {
+      {l.clavicle, settings.clavicle_limit_rad, 2.0}, {l.upper, 3.2, 1.0}, {l.lower, 3.2, 1.0}};
   if (Status s = SolveDls(tgt, dls, LimbTarget(pg, *pose), DlsOptions(), pose, rep, dls_scratch); !s.ok()) return s;
   return SolveTwoBone(tgt, {l.upper, l.lower, l.end}, LimbTarget(pg, *pose), tb, pose, rep);
 }
 
 // The goals of pass `pass` active at frame f (pose loaded for all of `active`); marks the
 // chains they moved.
-Status SolveFrame(const LimbRig& rig, const LimbSolveSettings& settings, int f, const std::vector<int>& active, int pass,
-                  std::vector<PlannedGoal>* plan, LimbScratch* scratch, std::array<bool, kChainCount>* touched,
-                  std::vector<std::string>* warnings) {
+Status SolveFrame(const LimbRig& rig, const LimbSolveSettings& settings, int f, const std::vector<int>& active,
+                  int pass, std::vector<PlannedGoal>* plan, LimbScratch* scratch,
+                  std::array<bool, kChainCount>* touched, std::vector<std::string>* warnings) {
   FramePose* pose = scratch->pose;
   std::array<bool, kChainCount> by_chain_goal{};  // a chain goal (a held knee) set the limb up for a limb goal
   for (int gi : active) {
@@ -58,8 +59,8 @@ Status SolveFrame(const LimbRig& rig, const LimbSolveSettings& settings, int f, 
       if (Status s = SolveDls(*rig.target, pg.chain_dls, t, DlsOptions(), pose, &rep, scratch->dls); !s.ok()) return s;
     } else {
       if ((*touched)[c] && !by_chain_goal[c]) {
-        warnings->push_back("goal " + std::to_string(gi) + ": another goal drives the same limb at frame " + std::to_string(f) +
-                            "; the later one wins");
+        warnings->push_back("goal " + std::to_string(gi) + ": another goal drives the same limb at frame " +
+                            std::to_string(f) + "; the later one wins");
       }
       if (Status s = SolveLimbGoal(rig, settings, pg, pose, scratch->dls, &rep); !s.ok()) return s;
     }
@@ -97,7 +98,8 @@ Status SpineAssist(const LimbRig& rig, const LimbSolveSettings& settings, const 
       const Limb& l = pg.limb;
       if (!l.arm) continue;
       const IkTarget t = LimbTarget(pg, pose);
-      const Vector3d wrist = t.position_ms - (t.has_orientation ? t.orientation_ms : pose.rotations_ms[l.end]) * t.offset_ls;
+      const Vector3d wrist =
+          t.position_ms - (t.has_orientation ? t.orientation_ms : pose.rotations_ms[l.end]) * t.offset_ls;
       const Vector3d shoulder = pose.positions_ms[l.upper];
       const double reach = LimbReach(l, heads);
       if ((wrist - shoulder).norm() <= 0.995 * reach) continue;
@@ -133,10 +135,12 @@ Status SolveLimbs(const LimbRig& rig, const LimbSolveSettings& settings, const G
       keys[c].rotations.reserve(limb_frames.size() * keys[c].joints.size());
     }
     for (const auto& [f, all_active] : limb_frames) {
-      if (std::none_of(all_active.begin(), all_active.end(), [&](int gi) { return (*plan)[gi].pass == pass; })) continue;
+      if (std::none_of(all_active.begin(), all_active.end(), [&](int gi) { return (*plan)[gi].pass == pass; }))
+        continue;
       LoadFrameJoints(*motion, f, &pose, tgt, JointsRead(tgt, *plan, all_active, &scratch->reads));
       std::array<bool, kChainCount> touched{};
-      if (Status st = SolveFrame(rig, settings, f, all_active, pass, plan, scratch, &touched, warnings); !st.ok()) return st;
+      if (Status st = SolveFrame(rig, settings, f, all_active, pass, plan, scratch, &touched, warnings); !st.ok())
+        return st;
       for (int c = 0; c < kChainCount; ++c) {
         if (touched[c]) AddKey(&keys[c], f, pose.rotations.data());
       }
@@ -145,7 +149,8 @@ Status SolveLimbs(const LimbRig& rig, const LimbSolveSettings& settings, const G
       if (keys[c].frames.empty()) continue;
       // Earlier keys of this chain (gaze, spine, the first pass) stay as they are.
       MergeKeys((*anchors)[c], *motion, &keys[c]);
-      if (Status st = InterpolateChain(keys[c], *rig.source, settings.mode, motion, scratch->interpolate); !st.ok()) return st;
+      if (Status st = InterpolateChain(keys[c], *rig.source, settings.mode, motion, scratch->interpolate); !st.ok())
+        return st;
       (*anchors)[c] = keys[c].frames;
     }
   }

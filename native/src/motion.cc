@@ -35,9 +35,8 @@ Status Motion::Validate(const Skeleton& skeleton) const {
     const Eigen::Quaterniond& q = rotations[i];
     const bool bad_q = !q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 1e-3;
     if (bad_q || !translations[i].allFinite()) {
-      return Status::Invalid(std::string(bad_q ? "bad rotation" : "non-finite translation") +
-                             " at frame " + std::to_string(i / num_joints) + ", joint '" +
-                             skeleton.names[i % num_joints] + "'");
+      return Status::Invalid(std::string(bad_q ? "bad rotation" : "non-finite translation") + " at frame " +
+                             std::to_string(i / num_joints) + ", joint '" + skeleton.names[i % num_joints] + "'");
     }
   }
   return Status::Ok();

@@ -17,14 +17,16 @@ using Eigen::Vector3d;
 std::string GoalName(size_t i) { return "goal " + std::to_string(i); }
 
 Status ValidateRigs(const RetargetRequest& r, const RetargetSettings& settings) {
-  if (!r.source || !r.source_motion || !r.target) return Status::Invalid("retarget needs a source skeleton, its motion and a target skeleton");
+  if (!r.source || !r.source_motion || !r.target)
+    return Status::Invalid("retarget needs a source skeleton, its motion and a target skeleton");
   if (Status st = r.source->Validate(); !st.ok()) return Status::Invalid("source skeleton: " + st.message);
   if (Status st = r.target->Validate(); !st.ok()) return Status::Invalid("target skeleton: " + st.message);
-  if (Status st = r.source_motion->Validate(*r.source); !st.ok()) return Status::Invalid("source motion: " + st.message);
+  if (Status st = r.source_motion->Validate(*r.source); !st.ok())
+    return Status::Invalid("source motion: " + st.message);
   if (Status st = r.source_map.Validate(*r.source); !st.ok()) return Status::Invalid("source " + st.message);
   if (Status st = r.target_map.Validate(*r.target); !st.ok()) return Status::Invalid("target " + st.message);
-  if (!(settings.reach_tolerance_m > 0.0) || !(settings.spine_limit_rad >= 0.0) || !(settings.clavicle_limit_rad >= 0.0) ||
-      !(settings.neck_share >= 0.0 && settings.neck_share <= 1.0)) {
+  if (!(settings.reach_tolerance_m > 0.0) || !(settings.spine_limit_rad >= 0.0) ||
+      !(settings.clavicle_limit_rad >= 0.0) || !(settings.neck_share >= 0.0 && settings.neck_share <= 1.0)) {
     return Status::Invalid("retarget settings out of range (tolerance > 0, limits >= 0, neck_share in [0, 1])");
   }
   if (settings.mode != InterpolationMode::kProfile && settings.mode != InterpolationMode::kWarp) {
@@ -38,8 +40,11 @@ Status ValidateGoal(const RetargetRequest& r, size_t i) {
   auto bad_frame = [nf](int f) { return f < 0 || f >= nf; };
   const EffectorGoal& g = r.goals[i];
   const std::string who = GoalName(i);
-  if (g.effector < 0 || g.effector >= nt) return Status::Invalid(who + ": effector " + std::to_string(g.effector) + " is not a target joint");
-  if (bad_frame(g.frame)) return Status::Invalid(who + ": frame " + std::to_string(g.frame) + " is outside the clip of " + std::to_string(nf) + " frames");
+  if (g.effector < 0 || g.effector >= nt)
+    return Status::Invalid(who + ": effector " + std::to_string(g.effector) + " is not a target joint");
+  if (bad_frame(g.frame))
+    return Status::Invalid(who + ": frame " + std::to_string(g.frame) + " is outside the clip of " +
+                           std::to_string(nf) + " frames");
   if ((g.hold_start < 0) != (g.hold_end < 0)) return Status::Invalid(who + ": give both hold ends or neither");
   if (g.hold_start >= 0 && (bad_frame(g.hold_start) || bad_frame(g.hold_end) || g.hold_start > g.hold_end ||
                             g.frame < g.hold_start || g.frame > g.hold_end)) {
@@ -49,14 +54,17 @@ Status ValidateGoal(const RetargetRequest& r, size_t i) {
   if (!g.effector_offset_ls.allFinite() || !g.location_ms.allFinite() || !g.relative_offset_ls.allFinite()) {
     return Status::Invalid(who + ": non-finite offset or location");
   }
-  if (g.kind != GoalLocationKind::kAbsolute && g.kind != GoalLocationKind::kRelative) return Status::Invalid(who + ": unknown location kind");
+  if (g.kind != GoalLocationKind::kAbsolute && g.kind != GoalLocationKind::kRelative)
+    return Status::Invalid(who + ": unknown location kind");
   if (g.kind == GoalLocationKind::kRelative && (g.relative_joint < 0 || g.relative_joint >= nt)) {
     return Status::Invalid(who + ": relative joint " + std::to_string(g.relative_joint) + " is not a target joint");
   }
   if (g.kind == GoalLocationKind::kRelative && r.target->IsAncestorOrSelf(g.effector, g.relative_joint)) {
-    return Status::Invalid(who + ": relative joint '" + r.target->names[g.relative_joint] + "' moves with the effector itself");
+    return Status::Invalid(who + ": relative joint '" + r.target->names[g.relative_joint] +
+                           "' moves with the effector itself");
   }
-  if (g.keep_orientation && !IsUsableRotation(g.orientation_ms)) return Status::Invalid(who + ": orientation is not a rotation");
+  if (g.keep_orientation && !IsUsableRotation(g.orientation_ms))
+    return Status::Invalid(who + ": orientation is not a rotation");
   return Status::Ok();
 }
 
@@ -70,7 +78,8 @@ Status ValidateCarried(const RetargetRequest& r, size_t i) {
   if (c.release_frame != -1 && (bad_frame(c.release_frame) || c.release_frame < c.grasp_frame)) {
     return Status::Invalid(who + ": release frame must be -1 or in the clip, not before the grasp");
   }
-  if (!c.offset_position_ls.allFinite() || !IsUsableRotation(c.offset_rotation_ls)) return Status::Invalid(who + ": non-finite grasp offset");
+  if (!c.offset_position_ls.allFinite() || !IsUsableRotation(c.offset_rotation_ls))
+    return Status::Invalid(who + ": non-finite grasp offset");
   return Status::Ok();
 }
 
@@ -82,7 +91,8 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
   const int nf = r.source_motion->num_frames;
   for (size_t i = 0; i < r.gaze.size(); ++i) {
     if (r.gaze[i].frame < 0 || r.gaze[i].frame >= nf) {
-      return Status::Invalid("gaze " + std::to_string(i) + ": frame " + std::to_string(r.gaze[i].frame) + " is outside the clip");
+      return Status::Invalid("gaze " + std::to_string(i) + ": frame " + std::to_string(r.gaze[i].frame) +
+                             " is outside the clip");
     }
     if (!r.gaze[i].point_ms.allFinite()) return Status::Invalid("gaze " + std::to_string(i) + ": non-finite point");
   }
@@ -91,7 +101,8 @@ Status ValidateRequest(const RetargetRequest& r, const RetargetSettings& setting
   }
   for (size_t i = 0; i < r.goals.size(); ++i) {
     if (r.goals[i].obstacle < -1 || r.goals[i].obstacle >= static_cast<int>(r.obstacles.size())) {
-      return Status::Invalid(GoalName(i) + ": obstacle " + std::to_string(r.goals[i].obstacle) + " is not in the request");
+      return Status::Invalid(GoalName(i) + ": obstacle " + std::to_string(r.goals[i].obstacle) +
+                             " is not in the request");
     }
   }
   if (settings.feet.enabled) {
@@ -129,10 +140,13 @@ Status TransferStage(const RetargetRequest& request, const RetargetSettings& set
   } else if (source_legs->have_soles) {
     transfer_options.floor_m = LowestSoleHeight(source_legs->soles);
   }
-  if (Status st = PrepareTransfer(src, request.source_map, tgt, request.target_map, transfer_options, &ctx->setup); !st.ok()) return st;
+  if (Status st = PrepareTransfer(src, request.source_map, tgt, request.target_map, transfer_options, &ctx->setup);
+      !st.ok())
+    return st;
   out->warnings = ctx->setup.warnings;
   // Inputs were validated above; the setup was made for these rigs.
-  if (Status st = TransferMotionUnchecked(ctx->setup, src, src_motion, tgt, &out->motion, &ctx->transfer); !st.ok()) return st;
+  if (Status st = TransferMotionUnchecked(ctx->setup, src, src_motion, tgt, &out->motion, &ctx->transfer); !st.ok())
+    return st;
   // Assigned, not built from a conditional: a reused result keeps its storage.
   if (settings.keep_mapped) {
     out->mapped = out->motion;
@@ -141,7 +155,8 @@ Status TransferStage(const RetargetRequest& request, const RetargetSettings& set
   }
   // The naive copy's legs, for planting and the report, taken now: out->mapped is not kept
   // unless asked for (it is as large as the result).
-  Result<FootPoints> left = MakeFootPoints(tgt, request.target_map, true), right = MakeFootPoints(tgt, request.target_map, false);
+  Result<FootPoints> left = MakeFootPoints(tgt, request.target_map, true),
+                     right = MakeFootPoints(tgt, request.target_map, false);
   const FootPoints feet[2] = {left.ok() ? left.value : FootPoints(), right.ok() ? right.value : FootPoints()};
   ComputeLegs(tgt, request.target_map, out->motion, left.ok() && right.ok() ? feet : nullptr, naive_legs);
   Result<ChainDecomposition> chains = DecomposeChains(tgt, request.target_map);
@@ -192,32 +207,37 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
 
   // 4. Feet (after the root goals: they move the hips).
   PlantInput plant;
-  if (Status st = PrepareFootPlant(tgt, tmap, src_motion, source_legs, naive_legs, ctx.setup.root_scale, ctx.transfer.floor_m,
-                                   settings.feet, &plant, &out.feet, &out.warnings); !st.ok()) {
+  if (Status st = PrepareFootPlant(tgt, tmap, src_motion, source_legs, naive_legs, ctx.setup.root_scale,
+                                   ctx.transfer.floor_m, settings.feet, &plant, &out.feet, &out.warnings);
+      !st.ok()) {
     return st;
   }
   if (settings.feet.enabled && out.feet.measured) {
-    if (Status st = PlantFeet(plant, settings.feet, forward, &out.motion, &ctx.pose, &plan, &out.feet); !st.ok()) return st;
+    if (Status st = PlantFeet(plant, settings.feet, forward, &out.motion, &ctx.pose, &plan, &out.feet); !st.ok())
+      return st;
   }
   // 4b. Hands and knees on the floor (with the feet planted: their floor), then the root
   // shift that keeps every hold.
   BodyContactInput body;
   size_t body_first = plan.size();  // the contact goals, last in the plan
   if (settings.feet.enabled && settings.body.floor_contacts && out.feet.measured) {
-    if (Status st = PrepareBodyContacts(*request.source, request.source_map, src_motion, tgt, tmap, out.feet.source_floor_m,
-                                        out.feet.target_floor_m, ctx.setup.root_scale, settings.body, &body, &out.body);
+    if (Status st =
+            PrepareBodyContacts(*request.source, request.source_map, src_motion, tgt, tmap, out.feet.source_floor_m,
+                                out.feet.target_floor_m, ctx.setup.root_scale, settings.body, &body, &out.body);
         !st.ok()) {
       return st;
     }
-    if (Status st = MakeBodyContactGoals(tgt, tmap, out.chains, body, out.motion, static_cast<int>(request.goals.size()),
-                                         &ctx.pose, &plan, &out.body); !st.ok()) {
+    if (Status st = MakeBodyContactGoals(tgt, tmap, out.chains, body, out.motion,
+                                         static_cast<int>(request.goals.size()), &ctx.pose, &plan, &out.body);
+        !st.ok()) {
       return st;
     }
     out.feet.plant_goals -= out.body.foot_goals_dropped;
     body_first = plan.size() - static_cast<size_t>(out.body.goals);
   }
   if (settings.body.whole_body) {
-    if (Status st = HoldWithBody(tgt, tmap, plan, settings.body, &out.motion, &ctx.pose, &out.body); !st.ok()) return st;
+    if (Status st = HoldWithBody(tgt, tmap, plan, settings.body, &out.motion, &ctx.pose, &out.body); !st.ok())
+      return st;
   }
   GoalFrames limb_frames;
   IndexGoalFrames(plan, &limb_frames, nullptr);
@@ -239,7 +259,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   scratch.interpolate = &ctx.interpolate;
   ChainAnchors anchors;
   if (settings.spine_assist) {
-    if (Status st = SpineAssist(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch); !st.ok()) return st;
+    if (Status st = SpineAssist(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch); !st.ok())
+      return st;
   }
 
   // 6. Gaze.
@@ -249,8 +270,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
     if (!gr.ok()) return gr.status;
     gaze_rig = gr.value;
     ChainKeys keys = KeysOf(rig, ChainKind::kNeckHead);
-    if (Status st = SolveGazeGoals(tgt, gaze_rig, request.gaze, settings.neck_share, src_motion, settings.mode, &out.motion, &keys,
-                                   &ctx.pose, &ctx.interpolate, &out.warnings); !st.ok()) {
+    if (Status st = SolveGazeGoals(tgt, gaze_rig, request.gaze, settings.neck_share, src_motion, settings.mode,
+                                   &out.motion, &keys, &ctx.pose, &ctx.interpolate, &out.warnings);
+        !st.ok()) {
       return st;
     }
     anchors[static_cast<int>(ChainKind::kNeckHead)] = keys.frames;
@@ -259,19 +281,22 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // 7. Limbs; 7b. surface goals out of reach move on their surface, and the limbs are solved
   // again from the same start (the copy only where a goal has a surface).
   AssignPasses(tgt, out.chains, &plan);
-  const bool surfaces = std::any_of(plan.begin(), plan.end(), [](const PlannedGoal& pg) { return !pg.goal.surface_ms.empty(); });
+  const bool surfaces =
+      std::any_of(plan.begin(), plan.end(), [](const PlannedGoal& pg) { return !pg.goal.surface_ms.empty(); });
   Motion before_limbs;
   ChainAnchors anchors_before_limbs;
   if (surfaces) {
     before_limbs = out.motion;
     anchors_before_limbs = anchors;
   }
-  if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &out.warnings); !st.ok()) {
+  if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &out.warnings);
+      !st.ok()) {
     return st;
   }
   if (surfaces) {
     bool moved = false;
-    if (Status st = SlideOnSurfaces(tgt, out.motion, settings.reach_tolerance_m, &plan, &moved, &out.warnings); !st.ok()) {
+    if (Status st = SlideOnSurfaces(tgt, out.motion, settings.reach_tolerance_m, &plan, &moved, &out.warnings);
+        !st.ok()) {
       return st;
     }
     if (moved) {
@@ -279,7 +304,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
       anchors = std::move(anchors_before_limbs);
       for (PlannedGoal& pg : plan) pg.report.remaining_m = 0.0;
       std::vector<std::string> again;  // the first solve's warnings already said it
-      if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &again); !st.ok()) {
+      if (Status st = SolveLimbs(rig, limb_settings, limb_frames, &plan, &out.motion, &anchors, &scratch, &again);
+          !st.ok()) {
         return st;
       }
     }
@@ -287,8 +313,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
 
   // 8. Clearance.
   if (settings.clearance.enabled && !request.obstacles.empty()) {
-    if (Status st = KeepClear(rig, limb_settings, settings.clearance, request.obstacles, plan, &out.motion, &anchors, &scratch,
-                              &out.clearance, &out.warnings); !st.ok()) {
+    if (Status st = KeepClear(rig, limb_settings, settings.clearance, request.obstacles, plan, &out.motion, &anchors,
+                              &scratch, &out.clearance, &out.warnings);
+        !st.ok()) {
       return st;
     }
   }
@@ -302,7 +329,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   out.goals.clear();
   for (size_t i = 0; i < request.goals.size(); ++i) out.goals.push_back(plan[i].report);
   if (out.feet.measured) {
-    if (Status st = MeasureFeet(tgt, tmap, plant, out.motion, src_motion, source_legs, naive_legs, settings.feet, &out.feet);
+    if (Status st =
+            MeasureFeet(tgt, tmap, plant, out.motion, src_motion, source_legs, naive_legs, settings.feet, &out.feet);
         !st.ok()) {
       return st;
     }

@@ -27,17 +27,20 @@ void MeasureGoals(const Skeleton& tgt, const TransferSetup& setup, const Motion&
     const EffectorGoal& g = pg.goal;
     GoalReport& rep = pg.report;
     const EffectorGoal* before = i == 0 ? nullptr : &(*plan)[i - 1].goal;
-    if (!before || g.effector != before->effector || g.kind != before->kind || g.relative_joint != before->relative_joint) {
+    if (!before || g.effector != before->effector || g.kind != before->kind ||
+        g.relative_joint != before->relative_joint) {
       goal_reads = &JointsRead(tgt, *plan, {static_cast<int>(i)}, &reads);  // planted goals come in runs of one foot
     }
     for (int f = g.first(); f <= g.last(); ++f) {
       LoadFrameJoints(result, f, pose, tgt, *goal_reads);
       const Vector3d p = PointOnJoint(*pose, g.effector, g.effector_offset_ls);
-      rep.error_after_m = std::max(rep.error_after_m, (p - GoalLocation(g, pose->positions_ms.data(), pose->rotations_ms.data())).norm());
+      rep.error_after_m = std::max(rep.error_after_m,
+                                   (p - GoalLocation(g, pose->positions_ms.data(), pose->rotations_ms.data())).norm());
       if (pg.planted) continue;  // only its error after is reported (plant_error)
       NaiveFrame(setup, src_motion, tgt, f, scratch, &naive);
       const Vector3d q = PointOnJoint(naive, g.effector, g.effector_offset_ls);
-      rep.error_before_m = std::max(rep.error_before_m, (q - GoalLocation(g, naive.positions_ms.data(), naive.rotations_ms.data())).norm());
+      rep.error_before_m = std::max(rep.error_before_m,
+                                    (q - GoalLocation(g, naive.positions_ms.data(), naive.rotations_ms.data())).norm());
     }
     rep.reached = rep.error_after_m <= reach_tolerance_m;
     if (pg.planted) {
@@ -45,8 +48,9 @@ void MeasureGoals(const Skeleton& tgt, const TransferSetup& setup, const Motion&
       continue;
     }
     if (!rep.reached && pg.solver != GoalSolver::kNone) {
-      warnings->push_back("goal " + std::to_string(i) + " ('" + tgt.names[g.effector] + "' at frame " + std::to_string(g.frame) +
-                          "): out of reach, " + std::to_string(rep.error_after_m) + " m short");
+      warnings->push_back("goal " + std::to_string(i) + " ('" + tgt.names[g.effector] + "' at frame " +
+                          std::to_string(g.frame) + "): out of reach, " + std::to_string(rep.error_after_m) +
+                          " m short");
     }
   }
 }

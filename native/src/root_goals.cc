@@ -8,7 +8,8 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
 void ApplyRootGoals(const Skeleton& tgt, const Motion& src_motion, const std::vector<PlannedGoal>& plan,
-                    const GoalFrames& root_frames, Motion* motion, FramePose* pose, std::vector<std::string>* warnings) {
+                    const GoalFrames& root_frames, Motion* motion, FramePose* pose,
+                    std::vector<std::string>* warnings) {
   if (root_frames.empty()) return;
   const int nf = src_motion.num_frames, nt = tgt.num_joints();
   std::vector<int> frames;
@@ -22,10 +23,14 @@ void ApplyRootGoals(const Skeleton& tgt, const Motion& src_motion, const std::ve
     deltas.push_back(GoalLocation(g, pose->positions_ms.data(), pose->rotations_ms.data()) - point);
   }
   std::vector<double> travel(nf, 0.0);
-  for (int f = 1; f < nf; ++f) travel[f] = travel[f - 1] + (src_motion.translation(f, 0) - src_motion.translation(f - 1, 0)).norm();
+  for (int f = 1; f < nf; ++f)
+    travel[f] = travel[f - 1] + (src_motion.translation(f, 0) - src_motion.translation(f - 1, 0)).norm();
   const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
   const double ease = src_motion.fps;  // frames: one second
-  auto smooth = [](double x) { x = std::clamp(x, 0.0, 1.0); return x * x * (3.0 - 2.0 * x); };
+  auto smooth = [](double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+  };
   size_t k = 0;
   for (int f = 0; f < nf; ++f) {
     while (k + 1 < frames.size() && frames[k + 1] <= f) ++k;

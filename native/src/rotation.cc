@@ -79,16 +79,12 @@ Eigen::Vector3d QuatToEulerNear(const Eigen::Quaterniond& q, const EulerOrder& o
   for (auto& cand : best) {
     for (int n = 0; n < 3; ++n) cand[n] = WrapNear(cand[n], previous_rad[n]);
   }
-  return (best[0] - previous_rad).squaredNorm() <= (best[1] - previous_rad).squaredNorm()
-             ? best[0]
-             : best[1];
+  return (best[0] - previous_rad).squaredNorm() <= (best[1] - previous_rad).squaredNorm() ? best[0] : best[1];
 }
 
 Eigen::Matrix3d YUpToZUp() {
   Eigen::Matrix3d c;
-  c << 1, 0, 0,
-       0, 0, -1,
-       0, 1, 0;
+  c << 1, 0, 0, 0, 0, -1, 0, 1, 0;
   return c;
 }
 

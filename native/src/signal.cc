@@ -86,8 +86,7 @@ Status FilterTrajectory(const Eigen::Vector3d* points, int num_frames, const Gau
   if (points == nullptr || num_frames < 2) {
     return Status::Invalid("filter: a trajectory needs at least 2 frames, got " + std::to_string(num_frames));
   }
-  if (kernels.radius < 1 || kernels.g0.size() != static_cast<size_t>(2 * kernels.radius + 1) ||
-      !(kernels.fps > 0.0)) {
+  if (kernels.radius < 1 || kernels.g0.size() != static_cast<size_t>(2 * kernels.radius + 1) || !(kernels.fps > 0.0)) {
     return Status::Invalid("filter: kernels not built (call MakeGaussianKernels)");
   }
   for (int f = 0; f < num_frames; ++f) {

@@ -19,10 +19,9 @@ int Skeleton::AddJoint(const std::string& name, int parent, const Eigen::Vector3
 Status Skeleton::Validate() const {
   const size_t n = names.size();
   if (n == 0) return Status::Invalid("skeleton has no joints");
-  if (parents.size() != n || rest_offsets_ls.size() != n || rest_rotations_ls.size() != n ||
-      end_sites_ls.size() != n || has_end_site.size() != n) {
-    return Status::Invalid("skeleton arrays disagree in length (" + std::to_string(n) +
-                           " names)");
+  if (parents.size() != n || rest_offsets_ls.size() != n || rest_rotations_ls.size() != n || end_sites_ls.size() != n ||
+      has_end_site.size() != n) {
+    return Status::Invalid("skeleton arrays disagree in length (" + std::to_string(n) + " names)");
   }
   std::unordered_set<std::string> seen;
   for (size_t j = 0; j < n; ++j) {
@@ -31,8 +30,8 @@ Status Skeleton::Validate() const {
     if (!seen.insert(name).second) return Status::Invalid("duplicate joint name '" + name + "'");
     if (j == 0 && parents[j] != -1) return Status::Invalid("root joint '" + name + "' has a parent");
     if (j > 0 && (parents[j] < 0 || parents[j] >= static_cast<int>(j))) {
-      return Status::Invalid("joint '" + name + "' has parent index " +
-                             std::to_string(parents[j]) + ", not a joint before it");
+      return Status::Invalid("joint '" + name + "' has parent index " + std::to_string(parents[j]) +
+                             ", not a joint before it");
     }
     if (!rest_offsets_ls[j].allFinite() || !end_sites_ls[j].allFinite()) {
       return Status::Invalid("joint '" + name + "' has a non-finite offset");

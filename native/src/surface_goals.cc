@@ -12,10 +12,10 @@ namespace {
 
 using Eigen::Vector3d;
 
-constexpr int kMaxBalls = 33;        // hold frames checked (evenly spread, both ends included)
-constexpr int kIterations = 200;     // alternating projections
-constexpr double kSlack = 0.995;     // of the reach: the limb stays a little bent
-constexpr double kWithinM = 1e-4;    // a point this close to every ball is reachable
+constexpr int kMaxBalls = 33;      // hold frames checked (evenly spread, both ends included)
+constexpr int kIterations = 200;   // alternating projections
+constexpr double kSlack = 0.995;   // of the reach: the limb stays a little bent
+constexpr double kWithinM = 1e-4;  // a point this close to every ball is reachable
 
 struct Ball {
   Vector3d center;
@@ -48,14 +48,16 @@ Status SlideOnSurfaces(const Skeleton& target, const Motion& solved, double tole
     const int first = g.first(), last = g.last();
     const int n = std::min(kMaxBalls, last - first + 1);
     frames.clear();
-    for (int i = 0; i < n; ++i) frames.push_back(n == 1 ? first : first + static_cast<int>(std::lround(double(i) * (last - first) / (n - 1))));
+    for (int i = 0; i < n; ++i)
+      frames.push_back(n == 1 ? first : first + static_cast<int>(std::lround(double(i) * (last - first) / (n - 1))));
     frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
     if (Status st = ForwardKinematicsFrames(target, solved, frames, &track); !st.ok()) return st;
     std::vector<Ball> balls;
     for (size_t r = 0; r < frames.size(); ++r) {
       const int row = static_cast<int>(r);
       const Vector3d shoulder = track.position(row, pg.limb.upper);
-      const Vector3d effector = track.position(row, g.effector) + track.rotation(row, g.effector) * g.effector_offset_ls;
+      const Vector3d effector =
+          track.position(row, g.effector) + track.rotation(row, g.effector) * g.effector_offset_ls;
       balls.push_back({shoulder, kSlack * (effector - shoulder).norm()});
     }
     const Vector3d original = g.location_ms;
@@ -81,8 +83,8 @@ Status SlideOnSurfaces(const Skeleton& target, const Motion& solved, double tole
     pg.report.surface_moved_m = (q - original).norm();
     pg.report.remaining_m = 0.0;
     *moved = true;
-    warnings->push_back(who + ": out of reach at the source's point of the surface; moved " + Cm(pg.report.surface_moved_m) +
-                        " to the nearest point of the surface the limb reaches");
+    warnings->push_back(who + ": out of reach at the source's point of the surface; moved " +
+                        Cm(pg.report.surface_moved_m) + " to the nearest point of the surface the limb reaches");
   }
   return Status::Ok();
 }

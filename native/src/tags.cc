@@ -16,8 +16,10 @@ bool UnitQuat(const Eigen::Quaterniond& q) {
 
 }  // namespace
 
-constexpr EnumNames<TagType, 3> kTagTypeNames = {{{TagType::kSelf, "SELF"}, {TagType::kFixed, "FIXED"}, {TagType::kMobile, "MOBILE"}}};
-constexpr EnumNames<MobileStatus, 2> kMobileStatusNames = {{{MobileStatus::kFree, "FREE"}, {MobileStatus::kConstrained, "CONSTRAINED"}}};
+constexpr EnumNames<TagType, 3> kTagTypeNames = {
+    {{TagType::kSelf, "SELF"}, {TagType::kFixed, "FIXED"}, {TagType::kMobile, "MOBILE"}}};
+constexpr EnumNames<MobileStatus, 2> kMobileStatusNames = {
+    {{MobileStatus::kFree, "FREE"}, {MobileStatus::kConstrained, "CONSTRAINED"}}};
 
 const char* TagTypeName(TagType type) { return EnumName(kTagTypeNames, type); }
 std::vector<std::string> TagTypeNames() { return EnumNameList(kTagTypeNames); }
@@ -102,8 +104,7 @@ void GraspOffset(const PoseTrack& track, const Sensor& sensor, int frame, const 
 }
 
 void UncarriedSitePose(const PoseTrack& track, const TagSite& tag, int frame, const Eigen::Vector3d& rest_ws,
-                       const Eigen::Quaterniond& rest_rot_ws, Eigen::Vector3d* site_ws,
-                       Eigen::Quaterniond* rot_ws) {
+                       const Eigen::Quaterniond& rest_rot_ws, Eigen::Vector3d* site_ws, Eigen::Quaterniond* rot_ws) {
   if (tag.type == TagType::kSelf) {
     const Eigen::Quaterniond& r = track.rotation(frame, tag.bone);
     *site_ws = track.position(frame, tag.bone) + r * tag.offset_ls;
@@ -188,7 +189,10 @@ SurfacePoint NearestSurfacePoint(const OrientedBox& box, const Eigen::Vector3d& 
   double depth = h[0] - std::abs(q[0]);
   for (int a = 1; a < 3; ++a) {
     const double d = h[a] - std::abs(q[a]);
-    if (d < depth) { depth = d; axis = a; }
+    if (d < depth) {
+      depth = d;
+      axis = a;
+    }
   }
   const double side = q[axis] < 0.0 ? -1.0 : 1.0;
   Eigen::Vector3d on = q;

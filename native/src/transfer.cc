@@ -21,25 +21,44 @@ using Eigen::Vector3d;
 // (chest -> neck, not chest -> collar).
 Role AimRole(Role r) {
   switch (r) {
-    case Role::kSpine: return Role::kChest;
-    case Role::kChest: return Role::kUpperChest;
-    case Role::kUpperChest: return Role::kNeck;
-    case Role::kNeck: return Role::kHead;
-    case Role::kLeftClavicle: return Role::kLeftUpperArm;
-    case Role::kLeftUpperArm: return Role::kLeftForearm;
-    case Role::kLeftForearm: return Role::kLeftHand;
-    case Role::kLeftHand: return FingerRole(true, 2, 0);
-    case Role::kRightClavicle: return Role::kRightUpperArm;
-    case Role::kRightUpperArm: return Role::kRightForearm;
-    case Role::kRightForearm: return Role::kRightHand;
-    case Role::kRightHand: return FingerRole(false, 2, 0);
-    case Role::kLeftThigh: return Role::kLeftShin;
-    case Role::kLeftShin: return Role::kLeftFoot;
-    case Role::kLeftFoot: return Role::kLeftToes;
-    case Role::kRightThigh: return Role::kRightShin;
-    case Role::kRightShin: return Role::kRightFoot;
-    case Role::kRightFoot: return Role::kRightToes;
-    default: return Role::kCount;
+    case Role::kSpine:
+      return Role::kChest;
+    case Role::kChest:
+      return Role::kUpperChest;
+    case Role::kUpperChest:
+      return Role::kNeck;
+    case Role::kNeck:
+      return Role::kHead;
+    case Role::kLeftClavicle:
+      return Role::kLeftUpperArm;
+    case Role::kLeftUpperArm:
+      return Role::kLeftForearm;
+    case Role::kLeftForearm:
+      return Role::kLeftHand;
+    case Role::kLeftHand:
+      return FingerRole(true, 2, 0);
+    case Role::kRightClavicle:
+      return Role::kRightUpperArm;
+    case Role::kRightUpperArm:
+      return Role::kRightForearm;
+    case Role::kRightForearm:
+      return Role::kRightHand;
+    case Role::kRightHand:
+      return FingerRole(false, 2, 0);
+    case Role::kLeftThigh:
+      return Role::kLeftShin;
+    case Role::kLeftShin:
+      return Role::kLeftFoot;
+    case Role::kLeftFoot:
+      return Role::kLeftToes;
+    case Role::kRightThigh:
+      return Role::kRightShin;
+    case Role::kRightShin:
+      return Role::kRightFoot;
+    case Role::kRightFoot:
+      return Role::kRightToes;
+    default:
+      return Role::kCount;
   }
 }
 
@@ -109,7 +128,8 @@ Status MakeHipsTrack(const TransferSetup& setup, const Skeleton& source, const M
   track.resize(nf);
   for (int f = 0; f < nf; ++f) {
     const size_t at = static_cast<size_t>(f) * ns;
-    track[f] = PathHead(source, setup.source_hips_path, &m.rotations[at], &m.translations[at], heads.data(), frames.data());
+    track[f] =
+        PathHead(source, setup.source_hips_path, &m.rotations[at], &m.translations[at], heads.data(), frames.data());
   }
   double floor = setup.floor_m;
   if (!std::isfinite(floor)) floor = LowestSolePoint(source, setup.source_map, m);
@@ -129,9 +149,14 @@ Status MakeHipsTrack(const TransferSetup& setup, const Skeleton& source, const M
     const Vector3d p = track[f];
     Vector3d out = p;
     switch (setup.root_motion) {
-      case RootMotion::kScaled: out = p0 + k * (p - p0); break;
-      case RootMotion::kSource: break;
-      case RootMotion::kInPlace: out = path.empty() ? p0 : Vector3d(path[0] + k * (p - path[f])); break;
+      case RootMotion::kScaled:
+        out = p0 + k * (p - p0);
+        break;
+      case RootMotion::kSource:
+        break;
+      case RootMotion::kInPlace:
+        out = path.empty() ? p0 : Vector3d(path[0] + k * (p - path[f]));
+        break;
     }
     out.z() = floor + setup.target_standing_m + k * (p.z() - floor - setup.source_standing_m);
     track[f] = out;
@@ -277,9 +302,9 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
       const std::vector<int>& source_children = source_kids[s];
       if (dirs.empty() && target.has_end_site[j] && (source.has_end_site[s] || !source_children.empty())) {
         const Vector3d dt = t.target_rest_ms[j] * target.end_sites_ls[j];
-        const Vector3d ds = source.has_end_site[s] ? Vector3d(t.source_rest_ms[s] * source.end_sites_ls[s])
-                                                   : Vector3d(t.source_rest_heads_ms[source_children.front()] -
-                                                              t.source_rest_heads_ms[s]);
+        const Vector3d ds = source.has_end_site[s]
+                                ? Vector3d(t.source_rest_ms[s] * source.end_sites_ls[s])
+                                : Vector3d(t.source_rest_heads_ms[source_children.front()] - t.source_rest_heads_ms[s]);
         if (dt.norm() > 1e-6 && ds.norm() > 1e-6) {
           dirs.push_back({dt, ds});
           dir_source.push_back(-1);
@@ -317,8 +342,8 @@ Status PrepareTransfer(const Skeleton& source, const BoneMap& source_map, const 
                  t.source_rest_heads_ms[s] - t.source_rest_heads_ms[sp]};
           }
         }
-        const bool two = b.target.norm() > 1e-6 && b.source.norm() > 1e-6 &&
-                         Sin(b.target, a.target) > 0.25 && Sin(b.source, a.source) > 0.25;
+        const bool two = b.target.norm() > 1e-6 && b.source.norm() > 1e-6 && Sin(b.target, a.target) > 0.25 &&
+                         Sin(b.source, a.source) > 0.25;
         if (two) {
           const Eigen::Matrix3d c = Frame(a.source, b.source) * Frame(a.target, b.target).transpose();
           t.align_ms[j] = Quaterniond(c).normalized();
@@ -396,22 +421,21 @@ Status TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& sourc
       Quaterniond w = ws[pair[j]] * setup.rest_change[j];
       if (setup.aim_source[j] >= 0) {
         const Vector3d want = heads[setup.aim_source[j]] - heads[pair[j]];
-        if (want.squaredNorm() > 1e-12) w = (Quaterniond::FromTwoVectors(w * setup.aim_target_ls[j], want) * w).normalized();
+        if (want.squaredNorm() > 1e-12)
+          w = (Quaterniond::FromTwoVectors(w * setup.aim_target_ls[j], want) * w).normalized();
       }
       Quaterniond q = (parent.conjugate() * w).normalized();
       qt[j] = prev ? SameHemisphere(q, prev[j]) : SameHemisphere(q, Quaterniond::Identity());
       wt[j] = w;
     }
-    out->translations[static_cast<size_t>(f) * nt] =
-        RootTranslationFor(setup, target, qt, scratch->hips_track_ms[f], scratch->target_heads.data(),
-                           scratch->target_frames.data());
+    out->translations[static_cast<size_t>(f) * nt] = RootTranslationFor(
+        setup, target, qt, scratch->hips_track_ms[f], scratch->target_heads.data(), scratch->target_frames.data());
   }
   return Status::Ok();
 }
 
-void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion,
-                    const Skeleton& target, TransferScratch* scratch, int frame, Quaterniond* rotations,
-                    Vector3d* translations) {
+void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion, const Skeleton& target,
+                    TransferScratch* scratch, int frame, Quaterniond* rotations, Vector3d* translations) {
   const int nt = target.num_joints();
   for (int j = 0; j < nt; ++j) {
     const int s = setup.source_of_target[j];
@@ -420,8 +444,8 @@ void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion,
   }
   scratch->target_heads.resize(nt);
   scratch->target_frames.resize(nt);
-  translations[0] = RootTranslationFor(setup, target, rotations, scratch->hips_track_ms[frame], scratch->target_heads.data(),
-                                       scratch->target_frames.data());
+  translations[0] = RootTranslationFor(setup, target, rotations, scratch->hips_track_ms[frame],
+                                       scratch->target_heads.data(), scratch->target_frames.data());
 }
 
 }  // namespace mimic

@@ -102,34 +102,47 @@ Status FindSpeedExtrema(const double* speed, const double* ta, int n, const Zero
   };
   for (int f = 1; f < n; ++f) {
     const double s = speed[f];
-    if (s > mx) { mx = s; mx_at = f; }
-    if (s < mn) { mn = s; mn_at = f; }
+    if (s > mx) {
+      mx = s;
+      mx_at = f;
+    }
+    if (s < mn) {
+      mn = s;
+      mn_at = f;
+    }
     if (state == kUnknown) {
       if (s > mn + delta) {
         push(mn_at, ExtremumKind::kMinimum);
         state = kSeekMax;
-        mx = s; mx_at = f;
+        mx = s;
+        mx_at = f;
       } else if (s < mx - delta) {
         push(mx_at, ExtremumKind::kMaximum);
         state = kSeekMin;
-        mn = s; mn_at = f;
+        mn = s;
+        mn_at = f;
       }
     } else if (state == kSeekMax) {
       if (s < mx - delta) {
         push(mx_at, ExtremumKind::kMaximum);
         state = kSeekMin;
-        mn = s; mn_at = f;
+        mn = s;
+        mn_at = f;
       }
     } else if (s > mn + delta) {
       push(mn_at, ExtremumKind::kMinimum);
       state = kSeekMax;
-      mx = s; mx_at = f;
+      mx = s;
+      mx_at = f;
     }
   }
   // The pending candidate is real: it already differs by delta from the last kept extremum.
-  if (state == kSeekMin) push(mn_at, ExtremumKind::kMinimum);
-  else if (state == kSeekMax) push(mx_at, ExtremumKind::kMaximum);
-  else push(mn_at, ExtremumKind::kMinimum);  // never moved by delta: one long rest
+  if (state == kSeekMin)
+    push(mn_at, ExtremumKind::kMinimum);
+  else if (state == kSeekMax)
+    push(mx_at, ExtremumKind::kMaximum);
+  else
+    push(mn_at, ExtremumKind::kMinimum);  // never moved by delta: one long rest
 
   for (size_t i = 0; i < out->size(); ++i) {
     SpeedExtremum& e = (*out)[i];

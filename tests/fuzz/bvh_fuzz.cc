@@ -16,7 +16,11 @@ bool OneLineUtf8(std::string_view s) {
   for (size_t i = 0; i < s.size();) {
     const unsigned char c = s[i];
     if (c == '\n' || c == '\r' || c == 0) return false;
-    size_t extra = c < 0x80 ? 0 : (c >= 0xc2 && c <= 0xdf) ? 1 : (c >= 0xe0 && c <= 0xef) ? 2 : (c >= 0xf0 && c <= 0xf4) ? 3 : 9;
+    size_t extra = c < 0x80                   ? 0
+                   : (c >= 0xc2 && c <= 0xdf) ? 1
+                   : (c >= 0xe0 && c <= 0xef) ? 2
+                   : (c >= 0xf0 && c <= 0xf4) ? 3
+                                              : 9;
     if (extra == 9 || s.size() - i <= extra) return false;
     const unsigned char b1 = extra ? static_cast<unsigned char>(s[i + 1]) : 0x80;
     if ((c == 0xe0 && b1 < 0xa0) || (c == 0xed && b1 > 0x9f) || (c == 0xf0 && b1 < 0x90) || (c == 0xf4 && b1 > 0x8f)) {

@@ -16,7 +16,9 @@ Eigen::Quaterniond Look(double yaw_deg, double pitch_deg) {
                             Eigen::AngleAxisd(pitch_deg * kDeg, Eigen::Vector3d::UnitX()));
 }
 
-Eigen::Vector3d Direction(double yaw_deg, double pitch_deg) { return Look(yaw_deg, pitch_deg) * Eigen::Vector3d(0, -1, 0); }
+Eigen::Vector3d Direction(double yaw_deg, double pitch_deg) {
+  return Look(yaw_deg, pitch_deg) * Eigen::Vector3d(0, -1, 0);
+}
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) / kDeg;
@@ -70,9 +72,13 @@ GlanceScene MakeGlanceScene(const GlanceOptions& o) {
   const Eigen::Vector3d head_ws(0.0, 0.0, 1.65);
 
   // Three objects, well apart, each with a distractor beside it; a table to one side.
-  struct Target { Eigen::Vector3d center; double radius_deg; double yaw, pitch; };
+  struct Target {
+    Eigen::Vector3d center;
+    double radius_deg;
+    double yaw, pitch;
+  };
   std::vector<Target> targets;
-  std::vector<Eigen::Vector3d> looks;  // the head's line of sight during each hold
+  std::vector<Eigen::Vector3d> looks;      // the head's line of sight during each hold
   std::vector<Eigen::Vector3d> hold_eyes;  // and where the eyes are then
   const double side = uniform(0.0, 1.0) < 0.5 ? 1.0 : -1.0;
   const Eigen::Vector3d table_center(side * 1.4, -0.5, 0.73);
@@ -93,7 +99,9 @@ GlanceScene MakeGlanceScene(const GlanceOptions& o) {
 
   // The motion: from a look at the ceiling to each object in turn and back up.
   const int nj = s.num_joints();
-  struct Key { double yaw, pitch, arrive, leave; };
+  struct Key {
+    double yaw, pitch, arrive, leave;
+  };
   std::vector<Key> keys;
   double time = 0.5;
   keys.push_back({uniform(-30, 30), -40.0, 0.0, time});

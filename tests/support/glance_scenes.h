@@ -24,12 +24,12 @@ struct GlanceOptions {
   bool head_and_eyes = false;  // the head turns only part of the way
   uint32_t seed = 1;
   double fps = 120.0;
-  double noise_deg = 0.3;      // per-frame head rotation noise (capture jitter)
+  double noise_deg = 0.3;  // per-frame head rotation noise (capture jitter)
 };
 
 struct Glance {
-  int tag = -1;    // the object looked at
-  int start = 0;   // first and last frame of the hold (the head is still, on the object)
+  int tag = -1;   // the object looked at
+  int start = 0;  // first and last frame of the hold (the head is still, on the object)
   int end = 0;
   double head_offset_deg = 0.0;  // how far the head's line of sight is from the object's centre
 };
@@ -37,7 +37,7 @@ struct Glance {
 struct GlanceScene {
   Skeleton skeleton;
   Motion motion;
-  std::vector<TagSite> tags;   // objects first (one per glance), then distractors, then the table
+  std::vector<TagSite> tags;  // objects first (one per glance), then distractors, then the table
   std::vector<Glance> glances;
 };
 

@@ -30,10 +30,12 @@ std::string LoadClipOnChild(const std::string& path, double age_years, ClipOnChi
 
 std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out, const TransferOptions& options) {
   if (std::string error = LoadClipOnChild(path, age_years, out); !error.empty()) return error;
-  if (Status st = PrepareTransfer(out->clip.skeleton, out->map, out->child, out->child_map, options, &out->setup); !st.ok()) {
+  if (Status st = PrepareTransfer(out->clip.skeleton, out->map, out->child, out->child_map, options, &out->setup);
+      !st.ok()) {
     return path + ": transfer: " + st.message;
   }
-  if (Status st = TransferMotion(out->setup, out->clip.skeleton, out->clip.motion, out->child, &out->mapped, &out->scratch);
+  if (Status st =
+          TransferMotion(out->setup, out->clip.skeleton, out->clip.motion, out->child, &out->mapped, &out->scratch);
       !st.ok()) {
     return path + ": transfer: " + st.message;
   }
@@ -67,11 +69,13 @@ Skeleton APoseRolled(const Skeleton& skeleton, const BoneMap& map) {
   const double a = M_PI / 4.0;
   if (map[Role::kLeftUpperArm] >= 0) {
     const int j = map[Role::kLeftUpperArm];
-    s.rest_rotations_ls[j] = (s.rest_rotations_ls[j] * Eigen::Quaterniond(Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitY()))).normalized();
+    s.rest_rotations_ls[j] =
+        (s.rest_rotations_ls[j] * Eigen::Quaterniond(Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitY()))).normalized();
   }
   if (map[Role::kRightUpperArm] >= 0) {
     const int j = map[Role::kRightUpperArm];
-    s.rest_rotations_ls[j] = (s.rest_rotations_ls[j] * Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()))).normalized();
+    s.rest_rotations_ls[j] =
+        (s.rest_rotations_ls[j] * Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()))).normalized();
   }
   // Roll every bone's rest frame about its own direction (as Blender bone rolls do).
   std::vector<Eigen::Vector3d> heads;

@@ -29,9 +29,9 @@ bool FileExists(const std::string& path);
 // Skips the calling test (in its body or SetUp) when a file from outside the repository is
 // missing: the shared CMU clips (../shared/data, or -DMIMIC_SHARED_DATA_DIR) or Debian's
 // assimp-testmodels. The message names the path.
-#define MIMIC_SKIP_IF_MISSING(path)                                                                  \
-  if (!::mimic::mapping_fixtures::FileExists(path))                                                   \
-  GTEST_SKIP() << "missing " << (path)                                                               \
+#define MIMIC_SKIP_IF_MISSING(path)                 \
+  if (!::mimic::mapping_fixtures::FileExists(path)) \
+  GTEST_SKIP() << "missing " << (path)              \
                << " (the shared clips: ../shared/data or -DMIMIC_SHARED_DATA_DIR; or assimp-testmodels)"
 
 // A skeleton from names and parents only (offsets of 0.1 m along x), for name detection.
@@ -58,7 +58,7 @@ bool AllFinite(const Motion& m);
 // set-up the retarget and stage tests share.
 struct ClipOnChild {
   BvhClip clip;
-  BoneMap map;        // the clip's
+  BoneMap map;  // the clip's
   Skeleton child;
   BoneMap child_map;  // detected on the child
 };
@@ -75,7 +75,8 @@ struct MappedClip : ClipOnChild {
   Motion mapped;
   ChainDecomposition chains;
 };
-std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out, const TransferOptions& options = {});
+std::string LoadMappedClip(const std::string& path, double age_years, MappedClip* out,
+                           const TransferOptions& options = {});
 
 #ifdef MIMIC_SHARED_DATA
 // The fixture the retarget stages' tests share: CMU 14_37 (drink soda) mapped onto a

@@ -50,8 +50,8 @@ Eigen::Vector3d Sample(const std::vector<Segment>& path, double t) {
   return path.back().p1;
 }
 
-SyntheticClip Assemble(const Rig& rig, int frames, double fps, const std::vector<Segment>& right_path,
-                       double noise_m, uint32_t seed) {
+SyntheticClip Assemble(const Rig& rig, int frames, double fps, const std::vector<Segment>& right_path, double noise_m,
+                       uint32_t seed) {
   SyntheticClip c;
   c.skeleton = rig.skeleton;
   c.head = rig.head;
@@ -167,14 +167,15 @@ CarryClip MakeCarryClip(double fps, double noise_m, uint32_t seed) {
   const Eigen::Vector3d mouth_ws = head_ws + out.head_rotation_ws * mouth_ls;
   const Eigen::Vector3d bottle_hand(0.05, -0.45, 1.0), table_hand(-0.35, -0.40, 0.95);
   const Eigen::Vector3d at_mouth = mouth_ws + Eigen::Vector3d(0.0, -0.04, -0.07);  // hand below the lips
-  out.bottle_grasp_offset_ws = Eigen::Vector3d(0.0, 0.0, 0.06);  // bottle site above the hand
+  out.bottle_grasp_offset_ws = Eigen::Vector3d(0.0, 0.0, 0.06);                    // bottle site above the hand
   out.mouth_location_ls = out.head_rotation_ws.conjugate() * (at_mouth - head_ws);
 
   std::vector<Segment> path;
   std::vector<SyntheticContact> truth;
   double t = 0.5;
   path.push_back({0, t, kRightHome, kRightHome});
-  const std::vector<std::pair<Eigen::Vector3d, double>> stops = {{bottle_hand, 0.5}, {at_mouth, 1.0}, {table_hand, 0.5}};
+  const std::vector<std::pair<Eigen::Vector3d, double>> stops = {
+      {bottle_hand, 0.5}, {at_mouth, 1.0}, {table_hand, 0.5}};
   Eigen::Vector3d from = kRightHome;
   for (size_t i = 0; i < stops.size(); ++i) {
     const double move = 0.8;
@@ -195,7 +196,8 @@ CarryClip MakeCarryClip(double fps, double noise_m, uint32_t seed) {
   const int frames = static_cast<int>(std::ceil(t * fps)) + 1;
   out.clip = Assemble(rig, frames, fps, path, noise_m, seed);
   const int nj = out.clip.skeleton.num_joints();
-  for (int f = 0; f < frames; ++f) out.clip.motion.rotations[static_cast<size_t>(f) * nj + rig.head] = out.head_rotation_ws;
+  for (int f = 0; f < frames; ++f)
+    out.clip.motion.rotations[static_cast<size_t>(f) * nj + rig.head] = out.head_rotation_ws;
   TagSite bottle = FixedTag("bottle", bottle_hand + out.bottle_grasp_offset_ws, 0.08);
   bottle.type = TagType::kMobile;
   bottle.figure_ss.half_extents = Eigen::Vector3d(0.035, 0.035, 0.11);
@@ -219,7 +221,9 @@ SyntheticClip MakeRestingClip(double fps, double seconds, double noise_m, uint32
 
 GazeClip MakeGazeClip(double fps, double noise_deg, uint32_t seed) {
   const Rig rig = MakeRig();
-  struct Look { double yaw_deg, pitch_deg; };
+  struct Look {
+    double yaw_deg, pitch_deg;
+  };
   // Neutral (looking past everything), three boxes, neutral again.
   const std::vector<Look> looks = {{70, 0}, {-40, 10}, {0, 25}, {35, -5}, {70, 0}};
   const double turn = 0.5, hold = 0.8;
@@ -256,7 +260,8 @@ GazeClip MakeGazeClip(double fps, double noise_deg, uint32_t seed) {
     const Eigen::Quaterniond jitter(Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitX()) *
                                     Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitY()) *
                                     Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitZ()));
-    g.clip.motion.rotations[static_cast<size_t>(f) * nj + rig.head] = (rotation(now.yaw_deg, now.pitch_deg) * jitter).normalized();
+    g.clip.motion.rotations[static_cast<size_t>(f) * nj + rig.head] =
+        (rotation(now.yaw_deg, now.pitch_deg) * jitter).normalized();
   }
   const Eigen::Vector3d head_ws(0, 0, kHipHeight + 0.55);
   const Eigen::Vector3d eyes_ls(0, -0.08, 0.07);
@@ -294,7 +299,10 @@ DetectionScore Score(const SyntheticClip& clip, const std::vector<SpatialConstra
       const SpatialConstraint& d = detected[i];
       if (used[i] || d.tag != truth.tag || d.sensor != truth.sensor) continue;
       const double err = std::abs(d.frame - truth.arrive);
-      if (err <= best_err) { best = static_cast<int>(i); best_err = err; }
+      if (err <= best_err) {
+        best = static_cast<int>(i);
+        best_err = err;
+      }
     }
     if (best < 0) {
       ++s.false_negatives;

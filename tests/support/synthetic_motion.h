@@ -22,10 +22,10 @@ namespace mimic::testing {
 double MinimumJerk(double t);
 
 struct SyntheticContact {
-  int tag = -1;         // index into the clip's tags
-  int sensor = 0;       // index into the clip's sensors
-  int arrive = 0;       // frame the hand comes to rest at the target
-  int depart = 0;       // frame it starts back (== arrive for a tap)
+  int tag = -1;                                           // index into the clip's tags
+  int sensor = 0;                                         // index into the clip's sensors
+  int arrive = 0;                                         // frame the hand comes to rest at the target
+  int depart = 0;                                         // frame it starts back (== arrive for a tap)
   Eigen::Vector3d location_ws = Eigen::Vector3d::Zero();  // hand point during the contact
 };
 
@@ -33,17 +33,17 @@ struct ReachOptions {
   double fps = 120.0;
   double noise_m = 0.002;  // per-axis Gaussian sensor noise (std dev), metres, on both hands
   uint32_t seed = 1;
-  int num_reaches = 8;     // distinct FIXED targets, one reach each
-  int num_decoys = 4;      // FIXED tags on reach paths at mid-reach (hand at full speed)
-  double epsilon = 0.08;   // every tag's epsilon, metres
-  bool include_tap = true; // one reach returns immediately (zero hold)
+  int num_reaches = 8;      // distinct FIXED targets, one reach each
+  int num_decoys = 4;       // FIXED tags on reach paths at mid-reach (hand at full speed)
+  double epsilon = 0.08;    // every tag's epsilon, metres
+  bool include_tap = true;  // one reach returns immediately (zero hold)
 };
 
 struct SyntheticClip {
   Skeleton skeleton;
   Motion motion;
-  std::vector<Sensor> sensors;  // right hand (moves), left hand (rests, noise only)
-  std::vector<TagSite> tags;    // targets first, then decoys
+  std::vector<Sensor> sensors;             // right hand (moves), left hand (rests, noise only)
+  std::vector<TagSite> tags;               // targets first, then decoys
   std::vector<SyntheticContact> contacts;  // ground truth, in time order
   int head = -1;
   int right_hand = -1;
@@ -71,8 +71,8 @@ SyntheticClip MakeRestingClip(double fps, double seconds, double noise_m, uint32
 // Head turning (minimum-jerk yaw/pitch) to fixate three boxes in turn, holding each ~0.8 s.
 struct GazeClip {
   SyntheticClip clip;
-  std::vector<int> fixated_tags;   // tag fixated in each fixation, in order
-  std::vector<int> fixation_start; // first frame of each fixation
+  std::vector<int> fixated_tags;    // tag fixated in each fixation, in order
+  std::vector<int> fixation_start;  // first frame of each fixation
   std::vector<int> fixation_end;
 };
 GazeClip MakeGazeClip(double fps, double noise_deg, uint32_t seed);
@@ -85,13 +85,12 @@ struct DetectionScore {
   int false_negatives = 0;
   double precision = 0.0;
   double recall = 0.0;
-  double max_frame_error = 0.0;     // frames at the clip's rate, over matches
-  double mean_frame_error = 0.0;    // signed: detection minus truth
+  double max_frame_error = 0.0;   // frames at the clip's rate, over matches
+  double mean_frame_error = 0.0;  // signed: detection minus truth
   double max_location_error_m = 0.0;
   double max_hold_end_error = 0.0;  // frames, |hold_end - depart|
 };
-DetectionScore Score(const SyntheticClip& clip, const std::vector<SpatialConstraint>& detected,
-                     double tolerance_s);
+DetectionScore Score(const SyntheticClip& clip, const std::vector<SpatialConstraint>& detected, double tolerance_s);
 std::string Describe(const DetectionScore& score);
 
 }  // namespace mimic::testing

@@ -70,15 +70,15 @@ Status ValidateBodyHoldSettings(const BodyHoldSettings& settings);
 struct BodyContactReport {
   bool measured = false;  // both rigs map the hands and shins (floor contacts looked for)
   std::vector<ContactInterval> contacts[kBodyPointCount];  // the source's
-  int goals = 0;                    // contact goals added (one per contact frame)
-  int foot_goals_dropped = 0;       // none since a kneeling leg keeps its planted foot (to remove)
-  double error_m[kBodyPointCount] = {0, 0, 0, 0};         // largest miss of a contact goal, result FK
-  double height_error_m[kBodyPointCount] = {0, 0, 0, 0};  // |target height - scale * source height|, contact frames
-  double travel_m[kBodyPointCount] = {0, 0, 0, 0};        // largest horizontal travel within a contact, result
+  int goals = 0;                                           // contact goals added (one per contact frame)
+  int foot_goals_dropped = 0;                      // none since a kneeling leg keeps its planted foot (to remove)
+  double error_m[kBodyPointCount] = {0, 0, 0, 0};  // largest miss of a contact goal, result FK
+  double height_error_m[kBodyPointCount] = {0, 0, 0, 0};   // |target height - scale * source height|, contact frames
+  double travel_m[kBodyPointCount] = {0, 0, 0, 0};         // largest horizontal travel within a contact, result
   double source_travel_m[kBodyPointCount] = {0, 0, 0, 0};  // the same on the source
-  double root_shift_m = 0.0;   // largest root shift of HoldWithBody
-  int shifted_frames = 0;      // frames it moved the root at (more than 0.1 mm)
-  int unreachable_frames = 0;  // frames where no root shift keeps every hold of that moment
+  double root_shift_m = 0.0;                               // largest root shift of HoldWithBody
+  int shifted_frames = 0;                                  // frames it moved the root at (more than 0.1 mm)
+  int unreachable_frames = 0;                              // frames where no root shift keeps every hold of that moment
 };
 
 // What the stage keeps between its steps.
@@ -92,8 +92,9 @@ struct BodyContactInput {
 // The source's hand and knee points and their contacts with its floor (report->measured when
 // both rigs map the hands and shins). Inputs valid (checked by the caller).
 Status PrepareBodyContacts(const Skeleton& source, const BoneMap& source_map, const Motion& source_motion,
-                           const Skeleton& target, const BoneMap& target_map, double source_floor_m, double target_floor_m,
-                           double scale, const BodyHoldSettings& settings, BodyContactInput* in, BodyContactReport* report);
+                           const Skeleton& target, const BoneMap& target_map, double source_floor_m,
+                           double target_floor_m, double scale, const BodyHoldSettings& settings, BodyContactInput* in,
+                           BodyContactReport* report);
 
 // Contact goals on `motion` appended to `plan` (a caller's limb goal overlapping one wins).
 Status MakeBodyContactGoals(const Skeleton& target, const BoneMap& target_map, const ChainDecomposition& chains,

@@ -15,8 +15,8 @@
 //   DAZ Genesis (lShldrBend, lForearmBend, lThighBend; Twist bones skipped), Character
 //   Creator (CC_Base_L_Upperarm ...), Unity / Godot / VRM humanoid (LeftUpperArm, LeftLowerArm,
 //   LeftUpperLeg, LeftLowerLeg, LeftToes, Chest, UpperChest), VRoid (J_Bip_L_UpperArm,
-//   J_Bip_C_Spine), game rigs (UpperArm.L, LowerArm.L with a Palm.L or Hand.L). rig_presets.h names these conventions and settles, per
-//   rig, the roles these rules get wrong.
+//   J_Bip_C_Spine), game rigs (UpperArm.L, LowerArm.L with a Palm.L or Hand.L). rig_presets.h names these conventions
+//   and settles, per rig, the roles these rules get wrong.
 // Names give a side (l/L/left prefix, .L/_l suffix ...) and a word; the hierarchy settles what
 // words cannot: "LeftShoulder" is the clavicle in Mixamo but the upper arm under a
 // "LeftCollar" in CMU's 3dsMax release, so limb roles are found by walking up from the hand
@@ -110,23 +110,22 @@ using BoneMapOverrides = std::map<std::string, std::string>;
 // Detects roles from names and hierarchy; validates the skeleton first. A rig matching a known
 // preset (rig_presets.h) takes the preset's explicit roles over name parsing; overrides win
 // over both.
-Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton,
-                                       const BoneMapOverrides& overrides = {});
+Result<BoneMapDetection> DetectBoneMap(const Skeleton& skeleton, const BoneMapOverrides& overrides = {});
 
 // Target joint -> source joint pairs: roles mapped on both rigs first, then joints of the same
 // name that no role claimed (so the same skeleton pairs completely). -1 where unpaired.
-Result<std::vector<int>> PairJoints(const Skeleton& source, const BoneMap& source_map,
-                                    const Skeleton& target, const BoneMap& target_map);
+Result<std::vector<int>> PairJoints(const Skeleton& source, const BoneMap& source_map, const Skeleton& target,
+                                    const BoneMap& target_map);
 
 // Joint chains of paper Fig. 3. Every joint belongs to exactly one chain: its role's chain, or
 // (unmapped joints, e.g. twist bones, CMU's LHipJoint) the chain of its parent.
 enum class ChainKind : int {
-  kRoot = 0,    // hips and whatever hangs from them without a role
-  kSpine,       // spine, chest, upper chest
-  kNeckHead,    // neck, head, eyes
-  kLeftArm,     // clavicle, upper arm, forearm, hand
+  kRoot = 0,  // hips and whatever hangs from them without a role
+  kSpine,     // spine, chest, upper chest
+  kNeckHead,  // neck, head, eyes
+  kLeftArm,   // clavicle, upper arm, forearm, hand
   kRightArm,
-  kLeftLeg,     // thigh, shin, foot, toes
+  kLeftLeg,  // thigh, shin, foot, toes
   kRightLeg,
   kLeftFingers,
   kRightFingers,
@@ -136,8 +135,8 @@ constexpr int kChainCount = static_cast<int>(ChainKind::kCount);
 const char* ChainName(ChainKind kind);  // "root", "spine", "neck_head", "left_arm", ...
 
 struct ChainDecomposition {
-  std::vector<int> chain_of_joint;                    // ChainKind per joint
-  std::array<std::vector<int>, kChainCount> joints;   // members in index (parent-first) order
+  std::vector<int> chain_of_joint;                   // ChainKind per joint
+  std::array<std::vector<int>, kChainCount> joints;  // members in index (parent-first) order
 };
 // Map must be valid for the skeleton (checked).
 Result<ChainDecomposition> DecomposeChains(const Skeleton& skeleton, const BoneMap& map);

@@ -64,13 +64,12 @@ struct BvhWriteOptions {
 // other joints Zrot Xrot Yrot plus positions when animated); a joint's layout is kept when it
 // has three distinct rotation channels and zero or three position channels.
 Status WriteBvhText(const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<std::vector<BvhChannel>>& channels,
-                    const BvhWriteOptions& options, std::string* out);
+                    const std::vector<std::vector<BvhChannel>>& channels, const BvhWriteOptions& options,
+                    std::string* out);
 // Writes to a temporary file beside `path` and renames it, so a failure never leaves a
 // half-written or truncated result.
 Status WriteBvhFile(const std::string& path, const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<std::vector<BvhChannel>>& channels,
-                    const BvhWriteOptions& options);
+                    const std::vector<std::vector<BvhChannel>>& channels, const BvhWriteOptions& options);
 
 // Shared by every writer of the project: temp file + rename.
 Status WriteFileAtomic(const std::string& path, const std::string& contents);

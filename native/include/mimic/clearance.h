@@ -32,7 +32,7 @@ struct Obstacle {
 Status ValidateObstacle(const Obstacle& obstacle, int index);
 
 struct ClearanceSettings {
-  bool enabled = false;  // the add-on's default is on (pipeline.Settings.clearance)
+  bool enabled = false;     // the add-on's default is on (pipeline.Settings.clearance)
   double margin_m = 0.015;  // waypoints sit this far outside the face, >= 0
   int max_iterations = 6;   // >= 0
 };
@@ -57,6 +57,7 @@ double BoxDepth(const OrientedBox& box, const Eigen::Vector3d& p_ms, Eigen::Vect
 // keys so far (kept, and extended by the waypoints). Warns when a hand stays inside.
 Status KeepClear(const LimbRig& rig, const LimbSolveSettings& limb_settings, const ClearanceSettings& settings,
                  const std::vector<Obstacle>& obstacles, const std::vector<PlannedGoal>& plan, Motion* motion,
-                 ChainAnchors* anchors, LimbScratch* scratch, ClearanceReport* report, std::vector<std::string>* warnings);
+                 ChainAnchors* anchors, LimbScratch* scratch, ClearanceReport* report,
+                 std::vector<std::string>* warnings);
 
 }  // namespace mimic

@@ -30,25 +30,25 @@ namespace mimic {
 // A constraint as reviewed (the abstraction's SpatialConstraint, possibly edited): source
 // joints, frames and locations as there.
 struct ReviewedConstraint {
-  int id = 0;             // named in warnings
-  std::string tag;        // the tag's name, named in warnings
+  int id = 0;       // named in warnings
+  std::string tag;  // the tag's name, named in warnings
   int frame = 0;
   int hold_start = -1, hold_end = -1;  // both -1 = [frame, frame]
-  int sensor = -1;        // source joint of the sensor
+  int sensor = -1;                     // source joint of the sensor
   TagType type = TagType::kFixed;
-  int bone = -1;          // SELF: source joint of the site
+  int bone = -1;  // SELF: source joint of the site
   // SELF: the sensor point in the site bone's frame; else the world location (metres).
   Eigen::Vector3d location = Eigen::Vector3d::Zero();
   ConstraintAction action = ConstraintAction::kContact;
-  int obstacle = -1;      // index of the tag's figure among the obstacles; -1 = none
+  int obstacle = -1;       // index of the tag's figure among the obstacles; -1 = none
   OrientedBox surface_ms;  // a contact with the tag's figure's surface: that box (world); empty = none
 };
 
 // A carried object of the source (the abstraction's CarryInterval with a source joint).
 struct SourceCarry {
-  int sensor = -1;  // source joint
-  int start = 0, end = 0;  // frames; end at the clip's last frame = never put down
-  Eigen::Vector3d grasp_offset_ls = Eigen::Vector3d::Zero();               // sensor frame, metres
+  int sensor = -1;                                            // source joint
+  int start = 0, end = 0;                                     // frames; end at the clip's last frame = never put down
+  Eigen::Vector3d grasp_offset_ls = Eigen::Vector3d::Zero();  // sensor frame, metres
   Eigen::Quaterniond grasp_rotation_ls = Eigen::Quaterniond::Identity();  // sensor frame
 };
 
@@ -56,14 +56,14 @@ struct MappedGoals {
   std::vector<EffectorGoal> goals;
   std::vector<int> constraint_of_goal;  // index into the constraints, per goal
   std::vector<CarriedObject> carried;
-  std::vector<int> carry_of;            // index into the carries, per carried object
+  std::vector<int> carry_of;  // index into the carries, per carried object
   std::vector<std::string> warnings;
 };
 
 // Both maps valid for their rigs; refuses joints or frames outside the rigs and the clip.
 Status MapConstraintsToGoals(const Skeleton& source, const Motion& source_motion, const BoneMap& source_map,
                              const Skeleton& target, const BoneMap& target_map,
-                             const std::vector<ReviewedConstraint>& constraints, const std::vector<SourceCarry>& carries,
-                             MappedGoals* out);
+                             const std::vector<ReviewedConstraint>& constraints,
+                             const std::vector<SourceCarry>& carries, MappedGoals* out);
 
 }  // namespace mimic

@@ -17,9 +17,9 @@
 // no one carries it) is touched anywhere on it, not only at its site. At a stop where the
 // sensor touches no site (the site rule above finds nothing for it), the sensor's distance to
 // each such figure's box (0 inside) is tested the same way against the smaller of the tag's
-// epsilon (sized for its site) and `surface_epsilon`, and the nearest figure within it makes ONE contact: its location is the held point, moved out to the
-// figure's surface if it was inside; `surface_point` is the point of the surface touched. A
-// sensor carrying an object keeps the site rule (the object, not the hand, meets the table).
+// epsilon (sized for its site) and `surface_epsilon`, and the nearest figure within it makes ONE contact: its location
+// is the held point, moved out to the figure's surface if it was inside; `surface_point` is the point of the surface
+// touched. A sensor carrying an object keeps the site rule (the object, not the hand, meets the table).
 //
 // Near misses: for every tag that got no constraint, and every sensor that could touch it, the
 // closest approach the rule saw (distance over the frames of the sensor's stops; over every
@@ -78,12 +78,12 @@ enum class ConstraintAction : int {
   kRelease = 2,  // FIXED contact that put down the MOBILE tag `released_tag`
 };
 
-const char* ConstraintActionName(ConstraintAction action);  // "CONTACT", "GRASP", "RELEASE"
+const char* ConstraintActionName(ConstraintAction action);                     // "CONTACT", "GRASP", "RELEASE"
 Status ParseConstraintAction(const std::string& name, ConstraintAction* out);  // refuses others, naming them
 
 struct SpatialConstraint {
-  int id = 0;          // 0-based, in frame order
-  int frame = 0;       // first zero-crossing of the stop within epsilon: arrival
+  int id = 0;     // 0-based, in frame order
+  int frame = 0;  // first zero-crossing of the stop within epsilon: arrival
   // Hold interval, frames inclusive: hold_start <= frame <= hold_end; the frames where the
   // sensor stayed within epsilon and still (see hold_max_speed). Equal for a brief touch.
   int hold_start = 0;
@@ -135,7 +135,10 @@ struct ConstraintContext {
   GaussianKernels kernels;
   SignalScratch signal;
   std::vector<Eigen::Vector3d> points;
-  struct Stop { int sensor; int index; };
+  struct Stop {
+    int sensor;
+    int index;
+  };
   std::vector<Stop> stops;
 };
 
@@ -151,8 +154,7 @@ struct ConstraintResult {
 // Validates everything first (skeleton/track sizes, fps, sensors, tags, settings) and says why.
 Status FindSpatialConstraints(const Skeleton& skeleton, const PoseTrack& track, double fps,
                               const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
-                              const ConstraintSettings& settings, ConstraintContext* context,
-                              ConstraintResult* out);
+                              const ConstraintSettings& settings, ConstraintContext* context, ConstraintResult* out);
 
 // Shared input checks: skeleton valid, track sized for it with >= 2 frames and finite, fps > 0.
 Status ValidateTrack(const Skeleton& skeleton, const PoseTrack& track, double fps);

@@ -67,12 +67,12 @@ Eigen::Vector3d FootTilt(const FootPoints& feet, const Eigen::Quaterniond& foot_
 Result<FootPoints> MakeFootPoints(const Skeleton& skeleton, const BoneMap& map, bool left);
 
 struct FloorContactOptions {
-  double height_tolerance_m = 0.10;  // smoothed point at most this far above the floor (metres; captures
-                                     // rarely keep a standing foot level: 5-9 cm seen on CMU 131_01)
-  double speed_tolerance_mps = 0.30; // smoothed horizontal speed at most this, m/s
-  double smoothing_sigma_s = 0.025;  // Gaussian width of the trajectory filter, seconds
-  double min_duration_s = 0.08;      // shorter contacts are dropped
-  double max_gap_s = 0.15;           // gaps at most this long are closed (toe-joint jitter; a swing is longer)
+  double height_tolerance_m = 0.10;   // smoothed point at most this far above the floor (metres; captures
+                                      // rarely keep a standing foot level: 5-9 cm seen on CMU 131_01)
+  double speed_tolerance_mps = 0.30;  // smoothed horizontal speed at most this, m/s
+  double smoothing_sigma_s = 0.025;   // Gaussian width of the trajectory filter, seconds
+  double min_duration_s = 0.08;       // shorter contacts are dropped
+  double max_gap_s = 0.15;            // gaps at most this long are closed (toe-joint jitter; a swing is longer)
   // A contact is trimmed at both ends to the frames within this of its own lowest smoothed
   // height (the support it stands on): a heel still 8 cm up while it comes down about the toe
   // is not yet planted, whatever the floor tolerance lets in (metres, > 0).
@@ -99,8 +99,8 @@ Status DetectFloorContacts(const Eigen::Vector3d* points_ms, int num_frames, dou
 // the toe track is empty when the rig has no toe bone. FK of the given motion.
 struct SoleTracks {
   std::vector<Eigen::Vector3d> tracks[4];
-  std::vector<Eigen::Vector3d> tips[2];  // the toe tips (FootPoints::tip_ls) per side; empty without one
-  double tip_rest_m[2] = {0.0, 0.0};     // their FootPoints::tip_rest_m
+  std::vector<Eigen::Vector3d> tips[2];   // the toe tips (FootPoints::tip_ls) per side; empty without one
+  double tip_rest_m[2] = {0.0, 0.0};      // their FootPoints::tip_rest_m
   std::vector<Eigen::Vector3d> tilts[2];  // FootTilt of each foot per frame
 };
 // inputs_checked: the caller validated skeleton and motion (retarget): skip the whole-clip checks.
@@ -112,16 +112,16 @@ Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const F
 double LowestSoleHeight(const SoleTracks& tracks);
 
 struct FootSkateOptions {
-  double height_m = 0.05;        // a contact step: point below this above the floor at both ends
-  double displacement_m = 0.025; // a skating step: horizontal displacement above this
-  double eval_fps = 20.0;        // resample rate; <= 0 = the clip's own rate
+  double height_m = 0.05;         // a contact step: point below this above the floor at both ends
+  double displacement_m = 0.025;  // a skating step: horizontal displacement above this
+  double eval_fps = 20.0;         // resample rate; <= 0 = the clip's own rate
 };
 
 struct FootSkate {
   int contact_steps = 0;
   int skating_steps = 0;
-  double ratio = 0.0;        // skating / contact steps; 0 when there are no contact steps
-  double eval_fps = 0.0;     // the rate actually used (fps / k)
+  double ratio = 0.0;     // skating / contact steps; 0 when there are no contact steps
+  double eval_fps = 0.0;  // the rate actually used (fps / k)
 };
 
 // Frames per step of the measure at `fps`: round(fps / eval_fps), 1 at or below eval_fps.

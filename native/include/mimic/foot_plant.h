@@ -49,9 +49,9 @@ struct FootPlantSettings {
   // A planted leg uses at most this fraction of its straight length; beyond, the root is
   // lowered by a smooth offset rather than snapping the knee straight. In (0.5, 1].
   double max_extension = 0.97;
-  double root_ease_s = 0.2;    // the lowering is spread over about this much either side, seconds, >= 0
+  double root_ease_s = 0.2;      // the lowering is spread over about this much either side, seconds, >= 0
   double max_root_drop_m = 0.1;  // >= 0
-  double min_segment_s = 0.05;  // heel / both / toe states shorter than this keep the state before
+  double min_segment_s = 0.05;   // heel / both / toe states shorter than this keep the state before
   double release_s = 0.1;  // after a two-point hold the foot's turn eases onto the mapped foot's over this, seconds
   // Touchdown and lift-off: over a swing's first and last touch_window_s (at most half the
   // swing each) the foot's way over the floor is retimed to leave and land at 0.3 of the
@@ -60,7 +60,7 @@ struct FootPlantSettings {
   // A swing's correction (where the foot left its last stance, where it lands on the next)
   // blends over the whole swing, but over at most this long from either end (seconds, > 0).
   double swing_blend_s = 0.5;
-  FootSkateOptions skate;      // the measure reported (at skate.eval_fps and at the clip's rate)
+  FootSkateOptions skate;  // the measure reported (at skate.eval_fps and at the clip's rate)
 };
 
 // Checked when planting is enabled; the message names the ranges.
@@ -74,8 +74,8 @@ struct FootReport {
   double source_floor_m = 0.0, target_floor_m = 0.0;
   std::vector<ContactInterval> contacts[4];  // source contacts: [2 * side + (0 heel | 1 toe)], side 0 left
   int plant_goals = 0;
-  double plant_error_m = 0.0;  // largest miss of a planted sole point over its hold, result FK
-  FootSkate skate_source, skate_naive, skate_result;                 // at skate.eval_fps
+  double plant_error_m = 0.0;                         // largest miss of a planted sole point over its hold, result FK
+  FootSkate skate_source, skate_naive, skate_result;  // at skate.eval_fps
   FootSkate skate_source_clip, skate_naive_clip, skate_result_clip;  // at the clip's rate
   double knee_jump_source_rad = 0.0, knee_jump_naive_rad = 0.0, knee_jump_result_rad = 0.0;
   double root_drop_m = 0.0;  // largest root lowering applied
@@ -94,21 +94,21 @@ void ComputeLegs(const Skeleton& skeleton, const BoneMap& map, const Motion& mot
 // Where a planted sole point goes and how (PrepareFootPlant fills it).
 struct PlantInput {
   const Skeleton* target = nullptr;
-  FootPoints feet[2];              // the target's sole points, side 0 left
+  FootPoints feet[2];  // the target's sole points, side 0 left
   Limb legs[2];
-  std::vector<int> leg_joints[2];  // what reading a leg's points needs in FK (LoadFrameJoints)
-  double floor_m = 0.0;            // the target's floor
-  double source_floor_m = 0.0;     // the source's floor (FootReport::source_floor_m)
+  std::vector<int> leg_joints[2];      // what reading a leg's points needs in FK (LoadFrameJoints)
+  double floor_m = 0.0;                // the target's floor
+  double source_floor_m = 0.0;         // the source's floor (FootReport::source_floor_m)
   const SoleTracks* source = nullptr;  // the source's sole points, model space
-  double scale = 1.0;    // the transfer's root scale (target / source leg length unless the caller set one)
-  int min_segment = 1;   // frames
+  double scale = 1.0;      // the transfer's root scale (target / source leg length unless the caller set one)
+  int min_segment = 1;     // frames
   int release_frames = 0;  // the turn's easing after a two-point hold
   int swing_frames = 1;    // a swing's correction blends over at most this many frames from either end
   int skate_step = 1;      // frames of a step of the skate measure
   double skate_displacement_m = 0.025;  // ... and its skating displacement
   double fps = 0.0;
-  double touch_height_m = 0.05;  // the skate measure's height: swinging feet pass above it
-  int touch_frames = 0;          // the lift-off and touchdown retiming (FootPlantSettings::touch_window_s)
+  double touch_height_m = 0.05;    // the skate measure's height: swinging feet pass above it
+  int touch_frames = 0;            // the lift-off and touchdown retiming (FootPlantSettings::touch_window_s)
   double knee_jump_max_rad = 0.0;  // the source's largest knee change per frame (0: unknown)
 };
 
@@ -126,8 +126,9 @@ Status PrepareFootPlant(const Skeleton& target, const BoneMap& target_map, const
 // fallback pole (LimbPole). `pose` is scratch.
 // `lowered`: the root lowering `motion` already carries per frame (empty: none), so nearness to
 // the floor is judged on the motion as mapped.
-Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion, const std::vector<double>& lowered,
-                      const Eigen::Vector3d& pole_ms, FramePose* pose, std::vector<PlannedGoal>* goals);
+Status MakePlantGoals(const PlantInput& in, const FootReport& report, const Motion& motion,
+                      const std::vector<double>& lowered, const Eigen::Vector3d& pole_ms, FramePose* pose,
+                      std::vector<PlannedGoal>* goals);
 
 // Root lowering (metres per frame) so no planted leg of `goals` needs more than max_extension
 // of its reach on `motion`: per frame the drop each planted leg needs, spread by a max filter

@@ -20,8 +20,8 @@ namespace mimic {
 
 // Line of sight in the head joint's frame.
 struct LineOfSight {
-  int head = -1;          // joint whose frame carries the line of sight
-  std::vector<int> eyes;  // eye joints found (may be empty)
+  int head = -1;                                                 // joint whose frame carries the line of sight
+  std::vector<int> eyes;                                         // eye joints found (may be empty)
   Eigen::Vector3d origin_ls = Eigen::Vector3d::Zero();           // metres, head frame (eye midpoint)
   Eigen::Vector3d forward_ls = Eigen::Vector3d(0.0, -1.0, 0.0);  // unit, head frame
 };
@@ -72,8 +72,8 @@ struct GazeConstraint {
   // The point of the line of sight nearest the figure (on it when the line hits), world,
   // metres: what the target keeps looking at.
   Eigen::Vector3d point_ws = Eigen::Vector3d::Zero();
-  double distance = 0.0;      // of that point from the eye origin, metres
-  double offset_rad = 0.0;    // angular offset of the figure from the line of sight (0: hit)
+  double distance = 0.0;    // of that point from the eye origin, metres
+  double offset_rad = 0.0;  // angular offset of the figure from the line of sight (0: hit)
 };
 
 // Ray (origin, unit direction) against a box; returns the entry distance along the ray or -1

@@ -36,7 +36,7 @@ struct GazeReport {
 struct GazeRig {
   int neck = -1;
   int eyes[2] = {-1, -1};
-  LineOfSight line_of_sight;                 // head, origin_ls (m), forward_ls (unit)
+  LineOfSight line_of_sight;  // head, origin_ls (m), forward_ls (unit)
   Eigen::Vector3d eye_forward_ls[2] = {Eigen::Vector3d(0.0, -1.0, 0.0), Eigen::Vector3d(0.0, -1.0, 0.0)};
   Eigen::Vector3d forward_ms = Eigen::Vector3d(0.0, -1.0, 0.0);  // at rest, model space
 };

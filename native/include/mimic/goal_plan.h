@@ -30,16 +30,16 @@ enum class GoalLocationKind : int {
 
 // An end-effector constraint for the target (filled by the caller from detected constraints).
 struct EffectorGoal {
-  int effector = -1;  // target joint carrying the sensor (e.g. the hand)
+  int effector = -1;                                             // target joint carrying the sensor (e.g. the hand)
   Eigen::Vector3d effector_offset_ls = Eigen::Vector3d::Zero();  // sensor point, effector frame, metres
-  int frame = -1;      // the constraint frame
+  int frame = -1;                                                // the constraint frame
   int hold_start = -1;  // hold interval [hold_start, hold_end], inclusive; both -1 = [frame, frame]
   int hold_end = -1;
   GoalLocationKind kind = GoalLocationKind::kAbsolute;
-  Eigen::Vector3d location_ms = Eigen::Vector3d::Zero();   // kAbsolute, metres
-  int relative_joint = -1;                                 // kRelative: target joint k
+  Eigen::Vector3d location_ms = Eigen::Vector3d::Zero();         // kAbsolute, metres
+  int relative_joint = -1;                                       // kRelative: target joint k
   Eigen::Vector3d relative_offset_ls = Eigen::Vector3d::Zero();  // kRelative: k's frame, metres
-  bool keep_orientation = false;  // also hold the effector's model-space frame (a grasp)
+  bool keep_orientation = false;                                 // also hold the effector's model-space frame (a grasp)
   Eigen::Quaterniond orientation_ms = Eigen::Quaterniond::Identity();
   // Index into RetargetRequest::obstacles of the figure this goal touches (its tag's figure),
   // which is then no obstacle for this limb during the hold; -1 = none.
@@ -89,9 +89,9 @@ struct PlannedGoal {
   Limb limb;  // kChain goals: limb.chain is the effector's chain, the joints stay -1
   GoalSolver solver = GoalSolver::kNone;
   std::vector<DlsJoint> chain_dls;  // kChain: up to four ancestors within the effector's chain
-  int pass = 0;          // limb pass (0, or 1 for relative goals on another driven chain)
-  bool planted = false;  // a planted-foot goal (foot_plant.h): reported in FootReport only
-  int side = -1;          // planted goals: the foot, 0 left, 1 right
+  int pass = 0;                     // limb pass (0, or 1 for relative goals on another driven chain)
+  bool planted = false;             // a planted-foot goal (foot_plant.h): reported in FootReport only
+  int side = -1;                    // planted goals: the foot, 0 left, 1 right
   GoalReport report;
 };
 

@@ -50,17 +50,18 @@ inline Eigen::Vector3d PointOnJoint(const FramePose& pose, int joint, const Eige
 // be read.
 void CopyFrame(const Motion& motion, int frame, FramePose* pose);
 void LoadFrame(const Motion& motion, int frame, FramePose* pose, const Skeleton& skeleton);
-void LoadFrameJoints(const Motion& motion, int frame, FramePose* pose, const Skeleton& skeleton, const std::vector<int>& joints);
+void LoadFrameJoints(const Motion& motion, int frame, FramePose* pose, const Skeleton& skeleton,
+                     const std::vector<int>& joints);
 
 // Turns joint `joint`'s model-space frame by `delta_ms` (pre-multiplied, about its head),
 // by changing only its local rotation, and refreshes the pose.
 void RotateJointMs(const Skeleton& skeleton, int joint, const Eigen::Quaterniond& delta_ms, FramePose* pose);
 
 struct IkTarget {
-  int effector = -1;                               // joint index
-  Eigen::Vector3d offset_ls = Eigen::Vector3d::Zero();  // point on the effector, its frame, metres
+  int effector = -1;                                      // joint index
+  Eigen::Vector3d offset_ls = Eigen::Vector3d::Zero();    // point on the effector, its frame, metres
   Eigen::Vector3d position_ms = Eigen::Vector3d::Zero();  // where that point must go, metres
-  bool has_orientation = false;                    // also set the effector's model-space frame
+  bool has_orientation = false;                           // also set the effector's model-space frame
   Eigen::Quaterniond orientation_ms = Eigen::Quaterniond::Identity();
 };
 
@@ -74,8 +75,8 @@ struct IkReport {
 Eigen::Vector3d EffectorPoint(const FramePose& pose, const IkTarget& target);
 
 struct TwoBoneChain {
-  int upper = -1;  // shoulder / hip joint (its head is the pivot)
-  int lower = -1;  // elbow / knee, a descendant of upper
+  int upper = -1;           // shoulder / hip joint (its head is the pivot)
+  int lower = -1;           // elbow / knee, a descendant of upper
   int effector_joint = -1;  // wrist / ankle, a descendant of lower; IkTarget::effector must be it
 };
 
@@ -104,9 +105,9 @@ void PointJacobian(const FramePose& pose, const std::vector<DlsJoint>& chain, co
 
 struct DlsOptions {
   int max_iterations = 60;
-  double damping = 0.03;      // metres; larger = slower but steadier near singularities
-  double bias_weight = 0.02;  // pull toward the starting pose (metres per radian)
-  double max_step_rad = 0.25; // per joint per iteration
+  double damping = 0.03;       // metres; larger = slower but steadier near singularities
+  double bias_weight = 0.02;   // pull toward the starting pose (metres per radian)
+  double max_step_rad = 0.25;  // per joint per iteration
   double tolerance_m = 1e-5;
 };
 

@@ -28,15 +28,14 @@
 namespace mimic {
 
 enum class InterpolationMode : int { kProfile = 0, kWarp = 1 };
-const char* InterpolationModeName(InterpolationMode mode);  // "profile", "warp"
+const char* InterpolationModeName(InterpolationMode mode);                       // "profile", "warp"
 Status ParseInterpolationMode(const std::string& name, InterpolationMode* out);  // refuses others, naming them
 std::vector<std::string> InterpolationModeNames();  // every InterpolationModeName, in order
 
 // s_hat for frames k0..k1 of `source` (0 <= k0 < k1 < frames) into out[0 .. k1-k0]:
 // out[0] = 0, out[k1-k0] = 1, non-decreasing. When the joints do not move over the period
 // (arc length < 1e-9 rad), falls back to linear time. No allocation.
-Status ComputeProgress(const Motion& source, const std::vector<int>& source_joints, int k0, int k1,
-                       double* out);
+Status ComputeProgress(const Motion& source, const std::vector<int>& source_joints, int k0, int k1, double* out);
 
 struct ChainKeys {
   std::vector<int> joints;         // target joints rewritten (local rotations)
@@ -61,9 +60,9 @@ void MergeKeys(const std::vector<int>& anchors, const Motion& motion, ChainKeys*
 
 struct InterpolateScratch {
   std::vector<double> progress;
-  std::vector<int> frames;                      // keys plus the clip's ends
+  std::vector<int> frames;                        // keys plus the clip's ends
   std::vector<Eigen::Quaterniond> key_rotations;  // their poses, keys x joints
-  std::vector<Eigen::Quaterniond> corrections;  // keys x joints
+  std::vector<Eigen::Quaterniond> corrections;    // keys x joints
 };
 
 // `motion` holds the mapped target motion on entry; the chain's joints are rewritten in place

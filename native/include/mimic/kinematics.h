@@ -25,9 +25,7 @@ struct PoseTrack {
   std::vector<Eigen::Quaterniond> rotations_ms;  // joint frames (rest frame times pose)
 
   int columns() const { return column_of.empty() ? num_joints : static_cast<int>(stored_joints.size()); }
-  bool has(int joint) const {
-    return joint >= 0 && joint < num_joints && (column_of.empty() || column_of[joint] >= 0);
-  }
+  bool has(int joint) const { return joint >= 0 && joint < num_joints && (column_of.empty() || column_of[joint] >= 0); }
   int joint_of_column(int column) const { return column_of.empty() ? column : stored_joints[column]; }
   size_t index(int frame, int joint) const {
     return static_cast<size_t>(frame) * columns() + (column_of.empty() ? joint : column_of[joint]);
@@ -88,8 +86,8 @@ void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_
 // A'^-1 A q A^-1 A' (A, A' old and new rest frames), translations A'^-1 A t.
 // Used to give BVH joints (world-aligned rest frames) Blender's bone-aligned rest frames.
 Status ReorientRest(const Skeleton& skeleton, const Motion& motion,
-                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,
-                    Skeleton* out_skeleton, Motion* out_motion);
+                    const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms, Skeleton* out_skeleton,
+                    Motion* out_motion);
 // The per-joint change of rest frame A'^-1 A that ReorientRest applies (pose values become
 // change q change^-1 and change t), for callers that transform values on the fly.
 Status RestFrameChange(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& new_rest_rotations_ms,

@@ -31,8 +31,8 @@ struct LimbRig {
   const Skeleton* target = nullptr;
   const BoneMap* target_map = nullptr;
   const ChainDecomposition* chains = nullptr;
-  const std::vector<int>* source_of_target = nullptr;  // TransferSetup's: s_hat's source joints
-  const Motion* source = nullptr;                      // the source clip (s_hat)
+  const std::vector<int>* source_of_target = nullptr;            // TransferSetup's: s_hat's source joints
+  const Motion* source = nullptr;                                // the source clip (s_hat)
   Eigen::Vector3d forward_ms = Eigen::Vector3d(0.0, -1.0, 0.0);  // the target's forward (LimbPole)
 };
 

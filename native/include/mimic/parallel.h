@@ -15,8 +15,7 @@ inline int MaxThreads() {
   static const int threads = [] {
     const char* env = std::getenv("MIMIC_THREADS");
     const int asked = env != nullptr ? std::atoi(env) : 0;
-    return asked > 0 ? std::min(asked, 8)
-                     : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+    return asked > 0 ? std::min(asked, 8) : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
   }();
   return threads;
 }

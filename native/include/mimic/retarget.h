@@ -61,12 +61,12 @@ struct RetargetSettings {
   // detail 2.4x smaller), while both stay inside the source's acceleration envelope.
   InterpolationMode mode = InterpolationMode::kWarp;
   TransferOptions transfer;
-  bool spine_assist = true;           // let the spine bend when an arm cannot reach
-  double spine_limit_rad = 0.35;      // per spine joint, from the mapped pose
-  double clavicle_limit_rad = 0.35;   // from the mapped pose
-  double reach_tolerance_m = 1e-4;    // a goal within this is "reached"
-  double neck_share = 0.25;           // fraction of the gaze turn taken by the neck
-  bool keep_mapped = true;            // false: RetargetResult::mapped stays empty (saves a clip-sized copy)
+  bool spine_assist = true;          // let the spine bend when an arm cannot reach
+  double spine_limit_rad = 0.35;     // per spine joint, from the mapped pose
+  double clavicle_limit_rad = 0.35;  // from the mapped pose
+  double reach_tolerance_m = 1e-4;   // a goal within this is "reached"
+  double neck_share = 0.25;          // fraction of the gaze turn taken by the neck
+  bool keep_mapped = true;           // false: RetargetResult::mapped stays empty (saves a clip-sized copy)
   FootPlantSettings feet;
   BodyHoldSettings body;
   ClearanceSettings clearance;
@@ -87,8 +87,8 @@ struct RetargetRequest {
 };
 
 struct RetargetResult {
-  Motion motion;  // the target's motion, same frames and fps as the source
-  Motion mapped;  // stage 1 only (rest-aware transfer), for comparison and plots
+  Motion motion;                  // the target's motion, same frames and fps as the source
+  Motion mapped;                  // stage 1 only (rest-aware transfer), for comparison and plots
   std::vector<GoalReport> goals;  // the caller's goals, in order
   std::vector<GazeReport> gaze;
   std::vector<CarriedTrack> carried;

@@ -44,8 +44,7 @@ Eigen::Quaterniond YUpToZUp(const Eigen::Quaterniond& q_yup);
 Eigen::Quaterniond ZUpToYUp(const Eigen::Quaterniond& q_zup);
 
 // q or -q, whichever lies in the same hemisphere as `reference` (keeps curves continuous).
-inline Eigen::Quaterniond SameHemisphere(const Eigen::Quaterniond& q,
-                                         const Eigen::Quaterniond& reference) {
+inline Eigen::Quaterniond SameHemisphere(const Eigen::Quaterniond& q, const Eigen::Quaterniond& reference) {
   return q.dot(reference) < 0.0 ? Eigen::Quaterniond(-q.w(), -q.x(), -q.y(), -q.z()) : q;
 }
 

@@ -35,8 +35,8 @@ struct Result {
 
   bool ok() const { return status.ok(); }
   Result() = default;
-  Result(T v) : value(std::move(v)) {}                   // NOLINT: implicit on purpose
-  Result(Status s) : status(std::move(s)) {}             // NOLINT: implicit on purpose
+  Result(T v) : value(std::move(v)) {}        // NOLINT: implicit on purpose
+  Result(Status s) : status(std::move(s)) {}  // NOLINT: implicit on purpose
 };
 
 }  // namespace mimic

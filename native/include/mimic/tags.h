@@ -29,18 +29,18 @@ enum class TagType : int { kSelf = 0, kFixed = 1, kMobile = 2 };
 enum class MobileStatus : int { kFree = 0, kConstrained = 1 };
 
 // Enum <-> string tables (the names the tags JSON, the add-on and the bindings use).
-const char* TagTypeName(TagType type);  // "SELF", "FIXED", "MOBILE"
+const char* TagTypeName(TagType type);                       // "SELF", "FIXED", "MOBILE"
 Status ParseTagType(const std::string& name, TagType* out);  // refuses others, naming them
-const char* MobileStatusName(MobileStatus status);  // "FREE", "CONSTRAINED"
+const char* MobileStatusName(MobileStatus status);           // "FREE", "CONSTRAINED"
 Status ParseMobileStatus(const std::string& name, MobileStatus* out);
 std::vector<std::string> TagTypeNames();       // every TagTypeName, in order
 std::vector<std::string> MobileStatusNames();  // every MobileStatusName, in order
 
 // A box: centre, orientation and half sizes, in the frame its owner names.
 struct OrientedBox {
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();                 // metres
-  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();     // box axes; unit
-  Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();           // metres, each >= 0
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();              // metres
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();  // box axes; unit
+  Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();        // metres, each >= 0
 
   bool empty() const { return !(half_extents.array() > 0.0).any(); }
 };
@@ -114,7 +114,7 @@ struct TagTrack {
   int num_tags = 0;
   std::vector<Eigen::Vector3d> sites_ws;         // metres
   std::vector<Eigen::Quaterniond> rotations_ws;  // site frames
-  std::vector<int> carrier;  // sensor index carrying the tag at that frame, -1 if none (FREE)
+  std::vector<int> carrier;                      // sensor index carrying the tag at that frame, -1 if none (FREE)
 
   const Eigen::Vector3d& site(int frame, int tag) const {
     return sites_ws[static_cast<size_t>(frame) * num_tags + tag];
@@ -127,8 +127,7 @@ struct TagTrack {
 // Pose of a tag that is not carried at `frame`: SELF from its bone, FIXED and FREE MOBILE from
 // `rest_ws`/`rest_rot_ws` (the tag's current resting place). No validation.
 void UncarriedSitePose(const PoseTrack& track, const TagSite& tag, int frame, const Eigen::Vector3d& rest_ws,
-                       const Eigen::Quaterniond& rest_rot_ws, Eigen::Vector3d* site_ws,
-                       Eigen::Quaterniond* rot_ws);
+                       const Eigen::Quaterniond& rest_rot_ws, Eigen::Vector3d* site_ws, Eigen::Quaterniond* rot_ws);
 
 // Fills `out` for every frame of `track` from the tags and the carry intervals (which must not
 // overlap for one tag; sorted by start per tag). Inputs are assumed validated.

@@ -68,14 +68,14 @@ struct TransferOptions {
 struct TransferSetup {
   int source_joints = 0;
   int target_joints = 0;
-  std::vector<int> source_of_target;             // per target joint, -1 unpaired
+  std::vector<int> source_of_target;  // per target joint, -1 unpaired
   std::vector<Eigen::Quaterniond> source_rest_ms;
   std::vector<Eigen::Quaterniond> target_rest_ms;
   std::vector<Eigen::Vector3d> source_rest_heads_ms;  // metres
   std::vector<Eigen::Vector3d> target_rest_heads_ms;  // metres
   // source_rest_ms[s]^-1 * C_j * target_rest_ms[j] per paired target joint j.
   std::vector<Eigen::Quaterniond> rest_change;
-  std::vector<Eigen::Quaterniond> align_ms;       // C_j (identity where unpaired/no direction)
+  std::vector<Eigen::Quaterniond> align_ms;  // C_j (identity where unpaired/no direction)
   // Where the source bone passes through unpaired joints (CMU 3dsMax lowerneck -> Neck ->
   // Head onto one DAZ neck), its direction is not fixed in the source joint's frame: per
   // frame the target bone is swung onto the source's actual world direction. aim_source[j] is
@@ -91,7 +91,7 @@ struct TransferSetup {
   double floor_m = std::numeric_limits<double>::quiet_NaN();  // as given in TransferOptions
   // Root joint .. hips on each rig, root first (one entry when the hips are the root).
   std::vector<int> source_hips_path, target_hips_path;
-  BoneMap source_map;  // for the floor when floor_m is NaN
+  BoneMap source_map;                                       // for the floor when floor_m is NaN
   double source_standing_m = 0.0, target_standing_m = 0.0;  // StandingHipHeight of each rig
   std::vector<std::string> warnings;
 };
@@ -113,7 +113,6 @@ double LegLength(const Skeleton& skeleton, const BoneMap& map);
 // joint when the map has no feet.
 double StandingHipHeight(const Skeleton& skeleton, const BoneMap& map);
 
-
 // Caller-owned scratch so whole-clip transfers do not allocate per frame.
 struct TransferScratch {
   std::vector<Eigen::Quaterniond> source_world;
@@ -122,8 +121,8 @@ struct TransferScratch {
   // Where the target's hips go on each frame (model space, metres): filled by TransferMotion,
   // read by NaiveCopyFrame.
   std::vector<Eigen::Vector3d> hips_track_ms;
-  double floor_m = 0.0;  // the source floor the track was measured from
-  std::vector<Eigen::Vector3d> target_heads;     // FK of the target's root .. hips
+  double floor_m = 0.0;                       // the source floor the track was measured from
+  std::vector<Eigen::Vector3d> target_heads;  // FK of the target's root .. hips
   std::vector<Eigen::Quaterniond> target_frames;
 };
 
@@ -135,13 +134,12 @@ Status TransferMotion(const TransferSetup& setup, const Skeleton& source, const 
 // TransferMotion without re-validating (for callers that validated the same inputs already,
 // e.g. Retarget; saves a pass over the clip). Sizes must agree with the setup.
 Status TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& source, const Motion& source_motion,
-                             const Skeleton& target, Motion* out, TransferScratch* scratch);
+                               const Skeleton& target, Motion* out, TransferScratch* scratch);
 
 // The naive mapping the report compares against: local rotations copied joint for joint,
 // root translation as above (the hips track of the TransferMotion that filled `scratch`). One
 // frame into caller arrays of target.num_joints().
-void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion,
-                    const Skeleton& target, TransferScratch* scratch, int frame,
-                    Eigen::Quaterniond* rotations, Eigen::Vector3d* translations);
+void NaiveCopyFrame(const TransferSetup& setup, const Motion& source_motion, const Skeleton& target,
+                    TransferScratch* scratch, int frame, Eigen::Quaterniond* rotations, Eigen::Vector3d* translations);
 
 }  // namespace mimic

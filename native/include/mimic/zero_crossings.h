@@ -60,7 +60,6 @@ Status FindSpeedExtrema(const double* speed, const double* tangential_accelerati
 
 // Raw sign changes of `signal` (no noise rejection), for plots and tests: frame i is written
 // when signal[i-1] < 0 <= signal[i] (+1 in `direction`) or signal[i-1] > 0 >= signal[i] (-1).
-void RawZeroCrossings(const double* signal, int num_frames, std::vector<int>* frames,
-                      std::vector<int>* direction);
+void RawZeroCrossings(const double* signal, int num_frames, std::vector<int>* frames, std::vector<int>* direction);
 
 }  // namespace mimic
