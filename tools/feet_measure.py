@@ -252,6 +252,15 @@ TABLE_HEAD = ("| clip | frames @ fps | skate % at 20 fps, source / result | skat
               "| below floor cm |\n|---|---|---|---|---|---|---|---|")
 
 
+def every_nth_frame(text, n):
+    """A BVH's text with every n-th frame kept (frame time n times as long)."""
+    head, motion = text.split("MOTION", 1)
+    lines = motion.strip().splitlines()
+    frame_time = float(lines[1].split(":", 1)[1])
+    frames = lines[2:][::n]
+    return f"{head}MOTION\nFrames: {len(frames)}\nFrame Time: {frame_time * n:.7f}\n" + "\n".join(frames) + "\n"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("source")

@@ -785,37 +785,11 @@ def check_labels(t):
         except Failed as err:
             t.check("D8", False, str(err))
             continue
-        xs = [rect["x"] + 2 + 3 * i for i in range(int((rect["width"] - 4) / 3))]
-        hits_path = os.path.join(t.out, "hits.jsonl")
-        # Rest at the panel's left margin first, so the answers do not start with the button
-        # asked about last; the answers then lag the pointer by a constant few points, which
-        # moves the button's run of answers right but keeps its width.
-        sx, sy = t.to_screen(xs[0], w["y"])
-        t.xdo("mousemove", "--window", t.window, sx, sy, "sleep", 0.3)
-        before = t._hit_lines(hits_path)
-        chain = []
-        for x in xs:
-            sx, sy = t.to_screen(x, w["y"])
-            chain += ["mousemove", "--window", t.window, sx, sy, "sleep", 0.02, "key", "F7"]
-        t.xdo(*chain)
-        end = time.time() + 10
-        while t._hit_lines(hits_path) < before + len(xs) and time.time() < end:
-            time.sleep(0.05)
-        with open(hits_path) as f:
-            row = [json.loads(line) for line in f.readlines()[before:]]
-        runs, run = [], []
-        for h in row:  # the longest run of answers naming this button
-            if (h.get("command") or h.get("path")) == w["key"]:
-                run.append(h["x"])
-            elif run:
-                runs.append(run)
-                run = []
-        runs.append(run)
-        own = max(runs, key=len)
-        if not own:
+        extent = row_extent(t, w)
+        if not extent:
             t.check("D8", False, f"{label}: not found across its row")
             continue
-        x0, x1 = min(own), max(own) + 3
+        x0, x1 = extent
         width = x1 - x0
         text = widths[label] + (widths[value] + 8 if value else 0) + 14
         if value and x0 - rect["x"] > 0.3 * rect["width"]:

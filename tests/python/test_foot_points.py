@@ -47,15 +47,6 @@ CASES = [pytest.param((c, t), marks=pytest.mark.xfail(strict=True, reason="the s
 CASE_IDS = [f"{c}-{t}" for c in CLIPS for t in TARGETS]
 
 
-def every_nth_frame(text, n):
-    """A BVH's text with every n-th frame kept (frame time n times as long)."""
-    head, motion = text.split("MOTION", 1)
-    lines = motion.strip().splitlines()
-    frame_time = float(lines[1].split(":", 1)[1])
-    frames = lines[2:][::n]
-    return f"{head}MOTION\nFrames: {len(frames)}\nFrame Time: {frame_time * n:.7f}\n" + "\n".join(frames) + "\n"
-
-
 def target_args(target, source, d):
     if target == "age9":
         return ["--target-age", "9"]
@@ -83,7 +74,7 @@ def clips(tmp_path_factory):
     with open(CMU_WALK, encoding="utf-8") as f:
         cmu = f.read()
     for n, fps in ((1, 120), (2, 60), (4, 30)):
-        out[f"cmu_{fps}"] = (every_nth_frame(cmu, n) if n > 1 else cmu, None)
+        out[f"cmu_{fps}"] = (feet_measure.every_nth_frame(cmu, n) if n > 1 else cmu, None)
     print("\n" + feet_measure.POINTS_HEAD)
     return d, out
 

@@ -33,15 +33,6 @@ TEST_SEEDS = {100: (120.0, "9"), 101: (120.0, "14"), 102: (60.0, "9"), 103: (30.
 CMU_WALK = "cmu_131_01_start_walk_stop"
 CMU_RATES = {CMU_WALK: 1, f"{CMU_WALK}_60fps": 2, f"{CMU_WALK}_30fps": 4}  # name -> every n-th frame of the 120 fps clip
 CLIPS = [f"{k}_{s}" for s in TEST_SEEDS for k in KINDS] + list(CMU_RATES)
-def every_nth_frame(text, n):
-    """A BVH's text with every n-th frame kept (frame time n times as long)."""
-    head, motion = text.split("MOTION", 1)
-    lines = motion.strip().splitlines()
-    frame_time = float(lines[1].split(":", 1)[1])
-    frames = lines[2:][::n]
-    return f"{head}MOTION\nFrames: {len(frames)}\nFrame Time: {frame_time * n:.7f}\n" + "\n".join(frames) + "\n"
-
-
 def retarget(source, age, out_dir, name):
     bvh, rep = os.path.join(out_dir, f"{name}.child.bvh"), os.path.join(out_dir, f"{name}.report.json")
     r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", source, "--target-age", age, "--export-bvh", bvh, "--report", rep],
@@ -72,7 +63,7 @@ def measured(tmp_path_factory):
     for name, n in CMU_RATES.items():
         source = os.path.join(d, f"{name}.bvh")
         with open(source, "w", encoding="utf-8") as f:
-            f.write(every_nth_frame(text, n) if n > 1 else text)
+            f.write(feet_measure.every_nth_frame(text, n) if n > 1 else text)
         bvh, report = retarget(source, "9", d, name)
         rows[name] = feet_measure.measure(source, bvh, report)
     print("\n" + feet_measure.TABLE_HEAD)
