@@ -14,7 +14,7 @@ is typed here. Screenshots of every step are kept in DIR/screens (default
 $MIMIC_BUILD_DIR/real_clicks; the second scene's in DIR/fbx/screens). Each defect of issue 19
 has its check, named D1..D11 in the summary, and each of issue 30 S1..S9 (S1 Demo Props and a
 prop placed by keys, S2 names that fit, S3 Tags buttons that stay, S4 no source in the Target
-list, S6 Frame Result and the scene range of a picked source, S8 the mouth's collection, S9 a
+list, S5 near misses when nothing is found, S6 Frame Result and the scene range of a picked source, S8 the mouth's collection, S9 a
 glTF target). Two scenes, one Blender each: the walkthrough (BVH clips), then an FBX source and
 a glTF target that make_fbx_scene.py writes first. Exit 1 if any check fails. Needs Xvfb, xdotool, Pillow (the screenshots: Debian's
 python3-pil), the Blender and the add-on linked into $BLENDER_USER_SCRIPTS
@@ -526,6 +526,28 @@ def fbx_workflow(t, source_frames):
     t.screenshot("fbx-retargeted")
     check_in_view_after_frame_result(t, view, "Armature.001")
     t.screenshot("fbx-framed")
+    # Near misses (issue 30, item 5): the cube moved 2 m aside, nothing touches it; Abstract &
+    # Retarget then says why nothing was kept (the closest approach, its frame and threshold).
+    state = t.settle()
+    before_x = state["objects"]["Cube"]["location"][0]
+    t.move(view["x"] + view["width"] * 0.4, view["y"] + view["height"] / 2)
+    time.sleep(0.2)
+    t.key("g")
+    time.sleep(0.3)
+    t.key("x")
+    time.sleep(0.2)
+    t.type("2")
+    time.sleep(0.2)
+    t.key("Return")
+    state = t.wait(lambda s: abs(s["objects"]["Cube"]["location"][0] - before_x - 2.0) < 1e-4, 10, "the cube moved aside")
+    before = state.get("last_op")
+    t.click(both["x"], both["y"])
+    state = t.wait(lambda s, before=before: s["last_op"] != before and s["last_op"][0] ==
+                   "MIMIC_OT_abstract_retarget", 120, "Abstract & Retarget")
+    messages = state["mimic"]["messages"] or ""
+    t.check("S5", "closest:" in messages and "Cube" in messages and not state["mimic"]["constraints"],
+            f"nothing near the moved cube: {messages!r}, constraints {state['mimic']['constraints']}")
+    t.screenshot("fbx-near-miss")
     # The importer's options (its file browser), for the eye: nothing cut at its default width.
     button = t.find(lambda k: k.startswith("bpy.ops.mimic.import_bvh("), "Import BVH")
     t.click(button["x"], button["y"])
