@@ -31,6 +31,7 @@ in their environment (plain python3 workers) or are Blender processes started wi
 
 import argparse
 import csv
+import fcntl
 import glob
 import hashlib
 import html
@@ -158,6 +159,18 @@ def run_job(spec):
     start = time.perf_counter()
     job_dir = spec["job_dir"]
     os.makedirs(job_dir, exist_ok=True)
+    # One attempt of a job at a time: a retry waits while an attempt whose worker the scheduler
+    # already counts as dead still runs (its lock goes with its process), so their outputs never
+    # interleave and the stamp is the last attempt's.
+    lock = os.open(os.path.join(job_dir, ".lock"), os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _run_job_locked(cli, spec, start, job_dir)
+    finally:
+        os.close(lock)
+
+
+def _run_job_locked(cli, spec, start, job_dir):
     stamp = os.path.join(job_dir, STAMP)
     if os.path.exists(stamp):
         os.remove(stamp)  # outputs are about to change: no stamp until they are all in place
