@@ -39,6 +39,9 @@ esac
 # folder are bound at their own paths; then CMD runs in the root from the current folder.
 binds=("$(dirname "$repo")" /tmp "$HOME" "$PWD")
 [ -d /usr/share/assimp ] && binds+=(/usr/share/assimp)
+# The shared clips beside the repository may be a link to elsewhere: bind where it points too.
+shared="$(dirname "$repo")/shared"
+[ -L "$shared" ] && [ -d "$shared" ] && binds+=("$(readlink -f "$shared")")
 exec unshare --mount --propagation private -- /bin/bash -c '
   set -e
   root="$1"; shift
