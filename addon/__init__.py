@@ -20,7 +20,7 @@ except ImportError:  # plain python3: the bpy-free modules (pipeline, cli) are u
     bpy = None
 
 if bpy is not None:
-    from . import operators, panels, props
+    from .ui import operators, panels, props
 
     classes = props.classes + operators.classes + panels.classes
 

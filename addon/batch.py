@@ -100,14 +100,14 @@ def _load_mimic():
         spec.loader.exec_module(module)
     package = package or sys.modules["mimic"]
     if _loaded_at is None:
-        importlib.import_module(f"{package.__name__}.native")  # the compiled core, kept for every later job
+        importlib.import_module(f"{package.__name__}.core.native")  # the compiled core, kept for every later job
         _loaded_at = time.time()
     return package
 
 
 def _schema():
     """The add-on's settings_schema (bpy-free; imported without loading the core)."""
-    return importlib.import_module(f"{__package__ or _load_mimic().__name__}.settings_schema")
+    return importlib.import_module(f"{__package__ or _load_mimic().__name__}.core.settings_schema")
 
 
 def _require(name, purpose, instead):
@@ -295,7 +295,7 @@ class BlenderWorkers:
     def __init__(self, address, count, log_dir):
         self.log_dir = log_dir  # each worker's Blender output, appended: <out>/.mimic-workers/worker-<n>.log
         os.makedirs(log_dir, exist_ok=True)
-        from mimic import anim
+        anim = importlib.import_module(f"{_load_mimic().__name__}.blender.anim")
         # This same Blender: its binary, or this Python with the bpy module (no Blender start-up).
         self.command = [*anim.blender_command(os.path.join(HERE, "batch.py")), "--blender-worker", address]
         self.procs = [self._start(i) for i in range(count)]
@@ -445,7 +445,7 @@ def targets_of(args):
     for path, name in zip(rigs, clip_names(rigs)):
         targets.append((f"rig-{name}", ["--target-bvh", path], [path]))
     if args.target_file:
-        from .scene_files import split_object
+        from .blender.scene_files import split_object
         specs = [split_object(t) for t in args.target_file]
         paths = [os.path.abspath(p) for p, _ in specs]
         # Folder names keep the extension (hero.blend and hero.glb are two characters).
@@ -492,8 +492,8 @@ def clip_animations(paths, out, blender):
         digest = sha256(path)
         if digest not in cache:
             mimic = _load_mimic()
-            scene_files = importlib.import_module(f"{mimic.__name__}.scene_files")
-            errors = importlib.import_module(f"{mimic.__name__}.errors")
+            scene_files = importlib.import_module(f"{mimic.__name__}.blender.scene_files")
+            errors = importlib.import_module(f"{mimic.__name__}.core.errors")
             try:
                 cache[digest] = [a for a, _ in scene_files.animations(bpy.context, path)]
             except errors.MimicError as err:
@@ -514,7 +514,7 @@ def plan(args, blender):
     clips = find_clips(args.clips)
     if not clips:
         raise BatchError(f"no clips (.bvh, .fbx, .glb, .gltf) in {' '.join(args.clips)}")
-    if blender and args.export_glb and not importlib.import_module(f"{_load_mimic().__name__}.anim").GLB_EXPORT:
+    if blender and args.export_glb and not importlib.import_module(f"{_load_mimic().__name__}.blender.anim").GLB_EXPORT:
         raise BatchError(f"--export-glb needs Blender 4.4 or later (this is {bpy.app.version_string}); "
                          f"--export-fbx works here")
     if not blender:
@@ -815,5 +815,5 @@ if __name__ == "__main__":
     package = _load_mimic().__name__
     status = importlib.import_module(f"{package}.batch").main(started=_STARTED)
     if bpy is not None:  # `python batch.py` in a bpy-module environment (a worker) must end, too
-        importlib.import_module(f"{package}.anim").end_process(status, __file__)
+        importlib.import_module(f"{package}.blender.anim").end_process(status, __file__)
     sys.exit(status)

@@ -70,7 +70,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_args(argv):
-    schema = _module("settings_schema")
+    schema = _module("core.settings_schema")
     p = _Parser(prog="mimic", description="Abstract and retarget motion capture keeping its spatial constraints.")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--source", help="source armature in the opened .blend (needs Blender)")
@@ -118,7 +118,7 @@ def parse_args(argv):
 
 
 def _check_outputs(args):
-    MimicError = _module("errors").MimicError
+    MimicError = _module("core.errors").MimicError
     for path in (args.out, args.export_bvh, args.export_fbx, args.export_glb, args.report):
         if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise MimicError(f"{path}: output directory does not exist")
@@ -132,7 +132,7 @@ def _check_outputs(args):
 
 
 def run_without_blender(args):
-    outputs, pipeline, tags, native = (_module(n) for n in ("outputs", "pipeline", "tags", "native"))
+    outputs, pipeline, tags, native = (_module(n) for n in ("core.outputs", "core.pipeline", "core.tags", "core.native"))
     call, core = native.call, native.core
     timing = {}
     start = time.perf_counter()
@@ -158,10 +158,10 @@ def run_in_blender(args):
 
     Inputs are all read and checked before the first output is written.
     """
-    bridge, outputs, tag_objects, tags = (_module(n) for n in ("bridge", "outputs", "tag_objects", "tags"))
-    mimic_scene = _module("scene")
-    MimicError = _module("errors").MimicError
-    if args.export_glb and not _module("anim").GLB_EXPORT:
+    bridge, outputs, tag_objects, tags = (_module(n) for n in ("blender.bridge", "core.outputs", "blender.tag_objects", "core.tags"))
+    mimic_scene = _module("blender.scene")
+    MimicError = _module("core.errors").MimicError
+    if args.export_glb and not _module("blender.anim").GLB_EXPORT:
         raise MimicError(f"--export-glb needs Blender 4.4 or later (this is {bpy.app.version_string}: its glTF "
                          f"exporter writes the rest pose, not the action); --export-fbx works here")
     if not bpy.data.filepath:
@@ -173,7 +173,7 @@ def run_in_blender(args):
     scene = context.scene
     timing = {}
     settings = outputs.settings_from_args(args)
-    scene_files = _module("scene_files")
+    scene_files = _module("blender.scene_files")
     if args.clip:
         start = time.perf_counter()
         source, _, _ = scene_files.import_clip(context, os.path.abspath(args.clip), args.animation)
@@ -272,7 +272,7 @@ def run_checked(argv):
 
     Usage errors print their own line on stderr and return (2, None). batch.py runs every clip x
     target through this, so what it writes is what cli.py writes for that clip alone."""
-    MimicError = _module("errors").MimicError
+    MimicError = _module("core.errors").MimicError
     try:
         return run(argv), None
     except MimicError as err:
@@ -300,5 +300,5 @@ def main(argv=None):
 if __name__ == "__main__":
     status = main()
     if bpy is not None:  # `python addon/cli.py` in a bpy-module environment must end, too
-        _module("anim").end_process(status, __file__)
+        _module("blender.anim").end_process(status, __file__)
     sys.exit(status)

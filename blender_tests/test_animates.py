@@ -30,7 +30,8 @@ def evaluated_location(obj, frame):
 
 
 def make_child(adult):
-    from mimic import bridge, pipeline
+    from mimic.blender import bridge
+    from mimic.core import pipeline
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])
     child = bridge.create_armature(bpy.context, "Child", pipeline.make_target(clip, age=9)[0])
     bpy.context.scene.mimic.source = adult
@@ -43,7 +44,8 @@ def largest_motion(obj, first, last):
 
 
 def test_imported_and_retargeted_armatures_move_as_blender_evaluates_them(clean_scene):
-    from mimic import tag_objects, tags
+    from mimic.blender import tag_objects
+    from mimic.core import tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     scene = bpy.context.scene
     adult = scene.mimic.source
@@ -59,7 +61,8 @@ def test_imported_and_retargeted_armatures_move_as_blender_evaluates_them(clean_
 def test_carried_copies_move_and_follow_again_on_a_rerun(clean_scene):
     """The mug copy carried by the child moves while carried, on the first run and on a re-run
     (a re-run replaces the copies' actions)."""
-    from mimic import tag_objects, tags
+    from mimic.blender import tag_objects
+    from mimic.core import tags
     path = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     scene = bpy.context.scene
@@ -79,8 +82,9 @@ def test_demo_constraints_hold_as_blender_evaluates_the_baked_action(clean_scene
     """The demo's drink clip onto the nine-year-old: every kept constraint within 0.01 mm at its
     frame and both ends of its hold, the effector's head and the goal read from Blender's
     evaluated pose of the baked action (not from its curves)."""
-    from mimic import rig_geometry, tag_objects, tags
-    from mimic import scene as mimic_scene
+    from mimic.core import rig_geometry, tags
+    from mimic.blender import tag_objects
+    from mimic.blender import scene as mimic_scene
     path = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     scene = bpy.context.scene
@@ -114,7 +118,7 @@ def test_demo_constraints_hold_as_blender_evaluates_the_baked_action(clean_scene
 def test_a_source_action_without_its_slot_is_refused_naming_it(clean_scene):
     """On Blender 4.4+ an action assigned without a slot does not animate: reading its curves
     would retarget a motion Blender does not show. Refused, naming the armature and the action."""
-    from mimic import anim
+    from mimic.blender import anim
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     if not anim.SLOTTED:
@@ -126,7 +130,7 @@ def test_a_source_action_without_its_slot_is_refused_naming_it(clean_scene):
     bpy.ops.object.select_all(action="DESELECT")
     message = None
     try:
-        from mimic import bridge
+        from mimic.blender import bridge
         bridge.read_source(bpy.context, adult)
     except Exception as err:  # MimicError
         message = str(err)

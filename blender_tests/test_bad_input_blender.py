@@ -85,7 +85,7 @@ def snapshot():
     """Everything a failed (or any) run must not change: every action's keys, every object's
     world matrix, parent and custom properties."""
     actions = {}
-    from mimic import anim
+    from mimic.blender import anim
     for a in bpy.data.actions:
         for fc in anim.all_fcurves(a):
             co = np.empty(2 * len(fc.keyframe_points))
@@ -119,7 +119,8 @@ def assert_unchanged(before, after, allow_new_objects=(), retargeted=None):
 @pytest.fixture
 def base_scene(clean_scene):
     """A source from good.bvh with its tags, a child target holding another action."""
-    from mimic import anim, bridge, pipeline, tag_objects, tags
+    from mimic.blender import anim, bridge, tag_objects
+    from mimic.core import pipeline, tags
     assert bpy.ops.mimic.import_bvh(filepath=os.path.join(CORPUS, "good.bvh")) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(CORPUS, "tags_good.json")), adult)

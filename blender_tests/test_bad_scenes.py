@@ -36,7 +36,8 @@ def _finished(message):
 
 def _drink_scene():
     """The CMU drink clip as the source with a SELF mouth site, and a nine-year-old target."""
-    from mimic import bridge, pipeline, tag_objects, tags
+    from mimic.blender import bridge, tag_objects
+    from mimic.core import pipeline, tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
@@ -93,7 +94,7 @@ def test_bone_map_naming_a_missing_bone_is_named(drink):
 def test_zero_rotation_quaternion_in_the_source_action_is_named(drink):
     """An all-zero rotation key (hand-edited curves) cannot be a rotation: refused, naming the
     bone, the armature and the action; nothing is changed."""
-    from mimic import anim
+    from mimic.blender import anim
     adult, child = drink
     action = adult.animation_data.action
     path = f'pose.bones["{adult.pose.bones[5].name}"].rotation_quaternion'
@@ -121,7 +122,8 @@ def test_one_frame_range_is_refused_naming_the_clip(drink):
 def test_sensor_that_never_moves_gives_a_clean_empty_result(clean_scene):
     """No speed extrema, so no constraints: the run succeeds, bakes the mapped pose, no warning
     is needed (nothing was refused or approximated)."""
-    from mimic import bridge, pipeline
+    from mimic.blender import bridge
+    from mimic.core import pipeline
     assert bpy.ops.mimic.import_bvh(filepath=os.path.join(CORPUS, "still.bvh")) == {"FINISHED"}
     still = bpy.context.scene.mimic.source
     table = bpy.data.objects.new("table_top", None)

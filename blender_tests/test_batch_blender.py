@@ -9,7 +9,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import bpy
@@ -17,8 +16,7 @@ import psutil
 
 from conftest import BLENDER, REPO
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import bvh_library  # noqa: E402
+from fixtures import bvh_library
 
 BATCH = os.path.join(REPO, "addon", "batch.py")
 CLI = os.path.join(REPO, "addon", "cli.py")

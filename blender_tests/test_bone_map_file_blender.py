@@ -13,8 +13,8 @@ DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
 
 
 def _scene_with_rigs(context):
-    from mimic import bridge
-    from mimic.native import core
+    from mimic.blender import bridge
+    from mimic.core.native import core
     clip = core.read_bvh(DRINK, 0.0)
     s = context.scene.mimic
     s.source = bridge.create_armature(context, "Adult", clip.skeleton)
@@ -32,7 +32,8 @@ def _scene_with_rigs(context):
 
 
 def test_load_then_save_is_identical(clean_scene, tmp_path):
-    from mimic import bone_map_file, panels
+    from mimic.core import bone_map_file
+    from mimic.ui import panels
     s = _scene_with_rigs(clean_scene)
     assert panels.preset_label(s.source) == "CMU BVH (DAZ-friendly)"
     assert panels.preset_label(s.target) == "Unreal Mannequin (UE4)"

@@ -22,8 +22,8 @@ def blender(*args):
 
 
 def test_blend_and_bvh_outputs_agree(tmp_path, mimic):
-    from mimic import bridge
-    from mimic.native import core
+    from mimic.blender import bridge
+    from mimic.core.native import core
     tags = tmp_path / "tags.json"
     tags.write_text(json.dumps(MOUTH))
     r = blender("--bvh", DRINK, "--target-age", "9", "--tags", str(tags), "--out", str(tmp_path / "r.blend"),

@@ -54,7 +54,7 @@ def _select_only(objs):
 def _thinned_action(obj, action, every, name):
     """A copy of obj's action keyed on every n-th frame (first key at frame 0), every channel on
     the same frames (glTF's exporter keeps keys as they are only then): keys every n/120 s."""
-    from mimic import anim
+    from mimic.blender import anim
     sources = list(anim.fcurves(obj, action))
     first, last = (int(round(x)) for x in action.frame_range)
     new = bpy.data.actions.new(name)
@@ -90,7 +90,7 @@ def _skin(arm, bone):
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, mimic):
     """Every file the tests read, written once: {name: path}."""
-    from mimic import bridge
+    from mimic.blender import bridge
     d = tmp_path_factory.mktemp("files")
     out = {}
     ctx = bpy.context
@@ -157,7 +157,8 @@ def files(tmp_path_factory, mimic):
 
 
 def test_a_glb_with_three_animations_gives_three_clips_at_their_own_rates(files, clean_scene):
-    from mimic import gltf_info, scene_files
+    from mimic.core import gltf_info
+    from mimic.blender import scene_files
     listed = scene_files.animations(bpy.context, files["moves.glb"])
     assert sorted(listed) == sorted((n, 120.0 / e) for n, e in GLB_RATES.items()), listed
     assert gltf_info.animations(files["moves.glb"]) == listed
@@ -166,12 +167,12 @@ def test_a_glb_with_three_animations_gives_three_clips_at_their_own_rates(files,
         bpy.context.scene.render.fps = 25  # never the scene's rate by accident
         arm, clip, fps = scene_files.import_clip(bpy.context, files["moves.glb"], name)
         assert (clip, fps) == (f"moves/{name}", 120.0 / every)
-        from mimic import scene
+        from mimic.blender import scene
         c = scene.source_clip(bpy.context, arm)
         assert c.motion.fps == 120.0 / every and c.name == f"moves/{name}" and not c.warnings, c.warnings
         assert c.motion.num_frames == (504 - 1) // every + 1, c.motion.num_frames
         # Every key on a frame: the importer ran at the clip's rate.
-        from mimic import anim
+        from mimic.blender import anim
         frames = {k.co.x for fc in anim.fcurves(arm) for k in fc.keyframe_points}
         assert all(abs(f - round(f)) < 1e-3 for f in frames)
     listed = scene_files.animations(bpy.context, files["takes.fbx"])
@@ -187,7 +188,7 @@ def _check_export(path, data, deform, fmt, result):
     """Re-import an export; every constraint within 1 mm by Blender's evaluation of the re-imported
     armature, and every mapped bone within 1 mm of where the result in Blender had it (`result`:
     heads by bone; its feet are on the floor). Returns (worst error, drift), metres."""
-    from mimic import scene_files
+    from mimic.blender import scene_files
     bpy.ops.wm.read_factory_settings(use_empty=True)
     arm, _, fps = scene_files.import_clip(bpy.context, path)
     assert fps == data["input"]["fps"], (fps, data["input"]["fps"])
@@ -230,7 +231,7 @@ def _result_heads(path, data, deform, floor):
     """The mapped bones' heads in the result .blend cli.py saved, every third clip frame; its feet
     (the lowest head or tail of the foot and toe bones) on the source's floor within 3 cm."""
     bpy.ops.wm.open_mainfile(filepath=path)
-    from mimic import anim
+    from mimic.blender import anim
     arm = next(o for o in bpy.data.objects if o.type == "ARMATURE" and anim.played_action(o) is not None
                and anim.played_action(o).name.endswith(".mimic"))
     start = int(round(anim.played_action(arm).frame_range[0]))
@@ -246,7 +247,7 @@ def _result_heads(path, data, deform, floor):
 def _source_floor():
     """The floor of the clips' motion: the lowest head or tail (BVH end sites) of the foot and toe
     bones of CMU 14_37 as Mimic's BVH import builds it (the clip files were made from it)."""
-    from mimic import bridge
+    from mimic.blender import bridge
     bpy.ops.wm.read_factory_settings(use_empty=True)
     arm, info = bridge.import_bvh(bpy.context, DRINK)
     feet = [b.name for b in arm.data.bones if any(k in b.name.lower() for k in ("foot", "toe"))]
@@ -262,7 +263,7 @@ def _source_floor():
 def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, animation, target, deform):
     path, name = (target.split(":") + [None])[:2]
     target_arg = files[path] + (f":{name}" if name else "")
-    from mimic import anim
+    from mimic.blender import anim
     outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in (("fbx", "glb") if anim.GLB_EXPORT else ("fbx",))}
     args = ["--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"]]
     if not anim.GLB_EXPORT:  # refused in one line, nothing written
@@ -332,7 +333,7 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
                   "leg's 'LowerLeg.l' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted); "
                   "right foot 'Foot.r'")
     outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
-    from mimic import anim
+    from mimic.blender import anim
     glb = ["--export-glb", outs[1]] if anim.GLB_EXPORT else []
     r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], *glb, "--report", outs[2], "--export-bvh", outs[3])
     lines = [x for x in r.stderr.splitlines() if x.startswith("mimic:")]
@@ -350,12 +351,10 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     import glob
     import shutil
     import signal
-    import sys
     import time
 
     import psutil
-    sys.path.insert(0, os.path.join(REPO, "tools"))
-    import bvh_library
+    from fixtures import bvh_library
     library = tmp_path / "library"
     bvh_library.make_library(str(library), 2, 120, bvh_library.SOURCES[:3])
     for name in ("takes.fbx", "moves.glb"):
@@ -368,7 +367,7 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     cmd = [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", os.path.join(REPO, "addon", "batch.py"),
            "--", str(library), "--out", str(out), "--target-file", f"{blend}:Hero", files["hero.glb"],
            "--tags", files["tags"], "--export-fbx", "--workers", "2", "--no-plots"]
-    from mimic import anim
+    from mimic.blender import anim
     exports = ["result.fbx"] + (["result.glb"] if anim.GLB_EXPORT else [])
     if anim.GLB_EXPORT:
         cmd.append("--export-glb")

@@ -1,5 +1,5 @@
 """All of the foot on the floor as Blender evaluates it (issue 26, item 1): a generated walk with
-its toes bending (tools/gait_clips.py, seed 106, which only this test reads) at 30 and 120 fps
+its toes bending (tests/fixtures/gait_clips.py, seed 106, which only this test reads) at 30 and 120 fps
 onto a Mixamo character through an FBX round trip (test_production_rigs.mixamo_by_fbx:
 mixamorig: names, ToeBase + Toe_End, scale 0.01, 90 degrees about X).
 
@@ -10,27 +10,21 @@ bone's tail: Toe_End's head on the Mixamo rig, the bone Mixamo puts at the toe's
 tail FBX does not carry: Blender's importer makes it up); each carried rigidly by its bone. Each point's height is
 measured above its rig's floor (the report's source and target floors: world z, the lowest
 sole point over the clip) minus its own rest height above the sole. Per point: never below the floor by more than 1 mm; on the source's contact frames
-(tools/feet_measure.point_contacts: within 2 cm and slower than 0.25 m/s, interior) within 1 cm
+(fixtures.feet_measure.point_contacts: within 2 cm and slower than 0.25 m/s, interior) within 1 cm
 of the source's height."""
 
-import os
-import sys
 
 import bpy
 import numpy as np
 import pytest
 from mathutils import Vector
 
-from conftest import REPO
 from test_production_rigs import mixamo_by_fbx, run
 
-from mimic.native import core  # noqa: E402
 
-# tools/feet_measure imports the native module by its bare name: the add-on's, loaded once
-sys.modules.setdefault("_mimic_native", core)
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import feet_measure  # noqa: E402
-import gait_clips  # noqa: E402
+# fixtures.feet_measure imports the native module by its bare name: the add-on's, loaded once
+from fixtures import feet_measure
+from fixtures import gait_clips
 
 SEED = 106
 

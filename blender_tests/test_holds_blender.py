@@ -3,7 +3,7 @@ measured as Blender evaluates the bones: a ladder climb onto rigs of other propo
 capture's (Rigify's human metarig, a Mixamo-named rig), every hand hold on a rung within 1 mm of
 its rung over its whole hold.
 
-Clips: a generated climb (tools/floor_clips.py, test seed 100 only; development used seeds 1-20)
+Clips: a generated climb (tests/fixtures/floor_clips.py, test seed 100 only; development used seeds 1-20)
 whose hand holds the generator lists, and CMU 01_03 (climb, hang and swing on bars; assimp's
 test models), held out: never run while developing the stage. No dataset records where the
 rungs or bars were: a FIXED tag is placed at the source's hand, as Blender evaluates it, over
@@ -14,17 +14,15 @@ chosen by looking at the source's hands only).
 
 import json
 import os
-import sys
 
 import bpy
 import numpy as np
 import pytest
 
-from conftest import ASSIMP_BVH, REPO
+from conftest import ASSIMP_BVH
 import test_production_rigs as rigs
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import floor_clips  # noqa: E402
+from fixtures import floor_clips
 
 HOLD_TOL_M = 1e-3
 CMU_CLIMB = os.path.join(ASSIMP_BVH, "01_03.bvh")
@@ -126,7 +124,7 @@ TARGETS = {"rigify_metarig": rigs.rigify_metarig,
 def test_generated_climb_holds_every_rung(clean_scene, tmp_path, target_name):
     clip, holds = _generated_climb(tmp_path)
     target = TARGETS[target_name]()
-    from mimic import bridge
+    from mimic.blender import bridge
     source, _ = bridge.import_bvh(bpy.context, clip, name="Probe")
     tags = _tags_at_holds(source, holds, str(tmp_path / "rungs.json"))
     bpy.data.objects.remove(source)
@@ -142,7 +140,7 @@ def test_cmu_bars_holds_held_out(clean_scene, tmp_path, target_name):
     if not os.path.exists(CMU_CLIMB):
         pytest.fail(f"missing test clip {CMU_CLIMB} (apt-get install assimp-testmodels)")
     target = TARGETS[target_name]()
-    from mimic import bridge
+    from mimic.blender import bridge
     source, _ = bridge.import_bvh(bpy.context, CMU_CLIMB, name="Probe")
     holds = _still_stretches(source)
     assert holds, "no hand hold found on 01_03"

@@ -30,8 +30,8 @@ def test_addon_registers_and_unregisters(mimic):
 
 @pytest.mark.parametrize("path", CLIPS, ids=os.path.basename)
 def test_import_matches_native_fk_every_frame_and_joint(clean_scene, path):
-    from mimic import bridge
-    from mimic.native import core
+    from mimic.blender import bridge
+    from mimic.core.native import core
     assert os.path.exists(path), f"missing test clip {path}"
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     obj = bpy.context.scene.mimic.source
@@ -54,7 +54,7 @@ def test_import_time_of_760_frame_clip(clean_scene):
     start = time.perf_counter()
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     elapsed = time.perf_counter() - start
-    from mimic import anim
+    from mimic.blender import anim
     curves = anim.fcurves(bpy.context.scene.mimic.source)
     counts = [len(fc.keyframe_points) for fc in curves]
     print(f"\nimport of 760 frames x 43 joints: {elapsed:.3f} s ({sum(counts)} keys, "
@@ -94,7 +94,7 @@ def test_undo_support_declared():
 
 
 def test_tag_buttons_write_the_spec_properties(clean_scene):
-    from mimic import bridge
+    from mimic.blender import bridge
     mug = bpy.data.objects.new("Mug", None)
     table = bpy.data.objects.new("Table", None)
     for o in (mug, table):
@@ -109,7 +109,7 @@ def test_tag_buttons_write_the_spec_properties(clean_scene):
     specs = {t.name: t for t in bridge.scene_tags(bpy.context, None)}
     assert specs["Table"].type == "FIXED" and specs["Mug"].type == "MOBILE"
     table["mimic_tag"] = "FURNITURE"
-    from mimic.errors import MimicError
+    from mimic.core.errors import MimicError
     with pytest.raises(MimicError, match="object 'Table': mimic_tag 'FURNITURE' is not SELF, FIXED or MOBILE"):
         bridge.scene_tags(bpy.context, None)
     assert bpy.ops.mimic.tag_selected(tag_type="NONE") == {"FINISHED"}

@@ -191,7 +191,8 @@ def _evaluated(obj, frames, bone_names):
 def run(source_clip, target, tags_json=None, mouth=False):
     """Import the clip as the source, tag, retarget onto `target`; return (source, the output
     of scene.retarget). Objects of an earlier run (its source, tags and results) are removed."""
-    from mimic import bridge, scene, tag_objects, tags
+    from mimic.blender import bridge, scene, tag_objects
+    from mimic.core import tags
     context = bpy.context
     for obj in [o for o in bpy.data.objects if o != target]:
         bpy.data.objects.remove(obj)
@@ -261,7 +262,7 @@ def check_floor(source, target, out, target_feet):
 
 
 def only_role_bones_keyed(target, out):
-    from mimic import anim
+    from mimic.blender import anim
     return {fc.data_path.split('"')[1] for fc in anim.fcurves(target)}
 
 
@@ -306,7 +307,7 @@ def test_a_pose_rolled_copy_moves_like_the_t_pose(clean_scene):
     a_rig = build_rig("APose", MIXAMO, a_pose=True, arm_roll_deg=90.0)
     check_constraints(t_rig, out_t)
     bpy.context.scene.mimic.target = a_rig
-    from mimic import scene
+    from mimic.blender import scene
     out_a = scene.retarget(bpy.context, use_stored=False)
     check_constraints(a_rig, out_a)
     start = bpy.context.scene.frame_start
@@ -369,7 +370,7 @@ def test_rigify_control_rig_keys_controls(clean_scene, placed):
     worst = check_constraints(rig, out, bone=_deforming)
     feet = [f"DEF-{p}.{s}" for p in ("foot", "toe") for s in "LR"]
     off = check_floor(source, rig, out, feet)
-    from mimic import anim
+    from mimic.blender import anim
     keyed = {fc.data_path.split('"')[1] for fc in anim.fcurves(rig)}
     assert not any(n.split("-")[0] in ("DEF", "ORG", "MCH") for n in keyed), sorted(keyed)
     for control in ("torso", "hips", "chest", "neck", "head", "upper_arm_fk.L", "forearm_fk.R", "hand_fk.L",
@@ -408,7 +409,7 @@ def add_copy_controls(obj, free_hands=True):
     """A hand-made control rig over obj's bones: a non-deforming CTRL_<bone> at each humanoid
     bone (parented like it, the hands straight to the controls' root when free_hands) that the
     bone follows through a world-space Copy Transforms."""
-    from mimic import bridge
+    from mimic.blender import bridge
     names = [b.name for b in bridge.humanoid_bones(obj)]
     bpy.context.view_layer.objects.active = obj
     bpy.ops.object.mode_set(mode="EDIT")
@@ -444,8 +445,8 @@ def test_copy_transforms_control_rig_keys_its_controls(clean_scene):
 
 
 def test_unknown_constraint_on_a_target_bone_is_refused(clean_scene):
-    from mimic import bridge, scene
-    from mimic.errors import MimicError
+    from mimic.blender import bridge, scene
+    from mimic.core.errors import MimicError
     target = build_rig("Tracked", UNREAL, root_bone=True)
     add_copy_controls(target)
     con = target.pose.bones["lowerarm_l"].constraints.new("DAMPED_TRACK")

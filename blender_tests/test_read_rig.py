@@ -14,13 +14,13 @@ POSITION_TOL_M = 1e-4  # 0.1 mm, world space
 
 
 def _fk_world(skeleton, motion):
-    from mimic.native import core
+    from mimic.core.native import core
     pos, _ = core.forward_kinematics(skeleton, motion)
     return pos
 
 
 def _blender_heads(obj, skeleton, frames):
-    from mimic import bridge
+    from mimic.blender import bridge
     heads = bridge.evaluated_heads(bpy.context, obj, [f - bridge.FRAME_OFFSET for f in frames])
     order = [obj.pose.bones.find(n) for n in skeleton.names]
     return heads[:, order]
@@ -60,8 +60,8 @@ def _hand_built_arm(rotation_mode="XYZ"):
 
 
 def test_bvh_rig_reads_back_from_its_action(clean_scene):
-    from mimic import bridge
-    from mimic.native import core
+    from mimic.blender import bridge
+    from mimic.core.native import core
     path = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
     assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
     obj = bpy.context.scene.mimic.source
@@ -78,7 +78,7 @@ def test_bvh_rig_reads_back_from_its_action(clean_scene):
 
 @pytest.mark.parametrize("mode", ["XYZ", "ZXY", "YZX", "QUATERNION", "AXIS_ANGLE"])
 def test_hand_built_rig_with_bezier_keys(clean_scene, mode):
-    from mimic import bridge
+    from mimic.blender import bridge
     obj = _hand_built_arm(mode)
     skeleton, motion, start = bridge.read_source(bpy.context, obj)
     got = _fk_world(skeleton, motion)
@@ -87,7 +87,7 @@ def test_hand_built_rig_with_bezier_keys(clean_scene, mode):
 
 
 def test_transformed_object_is_world_space(clean_scene):
-    from mimic import bridge
+    from mimic.blender import bridge
     obj = _hand_built_arm("XYZ")
     obj.location = (1.0, -2.0, 0.5)
     obj.rotation_euler = (0.1, 0.2, 1.3)
@@ -98,13 +98,13 @@ def test_transformed_object_is_world_space(clean_scene):
     want = _blender_heads(obj, skeleton, range(1, 21))
     assert np.abs(got - want).max() < POSITION_TOL_M
     obj.scale = (1.0, 2.0, 1.0)
-    from mimic.errors import MimicError
+    from mimic.core.errors import MimicError
     with pytest.raises(MimicError, match="'Arm' has non-uniform scale"):
         bridge.read_source(bpy.context, obj)
 
 
 def test_constrained_rig_is_sampled_through_depsgraph(clean_scene):
-    from mimic import bridge
+    from mimic.blender import bridge
     obj = _hand_built_arm("QUATERNION")
     target = bpy.data.objects.new("Driver", None)
     bpy.context.collection.objects.link(target)

@@ -18,7 +18,7 @@ CONTACT_TOL_M = 1e-3  # docs/spec.md §7: constraint error <= 1 mm where reachab
 
 
 def _keys(obj):
-    from mimic import anim
+    from mimic.blender import anim
     out = {}
     for fc in anim.fcurves(obj):
         co = np.empty(2 * len(fc.keyframe_points))
@@ -29,7 +29,8 @@ def _keys(obj):
 
 @pytest.fixture
 def drink_scene(clean_scene):
-    from mimic import bridge, pipeline, tag_objects, tags
+    from mimic.blender import bridge, tag_objects
+    from mimic.core import pipeline, tags
     assert bpy.ops.mimic.import_bvh(filepath=DRINK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     mouth = tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)
@@ -46,8 +47,9 @@ def _child_hand_and_goal(adult, child, frame, constraint_id):
     """Blender-evaluated child's left hand at a clip frame, and where it must be: the detected
     constraint location (the adult's hand relative to its head, paper §4) carried to the
     child's head by core.map_offset, on the child's pose as Blender evaluates it."""
-    from mimic import bridge, pipeline, scene as mimic_scene
-    from mimic.native import core
+    from mimic.blender import bridge, scene as mimic_scene
+    from mimic.core import pipeline
+    from mimic.core.native import core
     src, _ = bridge.skeleton_from_armature(adult)
     tgt, _ = bridge.skeleton_from_armature(child)
     clip = mimic_scene.source_clip(bpy.context, adult)
@@ -188,7 +190,8 @@ WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")
 
 
 def test_plant_feet_switch_changes_only_the_legs(clean_scene):
-    from mimic import anim, bridge, pipeline
+    from mimic.blender import anim, bridge
+    from mimic.core import pipeline
     assert bpy.ops.mimic.import_bvh(filepath=WALK) == {"FINISHED"}
     adult = bpy.context.scene.mimic.source
     clip = pipeline.Clip(*bridge.read_source(bpy.context, adult)[:2])

@@ -7,8 +7,8 @@ import math
 import bpy
 import pytest
 
-from mimic import pipeline, settings_schema
-from mimic.scene import settings_from_scene
+from mimic.core import pipeline, settings_schema
+from mimic.blender.scene import settings_from_scene
 
 PANEL_FIELDS = [f for f in settings_schema.FIELDS if f.prop]
 OTHER = {"sensors": ("lHand, head", ["lHand", "head"]), "epsilon": (0.08, 0.08), "smoothing_s": (0.07, 0.07),

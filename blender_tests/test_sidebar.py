@@ -24,7 +24,7 @@ class Recorder:
 
 def test_bone_map_bones_are_picked_from_the_rigs(clean_scene):
     """The Bone Map's bones are picked from each rig's bones (prop_search), not typed."""
-    from mimic import panels
+    from mimic.ui import panels
     adult = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
     assert bpy.ops.mimic.import_bvh(filepath=adult) == {"FINISHED"}
     assert bpy.ops.mimic.import_bvh(filepath=adult, use_as_source=False) == {"FINISHED"}
@@ -60,7 +60,8 @@ def test_demo_props_sit_where_the_tags_json_has_them(clean_scene):
     """Demo Props (issue 30): the walkthrough's table and mug from assets/demo_tags.json, origins at
     the contact points; tagged by the buttons and with the mug's threshold, Abstract finds the
     walkthrough's grasp, drink and put-down."""
-    from mimic import bridge, tags
+    from mimic.blender import bridge
+    from mimic.core import tags
     assert bpy.ops.mimic.import_bvh(filepath=ADULT) == {"FINISHED"}
     assert bpy.ops.mimic.demo_props() == {"FINISHED"}
     specs = {t.name: t for t in tags.load_json(os.path.join(REPO, "assets", "demo_tags.json"))}
@@ -87,7 +88,7 @@ def test_demo_props_sit_where_the_tags_json_has_them(clean_scene):
 
 
 def test_target_list_does_not_offer_the_source(clean_scene):
-    from mimic import props
+    from mimic.ui import props
     assert bpy.ops.mimic.import_bvh(filepath=ADULT) == {"FINISHED"}
     assert bpy.ops.mimic.import_bvh(filepath=ADULT, use_as_source=False) == {"FINISHED"}
     s = bpy.context.scene.mimic
@@ -119,7 +120,7 @@ def test_mouth_goes_into_the_sources_collection(clean_scene):
 def test_main_panel_keeps_its_rows_when_a_target_is_picked(clean_scene):
     """The panels below the main one stay put (issue 30: a click aimed at Fixed hit Add Mouth Site
     when the hint row went away); the names get rows of their own, labels above them."""
-    from mimic import panels
+    from mimic.ui import panels
     assert bpy.ops.mimic.import_bvh(filepath=ADULT) == {"FINISHED"}
     assert bpy.ops.mimic.import_bvh(filepath=ADULT, use_as_source=False) == {"FINISHED"}
     before = _draw(panels.MIMIC_PT_main)
@@ -161,7 +162,8 @@ def test_near_misses_have_their_place_under_an_empty_list(clean_scene):
     """Near misses (issue 30, item 5): under an empty constraint list, report.near_miss_lines of
     the last run's report, each line wrapped to label rows."""
     import json
-    from mimic import panels, report
+    from mimic.ui import panels
+    from mimic.core import report
     data = {"near_misses": [{"sensor": "rHand", "tag": "Cube", "distance_m": 0.234, "frame": 203,
                              "threshold_m": 0.15, "to_surface": False, "stopped": True}]}
     line, = report.near_miss_lines(data)

@@ -1,5 +1,5 @@
 """Contacts with a tagged figure's surface, measured as Blender evaluates the result: the
-generated scenes of tools/surface_scenes.py (a palm on a table 0.5 m or more from its site, on
+generated scenes of tests/fixtures/surface_scenes.py (a palm on a table 0.5 m or more from its site, on
 a wall, on a ladder's rail, a foot on a step; in each a stop beyond epsilon and a fast pass
 within it), test seeds only, imported as BVH with their tags as scene objects, retargeted onto a
 nine-year-old and onto a rig 15 % taller. Found against the generator's truth (precision and
@@ -7,22 +7,15 @@ recall >= 0.95); each found contact within 1 mm of its location at its frame and
 its hold (the effector's head from the depsgraph), the location on the figure's surface at the
 source's distance from it, or, where the target cannot reach that point, reported as moved."""
 
-import os
-import sys
 
 import bpy
 import numpy as np
 import pytest
 
-from conftest import REPO
 
 def _scenes():
-    """tools/surface_scenes.py, on the add-on's own core module (one load of the .so)."""
-    from mimic import native
-    sys.modules.setdefault("_mimic_native", native.core)
-    sys.modules.setdefault("addon._mimic_native", native.core)
-    sys.path.insert(0, os.path.join(REPO, "tools"))
-    import surface_scenes
+    """tests/fixtures/surface_scenes.py, on the add-on's own core module (one load of the .so)."""
+    from fixtures import surface_scenes
     return surface_scenes
 
 KEPT_M = 1e-3
@@ -38,8 +31,9 @@ def _evaluated_head(obj, bone, frame):
 
 
 def _run(ss, kind, seed, tmp_path, target):
-    from mimic import bridge, pipeline, tag_objects, tags
-    from mimic import scene as mimic_scene
+    from mimic.blender import bridge, tag_objects
+    from mimic.core import pipeline, tags
+    from mimic.blender import scene as mimic_scene
     data = ss.make_scene(kind, seed)
     paths = ss.write_scene(data, str(tmp_path))
     assert bpy.ops.mimic.import_bvh(filepath=paths["bvh"]) == {"FINISHED"}

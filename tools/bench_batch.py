@@ -2,7 +2,7 @@
 
     python3 tools/bench_batch.py [--count 200] [--frames 480] [--workers 0 1 2] [--no-plots] [--blender] [--keep DIR]
 
-Makes COUNT clips from the CMU clips in ../shared/data (tools/bvh_library.py: cut segments,
+Makes COUNT clips from the CMU clips in ../shared/data (tests/fixtures/bvh_library.py: cut segments,
 shifted roots), then runs the same batch (derived nine-year-old target, a mouth tag on each rig's
 head bone) with `--workers 0` (a plain loop in one process, no Dask), 1 and 2 (LocalCluster), each
 from scratch (--force). Reports wall time, clips/s, frames/s, the cluster's start-up and, against
@@ -20,8 +20,8 @@ import tempfile
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import bvh_library  # noqa: E402
+sys.path.insert(0, os.path.join(REPO, "tests"))  # a tool using a test fixture: the clip library
+from fixtures import bvh_library  # noqa: E402
 
 TAGS = {"daz": {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head",
                                         "offset": [0, -0.10, 0.01], "epsilon": 0.15}]},

@@ -99,7 +99,7 @@ def load_mimic():
 
 def ten_tags():
     """A mouth on the head plus nine FIXED/MOBILE sites with boxes around the body (10 tags)."""
-    from mimic import tags
+    from mimic.core import tags
     specs = [tags.TagSpec(name="mouth", type="SELF", bone="head", offset=(0.0, -0.10, 0.01), epsilon=0.15)]
     for i in range(9):
         angle = 2 * np.pi * i / 9
@@ -111,8 +111,8 @@ def ten_tags():
 
 def baseline_run(context, adult, child, frames):
     """Copy Rotation / Copy Location constraints + visual-keying nla.bake. Returns seconds."""
-    from mimic import anim, bridge
-    from mimic.native import core
+    from mimic.blender import anim, bridge
+    from mimic.core.native import core
     src_map = core.detect_bone_map(bridge.skeleton_from_armature(adult)[0])["map"]
     tgt_map = core.detect_bone_map(bridge.skeleton_from_armature(child)[0])["map"]
     for o in context.selected_objects:
@@ -152,7 +152,7 @@ def rigify_control_rig(context):
 
 
 def key_counts(obj):
-    from mimic import anim
+    from mimic.blender import anim
     return [len(fc.keyframe_points) for fc in anim.fcurves(obj)]
 
 
@@ -165,7 +165,7 @@ def key_floor(context, counts, name):
         co = np.zeros(2 * n, dtype=np.float32)
         co[0::2] = np.arange(1, n + 1, dtype=np.float32)
         cos.append(co)
-    from mimic import anim
+    from mimic.blender import anim
     obj = bpy.data.objects.new(name, None)
     context.collection.objects.link(obj)
     start = time.perf_counter()
@@ -196,7 +196,8 @@ def floor_run(path):
 def one_size(frames, baseline, rigify=False):
     """Runs in a fresh Blender: prints one JSON line with this size's numbers."""
     load_mimic()
-    from mimic import bridge, pipeline, tag_objects
+    from mimic.blender import bridge, tag_objects
+    from mimic.core import pipeline
     context = bpy.context
     path = os.path.join(tempfile.mkdtemp(), f"concatenated_{frames}.bvh")
     concatenated_bvh(path, frames)
@@ -297,7 +298,7 @@ def main():
         floor_run(args.floor_of)
         return
     load_mimic()
-    from mimic import anim
+    from mimic.blender import anim
     load_before = os.getloadavg()[0]
     rows = []
     runs = [(int(s), False) for s in args.sizes.split(",") if s] + [(int(s), True) for s in args.rigify_sizes.split(",") if s]
@@ -343,5 +344,5 @@ def main():
 
 main()
 load_mimic()
-from mimic import anim  # noqa: E402
+from mimic.blender import anim  # noqa: E402
 anim.end_process(0, __file__)  # a bpy-module run must end, too (bpy 4.5 hangs at exit after a save)

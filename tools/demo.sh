@@ -11,7 +11,7 @@ set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 version="${MIMIC_DEMO_BLENDER:-5.2}"
 "$repo/tools/setup.sh" python_modules >/dev/null
-/usr/bin/python3 "$repo/tools/make_assets.py"
+PYTHONPATH="$repo/tests" /usr/bin/python3 -m fixtures.make_assets  # the demo data (tests/fixtures)
 for action in drink_from_mug touch_table; do
   dir="$repo/out/$action"
   rm -rf "$dir"

@@ -34,12 +34,14 @@ mkdir -p "$dist"
 /usr/bin/python3 - "$addon" "$zip" <<'PY'
 import glob, os, sys, zipfile
 addon, out = sys.argv[1:]
-files = sorted(glob.glob(os.path.join(addon, "*.py")) + glob.glob(os.path.join(addon, "_mimic_native*.so"))
-               + [os.path.join(addon, "report_schema.json"), os.path.join(addon, "blender_manifest.toml")])
+# The package's folders (core, blender, ui: docs/architecture.md), its compiled modules and data.
+files = sorted(glob.glob(os.path.join(addon, "*.py")) + glob.glob(os.path.join(addon, "*", "*.py"))
+               + glob.glob(os.path.join(addon, "_mimic_native*.so"))
+               + [os.path.join(addon, "core", "report_schema.json"), os.path.join(addon, "blender_manifest.toml")])
 tmp = f"{out}.tmp-{os.getpid()}"  # the package tests of several versions may build it at once
 with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
     for path in files:
-        z.write(path, "mimic/" + os.path.basename(path))
+        z.write(path, "mimic/" + os.path.relpath(path, addon))
 os.replace(tmp, out)
 PY
 echo "$zip"

@@ -1,9 +1,3 @@
-"""Plain-python tests of the native bindings (no bpy): import the module from addon/."""
+"""Plain-python tests (no bpy): the add-on is `mimic`, loaded by the fixtures package."""
 
-import os
-import sys
-
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SHARED_DATA = os.path.join(os.path.dirname(REPO), "shared", "data")
-sys.path.insert(0, os.path.join(REPO, "addon"))
-import _mimic_native  # noqa: E402,F401  first, under its top-level name (addon/native.py then reuses it)
+from fixtures import REPO, SHARED_DATA  # noqa: F401  (the tests import these from here)

@@ -1,22 +1,17 @@
-"""The demo data (tools/make_assets.py): regenerated into a temp dir, read back, checked by FK and
+"""The demo data (tests/fixtures/make_assets.py): regenerated into a temp dir, read back, checked by FK and
 by abstracting it with the tags it ships with.
 
 Run with -s to see the detection table (found vs ground truth frames, holds, gaze)."""
 
 import json
-import os
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import REPO
 
-sys.path.insert(0, REPO)
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import _mimic_native as core  # noqa: E402
-import make_assets  # noqa: E402
-from addon import tags as tags_json  # noqa: E402
+from mimic.core.native import core
+from fixtures import make_assets
+from mimic.core import tags as tags_json  # noqa: E402
 
 FRAME_TOL = 4          # frames at 120 Hz: docs/spec.md §7's detection window
 HOLD_END_TOL = 12      # frames: a hold ends when the hand is slow, a little after it sets off

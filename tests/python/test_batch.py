@@ -11,7 +11,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import psutil
@@ -19,8 +18,7 @@ import pytest
 
 from conftest import REPO
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import bvh_library  # noqa: E402
+from fixtures import bvh_library
 
 BATCH = os.path.join(REPO, "addon", "batch.py")
 CLI = os.path.join(REPO, "addon", "cli.py")

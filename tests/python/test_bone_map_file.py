@@ -3,18 +3,14 @@
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
 from conftest import REPO, SHARED_DATA
 
-import _mimic_native  # noqa: E402  (from addon/, as the other binding tests load it)
 
-sys.path.insert(0, REPO)
-sys.modules["addon._mimic_native"] = _mimic_native  # one module object, not a second load of the .so
-from addon import bone_map_file  # noqa: E402
-from addon.errors import MimicError  # noqa: E402
+from mimic.core import bone_map_file  # noqa: E402
+from mimic.core.errors import MimicError  # noqa: E402
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")

@@ -3,17 +3,15 @@
 import json
 import os
 import subprocess
-import sys
 
 import jsonschema
 import numpy as np
 import pytest
 
-import _mimic_native as core
+from mimic.core.native import core
 from conftest import REPO, SHARED_DATA
 
-sys.path.insert(0, REPO)
-from addon import report  # noqa: E402
+from mimic.core import report  # noqa: E402
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")

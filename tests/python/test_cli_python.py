@@ -1,7 +1,6 @@
 """cli.py under a python3 that cannot run Mimic (issue 19): one line saying what it needs and
 how to run it, exit 2, instead of a traceback and exit 1."""
 
-import glob
 import os
 import shutil
 import subprocess
@@ -31,9 +30,7 @@ def test_module_built_for_another_python_is_named(tmp_path):
     # The add-on's Python files beside a module built for another version (a conda python3.12
     # first on PATH meets a cpython-311 module the same way).
     addon = tmp_path / "addon"
-    addon.mkdir()
-    for path in glob.glob(os.path.join(ADDON, "*.py")):
-        shutil.copy(path, addon)
+    shutil.copytree(ADDON, addon, ignore=shutil.ignore_patterns("*.so", "__pycache__"))
     (addon / "_mimic_native.cpython-39-x86_64-linux-gnu.so").write_bytes(b"")
     r = subprocess.run(["/usr/bin/python3", str(addon / "cli.py"), *ARGS], capture_output=True, text=True,
                        timeout=60)

@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-import _mimic_native as core
+from mimic.core.native import core
 from conftest import SHARED_DATA
 
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")

@@ -9,17 +9,15 @@ it moves more than 2.5 cm horizontally. Run with -s to see the numbers."""
 import json
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from conftest import REPO, SHARED_DATA
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import _mimic_native as core  # noqa: E402
-import make_assets  # noqa: E402
-from feet_measure import knee_jump, skate  # noqa: E402
+from mimic.core.native import core
+from fixtures import make_assets
+from fixtures.feet_measure import knee_jump, skate
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 WALK = os.path.join(SHARED_DATA, "bvh", "cmu_131_01_start_walk_stop.bvh")

@@ -1,8 +1,8 @@
 """All of the foot on the floor (issue 26, items 1 and 4): heel, ball and toe tip of each foot,
-measured from the CLI's exported BVH (tools/feet_measure.py: the rigs' own FK through the
+measured from the CLI's exported BVH (tests/fixtures/feet_measure.py: the rigs' own FK through the
 core's BVH reader), never from Mimic's report.
 
-Clips: a generated walk and turn (tools/gait_clips.py, seeds 104 and 105, which only this test
+Clips: a generated walk and turn (tests/fixtures/gait_clips.py, seeds 104 and 105, which only this test
 reads; development used seeds 1-8 at 30 fps and seeds 1-4 at 60 and 120 fps), each made at
 120, 60 and 30 fps, and the CMU walk in ../shared/data with every frame, every 2nd and every
 4th (120, 60, 30 fps). Targets: a nine-year-old (--target-age 9), a rig 15 % taller than the
@@ -20,16 +20,14 @@ for the table docs/feet.md shows."""
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
 from conftest import REPO, SHARED_DATA
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import _mimic_native as core  # noqa: E402
-import feet_measure  # noqa: E402
-import gait_clips  # noqa: E402
+from mimic.core.native import core
+from fixtures import feet_measure
+from fixtures import gait_clips
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 SEEDS = {104: "walk", 105: "turn"}  # test seeds only this file reads

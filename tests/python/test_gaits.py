@@ -1,9 +1,9 @@
 """Planted feet on walks the feet were never tuned on ("Fidelity", part 2), measured from the
-CLI's exported BVH (tools/feet_measure.py), never from Mimic's own report.
+CLI's exported BVH (tests/fixtures/feet_measure.py), never from Mimic's own report.
 
 Clips: every walking clip in ../shared/data (CMU 131_01, also with every 2nd and every 4th
 frame: 60 and 30 fps) and generated gaits of every kind
-(tools/gait_clips.py: walks with speed changes, turns, stops, side steps, stairs) from seeds
+(tests/fixtures/gait_clips.py: walks with speed changes, turns, stops, side steps, stairs) from seeds
 100-103, which only this test reads (development used seeds 1-20): seeds 100 and 101 at 120
 fps, 102 at 60 fps, 103 at 30 fps. Each goes onto a child of 9 (seeds 100 and 102, and CMU) or
 a teenager of 14 (seeds 101 and 103). For the generated clips the contacts
@@ -17,15 +17,13 @@ target's floor. Run with -s for the table in docs/measurements.md."""
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
 from conftest import REPO, SHARED_DATA
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import feet_measure  # noqa: E402
-import gait_clips  # noqa: E402
+from fixtures import feet_measure
+from fixtures import gait_clips
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 KINDS = ("walk", "turn", "stop", "side", "stairs")

@@ -1,8 +1,8 @@
 """Hands and knees on the floor (native/include/mimic/body_holds.h) on clips the stage was never
-tuned on, measured from the CLI's exported BVH (tools/holds_measure.py), never from Mimic's
+tuned on, measured from the CLI's exported BVH (tests/fixtures/holds_measure.py), never from Mimic's
 own report (only its floor heights are read).
 
-Clips: generated push-ups, crawls and kneeling (tools/floor_clips.py) from seeds 100 and 101,
+Clips: generated push-ups, crawls and kneeling (tests/fixtures/floor_clips.py) from seeds 100 and 101,
 which only this test reads (development used seeds 1-20), at 60 fps; the generator's truth gives
 each hand's and knee's floor contacts. Each goes onto a child of 9 (derived from the clip:
 shorter limbs, a larger head) and onto a rig 15 % taller than the clip's body.
@@ -14,15 +14,13 @@ with -s for the table docs/holds.md shows."""
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
 from conftest import REPO
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-import floor_clips  # noqa: E402
-import holds_measure  # noqa: E402
+from fixtures import floor_clips
+from fixtures import holds_measure
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 KINDS = ("pushup", "crawl", "kneel")

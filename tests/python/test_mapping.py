@@ -1,13 +1,11 @@
 """Python tests of the mapping bindings (plain python3 + numpy, no bpy)."""
 import os
-import sys
 
 import numpy as np
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(REPO, "addon"))
-import _mimic_native as mn  # noqa: E402
+from mimic.core.native import core as mn
 
 CLIP = os.path.join(REPO, "..", "shared", "data", "bvh", "cmu_14_37_drink_soda.bvh")
 

@@ -2,16 +2,13 @@
 
 import json
 import os
-import sys
 
 import jsonschema
 import numpy as np
 import pytest
 
-from conftest import REPO
 
-sys.path.insert(0, REPO)
-from addon import plots, report  # noqa: E402
+from mimic.core import plots, report  # noqa: E402
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -6,18 +6,15 @@ import contextlib
 import dataclasses
 import io
 import os
-import sys
 
 import pytest
 
 from conftest import REPO
 
-import _mimic_native  # noqa: E402  (from addon/, as the other binding tests load it)
 
-sys.path.insert(0, REPO)
-sys.modules["addon._mimic_native"] = _mimic_native  # one module object, not a second load of the .so
-from addon import batch, cli, outputs, pipeline, settings_schema  # noqa: E402
-from addon.native import call, core  # noqa: E402
+from mimic import batch, cli  # noqa: E402
+from mimic.core import outputs, pipeline, settings_schema
+from mimic.core.native import call, core  # noqa: E402
 
 FIELDS = settings_schema.FIELDS
 DRINK = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
@@ -135,7 +132,7 @@ def test_cli_refuses_out_of_range(f):
 def test_choices_are_the_cores_names():
     """Every str field's choices are the core's enum names in the core's order (never re-listed),
     the core refuses any other, and tags.py's types and statuses are the core's too."""
-    from addon import tags
+    from mimic.core import tags
     by_field = {"mode": "interpolation_mode", "root_motion": "root_motion"}
     for f in settings_schema.FIELDS:
         if f.choices:

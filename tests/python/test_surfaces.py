@@ -1,22 +1,19 @@
-"""Surface contacts and near misses on generated scenes (tools/surface_scenes.py) through the
+"""Surface contacts and near misses on generated scenes (tests/fixtures/surface_scenes.py) through the
 bpy-free pipeline and cli.py: precision and recall against the generator's truth on the test
 seeds (never the development ones), and the near-miss lines of a tag nothing touches."""
 
 import json
 import os
 import subprocess
-import sys
 
 import jsonschema
 import numpy as np
 
 from conftest import REPO
 
-sys.path.insert(0, os.path.join(REPO, "tools"))
-sys.path.insert(0, REPO)
-import surface_scenes as ss  # noqa: E402
-from addon import report  # noqa: E402
-import _mimic_native as core  # noqa: E402  (from addon/, as the binding tests load it)
+from fixtures import surface_scenes as ss
+from mimic.core import report  # noqa: E402
+from mimic.core.native import core
 
 CLI = os.path.join(REPO, "addon", "cli.py")
 MIN_PRECISION = MIN_RECALL = 0.95

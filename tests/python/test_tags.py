@@ -3,15 +3,13 @@
 import json
 import os
 import random
-import sys
 
 import pytest
 
 from conftest import REPO
 
-sys.path.insert(0, REPO)
-from addon import tags  # noqa: E402  (bpy-free: the package's __init__ registers nothing without bpy)
-from addon.errors import MimicError  # noqa: E402
+from mimic.core import tags  # noqa: E402  (bpy-free: the package's __init__ registers nothing without bpy)
+from mimic.core.errors import MimicError  # noqa: E402
 
 GOOD = {"units": "m", "tags": [
     {"name": "mouth", "type": "SELF", "bone": "head", "offset": [0, 0.02, 0.10], "epsilon": 0.14},

@@ -8,20 +8,16 @@ import json
 import math
 import os
 import random
-import sys
 import time
 
 import numpy as np
 
 from conftest import REPO
 
-import _mimic_native  # noqa: E402  (from addon/, as the other binding tests load it)
 
-sys.path.insert(0, REPO)
-sys.modules["addon._mimic_native"] = _mimic_native  # one module object, not a second load of the .so
-from addon import pipeline, tags  # noqa: E402
-from addon.errors import MimicError  # noqa: E402
-from addon.native import call, core  # noqa: E402
+from mimic.core import pipeline, tags  # noqa: E402
+from mimic.core.errors import MimicError  # noqa: E402
+from mimic.core.native import call, core  # noqa: E402
 
 CORPUS = os.path.join(REPO, "tests", "bad_input")
 SEED_TEXT = open(os.path.join(CORPUS, "tags_good.json"), encoding="utf-8").read()

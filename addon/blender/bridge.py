@@ -10,10 +10,11 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import anim, rig_geometry
-from .errors import MimicError
-from .native import call, core
-from .tags import BOX_FACES
+from . import anim, tag_props
+from ..core import rig_geometry
+from ..core.errors import MimicError
+from ..core.native import call, core
+from ..core.tags import BOX_FACES
 
 FRAME_OFFSET = 1  # clip frame 0 -> scene frame 1, like Blender's own BVH importer
 # Imported keys stay within this of every frame's value (quaternion components, ~0.001 degrees
@@ -193,7 +194,7 @@ def import_bvh(context, filepath, unit_scale=0.0, name=None, set_timing=True, so
                    clip.metres_per_unit, list(clip.warnings))
     base = name or os.path.splitext(os.path.basename(filepath))[0]
     if source_map is not None:
-        from .pipeline import bone_map
+        from ..core.pipeline import bone_map
         bone_map(clip.skeleton, source_map, f"source '{base}'", map_origin)
     obj = None
     try:
@@ -569,17 +570,13 @@ def _figure_box(obj):
     return tuple(centre), tuple(map(tuple, axes.T)), tuple(np.maximum(size, 1e-4))
 
 
-def has_geometry(obj):
-    return obj is not None and obj.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"}
-
-
 def scene_tags(context, source, first_frame=None):
     """Every object with `mimic_tag` as a TagSpec, validated against the source armature.
 
     Locations are read at first_frame (the clip's first scene frame; default the scene's).
     Raises MimicError naming the object.
     """
-    from .tags import STATUSES, TYPES, TagSpec, validate
+    from ..core.tags import STATUSES, TYPES, TagSpec, validate
     scene = context.scene
     current = scene.frame_current
     scene.frame_set(scene.frame_start if first_frame is None else first_frame)
@@ -587,29 +584,23 @@ def scene_tags(context, source, first_frame=None):
         tags = []
         world_src = np.array(source.matrix_world, dtype=np.float64) if source else None
         for obj in scene.objects:
-            if "mimic_tag" not in obj.keys():
+            if not tag_props.is_tagged(obj):
                 continue
             where = f"object '{obj.name}'"
-            kind = obj["mimic_tag"]
+            kind = obj[tag_props.TAG]
             if not isinstance(kind, str) or kind.upper() not in TYPES:
-                raise MimicError(f"{where}: mimic_tag {kind!r} is not SELF, FIXED or MOBILE")
+                raise MimicError(f"{where}: {tag_props.TAG} {kind!r} is not SELF, FIXED or MOBILE")
             kind = kind.upper()
-            status = obj.get("mimic_status", "FREE")
+            status = obj.get(tag_props.STATUS, "FREE")
             if not isinstance(status, str) or status.upper() not in STATUSES:
-                raise MimicError(f"{where}: mimic_status {status!r} is not FREE or CONSTRAINED")
-            epsilon = obj.get("mimic_epsilon")
+                raise MimicError(f"{where}: {tag_props.STATUS} {status!r} is not FREE or CONSTRAINED")
+            epsilon = obj.get(tag_props.EPSILON)
             if epsilon is not None:
                 if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)):
-                    raise MimicError(f"{where}: mimic_epsilon must be a number of metres")
+                    raise MimicError(f"{where}: {tag_props.EPSILON} must be a number of metres")
                 if epsilon <= 0:
-                    raise MimicError(f"{where}: mimic_epsilon must be positive, got {epsilon}")
-            figure_name = obj.get("mimic_figure")
-            if figure_name is not None:
-                figure = scene.objects.get(str(figure_name))
-                if figure is None:
-                    raise MimicError(f"{where}: mimic_figure '{figure_name}' is not an object in the scene")
-            else:
-                figure = obj if has_geometry(obj) else obj.parent
+                    raise MimicError(f"{where}: {tag_props.EPSILON} must be positive, got {epsilon}")
+            figure = tag_props.figure(obj, scene)
             spec = TagSpec(name=obj.name, type=kind, status=status.upper(),
                            epsilon=float(epsilon) if epsilon is not None else None, source=where)
             site_ws = np.array(obj.matrix_world.translation, dtype=np.float64)
@@ -626,7 +617,7 @@ def scene_tags(context, source, first_frame=None):
                 spec.offset = tuple(rest[:3, :3] @ offset_ls[:3])  # world axes at rest, metres
             else:
                 spec.location = tuple(site_ws)
-            if has_geometry(figure):
+            if figure is not None:
                 spec.figure_center, spec.figure_axes, spec.figure_size = _figure_box(figure)
             tags.append(spec)
     finally:

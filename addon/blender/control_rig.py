@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import bridge, rig_geometry
-from .errors import MimicError
-from .native import call, core
+from . import bridge
+from ..core import rig_geometry
+from ..core.errors import MimicError
+from ..core.native import call, core
 
 SIDES = (".L", ".R")
 

@@ -20,8 +20,9 @@ import re
 
 import bpy
 
-from . import anim, bridge, gltf_info
-from .errors import MimicError
+from . import anim, bridge
+from ..core import gltf_info
+from ..core.errors import MimicError
 
 CLIP_FORMATS = (".bvh", ".fbx", ".glb", ".gltf")
 TARGET_FORMATS = (".blend", ".fbx", ".glb", ".gltf")

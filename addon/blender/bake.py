@@ -6,8 +6,9 @@ on the baked action. Called by scene.retarget once everything is computed.
 import bpy
 import numpy as np
 
-from . import bridge, control_rig, rig_geometry
-from .native import call, core
+from . import bridge, control_rig, tag_props
+from ..core import rig_geometry
+from ..core.native import call, core
 
 RESULT_COLLECTION = "Mimic Result"
 FOLLOW_TOL_M = 1e-3  # a control rig's bones against the mapped pose, as Blender evaluates them
@@ -127,9 +128,7 @@ def carried_copies(context, abstraction, retargeting, frame_start):
         site = scene.objects.get(item["tag"])
         if site is None:
             continue
-        figure_name = site.get("mimic_figure")
-        original = scene.objects.get(figure_name) if figure_name else (
-            site if bridge.has_geometry(site) else (site.parent if bridge.has_geometry(site.parent) else site))
+        original = tag_props.figure(site, scene) or site  # a site without a figure is copied itself
         # The copy keeps its pose relative to the site: world(f) = site(f) @ site(0)^-1 @ original(0).
         first = frame_start
         site0 = bridge.world_matrices(site, [first], context)[0]
@@ -149,9 +148,7 @@ def _animated_copy(original, name, collection, rel, positions, rotations, frame_
     copy = original.copy()
     copy.name = name
     copy.animation_data_clear()
-    for key in ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon"):
-        if key in copy.keys():
-            del copy[key]
+    tag_props.clear(copy)
     collection.objects.link(copy)
     mats = np.tile(np.eye(4), (len(positions), 1, 1))
     mats[:, :3, :3] = rig_geometry.quaternions_to_matrices(rotations)

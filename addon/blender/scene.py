@@ -14,12 +14,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bake, bridge, control_rig, pipeline, props, report, settings_schema
-from .errors import MimicError
-from .native import call, core
+from . import bake, bridge, control_rig
+from ..core import pipeline, report, settings_schema
+from ..core.errors import MimicError
+from ..core.native import call, core
 
 STAGES = ("read", "abstract", "map", "bake")  # reported to a progress callback, in this order
-MARKER_PREFIX = props.MARKER_PREFIX
+MARKER_PREFIX = "mimic "  # Mimic's timeline markers: one per constraint and gaze, removed with the list
+
+
+def remove_markers(scene):
+    for m in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
+        scene.timeline_markers.remove(m)
 
 
 def settings_from_scene(scene):
@@ -136,7 +142,7 @@ def _apply_edits(scene, abstraction):
 
 
 def _set_markers(scene, abstraction, frame_start):
-    props.remove_markers(scene)
+    remove_markers(scene)
     for c in abstraction.constraints:
         scene.timeline_markers.new(f"{MARKER_PREFIX}{c['id']} {c['sensor']}>{c['tag']}",
                                    frame=int(c["frame"]) + frame_start)

@@ -4,7 +4,9 @@ The run settings' properties are made from settings_schema (one definition, shar
 
 import bpy
 
-from . import settings_schema
+from ..blender import tag_props
+from ..blender.scene import remove_markers
+from ..core import settings_schema
 
 _EPSILON = settings_schema.BY_NAME["epsilon"].default
 
@@ -68,11 +70,10 @@ _TAG_TYPES = [("NONE", "None", "Not a Mimic tag"), *settings_schema.core_choices
     "SELF": ("Self", "A site on the source's own body (parented to one of its bones)"),
     "FIXED": ("Fixed", "An object that does not move (table, floor)"),
     "MOBILE": ("Mobile", "An object the character picks up and moves (mug)")})]
-_TAG_KEYS = ("mimic_tag", "mimic_status", "mimic_figure", "mimic_epsilon")
 
 
 def _get_type(self):
-    kind = str(self.id_data.get("mimic_tag", "NONE")).upper()
+    kind = str(self.id_data.get(tag_props.TAG, "NONE")).upper()
     names = [t[0] for t in _TAG_TYPES]
     return names.index(kind) if kind in names else 0
 
@@ -81,38 +82,36 @@ def _set_type(self, value):
     obj = self.id_data
     kind = _TAG_TYPES[value][0]
     if kind == "NONE":
-        for key in _TAG_KEYS:
-            if key in obj.keys():
-                del obj[key]
+        tag_props.clear(obj)
         return
-    obj["mimic_tag"] = kind
-    if kind == "MOBILE" and "mimic_status" not in obj.keys():
-        obj["mimic_status"] = "FREE"
+    obj[tag_props.TAG] = kind
+    if kind == "MOBILE" and tag_props.STATUS not in obj.keys():
+        obj[tag_props.STATUS] = "FREE"
 
 
 def _get_status(self):
-    return 1 if str(self.id_data.get("mimic_status", "FREE")).upper() == "CONSTRAINED" else 0
+    return 1 if str(self.id_data.get(tag_props.STATUS, "FREE")).upper() == "CONSTRAINED" else 0
 
 
 def _set_status(self, value):
-    self.id_data["mimic_status"] = ("FREE", "CONSTRAINED")[value]
+    self.id_data[tag_props.STATUS] = ("FREE", "CONSTRAINED")[value]
 
 
 def _get_use_epsilon(self):
-    return "mimic_epsilon" in self.id_data.keys()
+    return tag_props.EPSILON in self.id_data.keys()
 
 
 def _set_use_epsilon(self, value):
     obj = self.id_data
-    if value and "mimic_epsilon" not in obj.keys():
+    if value and tag_props.EPSILON not in obj.keys():
         scene = bpy.context.scene
-        obj["mimic_epsilon"] = float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _EPSILON
-    elif not value and "mimic_epsilon" in obj.keys():
-        del obj["mimic_epsilon"]
+        obj[tag_props.EPSILON] = float(scene.mimic.epsilon) if hasattr(scene, "mimic") else _EPSILON
+    elif not value and tag_props.EPSILON in obj.keys():
+        del obj[tag_props.EPSILON]
 
 
 def _get_epsilon(self):
-    value = self.id_data.get("mimic_epsilon")
+    value = self.id_data.get(tag_props.EPSILON)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
     scene = bpy.context.scene
@@ -120,19 +119,19 @@ def _get_epsilon(self):
 
 
 def _set_epsilon(self, value):
-    self.id_data["mimic_epsilon"] = float(value)
+    self.id_data[tag_props.EPSILON] = float(value)
 
 
 def _get_figure(self):
-    return str(self.id_data.get("mimic_figure", ""))
+    return str(self.id_data.get(tag_props.FIGURE, ""))
 
 
 def _set_figure(self, value):
     obj = self.id_data
     if value:
-        obj["mimic_figure"] = value
-    elif "mimic_figure" in obj.keys():
-        del obj["mimic_figure"]
+        obj[tag_props.FIGURE] = value
+    elif tag_props.FIGURE in obj.keys():
+        del obj[tag_props.FIGURE]
 
 
 class MimicObjectTag(bpy.types.PropertyGroup):
@@ -174,7 +173,7 @@ def _source_changed(settings, context):
 def _frame_range_from(context, source):
     """The scene's range becomes the picked source's action's (an FBX or glTF import leaves
     1-250); an armature without an action or with one key leaves it as it is."""
-    from .bridge import source_frame_range
+    from ..blender.bridge import source_frame_range
     if source.animation_data is None or source.animation_data.action is None:
         return
     scene = context.scene
@@ -195,9 +194,6 @@ def _target_changed(settings, _context):
         item.target_bone = ""
 
 
-MARKER_PREFIX = "mimic "
-
-
 def forget_constraints(scene):
     """Clear the constraint and gaze lists and Mimic's timeline markers."""
     s = scene.mimic
@@ -205,11 +201,6 @@ def forget_constraints(scene):
     s.gaze.clear()
     s.abstracted_source = ""
     remove_markers(scene)
-
-
-def remove_markers(scene):
-    for m in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
-        scene.timeline_markers.remove(m)
 
 
 class MimicSceneSettings(bpy.types.PropertyGroup):

@@ -6,9 +6,10 @@ hand-made tags.
 import bpy
 import numpy as np
 
-from . import bridge, tags
-from .errors import MimicError
-from .native import call, core
+from . import bridge, tag_props
+from ..core import tags
+from ..core.errors import MimicError
+from ..core.native import call, core
 
 
 def add_tag_objects(context, tag_specs, source):
@@ -26,11 +27,11 @@ def add_tag_objects(context, tag_specs, source):
         empty.empty_display_size = 0.03
         coll.objects.link(empty)
         created.append(empty)
-        empty["mimic_tag"] = t.type
+        empty[tag_props.TAG] = t.type
         if t.type == "MOBILE":
-            empty["mimic_status"] = t.status
+            empty[tag_props.STATUS] = t.status
         if t.epsilon is not None:
-            empty["mimic_epsilon"] = t.epsilon
+            empty[tag_props.EPSILON] = t.epsilon
         if t.type == "SELF":
             if t.bone not in source.data.bones:
                 raise MimicError(f"tag '{t.name}': bone '{t.bone}' is not in the source armature '{source.name}'")
@@ -52,7 +53,7 @@ def add_tag_objects(context, tag_specs, source):
                 box.matrix_world = _matrix(axes, t.figure_center)
                 box.display_type = "WIRE"
                 created.append(box)
-                empty["mimic_figure"] = box.name
+                empty[tag_props.FIGURE] = box.name
                 if t.type == "MOBILE":
                     # The mug moves as one piece: its box follows the handle site.
                     box.parent = empty
@@ -118,7 +119,7 @@ def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     else:
         offset_ls = 0.10 * forward + 0.01 * up_ls
     old = bpy.data.objects.get(name)
-    if old is not None and old.get("mimic_tag") == "SELF" and old.parent is not None and old.parent.type == "ARMATURE":
+    if old is not None and old.get(tag_props.TAG) == "SELF" and old.parent is not None and old.parent.type == "ARMATURE":
         # This rig's earlier site, or a previous source's: a SELF site belongs to the source.
         bpy.data.objects.remove(old)
     elif old is not None:
@@ -128,8 +129,8 @@ def add_mouth_site(context, source, name="mouth", epsilon=0.15):
     empty.empty_display_size = 0.02
     source_collection(context, source).objects.link(empty)
     empty.parent, empty.parent_type, empty.parent_bone = source, "BONE", head
-    empty["mimic_tag"] = "SELF"
-    empty["mimic_epsilon"] = epsilon
+    empty[tag_props.TAG] = "SELF"
+    empty[tag_props.EPSILON] = epsilon
     context.view_layer.update()
     pose = np.array(source.matrix_world, dtype=np.float64) @ np.array(source.pose.bones[head].matrix)
     empty.matrix_world = _matrix(np.eye(3), (pose @ np.append(offset_ls, 1.0))[:3])

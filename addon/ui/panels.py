@@ -10,7 +10,8 @@ import textwrap
 
 import bpy
 
-from . import report, settings_schema
+from ..blender import tag_props
+from ..core import report, settings_schema
 from .operators import RUNNING, why_not_ready
 
 
@@ -112,7 +113,7 @@ class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
         row = col.row(align=True)
         row.operator("mimic.add_mouth", icon="USER")
         row.operator("mimic.tag_selected", text="", icon="X").tag_type = "NONE"
-        tagged = [o for o in context.scene.objects if "mimic_tag" in o.keys()]
+        tagged = tag_props.tagged_objects(context.scene)
         if not tagged:
             layout.label(text="No tagged objects", icon="INFO")
         col = layout.column(align=True)
@@ -122,8 +123,8 @@ class MIMIC_PT_tags(_SidebarTab, bpy.types.Panel):
             icon = "EMPTY_AXIS" if obj.type == "EMPTY" else "OBJECT_DATA"
             row.operator("mimic.select_tag", text=obj.name, icon=icon, emboss=False,
                          depress=obj == active).name = obj.name
-            row.label(text=str(obj["mimic_tag"]).title())
-        if active is not None and "mimic_tag" in active.keys():
+            row.label(text=str(obj[tag_props.TAG]).title())
+        if active is not None and tag_props.is_tagged(active):
             tag = active.mimic_tag_props
             box = _split(layout.box().column())
             box.label(text=active.name, icon="OBJECT_DATA")
@@ -280,7 +281,7 @@ class MIMIC_PT_bone_map(_SidebarTab, bpy.types.Panel):
 
 def preset_label(armature):
     """The known rig an armature's bone names match ("Mixamo", ..., "Generic")."""
-    from .native import core
+    from ..core.native import core
     return core.match_rig_preset([b.name for b in armature.data.bones])[1]
 
 

@@ -5,9 +5,10 @@ import time
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import bake, bone_map_file, bridge, scene, tag_objects, tags
-from . import report as mimic_report
-from .errors import MimicError
+from ..blender import bake, bridge, scene, tag_objects, tag_props
+from ..core import bone_map_file, tags
+from ..core import report as mimic_report
+from ..core.errors import MimicError
 
 
 def why_not_ready(context, need_target):
@@ -370,7 +371,7 @@ class MIMIC_OT_frame_result(bpy.types.Operator):
 
     def execute(self, context):
         s = context.scene.mimic
-        objects = [s.source, s.target] + [o for o in context.scene.objects if "mimic_tag" in o.keys()]
+        objects = [s.source, s.target] + tag_props.tagged_objects(context.scene)
         result = bpy.data.collections.get(bake.RESULT_COLLECTION)
         if result is not None:
             objects += list(result.objects)

@@ -1,0 +1,1 @@
+"""Mimic's sidebar: properties, panels and operators (registered by the package's __init__)."""
