@@ -87,7 +87,7 @@ def parse_args(argv):
     tgt.add_argument("--target-stature", type=float, help="derive the target from the source for this stature (m)")
     p.add_argument("--tags", help="tag sites from JSON (docs/spec.md §6)")
     p.add_argument("--bone-map", help='bone-map JSON: {"mimic_bone_map": 1, "source": {role: bone}, '
-                                      '"target": {role: bone}} (either side optional; see addon/bone_map_file.py)')
+                                      '"target": {role: bone}} (either side optional; see addon/core/bone_map_file.py)')
     schema.add_arguments(p)  # --sensors, --epsilon, ... (settings_schema.FIELDS)
     p.add_argument("--out", help="write the resulting .blend here (needs Blender)")
     p.add_argument("--export-bvh", help="write the target's motion as BVH (input clip's units)")

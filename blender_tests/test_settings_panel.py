@@ -1,4 +1,4 @@
-"""Every field of addon/settings_schema.py with a panel property is a property of scene.mimic with
+"""Every field of addon/core/settings_schema.py with a panel property is a property of scene.mimic with
 the schema's default, and what is set there reaches pipeline.Settings (scene.settings_from_scene).
 The command-line side: tests/python/test_settings_schema.py."""
 

@@ -119,29 +119,29 @@ class MIMIC_OT_abstract(_MimicRun, bpy.types.Operator):
         return f"Found {len(abstraction.constraints)} constraints and {len(abstraction.gaze)} gaze targets"
 
 
-class MIMIC_OT_retarget(_MimicRun, bpy.types.Operator):
+class _Retarget(_MimicRun):
+    use_stored = True  # Retarget keeps the constraint list as the user left it; Abstract & Retarget finds it anew
+
+    def run(self, context, progress):
+        clip, *_, data = scene.retarget(context, use_stored=self.use_stored, progress=progress)
+        _report_warnings(self, clip.warnings)
+        return _summary(data)
+
+
+class MIMIC_OT_retarget(_Retarget, bpy.types.Operator):
     """Retarget the source's motion onto the target, keeping the listed constraints"""
 
     bl_idname = "mimic.retarget"
     bl_label = "Retarget"
 
-    def run(self, context, progress):
-        clip, *_, data = scene.retarget(context, use_stored=True, progress=progress)
-        _report_warnings(self, clip.warnings)
-        return _summary(data)
 
-
-class MIMIC_OT_abstract_retarget(_MimicRun, bpy.types.Operator):
+class MIMIC_OT_abstract_retarget(_Retarget, bpy.types.Operator):
     """Find the constraints again, then Retarget, in one step (edits in the constraint list are replaced: """ \
         """use Retarget to keep them)"""
 
     bl_idname = "mimic.abstract_retarget"
     bl_label = "Abstract & Retarget"
-
-    def run(self, context, progress):
-        clip, *_, data = scene.retarget(context, use_stored=False, progress=progress)
-        _report_warnings(self, clip.warnings)
-        return _summary(data)
+    use_stored = False
 
 
 def _report_warnings(operator, warnings):

@@ -54,7 +54,7 @@ struct Stage {
   int frames() const { return clip->motion.num_frames; }
 };
 
-// Abstraction constraints -> retarget goals, as addon/pipeline.py retarget() does (without
+// Abstraction constraints -> retarget goals, as addon/core/pipeline.py retarget() does (without
 // the grasp orientations and carried objects). Returns false when a sensor or bone has no role.
 bool GoalsFromAbstraction(Stage* s, const AbstractionResult& abs) {
   auto role_of = [&](int joint) {

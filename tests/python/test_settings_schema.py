@@ -1,4 +1,4 @@
-"""Every field of addon/settings_schema.py is settable from cli.py and from batch.py (passed to
+"""Every field of addon/core/settings_schema.py is settable from cli.py and from batch.py (passed to
 every job's cli.py) and reaches pipeline.Settings and the core with the value given (issue 27:
 the test that would have caught batch.py refusing --gaze-cone). The panel side: blender_tests/test_settings_panel.py."""
 
