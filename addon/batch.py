@@ -78,27 +78,20 @@ class BatchError(Exception):
 # --------------------------------------------------------------------------- worker side
 
 def _load_mimic():
-    """The add-on package and its native module, once per process, found as cli.py finds it: the
-    copy Blender has from this folder (an extension `bl_ext.<repo>.mimic` or the legacy add-on
-    `mimic`), else an add-on `mimic` already loaded, else this folder loaded as `mimic`."""
+    """The add-on package and its native module, once per process, found by cli.py's own loader
+    (`cli._load_package`, run from the add-on folder HERE): the copy Blender has from that folder
+    (an extension `bl_ext.<repo>.mimic` or the legacy add-on `mimic`), else an add-on `mimic`
+    already loaded, else that folder loaded as `mimic`."""
     global _loaded_at
-    package = None
-    here = os.path.realpath(HERE)
-    for module in list(sys.modules.values()):
-        path = getattr(module, "__dict__", {}).get("__path__") or ()
-        if isinstance(path, (list, tuple)) and any(os.path.realpath(p) == here for p in path):
-            package = module
-            break
-    if package is None and "mimic" not in sys.modules:
-        if not os.path.isfile(os.path.join(HERE, "__init__.py")):
+    if __package__:  # imported from the package (a Dask worker running mimic.batch._task)
+        cli = importlib.import_module(f"{__package__}.cli")
+    else:  # run as a script (the batch's own process, a worker's --preload)
+        if not os.path.isfile(os.path.join(HERE, "cli.py")):
             raise RuntimeError(f"the Mimic add-on is not in {HERE}: set MIMIC_ADDON=<repo>/addon for the workers")
-        spec = importlib.util.spec_from_file_location("mimic", os.path.join(HERE, "__init__.py"),
-                                                      submodule_search_locations=[HERE])
-        module = importlib.util.module_from_spec(spec)
-        module.__addon_enabled__ = False  # loaded here, not enabled as an add-on (see cli._load_package)
-        sys.modules["mimic"] = module
-        spec.loader.exec_module(module)
-    package = package or sys.modules["mimic"]
+        spec = importlib.util.spec_from_file_location("_mimic_cli_loader", os.path.join(HERE, "cli.py"))
+        cli = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(cli)
+    package = cli._load_package()
     if _loaded_at is None:
         importlib.import_module(f"{package.__name__}.core.native")  # the compiled core, kept for every later job
         _loaded_at = time.time()
