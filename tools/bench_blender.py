@@ -83,17 +83,14 @@ def concatenated_bvh(path, frames):
 
 
 def load_mimic():
-    if "mimic" in sys.modules:
-        if not hasattr(bpy.types.Scene, "mimic"):
-            sys.modules["mimic"].register()
-        return sys.modules["mimic"]
+    """The add-on from this repository, registered: loaded by cli.py's own loader."""
     import importlib.util
-    spec = importlib.util.spec_from_file_location("mimic", os.path.join(REPO, "addon", "__init__.py"),
-                                                  submodule_search_locations=[os.path.join(REPO, "addon")])
-    mimic = importlib.util.module_from_spec(spec)
-    sys.modules["mimic"] = mimic
-    spec.loader.exec_module(mimic)
-    mimic.register()
+    spec = importlib.util.spec_from_file_location("_mimic_cli_loader", os.path.join(REPO, "addon", "cli.py"))
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    mimic = cli._load_package()
+    if not hasattr(bpy.types.Scene, "mimic"):
+        mimic.register()
     return mimic
 
 

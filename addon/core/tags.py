@@ -195,5 +195,5 @@ def prop_boxes(tags):
 def demo_tags_path():
     """The walkthrough's tags JSON: assets/demo_tags.json of the repository the add-on is linked
     from (tools/setup.sh links addon/ into Blender's add-ons)."""
-    here = os.path.dirname(os.path.realpath(__file__))
-    return os.path.join(os.path.dirname(here), "assets", "demo_tags.json")
+    addon = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))  # addon/core/tags.py
+    return os.path.join(os.path.dirname(addon), "assets", "demo_tags.json")
