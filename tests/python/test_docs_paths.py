@@ -1,5 +1,5 @@
 """Every path of the repository that the docs, the README and the code name exists: a moved or
-renamed file leaves no "see tools/x.py" behind (issue 27). Markdown links are checked too."""
+renamed file leaves no "see …" behind that points nowhere (issue 27). Markdown links are checked too."""
 
 import os
 import re
