@@ -5,7 +5,9 @@ own report (only its floor heights are read).
 Clips: generated push-ups, crawls and kneeling (tests/fixtures/floor_clips.py) from seeds 100 and 101,
 which only this test reads (development used seeds 1-20), at 60 fps; the generator's truth gives
 each hand's and knee's floor contacts. Each goes onto a child of 9 (derived from the clip:
-shorter limbs, a larger head) and onto a rig 15 % taller than the clip's body.
+shorter limbs, a larger head), onto a rig 15 % taller than the clip's body, and onto the clip's
+own body with arms 20 % shorter (floor_clips.short_armed: the body must lower or lean for the
+hands to reach the floor).
 
 Per clip and limb, on the source's contact frames: the result's hand or knee within 1 cm of the
 floor height the source's has (scaled by the legs' ratio), and travelling at most 1 cm. Run
@@ -25,10 +27,22 @@ from fixtures import holds_measure
 CLI = os.path.join(REPO, "addon", "cli.py")
 KINDS = ("pushup", "crawl", "kneel")
 TEST_SEEDS = (100, 101)
-TARGETS = ("age9", "taller15")
+TARGETS = ("age9", "taller15", "shortarms")
 CLIPS = [(k, s, t) for s in TEST_SEEDS for k in KINDS for t in TARGETS]
+# Crawls onto the short-armed body from seeds only these lines read: with 20 % shorter arms the
+# hands reach the floor only if the trunk pitches forward; the root shift alone (body_holds)
+# translates the body, so where hands and knees cannot both be kept it keeps none and the limbs do
+# what they can: the hands stay down, the knees lift 3-10 cm and slide up to 1.4 cm (issue 26,
+# item 2b: the spine and pelvis must move too). Those cases are strict xfails, so a fix shows.
+CLIPS += [("crawl", s, "shortarms") for s in (102, 103, 104, 105)]
+SHORT_ARM_GAP = {"height": {103, 104, 105}, "travel": {103, 104}}
 FLOOR_TOL_M = 0.01
 TRAVEL_TOL_M = 0.01
+
+
+def _known_gap(request, measure, kind, seed, target):
+    if target == "shortarms" and kind == "crawl" and seed in SHORT_ARM_GAP[measure]:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="knees lift: only a trunk pitch keeps hands and knees down"))
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +55,13 @@ def measured(tmp_path_factory):
         source = os.path.join(d, f"{kind}_{seed}.bvh")
         with open(source, "w", encoding="utf-8") as f:
             f.write(text)
-        who = ["--target-age", "9"] if target == "age9" else ["--target-stature", f"{1.15 * truth['body_height_m']:.4f}"]
+        if target == "shortarms":
+            rig = os.path.join(d, f"{kind}_{seed}_shortarms.bvh")
+            with open(rig, "w", encoding="utf-8") as f:
+                f.write(floor_clips.short_armed(text, truth, 0.8))
+            who = ["--target-bvh", rig]
+        else:
+            who = ["--target-age", "9"] if target == "age9" else ["--target-stature", f"{1.15 * truth['body_height_m']:.4f}"]
         bvh, rep = os.path.join(d, f"{name}.out.bvh"), os.path.join(d, f"{name}.report.json")
         r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", source, *who, "--export-bvh", bvh, "--report", rep],
                            capture_output=True, text=True, timeout=300)
@@ -55,16 +75,21 @@ def measured(tmp_path_factory):
     return rows
 
 
-@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=[f"{k}_{s}_{t}" for k, s, t in CLIPS])
-def test_hands_and_knees_rest_on_the_floor(measured, kind, seed, target):
+_IDS = [f"{k}_{s}_{t}" for k, s, t in CLIPS]
+
+
+@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=_IDS)
+def test_hands_and_knees_rest_on_the_floor(request, measured, kind, seed, target):
+    _known_gap(request, "height", kind, seed, target)
     m = measured[f"{kind}_{seed}_{target}"]
     assert sum(r["contacts"] for r in m["limbs"].values()) > 0, "the truth lists no contact"
     for limb, r in m["limbs"].items():
         assert r["height_m"] <= FLOOR_TOL_M, (limb, r)
 
 
-@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=[f"{k}_{s}_{t}" for k, s, t in CLIPS])
-def test_hands_and_knees_do_not_slide(measured, kind, seed, target):
+@pytest.mark.parametrize("kind,seed,target", CLIPS, ids=_IDS)
+def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
+    _known_gap(request, "travel", kind, seed, target)
     m = measured[f"{kind}_{seed}_{target}"]
     for limb, r in m["limbs"].items():
         assert r["travel_m"] <= TRAVEL_TOL_M, (limb, r)
