@@ -8,7 +8,7 @@ Blender's version (every other module calls these functions).
   object explicit and assigns it. 5.0 removed the legacy `Action.fcurves` / `groups` / `id_root`.
 * Selecting a bone for an operator: `Bone.select` before 5.0, `PoseBone.select` from 5.0.
 * Blender as a binary or as a Python module (bpy from PyPI): how to start another of the same.
-* GLB export (from 4.4); the glTF importer's action names (one per animation from 4.4, one per animation and object before).
+* The glTF importer's action names (one per animation from 4.4, one per animation and object before).
 """
 
 import ctypes
@@ -19,9 +19,6 @@ import bpy
 
 SLOTTED = bpy.app.version >= (4, 4, 0)  # actions with slots, layers, strips and channelbags
 POSE_BONE_SELECT = bpy.app.version >= (5, 0, 0)  # selection state moved from Bone to PoseBone
-# 4.3's glTF exporter wrote the rest pose instead of the retargeted action in Mimic's runs (its
-# FBX exporter did not): GLB export is offered from 4.4 (docs/formats.md).
-GLB_EXPORT = bpy.app.version >= (4, 4, 0)
 
 
 def _played_slot(action, obj):

@@ -514,9 +514,6 @@ def plan(args, blender):
     clips = find_clips(args.clips)
     if not clips:
         raise BatchError(f"no clips (.bvh, .fbx, .glb, .gltf) in {' '.join(args.clips)}")
-    if blender and args.export_glb and not importlib.import_module(f"{_load_mimic().__name__}.anim").GLB_EXPORT:
-        raise BatchError(f"--export-glb needs Blender 4.4 or later (this is {bpy.app.version_string}); "
-                         f"--export-fbx works here")
     if not blender:
         for flag, value in (("--target-file", args.target_file), ("--export-fbx", args.export_fbx),
                             ("--export-glb", args.export_glb)):

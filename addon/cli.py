@@ -161,9 +161,6 @@ def run_in_blender(args):
     bridge, outputs, tag_objects, tags = (_module(n) for n in ("bridge", "outputs", "tag_objects", "tags"))
     mimic_scene = _module("scene")
     MimicError = _module("errors").MimicError
-    if args.export_glb and not _module("anim").GLB_EXPORT:
-        raise MimicError(f"--export-glb needs Blender 4.4 or later (this is {bpy.app.version_string}: its glTF "
-                         f"exporter writes the rest pose, not the action); --export-fbx works here")
     if not bpy.data.filepath:
         # No scene given: start from an empty one rather than the default cube, camera and light.
         bpy.ops.wm.read_factory_settings(use_empty=True)

@@ -276,8 +276,12 @@ def export_target(context, arm, path, fmt):
                 export_animation_mode="ACTIVE_ACTIONS", export_force_sampling=True, export_frame_step=1,
                 export_optimize_animation_size=False, export_def_bones=True, export_anim_slide_to_zero=False,
                 export_frame_range=False, export_nla_strips_merged_animation_name=action.name,
-                # On 4.3 the reset (between actions; there is one) puts the rest pose in the sampled keys.
-                export_reset_pose_bones=False)
+                # The played action only: by default ("Export all Armature Actions") every action
+                # in the file with a bone channel is sampled on the one exported armature too (the
+                # source clip's among them) and merged into the one animation, the first by name
+                # winning each channel: 4.3 wrote the pose sampled while "<clip>" (the source's
+                # action, sorted before "<clip>.mimic") was assigned to the target, its rest pose.
+                export_anim_single_armature=False, export_reset_pose_bones=False)
         os.replace(tmp, path)
     finally:
         scene.name = scene_name

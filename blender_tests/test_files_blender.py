@@ -187,7 +187,9 @@ def _check_export(path, data, deform, fmt, result):
     """Re-import an export; every constraint within 1 mm by Blender's evaluation of the re-imported
     armature, and every mapped bone within 1 mm of where the result in Blender had it (`result`:
     heads by bone; its feet are on the floor). Returns (worst error, drift), metres."""
-    from mimic import scene_files
+    from mimic import gltf_info, scene_files
+    if fmt == "glb":  # the retargeted action only, under its own name
+        assert [n for n, _ in gltf_info.animations(path)] == [data["input"]["clip"] + ".mimic"], gltf_info.animations(path)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     arm, _, fps = scene_files.import_clip(bpy.context, path)
     assert fps == data["input"]["fps"], (fps, data["input"]["fps"])
@@ -262,13 +264,8 @@ def _source_floor():
 def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, animation, target, deform):
     path, name = (target.split(":") + [None])[:2]
     target_arg = files[path] + (f":{name}" if name else "")
-    from mimic import anim
-    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in (("fbx", "glb") if anim.GLB_EXPORT else ("fbx",))}
+    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in ("fbx", "glb")}
     args = ["--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"]]
-    if not anim.GLB_EXPORT:  # refused in one line, nothing written
-        r = cli(*args, "--export-fbx", outs["fbx"], "--export-glb", str(tmp_path / "result.glb"))
-        assert r.returncode == 2 and "--export-glb needs Blender 4.4 or later" in r.stderr, r.stderr[-2000:]
-        assert not os.listdir(tmp_path)
     r = cli(*args, *[a for fmt, out in outs.items() for a in (f"--export-{fmt}", out)],
             "--report", str(tmp_path / "r.json"), "--out", str(tmp_path / "r.blend"))
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
@@ -332,9 +329,8 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
                   "leg's 'LowerLeg.l' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted); "
                   "right foot 'Foot.r'")
     outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
-    from mimic import anim
-    glb = ["--export-glb", outs[1]] if anim.GLB_EXPORT else []
-    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], *glb, "--report", outs[2], "--export-bvh", outs[3])
+    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], "--export-glb", outs[1], "--report", outs[2],
+            "--export-bvh", outs[3])
     lines = [x for x in r.stderr.splitlines() if x.startswith("mimic:")]
     assert r.returncode == 2, r.stderr[-2000:]
     assert len(lines) == 1 and expect in lines[0], r.stderr[-2000:]
@@ -367,11 +363,8 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     out = tmp_path / "out"
     cmd = [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", os.path.join(REPO, "addon", "batch.py"),
            "--", str(library), "--out", str(out), "--target-file", f"{blend}:Hero", files["hero.glb"],
-           "--tags", files["tags"], "--export-fbx", "--workers", "2", "--no-plots"]
-    from mimic import anim
-    exports = ["result.fbx"] + (["result.glb"] if anim.GLB_EXPORT else [])
-    if anim.GLB_EXPORT:
-        cmd.append("--export-glb")
+           "--tags", files["tags"], "--export-fbx", "--export-glb", "--workers", "2", "--no-plots"]
+    exports = ["result.fbx", "result.glb"]
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     killed, deadline = None, time.time() + 900
