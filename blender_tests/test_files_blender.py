@@ -25,7 +25,7 @@ SCREW = os.path.join(SHARED_DATA, "bvh", "cmu_14_04_drink_soda_screw_cap.bvh")
 MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head", "offset": [0, -0.10, 0.01],
                                  "epsilon": 0.15}]}
 CONTACT_TOL_M = rigs.CONTACT_TOL_M  # 1 mm, as Blender evaluates the re-imported bones
-FLOOR_TOL_M = rigs.FLOOR_TOL_M
+FLOOR_TOL_M = 0.02  # the result's feet against the source's floor: -1.27 to -1.76 cm here (3 cm in test_production_rigs)
 GLB_RATES = {"drink_24fps": 5, "drink_30fps": 4, "drink_60fps": 2}  # animation -> every n-th frame of 120 fps
 
 
@@ -120,11 +120,16 @@ def files(tmp_path_factory, mimic):
     screw.name, screw.use_fake_user = "screw_cap", True
     performer.animation_data.action.use_fake_user = True
     bpy.data.objects.remove(other)
-    _select_only([performer])
+    # With a mesh it deforms, as a library's FBX with its character: the file's bind pose is the
+    # BVH's rest. Without one, Blender's exporter writes the pose of the current frame as the bones'
+    # rest, and Mimic reads flat feet from the rest pose (docs/formats.md: 3.4 cm higher hips).
+    _select_only([performer, _skin(performer, "hip")])
     out["takes.fbx"] = str(d / "takes.fbx")
-    # Leaf bones hold the BVH's end sites (toe tips: the floor), as Mixamo's *_End bones do.
-    bpy.ops.export_scene.fbx(filepath=out["takes.fbx"], use_selection=True, object_types={"ARMATURE"},
-                             add_leaf_bones=True, bake_anim_use_all_actions=True, bake_anim_use_nla_strips=False)
+    # Leaf bones hold the BVH's end sites (toe tips: the floor), as Mixamo's *_End bones do; every
+    # frame keyed as the BVH has it (no key reduction): the same motion as moves.glb/drink_30fps.
+    bpy.ops.export_scene.fbx(filepath=out["takes.fbx"], use_selection=True, object_types={"ARMATURE", "MESH"},
+                             add_leaf_bones=True, bake_anim_use_all_actions=True, bake_anim_use_nla_strips=False,
+                             bake_anim_simplify_factor=0.0)
     # Characters: Mixamo-style as GLB (metres) and FBX (centimetres, Y up), Rigify in a .blend.
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _load_addon()
@@ -280,6 +285,36 @@ def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, anim
         print(f"\n{clip}/{animation} -> {target} -> {fmt}: worst constraint {worst * 1000:.4f} mm after re-import, "
               f"feet {off * 100:+.2f} cm from the source's floor, bones {drift * 1000:.4f} mm from the "
               f"result in Blender, {data['input']['frames']} frames @ {data['input']['fps']:g} fps")
+
+
+SAME_MOTION_TOL_M = 0.5e-3  # one motion through FBX and through GLB: 0.18 mm apart (51 mm with a mesh-less FBX)
+
+
+def test_one_motion_from_fbx_and_from_glb_gives_one_result(files, clean_scene, tmp_path):
+    """takes.fbx/drink and moves.glb/drink_30fps are the same 30 fps motion on the same rest pose:
+    onto the same character they give the same floors and the same bones, frame for frame, as
+    Blender evaluates the results (an FBX clip once stood the character 3.4 cm higher)."""
+    got = {}
+    for clip, animation in (("takes.fbx", "drink"), ("moves.glb", "drink_30fps")):
+        out = tmp_path / os.path.splitext(clip)[0]
+        r = cli("--clip", files[clip], "--animation", animation, "--target-file", files["hero.glb"],
+                "--tags", files["tags"], "--report", f"{out}.json", "--out", f"{out}.blend")
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        data = json.loads(open(f"{out}.json").read())
+        bpy.ops.wm.open_mainfile(filepath=f"{out}.blend")
+        from mimic import anim
+        arm = bpy.data.objects["Hero"]
+        start = int(round(anim.played_action(arm).frame_range[0]))
+        bones = sorted({v[1] for v in data["input"]["bone_map"].values() if v[1]})
+        heads, _, _ = rigs._evaluated(arm, [start + f for f in range(data["input"]["frames"])], bones)
+        got[clip] = data, heads
+    (fbx, a), (glb, b) = got["takes.fbx"], got["moves.glb"]
+    assert (fbx["input"]["fps"], fbx["input"]["frames"]) == (glb["input"]["fps"], glb["input"]["frames"]) == (30.0, 126)
+    floors = [abs(fbx["feet"][k] - glb["feet"][k]) for k in ("source_floor", "target_floor")]
+    apart = max(float(np.linalg.norm(a[n] - b[n], axis=1).max()) for n in a)
+    assert max(floors) <= SAME_MOTION_TOL_M and apart <= SAME_MOTION_TOL_M, (floors, apart)
+    print(f"\nfbx vs glb of one motion onto hero.glb: floors {max(floors) * 1000:.4f} mm apart, "
+          f"bones {apart * 1000:.4f} mm apart over {len(a)} bones x 126 frames")
 
 
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
