@@ -9,6 +9,7 @@ is read again by Blender's importer and measured by Blender's evaluation: every 
 import json
 import math
 import os
+import shutil
 import subprocess
 
 import bpy
@@ -315,6 +316,69 @@ def test_one_motion_from_fbx_and_from_glb_gives_one_result(files, clean_scene, t
     assert max(floors) <= SAME_MOTION_TOL_M and apart <= SAME_MOTION_TOL_M, (floors, apart)
     print(f"\nfbx vs glb of one motion onto hero.glb: floors {max(floors) * 1000:.4f} mm apart, "
           f"bones {apart * 1000:.4f} mm apart over {len(a)} bones x 126 frames")
+
+
+GODOT = shutil.which("godot3")  # Debian 12's Godot 3.2 (not in Debian 13's root, where 4.3 runs)
+XVFB_RUN = shutil.which("xvfb-run")  # its editor and player need an X display
+GODOT_TOL_M = 1e-5  # Godot's float32 transforms against Blender's evaluation of the same file: 3.6 µm seen
+
+
+def _godot(project, *args):
+    r = subprocess.run([XVFB_RUN, "-a", GODOT, "--path", str(project), "--audio-driver", "Dummy", *args],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "ERROR res://" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
+    return r.stdout
+
+
+def _bone_key(name):
+    """Godot 3.2's importer renames bones (mixamorig:LeftHand -> mixamorig_left_hand): letters and digits."""
+    return "".join(ch for ch in name.lower() if ch.isalnum())
+
+
+def test_godot_plays_the_exported_glb_as_blender_does(files, clean_scene, tmp_path):
+    """The GLB cli.py writes, imported by Godot 3 (its editor's importer, headless under Xvfb) and
+    played there: every bone at every frame where Blender's evaluation of the same file has it.
+    Godot's importer resamples animations at its "Animation > FPS" (15 by default: up to 36 mm
+    between keys here); the project imports at the clip's rate, as docs/formats.md says to."""
+    if GODOT is None or XVFB_RUN is None:
+        pytest.skip("godot3 or xvfb-run is not installed (apt-get install godot3 xvfb on Debian 12; "
+                    "not in Debian 13's root, where Blender 4.3 runs)")
+    project = tmp_path / "godot"
+    project.mkdir()
+    r = cli("--clip", files["takes.fbx"], "--animation", "drink", "--target-file", files["hero.glb"],
+            "--tags", files["tags"], "--export-glb", str(project / "hero.glb"), "--report", str(tmp_path / "r.json"))
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    data = json.loads((tmp_path / "r.json").read_text())
+    fps = data["input"]["fps"]
+    (project / "project.godot").write_text('config_version=4\n\n[application]\n\nconfig/name="mimic_glb"\n')
+    (project / "hero.glb.import").write_text(
+        '[remap]\n\nimporter="scene"\n\n[deps]\n\nsource_file="res://hero.glb"\n\n'
+        f'[params]\n\nanimation/fps={fps:g}\nanimation/optimizer/enabled=false\n')
+    shutil.copy(os.path.join(os.path.dirname(__file__), "godot_bones.gd"), project / "godot_bones.gd")
+    from mimic import scene_files
+    arm, _, _ = scene_files.import_clip(bpy.context, str(project / "hero.glb"))
+    first, last = bpy.context.scene.frame_start, bpy.context.scene.frame_end
+    (project / "sample.cfg").write_text(f"[sample]\n\nfps={fps:g}\nfirst={first}\nlast={last}\n")
+    _godot(project, "--editor", "--quit")  # the import
+    out = _godot(project, "-s", "godot_bones.gd").splitlines()
+    version = subprocess.run([GODOT, "--version"], capture_output=True, text=True).stdout.strip()
+    anim_line = next(x for x in out if x.startswith("ANIM "))
+    assert abs(float(anim_line.split()[-1]) - last / fps) < 1e-4, anim_line  # the clip's last frame, in seconds
+    godot = {}
+    for line in out:
+        if line.startswith("BONE "):
+            _, frame, name, x, y, z = line.split()
+            godot[int(frame), _bone_key(name)] = np.array([float(x), -float(z), float(y)])  # Y up -> Z up
+    worst = 0.0
+    for frame in range(first, last + 1):
+        bpy.context.scene.frame_set(frame)
+        for pb in arm.pose.bones:
+            p = np.array(arm.matrix_world @ pb.head)
+            worst = max(worst, float(np.linalg.norm(godot.pop((frame, _bone_key(pb.name))) - p)))
+    assert not godot, sorted(godot)[:5]  # every bone Godot has, Blender has, and the other way
+    assert worst <= GODOT_TOL_M, worst
+    print(f"\nGodot {version} plays {os.path.basename(files['takes.fbx'])}/drink's GLB: "
+          f"{len(arm.pose.bones)} bones x {last - first + 1} frames within {worst * 1000:.4f} mm of Blender's evaluation")
 
 
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
