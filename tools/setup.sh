@@ -12,7 +12,8 @@ sudo_cmd=""
 packages=(cmake g++ clang libclang-rt-14-dev libeigen3-dev googletest libgtest-dev libbenchmark-dev
           python3-dev python3-venv python3-numpy python3-pytest python3-matplotlib python3-jsonschema
           xvfb xdotool x11-utils assimp-testmodels python3-distributed python3-tqdm python3-psutil
-          debootstrap unzip clang-format)
+          debootstrap unzip clang-format
+          godot3)  # Godot 3.2: blender_tests plays the exported GLB in it (docs/formats.md)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
