@@ -5,7 +5,7 @@ import time
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import bake, bone_map_file, bridge, scene, tag_objects, tags
+from . import anim, bake, bone_map_file, bridge, scene, scene_files, tag_objects, tags
 from . import report as mimic_report
 from .errors import MimicError
 
@@ -485,13 +485,118 @@ class MIMIC_OT_load_bone_map(_BoneMapFileOperator, bpy.types.Operator, ImportHel
         return {"FINISHED"}
 
 
+class MIMIC_OT_import_clip(bpy.types.Operator, ImportHelper):
+    """Import a motion clip from an FBX or glTF/GLB file (Blender's importers) as Mimic's source,
+    at the clip's own frame rate"""
+
+    bl_idname = "mimic.import_clip"
+    bl_label = "Import Clip (FBX/glTF)"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filename_ext = ".fbx"
+    filter_glob: bpy.props.StringProperty(default="*.fbx;*.glb;*.gltf", options={"HIDDEN"})
+    animation: bpy.props.StringProperty(
+        name="Animation", default="",
+        description="The take or animation to import (empty: the file's only one; a refusal lists them)")
+
+    def execute(self, context):
+        _begin_messages()
+        try:
+            obj, clip, fps = scene_files.import_clip(context, self.filepath, self.animation or None)
+        except MimicError as err:
+            report(self, "ERROR", str(err))
+            return {"CANCELLED"}
+        scene = context.scene
+        if hasattr(scene, "mimic"):
+            scene.mimic.source = obj
+        frame_timelines(context)
+        report(self, "INFO", f"Imported clip '{clip}' on '{obj.name}' at {fps:g} fps; scene frames "
+                             f"{scene.frame_start}-{scene.frame_end}")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_import_character(bpy.types.Operator, ImportHelper):
+    """Import a character (its armature and the meshes it deforms) from a .blend, FBX or glTF/GLB
+    file as Mimic's target; its own animations are dropped"""
+
+    bl_idname = "mimic.import_character"
+    bl_label = "Import Character"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filename_ext = ".glb"
+    filter_glob: bpy.props.StringProperty(default="*.blend;*.fbx;*.glb;*.gltf", options={"HIDDEN"})
+    object_name: bpy.props.StringProperty(
+        name="Armature", default="", description="The armature object to take (empty: the file's only one)")
+
+    def execute(self, context):
+        _begin_messages()
+        spec = f"{self.filepath}:{self.object_name}" if self.object_name else self.filepath
+        try:
+            arm = scene_files.import_target(context, spec)
+        except MimicError as err:
+            report(self, "ERROR", str(err))
+            return {"CANCELLED"}
+        if hasattr(context.scene, "mimic"):
+            context.scene.mimic.target = arm
+        report(self, "INFO", f"Imported character '{arm.name}' ({len(arm.data.bones)} bones) from {self.filepath}")
+        return {"FINISHED"}
+
+
+class _ExportTarget(ExportHelper):
+    """Write Mimic's target with the action it plays (the retargeted one) for a game engine."""
+
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        s = getattr(context.scene, "mimic", None)
+        if s is None or s.target is None:
+            return False
+        return anim.played_action(s.target) is not None
+
+    def execute(self, context):
+        _begin_messages()
+        arm = context.scene.mimic.target
+        try:
+            scene_files.export_target(context, arm, self.filepath, self.file_format)
+        except MimicError as err:
+            report(self, "ERROR", str(err))
+            return {"CANCELLED"}
+        except RuntimeError as err:  # the exporter's own failure, one line
+            report(self, "ERROR", f"{self.filepath}: Blender could not write it ({str(err).strip().splitlines()[-1]})")
+            return {"CANCELLED"}
+        report(self, "INFO", f"Wrote '{arm.name}' with '{anim.played_action(arm).name}' to {self.filepath}")
+        return {"FINISHED"}
+
+
+class MIMIC_OT_export_fbx(_ExportTarget, bpy.types.Operator):
+    """Write the target with its retargeted action as FBX (deform bones, every frame keyed)"""
+
+    bl_idname = "mimic.export_fbx"
+    bl_label = "Export FBX"
+    filename_ext = ".fbx"
+    file_format = "fbx"
+    filter_glob: bpy.props.StringProperty(default="*.fbx", options={"HIDDEN"})
+
+
+class MIMIC_OT_export_glb(_ExportTarget, bpy.types.Operator):
+    """Write the target with its retargeted action as GLB (deform bones, every frame keyed)"""
+
+    bl_idname = "mimic.export_glb"
+    bl_label = "Export GLB"
+    filename_ext = ".glb"
+    file_format = "glb"
+    filter_glob: bpy.props.StringProperty(default="*.glb", options={"HIDDEN"})
+
+
 def _menu_import(self, _context):
     self.layout.operator(MIMIC_OT_import_bvh.bl_idname, text="BVH (Mimic) (.bvh)")
 
 
 classes = (MIMIC_OT_import_bvh, MIMIC_OT_tag_selected, MIMIC_OT_select_tag, MIMIC_OT_abstract, MIMIC_OT_retarget,
            MIMIC_OT_abstract_retarget, MIMIC_OT_jump_to_constraint, MIMIC_OT_add_mouth, MIMIC_OT_save_bone_map,
-           MIMIC_OT_load_bone_map, MIMIC_OT_demo_props, MIMIC_OT_frame_result)
+           MIMIC_OT_load_bone_map, MIMIC_OT_demo_props, MIMIC_OT_frame_result, MIMIC_OT_import_clip,
+           MIMIC_OT_import_character, MIMIC_OT_export_fbx, MIMIC_OT_export_glb)
 
 
 def add_menu_entries():

@@ -42,6 +42,9 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
             col.label(text=settings.bl_rna.properties[prop].name)
             col.prop(settings, prop, text="")
         layout.operator("mimic.import_bvh", text="Import BVH", icon="IMPORT")
+        row = layout.row(align=True)
+        row.operator("mimic.import_clip", text="Clip FBX/glTF", icon="IMPORT")
+        row.operator("mimic.import_character", text="Character", icon="IMPORT")
         col = layout.column(align=True)
         row = col.row(align=True)
         row.scale_y = 1.3
@@ -49,6 +52,9 @@ class MIMIC_PT_main(_SidebarTab, bpy.types.Panel):
         row.operator("mimic.retarget", icon="ARMATURE_DATA")
         col.operator("mimic.abstract_retarget", icon="PLAY")
         col.operator("mimic.frame_result", icon="ZOOM_ALL")
+        row = layout.row(align=True)
+        row.operator("mimic.export_fbx", text="Export FBX", icon="EXPORT")
+        row.operator("mimic.export_glb", text="Export GLB", icon="EXPORT")
         # One status row, always drawn: when it came and went, the panels below moved under the
         # pointer (a click aimed at Fixed landed on Add Mouth Site).
         layout.label(**status_line(context))

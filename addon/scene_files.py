@@ -54,7 +54,9 @@ def _import(context, path, ext):
     objects, actions = set(bpy.data.objects), set(bpy.data.actions)
     try:
         if ext == ".fbx":
-            bpy.ops.import_scene.fbx(filepath=path, use_anim=True)
+            # FBX time 0 is frame 0, as Blender's exporter writes it and glTF's importer reads
+            # it (the importer's default offset of 1 put an exported result a frame later).
+            bpy.ops.import_scene.fbx(filepath=path, use_anim=True, anim_offset=0.0)
         elif ext in (".glb", ".gltf"):
             bpy.ops.import_scene.gltf(filepath=path)
         else:

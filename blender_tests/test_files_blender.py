@@ -381,6 +381,47 @@ def test_godot_plays_the_exported_glb_as_blender_does(files, clean_scene, tmp_pa
           f"{len(arm.pose.bones)} bones x {last - first + 1} frames within {worst * 1000:.4f} mm of Blender's evaluation")
 
 
+def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean_scene, tmp_path):
+    """The sidebar's buttons (operators) on the same files: Clip FBX/glTF (a take named, or the
+    refusal that lists them), Character, Add Mouth Site, Abstract + Retarget, Export FBX / GLB;
+    each export read back by Blender's importer: every mapped bone where the result had it, the
+    one animation at the clip's rate."""
+    from mimic import anim, scene_files
+    ops = bpy.ops.mimic
+    settings = bpy.context.scene.mimic
+    with pytest.raises(RuntimeError, match=r"takes\.fbx: 2 animations \(drink, screw_cap\): pick one"):
+        ops.import_clip(filepath=files["takes.fbx"])
+    assert settings.source is None and not [o for o in bpy.data.objects if o.type == "ARMATURE"]
+    assert ops.import_clip(filepath=files["takes.fbx"], animation="drink") == {"FINISHED"}
+    assert settings.source is not None and bpy.context.scene.render.fps == 30
+    with pytest.raises(RuntimeError, match=r"rigify\.blend: no armature 'Hero' in it \(armatures: rig\)"):
+        ops.import_character(filepath=files["rigify.blend"], object_name="Hero")
+    assert not ops.export_glb.poll()  # no target yet
+    assert ops.import_character(filepath=files["hero.glb"]) == {"FINISHED"}
+    target = settings.target
+    assert target.name == "Hero" and not ops.export_fbx.poll()  # it plays nothing yet
+    assert ops.add_mouth() == {"FINISHED"}
+    assert ops.abstract_retarget() == {"FINISHED"}
+    action = anim.played_action(target)
+    assert action.name == "takes/drink.mimic"
+    start, end = (int(round(x)) for x in action.frame_range)
+    frames = list(range(start, end + 1, 3))
+    bones = sorted({i.target_bone for i in settings.bone_map if i.target_bone})
+    result, _, _ = rigs._evaluated(target, frames, bones)
+    outs = {}
+    for fmt in ("fbx", "glb"):
+        outs[fmt] = str(tmp_path / f"hero_drink.{fmt}")
+        assert getattr(ops, f"export_{fmt}")(filepath=outs[fmt]) == {"FINISHED"}
+    for fmt, path in outs.items():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        arm, clip, fps = scene_files.import_clip(bpy.context, path)
+        assert fps == 30.0 and bpy.context.scene.frame_start == start and bpy.context.scene.frame_end == end
+        got, _, _ = rigs._evaluated(arm, frames, bones)
+        drift = max(float(np.linalg.norm(got[n] - result[n], axis=1).max()) for n in bones)
+        assert drift <= CONTACT_TOL_M, (fmt, drift)
+        print(f"\nsidebar: {fmt} export of {clip}: {len(bones)} bones within {drift * 1000:.4f} mm of the result")
+
+
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
                                   "unknown_object", "feet_apart"])
 def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path, case):
