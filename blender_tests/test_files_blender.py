@@ -324,8 +324,11 @@ GODOT_TOL_M = 1e-5  # Godot's float32 transforms against Blender's evaluation of
 
 
 def _godot(project, *args):
+    """Run Godot on the project under its own X display, with its own settings and caches (its
+    editor's are per user: two runs at once shared them)."""
+    home = {f"XDG_{k}_HOME": str(project.parent / "godot-home" / k.lower()) for k in ("CONFIG", "DATA", "CACHE")}
     r = subprocess.run([XVFB_RUN, "-a", GODOT, "--path", str(project), "--audio-driver", "Dummy", *args],
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=300, env={**os.environ, **home})
     assert r.returncode == 0 and "ERROR res://" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
     return r.stdout
 
@@ -359,7 +362,13 @@ def test_godot_plays_the_exported_glb_as_blender_does(files, clean_scene, tmp_pa
     arm, _, _ = scene_files.import_clip(bpy.context, str(project / "hero.glb"))
     first, last = bpy.context.scene.frame_start, bpy.context.scene.frame_end
     (project / "sample.cfg").write_text(f"[sample]\n\nfps={fps:g}\nfirst={first}\nlast={last}\n")
-    _godot(project, "--editor", "--quit")  # the import
+    # The import: Godot 3.2's "--editor --quit" can quit before its importer ends (godotengine/godot
+    # #42746; it crashed so once in three runs at once); exporting a resource pack imports first.
+    (project / "export_presets.cfg").write_text(
+        '[preset.0]\n\nname="pack"\nplatform="Linux/X11"\nrunnable=true\nexport_filter="all_resources"\n'
+        'include_filter=""\nexclude_filter=""\nexport_path=""\n\n[preset.0.options]\n')
+    _godot(project, "--export-pack", "pack", str(tmp_path / "hero.pck"))
+    assert len(list((project / ".import").glob("hero.glb-*.scn"))) == 1
     out = _godot(project, "-s", "godot_bones.gd").splitlines()
     version = subprocess.run([GODOT, "--version"], capture_output=True, text=True).stdout.strip()
     anim_line = next(x for x in out if x.startswith("ANIM "))
