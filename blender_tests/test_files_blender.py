@@ -9,6 +9,7 @@ is read again by Blender's importer and measured by Blender's evaluation: every 
 import json
 import math
 import os
+import shutil
 import subprocess
 
 import bpy
@@ -25,7 +26,7 @@ SCREW = os.path.join(SHARED_DATA, "bvh", "cmu_14_04_drink_soda_screw_cap.bvh")
 MOUTH = {"units": "m", "tags": [{"name": "mouth", "type": "SELF", "bone": "head", "offset": [0, -0.10, 0.01],
                                  "epsilon": 0.15}]}
 CONTACT_TOL_M = rigs.CONTACT_TOL_M  # 1 mm, as Blender evaluates the re-imported bones
-FLOOR_TOL_M = rigs.FLOOR_TOL_M
+FLOOR_TOL_M = 0.02  # the result's feet against the source's floor: -1.27 to -1.76 cm here (3 cm in test_production_rigs)
 GLB_RATES = {"drink_24fps": 5, "drink_30fps": 4, "drink_60fps": 2}  # animation -> every n-th frame of 120 fps
 
 
@@ -120,11 +121,16 @@ def files(tmp_path_factory, mimic):
     screw.name, screw.use_fake_user = "screw_cap", True
     performer.animation_data.action.use_fake_user = True
     bpy.data.objects.remove(other)
-    _select_only([performer])
+    # With a mesh it deforms, as a library's FBX with its character: the file's bind pose is the
+    # BVH's rest. Without one, Blender's exporter writes the pose of the current frame as the bones'
+    # rest, and Mimic reads flat feet from the rest pose (docs/formats.md: 3.4 cm higher hips).
+    _select_only([performer, _skin(performer, "hip")])
     out["takes.fbx"] = str(d / "takes.fbx")
-    # Leaf bones hold the BVH's end sites (toe tips: the floor), as Mixamo's *_End bones do.
-    bpy.ops.export_scene.fbx(filepath=out["takes.fbx"], use_selection=True, object_types={"ARMATURE"},
-                             add_leaf_bones=True, bake_anim_use_all_actions=True, bake_anim_use_nla_strips=False)
+    # Leaf bones hold the BVH's end sites (toe tips: the floor), as Mixamo's *_End bones do; every
+    # frame keyed as the BVH has it (no key reduction): the same motion as moves.glb/drink_30fps.
+    bpy.ops.export_scene.fbx(filepath=out["takes.fbx"], use_selection=True, object_types={"ARMATURE", "MESH"},
+                             add_leaf_bones=True, bake_anim_use_all_actions=True, bake_anim_use_nla_strips=False,
+                             bake_anim_simplify_factor=0.0)
     # Characters: Mixamo-style as GLB (metres) and FBX (centimetres, Y up), Rigify in a .blend.
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _load_addon()
@@ -189,6 +195,9 @@ def _check_export(path, data, deform, fmt, result):
     armature, and every mapped bone within 1 mm of where the result in Blender had it (`result`:
     heads by bone; its feet are on the floor). Returns (worst error, drift), metres."""
     from mimic.blender import scene_files
+    from mimic.core import gltf_info
+    if fmt == "glb":  # the retargeted action only, under its own name
+        assert [n for n, _ in gltf_info.animations(path)] == [data["input"]["clip"] + ".mimic"], gltf_info.animations(path)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     arm, _, fps = scene_files.import_clip(bpy.context, path)
     assert fps == data["input"]["fps"], (fps, data["input"]["fps"])
@@ -263,13 +272,8 @@ def _source_floor():
 def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, animation, target, deform):
     path, name = (target.split(":") + [None])[:2]
     target_arg = files[path] + (f":{name}" if name else "")
-    from mimic.blender import anim
-    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in (("fbx", "glb") if anim.GLB_EXPORT else ("fbx",))}
+    outs = {fmt: str(tmp_path / f"result.{fmt}") for fmt in ("fbx", "glb")}
     args = ["--clip", files[clip], "--animation", animation, "--target-file", target_arg, "--tags", files["tags"]]
-    if not anim.GLB_EXPORT:  # refused in one line, nothing written
-        r = cli(*args, "--export-fbx", outs["fbx"], "--export-glb", str(tmp_path / "result.glb"))
-        assert r.returncode == 2 and "--export-glb needs Blender 4.4 or later" in r.stderr, r.stderr[-2000:]
-        assert not os.listdir(tmp_path)
     r = cli(*args, *[a for fmt, out in outs.items() for a in (f"--export-{fmt}", out)],
             "--report", str(tmp_path / "r.json"), "--out", str(tmp_path / "r.blend"))
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
@@ -284,6 +288,149 @@ def test_round_trip_through_fbx_and_glb(files, clean_scene, tmp_path, clip, anim
         print(f"\n{clip}/{animation} -> {target} -> {fmt}: worst constraint {worst * 1000:.4f} mm after re-import, "
               f"feet {off * 100:+.2f} cm from the source's floor, bones {drift * 1000:.4f} mm from the "
               f"result in Blender, {data['input']['frames']} frames @ {data['input']['fps']:g} fps")
+
+
+SAME_MOTION_TOL_M = 0.5e-3  # one motion through FBX and through GLB: 0.18 mm apart (51 mm with a mesh-less FBX)
+
+
+def test_one_motion_from_fbx_and_from_glb_gives_one_result(files, clean_scene, tmp_path):
+    """takes.fbx/drink and moves.glb/drink_30fps are the same 30 fps motion on the same rest pose:
+    onto the same character they give the same floors and the same bones, frame for frame, as
+    Blender evaluates the results (an FBX clip once stood the character 3.4 cm higher)."""
+    got = {}
+    for clip, animation in (("takes.fbx", "drink"), ("moves.glb", "drink_30fps")):
+        out = tmp_path / os.path.splitext(clip)[0]
+        r = cli("--clip", files[clip], "--animation", animation, "--target-file", files["hero.glb"],
+                "--tags", files["tags"], "--report", f"{out}.json", "--out", f"{out}.blend")
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        data = json.loads(open(f"{out}.json").read())
+        bpy.ops.wm.open_mainfile(filepath=f"{out}.blend")
+        from mimic.blender import anim
+        arm = bpy.data.objects["Hero"]
+        start = int(round(anim.played_action(arm).frame_range[0]))
+        bones = sorted({v[1] for v in data["input"]["bone_map"].values() if v[1]})
+        heads, _, _ = rigs._evaluated(arm, [start + f for f in range(data["input"]["frames"])], bones)
+        got[clip] = data, heads
+    (fbx, a), (glb, b) = got["takes.fbx"], got["moves.glb"]
+    assert (fbx["input"]["fps"], fbx["input"]["frames"]) == (glb["input"]["fps"], glb["input"]["frames"]) == (30.0, 126)
+    floors = [abs(fbx["feet"][k] - glb["feet"][k]) for k in ("source_floor", "target_floor")]
+    apart = max(float(np.linalg.norm(a[n] - b[n], axis=1).max()) for n in a)
+    assert max(floors) <= SAME_MOTION_TOL_M and apart <= SAME_MOTION_TOL_M, (floors, apart)
+    print(f"\nfbx vs glb of one motion onto hero.glb: floors {max(floors) * 1000:.4f} mm apart, "
+          f"bones {apart * 1000:.4f} mm apart over {len(a)} bones x 126 frames")
+
+
+GODOT = shutil.which("godot3")  # Debian 12's Godot 3.2 (not in Debian 13's root, where 4.3 runs)
+XVFB_RUN = shutil.which("xvfb-run")  # its editor and player need an X display
+GODOT_TOL_M = 1e-5  # Godot's float32 transforms against Blender's evaluation of the same file: 3.6 µm seen
+
+
+def _godot(project, *args):
+    """Run Godot on the project under its own X display, with its own settings and caches (its
+    editor's are per user: two runs at once shared them)."""
+    home = {f"XDG_{k}_HOME": str(project.parent / "godot-home" / k.lower()) for k in ("CONFIG", "DATA", "CACHE")}
+    r = subprocess.run([XVFB_RUN, "-a", GODOT, "--path", str(project), "--audio-driver", "Dummy", *args],
+                       capture_output=True, text=True, timeout=300, env={**os.environ, **home})
+    assert r.returncode == 0 and "ERROR res://" not in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
+    return r.stdout
+
+
+def _bone_key(name):
+    """Godot 3.2's importer renames bones (mixamorig:LeftHand -> mixamorig_left_hand): letters and digits."""
+    return "".join(ch for ch in name.lower() if ch.isalnum())
+
+
+def test_godot_plays_the_exported_glb_as_blender_does(files, clean_scene, tmp_path):
+    """The GLB cli.py writes, imported by Godot 3 (its editor's importer, headless under Xvfb) and
+    played there: every bone at every frame where Blender's evaluation of the same file has it.
+    Godot's importer resamples animations at its "Animation > FPS" (15 by default: up to 36 mm
+    between keys here); the project imports at the clip's rate, as docs/formats.md says to."""
+    if GODOT is None or XVFB_RUN is None:
+        pytest.skip("godot3 or xvfb-run is not installed (apt-get install godot3 xvfb on Debian 12; "
+                    "not in Debian 13's root, where Blender 4.3 runs)")
+    project = tmp_path / "godot"
+    project.mkdir()
+    r = cli("--clip", files["takes.fbx"], "--animation", "drink", "--target-file", files["hero.glb"],
+            "--tags", files["tags"], "--export-glb", str(project / "hero.glb"), "--report", str(tmp_path / "r.json"))
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    data = json.loads((tmp_path / "r.json").read_text())
+    fps = data["input"]["fps"]
+    (project / "project.godot").write_text('config_version=4\n\n[application]\n\nconfig/name="mimic_glb"\n')
+    (project / "hero.glb.import").write_text(
+        '[remap]\n\nimporter="scene"\n\n[deps]\n\nsource_file="res://hero.glb"\n\n'
+        f'[params]\n\nanimation/fps={fps:g}\nanimation/optimizer/enabled=false\n')
+    shutil.copy(os.path.join(os.path.dirname(__file__), "godot_bones.gd"), project / "godot_bones.gd")
+    from mimic.blender import scene_files
+    arm, _, _ = scene_files.import_clip(bpy.context, str(project / "hero.glb"))
+    first, last = bpy.context.scene.frame_start, bpy.context.scene.frame_end
+    (project / "sample.cfg").write_text(f"[sample]\n\nfps={fps:g}\nfirst={first}\nlast={last}\n")
+    # The import: Godot 3.2's "--editor --quit" can quit before its importer ends (godotengine/godot
+    # #42746; it crashed so once in three runs at once); exporting a resource pack imports first.
+    (project / "export_presets.cfg").write_text(
+        '[preset.0]\n\nname="pack"\nplatform="Linux/X11"\nrunnable=true\nexport_filter="all_resources"\n'
+        'include_filter=""\nexclude_filter=""\nexport_path=""\n\n[preset.0.options]\n')
+    _godot(project, "--export-pack", "pack", str(tmp_path / "hero.pck"))
+    assert len(list((project / ".import").glob("hero.glb-*.scn"))) == 1
+    out = _godot(project, "-s", "godot_bones.gd").splitlines()
+    version = subprocess.run([GODOT, "--version"], capture_output=True, text=True).stdout.strip()
+    anim_line = next(x for x in out if x.startswith("ANIM "))
+    assert abs(float(anim_line.split()[-1]) - last / fps) < 1e-4, anim_line  # the clip's last frame, in seconds
+    godot = {}
+    for line in out:
+        if line.startswith("BONE "):
+            _, frame, name, x, y, z = line.split()
+            godot[int(frame), _bone_key(name)] = np.array([float(x), -float(z), float(y)])  # Y up -> Z up
+    worst = 0.0
+    for frame in range(first, last + 1):
+        bpy.context.scene.frame_set(frame)
+        for pb in arm.pose.bones:
+            p = np.array(arm.matrix_world @ pb.head)
+            worst = max(worst, float(np.linalg.norm(godot.pop((frame, _bone_key(pb.name))) - p)))
+    assert not godot, sorted(godot)[:5]  # every bone Godot has, Blender has, and the other way
+    assert worst <= GODOT_TOL_M, worst
+    print(f"\nGodot {version} plays {os.path.basename(files['takes.fbx'])}/drink's GLB: "
+          f"{len(arm.pose.bones)} bones x {last - first + 1} frames within {worst * 1000:.4f} mm of Blender's evaluation")
+
+
+def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean_scene, tmp_path):
+    """The sidebar's buttons (operators) on the same files: Clip FBX/glTF (a take named, or the
+    refusal that lists them), Character, Add Mouth Site, Abstract + Retarget, Export FBX / GLB;
+    each export read back by Blender's importer: every mapped bone where the result had it, the
+    one animation at the clip's rate."""
+    from mimic.blender import anim, scene_files
+    ops = bpy.ops.mimic
+    settings = bpy.context.scene.mimic
+    with pytest.raises(RuntimeError, match=r"takes\.fbx: 2 animations \(drink, screw_cap\): pick one"):
+        ops.import_clip(filepath=files["takes.fbx"])
+    assert settings.source is None and not [o for o in bpy.data.objects if o.type == "ARMATURE"]
+    assert ops.import_clip(filepath=files["takes.fbx"], animation="drink") == {"FINISHED"}
+    assert settings.source is not None and bpy.context.scene.render.fps == 30
+    with pytest.raises(RuntimeError, match=r"rigify\.blend: no armature 'Hero' in it \(armatures: rig\)"):
+        ops.import_character(filepath=files["rigify.blend"], object_name="Hero")
+    assert not ops.export_glb.poll()  # no target yet
+    assert ops.import_character(filepath=files["hero.glb"]) == {"FINISHED"}
+    target = settings.target
+    assert target.name == "Hero" and not ops.export_fbx.poll()  # it plays nothing yet
+    assert ops.add_mouth() == {"FINISHED"}
+    assert ops.abstract_retarget() == {"FINISHED"}
+    action = anim.played_action(target)
+    assert action.name == "takes/drink.mimic"
+    start, end = (int(round(x)) for x in action.frame_range)
+    frames = list(range(start, end + 1, 3))
+    bones = sorted({i.target_bone for i in settings.bone_map if i.target_bone})
+    result, _, _ = rigs._evaluated(target, frames, bones)
+    outs = {}
+    for fmt in ("fbx", "glb"):
+        outs[fmt] = str(tmp_path / f"hero_drink.{fmt}")
+        assert getattr(ops, f"export_{fmt}")(filepath=outs[fmt]) == {"FINISHED"}
+    for fmt, path in outs.items():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        arm, clip, fps = scene_files.import_clip(bpy.context, path)
+        assert fps == 30.0 and bpy.context.scene.frame_start == start and bpy.context.scene.frame_end == end
+        got, _, _ = rigs._evaluated(arm, frames, bones)
+        drift = max(float(np.linalg.norm(got[n] - result[n], axis=1).max()) for n in bones)
+        assert drift <= CONTACT_TOL_M, (fmt, drift)
+        print(f"\nsidebar: {fmt} export of {clip}: {len(bones)} bones within {drift * 1000:.4f} mm of the result")
 
 
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
@@ -333,9 +480,8 @@ def test_bad_files_one_line_exit_2_nothing_written(files, clean_scene, tmp_path,
                   "leg's 'LowerLeg.l' (feet driven apart from the legs, as IK game rigs have, cannot be retargeted); "
                   "right foot 'Foot.r'")
     outs = [str(tmp_path / n) for n in ("o.fbx", "o.glb", "o.json", "o.bvh")]
-    from mimic.blender import anim
-    glb = ["--export-glb", outs[1]] if anim.GLB_EXPORT else []
-    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], *glb, "--report", outs[2], "--export-bvh", outs[3])
+    r = cli(*args, "--tags", files["tags"], "--export-fbx", outs[0], "--export-glb", outs[1], "--report", outs[2],
+            "--export-bvh", outs[3])
     lines = [x for x in r.stderr.splitlines() if x.startswith("mimic:")]
     assert r.returncode == 2, r.stderr[-2000:]
     assert len(lines) == 1 and expect in lines[0], r.stderr[-2000:]
@@ -366,11 +512,8 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     out = tmp_path / "out"
     cmd = [*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P", os.path.join(REPO, "addon", "batch.py"),
            "--", str(library), "--out", str(out), "--target-file", f"{blend}:Hero", files["hero.glb"],
-           "--tags", files["tags"], "--export-fbx", "--workers", "2", "--no-plots"]
-    from mimic.blender import anim
-    exports = ["result.fbx"] + (["result.glb"] if anim.GLB_EXPORT else [])
-    if anim.GLB_EXPORT:
-        cmd.append("--export-glb")
+           "--tags", files["tags"], "--export-fbx", "--export-glb", "--workers", "2", "--no-plots"]
+    exports = ["result.fbx", "result.glb"]
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     killed, deadline = None, time.time() + 900
