@@ -8,12 +8,12 @@
 #include <random>
 
 #include "mimic/kinematics.h"
+#include "mimic/math.h"
 
 namespace mimic {
 namespace {
 
 constexpr double kRoundTripTol = 1e-4;  // metres (0.1 mm), model space
-constexpr double kPi = 3.14159265358979323846;
 
 const std::string kData = MIMIC_SHARED_DATA;
 const std::string kAssimp = "/usr/share/assimp/models/BVH/";

@@ -5,11 +5,12 @@
 #include <cmath>
 #include <random>
 
+#include "mimic/math.h"
+
 namespace mimic {
 namespace {
 
 constexpr double kMetreTol = 1e-9;  // exact arithmetic cases, metres
-constexpr double kPi = 3.14159265358979323846;
 
 // root -> a (1 m up) -> b (0.5 m along +x of a)
 Skeleton Chain() {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mimic/math.h"
+
 #include <cmath>
 #include <random>
 
@@ -9,7 +11,6 @@ namespace mimic {
 namespace {
 
 constexpr double kAngleTol = 1e-9;
-constexpr double kPi = 3.14159265358979323846;
 
 double RotationDistance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) { return a.angularDistance(b); }
 

@@ -9,13 +9,13 @@
 #include <numeric>
 
 #include "support/synthetic_motion.h"
+#include "mimic/math.h"
 
 namespace mimic {
 namespace {
 
 constexpr double kExactTol = 1e-9;  // metres (or m/s): exact-by-construction results
 constexpr double kRelTol = 0.01;    // 1 % for sampled-vs-analytic comparisons
-constexpr double kPi = 3.14159265358979323846;
 
 GaussianKernels Kernels(double sigma_s, double fps) {
   GaussianKernels k;

@@ -17,14 +17,13 @@
 #include <unordered_set>
 
 #include "mimic/kinematics.h"
+#include "mimic/math.h"
 #include "mimic/parallel.h"
 #include "mimic/rotation.h"
 
 namespace mimic {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 constexpr double kHumanSizeMetres = 1.6;
 constexpr int kMaxIndentDepth = 32;
 

@@ -6,6 +6,7 @@
 
 #include "mimic/bounded_steps.h"
 #include "mimic/kinematics.h"
+#include "mimic/math.h"
 
 namespace mimic {
 namespace {
@@ -16,9 +17,6 @@ using Eigen::Vector3d;
 // Heel above toe by this much (metres), the foot pivots on the toe alone; the toe above by as
 // much, on the heel; in between the two share.
 constexpr double kPivotBand = 0.04;
-
-// Smoothstep of w in [0, 1].
-double Smooth(double w) { return w * w * (3.0 - 2.0 * w); }
 
 // Per-frame contact state of one foot: bit 0 heel down, bit 1 toe down. A state that lasts
 // only a few frames inside a stance (a toe that stays down one frame after the heel lifts)
@@ -216,7 +214,7 @@ struct FootGoals {
   void Push(PlannedGoal pg) {
     Quaterniond turn = Quaterniond::Identity();
     if (turn_frames_left > 0) {
-      const double w = Smooth(1.0 - static_cast<double>(turn_frames_left) / (in.release_frames + 1));
+      const double w = Smoothstep(1.0 - static_cast<double>(turn_frames_left) / (in.release_frames + 1));
       --turn_frames_left;
       turn = turn_exit.slerp(w, Quaterniond::Identity());
     }
@@ -295,11 +293,11 @@ void FootGoals::Swing(int from, const Correction& at_from, int to, const Correct
     } else if (f >= to) {
       b = 1.0;
     } else if (span <= 2 * w) {
-      b = Smooth(static_cast<double>(f - from) / span);
+      b = Smoothstep(static_cast<double>(f - from) / span);
       a = 1.0 - b;
     } else {
-      a = 1.0 - Smooth(std::min(1.0, static_cast<double>(f - from) / w));
-      b = Smooth(std::max(0.0, 1.0 - static_cast<double>(to - f) / w));
+      a = 1.0 - Smoothstep(std::min(1.0, static_cast<double>(f - from) / w));
+      b = Smoothstep(std::max(0.0, 1.0 - static_cast<double>(to - f) / w));
     }
     const Vector3d offset = a * at_from.offset + b * at_to.offset;
     const int i = f - first;
@@ -476,7 +474,7 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
       const Vector3d heel_to_toe = MappedPoint(f, 1) - MappedPoint(f, 0);
       const Vector3d wanted = held(f, 1) - held(f, 0);
       const Quaterniond turn = Quaterniond::FromTwoVectors(heel_to_toe, wanted);
-      const double heel_share = Smooth(std::clamp(0.5 + (held(f, 0).z() - held(f, 1).z()) / kPivotBand, 0.0, 1.0));
+      const double heel_share = Smoothstep(std::clamp(0.5 + (held(f, 0).z() - held(f, 1).z()) / kPivotBand, 0.0, 1.0));
       pg.goal.location_ms += heel_share * (wanted.norm() - heel_to_toe.norm()) * wanted.normalized();
       Orient(turn, &pg);
       turn_exit = turn;
@@ -716,7 +714,7 @@ namespace {
 bool TipTurn(const PlantInput& in, const FootPoints& fp, int side, int f, double band, const Vector3d& pivot,
              const Vector3d& tip, double* phi, Vector3d* axis) {
   const double src_h = in.source->tips[side][f].z() - in.source_floor_m - in.source->tip_rest_m[side];
-  const double w = src_h <= 0.5 * band ? 1.0 : src_h >= band ? 0.0 : Smooth((band - src_h) / (0.5 * band));
+  const double w = src_h <= 0.5 * band ? 1.0 : src_h >= band ? 0.0 : Smoothstep((band - src_h) / (0.5 * band));
   const double rest_z = in.floor_m + fp.tip_rest_m;
   const double want = std::max(rest_z, tip.z() + w * (rest_z + in.scale * std::max(0.0, src_h) - tip.z()));
   if (std::abs(want - tip.z()) < 1e-5) return false;
@@ -727,7 +725,7 @@ bool TipTurn(const PlantInput& in, const FootPoints& fp, int side, int f, double
   const double A = v.z(), B = axis->cross(v).z(), R = std::hypot(A, B);
   if (!(R > 1e-6)) return false;
   const double base = std::atan2(B, A), d = std::acos(std::clamp((want - pivot.z()) / R, -0.999, 0.999));
-  auto wrap = [](double a) { return std::remainder(a, 2.0 * M_PI); };
+  auto wrap = [](double a) { return std::remainder(a, 2.0 * kPi); };
   *phi = std::abs(wrap(base + d)) < std::abs(wrap(base - d)) ? wrap(base + d) : wrap(base - d);
   return true;
 }

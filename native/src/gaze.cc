@@ -5,11 +5,12 @@
 #include <cmath>
 #include <string>
 
+#include "mimic/math.h"
+
 namespace mimic {
 namespace {
 
 constexpr double kMinAxisLength = 1e-6;  // metres: shorter rest vectors give no direction
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kParallelTol = 1e-12;  // ray direction component treated as parallel to a slab
 // Head top above the head joint as a fraction of the head joint's height over the lowest joint
 // (an adult's 0.11 of stature, the joint at 0.89 of it); an extent below kShortHeadOfHeight

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "mimic/kinematics.h"
+#include "mimic/math.h"
 #include "mimic/rotation.h"
 
 namespace mimic {
@@ -35,7 +36,7 @@ Quaterniond Arc(const Vector3d& a, const Vector3d& b, const Vector3d& fallback_a
   if (an.dot(bn) < -0.999999) {
     Vector3d axis = fallback_axis - fallback_axis.dot(an) * an;
     if (axis.norm() < 1e-9) axis = an.unitOrthogonal();
-    return Quaterniond(Eigen::AngleAxisd(M_PI, axis.normalized()));
+    return Quaterniond(Eigen::AngleAxisd(kPi, axis.normalized()));
   }
   return Quaterniond::FromTwoVectors(an, bn);
 }

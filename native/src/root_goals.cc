@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "mimic/math.h"
+
 namespace mimic {
 
 using Eigen::Quaterniond;
@@ -27,18 +29,14 @@ void ApplyRootGoals(const Skeleton& tgt, const Motion& src_motion, const std::ve
     travel[f] = travel[f - 1] + (src_motion.translation(f, 0) - src_motion.translation(f - 1, 0)).norm();
   const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
   const double ease = src_motion.fps;  // frames: one second
-  auto smooth = [](double x) {
-    x = std::clamp(x, 0.0, 1.0);
-    return x * x * (3.0 - 2.0 * x);
-  };
   size_t k = 0;
   for (int f = 0; f < nf; ++f) {
     while (k + 1 < frames.size() && frames[k + 1] <= f) ++k;
     Vector3d d;
     if (f <= frames.front()) {
-      d = deltas.front() * smooth(1.0 - (frames.front() - f) / ease);
+      d = deltas.front() * Smoothstep(1.0 - (frames.front() - f) / ease);
     } else if (k + 1 >= frames.size()) {
-      d = deltas.back() * smooth(1.0 - (f - frames.back()) / ease);
+      d = deltas.back() * Smoothstep(1.0 - (f - frames.back()) / ease);
     } else {
       const double span = travel[frames[k + 1]] - travel[frames[k]];
       const double s_hat = span > 1e-9 ? (travel[f] - travel[frames[k]]) / span

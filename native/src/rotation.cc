@@ -4,10 +4,11 @@
 #include <cctype>
 #include <cmath>
 
+#include "mimic/math.h"
+
 namespace mimic {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Below this cos(middle angle) the first and last axes are treated as aligned (gimbal lock).
 constexpr double kGimbalCos = 1e-12;
 

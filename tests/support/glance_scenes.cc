@@ -4,10 +4,11 @@
 #include <random>
 #include <string>
 
+#include "mimic/math.h"
+
 namespace mimic::testing {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
 // Positive pitch looks down; forward is -Y, left +X, up +Z.

@@ -5,13 +5,14 @@
 #include <cstdio>
 #include <random>
 
+#include "mimic/math.h"
+
 namespace mimic::testing {
 namespace {
 
 constexpr double kHipHeight = 1.0;  // metres
 const Eigen::Vector3d kRightHome(-0.25, -0.15, 0.95);
 const Eigen::Vector3d kLeftHome(0.25, -0.12, 0.95);
-constexpr double kPi = 3.14159265358979323846;
 
 struct Rig {
   Skeleton skeleton;
