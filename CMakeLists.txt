@@ -32,24 +32,47 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(THREADS_PREFER_PTHREAD_FLAG ON)
 find_package(Threads REQUIRED)
 
-# The core: one .cc per header in native/include/mimic, in the order a clip goes through them;
-# pure C++ on Eigen, no Python types.
-set(MIMIC_CORE_SOURCES
-  # data in
-  native/src/bvh.cc native/src/skeleton.cc native/src/motion.cc native/src/kinematics.cc native/src/rotation.cc
-  # abstraction (paper §3-4, §6)
-  native/src/signal.cc native/src/zero_crossings.cc native/src/tags.cc native/src/constraints.cc native/src/gaze.cc
-  native/src/abstraction.cc
-  # mapping (§5): bone maps, transfer, IK, interpolation, the retarget and its stages
-  native/src/bone_map.cc native/src/rig_presets.cc native/src/transfer.cc native/src/anthropometry.cc native/src/ik.cc
-  native/src/interpolate.cc native/src/constraint_goals.cc native/src/goal_plan.cc native/src/root_goals.cc native/src/foot_contacts.cc
-  native/src/bounded_steps.cc native/src/foot_plant.cc native/src/body_holds.cc native/src/limb_solve.cc native/src/gaze_solve.cc native/src/clearance.cc native/src/surface_goals.cc
-  native/src/retarget_report.cc native/src/retarget.cc
-  # writing keys; control rigs' controls from the mapped bones
-  native/src/curves.cc native/src/control_rig.cc)
-add_library(mimic_core STATIC ${MIMIC_CORE_SOURCES})
-target_include_directories(mimic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
-target_link_libraries(mimic_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE mimic_warnings)
+# The core: pure C++ on Eigen, no Python types, in five layers, one static library each,
+# linked only to the layers below it (docs/architecture.md). Public headers in
+# native/include/mimic/<layer>/, one .cc per header in native/src/<layer>/:
+#  base: status, math, rotation, signal, parallel, bounded steps, enum names;
+#  rig (on base): skeleton, motion, kinematics, bone maps, rig presets, anthropometry, IK, curves;
+#  io (on rig): BVH;
+#  abstraction (on rig; paper §3-4, §6): zero-crossings, tags, constraints, gaze, floor contacts;
+#  retarget (on abstraction; §5): transfer, interpolation, control rigs, constraint goals and
+#    Retarget(), whose stages' headers are private (native/src/retarget/stages/).
+# Each layer compiles against an include root that holds only its own and the lower layers'
+# headers (links in the build tree): a header included from a higher layer does not compile.
+set(MIMIC_LAYER_base_SOURCES rotation signal bounded_steps)
+set(MIMIC_LAYER_rig_SOURCES skeleton motion kinematics bone_map rig_presets anthropometry ik curves)
+set(MIMIC_LAYER_io_SOURCES bvh)
+set(MIMIC_LAYER_abstraction_SOURCES zero_crossings tags constraints gaze foot_contacts abstraction)
+set(MIMIC_LAYER_retarget_SOURCES transfer interpolate control_rig constraint_goals retarget
+  stages/goal_plan stages/root_goals stages/foot_plant stages/foot_stance stages/foot_swing stages/foot_root_drop
+  stages/body_holds stages/limb_solve stages/gaze_solve
+  stages/clearance stages/surface_goals stages/retarget_report)
+set(MIMIC_LAYER_base_BELOW "")
+set(MIMIC_LAYER_rig_BELOW base)
+set(MIMIC_LAYER_io_BELOW base rig)
+set(MIMIC_LAYER_abstraction_BELOW base rig)
+set(MIMIC_LAYER_retarget_BELOW base rig abstraction)
+foreach(layer base rig io abstraction retarget)
+  set(root ${CMAKE_BINARY_DIR}/layer_include/${layer})
+  file(MAKE_DIRECTORY ${root}/mimic)
+  foreach(visible ${MIMIC_LAYER_${layer}_BELOW} ${layer})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/native/include/mimic/${visible} ${root}/mimic/${visible} SYMBOLIC)
+  endforeach()
+  list(TRANSFORM MIMIC_LAYER_${layer}_SOURCES PREPEND native/src/${layer}/)
+  list(TRANSFORM MIMIC_LAYER_${layer}_SOURCES APPEND .cc)
+  add_library(mimic_${layer} STATIC ${MIMIC_LAYER_${layer}_SOURCES})
+  target_include_directories(mimic_${layer} PUBLIC ${root})
+  list(TRANSFORM MIMIC_LAYER_${layer}_BELOW PREPEND mimic_ OUTPUT_VARIABLE below)
+  target_link_libraries(mimic_${layer} PUBLIC ${below} Eigen3::Eigen Threads::Threads PRIVATE mimic_warnings)
+endforeach()
+target_include_directories(mimic_retarget PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/src/retarget)
+# Everything public, for the bindings, tests and benchmarks.
+add_library(mimic_core INTERFACE)
+target_link_libraries(mimic_core INTERFACE mimic_retarget mimic_io)
 
 if(MIMIC_BUILD_PYTHON)
   # The module for Python3_EXECUTABLE (the tests' Python) and for each of MIMIC_EXTRA_PYTHONS
@@ -110,6 +133,8 @@ if(MIMIC_BUILD_TESTS)
   foreach(name ${MIMIC_TESTS})
     add_executable(${name} tests/${name}.cc)
     target_link_libraries(${name} PRIVATE mimic_core mimic_test_support GTest::gtest_main mimic_warnings)
+    # Test-only: the retarget stages' private headers.
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/src/retarget)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp)
   endforeach()
 

@@ -1,5 +1,5 @@
 // The top-level Abstract(): both stages together, gaze fallbacks, context reuse, validation.
-#include "mimic/abstraction.h"
+#include "mimic/abstraction/abstraction.h"
 
 #include <gtest/gtest.h>
 

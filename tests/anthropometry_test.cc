@@ -1,11 +1,11 @@
-#include "mimic/anthropometry.h"
+#include "mimic/rig/anthropometry.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

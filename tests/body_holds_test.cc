@@ -3,14 +3,14 @@
 // moment) mapped onto a nine-year-old: the knee found and kept on the floor; a hand hold the arm alone cannot keep
 // while the body walks on is kept by the root's shift, the planted feet with it; one no body pose can keep is reported
 // as such.
-#include "mimic/body_holds.h"
+#include "stages/body_holds.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "mimic/kinematics.h"
-#include "mimic/retarget.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

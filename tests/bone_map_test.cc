@@ -1,10 +1,10 @@
-#include "mimic/bone_map.h"
+#include "mimic/rig/bone_map.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "mimic/bvh.h"
+#include "mimic/io/bvh.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

@@ -1,6 +1,6 @@
 // The lowest curve above a wanted one with bounded steps (bounded_steps.h): the swing lift's
 // solver, on small hand-checked cases.
-#include "mimic/bounded_steps.h"
+#include "mimic/base/bounded_steps.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "mimic/bvh.h"
+#include "mimic/io/bvh.h"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <fstream>
 #include <random>
 
-#include "mimic/kinematics.h"
-#include "mimic/math.h"
+#include "mimic/base/math.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {

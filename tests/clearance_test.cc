@@ -1,12 +1,12 @@
 // Clearance as a stage: box depth, refusals, and the hands kept out of a box on their path.
-#include "mimic/clearance.h"
+#include "stages/clearance.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "mimic/kinematics.h"
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -120,7 +120,7 @@ TEST(ClearanceStage, KeepsTheHandOutOfABoxOnItsPath) {
   ChainAnchors anchors;
   ClearanceReport report;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(KeepClear(rig, {}, settings, {box}, {}, &m, &anchors, &work, &report, &warnings).ok());
+  ASSERT_TRUE(KeepClear({rig, {}, settings, {box}, {}}, {&m, &anchors, &work, &report, &warnings}).ok());
   EXPECT_TRUE(report.checked);
   EXPECT_GT(report.frames_inside_before, 0);
   EXPECT_EQ(report.frames_inside_after, 0);
@@ -143,7 +143,7 @@ TEST(ClearanceStage, KeepsTheHandOutOfABoxOnItsPath) {
   Motion n = mapped;
   ChainAnchors none;
   ClearanceReport excused;
-  ASSERT_TRUE(KeepClear(rig, {}, settings, {box}, {touch}, &n, &none, &work, &excused, &warnings).ok());
+  ASSERT_TRUE(KeepClear({rig, {}, settings, {box}, {touch}}, {&n, &none, &work, &excused, &warnings}).ok());
   EXPECT_EQ(excused.frames_inside_before, 0);
   EXPECT_EQ(excused.waypoints, 0);
   EXPECT_EQ(n.rotations, mapped.rotations);

@@ -1,11 +1,11 @@
 // Constraints -> goals: roles, SELF offsets, grasp orientations, carried offsets, skipped
 // constraints, on CMU 14_37 mapped onto a nine-year-old.
-#include "mimic/constraint_goals.h"
+#include "mimic/retarget/constraint_goals.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/kinematics.h"
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

@@ -1,6 +1,6 @@
 // Spatial constraint recognition: synthetic clips with ground truth, grasp/release of mobile
 // tags, SELF locations, input validation, and the real CMU clips.
-#include "mimic/constraints.h"
+#include "mimic/abstraction/constraints.h"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <random>
 
-#include "mimic/abstraction.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/abstraction/abstraction.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 #include "support/synthetic_motion.h"
 

@@ -1,11 +1,11 @@
-#include "mimic/control_rig.h"
+#include "mimic/retarget/control_rig.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {

@@ -1,4 +1,4 @@
-#include "mimic/curves.h"
+#include "mimic/rig/curves.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {

@@ -1,14 +1,14 @@
-#include "mimic/foot_contacts.h"
+#include "mimic/abstraction/foot_contacts.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "mimic/anthropometry.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
-#include "mimic/retarget.h"
+#include "mimic/io/bvh.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

@@ -1,13 +1,13 @@
 // Planted feet as a stage: preparing (floors, contacts), goal making, the root lowering and
 // the refusals, on CMU 131_01 (start, walk, stop) mapped onto a nine-year-old.
-#include "mimic/foot_plant.h"
+#include "stages/foot_plant.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <optional>
 
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -27,7 +27,7 @@ class FootPlantTest : public ::testing::Test {
       ASSERT_TRUE(f.ok());
       src_feet[side] = f.value;
     }
-    ComputeLegs(c.clip.skeleton, c.map, c.clip.motion, src_feet, &source_legs);
+    source_legs = ComputeLegs(c.clip.skeleton, c.map, c.clip.motion, src_feet);
     ASSERT_TRUE(source_legs.have_soles && source_legs.have_knees);
     TransferOptions o;
     o.floor_m = LowestSoleHeight(source_legs.soles);
@@ -35,13 +35,15 @@ class FootPlantTest : public ::testing::Test {
     ASSERT_TRUE(TransferMotion(setup, c.clip.skeleton, c.clip.motion, c.child, &mapped, &scratch).ok());
     FootPoints feet[2];
     for (int side = 0; side < 2; ++side) feet[side] = MakeFootPoints(c.child, c.child_map, side == 0).value;
-    ComputeLegs(c.child, c.child_map, mapped, feet, &naive_legs);
+    naive_legs = ComputeLegs(c.child, c.child_map, mapped, feet);
     pose.Resize(c.child.num_joints());
     settings.enabled = true;
   }
   Status Prepare(std::vector<std::string>* warnings) {
-    return PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, setup.root_scale,
-                            scratch.floor_m, settings, &in, &report, warnings);
+    return PrepareFootPlant(Model(setup.root_scale), {&in, &report, warnings});
+  }
+  FootPlantModel Model(double root_scale) const {
+    return {c.child, c.child_map, c.clip.motion, source_legs, naive_legs, root_scale, scratch.floor_m, settings};
   }
   mapping_fixtures::ClipOnChild c;
   LegTracks source_legs, naive_legs;
@@ -65,9 +67,7 @@ TEST_F(FootPlantTest, PreparesFloorsContactsAndTheTransfersScale) {
   for (int k = 0; k < 4; ++k) EXPECT_FALSE(report.contacts[k].empty()) << k;
   // The plant's stride scale is the transfer's root scale, a user-set one included.
   EXPECT_DOUBLE_EQ(in.scale, setup.root_scale);
-  ASSERT_TRUE(PrepareFootPlant(c.child, c.child_map, c.clip.motion, source_legs, naive_legs, 0.5, scratch.floor_m,
-                               settings, &in, &report, &warnings)
-                  .ok());
+  ASSERT_TRUE(PrepareFootPlant(Model(0.5), {&in, &report, &warnings}).ok());
   EXPECT_DOUBLE_EQ(in.scale, 0.5);
   // A given floor is the target's floor too.
   settings.floor_height_m = 0.01;
@@ -88,7 +88,7 @@ TEST_F(FootPlantTest, GoalsPerFootInFrameOrderOnTheFloor) {
   std::vector<std::string> warnings;
   ASSERT_TRUE(Prepare(&warnings).ok());
   std::vector<PlannedGoal> goals;
-  ASSERT_TRUE(MakePlantGoals(in, report, mapped, {}, Vector3d(0.0, -1.0, 0.0), &pose, &goals).ok());
+  ASSERT_TRUE(MakePlantGoals(in, {report, mapped, {}, Vector3d(0.0, -1.0, 0.0)}, &pose, &goals).ok());
   ASSERT_FALSE(goals.empty());
   int last_frame[2] = {-1, -1};
   bool sides_seen[2] = {false, false};
@@ -115,7 +115,7 @@ TEST_F(FootPlantTest, HeldPointsStayPutThroughEachContact) {
   std::vector<std::string> warnings;
   ASSERT_TRUE(Prepare(&warnings).ok());
   std::vector<PlannedGoal> goals;
-  ASSERT_TRUE(MakePlantGoals(in, report, mapped, {}, Vector3d(0.0, -1.0, 0.0), &pose, &goals).ok());
+  ASSERT_TRUE(MakePlantGoals(in, {report, mapped, {}, Vector3d(0.0, -1.0, 0.0)}, &pose, &goals).ok());
   int checked = 0;
   double worst = 0.0;
   for (int side = 0; side < 2; ++side) {
@@ -154,7 +154,7 @@ TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals
   caller.solver = GoalSolver::kLimb;
   std::vector<PlannedGoal> plan = {caller};
   Motion m = mapped;
-  ASSERT_TRUE(PlantFeet(in, settings, Vector3d(0.0, -1.0, 0.0), &m, &pose, &plan, &report).ok());
+  ASSERT_TRUE(PlantFeet(in, settings, Vector3d(0.0, -1.0, 0.0), {&m, &pose, &plan, &report}).ok());
   EXPECT_TRUE(report.planted);
   EXPECT_EQ(report.plant_goals, static_cast<int>(plan.size()) - 1);
   EXPECT_FALSE(plan[0].planted);
@@ -181,8 +181,7 @@ TEST_F(FootPlantTest, StageLowersTheRootWithinItsLimitAndYieldsToCallersLegGoals
 TEST_F(FootPlantTest, MeasuresTheResult) {
   std::vector<std::string> warnings;
   ASSERT_TRUE(Prepare(&warnings).ok());
-  ASSERT_TRUE(
-      MeasureFeet(c.child, c.child_map, in, mapped, c.clip.motion, source_legs, naive_legs, settings, &report).ok());
+  ASSERT_TRUE(MeasureFeet(Model(setup.root_scale), in, mapped, &report).ok());
   // The mapped motion measured as the result is the naive copy.
   EXPECT_EQ(report.skate_result.skating_steps, report.skate_naive.skating_steps);
   EXPECT_EQ(report.skate_result.contact_steps, report.skate_naive.contact_steps);

@@ -5,8 +5,8 @@
 
 #include <cstdio>
 
-#include "mimic/gaze.h"
-#include "mimic/kinematics.h"
+#include "mimic/abstraction/gaze.h"
+#include "mimic/rig/kinematics.h"
 #include "support/glance_scenes.h"
 
 namespace mimic {

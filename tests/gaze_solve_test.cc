@@ -1,9 +1,9 @@
 // Gaze on the target: the rig's line of sight, one frame's solve, and the stage's keys.
-#include "mimic/gaze_solve.h"
+#include "stages/gaze_solve.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -49,12 +49,12 @@ TEST_F(GazeSolveTest, OneFrameLooksAtThePointAndTheNeckTakesItsShare) {
   const Vector3d point = PointAside(300);
   EXPECT_GT(GazeErrorDeg(rig, pose, point), 30.0);
   const Eigen::Quaterniond neck_before = pose.rotations[rig.neck];
-  SolveGaze(c.child, rig, point, 0.25, &pose);
+  SolveGaze({c.child, rig, 0.25, c.clip.motion, InterpolationMode::kWarp}, point, &pose);
   EXPECT_LT(GazeErrorDeg(rig, pose, point), 1e-6);
   EXPECT_GT(pose.rotations[rig.neck].angularDistance(neck_before), 0.05);
   // No neck share: the neck stays.
   LoadFrame(mapped, 300, &pose, c.child);
-  SolveGaze(c.child, rig, point, 0.0, &pose);
+  SolveGaze({c.child, rig, 0.0, c.clip.motion, InterpolationMode::kWarp}, point, &pose);
   EXPECT_LT(GazeErrorDeg(rig, pose, point), 1e-6);
   EXPECT_LT(pose.rotations[rig.neck].angularDistance(neck_before), 1e-12);
 }
@@ -66,8 +66,8 @@ TEST_F(GazeSolveTest, StageKeysTheNeckHeadChainAndWarnsOnASecondPointAtOneFrame)
   Motion m = mapped;
   InterpolateScratch scratch;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveGazeGoals(c.child, rig, gaze, 0.25, c.clip.motion, InterpolationMode::kWarp, &m, &keys, &pose,
-                             &scratch, &warnings)
+  ASSERT_TRUE(SolveGazeGoals({c.child, rig, 0.25, c.clip.motion, InterpolationMode::kWarp}, gaze,
+                             {&m, &keys, &pose, &scratch, &warnings})
                   .ok());
   EXPECT_EQ(keys.frames, (std::vector<int>{100, 300}));
   ASSERT_EQ(warnings.size(), 1u);

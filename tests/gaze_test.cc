@@ -1,15 +1,15 @@
 // Visual attention: line of sight from the rig, ray vs oriented boxes, fixations on three boxes,
 // input validation, and the real clips' rigs.
-#include "mimic/gaze.h"
+#include "mimic/abstraction/gaze.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "mimic/abstraction.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/abstraction/abstraction.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 #include "support/synthetic_motion.h"
 

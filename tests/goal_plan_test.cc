@@ -1,10 +1,10 @@
 // Goal planning: limbs, solvers, frame index, passes, and the shared goal geometry, on CMU
 // 14_37 mapped onto a nine-year-old.
-#include "mimic/goal_plan.h"
+#include "stages/goal_plan.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -49,7 +49,7 @@ TEST_F(GoalPlanTest, SolversAndWarnings) {
   goals[2].keep_orientation = true;
   std::vector<PlannedGoal> plan;
   std::vector<std::string> warnings;
-  PlanGoals(c.child, m, chains, goals, 0.7, &plan, &warnings);
+  PlanGoals({c.child, m, chains, 0.7}, goals, &plan, &warnings);
   ASSERT_EQ(plan.size(), 3u);
   EXPECT_EQ(plan[0].solver, GoalSolver::kLimb);
   EXPECT_EQ(plan[1].solver, GoalSolver::kRoot);
@@ -77,7 +77,7 @@ TEST_F(GoalPlanTest, FrameIndexPutsAbsoluteGoalsFirstAndSplitsRootGoals) {
   const std::vector<EffectorGoal> goals = {relative, held, Goal(0, 12)};
   std::vector<PlannedGoal> plan;
   std::vector<std::string> warnings;
-  PlanGoals(c.child, m, chains, goals, 0.7, &plan, &warnings);
+  PlanGoals({c.child, m, chains, 0.7}, goals, &plan, &warnings);
   GoalFrames limbs, roots;
   IndexGoalFrames(plan, &limbs, &roots);
   ASSERT_EQ(limbs.size(), 3u);  // the hold's frames 11..13

@@ -1,10 +1,10 @@
-#include "mimic/ik.h"
+#include "mimic/rig/ik.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

@@ -1,4 +1,4 @@
-#include "mimic/interpolate.h"
+#include "mimic/retarget/interpolate.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,11 @@
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "mimic/math.h"
+#include "mimic/base/math.h"
 
 namespace mimic {
 namespace {

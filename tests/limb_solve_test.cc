@@ -1,9 +1,9 @@
 // Limb solving and interpolation of goals: the two passes, the spine assist, the warnings.
-#include "mimic/limb_solve.h"
+#include "stages/limb_solve.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -42,7 +42,7 @@ class LimbSolveTest : public mapping_fixtures::DrinkOnChildTest {
   }
   Status Plan(const std::vector<EffectorGoal>& goals, std::vector<PlannedGoal>* plan, GoalFrames* frames) {
     std::vector<std::string> warnings;
-    PlanGoals(c.child, c.child_map, chains, goals, 0.7, plan, &warnings);
+    PlanGoals({c.child, c.child_map, chains, 0.7}, goals, plan, &warnings);
     IndexGoalFrames(*plan, frames, nullptr);
     AssignPasses(c.child, chains, plan);
     return Status::Ok();
@@ -62,7 +62,7 @@ TEST_F(LimbSolveTest, HeldGoalsAreMetAndOtherChainsKeepTheMappedAngles) {
   Motion m = mapped;
   ChainAnchors anchors;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveLimbs(rig, settings, frames, &plan, &m, &anchors, &work, &warnings).ok());
+  ASSERT_TRUE(SolveLimbs(rig, settings, frames, {&plan, &m, &anchors, &work, &warnings}).ok());
   EXPECT_TRUE(warnings.empty());
   for (int f = goals[0].first(); f <= goals[0].last(); ++f) EXPECT_LE(ErrorAt(m, goals[0], f), kMetreTol) << f;
   EXPECT_LE(plan[0].report.remaining_m, kMetreTol);
@@ -87,7 +87,7 @@ TEST_F(LimbSolveTest, ARelativeGoalOnTheOtherConstrainedHandIsSolvedOnItsFinalMo
   Motion m = mapped;
   ChainAnchors anchors;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveLimbs(rig, settings, frames, &plan, &m, &anchors, &work, &warnings).ok());
+  ASSERT_TRUE(SolveLimbs(rig, settings, frames, {&plan, &m, &anchors, &work, &warnings}).ok());
   for (int f = left.first(); f <= left.last(); ++f) {
     EXPECT_LE(ErrorAt(m, left, f), kMetreTol) << f;
     EXPECT_LE(ErrorAt(m, right, f), kMetreTol) << f;
@@ -104,7 +104,7 @@ TEST_F(LimbSolveTest, TwoGoalsOnOneLimbAtAFrameWarn) {
   Motion m = mapped;
   ChainAnchors anchors;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveLimbs(rig, settings, frames, &plan, &m, &anchors, &work, &warnings).ok());
+  ASSERT_TRUE(SolveLimbs(rig, settings, frames, {&plan, &m, &anchors, &work, &warnings}).ok());
   // Frames 200..205 hold both goals: one warning each, naming the later goal.
   ASSERT_EQ(warnings.size(), 6u);
   EXPECT_EQ(warnings[0], "goal 1: another goal drives the same limb at frame 200; the later one wins");
@@ -126,12 +126,12 @@ TEST_F(LimbSolveTest, SpineBendsWhenTheArmCannotReachAndIsKeptByTheLimbs) {
   ASSERT_TRUE(Plan({far}, &plan, &frames).ok());
   Motion m = mapped;
   ChainAnchors anchors;
-  ASSERT_TRUE(SpineAssist(rig, settings, frames, &plan, &m, &anchors, &work).ok());
+  ASSERT_TRUE(SpineAssist(rig, settings, frames, {&plan, &m, &anchors, &work, nullptr}).ok());
   EXPECT_TRUE(plan[0].report.spine_used);
   const std::vector<int> spine_keys = anchors[static_cast<int>(ChainKind::kSpine)];
   EXPECT_FALSE(spine_keys.empty());
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SolveLimbs(rig, settings, frames, &plan, &m, &anchors, &work, &warnings).ok());
+  ASSERT_TRUE(SolveLimbs(rig, settings, frames, {&plan, &m, &anchors, &work, &warnings}).ok());
   // The limbs stage leaves the spine's keys as they were.
   EXPECT_EQ(anchors[static_cast<int>(ChainKind::kSpine)], spine_keys);
   EXPECT_LT(ErrorAt(m, far, f), 0.08 * LimbReach(arm, heads));
@@ -140,7 +140,7 @@ TEST_F(LimbSolveTest, SpineBendsWhenTheArmCannotReachAndIsKeptByTheLimbs) {
   ASSERT_TRUE(Plan({far}, &plain, &frames).ok());
   Motion n = mapped;
   ChainAnchors none;
-  ASSERT_TRUE(SolveLimbs(rig, settings, frames, &plain, &n, &none, &work, &warnings).ok());
+  ASSERT_TRUE(SolveLimbs(rig, settings, frames, {&plain, &n, &none, &work, &warnings}).ok());
   EXPECT_GT(ErrorAt(n, far, f), ErrorAt(m, far, f));
 }
 

@@ -1,4 +1,4 @@
-#include "mimic/parallel.h"
+#include "mimic/base/parallel.h"
 
 #include <gtest/gtest.h>
 

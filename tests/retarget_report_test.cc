@@ -1,10 +1,10 @@
 // The report stage: errors through FK of the result and of the naive copy, and carried
 // objects placed per frame.
-#include "mimic/retarget_report.h"
+#include "stages/retarget_report.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -43,7 +43,8 @@ TEST_F(RetargetReportTest, GoalErrorsAreMeasuredThroughForwardKinematics) {
   plan[2].planted = true;
   double plant_error = 0.0;
   std::vector<std::string> warnings;
-  MeasureGoals(c.child, setup, c.clip.motion, mapped, 1e-4, &plan, &pose, &scratch, &plant_error, &warnings);
+  const ReportModel model{c.child, setup, c.clip.motion, mapped, 1e-4};
+  MeasureGoals(model, &plan, {&pose, &scratch, &plant_error, &warnings});
   EXPECT_LT(plan[0].report.error_after_m, 1e-9);
   EXPECT_TRUE(plan[0].report.reached);
   double worst = 0.0;
@@ -55,7 +56,7 @@ TEST_F(RetargetReportTest, GoalErrorsAreMeasuredThroughForwardKinematics) {
   naive.Resize(c.child.num_joints());
   double naive_worst = 0.0;
   for (int f = 198; f <= 202; ++f) {
-    NaiveFrame(setup, c.clip.motion, c.child, f, &scratch, &naive);
+    NaiveFrame(model, f, &scratch, &naive);
     naive_worst = std::max(naive_worst, (naive.positions_ms[hand] - plan[1].goal.location_ms).norm());
   }
   EXPECT_NEAR(plan[1].report.error_before_m, naive_worst, 1e-12);

@@ -1,15 +1,15 @@
-#include "mimic/retarget.h"
+#include "mimic/retarget/retarget.h"
 
-#include "mimic/rotation.h"
+#include "mimic/base/rotation.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "mimic/anthropometry.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

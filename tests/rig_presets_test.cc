@@ -1,6 +1,6 @@
 // Each known rig built from its real bone names and hierarchy: the preset it matches and the
 // bone every role lands on, both sides.
-#include "mimic/rig_presets.h"
+#include "mimic/rig/rig_presets.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <functional>
 #include <set>
 
-#include "mimic/bone_map.h"
-#include "mimic/bvh.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/bone_map.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

@@ -1,10 +1,10 @@
 // Root goals: the root translates so the effector point lands on the location at the key
 // frames, blends between them and eases out over one second beyond them.
-#include "mimic/root_goals.h"
+#include "stages/root_goals.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {
@@ -42,7 +42,7 @@ TEST_F(RootGoalsTest, MeetsKeysBlendsAndEasesOut) {
   ASSERT_EQ(frames.size(), 2u);
   Motion m = mapped;
   std::vector<std::string> warnings;
-  ApplyRootGoals(c.child, c.clip.motion, plan, frames, &m, &pose, &warnings);
+  ApplyRootGoals({c.child, c.clip.motion, plan, frames}, &m, &pose, &warnings);
   EXPECT_TRUE(warnings.empty());
   for (const PlannedGoal& pg : plan) {
     LoadFrame(m, pg.goal.frame, &pose, c.child);
@@ -70,7 +70,7 @@ TEST_F(RootGoalsTest, SeveralAtOneFrameTheLastWins) {
   IndexGoalFrames(plan, nullptr, &frames);
   Motion m = mapped;
   std::vector<std::string> warnings;
-  ApplyRootGoals(c.child, c.clip.motion, plan, frames, &m, &pose, &warnings);
+  ApplyRootGoals({c.child, c.clip.motion, plan, frames}, &m, &pose, &warnings);
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_EQ(warnings[0], "several root goals at frame 250; the last wins");
   LoadFrame(m, 250, &pose, c.child);
@@ -80,7 +80,7 @@ TEST_F(RootGoalsTest, SeveralAtOneFrameTheLastWins) {
 TEST_F(RootGoalsTest, NoRootGoalsLeaveTheMotion) {
   Motion m = mapped;
   std::vector<std::string> warnings;
-  ApplyRootGoals(c.child, c.clip.motion, {}, {}, &m, &pose, &warnings);
+  ApplyRootGoals({c.child, c.clip.motion, {}, {}}, &m, &pose, &warnings);
   EXPECT_EQ(m.translations, mapped.translations);
 }
 

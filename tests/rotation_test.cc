@@ -1,8 +1,8 @@
-#include "mimic/rotation.h"
+#include "mimic/base/rotation.h"
 
 #include <gtest/gtest.h>
 
-#include "mimic/math.h"
+#include "mimic/base/math.h"
 
 #include <cmath>
 #include <random>

@@ -1,6 +1,6 @@
 // Gaussian smoothing and derivative-of-Gaussian filters: exactness on polynomials, correct
 // clip ends, width in seconds, frequency response, no reallocation, input validation.
-#include "mimic/signal.h"
+#include "mimic/base/signal.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <limits>
 #include <numeric>
 
+#include "mimic/base/math.h"
 #include "support/synthetic_motion.h"
-#include "mimic/math.h"
 
 namespace mimic {
 namespace {

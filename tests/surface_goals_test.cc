@@ -1,6 +1,6 @@
 // Surface goals out of reach (surface_goals.h): moved to the nearest point of the surface the
 // limb reaches, at the source's gap from it; left alone (warned) where none is in reach.
-#include "mimic/surface_goals.h"
+#include "stages/surface_goals.h"
 
 #include <gtest/gtest.h>
 
@@ -47,7 +47,7 @@ TEST(SurfaceGoals, UnreachedGoalMovesToTheNearestReachablePointAtItsGap) {
   std::vector<PlannedGoal> plan = {arm.Goal(Vector3d(0.38, 0.0, 1.0), 0.4)};
   bool moved = false;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, &plan, &moved, &warnings).ok());
+  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, {&plan, &moved, &warnings}).ok());
   ASSERT_TRUE(moved);
   // The reachable points 2 cm off the wall: a circle of radius sqrt(r^2 - 0.38^2) around
   // (0.38, 0, 1.5), r = the reach less the solve's slack; the nearest to the goal is straight up.
@@ -67,12 +67,12 @@ TEST(SurfaceGoals, ReachedOrOutOfReachEverywhereStays) {
   plan[0].report.remaining_m = 0.0;
   bool moved = true;
   std::vector<std::string> warnings;
-  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, &plan, &moved, &warnings).ok());
+  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, {&plan, &moved, &warnings}).ok());
   EXPECT_FALSE(moved);
   EXPECT_TRUE(warnings.empty());
   // A wall 0.7 m away is beyond the arm's reach everywhere: kept, warned.
   plan = {arm.Goal(Vector3d(0.7, 0.0, 1.2), 0.7)};
-  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, &plan, &moved, &warnings).ok());
+  ASSERT_TRUE(SlideOnSurfaces(arm.s, arm.m, 1e-4, {&plan, &moved, &warnings}).ok());
   EXPECT_FALSE(moved);
   EXPECT_LE((plan[0].goal.location_ms - Vector3d(0.7, 0.0, 1.2)).norm(), 0.0);
   EXPECT_EQ(plan[0].report.surface_moved_m, 0.0);

@@ -1,13 +1,13 @@
 // Tag sites: per-frame world locations (SELF rigid with its bone, FIXED static, MOBILE static
 // until carried), figures as oriented boxes, rest-axes offsets.
-#include "mimic/tags.h"
+#include "mimic/abstraction/tags.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
-#include "mimic/kinematics.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {

@@ -1,13 +1,13 @@
-#include "mimic/transfer.h"
+#include "mimic/retarget/transfer.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "mimic/anthropometry.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/kinematics.h"
 #include "support/mapping_fixtures.h"
 
 namespace mimic {

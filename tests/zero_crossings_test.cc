@@ -1,6 +1,6 @@
 // Zero-crossings of the acceleration along the motion: classification of speed minima and
 // maxima, one event per rest however noisy, stop spans, input validation.
-#include "mimic/zero_crossings.h"
+#include "mimic/abstraction/zero_crossings.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <random>
 
-#include "mimic/signal.h"
+#include "mimic/base/signal.h"
 #include "support/synthetic_motion.h"
 
 namespace mimic {

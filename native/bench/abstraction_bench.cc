@@ -10,9 +10,9 @@
 #include <string>
 
 #include "bench_clips.h"
-#include "mimic/abstraction.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/abstraction/abstraction.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {

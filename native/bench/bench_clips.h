@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
-#include "mimic/tags.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic_bench {
 

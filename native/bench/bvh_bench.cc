@@ -6,8 +6,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 
 namespace {
 

@@ -4,10 +4,10 @@
 
 #include <cstdio>
 
-#include "mimic/anthropometry.h"
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
-#include "mimic/retarget.h"
+#include "mimic/io/bvh.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/kinematics.h"
 
 namespace {
 

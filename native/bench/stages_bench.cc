@@ -15,18 +15,18 @@
 #include <vector>
 
 #include "bench_clips.h"
-#include "mimic/abstraction.h"
-#include "mimic/anthropometry.h"
-#include "mimic/bone_map.h"
-#include "mimic/constraints.h"
-#include "mimic/ik.h"
-#include "mimic/interpolate.h"
-#include "mimic/kinematics.h"
-#include "mimic/retarget.h"
-#include "mimic/signal.h"
-#include "mimic/tags.h"
-#include "mimic/transfer.h"
-#include "mimic/zero_crossings.h"
+#include "mimic/abstraction/abstraction.h"
+#include "mimic/abstraction/constraints.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/abstraction/zero_crossings.h"
+#include "mimic/base/signal.h"
+#include "mimic/retarget/interpolate.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/retarget/transfer.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/bone_map.h"
+#include "mimic/rig/ik.h"
+#include "mimic/rig/kinematics.h"
 
 namespace {
 
@@ -387,8 +387,8 @@ void BM_Retarget(benchmark::State& state) {
   state.SetLabel(s->goals_from_abstraction ? "goals from abstraction" : "synthetic goals");
 }
 
-// As BM_Retarget, with what the add-on turns on by default: planted feet (stage 0, and the
-// feet report) and clearance against the FIXED tags' boxes (stage 4b).
+// As BM_Retarget, with what the add-on turns on by default: planted feet (the feet stage and
+// the feet report) and clearance against the FIXED tags' boxes (the clearance stage).
 void BM_RetargetFeetAndClearance(benchmark::State& state) {
   const Stage* s = StageOrSkip(state);
   if (!s) return;

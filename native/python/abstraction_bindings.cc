@@ -9,11 +9,11 @@
 #include <string>
 
 #include "conversions.h"
-#include "mimic/abstraction.h"
-#include "mimic/gaze.h"
-#include "mimic/signal.h"
-#include "mimic/tags.h"
-#include "mimic/zero_crossings.h"
+#include "mimic/abstraction/abstraction.h"
+#include "mimic/abstraction/gaze.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/abstraction/zero_crossings.h"
+#include "mimic/base/signal.h"
 
 namespace mimic::py {
 namespace {

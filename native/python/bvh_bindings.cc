@@ -2,7 +2,7 @@
 #include <pybind11/stl.h>
 
 #include "conversions.h"
-#include "mimic/bvh.h"
+#include "mimic/io/bvh.h"
 
 namespace mimic::py {
 namespace {

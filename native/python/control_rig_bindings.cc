@@ -1,6 +1,6 @@
 // Control rigs (control_rig.h): the controls' pose from the mapped motion.
 #include "conversions.h"
-#include "mimic/control_rig.h"
+#include "mimic/retarget/control_rig.h"
 
 namespace mimic::py {
 namespace {

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "mimic/bone_map.h"
-#include "mimic/kinematics.h"
-#include "mimic/status.h"
+#include "mimic/base/status.h"
+#include "mimic/rig/bone_map.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic::py {
 

@@ -6,15 +6,15 @@
 #include <limits>
 
 #include "conversions.h"
-#include "mimic/anthropometry.h"
-#include "mimic/bone_map.h"
-#include "mimic/constraint_goals.h"
-#include "mimic/foot_contacts.h"
-#include "mimic/ik.h"
-#include "mimic/interpolate.h"
-#include "mimic/retarget.h"
-#include "mimic/rig_presets.h"
-#include "mimic/transfer.h"
+#include "mimic/abstraction/foot_contacts.h"
+#include "mimic/retarget/constraint_goals.h"
+#include "mimic/retarget/interpolate.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/retarget/transfer.h"
+#include "mimic/rig/anthropometry.h"
+#include "mimic/rig/bone_map.h"
+#include "mimic/rig/ik.h"
+#include "mimic/rig/rig_presets.h"
 
 namespace mimic::py {
 namespace {

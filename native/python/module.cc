@@ -2,9 +2,9 @@
 #include <pybind11/stl.h>
 
 #include "conversions.h"
-#include "mimic/interpolate.h"
-#include "mimic/tags.h"
-#include "mimic/transfer.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/retarget/interpolate.h"
+#include "mimic/retarget/transfer.h"
 
 namespace mimic::py {
 void BindSkeleton(pyb::module_& m);

@@ -7,8 +7,8 @@
 #include <limits>
 
 #include "conversions.h"
-#include "mimic/constraint_goals.h"
-#include "mimic/retarget.h"
+#include "mimic/retarget/constraint_goals.h"
+#include "mimic/retarget/retarget.h"
 
 namespace mimic::py {
 namespace {

@@ -5,11 +5,11 @@
 #include <optional>
 
 #include "conversions.h"
-#include "mimic/curves.h"
-#include "mimic/kinematics.h"
-#include "mimic/motion.h"
-#include "mimic/rotation.h"
-#include "mimic/skeleton.h"
+#include "mimic/base/rotation.h"
+#include "mimic/rig/curves.h"
+#include "mimic/rig/kinematics.h"
+#include "mimic/rig/motion.h"
+#include "mimic/rig/skeleton.h"
 
 namespace mimic::py {
 namespace {

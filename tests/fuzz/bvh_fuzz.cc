@@ -5,8 +5,8 @@
 #include <string>
 #include <string_view>
 
-#include "mimic/bvh.h"
-#include "mimic/kinematics.h"
+#include "mimic/io/bvh.h"
+#include "mimic/rig/kinematics.h"
 
 namespace {
 

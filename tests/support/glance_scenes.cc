@@ -4,7 +4,7 @@
 #include <random>
 #include <string>
 
-#include "mimic/math.h"
+#include "mimic/base/math.h"
 
 namespace mimic::testing {
 namespace {

@@ -13,9 +13,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "mimic/motion.h"
-#include "mimic/skeleton.h"
-#include "mimic/tags.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/rig/motion.h"
+#include "mimic/rig/skeleton.h"
 
 namespace mimic::testing {
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <fstream>
 
-#include "mimic/anthropometry.h"
-#include "mimic/interpolate.h"
-#include "mimic/rotation.h"
+#include "mimic/base/rotation.h"
+#include "mimic/retarget/interpolate.h"
+#include "mimic/rig/anthropometry.h"
 
 namespace mimic::mapping_fixtures {
 

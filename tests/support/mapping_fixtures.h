@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "mimic/bone_map.h"
-#include "mimic/bvh.h"
-#include "mimic/ik.h"
-#include "mimic/kinematics.h"
-#include "mimic/retarget.h"
-#include "mimic/skeleton.h"
-#include "mimic/transfer.h"
+#include "mimic/io/bvh.h"
+#include "mimic/retarget/retarget.h"
+#include "mimic/retarget/transfer.h"
+#include "mimic/rig/bone_map.h"
+#include "mimic/rig/ik.h"
+#include "mimic/rig/kinematics.h"
+#include "mimic/rig/skeleton.h"
 
 namespace mimic::mapping_fixtures {
 

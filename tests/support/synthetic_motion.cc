@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <random>
 
-#include "mimic/math.h"
+#include "mimic/base/math.h"
 
 namespace mimic::testing {
 namespace {

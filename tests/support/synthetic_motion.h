@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "mimic/constraints.h"
-#include "mimic/motion.h"
-#include "mimic/skeleton.h"
-#include "mimic/tags.h"
+#include "mimic/abstraction/constraints.h"
+#include "mimic/abstraction/tags.h"
+#include "mimic/rig/motion.h"
+#include "mimic/rig/skeleton.h"
 
 namespace mimic::testing {
 
