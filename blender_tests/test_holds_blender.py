@@ -1,4 +1,4 @@
-"""Holds kept over their whole interval by the whole body (native/include/mimic/body_holds.h),
+"""Holds kept over their whole interval by the whole body (native/src/retarget/stages/body_holds.h),
 measured as Blender evaluates the bones: a ladder climb onto rigs of other proportions than the
 capture's (Rigify's human metarig, a Mixamo-named rig), every hand hold on a rung within 1 mm of
 its rung over its whole hold.

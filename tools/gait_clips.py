@@ -25,7 +25,7 @@ counter-rotation, arms swinging against the legs; low-pass rotation noise on eve
 few seeded stance slips (recorded in the truth).
 
 Truth contacts are 0-based inclusive frame intervals of the core's sole points
-(native/include/mimic/foot_contacts.h): heel = ankle dropped in the rest pose to the sole height,
+(native/include/mimic/abstraction/foot_contacts.h): heel = ankle dropped in the rest pose to the sole height,
 toe = toe joint dropped likewise, sole height = lowest rest height of toe joint and toe tip.
 `check(bvh_text, truth)` reads the BVH back (own reader + FK) and verifies the truth.
 
@@ -1147,7 +1147,7 @@ def make_gait(kind, seed, fps=120.0):
         "terrain": {"axis": "+Z", "steps": [[round(a, 4), round(b, 4), round(h, 4)] for a, b, h in plan.terrain],
                     "doc": "support height (m) is h for a<=z<b per [a, b, h], else the floor 0; BVH frame, metres"},
         "notes": "%s; body %.2f m; naming %s; %s; step times x%.2f; frames 0-based inclusive; sole points "
-                 "as in native/include/mimic/foot_contacts.h; swing clearance is not claimed within %.2f s of "
+                 "as in native/include/mimic/abstraction/foot_contacts.h; swing clearance is not claimed within %.2f s of "
                  "lift-off/touchdown" % (kind, height, naming, note, tempo, SWING_MARGIN_S),
     }
     return bvh, truth

@@ -1,4 +1,4 @@
-"""Hands and knees on the floor (native/include/mimic/body_holds.h) on clips the stage was never
+"""Hands and knees on the floor (native/src/retarget/stages/body_holds.h) on clips the stage was never
 tuned on, measured from the CLI's exported BVH (tools/holds_measure.py), never from Mimic's
 own report (only its floor heights are read).
 

@@ -11,7 +11,7 @@ namespace mimic {
 namespace {
 
 constexpr double kMinAxisLength = 1e-6;  // metres: shorter rest vectors give no direction
-constexpr double kParallelTol = 1e-12;  // ray direction component treated as parallel to a slab
+constexpr double kParallelTol = 1e-12;   // ray direction component treated as parallel to a slab
 // Head top above the head joint as a fraction of the head joint's height over the lowest joint
 // (an adult's 0.11 of stature, the joint at 0.89 of it); an extent below kShortHeadOfHeight
 // of that height is a stub, not the skull.

@@ -223,8 +223,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
 
   // Feet (after the root goals: they move the hips).
   PlantInput plant;
-  const FootPlantModel feet_model{tgt, tmap, src_motion, source_legs, naive_legs, ctx.setup.root_scale,
-                            ctx.transfer.floor_m, settings.feet};
+  const FootPlantModel feet_model{
+      tgt, tmap, src_motion, source_legs, naive_legs, ctx.setup.root_scale, ctx.transfer.floor_m, settings.feet};
   if (Status st = PrepareFootPlant(feet_model, {&plant, &out.feet, &out.warnings}); !st.ok()) return st;
   if (settings.feet.enabled && out.feet.measured) {
     if (Status st = PlantFeet(plant, settings.feet, forward, {&out.motion, &ctx.pose, &plan, &out.feet}); !st.ok())
@@ -232,9 +232,9 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   }
   // Body: hands and knees on the floor (with the feet planted: their floor), then the root
   // shift that keeps every hold.
-  const BodyModel body_model{*request.source,        request.source_map,     src_motion,           tgt,
-                             tmap,                   out.chains,             out.feet.source_floor_m,
-                             out.feet.target_floor_m, ctx.setup.root_scale, settings.body};
+  const BodyModel body_model{
+      *request.source,         request.source_map,      src_motion,           tgt,          tmap, out.chains,
+      out.feet.source_floor_m, out.feet.target_floor_m, ctx.setup.root_scale, settings.body};
   const BodyData body_data{static_cast<int>(request.goals.size()), &ctx.pose, &plan, &out.body};
   BodyContactInput body;
   size_t body_first = plan.size();  // the contact goals, last in the plan
@@ -267,7 +267,8 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   scratch.interpolate = &ctx.interpolate;
   ChainAnchors anchors;
   if (settings.spine_assist) {
-    if (Status st = SpineAssist(rig, limb_settings, limb_frames, {&plan, &out.motion, &anchors, &scratch, nullptr}); !st.ok())
+    if (Status st = SpineAssist(rig, limb_settings, limb_frames, {&plan, &out.motion, &anchors, &scratch, nullptr});
+        !st.ok())
       return st;
   }
 
@@ -323,8 +324,7 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   // Clearance.
   if (settings.clearance.enabled && !request.obstacles.empty()) {
     const ClearanceModel clearance{rig, limb_settings, settings.clearance, request.obstacles, plan};
-    if (Status st = KeepClear(clearance, {&out.motion, &anchors, &scratch, &out.clearance, &out.warnings});
-        !st.ok()) {
+    if (Status st = KeepClear(clearance, {&out.motion, &anchors, &scratch, &out.clearance, &out.warnings}); !st.ok()) {
       return st;
     }
   }

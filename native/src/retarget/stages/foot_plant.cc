@@ -163,5 +163,4 @@ Status MeasureFeet(const FootPlantModel& model, const PlantInput& in, const Moti
   return Status::Ok();
 }
 
-
 }  // namespace mimic

@@ -182,7 +182,6 @@ Status FootGoals::Stance(int s, int e, const Vector3d& centring) {
   return Status::Ok();
 }
 
-
 // BendToes' turn of a toe tip `tip` about the horizontal axis across it through `pivot` (model
 // space) at frame f: the source's tip height above its floor (less its rest height), scaled,
 // while that is at most half `band`, blending back to where the tip is by `band`, and never

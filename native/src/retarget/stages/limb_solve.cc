@@ -77,7 +77,8 @@ ChainKeys KeysOf(const LimbRig& rig, ChainKind chain) {
   return ChainKeysFor(rig.chains->joints[static_cast<int>(chain)], *rig.source_of_target);
 }
 
-Status SpineAssist(const LimbRig& rig, const LimbSolveSettings& settings, const GoalFrames& limb_frames, LimbData data) {
+Status SpineAssist(const LimbRig& rig, const LimbSolveSettings& settings, const GoalFrames& limb_frames,
+                   LimbData data) {
   std::vector<PlannedGoal>* plan = data.plan;
   Motion* motion = data.motion;
   ChainAnchors* anchors = data.anchors;

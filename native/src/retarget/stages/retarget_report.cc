@@ -51,8 +51,8 @@ void MeasureGoals(const ReportModel& model, std::vector<PlannedGoal>* plan, Repo
     }
     if (!rep.reached && pg.solver != GoalSolver::kNone) {
       data.warnings->push_back("goal " + std::to_string(i) + " ('" + tgt.names[g.effector] + "' at frame " +
-                          std::to_string(g.frame) + "): out of reach, " + std::to_string(rep.error_after_m) +
-                          " m short");
+                               std::to_string(g.frame) + "): out of reach, " + std::to_string(rep.error_after_m) +
+                               " m short");
     }
   }
 }
