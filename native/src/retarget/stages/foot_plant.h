@@ -20,6 +20,10 @@
 //     more than `max_extension` of its reach (and more than the mapped pose uses), the root
 //     is lowered by a smooth offset. The goals are solved with the limbs (limb_solve.h);
 //  4. MeasureFeet: skate ratios and knee jumps of source, naive copy and result.
+// Files: foot_plant.cc (settings, legs, PrepareFootPlant, PlantFeet, MeasureFeet),
+// foot_stance.cc (each contact's planted goals, MakePlantGoals, BendToes), foot_swing.cc (the
+// swings between contacts and their lift), foot_root_drop.cc (the root lowering); foot_goals.h
+// is what they share.
 //
 // Spaces: "ms" = the target's model space (Z up, metres). Frames are 0-based clip indices.
 #pragma once
