@@ -1,4 +1,4 @@
-#include "mimic/bvh.h"
+#include "mimic/io/bvh.h"
 
 #include <gtest/gtest.h>
 
@@ -7,13 +7,13 @@
 #include <fstream>
 #include <random>
 
-#include "mimic/kinematics.h"
+#include "mimic/base/math.h"
+#include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {
 
 constexpr double kRoundTripTol = 1e-4;  // metres (0.1 mm), model space
-constexpr double kPi = 3.14159265358979323846;
 
 const std::string kData = MIMIC_SHARED_DATA;
 const std::string kAssimp = "/usr/share/assimp/models/BVH/";

@@ -1,6 +1,6 @@
 // Gaussian smoothing and derivative-of-Gaussian filters: exactness on polynomials, correct
 // clip ends, width in seconds, frequency response, no reallocation, input validation.
-#include "mimic/signal.h"
+#include "mimic/base/signal.h"
 
 #include <gtest/gtest.h>
 
@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 
+#include "mimic/base/math.h"
 #include "support/synthetic_motion.h"
 
 namespace mimic {
@@ -15,7 +16,6 @@ namespace {
 
 constexpr double kExactTol = 1e-9;  // metres (or m/s): exact-by-construction results
 constexpr double kRelTol = 0.01;    // 1 % for sampled-vs-analytic comparisons
-constexpr double kPi = 3.14159265358979323846;
 
 GaussianKernels Kernels(double sigma_s, double fps) {
   GaussianKernels k;

@@ -322,7 +322,7 @@ def report(clip, abstraction, retargeting, timing=None):
 
 
 def body_report(body):
-    """The report's `body` section (native/include/mimic/body_holds.h): per hand and knee the
+    """The report's `body` section (native/src/retarget/stages/body_holds.h): per hand and knee the
     source's floor contacts and, on the result, the largest miss of their goals, the height error
     against the source's (scaled) and the travel within a contact; the whole-body root shift."""
     limbs = {}
