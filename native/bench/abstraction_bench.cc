@@ -71,11 +71,11 @@ void BM_AbstractFromTrack(benchmark::State& state) {
   AbstractionSettings settings;
   AbstractionContext ctx;
   AbstractionResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = Abstract(s.skeleton, s.track, s.motion.fps, s.sensors, s.tags, settings, &ctx, &result);
-    if (!st.ok()) state.SkipWithError(st.message.c_str());
     benchmark::DoNotOptimize(result.constraints.data());
-  }
+    return st;
+  });
   state.counters["frames/s"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["constraints"] = static_cast<double>(result.constraints.size());
   state.counters["gaze"] = static_cast<double>(result.gaze.size());
@@ -91,11 +91,11 @@ void BM_AbstractFromMotionWithFK(benchmark::State& state) {
   AbstractionSettings settings;
   AbstractionContext ctx;
   AbstractionResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = Abstract(s.skeleton, s.motion, s.sensors, s.tags, settings, &ctx, &result);
-    if (!st.ok()) state.SkipWithError(st.message.c_str());
     benchmark::DoNotOptimize(result.constraints.data());
-  }
+    return st;
+  });
   state.counters["frames/s"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_AbstractFromMotionWithFK)->Unit(benchmark::kMillisecond);

@@ -16,11 +16,26 @@
 #include <string>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+
 #include "mimic/abstraction/tags.h"
 #include "mimic/io/bvh.h"
 #include "mimic/rig/kinematics.h"
 
 namespace mimic_bench {
+
+// The timed loop of a benchmark: `step` (returning a mimic::Status) once per iteration; the
+// first failure skips the benchmark with its message and ends the loop.
+template <class Step>
+void TimeSteps(benchmark::State& state, Step step) {
+  for (auto _ : state) {
+    const mimic::Status st = step();
+    if (!st.ok()) {
+      state.SkipWithError(st.message.c_str());
+      break;
+    }
+  }
+}
 
 // MIMIC_BENCH_REUSE_MEMORY=1: glibc keeps freed blocks of any size for reuse (no mmap per large
 // block), so iterations after the first measure computation on memory already touched.

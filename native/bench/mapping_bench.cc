@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "bench_clips.h"
 #include "mimic/io/bvh.h"
 #include "mimic/retarget/retarget.h"
 #include "mimic/rig/anthropometry.h"
@@ -78,14 +79,11 @@ void BM_Retarget10kFrames20Constraints(benchmark::State& state) {
   settings.mode = static_cast<InterpolationMode>(state.range(0));
   RetargetContext ctx;
   RetargetResult result;
-  for (auto _ : state) {
-    Status st = Retarget(s.request, settings, &result, &ctx);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      return;
-    }
+  mimic_bench::TimeSteps(state, [&] {
+    const Status st = Retarget(s.request, settings, &result, &ctx);
     benchmark::DoNotOptimize(result.motion.rotations.data());
-  }
+    return st;
+  });
   int reached = 0;
   for (const GoalReport& g : result.goals) reached += g.reached;
   state.counters["frames_per_s"] = benchmark::Counter(

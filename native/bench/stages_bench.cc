@@ -203,14 +203,11 @@ void BM_ForwardKinematics(benchmark::State& state) {
   const Stage* s = StageOrSkip(state);
   if (!s) return;
   PoseTrack track = s->track;  // output pages already touched
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = ForwardKinematics(s->clip->skeleton, s->clip->motion, &track);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      break;
-    }
     benchmark::DoNotOptimize(track.positions_ms.data());
-  }
+    return st;
+  });
   SetFrameRate(state, *s);
   state.counters["joints/s"] = benchmark::Counter(double(s->frames()) * s->clip->skeleton.num_joints(),
                                                   benchmark::Counter::kIsIterationInvariantRate);
@@ -257,15 +254,12 @@ void BM_Proximity(benchmark::State& state) {
   const ConstraintSettings settings;
   ConstraintContext ctx;
   ConstraintResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = FindSpatialConstraints(s->clip->skeleton, s->track, s->clip->motion.fps, s->sensors, s->tags,
                                              settings, &ctx, &result);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      break;
-    }
     benchmark::DoNotOptimize(result.constraints.data());
-  }
+    return st;
+  });
   SetFrameRate(state, *s);
   state.counters["constraints"] = static_cast<double>(result.constraints.size());
 }
@@ -276,14 +270,11 @@ void BM_Abstraction(benchmark::State& state) {
   const AbstractionSettings settings;
   AbstractionContext ctx;
   AbstractionResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = Abstract(s->clip->skeleton, s->clip->motion, s->sensors, s->tags, settings, &ctx, &result);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      break;
-    }
     benchmark::DoNotOptimize(result.constraints.data());
-  }
+    return st;
+  });
   SetFrameRate(state, *s);
   state.counters["constraints"] = static_cast<double>(result.constraints.size());
   state.counters["gaze"] = static_cast<double>(result.gaze.size());
@@ -368,14 +359,11 @@ void BM_Retarget(benchmark::State& state) {
   const RetargetSettings settings;  // warp
   RetargetContext ctx;
   RetargetResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = Retarget(s->request, settings, &result, &ctx);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      break;
-    }
     benchmark::DoNotOptimize(result.motion.rotations.data());
-  }
+    return st;
+  });
   int reached = 0;
   for (const GoalReport& g : result.goals) reached += g.reached;
   SetFrameRate(state, *s);
@@ -406,14 +394,11 @@ void BM_RetargetFeetAndClearance(benchmark::State& state) {
   }
   RetargetContext ctx;
   RetargetResult result;
-  for (auto _ : state) {
+  mimic_bench::TimeSteps(state, [&] {
     const Status st = Retarget(request, settings, &result, &ctx);
-    if (!st.ok()) {
-      state.SkipWithError(st.message.c_str());
-      break;
-    }
     benchmark::DoNotOptimize(result.motion.rotations.data());
-  }
+    return st;
+  });
   SetFrameRate(state, *s);
   state.counters["plant_goals"] = result.feet.plant_goals;
   state.counters["obstacles"] = static_cast<double>(request.obstacles.size());
