@@ -62,12 +62,16 @@ const Setup& GetSetup() {
   return s;
 }
 
-void BM_AbstractFromTrack(benchmark::State& state) {
+const Setup* SetupOrSkip(benchmark::State& state) {
   const Setup& s = GetSetup();
-  if (!s.ok) {
-    state.SkipWithError("could not load the drink clip");
-    return;
-  }
+  if (!s.ok) state.SkipWithError("could not load the drink clip");
+  return s.ok ? &s : nullptr;
+}
+
+void BM_AbstractFromTrack(benchmark::State& state) {
+  const Setup* setup = SetupOrSkip(state);
+  if (!setup) return;
+  const Setup& s = *setup;
   AbstractionSettings settings;
   AbstractionContext ctx;
   AbstractionResult result;
@@ -83,11 +87,9 @@ void BM_AbstractFromTrack(benchmark::State& state) {
 BENCHMARK(BM_AbstractFromTrack)->Unit(benchmark::kMillisecond);
 
 void BM_AbstractFromMotionWithFK(benchmark::State& state) {
-  const Setup& s = GetSetup();
-  if (!s.ok) {
-    state.SkipWithError("could not load the drink clip");
-    return;
-  }
+  const Setup* setup = SetupOrSkip(state);
+  if (!setup) return;
+  const Setup& s = *setup;
   AbstractionSettings settings;
   AbstractionContext ctx;
   AbstractionResult result;
