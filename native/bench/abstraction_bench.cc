@@ -68,7 +68,8 @@ const Setup* SetupOrSkip(benchmark::State& state) {
   return s.ok ? &s : nullptr;
 }
 
-void BM_AbstractFromTrack(benchmark::State& state) {
+// The drink clip's abstraction, from its pose track or from its motion (forward kinematics inside).
+void AbstractDrinkClip(benchmark::State& state, bool from_motion) {
   const Setup* setup = SetupOrSkip(state);
   if (!setup) return;
   const Setup& s = *setup;
@@ -76,30 +77,22 @@ void BM_AbstractFromTrack(benchmark::State& state) {
   AbstractionContext ctx;
   AbstractionResult result;
   mimic_bench::TimeSteps(state, [&] {
-    const Status st = Abstract(s.skeleton, s.track, s.motion.fps, s.sensors, s.tags, settings, &ctx, &result);
+    const Status st = from_motion
+                          ? Abstract(s.skeleton, s.motion, s.sensors, s.tags, settings, &ctx, &result)
+                          : Abstract(s.skeleton, s.track, s.motion.fps, s.sensors, s.tags, settings, &ctx, &result);
     benchmark::DoNotOptimize(result.constraints.data());
     return st;
   });
   state.counters["frames/s"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
+  if (from_motion) return;
   state.counters["constraints"] = static_cast<double>(result.constraints.size());
   state.counters["gaze"] = static_cast<double>(result.gaze.size());
 }
+
+void BM_AbstractFromTrack(benchmark::State& state) { AbstractDrinkClip(state, false); }
 BENCHMARK(BM_AbstractFromTrack)->Unit(benchmark::kMillisecond);
 
-void BM_AbstractFromMotionWithFK(benchmark::State& state) {
-  const Setup* setup = SetupOrSkip(state);
-  if (!setup) return;
-  const Setup& s = *setup;
-  AbstractionSettings settings;
-  AbstractionContext ctx;
-  AbstractionResult result;
-  mimic_bench::TimeSteps(state, [&] {
-    const Status st = Abstract(s.skeleton, s.motion, s.sensors, s.tags, settings, &ctx, &result);
-    benchmark::DoNotOptimize(result.constraints.data());
-    return st;
-  });
-  state.counters["frames/s"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
-}
+void BM_AbstractFromMotionWithFK(benchmark::State& state) { AbstractDrinkClip(state, true); }
 BENCHMARK(BM_AbstractFromMotionWithFK)->Unit(benchmark::kMillisecond);
 
 }  // namespace
