@@ -305,12 +305,12 @@ def _solve_order(obj, follows):
 
 
 def _targets(rig, skeleton_ws):
-    """(control names, core.solve_controls dicts): the follows in solve order, the poles, the
-    controls at rest; rest frames and offsets read from the armature."""
+    """(control names, core.ControlTargets): the follows in solve order, the poles, the controls
+    at rest; rest frames and offsets read from the armature."""
     obj = rig.obj
     names, targets = [], []
 
-    def placed(name, above, key_location):
+    def placed(name, above, key_location, **fields):
         """What every control needs: what moves its parent, and its location axes."""
         bone = obj.data.bones[name]
         rest = _rest(obj, name)
@@ -319,29 +319,29 @@ def _targets(rig, skeleton_ws):
         if not bone.use_local_location:  # location in the parent's axes: the bone's rest frame in its parent's
             axes = (rest if bone.parent is None else _compose(_inverse(_rest(obj, bone.parent.name)), rest))[0]
         names.append(name)
-        return {"above": names.index(above) if above is not None else -1, "parent_rotation": parent[0],
-                "parent_translation": parent[1], "location_axes": axes,
-                "key_location": "never" if bone.use_connect else key_location}
+        return core.ControlTarget(above=names.index(above) if above is not None else -1,
+                                  parent_offset=core.RigidFrame(rotation=parent[0], translation=parent[1]),
+                                  location_axes=axes, key_location="never" if bone.use_connect else key_location,
+                                  **fields)
 
     for f, above in _solve_order(obj, rig.follows):
         offset = _compose(_inverse(_rest(obj, f.bone)), _rest(obj, f.control))
-        t = placed(f.control, above, "always" if f.location else "if-moved")
-        t.update(kind="follow", joint=skeleton_ws.find(f.bone), offset_rotation=offset[0], offset_translation=offset[1])
-        if f.aim is not None:
-            t["aim_joint"] = skeleton_ws.find(f.aim)
-        targets.append(t)
+        targets.append(placed(f.control, above, "always" if f.location else "if-moved", kind="follow",
+                              joint=skeleton_ws.find(f.bone),
+                              offset=core.RigidFrame(rotation=offset[0], translation=offset[1]),
+                              aim_joint=skeleton_ws.find(f.aim) if f.aim is not None else -1))
     keyed = {f.control for f in rig.follows}
     for p in rig.poles:
         rest = _rest(obj, p.control)
         offset = _compose(_inverse(_rest(obj, p.upper)), rest)
-        t = placed(p.control, _moved_by(obj, p.control, keyed)[0], "always")
-        t.update(kind="pole", upper=skeleton_ws.find(p.upper), lower=skeleton_ws.find(p.lower),
-                 end=skeleton_ws.find(p.end), distance=float(np.linalg.norm(rest[1] - _rest(obj, p.lower)[1])),
-                 rest_rotation=rest[0], offset_rotation=offset[0], offset_translation=offset[1])
-        targets.append(t)
+        targets.append(placed(p.control, _moved_by(obj, p.control, keyed)[0], "always", kind="pole",
+                              upper=skeleton_ws.find(p.upper), lower=skeleton_ws.find(p.lower),
+                              end=skeleton_ws.find(p.end),
+                              distance=float(np.linalg.norm(rest[1] - _rest(obj, p.lower)[1])),
+                              rest_rotation=rest[0], offset=core.RigidFrame(rotation=offset[0], translation=offset[1])))
     for name in rig.at_rest:
         names.append(name)
-        targets.append({"kind": "rest"})
+        targets.append(core.ControlTarget(kind="rest"))
     return names, targets
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, make_dataclass
 import numpy as np
 
 from . import rig_geometry, settings_schema
+from .report import native_fields, native_sections
 from .errors import MimicError
 from .native import call, core
 
@@ -67,9 +68,9 @@ class Retargeting:
     carried: list              # {"tag", "effector", "positions" (F,3), "rotations" (F,4), "grasp", "release"}
     warnings: list
     seconds: float = 0.0
-    feet: dict = field(default_factory=dict)       # the core's foot report (skate ratios, knee jumps)
-    body: dict = field(default_factory=dict)       # the core's hands-and-knees report and whole-body shift
-    clearance: dict = field(default_factory=dict)  # frames inside obstacles before / after
+    feet: object = None        # the core's FootReport (skate ratios, knee jumps)
+    body: object = None        # the core's BodyContactReport (hands and knees, whole-body shift)
+    clearance: object = None   # the core's ClearanceReport (frames inside obstacles before / after)
     target_preset: str = "generic"
     target_missing: list = field(default_factory=list)
 
@@ -97,27 +98,36 @@ def bone_map(skeleton, overrides, who, origin=None):
     return RigMap(map=det["map"], preset=det["preset"], missing=list(det["unmapped"]))
 
 
-def _tag_dict(t, default_epsilon):
-    d = {"name": t.name, "type": t.type, "epsilon": t.epsilon if t.epsilon else default_epsilon}
+def _box(center, size, rotation):
+    """A core.OrientedBox from a centre, full sizes (metres) and a (w, x, y, z) rotation."""
+    return core.OrientedBox(center=center, half_extents=0.5 * np.asarray(size, dtype=np.float64), rotation=rotation)
+
+
+def _joint(skeleton, name, who):
+    j = skeleton.find(name) if isinstance(name, str) else int(name)
+    if j < 0:
+        raise MimicError(f"{who}: no joint named '{name}'")
+    return j
+
+
+def tag_site(skeleton, t, default_epsilon):
+    """A TagSpec as the core's TagSite: a SELF offset (world axes at rest) in its bone's frame, a
+    figure in site space (here world axes moved to the site); a tag without its own epsilon gets
+    `default_epsilon` (0: the core's default)."""
+    site = core.TagSite(name=t.name, type=t.type, epsilon=t.epsilon if t.epsilon else default_epsilon)
     if t.type == "SELF":
-        d["bone"] = t.bone
-        d["offset_rest"] = list(t.offset)
+        site.bone = _joint(skeleton, t.bone, f"tag '{t.name}'")
+        site.offset_ls = call(core.self_offset_from_rest_axes, skeleton, site.bone, np.asarray(t.offset, dtype=float))
     else:
-        d["location"] = list(t.location)
+        site.location_ws = t.location
     if t.type == "MOBILE":
-        d["status"] = t.status
-    if t.figure_size is not None:
+        site.initial_status = t.status
+    if t.figure_size is not None and t.type != "SELF":  # boxes of body parts move with the bone; not used for gaze
         axes = np.array(t.figure_axes, dtype=np.float64).T  # columns = box axes
-        centre = np.asarray(t.figure_center if t.figure_center is not None else
-                            (t.location if t.location is not None else (0.0, 0.0, 0.0)), dtype=np.float64)
-        d["figure_size"] = list(t.figure_size)
-        d["figure_rotation"] = rig_geometry.matrices_to_quaternions(axes[None])[0].tolist()
-        if t.type == "SELF":
-            d.pop("figure_size")  # boxes of body parts move with the bone; not used for gaze
-            d.pop("figure_rotation")
-        else:
-            d["figure_center"] = (centre - np.asarray(t.location)).tolist()  # site space = world axes here
-    return d
+        centre = np.asarray(t.figure_center if t.figure_center is not None else t.location, dtype=np.float64)
+        site.figure_ss = _box(centre - np.asarray(t.location), t.figure_size,
+                              rig_geometry.matrices_to_quaternions(axes[None])[0])
+    return site
 
 
 def abstract(clip, tags, settings):
@@ -137,14 +147,15 @@ def abstract(clip, tags, settings):
                 raise MimicError(f"sensor bone '{s}' is not in the source armature")
     if not sensors:
         raise MimicError("no tracking sensors: the source has no hands or head in its bone map")
-    native_tags = [_tag_dict(t, settings.epsilon) for t in tags]
-    options = settings_schema.abstract_options(settings)
-    raw = call(core.abstract, clip.skeleton, clip.motion, [{"joint": s} for s in sensors], native_tags, options)
+    native_tags = [tag_site(clip.skeleton, t, settings.epsilon) for t in tags]
+    native_sensors = [core.Sensor(joint=clip.skeleton.find(s), name=s) for s in sensors]
+    raw = call(core.abstract, clip.skeleton, clip.motion, native_sensors, native_tags,
+               settings_schema.abstraction_settings(settings))
     for c in raw["constraints"] + raw["gaze"]:
         c["enabled"] = True
     return Abstraction(constraints=raw["constraints"], gaze=raw["gaze"], carries=raw["carries"], sensors=sensors,
                        tags=list(tags), source_map=source_map, raw=raw,
-                       epsilons={d["name"]: d["epsilon"] for d in native_tags}, seconds=time.perf_counter() - start,
+                       epsilons={t.name: t.epsilon for t in native_tags}, seconds=time.perf_counter() - start,
                        source_preset=source_rig.preset, source_missing=source_rig.missing)
 
 
@@ -161,7 +172,7 @@ def make_target(clip, age=None, stature=None):
 
 
 def obstacles_for(abstraction, num_frames):
-    """Tagged FIXED / MOBILE figures as boxes the hands keep out of: {tag name: index}, [box].
+    """Tagged FIXED / MOBILE figures as boxes the hands keep out of: {tag name: index}, [core.Obstacle].
 
     A MOBILE figure is an obstacle where it waits, until it is grasped (then it moves with the
     hand); a FIXED one for the whole clip."""
@@ -174,18 +185,43 @@ def obstacles_for(abstraction, num_frames):
             continue
         axes = np.array(t.figure_axes, dtype=np.float64).T
         centre = t.figure_center if t.figure_center is not None else t.location
-        box = {"center": np.asarray(centre, dtype=np.float64), "size": np.asarray(t.figure_size, dtype=np.float64),
-               "rotation": rig_geometry.matrices_to_quaternions(axes[None])[0]}
+        box = core.Obstacle(box_ms=_box(np.asarray(centre, dtype=np.float64), t.figure_size,
+                                        rig_geometry.matrices_to_quaternions(axes[None])[0]))
         if t.type == "MOBILE":
             if t.status == "CONSTRAINED":
                 continue
             if t.name in grasped:
                 if grasped[t.name] <= 0:
                     continue
-                box["last_frame"] = grasped[t.name] - 1
+                box.last_frame = grasped[t.name] - 1
         index[t.name] = len(boxes)
         boxes.append(box)
     return index, boxes
+
+
+def reviewed_constraint(source, c, obstacle_of, index):
+    """A constraint of abstract() (as the add-on keeps it, possibly edited) as the core's
+    ReviewedConstraint: source joints by index, its tag's obstacle, its surface box."""
+    rc = core.ReviewedConstraint(id=int(c.get("id", index)), frame=int(c["frame"]), type=c["type"],
+                                 action=c.get("action") or "CONTACT", tag=c.get("tag") or "")
+    who = f"constraint {rc.id}"
+    if c.get("hold") is not None:
+        rc.hold_start, rc.hold_end = (int(h) for h in c["hold"])
+    rc.sensor = _joint(source, c["sensor"], who)
+    if rc.type == "SELF":
+        rc.bone, rc.location = _joint(source, c["bone"], who), c["location"]
+    else:
+        rc.location = c["location_ws"]
+        if c.get("surface") is not None:
+            rc.surface_ms = _box(**c["surface"])
+    rc.obstacle = obstacle_of.get(rc.tag, -1)
+    return rc
+
+
+def source_carry(source, k, index):
+    """A carry of abstract() as the core's SourceCarry (the sensor by index)."""
+    return core.SourceCarry(sensor=_joint(source, k["sensor"], f"carry {index}"), start=int(k["start"]),
+                            end=int(k["end"]), grasp_offset_ls=k["grasp_offset"], grasp_rotation_ls=k["grasp_rotation"])
 
 
 def native_settings(settings, keep_mapped=True):
@@ -215,48 +251,53 @@ def retarget(clip, abstraction, target, settings, target_name=None, keep_mapped=
     # Constraints -> goals and carried objects in the core (constraint_goals.h): roles, SELF
     # offsets by bone size, grasp orientations, grasp offsets in the target hand's frame.
     enabled = [c for c in abstraction.constraints if c.get("enabled", True)]
+    try:  # a bad value in an edited constraint: its InputError names it
+        reviewed = [reviewed_constraint(clip.skeleton, c, obstacle_of, i) for i, c in enumerate(enabled)]
+    except core.InputError as exc:
+        raise MimicError(str(exc)) from None
+    carries = [source_carry(clip.skeleton, k, i) for i, k in enumerate(abstraction.carries)]
     mapped = call(core.constraint_goals, clip.skeleton, clip.motion, target, source_map=source_map,
-                  target_map=target_map, constraints=enabled, carries=abstraction.carries, obstacles=obstacle_of)
-    goals = mapped["goals"]
-    used = [enabled[i] for i in mapped["constraint_of_goal"]]
-    warnings += mapped["warnings"]
-    gaze = [{"frame": int(g["frame"]), "point": np.asarray(g["point"], dtype=np.float64)}
-            for g in abstraction.gaze if g.get("enabled", True)]
+                  target_map=target_map, constraints=reviewed, carries=carries)
+    goals = mapped.goals
+    used = [enabled[i] for i in mapped.constraint_of_goal]
+    warnings += mapped.warnings
     used_gaze = [g for g in abstraction.gaze if g.get("enabled", True)]
-    carried = mapped["carried"]
-    carried_meta = [{"tag": abstraction.carries[i]["tag"], "effector": c["effector"],
+    gaze = [core.GazeGoal(frame=int(g["frame"]), point_ms=g["point"]) for g in used_gaze]
+    carried = mapped.carried
+    carried_meta = [{"tag": abstraction.carries[i]["tag"], "effector": target.names[c.effector],
                      "grasp": int(abstraction.carries[i]["start"]), "release": int(abstraction.carries[i]["end"])}
-                    for i, c in zip(mapped["carry_of"], carried)]
+                    for i, c in zip(mapped.carry_of, carried)]
 
     out = call(core.retarget, clip.skeleton, clip.motion, target, source_map=source_map, target_map=target_map,
                goals=goals, gaze=gaze, carried=carried, obstacles=obstacles,
                settings=native_settings(settings, keep_mapped=keep_mapped))
-    warnings += out["warnings"]
+    warnings += out.warnings
     # Where relative (SELF) goals landed: FK of their frames only, not of the whole clip.
-    relative_frames = sorted({g["frame"] for g in goals if "relative_to" in g})
+    relative = core.GoalLocationKind.relative
+    relative_frames = sorted({g.frame for g in goals if g.kind == relative})
     row = {f: i for i, f in enumerate(relative_frames)}
     if relative_frames:
-        target_pos, target_rot = call(core.forward_kinematics, target, out["motion"], relative_frames)
+        target_pos, target_rot = call(core.forward_kinematics, target, out.motion, relative_frames)
     results = []
-    for c, goal, rep in zip(used, goals, out["goals"]):
-        if "relative_to" in goal:
-            j = target.find(goal["relative_to"])
-            i = row[goal["frame"]]
-            location = target_pos[i, j] + rig_geometry.rotate(target_rot[i, j], goal["offset"])
-        elif rep.get("surface_moved_m", 0.0) > 0.0:  # out of reach: moved on the figure's surface
-            location = rep["surface_location"]
+    for c, goal, rep in zip(used, goals, out.goals):
+        relative_to = offset = None
+        if goal.kind == relative:
+            j, i = goal.relative_joint, row[goal.frame]
+            relative_to, offset = target.names[j], goal.relative_offset_ls
+            location = target_pos[i, j] + rig_geometry.rotate(target_rot[i, j], offset)
+        elif rep.surface_moved_m > 0.0:  # out of reach: moved on the figure's surface
+            location = rep.surface_location_ms
         else:
-            location = goal["location"]
-        entry = dict(c, goal_location=np.asarray(location), effector=goal["effector"],
-                     relative_to=goal.get("relative_to"), offset=goal.get("offset"), **rep)
+            location = goal.location_ms
+        entry = dict(c, goal_location=np.asarray(location), effector=target.names[goal.effector],
+                     relative_to=relative_to, offset=offset, **native_fields(rep, "constraints"))
         results.append(entry)
-    gaze_results = [dict(g, **rep) for g, rep in zip(used_gaze, out["gaze"])]
-    for meta, track in zip(carried_meta, out["carried"]):
-        meta.update(positions=track["positions"], rotations=track["rotations"])
-    return Retargeting(motion=out["motion"], mapped=out["mapped"], target_map=target_map, constraints=results,
-                       gaze=gaze_results, carried=carried_meta, warnings=warnings,
-                       seconds=time.perf_counter() - start, feet=out["feet"], body=out.get("body", {}),
-                       clearance=out["clearance"],
+    gaze_results = [dict(g, **native_fields(rep, "gaze")) for g, rep in zip(used_gaze, out.gaze)]
+    for meta, track in zip(carried_meta, out.carried):
+        meta.update(positions=track.positions_ms, rotations=track.rotations_ms)
+    return Retargeting(motion=out.motion, mapped=out.mapped if keep_mapped else None, target_map=target_map,
+                       constraints=results, gaze=gaze_results, carried=carried_meta, warnings=warnings,
+                       seconds=time.perf_counter() - start, feet=out.feet, body=out.body, clearance=out.clearance,
                        target_preset=target_rig.preset, target_missing=target_rig.missing)
 
 
@@ -310,47 +351,6 @@ def report(clip, abstraction, retargeting, timing=None):
                              "frame": int(m["frame"]), "threshold_m": float(m["threshold"]),
                              "stopped": bool(m["stopped"]), "to_surface": bool(m["to_surface"])}
                             for m in abstraction.raw.get("near_misses", [])]}
-    if retargeting and retargeting.feet.get("measured"):
-        data["feet"] = feet_report(retargeting.feet)
-    if retargeting and retargeting.body:
-        data["body"] = body_report(retargeting.body)
-    if retargeting and retargeting.clearance.get("checked"):
-        c = retargeting.clearance
-        data["clearance"] = {k: c[k] for k in ("frames_inside_before", "frames_inside_after", "depth_before",
-                                               "depth_after", "waypoints")}
+    if retargeting:
+        data.update(native_sections(retargeting))
     return data
-
-
-def body_report(body):
-    """The report's `body` section (native/include/mimic/body_holds.h): per hand and knee the
-    source's floor contacts and, on the result, the largest miss of their goals, the height error
-    against the source's (scaled) and the travel within a contact; the whole-body root shift."""
-    limbs = {}
-    for name, l in body["limbs"].items():
-        limbs[name] = {"contacts": [[int(a), int(b)] for a, b in l["contacts"]], "error": float(l["error"]),
-                       "height_error": float(l["height_error"]), "travel": float(l["travel"]),
-                       "source_travel": float(l["source_travel"])}
-    return {"floor_contacts": bool(body["measured"]), "goals": int(body["goals"]), "limbs": limbs,
-            "root_shift": float(body["root_shift"]), "shifted_frames": int(body["shifted_frames"]),
-            "unreachable_frames": int(body["unreachable_frames"])}
-
-
-def feet_report(feet):
-    """The report's `feet` section: foot-skate ratios (see foot_contacts.h for the definition)."""
-    def skate(s):
-        return {"ratio": float(s["ratio"]), "contact_steps": int(s["contact_steps"]),
-                "skating_steps": int(s["skating_steps"])}
-    return {
-        "planted": bool(feet["planted"]),
-        "source_floor": float(feet["source_floor"]), "target_floor": float(feet["target_floor"]),
-        "contacts": {k: [[int(a), int(b)] for a, b in v] for k, v in feet["contacts"].items()},
-        "skate_fps": float(feet["skate_source"]["fps"]),
-        "skate": {"source": skate(feet["skate_source"]), "naive": skate(feet["skate_naive"]),
-                  "result": skate(feet["skate_result"])},
-        "skate_clip_fps": {"source": skate(feet["skate_source_clip_fps"]), "naive": skate(feet["skate_naive_clip_fps"]),
-                           "result": skate(feet["skate_result_clip_fps"])},
-        "knee_jump_deg": {"source": float(np.degrees(feet["knee_jump_source_rad"])),
-                          "naive": float(np.degrees(feet["knee_jump_naive_rad"])),
-                          "result": float(np.degrees(feet["knee_jump_result_rad"]))},
-        "plant_error": float(feet["plant_error"]), "root_drop": float(feet["root_drop"]),
-    }

@@ -1,8 +1,20 @@
-"""The report (docs/spec.md §6): plain JSON-ready data, written atomically; schema in report_schema.json."""
+"""The report (docs/spec.md §6): plain JSON-ready data, written atomically; schema in report_schema.json.
 
+The sections that are core report structs (feet, body, clearance; a goal's and a gaze goal's
+errors) are made from the bound classes by the schema alone: a property annotated "x-native"
+takes that attribute (dotted path; "" = the object itself; default: the property's own name
+inside a native section), "x-native-keys" names the core's list of names (a module attribute,
+e.g. BODY_POINT_NAMES) that indexes the native arrays, "x-native-unit": "rad" turns radians
+into the report's degrees and "x-native-when" names the field that says whether a section is
+written. A report field is so named in its C++ struct and in report_schema.json only.
+"""
+
+import functools
 import json
 import math
 import os
+
+import numpy as np
 
 from . import json_io
 
@@ -30,6 +42,69 @@ def write_json(path, data):
 def load_schema():
     with open(SCHEMA_PATH, encoding="utf-8") as f:
         return json.load(f)
+
+
+@functools.lru_cache(maxsize=1)
+def _schema():
+    return load_schema()
+
+
+class _Row:
+    """Element i of every array field of a native struct (a limb of BodyContactReport)."""
+
+    def __init__(self, obj, i):
+        self._obj, self._i = obj, i
+
+    def __getattr__(self, name):
+        return getattr(self._obj, name)[self._i]
+
+
+def _native(obj, key, node):
+    for part in filter(None, node.get("x-native", key).split(".")):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _convert(value, node):
+    if "x-native-keys" in node:
+        from .native import core  # the core's names of the indexed points
+        props = node.get("properties", {})
+        return {name: _convert(value[i] if isinstance(value, (list, tuple)) else _Row(value, i),
+                               props.get(name, node.get("additionalProperties")))
+                for i, name in enumerate(getattr(core, node["x-native-keys"]))}
+    kind = node.get("type")
+    if isinstance(kind, list):
+        kind = next(k for k in kind if k != "null")
+    if kind == "object":
+        return {k: _convert(_native(value, k, sub), sub) for k, sub in node["properties"].items()}
+    if kind == "array":
+        return [_convert(v, node["items"]) for v in value]
+    if kind == "integer":
+        return int(value)
+    if kind == "number":
+        return float(np.degrees(value)) if node.get("x-native-unit") == "rad" else float(value)
+    if kind == "boolean":
+        return bool(value)
+    return value
+
+
+def native_sections(result):
+    """The report's top-level sections made from core report structs: {name: section} for each
+    schema property with "x-native" (an attribute of `result`), in the schema's order."""
+    out = {}
+    for key, node in _schema()["properties"].items():
+        if "x-native" in node:
+            obj = _native(result, key, node)
+            if "x-native-when" not in node or getattr(obj, node["x-native-when"]):
+                out[key] = _convert(obj, node)
+    return out
+
+
+def native_fields(obj, section):
+    """The fields of a core struct that an item of the report's `section` (an array: "constraints",
+    "gaze") takes: {report name: value} for its properties annotated "x-native"."""
+    props = _schema()["properties"][section]["items"]["properties"]
+    return {k: _convert(_native(obj, k, sub), sub) for k, sub in props.items() if "x-native" in sub}
 
 
 def near_miss_lines(report):

@@ -4,8 +4,8 @@ From FIELDS are made: pipeline.Settings' fields and defaults, the panel's proper
 cli.py's options and their range checks, batch.py's pass-through, settings_from_args
 (outputs.py), settings_from_scene (scene.py) and what reaches the core (pipeline.py).
 
-A Field's `core` says where its value goes: "abstract:KEY" (a key of core.abstract's options),
-"retarget:PATH" (an attribute of core.RetargetSettings, dotted) or None (used by the add-on
+A Field's `core` says where its value goes: "abstract:PATH" (an attribute of
+core.AbstractionSettings, dotted), "retarget:PATH" (of core.RetargetSettings) or None (used by the add-on
 itself). Where the add-on's default differs from the core's, `why` says why.
 """
 
@@ -54,7 +54,7 @@ FIELDS = (
     Field("epsilon", float, 0.15, "m", "--epsilon", "default proximity threshold, metres",
           prop="epsilon", label="Epsilon", description="Default proximity threshold (a tag's mimic_epsilon overrides it)",
           panel={"min": 0.001, "soft_max": 0.5, "unit": "LENGTH"}, check="positive",
-          core="abstract:default_epsilon",
+          core="abstract:constraints.default_epsilon",
           why="the core's ConstraintSettings.default_epsilon (0.05) is only a fallback for a tag whose own "
               "epsilon is 0; the add-on never leaves one at 0 (pipeline gives every tag without its own this "
               "default), so the core's is never used; the add-on's is 0.15 m, as in the README's tags JSON example"),
@@ -64,18 +64,18 @@ FIELDS = (
           prop="surface_contacts", label="Surfaces",
           description="A hand stopping anywhere on a tagged object's figure (a table, a wall, a rail) is a contact "
                       "there, not only at the tag's site",
-          core="abstract:surface_contacts"),
+          core="abstract:constraints.surface_contacts"),
     Field("surface_gap", float, 0.07, "m", "--surface-gap",
           "a sensor stopping within this of a tagged figure's surface rests on it (at most the tag's epsilon), metres",
           prop="surface_gap", label="Surface Gap",
           description="How far a resting sensor is from the surface it rests on (a wrist above its palm, an ankle "
                       "above its sole); a tag's own epsilon caps it",
           panel={"min": 0.001, "soft_max": 0.2, "unit": "LENGTH"}, check="positive",
-          core="abstract:surface_epsilon"),
+          core="abstract:constraints.surface_epsilon"),
     Field("smoothing_s", float, 0.055, "s", "--smoothing", "trajectory smoothing width, seconds",
           prop="smoothing", label="Smoothing", description="Gaussian width of the trajectory filters, seconds",
           panel={"min": 0.001, "soft_max": 0.3, "unit": "TIME_ABSOLUTE"}, check="positive",
-          core="abstract:smoothing_sigma_s"),
+          core="abstract:constraints.smoothing_sigma_s"),
     Field("mode", str, "warp", "", "--mode", "interpolation between constraints",
           prop="mode", label="Interpolation",
           choices=core_choices("interpolation_mode", {
@@ -91,7 +91,7 @@ FIELDS = (
           prop="gaze_cone", label="Gaze Cone",
           description="An object within this angle of the head's line of sight counts as looked at (the eyes "
                       "turn further than the head); 0: the line of sight must hit its figure",
-          panel={"min": 0.0, "max": math.radians(89.0), "subtype": "ANGLE"}, core="abstract:gaze_cone_deg"),
+          panel={"min": 0.0, "max": math.radians(89.0), "subtype": "ANGLE"}, core="abstract:gaze.cone_deg"),
     # At 1e-4 on the CMU clips every joint stays within 0.46 mm of the solved pose with 21-54
     # keys per frame (1e-5: 0.04 mm, 49-79 keys); Blender's "Clean Channels" uses 0.001.
     Field("key_tolerance", float, 1e-4, "m", "--key-tolerance",
@@ -222,18 +222,26 @@ def from_panel(settings):
 
 # --- the core (pipeline.py)
 
-def abstract_options(settings):
-    """core.abstract's options from a pipeline.Settings."""
-    return {f.core.split(":", 1)[1]: getattr(settings, f.name) for f in FIELDS
-            if f.core and f.core.startswith("abstract:")}
-
-
-def set_retarget_settings(native, settings):
-    """core.RetargetSettings' fields from a pipeline.Settings (InputError for a mode it does not know)."""
+def set_core_settings(native, settings, where):
+    """The fields of a core settings object (core.AbstractionSettings for where="abstract",
+    core.RetargetSettings for "retarget") from a pipeline.Settings (InputError for a name the core
+    does not know, e.g. a mode)."""
     for f in FIELDS:
-        if f.core and f.core.startswith("retarget:"):
+        if f.core and f.core.startswith(where + ":"):
             *path, last = f.core.split(":", 1)[1].split(".")
             target = native
             for part in path:
                 target = getattr(target, part)
             setattr(target, last, getattr(settings, f.name))
+
+
+def abstraction_settings(settings):
+    """core.abstract's settings (an AbstractionSettings, the core's defaults) from a pipeline.Settings."""
+    native = core.AbstractionSettings()
+    set_core_settings(native, settings, "abstract")
+    return native
+
+
+def set_retarget_settings(native, settings):
+    """core.RetargetSettings' fields from a pipeline.Settings (InputError for a mode it does not know)."""
+    set_core_settings(native, settings, "retarget")

@@ -5,9 +5,11 @@
 // through conversions.h. Lengths in metres, world Z up, frames 0-based.
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <set>
 #include <string>
 
+#include "casters.h"
 #include "conversions.h"
 #include "mimic/abstraction.h"
 #include "mimic/gaze.h"
@@ -33,130 +35,57 @@ Array FromQ(const Eigen::Quaterniond& q) {
   return a;
 }
 
-std::vector<Sensor> ToSensors(const Skeleton& s, const pyb::list& sensors) {
-  std::vector<Sensor> out;
-  for (size_t i = 0; i < sensors.size(); ++i) {
-    const std::string what = "sensor " + std::to_string(i);
-    pyb::dict d = pyb::cast<pyb::dict>(sensors[i]);
-    CheckKeys(d, {"joint", "offset", "name"}, what);
-    if (!d.contains("joint")) throw pyb::value_error(what + ": needs 'joint' (index or name)");
-    Sensor sn;
-    sn.joint = JointIndex(s, d["joint"], what);
-    if (d.contains("offset")) sn.offset_ls = Vec3(d["offset"], "sensor offset of shape (3,)");
-    if (d.contains("name"))
-      sn.name = pyb::cast<std::string>(d["name"]);
-    else if (sn.joint >= 0 && sn.joint < s.num_joints())
-      sn.name = s.names[sn.joint];
-    out.push_back(sn);
-  }
-  return out;
-}
+// Settings structs as classes with named fields (casters.h), defaults from the core.
+void BindAbstractionSettings(pyb::module_& m) {
+  auto sensor =
+      pyb::class_<Sensor>(m, "Sensor", "A tracked point: a joint's head plus an offset in its frame (tags.h).");
+  MIMIC_FIELD(sensor, Sensor, name);
+  MIMIC_FIELD(sensor, Sensor, joint);
+  MIMIC_FIELD(sensor, Sensor, offset_ls);
+  Fields(sensor);
+  auto tag =
+      pyb::class_<TagSite>(m, "TagSite", "A tagged site: SELF on a bone, FIXED or MOBILE in the world (tags.h).");
+  MIMIC_FIELD(tag, TagSite, name);
+  MIMIC_ENUM_FIELD(tag, TagSite, type, TagTypeName, ParseTagType);
+  MIMIC_FIELD(tag, TagSite, bone);
+  MIMIC_FIELD(tag, TagSite, offset_ls);
+  MIMIC_FIELD(tag, TagSite, location_ws);
+  MIMIC_FIELD(tag, TagSite, rotation_ws);
+  MIMIC_FIELD(tag, TagSite, figure_ss);
+  MIMIC_FIELD(tag, TagSite, epsilon);
+  MIMIC_ENUM_FIELD(tag, TagSite, initial_status, MobileStatusName, ParseMobileStatus);
+  MIMIC_FIELD(tag, TagSite, initial_carrier);
+  Fields(tag);
 
-std::vector<TagSite> ToTags(const Skeleton& s, const pyb::list& tags) {
-  std::vector<TagSite> out;
-  for (size_t i = 0; i < tags.size(); ++i) {
-    pyb::dict d = pyb::cast<pyb::dict>(tags[i]);
-    const std::string what = "tag " + std::to_string(i);
-    CheckKeys(d,
-              {"name", "type", "bone", "offset", "offset_rest", "location", "rotation", "figure_center",
-               "figure_half_extents", "figure_size", "figure_rotation", "epsilon", "status", "carrier"},
-              what);
-    TagSite t;
-    if (d.contains("name")) t.name = pyb::cast<std::string>(d["name"]);
-    const std::string who = t.name.empty() ? what : "tag '" + t.name + "'";
-    const std::string type = d.contains("type") ? pyb::cast<std::string>(d["type"]) : "";
-    if (Status st = ParseTagType(type, &t.type); !st.ok()) throw pyb::value_error(who + ": " + st.message);
-    if (d.contains("bone")) t.bone = JointIndex(s, d["bone"], who);
-    if (d.contains("offset")) t.offset_ls = Vec3(d["offset"], "tag offset (bone frame) of shape (3,)");
-    if (d.contains("offset_rest")) {
-      if (t.bone < 0 || t.bone >= s.num_joints()) throw pyb::value_error(who + ": offset_rest needs a valid 'bone'");
-      t.offset_ls = SelfOffsetFromRestAxes(s, t.bone, Vec3(d["offset_rest"], "tag offset_rest of shape (3,)"));
-    }
-    if (d.contains("location")) t.location_ws = Vec3(d["location"], "tag location of shape (3,)");
-    if (d.contains("rotation")) t.rotation_ws = Quat(d["rotation"], "tag rotation of shape (4,) as (w, x, y, z)");
-    if (d.contains("figure_center")) t.figure_ss.center = Vec3(d["figure_center"], "figure_center of shape (3,)");
-    if (d.contains("figure_half_extents")) {
-      t.figure_ss.half_extents = Vec3(d["figure_half_extents"], "figure_half_extents of shape (3,)");
-    }
-    if (d.contains("figure_size")) t.figure_ss.half_extents = 0.5 * Vec3(d["figure_size"], "figure_size of shape (3,)");
-    if (d.contains("figure_rotation")) {
-      t.figure_ss.rotation = Quat(d["figure_rotation"], "figure_rotation of shape (4,) as (w, x, y, z)");
-    }
-    if (d.contains("epsilon")) t.epsilon = pyb::cast<double>(d["epsilon"]);
-    if (d.contains("status")) {
-      const std::string status = pyb::cast<std::string>(d["status"]);
-      if (Status st = ParseMobileStatus(status, &t.initial_status); !st.ok())
-        throw pyb::value_error(who + ": " + st.message);
-    }
-    if (d.contains("carrier")) t.initial_carrier = pyb::cast<int>(d["carrier"]);
-    out.push_back(t);
-  }
-  return out;
-}
-
-AbstractionSettings ToSettings(const pyb::object& obj) {
-  AbstractionSettings a;
-  if (obj.is_none()) return a;
-  pyb::dict d = pyb::cast<pyb::dict>(obj);
-  CheckKeys(d,
-            {"smoothing_sigma_s",
-             "min_prominence",
-             "still_band",
-             "rest_speed",
-             "offset_fraction",
-             "gaze_offset_fraction",
-             "default_epsilon",
-             "max_contact_speed",
-             "hold_max_speed",
-             "contacts_at_speed_maxima",
-             "surface_contacts",
-             "surface_epsilon",
-             "find_gaze",
-             "gaze_smoothing_sigma_s",
-             "gaze_min_prominence",
-             "gaze_still_band",
-             "gaze_rest_speed",
-             "gaze_max_fixation_speed",
-             "gaze_max_distance",
-             "gaze_cone_deg",
-             "head",
-             "eye_origin",
-             "gaze_forward"},
-            "settings");
-  auto get = [&](const char* k, double* v) {
-    if (d.contains(k)) *v = pyb::cast<double>(d[k]);
-  };
-  // The hands' and the head's detectors take the same options, the head's prefixed "gaze_".
-  auto get_detector = [&](const std::string& prefix, double* smoothing_sigma_s, ZeroCrossingSettings* zc) {
-    get((prefix + "smoothing_sigma_s").c_str(), smoothing_sigma_s);
-    get((prefix + "min_prominence").c_str(), &zc->min_prominence);
-    get((prefix + "still_band").c_str(), &zc->still_band);
-    get((prefix + "rest_speed").c_str(), &zc->rest_speed);
-    get((prefix + "offset_fraction").c_str(), &zc->offset_fraction);
-  };
-  ConstraintSettings& c = a.constraints;
-  get_detector("", &c.smoothing_sigma_s, &c.zero_crossings);
-  get("default_epsilon", &c.default_epsilon);
-  get("max_contact_speed", &c.max_contact_speed);
-  get("hold_max_speed", &c.hold_max_speed);
-  get("surface_epsilon", &c.surface_epsilon);
-  if (d.contains("contacts_at_speed_maxima"))
-    c.contacts_at_speed_maxima = pyb::cast<bool>(d["contacts_at_speed_maxima"]);
-  if (d.contains("surface_contacts")) c.surface_contacts = pyb::cast<bool>(d["surface_contacts"]);
-  if (d.contains("find_gaze")) a.find_gaze = pyb::cast<bool>(d["find_gaze"]);
-  GazeSettings& g = a.gaze;
-  get_detector("gaze_", &g.smoothing_sigma_s, &g.zero_crossings);
-  get("gaze_max_fixation_speed", &g.max_fixation_speed);
-  get("gaze_max_distance", &g.max_distance);
-  get("gaze_cone_deg", &g.cone_deg);
-  if (d.contains("head")) {
-    a.line_of_sight.head = pyb::cast<int>(d["head"]);
-    if (d.contains("eye_origin")) a.line_of_sight.origin_ls = Vec3(d["eye_origin"], "eye_origin of shape (3,)");
-    if (d.contains("gaze_forward")) a.line_of_sight.forward_ls = Vec3(d["gaze_forward"], "gaze_forward of shape (3,)");
-  } else if (d.contains("eye_origin") || d.contains("gaze_forward")) {
-    throw pyb::value_error("settings: eye_origin / gaze_forward need 'head' (joint index) too");
-  }
-  return a;
+  auto zc = pyb::class_<ZeroCrossingSettings>(m, "ZeroCrossingSettings", "Speed extrema (zero_crossings.h).");
+  MIMIC_FIELD(zc, ZeroCrossingSettings, min_prominence);
+  MIMIC_FIELD(zc, ZeroCrossingSettings, still_band);
+  MIMIC_FIELD(zc, ZeroCrossingSettings, rest_speed);
+  MIMIC_FIELD(zc, ZeroCrossingSettings, offset_fraction);
+  Fields(zc);
+  auto c = pyb::class_<ConstraintSettings>(m, "ConstraintSettings", "Spatial constraints (constraints.h).");
+  MIMIC_FIELD(c, ConstraintSettings, smoothing_sigma_s);
+  MIMIC_FIELD(c, ConstraintSettings, zero_crossings);
+  MIMIC_FIELD(c, ConstraintSettings, default_epsilon);
+  MIMIC_FIELD(c, ConstraintSettings, max_contact_speed);
+  MIMIC_FIELD(c, ConstraintSettings, hold_max_speed);
+  MIMIC_FIELD(c, ConstraintSettings, contacts_at_speed_maxima);
+  MIMIC_FIELD(c, ConstraintSettings, surface_contacts);
+  MIMIC_FIELD(c, ConstraintSettings, surface_epsilon);
+  Fields(c);
+  auto g = pyb::class_<GazeSettings>(m, "GazeSettings", "Gaze constraints (gaze.h).");
+  MIMIC_FIELD(g, GazeSettings, smoothing_sigma_s);
+  MIMIC_FIELD(g, GazeSettings, zero_crossings);
+  MIMIC_FIELD(g, GazeSettings, max_fixation_speed);
+  MIMIC_FIELD(g, GazeSettings, max_distance);
+  MIMIC_FIELD(g, GazeSettings, cone_deg);
+  Fields(g);
+  auto a = pyb::class_<AbstractionSettings>(m, "AbstractionSettings", "What abstract() looks for (abstraction.h).");
+  MIMIC_FIELD(a, AbstractionSettings, constraints);
+  MIMIC_FIELD(a, AbstractionSettings, gaze);
+  MIMIC_FIELD(a, AbstractionSettings, find_gaze);
+  MIMIC_FIELD(a, AbstractionSettings, line_of_sight);
+  Fields(a);
 }
 
 pyb::dict ExtremaDict(const std::vector<SpeedExtremum>& ex) {
@@ -318,22 +247,8 @@ pyb::dict ResultDict(const Skeleton& skel, const std::vector<Sensor>& sensors, c
 
 const char* kAbstractDoc = R"doc(Abstract one clip: spatial and gaze constraints (paper §3, §4, §6).
 
-sensors: list of dicts {"joint": index or name, "offset": (3,) metres in the joint frame (default 0),
-  "name": str (default the joint's name)}.
-tags: list of dicts {"name": str, "type": "SELF" | "FIXED" | "MOBILE",
-  SELF: "bone": index or name, and "offset": (3,) metres in the bone frame or "offset_rest": (3,) metres in
-  world axes at the rest pose; FIXED/MOBILE: "location": (3,) world at frame 0, "rotation": (4,) (w, x, y, z);
-  figure in site space: "figure_size": (3,) full sizes or "figure_half_extents": (3,), "figure_center": (3,),
-  "figure_rotation": (4,) (w, x, y, z); "epsilon": metres (0/absent = default_epsilon);
-  MOBILE: "status": "FREE" | "CONSTRAINED", "carrier": sensor index (-1 nearest)}.
-settings: optional dict with any of smoothing_sigma_s (s), min_prominence, still_band, rest_speed (m/s),
-  offset_fraction (of the neighbouring peak speed),
-  default_epsilon (m), max_contact_speed, hold_max_speed (m/s), contacts_at_speed_maxima, surface_contacts (a tag's
-  figure is touched anywhere on it; default True), surface_epsilon (m: the gap a sensor resting on a figure leaves,
-  at most the tag's epsilon; default 0.07), find_gaze, gaze_smoothing_sigma_s,
-  gaze_min_prominence, gaze_still_band, gaze_rest_speed, gaze_max_fixation_speed (rad/s), gaze_offset_fraction,
-  gaze_max_distance (m), gaze_cone_deg (visual cone, degrees; 0: the line of sight must hit the figure),
-  head (joint index; with eye_origin (3,) and gaze_forward (3,) in the head frame) to override the line of sight.
+sensors: [Sensor]; tags: [TagSite] (their names unique).
+settings: an AbstractionSettings (None: its defaults).
 Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (start, end), event_frame, sensor,
   sensor_index, tag, tag_index, type, action 'CONTACT'|'GRASP'|'RELEASE', released_tag, location_ws (3,),
   location (3,) [SELF: bone frame of `bone`; else world], bone, distance, on_surface, surface_point (3,) and
@@ -351,11 +266,12 @@ Returns a dict: constraints (list of dicts: id, kind 'SPATIAL', frame, hold (sta
 // One abstraction call from Python: sensors, tags and settings converted under the GIL, the
 // run (`run(sensors, tags, settings, &context, &result)`) without it, the result as a dict.
 template <typename Run>
-pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::list& tags, const pyb::object& settings,
-                       Run run) {
-  const std::vector<Sensor> sn = ToSensors(s, sensors);
-  const std::vector<TagSite> tg = ToTags(s, tags);
-  const AbstractionSettings st = ToSettings(settings);
+pyb::dict AbstractWith(const Skeleton& s, std::vector<Sensor> sn, const std::vector<TagSite>& tg,
+                       const std::optional<AbstractionSettings>& settings, Run run) {
+  for (Sensor& sensor : sn) {  // a sensor's name defaults to its joint's (tags.h)
+    if (sensor.name.empty() && sensor.joint >= 0 && sensor.joint < s.num_joints()) sensor.name = s.names[sensor.joint];
+  }
+  const AbstractionSettings st = settings.value_or(AbstractionSettings());
   AbstractionContext ctx;
   AbstractionResult r;
   Status status;
@@ -370,6 +286,7 @@ pyb::dict AbstractWith(const Skeleton& s, const pyb::list& sensors, const pyb::l
 }  // namespace
 
 void BindAbstraction(pyb::module_& m) {
+  BindAbstractionSettings(m);
   m.def(
       "filter_trajectory",
       [](const Array& points, double fps, double sigma_s) {
@@ -446,8 +363,8 @@ void BindAbstraction(pyb::module_& m) {
 
   m.def(
       "abstract",
-      [](const Skeleton& s, const Motion& mo, const pyb::list& sensors, const pyb::list& tags,
-         const pyb::object& settings) {
+      [](const Skeleton& s, const Motion& mo, const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+         const std::optional<AbstractionSettings>& settings) {
         return AbstractWith(
             s, sensors, tags, settings,
             [&](const std::vector<Sensor>& sn, const std::vector<TagSite>& tg, const AbstractionSettings& st,
@@ -458,8 +375,9 @@ void BindAbstraction(pyb::module_& m) {
 
   m.def(
       "abstract_track",
-      [](const Skeleton& s, const Array& positions, const Array& rotations, double fps, const pyb::list& sensors,
-         const pyb::list& tags, const pyb::object& settings) {
+      [](const Skeleton& s, const Array& positions, const Array& rotations, double fps,
+         const std::vector<Sensor>& sensors, const std::vector<TagSite>& tags,
+         const std::optional<AbstractionSettings>& settings) {
         const PoseTrack track = ToPoseTrack(s, positions, rotations);
         return AbstractWith(
             s, sensors, tags, settings,

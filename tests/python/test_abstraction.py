@@ -99,16 +99,22 @@ def test_find_line_of_sight_and_offsets(drink):
         mn.self_offset_from_rest_axes(s, 4, np.zeros(2))
 
 
-def mouth_tag():
+def mouth_tag(s, **fields):
     # Mouth SELF site on the head bone: 0.10 m in front of the head joint, 0.01 m up (rest axes).
-    return {"name": "mouth", "type": "SELF", "bone": "head", "offset_rest": [0.0, -0.10, 0.01], "epsilon": 0.15}
+    head = s.find("head")
+    return mn.TagSite(**{"name": "mouth", "type": "SELF", "bone": head, "epsilon": 0.15,
+                         "offset_ls": mn.self_offset_from_rest_axes(s, head, np.array([0.0, -0.10, 0.01])), **fields})
+
+
+def sensor(s, joint, **fields):
+    return mn.Sensor(joint=s.find(joint), **fields)
 
 
 def test_abstract_drink(drink):
     s, mo = drink.skeleton, drink.motion
-    sensors = [{"joint": "lHand"}, {"joint": "rHand"}, {"joint": "head"}]
-    tags = [mouth_tag(),
-            {"name": "shelf", "type": "FIXED", "location": [0.0, -2.0, 1.5], "figure_size": [1.0, 0.2, 1.0]}]
+    sensors = [sensor(s, "lHand"), sensor(s, "rHand"), sensor(s, "head")]
+    tags = [mouth_tag(s), mn.TagSite(name="shelf", type="FIXED", location_ws=[0.0, -2.0, 1.5],
+                                     figure_ss=mn.OrientedBox(half_extents=[0.5, 0.1, 0.5]))]
     r = mn.abstract(s, mo, sensors, tags)
     F = mo.num_frames
     assert len(r["constraints"]) == 1
@@ -141,10 +147,11 @@ def test_abstract_mobile_grasp_and_settings(drink):
     pos, rot = mn.forward_kinematics(s, mo)
     lh = s.find("lHand")
     # A bottle where the left hand rests at the end of the clip, already in hand at frame 0 ...
-    tags = [{"name": "bottle", "type": "MOBILE", "location": pos[0, lh] + [0, 0, 0.05], "status": "CONSTRAINED",
-             "carrier": 0, "figure_size": [0.07, 0.07, 0.22]},
-            {"name": "table", "type": "FIXED", "location": pos[-1, lh] + [0, 0, -0.03], "epsilon": 0.08}]
-    r = mn.abstract(s, mo, [{"joint": "lHand", "name": "left"}], tags, {"find_gaze": False})
+    tags = [mn.TagSite(name="bottle", type="MOBILE", location_ws=pos[0, lh] + [0, 0, 0.05],
+                       initial_status="CONSTRAINED", initial_carrier=0,
+                       figure_ss=mn.OrientedBox(half_extents=[0.035, 0.035, 0.11])),
+            mn.TagSite(name="table", type="FIXED", location_ws=pos[-1, lh] + [0, 0, -0.03], epsilon=0.08)]
+    r = mn.abstract(s, mo, [sensor(s, "lHand", name="left")], tags, mn.AbstractionSettings(find_gaze=False))
     assert r["carries"] and r["carries"][0]["sensor"] == "left" and r["carries"][0]["start"] == 0
     assert r["carries"][0]["grasp_rotation"].shape == (4,)
     released = [c for c in r["constraints"] if c["action"] == "RELEASE"]
@@ -155,37 +162,42 @@ def test_abstract_mobile_grasp_and_settings(drink):
 
 def test_abstract_rejects_bad_input(drink):
     s, mo = drink.skeleton, drink.motion
-    sensors = [{"joint": "lHand"}]
-    with pytest.raises(ValueError, match="no joint named 'wrist'"):
-        mn.abstract(s, mo, [{"joint": "wrist"}], [mouth_tag()])
-    with pytest.raises(ValueError, match="needs 'joint'"):
-        mn.abstract(s, mo, [{"offset": [0, 0, 0]}], [mouth_tag()])
-    with pytest.raises(ValueError, match=r"sensor offset of shape \(3,\)"):
-        mn.abstract(s, mo, [{"joint": 3, "offset": [0, 0]}], [mouth_tag()])
+    sensors = [sensor(s, "lHand")]
+    with pytest.raises(TypeError, match=r"Sensor\(\): field 'offset_ls' cannot take \[0, 0\]"):
+        mn.Sensor(joint=3, offset_ls=[0, 0])
     with pytest.raises(ValueError, match="type must be"):
-        mn.abstract(s, mo, sensors, [{"name": "x", "type": "STATIC"}])
-    with pytest.raises(ValueError, match="unknown key 'colour'"):
-        mn.abstract(s, mo, sensors, [dict(mouth_tag(), colour="red")])
+        mn.TagSite(name="x", type="STATIC")
+    with pytest.raises(TypeError, match=r"TagSite\(\): no field 'colour'"):
+        mn.TagSite(name="x", colour="red")
     with pytest.raises(ValueError, match="status must be"):
-        mn.abstract(s, mo, sensors, [{"name": "b", "type": "MOBILE", "status": "HELD"}])
+        mn.TagSite(name="b", type="MOBILE", initial_status="HELD")
+    with pytest.raises(TypeError):  # a dict is no tag
+        mn.abstract(s, mo, sensors, [{"name": "mouth", "type": "SELF"}])
     with pytest.raises(mn.InputError, match="tag 'mouth': epsilon"):
-        mn.abstract(s, mo, sensors, [dict(mouth_tag(), epsilon=-1.0)])
+        mn.abstract(s, mo, sensors, [mouth_tag(s, epsilon=-1.0)])
     with pytest.raises(mn.InputError, match="SELF site needs a bone"):
-        mn.abstract(s, mo, sensors, [{"name": "m", "type": "SELF"}])
+        mn.abstract(s, mo, sensors, [mn.TagSite(name="m", type="SELF")])
     with pytest.raises(mn.InputError, match="sensor 0"):
-        mn.abstract(s, mo, [{"joint": 99}], [mouth_tag()])
-    with pytest.raises(ValueError, match="settings: unknown key"):
-        mn.abstract(s, mo, sensors, [mouth_tag()], {"sigma": 1})
+        mn.abstract(s, mo, [mn.Sensor(joint=99)], [mouth_tag(s)])
+    with pytest.raises(mn.InputError, match="sensor 0"):
+        mn.abstract(s, mo, [mn.Sensor()], [mouth_tag(s)])  # no joint
+    with pytest.raises(TypeError, match=r"AbstractionSettings\(\): no field 'sigma'"):
+        mn.AbstractionSettings(sigma=1)
+    with pytest.raises(AttributeError):
+        mn.AbstractionSettings().smoothing_sigma_s = 0.1  # it is constraints.smoothing_sigma_s
+    bad_gaze = mn.AbstractionSettings()
+    bad_gaze.gaze.zero_crossings.offset_fraction = -0.1  # nested settings are edited in place
     with pytest.raises(mn.InputError, match="gaze zero-crossings: offset_fraction"):
-        mn.abstract(s, mo, sensors, [mouth_tag()], {"gaze_offset_fraction": -0.1})
+        mn.abstract(s, mo, sensors, [mouth_tag(s)], bad_gaze)
     with pytest.raises(mn.InputError, match="smoothing_sigma_s"):
-        mn.abstract(s, mo, sensors, [mouth_tag()], {"smoothing_sigma_s": 0.0})
-    with pytest.raises(ValueError, match="need 'head'"):
-        mn.abstract(s, mo, sensors, [mouth_tag()], {"gaze_forward": [0, -1, 0]})
+        mn.abstract(s, mo, sensors, [mouth_tag(s)], mn.AbstractionSettings(constraints=mn.ConstraintSettings(
+            smoothing_sigma_s=0.0)))
+    with pytest.raises(TypeError):  # a dict is no settings
+        mn.abstract(s, mo, sensors, [mouth_tag(s)], {"find_gaze": False})
     pos, rot = mn.forward_kinematics(s, mo)
     with pytest.raises(ValueError, match=r"positions of shape \(F, J, 3\)"):
-        mn.abstract_track(s, pos[:, :5], rot, mo.fps, sensors, [mouth_tag()])
+        mn.abstract_track(s, pos[:, :5], rot, mo.fps, sensors, [mouth_tag(s)])
     with pytest.raises(ValueError, match=r"rotations of shape \(F, J, 4\)"):
-        mn.abstract_track(s, pos, rot[:-1], mo.fps, sensors, [mouth_tag()])
+        mn.abstract_track(s, pos, rot[:-1], mo.fps, sensors, [mouth_tag(s)])
     with pytest.raises(mn.InputError, match="fps"):
-        mn.abstract_track(s, pos, rot, 0.0, sensors, [mouth_tag()])
+        mn.abstract_track(s, pos, rot, 0.0, sensors, [mouth_tag(s)])

@@ -16,12 +16,13 @@ sys.path.insert(0, REPO)
 sys.path.insert(0, os.path.join(REPO, "tools"))
 import _mimic_native as core  # noqa: E402
 import make_assets  # noqa: E402
+from addon import pipeline  # noqa: E402
 from addon import tags as tags_json  # noqa: E402
 
 FRAME_TOL = 4          # frames at 120 Hz: docs/spec.md §7's detection window
 HOLD_END_TOL = 12      # frames: a hold ends when the hand is slow, a little after it sets off
 CONTACT_TOL_M = 0.010  # the wrist meets the handle / the mouth site within 1 cm
-SENSORS = [{"joint": "lHand"}, {"joint": "rHand"}, {"joint": "head"}]
+SENSORS = ("lHand", "rHand", "head")
 DAZ_NAMES = ["hip", "abdomen", "chest", "neck", "head", "leftEye", "rightEye", "lCollar", "lShldr", "lForeArm",
              "lHand", "rCollar", "rShldr", "rForeArm", "rHand", "lThigh", "lShin", "lFoot", "rThigh", "rShin",
              "rFoot"]
@@ -42,24 +43,8 @@ def quat_matrix(q):
 
 
 def load_tags(path, skeleton):
-    """Tags JSON (through the add-on's parser) -> the dicts core.abstract takes."""
-    out = []
-    for t in tags_json.load_json(path, bone_names=set(skeleton.names)):
-        d = {"name": t.name, "type": t.type}
-        if t.epsilon is not None:
-            d["epsilon"] = t.epsilon
-        if t.type == "SELF":
-            d.update(bone=t.bone, offset_rest=list(t.offset))
-        else:
-            d["location"] = list(t.location)
-            if t.type == "MOBILE":
-                d["status"] = t.status
-            if t.figure_size is not None:
-                d["figure_size"] = list(t.figure_size)
-                # JSON figure_center is world; core.abstract's is relative to the site
-                d["figure_center"] = list(np.subtract(t.figure_center, t.location))
-        out.append(d)
-    return out
+    """Tags JSON (through the add-on's parser) -> the TagSites core.abstract takes (the core's default epsilon)."""
+    return [pipeline.tag_site(skeleton, t, 0.0) for t in tags_json.load_json(path, bone_names=set(skeleton.names))]
 
 
 def tag_by_name(path):
@@ -196,7 +181,8 @@ def test_noise_is_1_to_2_mm(generated):
 
 def _abstract(clip, tags_path):
     tags = load_tags(tags_path, clip.skeleton)
-    return core.abstract(clip.skeleton, clip.motion, SENSORS, tags)
+    sensors = [core.Sensor(joint=clip.skeleton.find(name)) for name in SENSORS]
+    return core.abstract(clip.skeleton, clip.motion, sensors, tags)
 
 
 def _print_result(title, rows, r):

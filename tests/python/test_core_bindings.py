@@ -272,18 +272,21 @@ def test_solve_controls_puts_a_follower_on_its_joint_in_armature_space():
     half = np.sqrt(0.5)
     turn = np.array([half, half, 0.0, 0.0])  # the object turned 90 degrees about X, scale 0.01
     bases = core.solve_controls(s, motion, 0.01, turn, [0.0, 0.0, 0.0],
-                                [{"kind": "follow", "joint": 2, "key_location": "always"}, {"kind": "rest"}])
+                                [core.ControlTarget(kind="follow", joint=2, key_location="always"),
+                                 core.ControlTarget(kind="rest")])
     assert bases.num_joints == 2 and bases.num_frames == 6
     # Armature space: world = 0.01 * turn * armature.
     back = 0.01 * np.array([[v[0], -v[2], v[1]] for v in bases.translations[:, 0]])
     np.testing.assert_allclose(back, pos[:, 2], atol=1e-12)
     np.testing.assert_allclose(bases.rotations[:, 1], np.tile([1.0, 0, 0, 0], (6, 1)))
-    with pytest.raises(ValueError, match="control 0: unknown key 'bone'"):
-        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"bone": "b"}])
+    with pytest.raises(TypeError, match=r"ControlTarget\(\): no field 'bone'"):
+        core.ControlTarget(bone="b")
     with pytest.raises(core.InputError, match="control kind must be 'follow', 'pole' or 'rest', got 'fk'"):
-        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "fk"}])
+        core.ControlTarget(kind="fk")
     with pytest.raises(core.InputError, match="control 0: joint index out of range"):
-        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "follow", "joint": 7}])
+        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [core.ControlTarget(kind="follow", joint=7)])
+    with pytest.raises(TypeError):  # a dict is no control
+        core.solve_controls(s, motion, 1.0, [1.0, 0, 0, 0], [0, 0, 0], [{"kind": "rest"}])
 
 
 def test_motion_reset_to_rest_refills_in_place():

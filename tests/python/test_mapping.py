@@ -145,59 +145,87 @@ def test_retarget(clip, child):
                          [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                          [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
     offset = matrix(rot[245, head]).T @ (pos[245, hand] - pos[245, head]) * 0.9
+    lhand = skel.find("lHand")
     goals = [
-        {"effector": "lHand", "frame": grasp, "location": pos[grasp, hand]},
-        {"effector": "lHand", "frame": 245, "hold": (200, 290), "relative_to": "head", "offset": offset},
-        {"effector": "lHand", "frame": 475, "location": pos[475, hand], "orientation": rot[475, hand]},
+        mn.EffectorGoal(effector=lhand, frame=grasp, location_ms=pos[grasp, hand]),
+        mn.EffectorGoal(effector=lhand, frame=245, hold_start=200, hold_end=290, kind=mn.GoalLocationKind.relative,
+                        relative_joint=skel.find("head"), relative_offset_ls=offset),
+        mn.EffectorGoal(effector=lhand, frame=475, location_ms=pos[475, hand], keep_orientation=True,
+                        orientation_ms=rot[475, hand]),
     ]
-    gaze = [{"frame": grasp, "point": pos[grasp, hand]}]
-    carried = [{"effector": "lHand", "grasp_frame": grasp, "release_frame": 475, "offset_position": [0, -0.03, 0.05]}]
+    gaze = [mn.GazeGoal(frame=grasp, point_ms=pos[grasp, hand])]
+    carried = [mn.CarriedObject(effector=lhand, grasp_frame=grasp, release_frame=475,
+                                offset_position_ls=[0, -0.03, 0.05])]
     for mode in ("warp", "profile"):
-        settings = mn.RetargetSettings()
-        settings.mode = mode
+        settings = mn.RetargetSettings(mode=mode)
         r = mn.retarget(src, clip.motion, skel, goals=goals, gaze=gaze, carried=carried, settings=settings)
-        m = r["motion"]
+        m = r.motion
         assert m.rotations.shape == (clip.motion.num_frames, skel.num_joints, 4)
-        assert r["mapped"].rotations.shape == m.rotations.shape
+        assert r.mapped.rotations.shape == m.rotations.shape
         assert np.all(np.isfinite(m.rotations))
         tp, _ = mn.forward_kinematics(skel, m)
         assert np.linalg.norm(tp[grasp, hand] - pos[grasp, hand]) < 1e-3
-        for g in r["goals"]:
-            print(mode, "goal error before %.1f mm after %.4f mm" % (g["error_before"] * 1e3, g["error_after"] * 1e3))
-            assert g["error_after"] < 1e-3 and g["reached"]
-            assert g["error_before"] > g["error_after"]
-        assert r["gaze"][0]["error_after_deg"] < 1.0
-        c = r["carried"][0]
-        assert c["positions"].shape == (clip.motion.num_frames, 3)
-        assert c["rotations"].shape == (clip.motion.num_frames, 4)
-        assert np.allclose(c["positions"][0], c["positions"][grasp])
-        assert isinstance(r["warnings"], list)
-    los = mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"head": "head", "forward": [0.0, -1.0, 0.0]})
-    assert los["gaze"][0]["error_after_deg"] < 1.0
-    with pytest.raises(ValueError, match="line_of_sight"):
-        mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"forward": [0.0, -1.0, 0.0]})
+        assert len(r.goals) == len(goals)
+        for g in r.goals:
+            print(mode, "goal error before %.1f mm after %.4f mm" % (g.error_before_m * 1e3, g.error_after_m * 1e3))
+            assert g.error_after_m < 1e-3 and g.reached
+            assert g.error_before_m > g.error_after_m
+        assert r.gaze[0].error_after_deg < 1.0
+        c = r.carried[0]
+        assert c.positions_ms.shape == (clip.motion.num_frames, 3)
+        assert c.rotations_ms.shape == (clip.motion.num_frames, 4)
+        assert np.allclose(c.positions_ms[0], c.positions_ms[grasp])
+        assert isinstance(r.warnings, list)
+    unmapped = mn.retarget(src, clip.motion, skel, goals=goals[:1], settings=mn.RetargetSettings(keep_mapped=False))
+    assert unmapped.mapped.num_frames == 0 and unmapped.motion.num_frames == clip.motion.num_frames
+    los = mn.retarget(src, clip.motion, skel, gaze=gaze,
+                      line_of_sight=mn.LineOfSight(head=skel.find("head"), forward_ls=[0.0, -1.0, 0.0]))
+    assert los.gaze[0].error_after_deg < 1.0
     with pytest.raises(ValueError):
-        mn.retarget(src, clip.motion, skel, gaze=gaze, line_of_sight={"head": "head", "forward": [0.0, 0.0, 0.0]})
+        mn.retarget(src, clip.motion, skel, gaze=gaze,
+                    line_of_sight=mn.LineOfSight(head=skel.find("head"), forward_ls=[0.0, 0.0, 0.0]))
     with pytest.raises(ValueError, match="mode must be 'warp' or 'profile', got 'fast'"):
         mn.RetargetSettings().mode = "fast"
     with pytest.raises(TypeError):  # everything after the target by keyword
         mn.retarget(src, clip.motion, skel, None)
-    with pytest.raises(ValueError, match="goal 0: unknown key 'locaton'"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1, "locaton": [0, 0, 1]}])
-    with pytest.raises(ValueError, match="goal 0: no joint named 'nobody'"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "nobody", "frame": 1, "location": [0, 0, 1]}])
+    with pytest.raises(TypeError, match=r"EffectorGoal\(\): no field 'location'"):
+        mn.EffectorGoal(effector=lhand, frame=1, location=[0, 0, 1])
+    with pytest.raises(TypeError, match=r"EffectorGoal\(\): field 'location_ms' cannot take \[0, 1\]"):
+        mn.EffectorGoal(effector=lhand, frame=1, location_ms=[0, 1])
     with pytest.raises(ValueError, match="goal 0"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 99999, "location": [0, 0, 1]}])
-    with pytest.raises(ValueError, match="nobody"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "nobody", "frame": 1, "location": [0, 0, 1]}])
-    with pytest.raises(ValueError, match=r"\(3,\)"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1, "location": [0, 1]}])
-    with pytest.raises(ValueError, match="location"):
-        mn.retarget(src, clip.motion, skel, goals=[{"effector": "lHand", "frame": 1}])
+        mn.retarget(src, clip.motion, skel, goals=[mn.EffectorGoal(effector=lhand, frame=99999)])
+    with pytest.raises(ValueError, match="goal 0"):
+        mn.retarget(src, clip.motion, skel, goals=[mn.EffectorGoal(effector=-1, frame=1)])
     with pytest.raises(ValueError, match="gaze"):
-        mn.retarget(src, clip.motion, skel, gaze=[{"frame": 1}])
+        mn.retarget(src, clip.motion, skel, gaze=[mn.GazeGoal(frame=-1)])
     with pytest.raises(ValueError, match="carried"):
-        mn.retarget(src, clip.motion, skel, carried=[{"effector": "lHand", "grasp_frame": 10, "release_frame": 5}])
+        mn.retarget(src, clip.motion, skel, carried=[mn.CarriedObject(effector=lhand, grasp_frame=10, release_frame=5)])
+    with pytest.raises(TypeError):  # a dict is no goal
+        mn.retarget(src, clip.motion, skel, goals=[{"effector": lhand, "frame": 1}])
+
+
+def test_bound_structs_have_named_fields_and_quaternions_w_first():
+    g = mn.EffectorGoal(frame=3, orientation_ms=(2.0, 0.0, 0.0, 0.0), location_ms=(1, 2, 3))
+    assert g.frame == 3 and g.effector == -1 and g.hold_start == -1  # the core's defaults
+    assert g.orientation_ms.tolist() == [1.0, 0.0, 0.0, 0.0]  # (w, x, y, z), normalised
+    assert g.location_ms.tolist() == [1.0, 2.0, 3.0] and g.kind == mn.GoalLocationKind.absolute
+    with pytest.raises(ValueError, match="read-only"):
+        g.location_ms[2] = 4.0  # a field's array is a read-only view: assign the whole field
+    g.location_ms = [1.0, 2.0, 4.0]
+    assert g.location_ms[2] == 4.0
+    assert mn.EffectorGoal._fields[:3] == ("effector", "effector_offset_ls", "frame")
+    assert "frame=3" in repr(g)
+    o = mn.Obstacle(box_ms=mn.OrientedBox(center=[0, 0, 1], half_extents=[0.1, 0.2, 0.3]), last_frame=9)
+    assert o.box_ms.half_extents.tolist() == [0.1, 0.2, 0.3] and o.first_frame == 0 and o.last_frame == 9
+    o.box_ms.center = [1.0, 1.0, 1.0]  # nested structs are edited in place
+    assert o.box_ms.center.tolist() == [1.0, 1.0, 1.0]
+    c = mn.ReviewedConstraint(type="SELF", action="GRASP")
+    assert (c.type, c.action) == ("SELF", "GRASP")
+    with pytest.raises(ValueError, match="'TABLE'"):
+        c.type = "TABLE"
+    assert mn.GoalReport._fields == ("error_before_m", "error_after_m", "remaining_m", "reached", "spine_used",
+                                     "surface_moved_m", "surface_location_ms")
+    assert mn.BODY_POINT_NAMES == ["left_hand", "right_hand", "left_knee", "right_knee"]
 
 
 def test_retarget_settings_are_named_fields_with_the_cores_defaults_and_names():
@@ -227,31 +255,35 @@ def test_constraint_goals_maps_roles_offsets_orientations_and_carries(clip, chil
     src = clip.skeleton
     pos, _ = mn.forward_kinematics(src, clip.motion)
     hand = src.find("lHand")
+    lhand, head = src.find("lHand"), src.find("head")
     constraints = [
-        {"id": 0, "frame": 26, "hold": (20, 30), "sensor": "lHand", "tag": "bottle", "type": "MOBILE",
-         "action": "GRASP", "location_ws": pos[26, hand], "enabled": True},
-        {"id": 1, "frame": 245, "hold": (200, 290), "sensor": "lHand", "tag": "mouth", "type": "SELF",
-         "bone": "head", "location": [0.02, -0.1, 0.03], "action": "CONTACT"},
+        mn.ReviewedConstraint(id=0, frame=26, hold_start=20, hold_end=30, sensor=lhand, tag="bottle", type="MOBILE",
+                              action="GRASP", location=pos[26, hand], obstacle=0),
+        mn.ReviewedConstraint(id=1, frame=245, hold_start=200, hold_end=290, sensor=lhand, tag="mouth", type="SELF",
+                              bone=head, location=[0.02, -0.1, 0.03]),
     ]
-    carries = [{"tag": "bottle", "sensor": "lHand", "start": 26, "end": clip.motion.num_frames - 1,
-                "grasp_offset": [0.0, 0.05, 0.0], "grasp_rotation": [1.0, 0.0, 0.0, 0.0]}]
-    out = mn.constraint_goals(src, clip.motion, skel, constraints=constraints, carries=carries,
-                              obstacles={"bottle": 0})
-    assert out["constraint_of_goal"] == [0, 1] and out["warnings"] == []
-    grasp, mouth = out["goals"]
-    assert grasp["effector"] == "lHand" and grasp["hold"] == (20, 30) and grasp["obstacle"] == 0
-    assert np.allclose(grasp["location"], pos[26, hand]) and grasp["orientation"].shape == (4,)
-    assert mouth["relative_to"] == "head" and "orientation" not in mouth
-    assert np.allclose(mouth["offset"], mn.map_offset(src, skel, "head", [0.02, -0.1, 0.03]))
-    (carried,) = out["carried"]
-    assert carried["effector"] == "lHand" and carried["release_frame"] is None and out["carry_of"] == [0]
+    carries = [mn.SourceCarry(sensor=lhand, start=26, end=clip.motion.num_frames - 1, grasp_offset_ls=[0.0, 0.05, 0.0],
+                              grasp_rotation_ls=[1.0, 0.0, 0.0, 0.0])]
+    out = mn.constraint_goals(src, clip.motion, skel, constraints=constraints, carries=carries)
+    assert out.constraint_of_goal == [0, 1] and out.warnings == []
+    grasp, mouth = out.goals
+    t_hand = skel.find("lHand")
+    assert grasp.effector == t_hand and (grasp.first(), grasp.last()) == (20, 30) and grasp.obstacle == 0
+    assert np.allclose(grasp.location_ms, pos[26, hand]) and grasp.keep_orientation
+    assert grasp.kind == mn.GoalLocationKind.absolute
+    assert mouth.kind == mn.GoalLocationKind.relative and mouth.relative_joint == skel.find("head")
+    assert not mouth.keep_orientation
+    assert np.allclose(mouth.relative_offset_ls, mn.map_offset(src, skel, "head", [0.02, -0.1, 0.03]))
+    (carried,) = out.carried
+    assert carried.effector == t_hand and carried.release_frame == -1 and out.carry_of == [0]
     # The goals are what retarget takes.
-    r = mn.retarget(src, clip.motion, skel, goals=out["goals"], carried=out["carried"],
-                    obstacles=[{"center": pos[26, hand], "size": [0.1, 0.1, 0.1]}])
-    assert all(g["reached"] for g in r["goals"])
-    with pytest.raises(ValueError, match="constraint 0: type must be 'SELF', 'FIXED' or 'MOBILE', got 'TABLE'"):
-        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], type="TABLE")])
-    with pytest.raises(ValueError, match="constraint 0: no joint named 'nobody'"):
-        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], sensor="nobody")])
+    box = mn.OrientedBox(center=pos[26, hand], half_extents=[0.05, 0.05, 0.05])
+    r = mn.retarget(src, clip.motion, skel, goals=out.goals, carried=out.carried, obstacles=[mn.Obstacle(box_ms=box)])
+    assert all(g.reached for g in r.goals)
+    with pytest.raises(ValueError, match="type must be 'SELF', 'FIXED' or 'MOBILE', got 'TABLE'"):
+        mn.ReviewedConstraint(type="TABLE")
+    with pytest.raises(ValueError, match="constraint 0"):
+        mn.constraint_goals(src, clip.motion, skel, constraints=[mn.ReviewedConstraint(id=0, frame=26, sensor=-5)])
     with pytest.raises(ValueError, match="constraint 0: frame 99999 is outside the clip"):
-        mn.constraint_goals(src, clip.motion, skel, constraints=[dict(constraints[0], frame=99999)])
+        mn.constraint_goals(src, clip.motion, skel,
+                            constraints=[mn.ReviewedConstraint(id=0, frame=99999, sensor=lhand, location=[0, 0, 1])])

@@ -94,20 +94,18 @@ def test_reaches_the_core(f):
     if f.core is None:
         return  # the add-on's own (sensors: pipeline.abstract; key_tolerance: the bake)
     where, path = f.core.split(":", 1)
-    if where == "abstract":
-        assert settings_schema.abstract_options(settings)[path] == value
-    else:
-        assert where == "retarget"
-        got = core_value(pipeline.native_settings(settings), path)
-        assert got == pytest.approx(value) if isinstance(value, float) else got == value
+    native = {"abstract": settings_schema.abstraction_settings,
+              "retarget": pipeline.native_settings}[where](settings)
+    got = core_value(native, path)
+    assert got == pytest.approx(value) if isinstance(value, float) else got == value
 
 
 def test_the_core_takes_every_option():
-    """The core accepts every abstract option by its key and every RetargetSettings path exists."""
+    """The core runs with every abstract option set, and every RetargetSettings path exists."""
     clip = call(core.read_bvh, DRINK, 0.0)
     settings = pipeline.Settings(**{f.name: given(f)[1] for f in FIELDS if f.core and f.core.startswith("abstract:")})
-    call(core.abstract, clip.skeleton, clip.motion, [{"joint": "lHand"}], [],
-         settings_schema.abstract_options(settings))
+    call(core.abstract, clip.skeleton, clip.motion, [core.Sensor(joint=clip.skeleton.find("lHand"))], [],
+         settings_schema.abstraction_settings(settings))
     native = core.RetargetSettings()
     for f in FIELDS:
         if f.core and f.core.startswith("retarget:"):
@@ -115,10 +113,11 @@ def test_the_core_takes_every_option():
 
 
 def test_a_core_default_that_differs_says_why():
-    native = core.RetargetSettings()
+    natives = {"abstract": core.AbstractionSettings(), "retarget": core.RetargetSettings()}
     for f in FIELDS:
-        if f.core and f.core.startswith("retarget:"):
-            ours = core_value(native, f.core.split(":", 1)[1])
+        if f.core:
+            where, path = f.core.split(":", 1)
+            ours = core_value(natives[where], path)
             differs = ours != f.default
             assert bool(f.why) == differs, f"{f.name}: core {ours!r}, add-on {f.default!r}, why {f.why!r}"
 
