@@ -147,7 +147,12 @@ def abstract(clip, tags, settings):
                 raise MimicError(f"sensor bone '{s}' is not in the source armature")
     if not sensors:
         raise MimicError("no tracking sensors: the source has no hands or head in its bone map")
-    native_tags = [tag_site(clip.skeleton, t, settings.epsilon) for t in tags]
+    native_tags = []
+    for t in tags:
+        try:
+            native_tags.append(tag_site(clip.skeleton, t, settings.epsilon))
+        except core.InputError as exc:  # a type or status the core does not know
+            raise MimicError(f"tag '{t.name}': {exc}") from None
     native_sensors = [core.Sensor(joint=clip.skeleton.find(s), name=s) for s in sensors]
     raw = call(core.abstract, clip.skeleton, clip.motion, native_sensors, native_tags,
                settings_schema.abstraction_settings(settings))

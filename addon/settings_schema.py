@@ -112,7 +112,7 @@ FIELDS = (
               "add-on asks: planted feet are what its users want, --no-plant-feet turns them off"),
     Field("floor_height", float, None, "m", "--floor-height",
           "floor plane height, metres (default: the source's lowest heel/toe point)",
-          core="retarget:feet.floor_height"),  # no panel property: the panel always uses the lowest point
+          core="retarget:feet.floor_height_m"),  # no panel property: the panel always uses the lowest point
     Field("clearance", bool, True, "", "--no-clearance", "let hands pass through tagged figures",
           prop="clearance", label="Clearance",
           description="Reaching hands keep out of tagged figures' boxes (except the one they touch)",
@@ -128,7 +128,7 @@ FIELDS = (
               "scaled": ("Scaled", "The hips travel as the source's, scaled by leg length"),
               "in-place": ("In Place", "The travel is removed; the hips sway about the start"),
               "source": ("Source", "The source's own travel, unscaled")}),
-          core="retarget:root_motion"),
+          core="retarget:transfer.root_motion"),
 )
 
 BY_NAME = {f.name: f for f in FIELDS}

@@ -15,7 +15,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -111,6 +113,15 @@ namespace pyb = pybind11;
   cls.def_property(                                                           \
       #name, [](const Type& self) { return std::string(NameOf(self.name)); }, \
       [](Type& self, const std::string& v) { Check(Parse(v, &self.name)); })
+
+// A double field whose NaN means "not set" (the core derives it), as None.
+#define MIMIC_UNSET_FIELD(cls, Type, name)                                                                        \
+  cls.def_property(                                                                                               \
+      #name,                                                                                                      \
+      [](const Type& self) -> pyb::object { return std::isnan(self.name) ? pyb::none() : pyb::cast(self.name); }, \
+      [](Type& self, const pyb::object& v) {                                                                      \
+        self.name = v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>();                    \
+      })
 
 // (Needs conversions.h.) Per-frame vectors and quaternions as (F, 3) and (F, 4) arrays.
 #define MIMIC_TRACK_FIELD_RO(cls, Type, name, Width, From)                    \

@@ -189,70 +189,50 @@ void BindResultTypes(pyb::module_& m) {
 // core's names.
 void BindRetargetSettings(pyb::module_& m) {
   auto feet = pyb::class_<FootPlantSettings>(m, "FootPlantSettings",
-                                             "Planted feet (foot_plant.h); lengths m, times s, speeds m/s.")
-                  .def_readwrite("enabled", &FootPlantSettings::enabled)
-                  .def_property(
-                      "floor_height",
-                      [](const FootPlantSettings& f) -> pyb::object {
-                        return std::isnan(f.floor_height_m) ? pyb::none() : pyb::cast(f.floor_height_m);
-                      },
-                      [](FootPlantSettings& f, const pyb::object& v) {
-                        f.floor_height_m = v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>();
-                      },
-                      "The source's floor z in metres (also the target's); None = the source's lowest sole point.")
-                  .def_readwrite("max_extension", &FootPlantSettings::max_extension)
-                  .def_readwrite("root_ease_s", &FootPlantSettings::root_ease_s)
-                  .def_readwrite("max_root_drop_m", &FootPlantSettings::max_root_drop_m)
-                  .def_readwrite("min_segment_s", &FootPlantSettings::min_segment_s)
-                  .def_readwrite("release_s", &FootPlantSettings::release_s)
-                  .def_readwrite("touch_window_s", &FootPlantSettings::touch_window_s)
-                  .def_readwrite("swing_blend_s", &FootPlantSettings::swing_blend_s);
-  auto body =
-      pyb::class_<BodyHoldSettings>(m, "BodyHoldSettings",
-                                    "Hands and knees on the floor, holds kept by the whole body (body_holds.h); m, s.")
-          .def_readwrite("floor_contacts", &BodyHoldSettings::floor_contacts,
-                         "with feet.enabled: hands and knees kept on the floor")
-          .def_readwrite("whole_body", &BodyHoldSettings::whole_body,
-                         "the root shifts where a limb alone cannot keep a hold")
-          .def_readwrite("max_extension", &BodyHoldSettings::max_extension)
-          .def_readwrite("ease_s", &BodyHoldSettings::ease_s)
-          .def_readwrite("max_shift_m", &BodyHoldSettings::max_shift_m)
-          .def_readwrite("knee_tolerance_m", &BodyHoldSettings::knee_tolerance_m);
-  auto clearance =
-      pyb::class_<ClearanceSettings>(m, "ClearanceSettings", "Hands out of the obstacle boxes (clearance.h).")
-          .def_readwrite("enabled", &ClearanceSettings::enabled)
-          .def_readwrite("margin_m", &ClearanceSettings::margin_m)
-          .def_readwrite("max_iterations", &ClearanceSettings::max_iterations);
-  auto retarget =
-      pyb::class_<RetargetSettings>(m, "RetargetSettings",
-                                    "What a retarget may change (retarget.h); every field by name.")
-          .def_property(
-              "mode", [](const RetargetSettings& r) { return std::string(InterpolationModeName(r.mode)); },
-              [](RetargetSettings& r, const std::string& v) { Check(ParseInterpolationMode(v, &r.mode)); },
-              "'warp' (default) or 'profile'")
-          .def_readwrite("spine_assist", &RetargetSettings::spine_assist)
-          .def_readwrite("spine_limit_rad", &RetargetSettings::spine_limit_rad)
-          .def_readwrite("clavicle_limit_rad", &RetargetSettings::clavicle_limit_rad)
-          .def_readwrite("reach_tolerance_m", &RetargetSettings::reach_tolerance_m)
-          .def_readwrite("neck_share", &RetargetSettings::neck_share)
-          .def_readwrite("keep_mapped", &RetargetSettings::keep_mapped, "False: the result's mapped stays empty")
-          .def_property(
-              "root_scale", [](const RetargetSettings& r) { return r.transfer.root_scale; },
-              [](RetargetSettings& r, double v) { r.transfer.root_scale = v; }, "<= 0: the leg-length ratio")
-          .def_property(
-              "root_motion",
-              [](const RetargetSettings& r) { return std::string(RootMotionName(r.transfer.root_motion)); },
-              [](RetargetSettings& r, const std::string& v) { Check(ParseRootMotion(v, &r.transfer.root_motion)); },
-              "'scaled' (default), 'in-place' or 'source' (see transfer_motion)")
-          .def_property(
-              "align_rest", [](const RetargetSettings& r) { return r.transfer.align_rest_directions; },
-              [](RetargetSettings& r, bool v) { r.transfer.align_rest_directions = v; })
-          .def_readwrite("feet", &RetargetSettings::feet)
-          .def_readwrite("body", &RetargetSettings::body)
-          .def_readwrite("clearance", &RetargetSettings::clearance);
+                                             "Planted feet (foot_plant.h); lengths m, times s, speeds m/s.");
+  MIMIC_FIELD(feet, FootPlantSettings, enabled);
+  MIMIC_UNSET_FIELD(feet, FootPlantSettings, floor_height_m);  // None: the source's lowest sole point
+  MIMIC_FIELD(feet, FootPlantSettings, max_extension);
+  MIMIC_FIELD(feet, FootPlantSettings, root_ease_s);
+  MIMIC_FIELD(feet, FootPlantSettings, max_root_drop_m);
+  MIMIC_FIELD(feet, FootPlantSettings, min_segment_s);
+  MIMIC_FIELD(feet, FootPlantSettings, release_s);
+  MIMIC_FIELD(feet, FootPlantSettings, touch_window_s);
+  MIMIC_FIELD(feet, FootPlantSettings, swing_blend_s);
   Fields(feet);
+  auto body = pyb::class_<BodyHoldSettings>(
+      m, "BodyHoldSettings", "Hands and knees on the floor, holds kept by the whole body (body_holds.h); m, s.");
+  MIMIC_FIELD(body, BodyHoldSettings, floor_contacts);
+  MIMIC_FIELD(body, BodyHoldSettings, whole_body);
+  MIMIC_FIELD(body, BodyHoldSettings, max_extension);
+  MIMIC_FIELD(body, BodyHoldSettings, ease_s);
+  MIMIC_FIELD(body, BodyHoldSettings, max_shift_m);
+  MIMIC_FIELD(body, BodyHoldSettings, knee_tolerance_m);
   Fields(body);
+  auto clearance =
+      pyb::class_<ClearanceSettings>(m, "ClearanceSettings", "Hands out of the obstacle boxes (clearance.h).");
+  MIMIC_FIELD(clearance, ClearanceSettings, enabled);
+  MIMIC_FIELD(clearance, ClearanceSettings, margin_m);
+  MIMIC_FIELD(clearance, ClearanceSettings, max_iterations);
   Fields(clearance);
+  auto transfer = pyb::class_<TransferOptions>(m, "TransferOptions", "The rest-aware rotation transfer (transfer.h).");
+  MIMIC_FIELD(transfer, TransferOptions, root_scale);
+  MIMIC_FIELD(transfer, TransferOptions, align_rest_directions);
+  MIMIC_ENUM_FIELD(transfer, TransferOptions, root_motion, RootMotionName, ParseRootMotion);
+  MIMIC_UNSET_FIELD(transfer, TransferOptions, floor_m);  // None: the source's lowest sole point
+  Fields(transfer);
+  auto retarget = pyb::class_<RetargetSettings>(m, "RetargetSettings", "What a retarget may change (retarget.h).");
+  MIMIC_ENUM_FIELD(retarget, RetargetSettings, mode, InterpolationModeName, ParseInterpolationMode);
+  MIMIC_FIELD(retarget, RetargetSettings, transfer);
+  MIMIC_FIELD(retarget, RetargetSettings, spine_assist);
+  MIMIC_FIELD(retarget, RetargetSettings, spine_limit_rad);
+  MIMIC_FIELD(retarget, RetargetSettings, clavicle_limit_rad);
+  MIMIC_FIELD(retarget, RetargetSettings, reach_tolerance_m);
+  MIMIC_FIELD(retarget, RetargetSettings, neck_share);
+  MIMIC_FIELD(retarget, RetargetSettings, keep_mapped);  // false: the result's mapped stays empty
+  MIMIC_FIELD(retarget, RetargetSettings, feet);
+  MIMIC_FIELD(retarget, RetargetSettings, body);
+  MIMIC_FIELD(retarget, RetargetSettings, clearance);
   Fields(retarget);
 }
 }  // namespace

@@ -230,24 +230,24 @@ def test_bound_structs_have_named_fields_and_quaternions_w_first():
 
 def test_retarget_settings_are_named_fields_with_the_cores_defaults_and_names():
     s = mn.RetargetSettings()
-    assert (s.mode, s.root_motion, s.spine_assist, s.keep_mapped) == ("warp", "scaled", True, True)
-    assert s.root_scale == 0.0 and s.reach_tolerance_m == pytest.approx(1e-4)
-    assert not s.feet.enabled and s.feet.floor_height is None and s.feet.max_extension == pytest.approx(0.97)
+    assert (s.mode, s.transfer.root_motion, s.spine_assist, s.keep_mapped) == ("warp", "scaled", True, True)
+    assert s.transfer.root_scale == 0.0 and s.transfer.floor_m is None and s.reach_tolerance_m == pytest.approx(1e-4)
+    assert not s.feet.enabled and s.feet.floor_height_m is None and s.feet.max_extension == pytest.approx(0.97)
     assert not s.clearance.enabled and s.clearance.max_iterations == 6
     s.feet.enabled = True  # nested settings are edited in place
-    s.feet.floor_height = 0.02
+    s.feet.floor_height_m = 0.02
     s.clearance.margin_m = 0.03
-    s.root_motion = "in-place"
-    assert s.feet.enabled and s.feet.floor_height == pytest.approx(0.02) and s.clearance.margin_m == pytest.approx(0.03)
-    assert s.root_motion == "in-place"
-    s.feet.floor_height = None
-    assert s.feet.floor_height is None
+    s.transfer.root_motion = "in-place"
+    assert s.feet.enabled and s.feet.floor_height_m == pytest.approx(0.02) and s.clearance.margin_m == pytest.approx(0.03)
+    assert s.transfer.root_motion == "in-place"
+    s.feet.floor_height_m = None
+    assert s.feet.floor_height_m is None
     with pytest.raises(ValueError, match="root motion must be"):
-        s.root_motion = "sideways"
+        s.transfer.root_motion = "sideways"
     with pytest.raises(AttributeError):
         s.plant_feet = True  # not a field: refused, not silently added
     with pytest.raises(AttributeError):
-        s.feet.floor = 0.0
+        s.feet.floor_height = 0.0
 
 
 def test_constraint_goals_maps_roles_offsets_orientations_and_carries(clip, child):
