@@ -36,13 +36,6 @@ size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what) {
   return rows;
 }
 
-void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what) {
-  for (auto item : d) {
-    const std::string k = pyb::cast<std::string>(item.first);
-    if (!allowed.count(k)) throw pyb::value_error(what + ": unknown key '" + k + "'");
-  }
-}
-
 int JointIndex(const Skeleton& s, const pyb::handle& h, const std::string& who) {
   if (pyb::isinstance<pyb::str>(h)) {
     const std::string name = pyb::cast<std::string>(h);

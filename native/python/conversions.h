@@ -1,12 +1,12 @@
-// numpy <-> core conversions: the only place where quaternion order is translated.
-// Python side (like Blender): quaternions are (w, x, y, z). Eigen stores (x, y, z, w).
+// numpy <-> core conversions of function arguments and arrays (per-frame tracks); with casters.h
+// the only places where quaternion order is translated. Python side (like Blender): quaternions
+// are (w, x, y, z). Eigen stores (x, y, z, w).
 #pragma once
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Geometry>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -32,9 +32,6 @@ size_t Rows(const Array& a, int ndim, pyb::ssize_t last, const char* what);
 void CheckShape(const Array& a, std::initializer_list<pyb::ssize_t> shape, const char* what);
 
 Array NewArray(std::vector<pyb::ssize_t> shape);
-
-// A dict argument's keys: anything outside `allowed` raises ValueError "<what>: unknown key 'k'".
-void CheckKeys(const pyb::dict& d, const std::set<std::string>& allowed, const std::string& what);
 
 // The one joint lookup of every binding: a joint given by name (str) or index (int). An
 // unknown name raises InputError "<who>: no joint named '<name>'"; indices are range-checked

@@ -38,6 +38,37 @@ def test_report_is_json_safe_and_valid(tmp_path):
         jsonschema.validate(data, report.load_schema())
 
 
+def _native_nodes(node, path=()):
+    """Every schema node with an x-native annotation, with its path."""
+    if isinstance(node, dict):
+        if "x-native" in node or "x-native-keys" in node:
+            yield path, node
+        for k, v in node.items():
+            yield from _native_nodes(v, path + (k,))
+
+
+def test_native_sections_come_from_the_bound_structs_by_the_schema_alone():
+    """Each section the schema marks x-native is made from a bound core struct (here the core's
+    defaults), has every property the schema lists and is valid; a struct field renamed in C++
+    fails here, not in a user's report."""
+    from addon.native import core
+    schema = report.load_schema()
+    assert {p for p, _ in _native_nodes(schema) if len(p) == 2} == {("properties", k) for k in ("feet", "body",
+                                                                                                 "clearance")}
+    result = core.RetargetResult()  # every report at the core's defaults
+    for key in ("feet", "body", "clearance"):
+        node = schema["properties"][key]
+        section = report._convert(report._native(result, key, node), node)
+        assert list(section) == list(node["properties"]), key  # every property, in the schema's order
+        if key != "feet":  # an unmeasured FootReport has no skate rate (0); it is never written
+            jsonschema.validate(section, node)
+    assert list(report._convert(result.body, schema["properties"]["body"])["limbs"]) == core.BODY_POINT_NAMES
+    assert report.native_sections(result) == {"body": report._convert(result.body, schema["properties"]["body"])}
+    goal = report.native_fields(core.GoalReport(), "constraints")
+    assert goal == {"error_before": 0.0, "error_after": 0.0, "reached": False, "surface_moved_m": 0.0}
+    assert report.native_fields(core.GazeReport(), "gaze") == {"error_before_deg": 0.0, "error_after_deg": 0.0}
+
+
 def test_failed_write_keeps_the_old_report(tmp_path):
     path = tmp_path / "r.json"
     path.write_text("old")
