@@ -12,6 +12,7 @@ written. A report field is so named in its C++ struct and in report_schema.json 
 import functools
 import json
 import math
+import operator
 import os
 
 import numpy as np
@@ -59,33 +60,48 @@ class _Row:
         return getattr(self._obj, name)[self._i]
 
 
-def _native(obj, key, node):
-    for part in filter(None, node.get("x-native", key).split(".")):
-        obj = getattr(obj, part)
-    return obj
+def _getter(key, node):
+    """How a property reads its native value from its parent's (attribute path; "" = the parent)."""
+    path = node.get("x-native", key)
+    return operator.attrgetter(path) if path else (lambda obj: obj)
 
 
-def _convert(value, node):
+def _kind(node):
+    kind = node.get("type")
+    return next(k for k in kind if k != "null") if isinstance(kind, list) else kind
+
+
+@functools.lru_cache(maxsize=None)
+def _converter(path):
+    """The converter of the schema node at `path` (a tuple of keys from the schema's root),
+    made once: native value -> report value."""
+    node = _schema()
+    for key in path:
+        node = node[key]
     if "x-native-keys" in node:
         from .native import core  # the core's names of the indexed points
         props = node.get("properties", {})
-        return {name: _convert(value[i] if isinstance(value, (list, tuple)) else _Row(value, i),
-                               props.get(name, node.get("additionalProperties")))
-                for i, name in enumerate(getattr(core, node["x-native-keys"]))}
-    kind = node.get("type")
-    if isinstance(kind, list):
-        kind = next(k for k in kind if k != "null")
+        parts = [(i, name, _converter(path + (("properties", name) if name in props else ("additionalProperties",))))
+                 for i, name in enumerate(getattr(core, node["x-native-keys"]))]
+        return lambda v: {name: conv(v[i] if isinstance(v, (list, tuple)) else _Row(v, i)) for i, name, conv in parts}
+    kind = _kind(node)
     if kind == "object":
-        return {k: _convert(_native(value, k, sub), sub) for k, sub in node["properties"].items()}
+        parts = [(k, _getter(k, sub), _converter(path + ("properties", k))) for k, sub in node["properties"].items()]
+        return lambda v: {k: conv(get(v)) for k, get, conv in parts}
     if kind == "array":
-        return [_convert(v, node["items"]) for v in value]
-    if kind == "integer":
-        return int(value)
-    if kind == "number":
-        return float(np.degrees(value)) if node.get("x-native-unit") == "rad" else float(value)
-    if kind == "boolean":
-        return bool(value)
-    return value
+        item = _converter(path + ("items",))
+        return lambda v: [item(x) for x in v]
+    if kind == "number" and node.get("x-native-unit") == "rad":
+        return lambda v: float(np.degrees(v))
+    return {"integer": int, "number": float, "boolean": bool}.get(kind, lambda v: v)
+
+
+def _native(obj, key, node):
+    return _getter(key, node)(obj)
+
+
+def _convert(value, node, path):
+    return _converter(path)(value)
 
 
 def native_sections(result):
@@ -96,7 +112,7 @@ def native_sections(result):
         if "x-native" in node:
             obj = _native(result, key, node)
             if "x-native-when" not in node or getattr(obj, node["x-native-when"]):
-                out[key] = _convert(obj, node)
+                out[key] = _convert(obj, node, ("properties", key))
     return out
 
 
@@ -104,7 +120,8 @@ def native_fields(obj, section):
     """The fields of a core struct that an item of the report's `section` (an array: "constraints",
     "gaze") takes: {report name: value} for its properties annotated "x-native"."""
     props = _schema()["properties"][section]["items"]["properties"]
-    return {k: _convert(_native(obj, k, sub), sub) for k, sub in props.items() if "x-native" in sub}
+    return {k: _convert(_native(obj, k, sub), sub, ("properties", section, "items", "properties", k))
+            for k, sub in props.items() if "x-native" in sub}
 
 
 def near_miss_lines(report):

@@ -58,12 +58,13 @@ def test_native_sections_come_from_the_bound_structs_by_the_schema_alone():
     result = core.RetargetResult()  # every report at the core's defaults
     for key in ("feet", "body", "clearance"):
         node = schema["properties"][key]
-        section = report._convert(report._native(result, key, node), node)
+        section = report._convert(report._native(result, key, node), node, ("properties", key))
         assert list(section) == list(node["properties"]), key  # every property, in the schema's order
         if key != "feet":  # an unmeasured FootReport has no skate rate (0); it is never written
             jsonschema.validate(section, node)
-    assert list(report._convert(result.body, schema["properties"]["body"])["limbs"]) == core.BODY_POINT_NAMES
-    assert report.native_sections(result) == {"body": report._convert(result.body, schema["properties"]["body"])}
+    body = report._convert(result.body, schema["properties"]["body"], ("properties", "body"))
+    assert list(body["limbs"]) == core.BODY_POINT_NAMES
+    assert report.native_sections(result) == {"body": body}
     goal = report.native_fields(core.GoalReport(), "constraints")
     assert goal == {"error_before": 0.0, "error_after": 0.0, "reached": False, "surface_moved_m": 0.0}
     assert report.native_fields(core.GazeReport(), "gaze") == {"error_before_deg": 0.0, "error_after_deg": 0.0}
