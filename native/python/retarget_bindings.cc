@@ -152,7 +152,6 @@ void BindResultTypes(pyb::module_& m) {
   MIMIC_FIELD_RO(body, BodyContactReport, measured);
   MIMIC_ARRAY_FIELD_RO(body, BodyContactReport, contacts);
   MIMIC_FIELD_RO(body, BodyContactReport, goals);
-  MIMIC_FIELD_RO(body, BodyContactReport, foot_goals_dropped);
   MIMIC_ARRAY_FIELD_RO(body, BodyContactReport, error_m);
   MIMIC_ARRAY_FIELD_RO(body, BodyContactReport, height_error_m);
   MIMIC_ARRAY_FIELD_RO(body, BodyContactReport, travel_m);

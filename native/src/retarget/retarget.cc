@@ -241,7 +241,6 @@ Status Retarget(const RetargetRequest& request, const RetargetSettings& settings
   if (settings.feet.enabled && settings.body.floor_contacts && out.feet.measured) {
     if (Status st = PrepareBodyContacts(body_model, &body, &out.body); !st.ok()) return st;
     if (Status st = MakeBodyContactGoals(body_model, body, out.motion, body_data); !st.ok()) return st;
-    out.feet.plant_goals -= out.body.foot_goals_dropped;
     body_first = plan.size() - static_cast<size_t>(out.body.goals);
   }
   if (settings.body.whole_body) {

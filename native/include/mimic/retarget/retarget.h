@@ -216,7 +216,6 @@ struct BodyContactReport {
   bool measured = false;  // both rigs map the hands and shins (floor contacts looked for)
   std::vector<ContactInterval> contacts[kBodyPointCount];  // the source's
   int goals = 0;                                           // contact goals added (one per contact frame)
-  int foot_goals_dropped = 0;                      // none since a kneeling leg keeps its planted foot (to remove)
   double error_m[kBodyPointCount] = {0, 0, 0, 0};  // largest miss of a contact goal, result FK
   double height_error_m[kBodyPointCount] = {0, 0, 0, 0};   // |target height - scale * source height|, contact frames
   double travel_m[kBodyPointCount] = {0, 0, 0, 0};         // largest horizontal travel within a contact, result

@@ -224,7 +224,6 @@ Status MakeBodyContactGoals(const BodyModel& model, const BodyContactInput& in, 
   }
   // Planted-foot goals on a leg whose knee is held stay: the knee's goal is solved first at a
   // frame (retarget.cc orders it so), the foot's two-bone solve then keeps the knee's swivel.
-  report->foot_goals_dropped = 0;
   report->goals = static_cast<int>(added.size());
   for (PlannedGoal& a : added) plan->push_back(std::move(a));
   return Status::Ok();
