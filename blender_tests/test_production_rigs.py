@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Vector
 
+from fixtures import gait_clips
+
 from conftest import REPO, SHARED_DATA
 
 DRINK = os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")
@@ -29,25 +31,11 @@ REPORT_TOL_M = 1e-4     # the report's error_after against that evaluation
 FLOOR_TOL_M = 0.03      # the lowest sole point over the clip against the source's floor
 DIRECTION_TOL_DEG = 1.0
 
-# A humanoid in metres, T-pose, facing -Y, its left on +X: (part, parent, head). "_l" parts
-# are mirrored for the right side.
-_PARTS = [
-    ("hips", None, (0.0, 0.0, 1.00)), ("spine", "hips", (0.0, 0.01, 1.10)), ("chest", "spine", (0.0, 0.01, 1.24)),
-    ("upper_chest", "chest", (0.0, 0.0, 1.36)), ("neck", "upper_chest", (0.0, 0.0, 1.52)),
-    ("head", "neck", (0.0, -0.01, 1.62)), ("head_end", "head", (0.0, -0.01, 1.80)),
-    ("clavicle_l", "upper_chest", (0.05, 0.0, 1.47)), ("upper_arm_l", "clavicle_l", (0.17, 0.0, 1.46)),
-    ("forearm_l", "upper_arm_l", (0.45, 0.01, 1.46)), ("hand_l", "forearm_l", (0.71, 0.0, 1.46)),
-    ("hand_end_l", "hand_l", (0.80, 0.0, 1.46)),
-    ("thigh_l", "hips", (0.09, 0.0, 0.96)), ("shin_l", "thigh_l", (0.09, -0.01, 0.53)),
-    ("foot_l", "shin_l", (0.09, 0.02, 0.09)), ("toes_l", "foot_l", (0.09, -0.11, 0.025)),
-    ("toes_end_l", "toes_l", (0.09, -0.19, 0.025)),
-]
+# The humanoid of the Mixamo-named rigs (tests/fixtures/gait_clips.py): (part, parent, head) in metres.
+_PARTS = gait_clips.MIXAMO_PARTS
 _ARM_PARTS = ("upper_arm", "forearm", "hand", "hand_end")
 
-MIXAMO = {"hips": "Hips", "spine": "Spine", "chest": "Spine1", "upper_chest": "Spine2", "neck": "Neck",
-          "head": "Head", "head_end": "HeadTop_End", "clavicle": "{S}Shoulder", "upper_arm": "{S}Arm",
-          "forearm": "{S}ForeArm", "hand": "{S}Hand", "hand_end": "{S}HandMiddle1", "thigh": "{S}UpLeg",
-          "shin": "{S}Leg", "foot": "{S}Foot", "toes": "{S}ToeBase", "toes_end": "{S}Toe_End"}
+MIXAMO = gait_clips.MIXAMO_NAMES
 UNREAL = {"hips": "pelvis", "spine": "spine_01", "chest": "spine_02", "upper_chest": "spine_03", "neck": "neck_01",
           "head": "head", "head_end": None, "clavicle": "clavicle_{s}", "upper_arm": "upperarm_{s}",
           "forearm": "lowerarm_{s}", "hand": "hand_{s}", "hand_end": "middle_01_{s}", "thigh": "thigh_{s}",
