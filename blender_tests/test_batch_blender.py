@@ -12,11 +12,10 @@ import subprocess
 import time
 
 import bpy
-import psutil
 
 from conftest import BLENDER, REPO
 
-from fixtures import bvh_library
+from fixtures import bvh_library, processes
 
 BATCH = os.path.join(REPO, "addon", "batch.py")
 CLI = os.path.join(REPO, "addon", "cli.py")
@@ -60,8 +59,7 @@ def test_batch_in_blender(tmp_path, mimic):
     killed, deadline = None, time.time() + 300
     while proc.poll() is None and time.time() < deadline:
         if killed is None and out.is_dir() and len(stamps(str(out))) >= 3:
-            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
-                       if "--blender-worker" in p.cmdline()]
+            workers = processes.children_running(proc.pid, "--blender-worker")
             busy = [pid for pid in in_flight(str(out)) if pid in workers]  # mid-job, by its .partial-<pid>-
             if len(workers) == 2 and busy:
                 killed = busy[0]

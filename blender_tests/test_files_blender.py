@@ -499,8 +499,7 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     import signal
     import time
 
-    import psutil
-    from fixtures import bvh_library
+    from fixtures import bvh_library, processes
     library = tmp_path / "library"
     bvh_library.make_library(str(library), 2, 120, bvh_library.SOURCES[:3])
     for name in ("takes.fbx", "moves.glb"):
@@ -520,8 +519,7 @@ def test_batch_of_bvh_fbx_and_glb_clips_onto_blend_and_glb_characters(files, cle
     while proc.poll() is None and time.time() < deadline:
         if killed is None and out.is_dir():
             done = {k for k in stamps_deep(str(out))}
-            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
-                       if "--blender-worker" in p.cmdline()]
+            workers = processes.children_running(proc.pid, "--blender-worker")
             busy = [pid for pid in in_flight_deep(str(out)) if pid in workers]
             if len(done) >= 2 and len(workers) == 2 and busy:
                 killed = busy[0]

@@ -13,12 +13,11 @@ import signal
 import subprocess
 import time
 
-import psutil
 import pytest
 
 from conftest import REPO
 
-from fixtures import bvh_library
+from fixtures import bvh_library, processes
 
 BATCH = os.path.join(REPO, "addon", "batch.py")
 CLI = os.path.join(REPO, "addon", "cli.py")
@@ -88,8 +87,7 @@ def first_run(library):
     deadline = time.time() + 120
     while proc.poll() is None and time.time() < deadline:
         if killed is None and os.path.isdir(library["out"]) and len(stamps(library["out"])) >= 3:
-            workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)
-                       if "spawn_main" in " ".join(p.cmdline())]
+            workers = processes.children_running(proc.pid, "spawn_main")
             busy = [pid for pid in in_flight(library["out"]) if pid in workers]  # mid-job, by its .partial-<pid>-
             if len(workers) >= 2 and busy:
                 killed = busy[0]
