@@ -216,7 +216,7 @@ struct BodyContactReport {
   bool measured = false;  // both rigs map the hands and shins (floor contacts looked for)
   std::vector<ContactInterval> contacts[kBodyPointCount];  // the source's
   int goals = 0;                                           // contact goals added (one per contact frame)
-  double error_m[kBodyPointCount] = {0, 0, 0, 0};  // largest miss of a contact goal, result FK
+  double error_m[kBodyPointCount] = {0, 0, 0, 0};          // largest miss of a contact goal, result FK
   double height_error_m[kBodyPointCount] = {0, 0, 0, 0};   // |target height - scale * source height|, contact frames
   double travel_m[kBodyPointCount] = {0, 0, 0, 0};         // largest horizontal travel within a contact, result
   double source_travel_m[kBodyPointCount] = {0, 0, 0, 0};  // the same on the source
