@@ -21,6 +21,7 @@ import pytest
 
 from conftest import REPO
 
+from fixtures import feet_measure
 from fixtures import floor_clips
 from fixtures import holds_measure
 
@@ -93,3 +94,133 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
     m = measured[f"{kind}_{seed}_{target}"]
     for limb, r in m["limbs"].items():
         assert r["travel_m"] <= TRAVEL_TOL_M, (limb, r)
+
+
+# ----------------------------------------------------------------------------------------------
+# Whole-body floor moves (issue 26 item 2's other cases): generated handstands (a kick-up from
+# standing, hands planted, inverted, come-down), cartwheels (hand, hand, foot, foot along a
+# line) and getting up from the floor (lying, hands and knees, kneeling, half kneel, standing),
+# from seeds 100 and 101 at 60 fps onto the same three targets, and seed 102 at 30 fps onto the
+# child and seed 103 at 120 fps onto the taller rig; development used seeds 1-20. Measured as
+# above for hands and knees, and for the feet (tests/fixtures/feet_measure.py over the
+# generator's truth foot contacts): planted travel at most the source's + 1 cm, no sole point
+# below the floor, every foot point within 1 cm of the source's height on its contact frames,
+# the knee jump at most the source's + 1 degree.
+#
+# Known gaps, each a strict xfail naming its cause (measured on the development seeds first):
+# * AIR_FEET: in a handstand the feet stage takes the still feet in the air (1.3-1.6 m up) for
+#   contacts (the raised-support rule of DetectFloorContacts: still in all three axes at any
+#   height) and plants them there; body_holds' root shift then finds no shift that keeps the
+#   hands on the floor without pulling those "planted" feet out of reach (report.body
+#   .unreachable_frames: most of the hold), so with short arms the hands stay 3-6 cm above the
+#   floor, and where the air plant begins and ends the knee jumps (up to 28 degrees against the
+#   source's 4-10).
+# * CONTACT_ENDS: a cartwheel's hand contacts are short and quick at both ends; the core's
+#   detector (smoothed speed) starts each one or two frames after the truth's (the source's hand
+#   still and on the floor) and ends it as much before, and body_holds' goals cover only the
+#   detected frames with no easing: at those end frames the held hand snaps to the mapped
+#   pose, 1-2 cm sideways on the child, 1-4 cm above the floor with short arms. The feet show
+#   the same at a cartwheel's landing: the feet stage's contact begins a frame after the
+#   source's foot is down (the measure's contact frames), where the taller rig's ball is still
+#   1.1 cm above the source's height (120 fps).
+WHOLE_KINDS = ("handstand", "cartwheel", "getup")
+WHOLE_CLIPS = [(k, s, 60.0, t) for s in TEST_SEEDS for k in WHOLE_KINDS for t in TARGETS]
+WHOLE_CLIPS += [(k, 102, 30.0, "age9") for k in WHOLE_KINDS] + [(k, 103, 120.0, "taller15") for k in WHOLE_KINDS]
+AIR_FEET = "feet still in the air in a handstand are planted there (raised-support rule): the root shift cannot lower the body"
+CONTACT_ENDS = "the core's hand contact starts and ends a frame or two inside the source's: the hand snaps to the mapped pose there"
+WHOLE_GAPS = {  # (measure, kind, target) -> (seeds, cause)
+    ("height", "handstand", "shortarms"): ({100, 101}, AIR_FEET),
+    ("height", "cartwheel", "shortarms"): ({100, 101}, CONTACT_ENDS),
+    ("travel", "cartwheel", "age9"): ({100, 101, 102}, CONTACT_ENDS),
+    ("knee", "handstand", "shortarms"): ({101}, AIR_FEET),
+    ("knee", "handstand", "taller15"): ({103}, AIR_FEET),
+    ("feet", "cartwheel", "taller15"): ({103}, CONTACT_ENDS),
+}
+
+
+def _whole_gap(request, measure, kind, seed, target):
+    seeds, cause = WHOLE_GAPS.get((measure, kind, target), ((), ""))
+    if seed in seeds:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=cause))
+
+
+def _retarget(d, kind, seed, fps, target):
+    """The clip, its target and the CLI's exported BVH and report: (source, truth, result, report)."""
+    text, truth = floor_clips.make_clip(kind, seed, fps)
+    source = os.path.join(d, f"{kind}_{seed}_{fps:g}.bvh")
+    with open(source, "w", encoding="utf-8") as f:
+        f.write(text)
+    if target == "shortarms":
+        rig = os.path.join(d, f"{kind}_{seed}_{fps:g}_shortarms.bvh")
+        with open(rig, "w", encoding="utf-8") as f:
+            f.write(floor_clips.short_armed(text, truth, 0.8))
+        who = ["--target-bvh", rig]
+    else:
+        who = ["--target-age", "9"] if target == "age9" else ["--target-stature", f"{1.15 * truth['body_height_m']:.4f}"]
+    name = f"{kind}_{seed}_{fps:g}_{target}"
+    bvh, rep = os.path.join(d, f"{name}.out.bvh"), os.path.join(d, f"{name}.report.json")
+    r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", source, *who, "--export-bvh", bvh, "--report", rep],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f"{name}: {r.stderr}"
+    with open(rep, encoding="utf-8") as f:
+        return source, truth, bvh, json.load(f)
+
+
+def _whole_id(kind, seed, fps, target):
+    return f"{kind}_{seed}_{target}" + ("" if fps == 60.0 else f"_{fps:g}fps")
+
+
+@pytest.fixture(scope="module")
+def measured_whole(tmp_path_factory):
+    d = str(tmp_path_factory.mktemp("whole"))
+    rows = {}
+    for kind, seed, fps, target in WHOLE_CLIPS:
+        source, truth, bvh, report = _retarget(d, kind, seed, fps, target)
+        rows[_whole_id(kind, seed, fps, target)] = (
+            holds_measure.measure(source, bvh, report, holds_measure.truth_contacts(truth)),
+            feet_measure.measure(source, bvh, report, floor_clips.feet_truth(truth)))
+    print("\n" + holds_measure.TABLE_HEAD)
+    for name, (m, _) in rows.items():
+        print(holds_measure.row(name, m))
+    print("\n" + feet_measure.POINTS_HEAD)
+    for name, (_, fm) in rows.items():
+        print(feet_measure.points_row(name, fm))
+    return rows
+
+
+_WHOLE_IDS = [_whole_id(*c) for c in WHOLE_CLIPS]
+
+
+@pytest.mark.parametrize("kind,seed,fps,target", WHOLE_CLIPS, ids=_WHOLE_IDS)
+def test_whole_body_hands_and_knees_rest_on_the_floor(request, measured_whole, kind, seed, fps, target):
+    _whole_gap(request, "height", kind, seed, target)
+    m, _ = measured_whole[_whole_id(kind, seed, fps, target)]
+    assert sum(r["contacts"] for r in m["limbs"].values()) > 0, "the truth lists no contact"
+    for limb, r in m["limbs"].items():
+        assert r["height_m"] <= FLOOR_TOL_M, (limb, r)
+
+
+@pytest.mark.parametrize("kind,seed,fps,target", WHOLE_CLIPS, ids=_WHOLE_IDS)
+def test_whole_body_hands_and_knees_do_not_slide(request, measured_whole, kind, seed, fps, target):
+    _whole_gap(request, "travel", kind, seed, target)
+    m, _ = measured_whole[_whole_id(kind, seed, fps, target)]
+    for limb, r in m["limbs"].items():
+        assert r["travel_m"] <= TRAVEL_TOL_M, (limb, r)
+
+
+@pytest.mark.parametrize("kind,seed,fps,target", WHOLE_CLIPS, ids=_WHOLE_IDS)
+def test_whole_body_feet_stay_planted(request, measured_whole, kind, seed, fps, target):
+    _whole_gap(request, "feet", kind, seed, target)
+    _, fm = measured_whole[_whole_id(kind, seed, fps, target)]
+    assert fm["contacts"] > 0, "the truth lists no foot contact"
+    assert fm["travel_max_m"] <= fm["travel_source_max_m"] + TRAVEL_TOL_M, (fm["travel_worst"], fm["travel_max_m"])
+    assert fm["below_floor_m"] <= 0.001, fm["below_floor_m"]
+    lo, hi = fm["contact_error_m"]
+    assert -FLOOR_TOL_M <= lo and hi <= FLOOR_TOL_M, fm["points"]
+
+
+@pytest.mark.parametrize("kind,seed,fps,target", WHOLE_CLIPS, ids=_WHOLE_IDS)
+def test_whole_body_knee_jump_within_the_sources(request, measured_whole, kind, seed, fps, target):
+    _whole_gap(request, "knee", kind, seed, target)
+    _, fm = measured_whole[_whole_id(kind, seed, fps, target)]
+    assert fm["knee_jump_result_deg"] <= fm["knee_jump_source_deg"] + 1.0, (fm["knee_jump_result_at"], fm["knee_jump_source_deg"])
