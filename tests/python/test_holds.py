@@ -108,7 +108,7 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 # the knee jump at most the source's + 1 degree.
 #
 # Known gaps, each a strict xfail naming its cause (measured on the development seeds first):
-# * AIR_FEET: in a handstand the feet stage takes the still feet in the air (1.3-1.6 m up) for
+# * AIR_FEET: in a handstand the feet stage takes the still feet in the air (1.6-2.1 m up) for
 #   contacts (the raised-support rule of DetectFloorContacts: still in all three axes at any
 #   height) and plants them there; body_holds' root shift then finds no shift that keeps the
 #   hands on the floor without pulling those "planted" feet out of reach (report.body
