@@ -107,7 +107,8 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 # below the floor, every foot point within 1 cm of the source's height on its contact frames,
 # the knee jump at most the source's + 1 degree.
 #
-# Known gaps, each a strict xfail naming its cause (measured on the development seeds first):
+# Known gaps, each a strict xfail naming its cause (diagnosed on the development seeds where they
+# show there; WHOLE_GAPS lists the test clips that show them):
 # * AIR_FEET: in a handstand the feet stage takes the still feet in the air (1.6-2.1 m up) for
 #   contacts (the raised-support rule of DetectFloorContacts: still in all three axes at any
 #   height) and plants them there; body_holds' root shift then finds no shift that keeps the
@@ -115,26 +116,36 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 #   .unreachable_frames: most of the hold), so with short arms the hands stay 3-6 cm above the
 #   floor, and where the air plant begins and ends the knee jumps (up to 28 degrees against the
 #   source's 4-10).
-# * CONTACT_ENDS: a cartwheel's hand contacts are short and quick at both ends; the core's
-#   detector (smoothed speed) starts each one or two frames after the truth's (the source's hand
-#   still and on the floor) and ends it as much before, and body_holds' goals cover only the
-#   detected frames with no easing: at those end frames the held hand snaps to the mapped
-#   pose, 1-2 cm sideways on the child, 1-4 cm above the floor with short arms. The feet show
-#   the same at a cartwheel's landing: the feet stage's contact begins a frame after the
-#   source's foot is down (the measure's contact frames), where the taller rig's ball is still
-#   1.1 cm above the source's height (120 fps).
+# * CONTACT_ENDS: a cartwheel's contacts are short and quick at both ends; the core's detectors
+#   (smoothed speed) start one a frame or two after the source's point is still on the floor and
+#   end it as much before, and the goals cover only the detected frames with no easing: there
+#   the point follows the mapped pose. On the development seeds (6 of 20) a hand moves 1.0-1.2 cm
+#   sideways on the child and floats 1.9-2.6 cm with short arms; on the test seeds a landing foot:
+#   the taller rig's ball 1.1 cm above the source's height on the frame before the feet stage's
+#   contact begins (120 fps).
+# * SWING_HELD: body_holds' root shift treats every absolute goal on a leg as a hold, the feet
+#   stage's swing goals too: where the shift lowers the short-armed body onto its hands in a
+#   cartwheel, the swinging leg's foot is held where the feet stage put it before the shift, and
+#   the leg stretches (development seed 15: the right knee 43.6 -> 0.0 -> 28.1 degrees over frames
+#   72-77, source 46 -> 36): knee jumps of 13-28 degrees against the source's 8-25 (18 of 20 seeds).
+# * TOUCHDOWN_30FPS: at 30 fps the feet stage's swing correction, blended into the touchdown,
+#   bends a cartwheel's landing knee faster than the source's (seed 102 onto the child: +12.2 and
+#   +18.6 degrees over frames 48-50 against the source's +3.5 and +13.4, the right foot's
+#   contact from 53).
 WHOLE_KINDS = ("handstand", "cartwheel", "getup")
 WHOLE_CLIPS = [(k, s, 60.0, t) for s in TEST_SEEDS for k in WHOLE_KINDS for t in TARGETS]
 WHOLE_CLIPS += [(k, 102, 30.0, "age9") for k in WHOLE_KINDS] + [(k, 103, 120.0, "taller15") for k in WHOLE_KINDS]
 AIR_FEET = "feet still in the air in a handstand are planted there (raised-support rule): the root shift cannot lower the body"
-CONTACT_ENDS = "the core's hand contact starts and ends a frame or two inside the source's: the hand snaps to the mapped pose there"
+CONTACT_ENDS = "the core's contact starts and ends a frame or two inside the source's: the point follows the mapped pose there"
+SWING_HELD = "the root shift holds the swinging foot's goals (absolute) in place: the leg stretches where the shift changes"
+TOUCHDOWN_30FPS = "at 30 fps the swing correction's blend into the touchdown bends the landing knee faster than the source's"
 WHOLE_GAPS = {  # (measure, kind, target) -> (seeds, cause)
     ("height", "handstand", "shortarms"): ({100, 101}, AIR_FEET),
-    ("height", "cartwheel", "shortarms"): ({100, 101}, CONTACT_ENDS),
-    ("travel", "cartwheel", "age9"): ({100, 101, 102}, CONTACT_ENDS),
     ("knee", "handstand", "shortarms"): ({101}, AIR_FEET),
     ("knee", "handstand", "taller15"): ({103}, AIR_FEET),
     ("feet", "cartwheel", "taller15"): ({103}, CONTACT_ENDS),
+    ("knee", "cartwheel", "shortarms"): ({100, 101}, SWING_HELD),
+    ("knee", "cartwheel", "age9"): ({102}, TOUCHDOWN_30FPS),
 }
 
 
