@@ -183,6 +183,7 @@ def key_floor(context, counts, name):
 def floor_run(path):
     """Runs in a fresh Blender: the floor of the source's action, then of the target's."""
     counts = json.load(open(path))
+    load_mimic()  # key_floor writes through the add-on's anim module, as the add-on does
     context = bpy.context
     src = key_floor(context, counts["source"], "floor_source")
     tgt = key_floor(context, counts["target"], "floor_target")
