@@ -136,3 +136,37 @@ def test_a_source_action_without_its_slot_is_refused_naming_it(clean_scene):
         message = str(err)
     assert message is not None and message.startswith(
         f"armature '{adult.name}' has action '{action.name}' assigned without a slot"), message
+
+
+def _key_data(fc):
+    points = fc.keyframe_points
+    out = []
+    for prop, size, dtype in (("co", 2, np.float32), ("handle_left", 2, np.float32), ("handle_right", 2, np.float32),
+                              ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
+                              ("handle_right_type", 1, np.int32)):
+        values = np.empty(len(points) * size, dtype=dtype)
+        points.foreach_get(prop, values)
+        out.append(values)
+    return out
+
+
+def test_written_keys_are_those_fcurve_update_makes(clean_scene):
+    """bridge writes keys without FCurve.update()'s merge of duplicate keys: update() run on every
+    written curve (of the import, the bake and a carried copy) must change no key and no handle."""
+    from mimic.blender import anim, tag_objects
+    from mimic.core import tags
+    path = os.path.join(REPO, "assets", "adult_drink_from_mug.bvh")
+    assert bpy.ops.mimic.import_bvh(filepath=path) == {"FINISHED"}
+    adult = bpy.context.scene.mimic.source
+    tag_objects.add_tag_objects(bpy.context, tags.load_json(os.path.join(REPO, "assets", "demo_tags.json")), adult)
+    child = make_child(adult)
+    assert bpy.ops.mimic.abstract_retarget() == {"FINISHED"}
+    copies = [o for o in bpy.data.objects if o.name.endswith(".mimic") and o.animation_data]
+    curves = [fc for obj in [adult, child] + copies for fc in anim.fcurves(obj)]
+    assert copies and len(curves) > 100
+    assert any(len(fc.keyframe_points) == 1 for fc in curves), "no one-key curve (update() sets its handles)"
+    for fc in curves:
+        written = _key_data(fc)
+        fc.update()
+        for before, after in zip(written, _key_data(fc)):
+            assert np.array_equal(before, after), f"{fc.data_path}[{fc.array_index}]: update() changed the keys"

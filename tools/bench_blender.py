@@ -21,10 +21,10 @@ is replaced in place) and a second import of the same file.
 
 The floor is Blender's own share, measured in another fresh Blender process: an action with the
 same curves and key counts as the imported source action, made with fcurves.new,
-keyframe_points.add and foreach_set alone (keys linear, fc.update(), as the add-on writes
-them), then the depsgraph's copy of it when an object plays it (view_layer.update()); then
-the same for the target's action. No work of Mimic's is in it: nothing written to Blender
-through its Python API can be faster.
+keyframe_points.add and foreach_set alone (keys linear, sorted, their handles recalculated, the
+action tagged once, as the add-on writes them), then the depsgraph's copy of it when an object
+plays it (view_layer.update()); then the same for the target's action. No work of Mimic's is in
+it: nothing written to Blender through its Python API can be faster.
 
 The baseline is what Blender retargeting add-ons do (Rokoko, Expy Kit, KeeMap): a Copy Rotation
 constraint on every mapped target bone (and Copy Location on the hips) toward the source, then
@@ -173,7 +173,9 @@ def key_floor(context, counts, name):
         fc.keyframe_points.add(len(co) // 2)
         fc.keyframe_points.foreach_set("co", co)
         fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
-        fc.update()
+        fc.keyframe_points.sort()
+        fc.keyframe_points.handles_recalc()
+    action.update_tag(refresh={"TIME"})
     t_keys = time.perf_counter() - start
     start = time.perf_counter()
     context.view_layer.update()

@@ -91,7 +91,14 @@ def write_action(obj, action_name, names, keys):
     curves = anim.curves_for_writing(obj, action)
     curves.clear()
     _write_curves(obj, curves, names, keys)
+    tag_written(action)
     return action
+
+
+def tag_written(action):
+    """Tell Blender an action's keys were written (_write_channel), as FCurve.update() does for
+    each curve: its depsgraph copy is made again at the next evaluation."""
+    action.update_tag(refresh={"TIME"})
 
 
 # Fresh memory is slow on some machines (first writes to new pages at a few hundred MB/s on a
@@ -665,18 +672,25 @@ def write_property_keys(obj, action, properties, frame):
         base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
         co = np.array([frame, value], dtype=np.float32)
         _write_channel(curves, f'{base}["{bpy.utils.escape_identifier(prop)}"]', [co], bone)
+    tag_written(action)
 
 
 def _write_channel(target, data_path, curves, group):
     """One linear F-curve per float32 array of (time, value) pairs, written with foreach_set
-    (float32 is the keys' own type: a straight copy, no per-item conversion)."""
+    (float32 is the keys' own type: a straight copy, no per-item conversion). The times are
+    distinct whole frames (core.curve_keys), so of FCurve.update()'s three passes (sort, merge
+    duplicate keys, handles) the merge, which copies every key again, would change nothing and
+    is left out: the keys are those update() makes (blender_tests/test_animates.py). Blender is
+    told of the new keys once per action (tag_written)."""
     linear = np.full(max(len(co) // 2 for co in curves), _LINEAR, dtype=np.int32)
     for index, co in enumerate(curves):
         fc = target.new(data_path, index, group)
-        fc.keyframe_points.add(len(co) // 2)
-        fc.keyframe_points.foreach_set("co", co)
-        fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
-        fc.update()
+        points = fc.keyframe_points
+        points.add(len(co) // 2)
+        points.foreach_set("co", co)
+        points.foreach_set("interpolation", linear[:len(co) // 2])
+        points.sort()  # one pass over sorted keys; it also sets a lone key's handles as update() does
+        points.handles_recalc()
 
 
 def bake_object_track(obj, positions, rotations, action_name, frame_start):
@@ -691,6 +705,7 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
         curves = [np.column_stack([times, column]).astype(np.float32).ravel() for column in values.T]
         _write_channel(target, prop, curves, "Object Transforms")
+    tag_written(action)
     return action
 
 
