@@ -76,6 +76,66 @@ def test_bvh_rig_reads_back_from_its_action(clean_scene):
     assert error < POSITION_TOL_M
 
 
+def _api_keys(fc):
+    points = fc.keyframe_points
+    co = np.empty(2 * len(points), dtype=np.float32)
+    points.foreach_get("co", co)
+    interpolation = np.empty(len(points), dtype=np.int32)
+    points.foreach_get("interpolation", interpolation)
+    return co.reshape(-1, 2), interpolation
+
+
+def test_keys_read_from_their_array_are_the_apis(clean_scene):
+    """anim.raw_keys reads every key from Blender's own array on this Blender (not the slow
+    foreach_get fallback), and they are foreach_get's keys: an imported action, and a hand-built
+    curve with Bezier and constant keys."""
+    from mimic.blender import anim
+    assert bpy.ops.mimic.import_bvh(filepath=os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")) == {
+        "FINISHED"}
+    curves = list(anim.fcurves(bpy.context.scene.mimic.source))
+    obj = _hand_built_arm()
+    fc = anim.fcurves(obj)[0]
+    fc.keyframe_points[1].interpolation = "CONSTANT"
+    curves.append(fc)
+    assert len(curves) > 100
+    for fc in curves:
+        raw = anim.raw_keys(fc)
+        assert raw is not None, f"{fc.data_path}: keys not read from their array"
+        for ours, api in zip(raw, _api_keys(fc)):
+            assert ours.dtype == api.dtype and np.array_equal(ours, api), fc.data_path
+    assert {2, 0} <= set(anim.raw_keys(curves[-1])[1].tolist())  # BEZIER and CONSTANT read as the API's values
+
+
+def test_an_edited_action_is_read_again(clean_scene):
+    """Keys edited after the import (a key moved through the API, a curve rewritten with
+    foreach_set) are what the next read of the source sees: nothing of the import is reused."""
+    from mimic.blender import anim, bridge
+    assert bpy.ops.mimic.import_bvh(filepath=os.path.join(SHARED_DATA, "bvh", "cmu_14_37_drink_soda.bvh")) == {
+        "FINISHED"}
+    obj = bpy.context.scene.mimic.source
+    skeleton, before, _ = bridge.read_source(bpy.context, obj)
+    rotations = np.array(before.rotations)
+    hips = skeleton.names[0]
+    curves = {(fc.data_path, fc.array_index): fc for fc in anim.fcurves(obj)}
+    location_z = curves[(f'pose.bones["{hips}"].location', 2)]
+    co, _ = anim.keyframe_arrays(location_z)
+    co[:, 1] += 0.25
+    location_z.keyframe_points.foreach_set("co", co.ravel())
+    knee = "rShin"
+    w = curves[(f'pose.bones["{knee}"].rotation_quaternion', 0)]
+    assert len(w.keyframe_points) > 10
+    key = w.keyframe_points[len(w.keyframe_points) // 2]
+    frame = int(round(key.co[0])) - bridge.FRAME_OFFSET
+    key.co[1] = 0.5 * key.co[1]
+    _, after, _ = bridge.read_source(bpy.context, obj)
+    scale = obj.matrix_world.to_scale()[0]
+    moved = np.array(after.translations)[:, 0] - np.array(before.translations)[:, 0]
+    assert np.allclose(np.linalg.norm(moved, axis=1), 0.25 * scale, atol=1e-6), "the moved curve was not read"
+    j = skeleton.find(knee)
+    changed = np.flatnonzero(np.abs(np.array(after.rotations)[:, j] - rotations[:, j]).max(axis=1) > 1e-9)
+    assert frame in changed, "the moved key was not read"
+
+
 @pytest.mark.parametrize("mode", ["XYZ", "ZXY", "YZX", "QUATERNION", "AXIS_ANGLE"])
 def test_hand_built_rig_with_bezier_keys(clean_scene, mode):
     from mimic.blender import bridge

@@ -9,6 +9,10 @@ Blender's version (every other module calls these functions).
 * Selecting a bone for an operator: `Bone.select` before 5.0, `PoseBone.select` from 5.0.
 * Blender as a binary or as a Python module (bpy from PyPI): how to start another of the same.
 * The glTF importer's action names (one per animation from 4.4, one per animation and object before).
+* Reading keys in bulk: foreach_get on keyframe_points goes through Blender's API one key at a
+  time (about 0.1 us per key and property); keyframe_arrays reads the keys' own array instead
+  (every supported version keeps a curve's keys in one array of DNA BezTriple), checked against
+  the API on each curve and read with foreach_get where the check fails.
 """
 
 import ctypes
@@ -16,6 +20,7 @@ import os
 import sys
 
 import bpy
+import numpy as np
 
 SLOTTED = bpy.app.version >= (4, 4, 0)  # actions with slots, layers, strips and channelbags
 POSE_BONE_SELECT = bpy.app.version >= (5, 0, 0)  # selection state moved from Bone to PoseBone
@@ -189,3 +194,49 @@ def end_process(code, script):
     sys.stderr.flush()
     ctypes.CDLL(None).fflush(None)  # Blender's own printf output too
     os._exit(code)
+
+
+# DNA's BezTriple (DNA_curve_types.h), the same in 4.3 to 5.3: float vec[3][3] (the key at vec[1],
+# bytes 12-20), tilt, weight, radius, then char ipo (the interpolation's enum value) at byte 48;
+# 72 bytes in all. raw_keys checks the layout on every curve before it trusts it.
+_BEZTRIPLE_BYTES = 72
+_CO_BYTES = slice(12, 20)
+_IPO_BYTE = 48
+
+
+def raw_keys(fc):
+    """(co (n, 2) float32, interpolation (n,) int32) of the curve's keys, copied from their array
+    in Blender's memory; None when the curve has no keys or its keys are not laid out as this
+    module expects (checked on the first and last key against the API, and by their distance)."""
+    points = fc.keyframe_points
+    count = len(points)
+    if count == 0:
+        return None
+    first, last = points[0], points[count - 1]
+    base = first.as_pointer()
+    if not base or last.as_pointer() - base != (count - 1) * _BEZTRIPLE_BYTES:
+        return None
+    raw = np.frombuffer((ctypes.c_char * (count * _BEZTRIPLE_BYTES)).from_address(base),
+                        dtype=np.uint8).reshape(count, _BEZTRIPLE_BYTES)
+    co = raw[:, _CO_BYTES].copy().view(np.float32)
+    interpolation = raw[:, _IPO_BYTE].astype(np.int32)
+    del raw  # nothing of Blender's memory is kept
+    items = first.bl_rna.properties["interpolation"].enum_items
+    for i, key in ((0, first), (count - 1, last)):
+        if tuple(co[i]) != tuple(np.float32(key.co)) or interpolation[i] != items[key.interpolation].value:
+            return None
+    return co, interpolation
+
+
+def keyframe_arrays(fc):
+    """(co (n, 2) float32 frames and values, interpolation (n,) int32 enum values) of an F-curve's
+    keys: raw_keys, else foreach_get."""
+    keys = raw_keys(fc)
+    if keys is not None:
+        return keys
+    points = fc.keyframe_points
+    co = np.empty(2 * len(points), dtype=np.float32)  # the keys' own type: no per-item conversion
+    points.foreach_get("co", co)
+    interpolation = np.empty(len(points), dtype=np.int32)
+    points.foreach_get("interpolation", interpolation)
+    return co.reshape(-1, 2), interpolation

@@ -405,14 +405,11 @@ def curve_samples(fc, frames):
     count = len(fc.keyframe_points)
     if count == 0:
         return None
-    co = np.empty(2 * count, dtype=np.float32)  # the keys' own type: foreach_get copies without conversion
-    fc.keyframe_points.foreach_get("co", co)
-    key_frames, key_values = co[0::2].astype(np.float64), co[1::2].astype(np.float64)
+    co, interp = anim.keyframe_arrays(fc)
+    key_frames, key_values = co[:, 0].astype(np.float64), co[:, 1].astype(np.float64)
     plain = len(fc.modifiers) == 0 and fc.extrapolation == "CONSTANT"
     if plain and count == len(frames) and np.array_equal(key_frames, frames):
         return key_values  # baked: one key per frame, nothing to evaluate
-    interp = np.empty(count, dtype=np.int32)
-    fc.keyframe_points.foreach_get("interpolation", interp)
     if plain and (count == 1 or np.all(interp == _LINEAR)):
         return np.interp(frames, key_frames, key_values)
     # Bezier, constant or modified curves: let Blender evaluate (exact, slower).
