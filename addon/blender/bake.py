@@ -124,15 +124,19 @@ def carried_copies(context, abstraction, retargeting, frame_start):
     tag_names = [t.name for t in abstraction.tags]
     sites = np.asarray(abstraction.raw["tag_sites"])
     site_rotations = np.asarray(abstraction.raw["tag_rotations"])
+    items = []
     for item in retargeting.carried:
         site = scene.objects.get(item["tag"])
-        if site is None:
-            continue
-        original = tag_props.figure(site, scene) or site  # a site without a figure is copied itself
+        if site is not None:  # a site without a figure is copied itself
+            items.append((item, site, tag_props.figure(site, scene) or site))
+    if not items:
+        return
+    # Every site and figure at the clip's first frame, from one evaluation of the scene.
+    worlds = bridge.objects_world_matrices([o for _, site, original in items for o in (site, original)],
+                                           frame_start, context)
+    for k, (item, site, original) in enumerate(items):
         # The copy keeps its pose relative to the site: world(f) = site(f) @ site(0)^-1 @ original(0).
-        first = frame_start
-        site0 = bridge.world_matrices(site, [first], context)[0]
-        orig0 = bridge.world_matrices(original, [first], context)[0]
+        site0, orig0 = worlds[2 * k], worlds[2 * k + 1]
         rel = np.linalg.inv(rig_geometry.unscaled(site0)) @ orig0
         t = tag_names.index(item["tag"])
         tracks = (("mimic", item["positions"], item["rotations"]), ("source", sites[:, t], site_rotations[:, t]))

@@ -706,18 +706,15 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     return action
 
 
-def world_matrices(obj, frames, context):
-    """obj.matrix_world at each scene frame, (len(frames), 4, 4)."""
+def objects_world_matrices(objects, frame, context):
+    """Each object's matrix_world at one scene frame (a list of (4, 4)): one evaluation for all."""
     scene = context.scene
     current = scene.frame_current
-    out = np.empty((len(frames), 4, 4))
     try:
-        for i, f in enumerate(frames):
-            scene.frame_set(int(f))
-            out[i] = np.array(obj.matrix_world, dtype=np.float64)
+        scene.frame_set(int(frame))
+        return [np.array(obj.matrix_world, dtype=np.float64) for obj in objects]
     finally:
         scene.frame_set(current)
-    return out
 
 
 def box_mesh_object(name, size, collection):
