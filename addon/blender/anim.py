@@ -221,11 +221,21 @@ def raw_keys(fc):
     co = raw[:, _CO_BYTES].copy().view(np.float32)
     interpolation = raw[:, _IPO_BYTE].astype(np.int32)
     del raw  # nothing of Blender's memory is kept
-    items = first.bl_rna.properties["interpolation"].enum_items
     for i, key in ((0, first), (count - 1, last)):
-        if tuple(co[i]) != tuple(np.float32(key.co)) or interpolation[i] != items[key.interpolation].value:
+        if tuple(co[i]) != tuple(np.float32(key.co)) or interpolation[i] != _interpolation_value(key.interpolation):
             return None
     return co, interpolation
+
+
+_INTERPOLATION_VALUES = {}
+
+
+def _interpolation_value(name):
+    """The enum value of a Keyframe.interpolation name (as foreach_get gives it)."""
+    if not _INTERPOLATION_VALUES:
+        items = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
+        _INTERPOLATION_VALUES.update((item.identifier, item.value) for item in items)
+    return _INTERPOLATION_VALUES[name]
 
 
 def keyframe_arrays(fc):

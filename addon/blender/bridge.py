@@ -378,21 +378,17 @@ def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
             raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
     parents = [index[p] if p is not None else -1 for p in parent_names]
     # World rest frames: the object's rotation times the armature-space frames.
-    rest_ws = np.array([rig_geometry.quat_multiply(world_q, q) for q in rest_ms])
+    # (All bones at once: the products are elementwise, so each bone's numbers are as one at a time.)
+    rest_ws = rig_geometry.quat_multiply(world_q, rest_ms)
     heads_ws = rig_geometry.rotate(np.tile(world_q, (len(bones), 1)), heads * scale) + world_t
-    offsets = np.empty_like(heads)
-    local = np.empty((len(bones), 4))
-    for j, p in enumerate(parents):
-        if p < 0:
-            offsets[j] = heads_ws[j]
-            local[j] = rest_ws[j]
-        else:
-            inv_p = rig_geometry.quat_conjugate(rest_ws[p])
-            offsets[j] = rig_geometry.rotate(inv_p, heads_ws[j] - heads_ws[p])
-            local[j] = rig_geometry.quat_multiply(inv_p, rest_ws[j])
+    offsets, local = heads_ws.copy(), rest_ws.copy()  # roots: in the world
+    child = np.flatnonzero(np.asarray(parents) >= 0)
+    up = np.asarray(parents)[child]
+    inv_p = rig_geometry.quat_conjugate(rest_ws[up])
+    offsets[child] = rig_geometry.rotate(inv_p, heads_ws[child] - heads_ws[up])
+    local[child] = rig_geometry.quat_multiply(inv_p, rest_ws[child])
     tails = np.array([b.tail_local for b in bones], dtype=np.float64)
-    end_ls = np.array([rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms[j]), (tails[j] - heads[j]) * scale)
-                       for j in range(len(bones))])
+    end_ls = rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms), (tails - heads) * scale)
     skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, list(has_end))
     return skeleton, scale
 
