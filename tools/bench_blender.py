@@ -1,7 +1,8 @@
 """In-Blender benchmark of Abstract & Retarget, against the constraint-and-bake approach.
 
     tools/blender VERSION -b --factory-startup --python-exit-code 1 -P tools/bench_blender.py -- \
-        [--sizes 1000,10000,100000] [--baseline-max 1000] [--out tools/bench_results.md]
+        [--sizes 1000,10000,100000] [--baseline-max 1000] [--rigify-sizes 10000] [--out FILE.md]
+    tools/bench_every_blender.sh [the same arguments]   every supported Blender -> tools/bench_results.md
 
 Long clips: the three real CMU clips in ../shared/data/bvh that share one 43-joint hierarchy
 (14_04, 14_30, 14_37; 3,838 frames together) concatenated, then repeated, until each size; each
@@ -279,6 +280,30 @@ def table(rows):
             "foreach_set alone, then the depsgraph's copy; source action first, then the target's):\n\n" + "\n".join(floor))
 
 
+SUMMARY_HEADER = ("| Blender | file to baked s | Blender's floor s | file to baked ÷ floor | peak RSS MB at the largest "
+                  "size, Mimic / floor | growth to the largest size, Mimic / floor | constraint-and-bake s at the "
+                  "smallest size | load average (start, end) |\n|---|---:|---:|---:|---:|---:|---:|---:|")
+
+
+def summary_row(rows, blender, load):
+    """One row of every size onto the child, for the table of all Blender versions: sizes joined by
+    " / " (smallest first); growth is the largest size's time over the one before it."""
+    rows = sorted((r for r in rows if r.get("target", "child") == "child"), key=lambda r: r["frames"])
+    total = [r["import"] + r["run"] for r in rows]
+    floor = [sum(r["floor"]["source"]) + sum(r["floor"]["target"]) for r in rows]
+
+    def joined(values, fmt):
+        return " / ".join(format(v, fmt) for v in values)
+
+    growth = (f"{total[-1] / total[-2]:.1f}x / {floor[-1] / floor[-2]:.1f}x "
+              f"({rows[-2]['frames']:,} to {rows[-1]['frames']:,})") if len(rows) > 1 else "-"
+    base = f"{rows[0]['baseline']:.1f}" if rows and rows[0]["baseline"] else "not run"
+    sizes = ",".join(str(r["frames"]) for r in rows)
+    return (f"| {blender} | {joined(total, '.3f')} | {joined(floor, '.3f')} | {joined([t / f for t, f in zip(total, floor)], '.2f')} "
+            f"| {rows[-1]['peak_mb']:,.0f} / {rows[-1]['floor']['peak_mb']:,.0f} | {growth} | {base} | {load[0]:.2f}, "
+            f"{load[1]:.2f} |"), sizes
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser()
@@ -329,17 +354,21 @@ def main():
               f"file to baked {r['import'] + r['run']:.3f} s, floor {sum(r['floor']['source']) + sum(r['floor']['target']):.3f} s"
               + (f", constraint-and-bake {r['baseline']:.1f} s" if r["baseline"] else ""), flush=True)
     text = table(rows)
-    load = f"load average (1 min) {load_before:.2f} at the start, {os.getloadavg()[0]:.2f} at the end"
+    load_after = os.getloadavg()[0]
+    load = f"load average (1 min) {load_before:.2f} at the start, {load_after:.2f} at the end"
     form = "binary" if bpy.app.binary_path else "bpy module"
-    print(f"Blender {bpy.app.version_string} ({form})")
+    blender = f"{bpy.app.version_string} ({form})"
+    summary, sizes = summary_row(rows, blender, (load_before, load_after))
+    print(f"Blender {blender}")
     print(text)
     print(load)
+    print(f"SUMMARY {sizes} {summary}")  # one row of tools/bench_every_blender.sh's table
     if args.out:
         with open(args.out, "w") as f:
-            f.write(f"Blender {bpy.app.version_string} ({form}), {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
+            f.write(f"Blender {blender}, {os.cpu_count()} cores. Clip: CMU 14_04 + 14_30 + 14_37 "
                     f"(43 joints) concatenated to each size; 3 sensors, 10 tags; target: a nine-year-old derived from "
                     f"the source. Made by `tools/bench_blender.py`; each size in its own Blender process; {load}.\n\n"
-                    f"{text}\n")
+                    f"Sizes {sizes.replace(',', ' / ')} frames, onto the child:\n\n{SUMMARY_HEADER}\n{summary}\n\n{text}\n")
 
 
 main()
