@@ -91,7 +91,14 @@ def write_action(obj, action_name, names, keys):
     curves = anim.curves_for_writing(obj, action)
     curves.clear()
     _write_curves(obj, curves, names, keys)
+    tag_written(action)
     return action
+
+
+def tag_written(action):
+    """Tell Blender an action's keys were written (_write_channel), as FCurve.update() does for
+    each curve: its depsgraph copy is made again at the next evaluation."""
+    action.update_tag(refresh={"TIME"})
 
 
 # Fresh memory is slow on some machines (first writes to new pages at a few hundred MB/s on a
@@ -371,21 +378,17 @@ def skeleton_of_bones(obj, bones, parent_names, has_end, world=True):
             raise MimicError(f"bone '{b.name}' of '{obj.name}' has zero length")
     parents = [index[p] if p is not None else -1 for p in parent_names]
     # World rest frames: the object's rotation times the armature-space frames.
-    rest_ws = np.array([rig_geometry.quat_multiply(world_q, q) for q in rest_ms])
+    # (All bones at once: the products are elementwise, so each bone's numbers are as one at a time.)
+    rest_ws = rig_geometry.quat_multiply(world_q, rest_ms)
     heads_ws = rig_geometry.rotate(np.tile(world_q, (len(bones), 1)), heads * scale) + world_t
-    offsets = np.empty_like(heads)
-    local = np.empty((len(bones), 4))
-    for j, p in enumerate(parents):
-        if p < 0:
-            offsets[j] = heads_ws[j]
-            local[j] = rest_ws[j]
-        else:
-            inv_p = rig_geometry.quat_conjugate(rest_ws[p])
-            offsets[j] = rig_geometry.rotate(inv_p, heads_ws[j] - heads_ws[p])
-            local[j] = rig_geometry.quat_multiply(inv_p, rest_ws[j])
+    offsets, local = heads_ws.copy(), rest_ws.copy()  # roots: in the world
+    child = np.flatnonzero(np.asarray(parents) >= 0)
+    up = np.asarray(parents)[child]
+    inv_p = rig_geometry.quat_conjugate(rest_ws[up])
+    offsets[child] = rig_geometry.rotate(inv_p, heads_ws[child] - heads_ws[up])
+    local[child] = rig_geometry.quat_multiply(inv_p, rest_ws[child])
     tails = np.array([b.tail_local for b in bones], dtype=np.float64)
-    end_ls = np.array([rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms[j]), (tails[j] - heads[j]) * scale)
-                       for j in range(len(bones))])
+    end_ls = rig_geometry.rotate(rig_geometry.quat_conjugate(rest_ms), (tails - heads) * scale)
     skeleton = call(core.Skeleton, [b.name for b in bones], parents, offsets, local, end_ls, list(has_end))
     return skeleton, scale
 
@@ -398,14 +401,11 @@ def curve_samples(fc, frames):
     count = len(fc.keyframe_points)
     if count == 0:
         return None
-    co = np.empty(2 * count, dtype=np.float32)  # the keys' own type: foreach_get copies without conversion
-    fc.keyframe_points.foreach_get("co", co)
-    key_frames, key_values = co[0::2].astype(np.float64), co[1::2].astype(np.float64)
+    co, interp = anim.keyframe_arrays(fc)
+    key_frames, key_values = co[:, 0].astype(np.float64), co[:, 1].astype(np.float64)
     plain = len(fc.modifiers) == 0 and fc.extrapolation == "CONSTANT"
     if plain and count == len(frames) and np.array_equal(key_frames, frames):
         return key_values  # baked: one key per frame, nothing to evaluate
-    interp = np.empty(count, dtype=np.int32)
-    fc.keyframe_points.foreach_get("interpolation", interp)
     if plain and (count == 1 or np.all(interp == _LINEAR)):
         return np.interp(frames, key_frames, key_values)
     # Bezier, constant or modified curves: let Blender evaluate (exact, slower).
@@ -665,18 +665,25 @@ def write_property_keys(obj, action, properties, frame):
         base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
         co = np.array([frame, value], dtype=np.float32)
         _write_channel(curves, f'{base}["{bpy.utils.escape_identifier(prop)}"]', [co], bone)
+    tag_written(action)
 
 
 def _write_channel(target, data_path, curves, group):
     """One linear F-curve per float32 array of (time, value) pairs, written with foreach_set
-    (float32 is the keys' own type: a straight copy, no per-item conversion)."""
+    (float32 is the keys' own type: a straight copy, no per-item conversion). The times are
+    distinct whole frames (core.curve_keys), so of FCurve.update()'s three passes (sort, merge
+    duplicate keys, handles) the merge, which copies every key again, would change nothing and
+    is left out: the keys are those update() makes (blender_tests/test_animates.py). Blender is
+    told of the new keys once per action (tag_written)."""
     linear = np.full(max(len(co) // 2 for co in curves), _LINEAR, dtype=np.int32)
     for index, co in enumerate(curves):
         fc = target.new(data_path, index, group)
-        fc.keyframe_points.add(len(co) // 2)
-        fc.keyframe_points.foreach_set("co", co)
-        fc.keyframe_points.foreach_set("interpolation", linear[:len(co) // 2])
-        fc.update()
+        points = fc.keyframe_points
+        points.add(len(co) // 2)
+        points.foreach_set("co", co)
+        points.foreach_set("interpolation", linear[:len(co) // 2])
+        points.sort()  # one pass over sorted keys; it also sets a lone key's handles as update() does
+        points.handles_recalc()
 
 
 def bake_object_track(obj, positions, rotations, action_name, frame_start):
@@ -691,21 +698,19 @@ def bake_object_track(obj, positions, rotations, action_name, frame_start):
     for prop, values in (("location", np.asarray(positions)), ("rotation_quaternion", quats)):
         curves = [np.column_stack([times, column]).astype(np.float32).ravel() for column in values.T]
         _write_channel(target, prop, curves, "Object Transforms")
+    tag_written(action)
     return action
 
 
-def world_matrices(obj, frames, context):
-    """obj.matrix_world at each scene frame, (len(frames), 4, 4)."""
+def objects_world_matrices(objects, frame, context):
+    """Each object's matrix_world at one scene frame (a list of (4, 4)): one evaluation for all."""
     scene = context.scene
     current = scene.frame_current
-    out = np.empty((len(frames), 4, 4))
     try:
-        for i, f in enumerate(frames):
-            scene.frame_set(int(f))
-            out[i] = np.array(obj.matrix_world, dtype=np.float64)
+        scene.frame_set(int(frame))
+        return [np.array(obj.matrix_world, dtype=np.float64) for obj in objects]
     finally:
         scene.frame_set(current)
-    return out
 
 
 def box_mesh_object(name, size, collection):
