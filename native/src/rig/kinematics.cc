@@ -10,6 +10,22 @@ namespace {
 // Frames are independent: long clips are split between the cores.
 constexpr int kFramesPerThread = 2048;
 
+// One frame of a subset track: FK of `order` (JointsWithAncestors of its stored joints) into
+// the scratch arrays, then the stored joints into the track's row.
+void SubsetRow(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& order, int f,
+               Eigen::Vector3d* pos_ms, Eigen::Quaterniond* rot_ms, PoseTrack* out) {
+  const size_t base = static_cast<size_t>(f) * skeleton.num_joints();
+  const Eigen::Quaterniond* rot = &motion.rotations[base];
+  const Eigen::Vector3d* trans = &motion.translations[base];
+  for (int j : order) ForwardKinematicsJoint(skeleton, j, rot[j], trans[j], pos_ms, rot_ms);
+  const int columns = static_cast<int>(out->stored_joints.size());
+  const size_t row = static_cast<size_t>(f) * columns;
+  for (int c = 0; c < columns; ++c) {
+    out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
+    out->rotations_ms[row + c] = rot_ms[out->stored_joints[c]];
+  }
+}
+
 }  // namespace
 
 void ForwardKinematicsFrame(const Skeleton& skeleton, const Eigen::Quaterniond* rotations,
@@ -107,19 +123,22 @@ Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& 
   ParallelRanges(motion.num_frames, kFramesPerThread, [&](int begin, int end) {
     std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());  // one frame, the chains only
     std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
-    for (int f = begin; f < end; ++f) {
-      const size_t base = static_cast<size_t>(f) * nj;
-      const Eigen::Quaterniond* rot = &motion.rotations[base];
-      const Eigen::Vector3d* trans = &motion.translations[base];
-      for (int j : order) ForwardKinematicsJoint(skeleton, j, rot[j], trans[j], pos_ms.data(), rot_ms.data());
-      const size_t row = static_cast<size_t>(f) * columns;
-      for (int c = 0; c < columns; ++c) {
-        out->positions_ms[row + c] = pos_ms[out->stored_joints[c]];
-        out->rotations_ms[row + c] = rot_ms[out->stored_joints[c]];
-      }
-    }
+    for (int f = begin; f < end; ++f) SubsetRow(skeleton, motion, order, f, pos_ms.data(), rot_ms.data(), out);
   });
   return Status::Ok();
+}
+
+void UpdateForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<char>& changed,
+                                   PoseTrack* track) {
+  const int nj = skeleton.num_joints();
+  const std::vector<int> order = JointsWithAncestors(skeleton, track->stored_joints);
+  ParallelRanges(motion.num_frames, kFramesPerThread, [&](int begin, int end) {
+    std::vector<Eigen::Vector3d> pos_ms(nj, Eigen::Vector3d::Zero());
+    std::vector<Eigen::Quaterniond> rot_ms(nj, Eigen::Quaterniond::Identity());
+    for (int f = begin; f < end; ++f) {
+      if (changed[f]) SubsetRow(skeleton, motion, order, f, pos_ms.data(), rot_ms.data(), track);
+    }
+  });
 }
 
 void RestPose(const Skeleton& skeleton, std::vector<Eigen::Vector3d>* positions_ms,

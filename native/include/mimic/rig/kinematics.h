@@ -67,6 +67,12 @@ Status ForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, c
 // run FK repeatedly, e.g. retarget's clearance scans); joint indices are still checked.
 Status ForwardKinematicsSubsetUnchecked(const Skeleton& skeleton, const Motion& motion, const std::vector<int>& joints,
                                         PoseTrack* out);
+// A subset track (ForwardKinematicsSubset* of this skeleton) brought up to date with `motion`
+// at the frames where `changed` (one entry per frame) is non-zero; the other rows are kept.
+// Each row is the one a full pass would write. For stages that change a few spans of a long
+// clip between scans (retarget's clearance).
+void UpdateForwardKinematicsSubset(const Skeleton& skeleton, const Motion& motion, const std::vector<char>& changed,
+                                   PoseTrack* track);
 
 // `joints` (valid indices; -1 entries are skipped) with all their ancestors, ascending
 // (parents first): the joints FK of those joints has to compute.

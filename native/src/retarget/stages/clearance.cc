@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
 
@@ -35,14 +36,10 @@ bool Excused(const std::vector<PlannedGoal>& plan, const Hand& h, int o, int f) 
   return false;
 }
 
-// FK of the hands; the runs inside each box, their count and the deepest point.
-Status Scan(const Skeleton& tgt, const Motion& motion, const std::vector<Hand>& hands,
-            const std::vector<int>& hand_joints, const std::vector<Obstacle>& obstacles,
-            const std::vector<PlannedGoal>& plan, PoseTrack* track, std::vector<Run>* runs, int* frames_inside,
-            double* deepest) {
-  // Only the hands are read: FK of their chains, a subset track.
-  if (Status st = ForwardKinematicsSubsetUnchecked(tgt, motion, hand_joints, track); !st.ok()) return st;
-  const int nf = motion.num_frames;
+// The runs inside each box of the hands in `track` (their FK), their count and the deepest point.
+void Scan(const PoseTrack& track, const std::vector<Hand>& hands, const std::vector<Obstacle>& obstacles,
+          const std::vector<PlannedGoal>& plan, std::vector<Run>* runs, int* frames_inside, double* deepest) {
+  const int nf = track.num_frames;
   *frames_inside = 0;
   *deepest = 0.0;
   runs->clear();
@@ -54,7 +51,7 @@ Status Scan(const Skeleton& tgt, const Motion& motion, const std::vector<Hand>& 
       bool open = false;
       for (int f = ob.first_frame; f <= last + 1; ++f) {
         Vector3d n;
-        const Vector3d p = f <= last ? track->position(f, hands[h].joint) : Vector3d::Zero();
+        const Vector3d p = f <= last ? track.position(f, hands[h].joint) : Vector3d::Zero();
         double d = -1.0;
         if (f <= last && (p - ob.box_ms.center).squaredNorm() < outside2) {
           d = BoxDepth(ob.box_ms, p, &n);
@@ -74,7 +71,38 @@ Status Scan(const Skeleton& tgt, const Motion& motion, const std::vector<Hand>& 
       }
     }
   }
-  return Status::Ok();
+}
+
+// What FK of `joints` reads (their local rotations and translations) at every frame of `motion`.
+struct FkInputs {
+  std::vector<Quaterniond> rotations;  // frame-major
+  std::vector<Vector3d> translations;
+};
+void CopyFkInputs(const Motion& motion, const std::vector<int>& joints, FkInputs* out) {
+  out->rotations.clear();
+  out->translations.clear();
+  for (int f = 0; f < motion.num_frames; ++f) {
+    for (int j : joints) {
+      out->rotations.push_back(motion.rotation(f, j));
+      out->translations.push_back(motion.translation(f, j));
+    }
+  }
+}
+
+// The frames where a value of `before` (CopyFkInputs of `joints`) differs from `motion`'s, bit for bit.
+void ChangedFrames(const Motion& motion, const std::vector<int>& joints, const FkInputs& before,
+                   std::vector<char>* changed) {
+  changed->assign(motion.num_frames, 0);
+  size_t i = 0;
+  for (int f = 0; f < motion.num_frames; ++f) {
+    for (int j : joints) {
+      if (std::memcmp(&before.rotations[i], &motion.rotation(f, j), sizeof(Quaterniond)) != 0 ||
+          std::memcmp(&before.translations[i], &motion.translation(f, j), sizeof(Vector3d)) != 0) {
+        (*changed)[f] = 1;
+      }
+      ++i;
+    }
+  }
 }
 
 // One arm's waypoints of `runs` (not at its existing key frames), solved on `motion`, merged
@@ -182,17 +210,21 @@ Status KeepClear(const ClearanceModel& model, ClearanceData data) {
     hands.push_back({j, l});
     hand_joints.push_back(j);
   }
+  // Only the hands are read: FK of their chains, a subset track. The waypoints change the arms
+  // only in the spans beside them: after each pass FK is redone at the frames where what it
+  // reads changed.
+  const std::vector<int> fk_joints = JointsWithAncestors(tgt, hand_joints);
   PoseTrack track;
+  if (Status st = ForwardKinematicsSubsetUnchecked(tgt, *motion, hand_joints, &track); !st.ok()) return st;
   std::vector<Run> runs;
-  if (Status st = Scan(tgt, *motion, hands, hand_joints, obstacles, plan, &track, &runs, &cr->frames_inside_before,
-                       &cr->depth_before_m);
-      !st.ok()) {
-    return st;
-  }
+  Scan(track, hands, obstacles, plan, &runs, &cr->frames_inside_before, &cr->depth_before_m);
   cr->frames_inside_after = cr->frames_inside_before;
   cr->depth_after_m = cr->depth_before_m;
+  FkInputs before;
+  std::vector<char> changed;
   for (int it = 0; it < settings.max_iterations && !runs.empty(); ++it) {
     cr->iterations = it + 1;
+    CopyFkInputs(*motion, fk_joints, &before);
     for (size_t h = 0; h < hands.size(); ++h) {
       std::vector<int>* arm_anchors = &(*anchors)[static_cast<int>(hands[h].limb.chain)];
       if (Status st = AddWaypoints(rig, limb_settings, settings, runs, static_cast<int>(h), hands[h], motion,
@@ -201,11 +233,9 @@ Status KeepClear(const ClearanceModel& model, ClearanceData data) {
         return st;
       }
     }
-    if (Status st = Scan(tgt, *motion, hands, hand_joints, obstacles, plan, &track, &runs, &cr->frames_inside_after,
-                         &cr->depth_after_m);
-        !st.ok()) {
-      return st;
-    }
+    ChangedFrames(*motion, fk_joints, before, &changed);
+    UpdateForwardKinematicsSubset(tgt, *motion, changed, &track);
+    Scan(track, hands, obstacles, plan, &runs, &cr->frames_inside_after, &cr->depth_after_m);
   }
   if (cr->frames_inside_after > 0) {
     warnings->push_back("clearance: a hand is still inside a tagged figure on " +

@@ -45,11 +45,23 @@ constexpr double kEaseShare = 0.7;      // a swing's horizontal slowing at lift-
 void FootClearance(const PlantInput& in, const std::vector<Vector3d>& heel, const std::vector<Vector3d>& toe,
                    std::vector<double> lo, std::vector<double> hi, int from, int to, std::vector<double>* lift);
 
+// Frame f of `track` (LegTrack) into the model-space values of its joints in `pose`; the
+// pose's other values are left as they were (what LoadFrameJoints leaves readable).
+inline void LoadTrackFrame(const PoseTrack& track, int f, FramePose* pose) {
+  for (int c = 0; c < track.columns(); ++c) {
+    const int j = track.joint_of_column(c);
+    pose->positions_ms[j] = track.position(f, j);
+    pose->rotations_ms[j] = track.rotation(f, j);
+  }
+}
+
 // Root lowering (metres per frame) so no planted leg of `goals` needs more than max_extension
-// of its reach on `motion`: per frame the drop each planted leg needs, spread by a max filter
-// and a normalised Gaussian window of half-width root_ease_s (at or above the need everywhere).
+// of its reach on `motion` (`legs`: its LegTrack): per frame the drop each planted leg needs,
+// spread by a max filter and a normalised Gaussian window of half-width root_ease_s (at or
+// above the need everywhere).
 void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, const Motion& motion,
-                   const FootPlantSettings& settings, FramePose* pose, std::vector<double>* drop);
+                   const PoseTrack& legs, const FootPlantSettings& settings, FramePose* pose,
+                   std::vector<double>* drop);
 
 // One foot's goal making, carried from segment to segment of its contact states.
 //
@@ -63,12 +75,12 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
 // Gleicher 2002). After a two-point hold the foot's turn eases back onto the mapped foot's
 // over `release_frames`, pivoting on the point still down.
 struct FootGoals {
-  FootGoals(const PlantInput& plant, const Motion& m, const std::vector<double>& lowering,
+  FootGoals(const PlantInput& plant, const Motion& m, const PoseTrack& legs, const std::vector<double>& lowering,
             const std::vector<int>& states, int foot, const Vector3d& knee_pole, FramePose* scratch,
             std::vector<PlannedGoal>* out)
       : in(plant), motion(m), lowered(lowering), state(states), side(foot), pole(knee_pole), pose(scratch), goals(out) {
-    // The mapped foot, read once per frame (one FK pass over the leg): its sole points and the
-    // model-space frames of the foot and toe joints.
+    // The mapped foot, read once per frame (`legs`: one FK pass over the legs): its sole points
+    // and the model-space frames of the foot and toe joints.
     const int n = m.num_frames;
     for (int k = 0; k < 2; ++k) {
       mapped_points[k].resize(n);
@@ -76,7 +88,7 @@ struct FootGoals {
     }
     hips.resize(n);
     for (int f = 0; f < n; ++f) {
-      Load(f);
+      LoadTrackFrame(legs, f, pose);
       for (int k = 0; k < 2; ++k) {
         const int j = Joint(k) >= 0 ? Joint(k) : Joint(0);
         mapped_points[k][f] =

@@ -108,9 +108,12 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
   const Quaterniond to_local = tgt.rest_rotations_ls[0].conjugate();
   std::vector<double> total_drop(nf, 0.0), drop;
   std::vector<PlannedGoal> planted;
+  PoseTrack legs;
   for (int round = 0; round < 2; ++round) {
     planted.clear();
-    if (Status st = MakePlantGoals(in, {*report, *motion, total_drop, forward_ms}, pose, &planted); !st.ok()) return st;
+    if (Status st = LegTrack(in, *motion, &legs); !st.ok()) return st;
+    if (Status st = MakePlantGoals(in, {*report, *motion, total_drop, forward_ms, &legs}, pose, &planted); !st.ok())
+      return st;
     // A caller's goal on a leg wins over planting there (the others kept in order).
     planted.erase(std::remove_if(planted.begin(), planted.end(),
                                  [&](const PlannedGoal& p) {
@@ -124,7 +127,7 @@ Status PlantFeet(const PlantInput& in, const FootPlantSettings& settings, const 
                                    return false;
                                  }),
                   planted.end());
-    PlantRootDrop(in, planted, *motion, settings, pose, &drop);
+    PlantRootDrop(in, planted, *motion, legs, settings, pose, &drop);
     for (int f = 0; f < nf; ++f) {
       const double applied = std::min(drop[f], std::max(0.0, settings.max_root_drop_m - total_drop[f]));
       motion->translations[static_cast<size_t>(f) * nt] += to_local * Vector3d(0.0, 0.0, -applied);

@@ -38,6 +38,7 @@
 #include "mimic/retarget/retarget.h"
 #include "mimic/rig/bone_map.h"
 #include "mimic/rig/ik.h"
+#include "mimic/rig/kinematics.h"
 #include "mimic/rig/motion.h"
 #include "mimic/rig/skeleton.h"
 #include "stages/goal_plan.h"
@@ -103,14 +104,20 @@ Status PrepareFootPlant(const FootPlantModel& model, FootPlantPrepared out);
 // Contacts of each foot -> planted goals on `motion` (in frame order per foot), appended to
 // `goals` as planted PlannedGoals with their side (stances and swings). `pole_ms`: the knees'
 // fallback pole (LimbPole). `lowered`: the root lowering `motion` already carries per frame
-// (empty: none), so nearness to the floor is judged on the motion as mapped.
+// (empty: none), so nearness to the floor is judged on the motion as mapped. `legs`: LegTrack
+// of `motion` when the caller has it (null: made here).
 struct PlantRound {
   const FootReport& report;
   const Motion& motion;
   const std::vector<double>& lowered;
   const Eigen::Vector3d& pole_ms;
+  const PoseTrack* legs = nullptr;
 };
 Status MakePlantGoals(const PlantInput& in, const PlantRound& round, FramePose* pose, std::vector<PlannedGoal>* goals);
+
+// Both legs' joints (in.leg_joints) over `motion`: one FK pass, split between the cores, that
+// every read of the mapped legs on that motion shares (each frame's values are LoadFrameJoints').
+Status LegTrack(const PlantInput& in, const Motion& motion, PoseTrack* track);
 
 // The stage: planted goals (two rounds: goals, the lowering they need, then again on the
 // lowered motion), minus those that overlap a caller's limb goal on the same leg; lowers the

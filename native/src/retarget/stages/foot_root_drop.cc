@@ -8,7 +8,8 @@
 namespace mimic::foot_plant_detail {
 
 void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, const Motion& motion,
-                   const FootPlantSettings& settings, FramePose* pose, std::vector<double>* drop) {
+                   const PoseTrack& legs, const FootPlantSettings& settings, FramePose* pose,
+                   std::vector<double>* drop) {
   const Skeleton& tgt = *in.target;
   const int nf = motion.num_frames;
   std::vector<double> need(nf, 0.0);
@@ -21,7 +22,7 @@ void PlantRootDrop(const PlantInput& in, const std::vector<PlannedGoal>& goals, 
     const double reach = settings.max_extension * LimbReach(l, heads);
     const double full = reach / settings.max_extension;
     for (int f = g.first(); f <= g.last(); ++f) {
-      LoadFrameJoints(motion, f, pose, tgt, in.leg_joints[pg.side]);
+      LoadTrackFrame(legs, f, pose);
       const IkTarget t = LimbTarget(pg, *pose);  // the ankle's target: the end's frame, not the effector's
       const Vector3d ankle =
           t.position_ms - (t.has_orientation ? t.orientation_ms : pose->rotations_ms[l.end]) * t.offset_ls;

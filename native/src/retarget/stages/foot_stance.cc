@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+
+#include "mimic/base/parallel.h"
 
 namespace mimic {
 namespace foot_plant_detail {
@@ -211,49 +214,80 @@ bool TipTurn(const PlantInput& in, const FootPoints& fp, int side, int f, double
 
 using namespace foot_plant_detail;  // NOLINT: the stage's own parts
 
-Status MakePlantGoals(const PlantInput& in, const PlantRound& round, FramePose* pose, std::vector<PlannedGoal>* goals) {
-  const FootReport& report = round.report;
+Status LegTrack(const PlantInput& in, const Motion& motion, PoseTrack* track) {
+  std::vector<int> joints = in.leg_joints[0];
+  joints.insert(joints.end(), in.leg_joints[1].begin(), in.leg_joints[1].end());
+  return ForwardKinematicsSubsetUnchecked(*in.target, motion, joints, track);
+}
+
+namespace {
+
+// One foot's planted goals (MakePlantGoals), appended to `goals`.
+Status FootPlantGoals(const PlantInput& in, const PlantRound& round, const PoseTrack& legs, int side, FramePose* pose,
+                      std::vector<PlannedGoal>* goals) {
   const Motion& motion = round.motion;
-  const std::vector<double>& lowered = round.lowered;
-  const Vector3d& pole = round.pole_ms;
   const int nf = motion.num_frames;
+  const std::vector<int> state = ContactStates(in, round.report, side, nf);
+  FootGoals foot(in, motion, legs, round.lowered, state, side, round.pole_ms, pose, goals);
+  // Each stance's goals (touchdown, the stance, lift-off), then the swings between them.
+  std::vector<std::vector<PlannedGoal>> stances;
+  for (int s = 0; s < nf;) {
+    if (state[s] == 0) {
+      foot.heel_set = foot.toe_set = false;
+      foot.prev.reset();
+      foot.turn_frames_left = 0;
+      ++s;
+      continue;
+    }
+    int e = s;
+    while (e + 1 < nf && state[e + 1] == state[s]) ++e;
+    int stance_end = e;
+    while (stance_end + 1 < nf && state[stance_end + 1] != 0) ++stance_end;
+    if (!foot.prev) {
+      stances.emplace_back();
+      foot.goals = &stances.back();
+    }
+    const Vector3d centring = foot.prev ? Vector3d::Zero() : foot.Centring(s, stance_end);
+    if (Status st = foot.Stance(s, e, centring); !st.ok()) return st;
+    s = e + 1;
+  }
+  foot.goals = goals;
+  FootGoals::Correction before;  // the clip's first frame: none
+  int last = -1;
+  for (const std::vector<PlannedGoal>& stance : stances) {
+    FootGoals::Correction first;
+    if (Status st = foot.CorrectionAt(stance.front(), &first); !st.ok()) return st;
+    foot.Swing(last, before, stance.front().goal.frame, first);
+    goals->insert(goals->end(), stance.begin(), stance.end());
+    last = stance.back().goal.frame;
+    if (Status st = foot.CorrectionAt(stance.back(), &before); !st.ok()) return st;
+  }
+  foot.Swing(last, before, nf, FootGoals::Correction());
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status MakePlantGoals(const PlantInput& in, const PlantRound& round, FramePose* pose, std::vector<PlannedGoal>* goals) {
+  PoseTrack own_legs;
+  if (!round.legs) {
+    if (Status st = LegTrack(in, round.motion, &own_legs); !st.ok()) return st;
+  }
+  const PoseTrack& legs = round.legs ? *round.legs : own_legs;
+  // The feet are independent (each reads the motion and writes its own goals and pose): one
+  // core each; the left foot's goals first, as a serial pass makes them. The right foot uses
+  // the caller's pose, as the serial pass left it last.
+  FramePose left_pose = *pose;
+  std::vector<PlannedGoal> side_goals[2];
+  Status status[2];
+  ParallelRanges(2, 1, [&](int begin, int end) {
+    for (int side = begin; side < end; ++side)
+      status[side] = FootPlantGoals(in, round, legs, side, side == 0 ? &left_pose : pose, &side_goals[side]);
+  });
   for (int side = 0; side < 2; ++side) {
-    const std::vector<int> state = ContactStates(in, report, side, nf);
-    FootGoals foot(in, motion, lowered, state, side, pole, pose, goals);
-    // Each stance's goals (touchdown, the stance, lift-off), then the swings between them.
-    std::vector<std::vector<PlannedGoal>> stances;
-    for (int s = 0; s < nf;) {
-      if (state[s] == 0) {
-        foot.heel_set = foot.toe_set = false;
-        foot.prev.reset();
-        foot.turn_frames_left = 0;
-        ++s;
-        continue;
-      }
-      int e = s;
-      while (e + 1 < nf && state[e + 1] == state[s]) ++e;
-      int stance_end = e;
-      while (stance_end + 1 < nf && state[stance_end + 1] != 0) ++stance_end;
-      if (!foot.prev) {
-        stances.emplace_back();
-        foot.goals = &stances.back();
-      }
-      const Vector3d centring = foot.prev ? Vector3d::Zero() : foot.Centring(s, stance_end);
-      if (Status st = foot.Stance(s, e, centring); !st.ok()) return st;
-      s = e + 1;
-    }
-    foot.goals = goals;
-    FootGoals::Correction before;  // the clip's first frame: none
-    int last = -1;
-    for (const std::vector<PlannedGoal>& stance : stances) {
-      FootGoals::Correction first;
-      if (Status st = foot.CorrectionAt(stance.front(), &first); !st.ok()) return st;
-      foot.Swing(last, before, stance.front().goal.frame, first);
-      goals->insert(goals->end(), stance.begin(), stance.end());
-      last = stance.back().goal.frame;
-      if (Status st = foot.CorrectionAt(stance.back(), &before); !st.ok()) return st;
-    }
-    foot.Swing(last, before, nf, FootGoals::Correction());
+    if (!status[side].ok()) return status[side];
+    goals->insert(goals->end(), std::make_move_iterator(side_goals[side].begin()),
+                  std::make_move_iterator(side_goals[side].end()));
   }
   return Status::Ok();
 }

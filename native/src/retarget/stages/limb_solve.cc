@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "mimic/base/parallel.h"
 #include "mimic/rig/kinematics.h"
 
 namespace mimic {
@@ -152,13 +153,22 @@ Status SolveLimbs(const LimbRig& rig, const LimbSolveSettings& settings, const G
         if (touched[c]) AddKey(&keys[c], f, pose.rotations.data());
       }
     }
-    for (int c = 0; c < kChainCount; ++c) {
-      if (keys[c].frames.empty()) continue;
-      // Earlier keys of this chain (gaze, spine, the first pass) stay as they are.
-      MergeKeys((*anchors)[c], *motion, &keys[c]);
-      if (Status st = InterpolateChain(keys[c], *rig.source, settings.mode, motion, scratch->interpolate); !st.ok())
-        return st;
-      (*anchors)[c] = keys[c].frames;
+    // The chains share no joint (ChainDecomposition): each one's interpolation reads and writes
+    // only its own joints of the motion, so the chains are split between the cores.
+    std::array<Status, kChainCount> status;
+    ParallelRanges(kChainCount, 1, [&](int begin, int end) {
+      InterpolateScratch own;
+      InterpolateScratch* interpolate = begin == 0 ? scratch->interpolate : &own;
+      for (int c = begin; c < end; ++c) {
+        if (keys[c].frames.empty()) continue;
+        // Earlier keys of this chain (gaze, spine, the first pass) stay as they are.
+        MergeKeys((*anchors)[c], *motion, &keys[c]);
+        status[c] = InterpolateChain(keys[c], *rig.source, settings.mode, motion, interpolate);
+        if (status[c].ok()) (*anchors)[c] = keys[c].frames;
+      }
+    });
+    for (const Status& st : status) {
+      if (!st.ok()) return st;
     }
   }
   return Status::Ok();
