@@ -73,35 +73,24 @@ void Scan(const PoseTrack& track, const std::vector<Hand>& hands, const std::vec
   }
 }
 
-// What FK of `joints` reads (their local rotations and translations) at every frame of `motion`.
-struct FkInputs {
-  std::vector<Quaterniond> rotations;  // frame-major
-  std::vector<Vector3d> translations;
-};
-void CopyFkInputs(const Motion& motion, const std::vector<int>& joints, FkInputs* out) {
-  out->rotations.clear();
-  out->translations.clear();
+// The local rotations of `joints` at every frame of `motion`, frame-major.
+void CopyRotations(const Motion& motion, const std::vector<int>& joints, std::vector<Quaterniond>* out) {
+  out->resize(static_cast<size_t>(motion.num_frames) * joints.size());
+  Quaterniond* q = out->data();
   for (int f = 0; f < motion.num_frames; ++f) {
-    for (int j : joints) {
-      out->rotations.push_back(motion.rotation(f, j));
-      out->translations.push_back(motion.translation(f, j));
-    }
+    const Quaterniond* row = &motion.rotations[static_cast<size_t>(f) * motion.num_joints];
+    for (int j : joints) *q++ = row[j];
   }
 }
 
-// The frames where a value of `before` (CopyFkInputs of `joints`) differs from `motion`'s, bit for bit.
-void ChangedFrames(const Motion& motion, const std::vector<int>& joints, const FkInputs& before,
+// The frames where a rotation of `joints` differs, bit for bit, from `before` (CopyRotations).
+void ChangedFrames(const Motion& motion, const std::vector<int>& joints, const std::vector<Quaterniond>& before,
                    std::vector<char>* changed) {
   changed->assign(motion.num_frames, 0);
-  size_t i = 0;
+  const Quaterniond* q = before.data();
   for (int f = 0; f < motion.num_frames; ++f) {
-    for (int j : joints) {
-      if (std::memcmp(&before.rotations[i], &motion.rotation(f, j), sizeof(Quaterniond)) != 0 ||
-          std::memcmp(&before.translations[i], &motion.translation(f, j), sizeof(Vector3d)) != 0) {
-        (*changed)[f] = 1;
-      }
-      ++i;
-    }
+    const Quaterniond* row = &motion.rotations[static_cast<size_t>(f) * motion.num_joints];
+    for (int j : joints) (*changed)[f] |= std::memcmp(q++, &row[j], sizeof(Quaterniond)) != 0;
   }
 }
 
@@ -210,21 +199,25 @@ Status KeepClear(const ClearanceModel& model, ClearanceData data) {
     hands.push_back({j, l});
     hand_joints.push_back(j);
   }
-  // Only the hands are read: FK of their chains, a subset track. The waypoints change the arms
-  // only in the spans beside them: after each pass FK is redone at the frames where what it
-  // reads changed.
-  const std::vector<int> fk_joints = JointsWithAncestors(tgt, hand_joints);
+  // Only the hands are read: FK of their chains, a subset track. A pass changes only the arms'
+  // chains' rotations (AddWaypoints interpolates those), and only in the spans beside its
+  // waypoints: after it FK is redone at the frames where one of them changed.
+  std::vector<int> arm_joints;
+  for (const Hand& h : hands) {
+    const std::vector<int>& chain = rig.chains->joints[static_cast<int>(h.limb.chain)];
+    arm_joints.insert(arm_joints.end(), chain.begin(), chain.end());
+  }
   PoseTrack track;
   if (Status st = ForwardKinematicsSubsetUnchecked(tgt, *motion, hand_joints, &track); !st.ok()) return st;
   std::vector<Run> runs;
   Scan(track, hands, obstacles, plan, &runs, &cr->frames_inside_before, &cr->depth_before_m);
   cr->frames_inside_after = cr->frames_inside_before;
   cr->depth_after_m = cr->depth_before_m;
-  FkInputs before;
+  std::vector<Quaterniond> before;
   std::vector<char> changed;
   for (int it = 0; it < settings.max_iterations && !runs.empty(); ++it) {
     cr->iterations = it + 1;
-    CopyFkInputs(*motion, fk_joints, &before);
+    CopyRotations(*motion, arm_joints, &before);
     for (size_t h = 0; h < hands.size(); ++h) {
       std::vector<int>* arm_anchors = &(*anchors)[static_cast<int>(hands[h].limb.chain)];
       if (Status st = AddWaypoints(rig, limb_settings, settings, runs, static_cast<int>(h), hands[h], motion,
@@ -233,7 +226,7 @@ Status KeepClear(const ClearanceModel& model, ClearanceData data) {
         return st;
       }
     }
-    ChangedFrames(*motion, fk_joints, before, &changed);
+    ChangedFrames(*motion, arm_joints, before, &changed);
     UpdateForwardKinematicsSubset(tgt, *motion, changed, &track);
     Scan(track, hands, obstacles, plan, &runs, &cr->frames_inside_after, &cr->depth_after_m);
   }
