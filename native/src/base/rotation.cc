@@ -89,22 +89,14 @@ Eigen::Matrix3d YUpToZUp() {
   return c;
 }
 
-// C is the +90 degree rotation about X; made once (the BVH reader converts every joint of
-// every frame: a sine and cosine each time showed in its profile).
-namespace {
-const Eigen::Quaterniond& QuarterTurnX() {
-  static const Eigen::Quaterniond c(Eigen::AngleAxisd(kPi / 2.0, Eigen::Vector3d::UnitX()));
-  return c;
-}
-}  // namespace
-
 Eigen::Quaterniond YUpToZUp(const Eigen::Quaterniond& q_yup) {
-  const Eigen::Quaterniond& c = QuarterTurnX();
+  // C is the +90 degree rotation about X.
+  const Eigen::Quaterniond c(Eigen::AngleAxisd(kPi / 2.0, Eigen::Vector3d::UnitX()));
   return c * q_yup * c.conjugate();
 }
 
 Eigen::Quaterniond ZUpToYUp(const Eigen::Quaterniond& q_zup) {
-  const Eigen::Quaterniond& c = QuarterTurnX();
+  const Eigen::Quaterniond c(Eigen::AngleAxisd(kPi / 2.0, Eigen::Vector3d::UnitX()));
   return c.conjugate() * q_zup * c;
 }
 

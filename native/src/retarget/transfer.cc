@@ -7,12 +7,16 @@
 #include <limits>
 
 #include "mimic/abstraction/foot_contacts.h"
+#include "mimic/base/parallel.h"
 #include "mimic/base/rotation.h"
 #include "mimic/base/signal.h"
 #include "mimic/rig/kinematics.h"
 
 namespace mimic {
 namespace {
+
+// Long clips are split between the cores (a thread costs tens of microseconds).
+constexpr int kFramesPerThread = 2048;
 
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
@@ -391,46 +395,69 @@ Status TransferMotionUnchecked(const TransferSetup& setup, const Skeleton& sourc
   out->num_joints = nt;
   out->rotations.resize(static_cast<size_t>(nf) * nt);
   out->translations.assign(static_cast<size_t>(nf) * nt, Vector3d::Zero());
-  scratch->source_world.resize(ns);
-  scratch->target_world.resize(nt);
-  scratch->source_heads.resize(setup.needs_source_positions ? ns : 0);
-  Vector3d* heads = scratch->source_heads.data();
-  Quaterniond* ws = scratch->source_world.data();
-  Quaterniond* wt = scratch->target_world.data();
   const int* sp = source.parents.data();
   const int* tp = target.parents.data();
   const int* pair = setup.source_of_target.data();
-  for (int f = 0; f < nf; ++f) {
-    const Quaterniond* qs = &source_motion.rotations[static_cast<size_t>(f) * ns];
-    if (setup.needs_source_positions) {
-      ForwardKinematicsFrame(source, qs, &source_motion.translations[static_cast<size_t>(f) * ns], heads, ws);
-    } else {
-      for (int s = 0; s < ns; ++s) {
-        ws[s] = (sp[s] < 0 ? source.rest_rotations_ls[s] : ws[sp[s]] * source.rest_rotations_ls[s]) * qs[s];
+  // Frames are independent but for the hemisphere each rotation keeps (the previous frame's):
+  // the rotations are made on all cores, their hemispheres chained in one serial pass (a sign
+  // each), then the root translations, which read them, on all cores again.
+  ParallelRanges(nf, kFramesPerThread, [&](int begin, int end) {
+    // The calling thread's range (the first) uses the caller's scratch, the others their own.
+    std::vector<Quaterniond> own_source_world, own_target_world;
+    std::vector<Vector3d> own_source_heads;
+    std::vector<Quaterniond>& source_world = begin == 0 ? scratch->source_world : own_source_world;
+    std::vector<Quaterniond>& target_world = begin == 0 ? scratch->target_world : own_target_world;
+    std::vector<Vector3d>& source_heads = begin == 0 ? scratch->source_heads : own_source_heads;
+    source_world.resize(ns);
+    target_world.resize(nt);
+    source_heads.resize(setup.needs_source_positions ? ns : 0);
+    Vector3d* heads = source_heads.data();
+    Quaterniond* ws = source_world.data();
+    Quaterniond* wt = target_world.data();
+    for (int f = begin; f < end; ++f) {
+      const Quaterniond* qs = &source_motion.rotations[static_cast<size_t>(f) * ns];
+      if (setup.needs_source_positions) {
+        ForwardKinematicsFrame(source, qs, &source_motion.translations[static_cast<size_t>(f) * ns], heads, ws);
+      } else {
+        for (int s = 0; s < ns; ++s) {
+          ws[s] = (sp[s] < 0 ? source.rest_rotations_ls[s] : ws[sp[s]] * source.rest_rotations_ls[s]) * qs[s];
+        }
+      }
+      Quaterniond* qt = &out->rotations[static_cast<size_t>(f) * nt];
+      for (int j = 0; j < nt; ++j) {
+        const Quaterniond parent = tp[j] < 0 ? target.rest_rotations_ls[j] : wt[tp[j]] * target.rest_rotations_ls[j];
+        if (pair[j] < 0) {
+          qt[j] = Quaterniond::Identity();
+          wt[j] = parent;
+          continue;
+        }
+        Quaterniond w = ws[pair[j]] * setup.rest_change[j];
+        if (setup.aim_source[j] >= 0) {
+          const Vector3d want = heads[setup.aim_source[j]] - heads[pair[j]];
+          if (want.squaredNorm() > 1e-12)
+            w = (Quaterniond::FromTwoVectors(w * setup.aim_target_ls[j], want) * w).normalized();
+        }
+        qt[j] = (parent.conjugate() * w).normalized();
+        wt[j] = w;
       }
     }
+  });
+  for (int f = 0; f < nf; ++f) {
     Quaterniond* qt = &out->rotations[static_cast<size_t>(f) * nt];
     const Quaterniond* prev = f > 0 ? qt - nt : nullptr;
     for (int j = 0; j < nt; ++j) {
-      const Quaterniond parent = tp[j] < 0 ? target.rest_rotations_ls[j] : wt[tp[j]] * target.rest_rotations_ls[j];
-      if (pair[j] < 0) {
-        qt[j] = Quaterniond::Identity();
-        wt[j] = parent;
-        continue;
-      }
-      Quaterniond w = ws[pair[j]] * setup.rest_change[j];
-      if (setup.aim_source[j] >= 0) {
-        const Vector3d want = heads[setup.aim_source[j]] - heads[pair[j]];
-        if (want.squaredNorm() > 1e-12)
-          w = (Quaterniond::FromTwoVectors(w * setup.aim_target_ls[j], want) * w).normalized();
-      }
-      Quaterniond q = (parent.conjugate() * w).normalized();
-      qt[j] = prev ? SameHemisphere(q, prev[j]) : SameHemisphere(q, Quaterniond::Identity());
-      wt[j] = w;
+      if (pair[j] >= 0) qt[j] = prev ? SameHemisphere(qt[j], prev[j]) : SameHemisphere(qt[j], Quaterniond::Identity());
     }
-    out->translations[static_cast<size_t>(f) * nt] = RootTranslationFor(
-        setup, target, qt, scratch->hips_track_ms[f], scratch->target_heads.data(), scratch->target_frames.data());
   }
+  ParallelRanges(nf, kFramesPerThread, [&](int begin, int end) {
+    std::vector<Vector3d> target_heads(nt);
+    std::vector<Quaterniond> target_frames(nt);
+    for (int f = begin; f < end; ++f) {
+      out->translations[static_cast<size_t>(f) * nt] =
+          RootTranslationFor(setup, target, &out->rotations[static_cast<size_t>(f) * nt], scratch->hips_track_ms[f],
+                             target_heads.data(), target_frames.data());
+    }
+  });
   return Status::Ok();
 }
 
