@@ -158,6 +158,8 @@ void BindResultTypes(pyb::module_& m) {
   MIMIC_ARRAY_FIELD_RO(body, BodyContactReport, source_travel_m);
   MIMIC_FIELD_RO(body, BodyContactReport, root_shift_m);
   MIMIC_FIELD_RO(body, BodyContactReport, shifted_frames);
+  MIMIC_FIELD_RO(body, BodyContactReport, trunk_turn_rad);
+  MIMIC_FIELD_RO(body, BodyContactReport, turned_frames);
   MIMIC_FIELD_RO(body, BodyContactReport, unreachable_frames);
   Fields(body);
 
