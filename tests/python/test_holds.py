@@ -30,19 +30,21 @@ TEST_SEEDS = (100, 101)
 TARGETS = ("age9", "taller15", "shortarms")
 CLIPS = [(k, s, t) for s in TEST_SEEDS for k in KINDS for t in TARGETS]
 # Crawls onto the short-armed body from seeds only these lines read: with 20 % shorter arms the
-# hands reach the floor only if the trunk pitches forward; the root shift alone (body_holds)
-# translates the body, so where hands and knees cannot both be kept it keeps none and the limbs do
-# what they can: the hands stay down, the knees lift 3-10 cm and slide up to 1.4 cm (issue 26,
-# item 2b: the spine and pelvis must move too). Those cases are strict xfails, so a fix shows.
+# hands reach the floor only if the trunk pitches forward. body_holds shifts the root and, where no
+# shift keeps hands and knees at once, turns the trunk about the hips as well; the hands stay down
+# and the held knees too, but on two of these clips a knee is still 3.5-4.1 cm off its height (on
+# the development seeds that shows, the knee rests on the floor in the truth where the core's
+# detector finds no contact, so no goal holds it, and the root shift moves it). Those cases are
+# strict xfails, so a fix shows.
 CLIPS += [("crawl", s, "shortarms") for s in (102, 103, 104, 105)]
-SHORT_ARM_GAP = {"height": {103, 104, 105}, "travel": {103, 104}}
+SHORT_ARM_GAP = {"height": {103, 104}, "travel": set()}
 FLOOR_TOL_M = 0.01
 TRAVEL_TOL_M = 0.01
 
 
 def _known_gap(request, measure, kind, seed, target):
     if target == "shortarms" and kind == "crawl" and seed in SHORT_ARM_GAP[measure]:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="knees lift: only a trunk pitch keeps hands and knees down"))
+        request.applymarker(pytest.mark.xfail(strict=True, reason="a knee off the floor: one without a contact goal moves with the root shift"))
 
 
 @pytest.fixture(scope="module")

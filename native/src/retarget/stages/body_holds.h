@@ -11,13 +11,17 @@
 //     leg's planted foot at a frame (retarget.cc orders them; the foot's two-bone solve keeps
 //     the knee's swivel). A caller's goal on the limb wins over a contact there;
 //  3. HoldWithBody: where a limb alone cannot keep a hold (a caller's absolute hand or foot
-//     goal, a planted foot, a hand or knee contact), the root translates: per frame the
-//     smallest shift that puts every active hold within its limb's reach (max_extension of the
+//     goal, a planted foot, a hand or knee contact), the body moves: per frame the smallest
+//     change that puts every active hold within its limb's reach (max_extension of the
 //     straight limb, or as straight as the mapped pose holds it; a knee at its thigh's length
-//     from the hip, within knee_tolerance_m), the minimum-norm point of those sets (Gauss-Newton
-//     over their active bounds), smoothed over ease_s either side and refined on the shifted
-//     motion. Frames where no shift
-//     keeps every hold of that moment are counted (report.unreachable_frames);
+//     from the hip, within knee_tolerance_m). First the root's shift alone (the minimum-norm
+//     point of those sets, Gauss-Newton over their active bounds); where no shift serves, the
+//     shift and a turn of the trunk about the hips together (the spine joints turn, each by its
+//     share as the source's spine bends; the smallest change in the body's joints' mean squared
+//     move, Gauss-Newton over the linearised bounds), and about those frames (ease_s either
+//     side) the same joint change so the turn eases in and out. Smoothed over ease_s either
+//     side and refined on the changed motion. Frames where no shift and turn keep every hold
+//     of that moment are counted (report.unreachable_frames);
 //  4. MeasureBodyContacts: per limb, on the result: the largest miss of the contact's goal,
 //     the height error against the source's (scaled) and the horizontal travel within a contact.
 //
