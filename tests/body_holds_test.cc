@@ -2,7 +2,7 @@
 // one retarget call, on CMU 131_01 (start, walk, stop; it kneels on the left knee for a
 // moment) mapped onto a nine-year-old: the knee found and kept on the floor; a hand hold the arm alone cannot keep
 // while the body walks on is kept by the root's shift, the planted feet with it; one no body pose can keep is reported
-// as such.
+// as such; two holds no shift can keep (pulling opposite ways) are kept by the trunk turning.
 #include "stages/body_holds.h"
 
 #include <gtest/gtest.h>
@@ -113,6 +113,47 @@ TEST_F(BodyHoldsTest, AHoldNoBodyPoseKeepsIsReportedOutOfReach) {
   ASSERT_TRUE(Retarget(r, settings, &out).ok());
   EXPECT_FALSE(out.goals[0].reached);
   EXPECT_GT(out.body.unreachable_frames, 30);
+}
+
+TEST_F(BodyHoldsTest, WhereNoShiftKeepsTwoHoldsTheTrunkTurns) {
+  // Both hands held 0.2 s while the body stands (the walk's start), at shoulder height, the
+  // right one forward, the left one back, each 1 cm beyond the straight arm. No shift serves
+  // both (they pull opposite ways); the trunk turning about the hips (a yaw) does.
+  constexpr int kFirst = 40, kLast = 64;
+  RetargetSettings plain = settings;
+  plain.body.whole_body = false;
+  RetargetResult naive;
+  ASSERT_TRUE(Retarget(BareRequest(), plain, &naive).ok());
+  PoseTrack t;
+  ASSERT_TRUE(ForwardKinematics(c.child, naive.motion, &t).ok());
+  std::vector<Vector3d> heads;
+  std::vector<Eigen::Quaterniond> rests;
+  RestPose(c.child, &heads, &rests);
+  const int uppers[2] = {c.child_map[Role::kLeftUpperArm], c.child_map[Role::kRightUpperArm]};
+  const int hands[2] = {c.child_map[Role::kLeftHand], c.child_map[Role::kRightHand]};
+  const int forearms[2] = {c.child_map[Role::kLeftForearm], c.child_map[Role::kRightForearm]};
+  const Vector3d across = t.position(kFirst, uppers[0]) - t.position(kFirst, uppers[1]);
+  const Vector3d forward = across.cross(Vector3d::UnitZ()).normalized();
+  RetargetRequest r = BareRequest();
+  for (int side = 0; side < 2; ++side) {
+    const double reach =
+        (heads[forearms[side]] - heads[uppers[side]]).norm() + (heads[hands[side]] - heads[forearms[side]]).norm();
+    const Vector3d shoulder = t.position(kFirst, uppers[side]);
+    EffectorGoal g;
+    g.effector = hands[side];
+    g.frame = g.hold_start = kFirst;
+    g.hold_end = kLast;
+    g.location_ms = shoulder + (side == 1 ? 1.0 : -1.0) * forward * (reach + 0.01);
+    r.goals.push_back(g);
+  }
+  RetargetSettings shift_only = settings;
+  shift_only.spine_assist = false;
+  RetargetResult out;
+  ASSERT_TRUE(Retarget(r, shift_only, &out).ok());
+  EXPECT_GT(out.body.trunk_turn_rad, 0.05);
+  EXPECT_GT(out.body.turned_frames, kLast - kFirst);
+  EXPECT_EQ(out.body.unreachable_frames, 0);
+  for (const GoalReport& g : out.goals) EXPECT_LE(g.error_after_m, 1e-3);
 }
 
 TEST(BodyHoldSettingsTest, RefusesOutOfRangeWithTheRanges) {
