@@ -534,7 +534,7 @@ Status HoldWithBody(const BodyModel& model, const std::vector<PlannedGoal>& plan
       }
       Vector3d x, r = Vector3d::Zero();
       double left = SmallestShift(sets, &x);
-      if ((left > 1e-4 || turning[f]) && turns) {
+      if ((round < 0 ? left > 1e-4 : turning[f] != 0) && turns) {
         // Every trunk joint an anchor hangs from is an ancestor of a loaded joint: its head is read.
         for (size_t j = 0; j < trunk.joints.size(); ++j) spine_heads[j] = pose->positions_ms[trunk.joints[j]];
         Vector3d xt, rt;
