@@ -131,7 +131,7 @@ def test_generated_climb_holds_every_rung(clean_scene, tmp_path, target_name):
     _, out = rigs.run(clip, target, tags_json=tags)
     worst, unreached, body, n = _check_holds(target, out, len(holds))
     print(f"\n| generated climb (seed 100) → {target_name} | {n} | {len(unreached)} | {worst * 1000:.3f} | "
-          f"{body.get('root_shift', 0) * 100:.1f} | {body.get('unreachable_frames', 0)} |")
+          f"{body.get('root_shift', 0) * 100:.1f} | {body.get('trunk_turn', 0):.1f} | {body.get('unreachable_frames', 0)} |")
     assert not unreached, unreached
 
 
@@ -150,7 +150,7 @@ def test_cmu_bars_holds_held_out(clean_scene, tmp_path, target_name):
     worst, unreached, body, n = _check_holds(target, out, 1)
     print("\nunreached", unreached[:8])
     print(f"\n| CMU 01_03 bars → {target_name} | {n} | {len(unreached)} | {worst * 1000:.3f} | "
-          f"{body.get('root_shift', 0) * 100:.1f} | {body.get('unreachable_frames', 0)} |")
-    # Out of reach only where no root shift keeps every hold of that moment.
+          f"{body.get('root_shift', 0) * 100:.1f} | {body.get('trunk_turn', 0):.1f} | {body.get('unreachable_frames', 0)} |")
+    # Out of reach only where no root shift and trunk turn keep every hold of that moment.
     if unreached:
         assert body.get("unreachable_frames", 0) > 0, unreached
