@@ -222,9 +222,9 @@ struct BodyContactReport {
   double source_travel_m[kBodyPointCount] = {0, 0, 0, 0};  // the same on the source
   double root_shift_m = 0.0;                               // largest root shift of HoldWithBody
   int shifted_frames = 0;                                  // frames it moved the root at (more than 0.1 mm)
-  double trunk_turn_rad = 0.0;  // largest turn of the trunk (the spine) of HoldWithBody, where a shift alone keeps not every hold
+  double trunk_turn_rad = 0.0;  // largest trunk turn of HoldWithBody (where no shift alone keeps every hold)
   int turned_frames = 0;        // frames it turned the trunk at (more than 0.1 mrad)
-  int unreachable_frames = 0;                              // frames where no root shift and trunk turn keep every hold of that moment
+  int unreachable_frames = 0;   // frames where no root shift and trunk turn keep every hold of that moment
 };
 
 struct RetargetSettings {
