@@ -73,6 +73,42 @@ TEST(FootContacts, NoContactsWhileFloatingOrMoving) {
   EXPECT_TRUE(found.empty());
 }
 
+// A raised support bears the body's weight: given the limb's root (the hip), a still point counts
+// only below it. Steps on a stair 52 cm above the floor under a hip 90 cm above them are still
+// contacts; the same still steps 1.8 m up with the hip 0.8 m below them (a handstand's feet) are
+// none; without the roots (the old rule) they would be; and a leg held up over its hip is a
+// contact only on the frames where the point is below the hip again.
+TEST(FootContacts, RaisedSupportIsBelowItsRoot) {
+  std::vector<ContactInterval> truth, found;
+  const std::vector<Vector3d> stair = Steps(60, 48, 3, 0.02, &truth);
+  std::vector<Vector3d> hips(stair.size());
+  for (size_t f = 0; f < stair.size(); ++f) hips[f] = Vector3d(stair[f].x(), 0.1, 0.92);
+  const int n = static_cast<int>(stair.size());
+  ASSERT_TRUE(DetectFloorContacts(stair.data(), n, kFps, -0.5, {}, &found, hips.data()).ok());
+  EXPECT_EQ(found.size(), truth.size());
+  std::vector<Vector3d> air = stair, low_hips = hips;
+  for (size_t f = 0; f < air.size(); ++f) air[f].z() += 1.78, low_hips[f].z() = 1.0;
+  ASSERT_TRUE(DetectFloorContacts(air.data(), n, kFps, 0.0, {}, &found).ok());
+  EXPECT_EQ(found.size(), truth.size());  // at any height without the root
+  ASSERT_TRUE(DetectFloorContacts(air.data(), n, kFps, 0.0, {}, &found, low_hips.data()).ok());
+  EXPECT_TRUE(found.empty());
+  // The floor's own contacts do not ask the root: a foot on the floor is on it, wherever the hip.
+  std::vector<Vector3d> under = hips;
+  for (Vector3d& q : under) q.z() = -0.3;
+  ASSERT_TRUE(DetectFloorContacts(stair.data(), n, kFps, 0.02, {}, &found, under.data()).ok());
+  EXPECT_EQ(found.size(), truth.size());
+  // One still point 1.2 m up for 240 frames; its hip is at 1.0 m but rises to 1.4 m over
+  // frames 120-239: the contact is those frames (the smoothed ends within a few frames).
+  std::vector<Vector3d> held(240, Vector3d(0.0, 0.0, 1.2)), rising(240, Vector3d(0.0, 0.0, 1.0));
+  for (int f = 120; f < 240; ++f) rising[f].z() = 1.4;
+  ASSERT_TRUE(DetectFloorContacts(held.data(), 240, kFps, 0.0, {}, &found, rising.data()).ok());
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].start, 120);
+  EXPECT_EQ(found[0].end, 239);
+  rising[7].y() = std::nan("");
+  EXPECT_FALSE(DetectFloorContacts(held.data(), 240, kFps, 0.0, {}, &found, rising.data()).ok());
+}
+
 TEST(FootContacts, RefusesBadInput) {
   std::vector<ContactInterval> found;
   std::vector<Vector3d> p(10, Vector3d::Zero());
@@ -186,6 +222,26 @@ TEST_F(WalkTest, FootPointsHaveTheToeTipAndTheFootsLean) {
   ASSERT_TRUE(p.value.has_tip);
   const Vector3d tip = heads[toe] + rest[toe] * clip.skeleton.end_sites_ls[toe];
   EXPECT_LT((heads[p.value.foot] + rest[p.value.foot] * p.value.tip_ls - tip).norm(), 1e-9);
+}
+
+// Soles and knees in one pass also give the hips (the thighs' heads), the legs' roots that the
+// raised-support rule asks; soles alone give none.
+TEST_F(WalkTest, LegTracksGiveTheHips) {
+  FootPoints feet[2];
+  for (int side = 0; side < 2; ++side) feet[side] = MakeFootPoints(clip.skeleton, map, side == 0).value;
+  SoleTracks soles;
+  KneeAngles knees;
+  ASSERT_TRUE(ComputeLegTracks(clip.skeleton, map, clip.motion, feet, &soles, &knees).ok());
+  PoseTrack track;
+  ASSERT_TRUE(ForwardKinematics(clip.skeleton, clip.motion, &track).ok());
+  for (int side = 0; side < 2; ++side) {
+    const int thigh = map[side == 0 ? Role::kLeftThigh : Role::kRightThigh];
+    ASSERT_EQ(static_cast<int>(soles.hips[side].size()), clip.motion.num_frames);
+    for (int f = 0; f < clip.motion.num_frames; f += 37)
+      EXPECT_LT((soles.hips[side][f] - track.position(f, thigh)).norm(), 1e-9) << side << " " << f;
+  }
+  ASSERT_TRUE(ComputeSoleTracks(clip.skeleton, clip.motion, feet, &soles).ok());
+  EXPECT_TRUE(soles.hips[0].empty() && soles.hips[1].empty());
 }
 
 // The planted result's toe tips (the core's own FK of them, SoleTracks::tips) never go below the

@@ -259,9 +259,17 @@ void BindMapping(pyb::module_& m) {
   m.def(
       "detect_floor_contacts",
       [](const Array& points, double fps, double floor_height, double height_tolerance, double speed_tolerance,
-         double smoothing_s, double min_duration_s, double max_gap_s, double level_tolerance, bool raised_supports) {
+         double smoothing_s, double min_duration_s, double max_gap_s, double level_tolerance, bool raised_supports,
+         const pyb::object& roots) {
         if (points.ndim() != 2 || points.shape(1) != 3) throw pyb::value_error("points of shape (F, 3) expected");
         const std::vector<Eigen::Vector3d> p = ToVec3(points);
+        std::vector<Eigen::Vector3d> r;
+        if (!roots.is_none()) {
+          const Array a = roots.cast<Array>();
+          if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) != points.shape(0))
+            throw pyb::value_error("roots of shape (F, 3) expected, F as points'");
+          r = ToVec3(a);
+        }
         FloorContactOptions o;
         o.height_tolerance_m = height_tolerance;
         o.speed_tolerance_mps = speed_tolerance;
@@ -271,10 +279,11 @@ void BindMapping(pyb::module_& m) {
         o.level_tolerance_m = level_tolerance;
         o.raised_supports = raised_supports;
         std::vector<ContactInterval> out;
-        Check(DetectFloorContacts(p.data(), static_cast<int>(p.size()), fps, floor_height, o, &out));
-        std::vector<std::pair<int, int>> r;
-        for (const ContactInterval& c : out) r.emplace_back(c.start, c.end);
-        return r;
+        Check(DetectFloorContacts(p.data(), static_cast<int>(p.size()), fps, floor_height, o, &out,
+                                  r.empty() ? nullptr : r.data()));
+        std::vector<std::pair<int, int>> found;
+        for (const ContactInterval& c : out) found.emplace_back(c.start, c.end);
+        return found;
       },
       pyb::arg("points"), pyb::arg("fps"), pyb::arg("floor_height"), pyb::kw_only(),
       pyb::arg("height_tolerance") = FloorContactOptions().height_tolerance_m,
@@ -283,11 +292,11 @@ void BindMapping(pyb::module_& m) {
       pyb::arg("min_duration_s") = FloorContactOptions().min_duration_s,
       pyb::arg("max_gap_s") = FloorContactOptions().max_gap_s,
       pyb::arg("level_tolerance") = FloorContactOptions().level_tolerance_m,
-      pyb::arg("raised_supports") = FloorContactOptions().raised_supports,
+      pyb::arg("raised_supports") = FloorContactOptions().raised_supports, pyb::arg("roots") = pyb::none(),
       "Floor contacts of one point track (F, 3) m at fps against the plane z = floor_height: [(start, end)] inclusive "
       "frames "
-      "where the smoothed point is within height_tolerance m of the floor (or, raised_supports, still in height too) "
-      "and its "
+      "where the smoothed point is within height_tolerance m of the floor (or, raised_supports, still in height too "
+      "and, given roots (F, 3): the limb's root per frame, e.g. the hip, below it) and its "
       "horizontal speed below speed_tolerance m/s, trimmed to the frames within level_tolerance m of the contact's "
       "lowest. "
       "Options keyword-only.");

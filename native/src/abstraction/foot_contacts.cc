@@ -94,7 +94,8 @@ Status ValidateFloorContactOptions(const FloorContactOptions& o) {
 }
 
 Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps, double floor_height_m,
-                           const FloorContactOptions& options, std::vector<ContactInterval>* out) {
+                           const FloorContactOptions& options, std::vector<ContactInterval>* out,
+                           const Vector3d* roots_ms) {
   out->clear();
   if (Status st = ValidateFloorContactOptions(options); !st.ok()) return st;
   if (!points_ms || num_frames < 2) return Status::Invalid("floor contacts need at least 2 frames");
@@ -106,12 +107,19 @@ Status DetectFloorContacts(const Vector3d* points_ms, int num_frames, double fps
   FilteredTrajectory filtered;
   if (Status st = FilterTrajectory(points_ms, num_frames, kernels, &scratch, &filtered); !st.ok())
     return Status::Invalid("floor contacts: " + st.message);
+  if (roots_ms) {
+    for (int f = 0; f < num_frames; ++f) {
+      if (!roots_ms[f].allFinite()) return Status::Invalid("floor contacts: the limb's root is not finite");
+    }
+  }
   std::vector<char> on(num_frames, 0);
   for (int f = 0; f < num_frames; ++f) {
     const double height = filtered.position[f].z() - floor_height_m;
     const double speed = filtered.velocity[f].head<2>().norm();
-    const bool low = height <= options.height_tolerance_m ||
-                     (options.raised_supports && std::abs(filtered.velocity[f].z()) <= options.speed_tolerance_mps);
+    // A raised support bears weight: still in height too, and below the limb's root where known.
+    const bool raised = options.raised_supports && std::abs(filtered.velocity[f].z()) <= options.speed_tolerance_mps &&
+                        (!roots_ms || filtered.position[f].z() < roots_ms[f].z());
+    const bool low = height <= options.height_tolerance_m || raised;
     on[f] = low && speed <= options.speed_tolerance_mps;
   }
   const int max_gap = static_cast<int>(std::floor(options.max_gap_s * fps + 1e-9));
@@ -269,6 +277,12 @@ Status ComputeLegTracks(const Skeleton& skeleton, const BoneMap& map, const Moti
   }
   if (soles) SolesFromTrack(track, feet, soles);
   if (knees) KneesFromTrack(track, map, knees);
+  for (int s = 0; soles && s < 2; ++s) {
+    soles->hips[s].clear();
+    if (!knees) continue;
+    soles->hips[s].resize(track.num_frames);
+    for (int f = 0; f < track.num_frames; ++f) soles->hips[s][f] = track.position(f, map[kLegRoles[s][0]]);
+  }
   return Status::Ok();
 }
 

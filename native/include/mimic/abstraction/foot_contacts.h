@@ -78,7 +78,10 @@ struct FloorContactOptions {
   // is not yet planted, whatever the floor tolerance lets in (metres, > 0).
   double level_tolerance_m = 0.015;
   // Also count a point still in all three axes (vertical speed too at most
-  // speed_tolerance_mps) at any height: a step, a stair, a stool's rung.
+  // speed_tolerance_mps) above the floor tolerance: a step, a stair, a stool's rung. A raised
+  // support bears the body's weight, so where the limb's root is given (DetectFloorContacts'
+  // roots_ms: the hip of a foot) the point must be below it on that frame: a still foot above
+  // its hip (a handstand, a leg swung up and held) stands on nothing.
   bool raised_supports = true;
 };
 
@@ -90,10 +93,13 @@ struct ContactInterval {
 Status ValidateFloorContactOptions(const FloorContactOptions& options);
 
 // Contacts of one point track (num_frames model-space points at `fps`) with the floor plane
-// z = floor_height_m. Refuses fewer than 2 frames, non-finite points or bad options. `out` is
-// cleared and filled in frame order, non-overlapping.
+// z = floor_height_m. roots_ms (optional, num_frames points): the limb's root per frame (a foot's
+// hip), for the raised-support rule; null: a still point is a raised support at any height.
+// Refuses fewer than 2 frames, non-finite points or bad options. `out` is cleared and filled in
+// frame order, non-overlapping.
 Status DetectFloorContacts(const Eigen::Vector3d* points_ms, int num_frames, double fps, double floor_height_m,
-                           const FloorContactOptions& options, std::vector<ContactInterval>* out);
+                           const FloorContactOptions& options, std::vector<ContactInterval>* out,
+                           const Eigen::Vector3d* roots_ms = nullptr);
 
 // Sole point tracks of both feet over a clip: tracks[2 * side + (0 heel | 1 toe)], side 0 left;
 // the toe track is empty when the rig has no toe bone. FK of the given motion.
@@ -102,6 +108,9 @@ struct SoleTracks {
   std::vector<Eigen::Vector3d> tips[2];   // the toe tips (FootPoints::tip_ls) per side; empty without one
   double tip_rest_m[2] = {0.0, 0.0};      // their FootPoints::tip_rest_m
   std::vector<Eigen::Vector3d> tilts[2];  // FootTilt of each foot per frame
+  // The hips (thigh joints' heads: the legs' roots) per side; filled only by ComputeLegTracks
+  // measuring soles and knees in one pass (empty otherwise).
+  std::vector<Eigen::Vector3d> hips[2];
 };
 // inputs_checked: the caller validated skeleton and motion (retarget): skip the whole-clip checks.
 Status ComputeSoleTracks(const Skeleton& skeleton, const Motion& motion, const FootPoints feet[2], SoleTracks* out,

@@ -84,8 +84,9 @@ Status PrepareFootPlant(const FootPlantModel& model, FootPlantPrepared out) {
   in->source_floor_m = report->source_floor_m;
   for (int k = 0; k < 4; ++k) {
     if (source_legs.soles.tracks[k].empty()) continue;
+    const std::vector<Vector3d>& hips = source_legs.soles.hips[k / 2];  // a raised support is below its hip
     if (Status st = DetectFloorContacts(source_legs.soles.tracks[k].data(), nf, fps, report->source_floor_m,
-                                        settings.contact, &report->contacts[k]);
+                                        settings.contact, &report->contacts[k], hips.empty() ? nullptr : hips.data());
         !st.ok()) {
       return st;
     }
