@@ -154,6 +154,14 @@ def test_detect_floor_contacts_binding():
     with pytest.raises(TypeError):  # the options are keyword-only
         core.detect_floor_contacts(points, fps, 0.0, 0.1)
     assert core.detect_floor_contacts(points, fps, 0.0, height_tolerance=0.1, raised_supports=False) == contacts
+    # A raised support is below its limb's root: the same still steps 1.8 m up are contacts at any
+    # height, none above a hip 1 m up, and still contacts below a hip 2.7 m up.
+    air = points + [0.0, 0.0, 1.8]
+    assert core.detect_floor_contacts(air, fps, 0.0) == contacts
+    assert core.detect_floor_contacts(air, fps, 0.0, roots=np.tile([0.0, 0.1, 1.0], (len(air), 1))) == []
+    assert core.detect_floor_contacts(air, fps, 0.0, roots=np.tile([0.0, 0.1, 2.7], (len(air), 1))) == contacts
+    with pytest.raises(ValueError):  # one root per point
+        core.detect_floor_contacts(air, fps, 0.0, roots=np.zeros((len(air) - 1, 3)))
     with pytest.raises(Exception):
         core.detect_floor_contacts(points, 0.0, 0.0)
 

@@ -109,13 +109,6 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 #
 # Known gaps, each a strict xfail naming its cause (diagnosed on the development seeds where they
 # show there; WHOLE_GAPS lists the test clips that show them):
-# * AIR_FEET: in a handstand the feet stage takes the still feet in the air (1.6-2.1 m up) for
-#   contacts (the raised-support rule of DetectFloorContacts: still in all three axes at any
-#   height) and plants them there; body_holds' root shift then finds no shift that keeps the
-#   hands on the floor without pulling those "planted" feet out of reach (report.body
-#   .unreachable_frames: most of the hold), so with short arms the hands stay 3-6 cm above the
-#   floor, and where the air plant begins and ends the knee jumps (up to 28 degrees against the
-#   source's 4-10).
 # * CONTACT_ENDS: a cartwheel's contacts are short and quick at both ends; the core's detectors
 #   (smoothed speed) start one a frame or two after the source's point is still on the floor and
 #   end it as much before, and the goals cover only the detected frames with no easing: there
@@ -128,6 +121,11 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 #   cartwheel, the swinging leg's foot is held where the feet stage put it before the shift, and
 #   the leg stretches (development seed 15: the right knee 43.6 -> 0.0 -> 28.1 degrees over frames
 #   72-77, source 46 -> 36): knee jumps of 13-28 degrees against the source's 8-25 (18 of 20 seeds).
+#   In a handstand the same: once the feet leave the floor after the kick-up the whole inverted
+#   hold is their swing, and with short arms both legs stretch straight where the shift lowers
+#   the body (development seed 1: both knees 28 -> 0.0 degrees over frames 137-151 and straight
+#   through the hold, the source's 28; seeds 1-6: knee jumps of 12.9-21.8 degrees against the
+#   source's 4.1-8.2).
 # * TOUCHDOWN_30FPS: at 30 fps the feet stage's swing correction, blended into the touchdown,
 #   bends a cartwheel's landing knee faster than the source's (seed 102 onto the child: +12.2 and
 #   +18.6 degrees over frames 48-50 against the source's +3.5 and +13.4, the right foot's
@@ -135,14 +133,11 @@ def test_hands_and_knees_do_not_slide(request, measured, kind, seed, target):
 WHOLE_KINDS = ("handstand", "cartwheel", "getup")
 WHOLE_CLIPS = [(k, s, 60.0, t) for s in TEST_SEEDS for k in WHOLE_KINDS for t in TARGETS]
 WHOLE_CLIPS += [(k, 102, 30.0, "age9") for k in WHOLE_KINDS] + [(k, 103, 120.0, "taller15") for k in WHOLE_KINDS]
-AIR_FEET = "feet still in the air in a handstand are planted there (raised-support rule): the root shift cannot lower the body"
 CONTACT_ENDS = "the core's contact starts and ends a frame or two inside the source's: the point follows the mapped pose there"
 SWING_HELD = "the root shift holds the swinging foot's goals (absolute) in place: the leg stretches where the shift changes"
 TOUCHDOWN_30FPS = "at 30 fps the swing correction's blend into the touchdown bends the landing knee faster than the source's"
 WHOLE_GAPS = {  # (measure, kind, target) -> (seeds, cause)
-    ("height", "handstand", "shortarms"): ({100, 101}, AIR_FEET),
-    ("knee", "handstand", "shortarms"): ({101}, AIR_FEET),
-    ("knee", "handstand", "taller15"): ({103}, AIR_FEET),
+    ("knee", "handstand", "shortarms"): ({100, 101}, SWING_HELD),
     ("feet", "cartwheel", "taller15"): ({103}, CONTACT_ENDS),
     ("knee", "cartwheel", "shortarms"): ({100, 101}, SWING_HELD),
     ("knee", "cartwheel", "age9"): ({102}, TOUCHDOWN_30FPS),
