@@ -423,14 +423,19 @@ def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean
     for fmt in ("fbx", "glb"):
         outs[fmt] = str(tmp_path / f"hero_drink.{fmt}")
         assert getattr(ops, f"export_{fmt}")(filepath=outs[fmt]) == {"FINISHED"}
+    # Nothing of the old scene is held across the reset (settings is the add-on's property group,
+    # whose type the reset unregisters), and the add-on is enabled again, as clean_scene does.
+    del settings, target, action
     for fmt, path in outs.items():
         bpy.ops.wm.read_factory_settings(use_empty=True)
+        _load_addon()
         arm, clip, fps = scene_files.import_clip(bpy.context, path)
         assert fps == 30.0 and bpy.context.scene.frame_start == start and bpy.context.scene.frame_end == end
         got, _, _ = rigs._evaluated(arm, frames, bones)
         drift = max(float(np.linalg.norm(got[n] - result[n], axis=1).max()) for n in bones)
         assert drift <= CONTACT_TOL_M, (fmt, drift)
         print(f"\nsidebar: {fmt} export of {clip}: {len(bones)} bones within {drift * 1000:.4f} mm of the result")
+        del arm
 
 
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
