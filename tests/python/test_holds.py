@@ -54,23 +54,7 @@ def measured(tmp_path_factory):
     rows = {}
     for kind, seed, target in CLIPS:
         name = f"{kind}_{seed}_{target}"
-        text, truth = floor_clips.make_clip(kind, seed, 60.0)
-        source = os.path.join(d, f"{kind}_{seed}.bvh")
-        with open(source, "w", encoding="utf-8") as f:
-            f.write(text)
-        if target == "shortarms":
-            rig = os.path.join(d, f"{kind}_{seed}_shortarms.bvh")
-            with open(rig, "w", encoding="utf-8") as f:
-                f.write(floor_clips.short_armed(text, truth, 0.8))
-            who = ["--target-bvh", rig]
-        else:
-            who = ["--target-age", "9"] if target == "age9" else ["--target-stature", f"{1.15 * truth['body_height_m']:.4f}"]
-        bvh, rep = os.path.join(d, f"{name}.out.bvh"), os.path.join(d, f"{name}.report.json")
-        r = subprocess.run(["/usr/bin/python3", CLI, "--bvh", source, *who, "--export-bvh", bvh, "--report", rep],
-                           capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, f"{name}: {r.stderr}"
-        with open(rep, encoding="utf-8") as f:
-            report = json.load(f)
+        source, truth, bvh, report = _retarget(d, kind, seed, 60.0, target)
         rows[name] = holds_measure.measure(source, bvh, report, holds_measure.truth_contacts(truth))
     print("\n" + holds_measure.TABLE_HEAD)
     for name, m in rows.items():
