@@ -397,7 +397,7 @@ def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean
     refusal that lists them), Character, Add Mouth Site, Abstract + Retarget, Export FBX / GLB;
     each export read back by Blender's importer: every mapped bone where the result had it, the
     one animation at the clip's rate."""
-    from mimic.blender import anim, scene_files
+    from mimic.blender import anim
     ops = bpy.ops.mimic
     settings = bpy.context.scene.mimic
     with pytest.raises(RuntimeError, match=r"takes\.fbx: 2 animations \(drink, screw_cap\): pick one"):
@@ -423,19 +423,18 @@ def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean
     for fmt in ("fbx", "glb"):
         outs[fmt] = str(tmp_path / f"hero_drink.{fmt}")
         assert getattr(ops, f"export_{fmt}")(filepath=outs[fmt]) == {"FINISHED"}
-    # Nothing of the old scene is held across the reset (settings is the add-on's property group,
-    # whose type the reset unregisters), and the add-on is enabled again, as clean_scene does.
-    del settings, target, action
-    for fmt, path in outs.items():
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        _load_addon()
-        arm, clip, fps = scene_files.import_clip(bpy.context, path)
-        assert fps == 30.0 and bpy.context.scene.frame_start == start and bpy.context.scene.frame_end == end
-        got, _, _ = rigs._evaluated(arm, frames, bones)
-        drift = max(float(np.linalg.norm(got[n] - result[n], axis=1).max()) for n in bones)
+    for fmt, path in outs.items():  # read back in a Blender of its own (blender_tests/read_back.py says why)
+        got_json = str(tmp_path / f"read_back_{fmt}.json")
+        r = subprocess.run([*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                            os.path.join(REPO, "blender_tests", "read_back.py"), "--", path, json.dumps(frames),
+                            json.dumps(bones), got_json], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        back = json.loads(open(got_json, encoding="utf-8").read())
+        assert back["fps"] == 30.0 and (back["frame_start"], back["frame_end"]) == (start, end), back["fps"]
+        drift = max(float(np.linalg.norm(np.asarray(back["heads"][n]) - np.asarray(result[n]), axis=1).max())
+                    for n in bones)
         assert drift <= CONTACT_TOL_M, (fmt, drift)
-        print(f"\nsidebar: {fmt} export of {clip}: {len(bones)} bones within {drift * 1000:.4f} mm of the result")
-        del arm
+        print(f"\nsidebar: {fmt} export of {back['clip']}: {len(bones)} bones within {drift * 1000:.4f} mm of the result")
 
 
 @pytest.mark.parametrize("case", ["missing", "no_armature", "two_armatures", "no_animation", "which_animation",
