@@ -396,7 +396,17 @@ def test_sidebar_imports_clip_and_character_and_exports_fbx_and_glb(files, clean
     """The sidebar's buttons (operators) on the same files: Clip FBX/glTF (a take named, or the
     refusal that lists them), Character, Add Mouth Site, Abstract + Retarget, Export FBX / GLB;
     each export read back by Blender's importer: every mapped bone where the result had it, the
-    one animation at the clip's rate."""
+    one animation at the clip's rate. It runs in a Blender of its own (this test alone, by pytest
+    in a child Blender): after these operators Debian's Blender 4.3 segfaulted in the next factory
+    reset or glTF import of the same process (3 of 4 full runs; at exit in earlier sessions)."""
+    if os.environ.get("MIMIC_SIDEBAR_ALONE") != "1":
+        r = subprocess.run([*BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                            os.path.join(REPO, "blender_tests", "run_pytest.py"), "--", "-s", "-k",
+                            "sidebar_imports", os.path.abspath(__file__)],
+                           env={**os.environ, "MIMIC_SIDEBAR_ALONE": "1"}, capture_output=True, text=True, timeout=900)
+        print("\n".join(x for x in r.stdout.splitlines() if x.startswith("sidebar:")))
+        assert r.returncode == 0 and "1 passed" in r.stdout, r.stdout[-4000:] + r.stderr[-3000:]
+        return
     from mimic.blender import anim
     ops = bpy.ops.mimic
     settings = bpy.context.scene.mimic
