@@ -3,7 +3,7 @@
 FRAMES and BONES are JSON lists; OUT gets {"fps", "frame_start", "frame_end", "clip", "heads": {bone: [[x, y, z] per
 frame]}} with the heads as Blender evaluates the re-imported armature (test_production_rigs._evaluated).
 The sidebar's round trip reads its exports here: in the process that had run the sidebar's operators,
-Debian's Blender 4.3 segfaulted inside its glTF importer (view_layer.update) on every other full run."""
+Debian's Blender 4.3 segfaulted inside its glTF importer (view_layer.update) in 2 of 3 full runs."""
 
 import importlib.util
 import json
